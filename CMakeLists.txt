@@ -1,0 +1,96 @@
+cmake_minimum_required(VERSION 3.25)
+project(dobibs_sim VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DOBIBS_WERROR "Treat warnings as errors" ON)
+option(DOBIBS_BUILD_TESTS "Build the test suite" ON)
+option(DOBIBS_BUILD_BENCH "Build the benchmarks" ON)
+option(DOBIBS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(DOBIBS_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+
+set(DOBIBS_WARNINGS -Wall -Wextra -Wpedantic)
+if(DOBIBS_WERROR)
+  list(APPEND DOBIBS_WARNINGS -Werror)
+endif()
+if(DOBIBS_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(yaml-cpp 0.7 REQUIRED)
+find_package(CLI11 REQUIRED)
+set(HDF5_PREFER_PARALLEL OFF)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Threads REQUIRED)
+
+# Code version baked into outputs.
+find_package(Git QUIET)
+set(DOBIBS_GIT_DESCRIBE "unknown")
+if(GIT_FOUND AND EXISTS ${CMAKE_SOURCE_DIR}/.git)
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
+                  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                  OUTPUT_VARIABLE DOBIBS_GIT_DESCRIBE OUTPUT_STRIP_TRAILING_WHITESPACE
+                  ERROR_QUIET)
+endif()
+configure_file(src/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONLY)
+
+# Core: model, controllers, references, wind, sensors, metrics. Eigen only.
+add_library(dobibs_core
+  src/core/trajectory.cpp
+  src/core/dobibs_controller.cpp
+  src/core/plant.cpp
+  src/core/wind.cpp
+  src/core/sensors.cpp
+  src/core/metrics.cpp
+  src/core/closed_loop.cpp
+  ${CMAKE_BINARY_DIR}/generated/version.cpp)
+target_include_directories(dobibs_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_link_libraries(dobibs_core PUBLIC Eigen3::Eigen)
+target_compile_options(dobibs_core PRIVATE ${DOBIBS_WARNINGS})
+
+# Simulation: CVODE.
+add_library(dobibs_sim
+  src/sim/cvode_solver.cpp
+  src/sim/simulator.cpp
+  src/sim/verify.cpp)
+target_link_libraries(dobibs_sim PUBLIC dobibs_core PRIVATE SUNDIALS::cvode_shared)
+target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
+
+# I/O: YAML configs and HDF5 outputs.
+add_library(dobibs_io
+  src/io/config.cpp
+  src/io/h5_trace.cpp)
+target_link_libraries(dobibs_io PUBLIC dobibs_sim PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
+target_include_directories(dobibs_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_compile_definitions(dobibs_io PRIVATE ${HDF5_C_DEFINITIONS})
+target_compile_options(dobibs_io PRIVATE ${DOBIBS_WARNINGS})
+
+# Subcommands as plain functions (no CLI11 below apps/).
+add_library(dobibs_cli
+  src/cli/run.cpp
+  src/cli/verify.cpp
+  src/cli/eval_controller.cpp)
+target_link_libraries(dobibs_cli PUBLIC dobibs_io Threads::Threads)
+target_compile_options(dobibs_cli PRIVATE ${DOBIBS_WARNINGS})
+
+add_executable(dobibs-sim apps/dobibs-sim.cpp)
+target_link_libraries(dobibs-sim PRIVATE dobibs_cli CLI11::CLI11)
+target_compile_options(dobibs-sim PRIVATE ${DOBIBS_WARNINGS})
+install(TARGETS dobibs-sim RUNTIME DESTINATION bin)
+install(DIRECTORY configs/ DESTINATION share/dobibs-sim/configs)
+
+if(DOBIBS_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DOBIBS_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

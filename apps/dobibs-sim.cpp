@@ -1,0 +1,101 @@
+// dobibs-sim: a thin table of subcommands; each is a function in src/ (docs/cli.md).
+// Exit codes: 0 success, 2 bad input (config, arguments, unwritable output path), 3 the
+// simulation ended with a failure status (recorded in the output), 4 an output could not be
+// written mid-run, 130 interrupted, 1 internal error.
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include "dobibs/core/version.hpp"
+#include "dobibs/io/config.hpp"
+#include "dobibs/io/h5_trace.hpp"
+#include "dobibs/cli/commands.hpp"
+
+namespace {
+
+std::atomic<bool> g_cancel{false};
+extern "C" void on_signal(int) { g_cancel.store(true); }
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace dobibs;
+  CLI::App app{"dobibs-sim: batch simulator for disturbance observer-based integral backstepping "
+               "control of multirotor UAVs (Moeini et al.)"};
+  app.set_version_flag("--version", std::string("dobibs-sim ") + version_string());
+  app.require_subcommand(1);
+  app.footer("Exit codes: 0 ok, 1 internal error, 2 bad input, 3 simulation failed (recorded), "
+             "4 output write failed, 130 interrupted.");
+
+  // run
+  RunOptions run;
+  auto* run_cmd = app.add_subcommand("run", "Simulate one scenario and write its HDF5 trace");
+  run_cmd->add_option("config", run.config, "Scenario YAML (default: the bundled paper scenario)");
+  run_cmd->add_option("-o,--output", run.output, "Output HDF5 path (overrides output.path)");
+  run_cmd->add_option("--seed", run.seed, "Seed (overrides the scenario's seed)");
+  run_cmd->add_option("--set", run.overrides, "Override a config key: key.path=value (repeatable)");
+  run_cmd->add_flag("--no-trace", run.no_trace, "Do not write the HDF5 trace");
+  run_cmd->add_flag("-q,--quiet", run.quiet, "Print nothing but errors");
+
+  // validate
+  ConfigOptions validate;
+  auto* validate_cmd = app.add_subcommand("validate", "Check a scenario file and exit");
+  validate_cmd->add_option("config", validate.config, "Scenario YAML")->required();
+  validate_cmd->add_option("--set", validate.overrides, "Override a config key: key.path=value");
+
+  // dump-config
+  ConfigOptions dump;
+  auto* dump_cmd = app.add_subcommand("dump-config", "Print the fully resolved scenario");
+  dump_cmd->add_option("config", dump.config, "Scenario YAML (default: the bundled scenario)");
+  dump_cmd->add_option("--set", dump.overrides, "Override a config key: key.path=value");
+
+  // verify
+  VerifyOptions verify;
+  auto* verify_cmd = app.add_subcommand(
+      "verify", "Check the closed-loop error system of Theorem 1 numerically for each variant");
+  verify_cmd->add_option("config", verify.config,
+                         "Scenario YAML (default: configs/verify/verify.yaml settings built in)");
+  verify_cmd->add_option("--set", verify.overrides, "Override a config key: key.path=value");
+  verify_cmd->add_option("--duration", verify.duration, "Simulated seconds per variant");
+  verify_cmd->add_option("--json", verify.json, "Also write the report as JSON to this file");
+
+  // eval-controller
+  EvalOptions eval;
+  auto* eval_cmd = app.add_subcommand(
+      "eval-controller", "Evaluate a controller at states read from a CSV file; write every intermediate");
+  eval_cmd->add_option("input", eval.input, "CSV of states (see --help-format)")->required();
+  eval_cmd->add_option("-c,--config", eval.config, "Scenario YAML for the controller parameters");
+  eval_cmd->add_option("--set", eval.overrides, "Override a config key: key.path=value");
+  eval_cmd->add_option("-o,--output", eval.output, "Output file (.csv or .json; default: stdout CSV)");
+  eval_cmd->add_option("--format", eval.format, "csv or json (default: from the output name)");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    if (*run_cmd) return cmd_run(run, &g_cancel);
+    if (*validate_cmd) return cmd_validate(validate);
+    if (*dump_cmd) return cmd_dump_config(dump);
+    if (*verify_cmd) return cmd_verify(verify);
+    if (*eval_cmd) return cmd_eval_controller(eval);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const OutputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 4;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "internal error: %s\n", e.what());
+    return 1;
+  }
+  return 1;
+}

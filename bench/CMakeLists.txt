@@ -1,0 +1,5 @@
+find_package(benchmark REQUIRED)
+add_executable(dobibs_bench bench_micro.cpp)
+target_link_libraries(dobibs_bench PRIVATE dobibs_sim benchmark::benchmark)
+add_executable(dobibs_throughput bench_throughput.cpp)
+target_link_libraries(dobibs_throughput PRIVATE dobibs_cli)

@@ -1,0 +1,45 @@
+// The subcommands of dobibs-sim as plain functions of plain option structs (no CLI11 here).
+// Each returns the process exit code; bad input throws ConfigError (exit 2).
+#pragma once
+
+#include <atomic>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dobibs {
+
+struct ConfigOptions {
+  std::string config;                  ///< empty: the bundled scenario
+  std::vector<std::string> overrides;  ///< "key.path=value"
+};
+
+struct RunOptions : ConfigOptions {
+  std::string output;
+  std::optional<unsigned long long> seed;
+  bool no_trace = false;
+  bool quiet = false;
+};
+
+struct VerifyOptions : ConfigOptions {
+  std::optional<double> duration;
+  std::string json;
+};
+
+struct EvalOptions : ConfigOptions {
+  std::string input;
+  std::string output;
+  std::string format;
+};
+
+int cmd_run(const RunOptions& o, const std::atomic<bool>* cancel);
+int cmd_validate(const ConfigOptions& o);
+int cmd_dump_config(const ConfigOptions& o);
+int cmd_verify(const VerifyOptions& o);
+int cmd_eval_controller(const EvalOptions& o);
+
+/// Load the scenario named by the options (or the bundled one) with its overrides.
+struct Scenario;
+Scenario load_from_options(const ConfigOptions& o);
+
+}  // namespace dobibs

@@ -1,0 +1,196 @@
+// The fully resolved description of one simulation run: plain structs with the paper's defaults.
+// YAML loading, validation and dumping live in io/config.hpp; nothing here depends on YAML.
+// Units are SI throughout (m, s, kg, N, N m, rad) unless a field name says otherwise.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "dobibs/core/math.hpp"
+
+namespace dobibs {
+
+/// Rigid-body parameters (paper eq. (1), Section 4: the ANCLQ2 quadrotor).
+struct VehicleParams {
+  double mass = 1.6;                       ///< m [kg]
+  Vec3 inertia{0.03, 0.03, 0.05};          ///< diag(J) [kg m^2]
+  double gravity = 9.81;                   ///< g [m/s^2]
+  double arm_length = 0.165;               ///< L [m], "x" frame
+};
+
+/// Actuator model: `ideal` (T = u, tau_b = tau exactly) or `rotors` (x mixer, first-order lag,
+/// per-rotor saturation to [0, T_max], reaction torque proportional to rotor thrust).
+struct ActuatorParams {
+  enum class Model { kIdeal, kRotors };
+  Model model = Model::kRotors;
+  double time_constant = 0.005;            ///< tau_m [s]
+  double max_rotor_thrust = 7.75;          ///< T_max [N]
+  double max_reaction_torque = 0.05;       ///< rotor yaw torque at T_max [N m]
+  double thrust_scale = 1.0;               ///< s in actual total thrust = s u + b
+  double thrust_bias = 0.0;                ///< b [N]
+};
+
+/// External force d_f (paper eq. (13) and options).
+struct DisturbanceParams {
+  enum class Model { kNone, kConstant, kLinearDrag, kQuadraticDrag };
+  Model model = Model::kLinearDrag;
+  Vec3 force = Vec3::Zero();               ///< constant d_f [N] (model constant)
+  double linear_coefficient = 0.03;        ///< c in d_f = c (w - v) [N s/m]
+  double quadratic_coefficient = 0.01;     ///< k in d_f = k |w - v| (w - v) [N s^2/m^2]
+};
+
+/// Wind velocity w in N.
+struct WindParams {
+  enum class Model { kNone, kConstant, kOrnsteinUhlenbeck, kJmavsim };
+  Model model = Model::kOrnsteinUhlenbeck;
+  Vec3 mean{0.0, -15.0, 0.0};              ///< W [m/s] (also the constant wind)
+  double time_constant = 2.0;              ///< tau_w [s]
+  Vec3 sigma{6.0, 8.0, 0.0};               ///< stationary std per axis [m/s]
+  double step = 0.004;                     ///< discretisation step of the wind process [s]
+  std::optional<Vec3> initial;             ///< w(0); default: W (OU) or a stationary draw
+  bool stationary_start = false;           ///< draw w(0) from the stationary law
+};
+
+/// One sensed quantity: white Gaussian noise, sampling rate (0: continuous, exact) and delay.
+struct SensorChannel {
+  Vec3 noise_std = Vec3::Zero();           ///< per-axis std (units of the quantity; rad for attitude)
+  double rate = 0.0;                       ///< samples per second; 0 = read continuously
+  double delay = 0.0;                      ///< transport delay [s]
+  double lowpass_cutoff = 0.0;             ///< first-order low-pass cutoff [Hz] on samples; 0 = off
+};
+
+/// Defaults: jMAVSim's (shared/notes/reference-implementation.md): GPS-like position at 50 Hz
+/// with 40 ms delay and 1 cm noise, noiseless GPS velocity at 50 Hz with the same delay, attitude
+/// (magnetometer-grade, 0.001 rad) and gyro (0.001 rad/s) at 250 Hz.
+struct SensorParams {
+  SensorChannel position{Vec3::Constant(0.01), 50.0, 0.04, 0.0};
+  SensorChannel velocity{Vec3::Zero(), 50.0, 0.04, 0.0};
+  SensorChannel attitude{Vec3::Constant(0.001), 250.0, 0.0, 0.0};
+  SensorChannel body_rate{Vec3::Constant(0.001), 250.0, 0.0, 0.0};
+};
+
+/// Gains of the backstepping family (Section 4 defaults: k1..k5 = 4, k_df = 0.5).
+struct BacksteppingGains {
+  double k1 = 4, k2 = 4, k3 = 4, k4 = 4, k5 = 4;
+  double k_df = 0.5;
+};
+
+/// Integrator clamps as in the authors' PX4 code (off by default).
+struct ControllerClamps {
+  bool enabled = false;
+  double delta1 = 2.0;                     ///< |delta1_i| <= [m s]
+  double thrust = 30.0;                    ///< |u| <= [N]
+  double z = 12.0;                         ///< |z_i| <= [N]
+};
+
+/// Yaw handling: the paper's omega3_dot = 0, or a regulation law
+/// omega3_dot = -k_psi wrap(psi - psi_d) - k_r omega3.
+struct YawParams {
+  enum class Law { kNone, kRegulate };
+  Law law = Law::kNone;
+  double k_psi = 1.5;
+  double k_r = 2.3;
+  double psi_d = 0.0;
+};
+
+/// The controller's own model (may differ from the plant: model mismatch).
+struct ControllerModel {
+  std::optional<double> mass;              ///< default: the plant's
+  std::optional<Vec3> inertia;             ///< default: the plant's
+  std::optional<double> gravity;           ///< default: the plant's
+};
+
+struct ControllerParams {
+  enum class Type { kBS, kDobBS, kIBS, kDobIBS };
+  enum class Mode { kContinuous, kSampled };
+  enum class Discretisation { kForwardEuler, kAdamsBashforth2 };
+  Type type = Type::kDobIBS;
+  Mode mode = Mode::kSampled;
+  double rate = 250.0;                     ///< ticks per second in sampled mode
+  Discretisation discretisation = Discretisation::kForwardEuler;
+  BacksteppingGains gains;
+  ControllerClamps clamps;
+  YawParams yaw;
+  ControllerModel model;
+  std::optional<double> initial_thrust;    ///< u(0) [N]; default: model m g (hover)
+  double min_thrust = 1e-3;                ///< u below this ends the run (law divides by u)
+};
+
+struct Figure8Params {
+  double A = 1.5, B = 0.75;                ///< amplitudes [m]
+  Vec3 center{1.0, 0.0, -0.85};            ///< offset [m]
+  double period_start = 20.0;              ///< T(0) [s]
+  double period_end = 12.0;                ///< T after the ramp [s]
+  double ramp_duration = 8.0;              ///< T ramps linearly over [0, ramp_duration] [s]
+};
+struct HoverParams {
+  Vec3 position{0.0, 0.0, -1.0};
+};
+struct CircleParams {
+  double radius = 1.0;
+  Vec3 center{0.0, 0.0, -1.0};
+  double period = 10.0;
+};
+using TrajectoryParams = std::variant<Figure8Params, HoverParams, CircleParams>;
+
+struct InitialState {
+  Vec3 position{0.5, 0.5, -1.0};
+  Vec3 velocity = Vec3::Zero();
+  Vec3 euler = Vec3::Zero();               ///< [roll, pitch, yaw] [rad]
+  Vec3 body_rate = Vec3::Zero();
+};
+
+struct IntegratorParams {
+  enum class Method { kBdf, kAdams };
+  Method method = Method::kAdams;
+  double rtol = 1e-6;
+  double atol = 1e-8;
+  double max_step = 0.0;                   ///< 0: unlimited
+  long max_steps = 100000;                 ///< per stop interval
+};
+
+struct OutputParams {
+  double rate = 100.0;                     ///< trace samples per second
+  std::string path = "out/run.h5";
+  bool reference_derivatives = false;      ///< also write p_d derivatives 1..4
+};
+
+struct LimitsParams {
+  double max_tilt = 1.5;                   ///< angle between b3 and n3 that ends a run [rad]
+  std::optional<double> ground_z = 0.0;    ///< p_z > ground_z (below ground in NED) ends a run
+  double max_position_error = 50.0;        ///< ||p - p_d|| that counts as divergence [m]
+};
+
+struct MetricsParams {
+  double window_start = 20.0;              ///< steady-state RMSE window [s]
+  std::optional<double> window_end;        ///< default: the end of the run
+};
+
+struct Scenario {
+  std::string name = "paper";
+  VehicleParams vehicle;
+  ActuatorParams actuator;
+  DisturbanceParams disturbance;
+  WindParams wind;
+  SensorParams sensors;
+  ControllerParams controller;
+  TrajectoryParams trajectory = Figure8Params{};
+  InitialState initial;
+  double duration = 60.0;
+  IntegratorParams integrator;
+  OutputParams output;
+  LimitsParams limits;
+  MetricsParams metrics;
+  std::uint64_t seed = 1;
+};
+
+/// Name used in configs and outputs for a controller type ("bs", "dob_bs", "ibs", "dob_ibs").
+const char* to_string(ControllerParams::Type t);
+/// Display name ("BS", "DOB-BS", "IBS", "DOB-IBS").
+const char* display_name(ControllerParams::Type t);
+
+}  // namespace dobibs

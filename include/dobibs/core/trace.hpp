@@ -1,0 +1,53 @@
+// One output sample of a run and the sinks that consume samples (trace recorder, metrics).
+#pragma once
+
+#include <span>
+#include <vector>
+
+#include "dobibs/core/controller.hpp"
+#include "dobibs/core/plant.hpp"
+
+namespace dobibs {
+
+struct TraceSample {
+  double t = 0.0;
+  Vec3 p, v, omega;
+  Vec4 q;                        ///< [w x y z], R_NB
+  Vec3 euler;                    ///< [roll, pitch, yaw] ZYX [rad]
+  ReferenceSample ref;
+  ControlCommand command;        ///< controller output (u, tau), held in sampled mode
+  PlantOutputs plant;            ///< rotor commands and thrusts, actual wrench, true d_f
+  Vec3 wind;
+  ControllerLog log;
+  std::span<const double> state;  ///< the full integrator state (valid during on_sample only)
+};
+
+class SampleSink {
+ public:
+  virtual ~SampleSink() = default;
+  virtual void on_sample(const TraceSample& s) = 0;
+};
+
+/// Keeps every sample (for the HDF5 trace).
+class TraceRecorder final : public SampleSink {
+ public:
+  void on_sample(const TraceSample& s) override {
+    samples.push_back(s);
+    samples.back().state = {};
+  }
+  std::vector<TraceSample> samples;
+};
+
+/// Forwards each sample to several sinks.
+class SinkFanout final : public SampleSink {
+ public:
+  explicit SinkFanout(std::vector<SampleSink*> sinks) : sinks_(std::move(sinks)) {}
+  void on_sample(const TraceSample& s) override {
+    for (auto* k : sinks_) k->on_sample(s);
+  }
+
+ private:
+  std::vector<SampleSink*> sinks_;
+};
+
+}  // namespace dobibs

@@ -1,0 +1,43 @@
+// One closed-loop run: the plant (and, in continuous mode, the controller's states) under CVODE,
+// with every known discontinuity (controller ticks, wind steps, sensor samples, trajectory
+// breakpoints) a stop time followed by a restart. A run is a pure function of its Scenario.
+#pragma once
+
+#include <atomic>
+#include <string>
+
+#include "dobibs/core/metrics.hpp"
+#include "dobibs/core/scenario.hpp"
+#include "dobibs/core/trace.hpp"
+#include "dobibs/sim/cvode_solver.hpp"
+
+namespace dobibs {
+
+enum class RunStatus {
+  kOk,
+  kSolverFailure,     ///< CVODE could not continue
+  kNonFinite,         ///< NaN or infinity in the state or the controller
+  kThrustNonPositive, ///< the thrust state u fell to u_min (the law divides by u)
+  kTiltLimit,         ///< angle between b3 and n3 beyond limits.max_tilt
+  kGround,            ///< vehicle below limits.ground_z
+  kDiverged,          ///< ||p - p_d|| beyond limits.max_position_error
+  kInterrupted,       ///< cancelled from outside (signal)
+};
+const char* to_string(RunStatus s);
+
+struct RunResult {
+  RunStatus status = RunStatus::kOk;
+  std::string reason;     ///< human-readable; empty when ok
+  double t_end = 0.0;     ///< time reached [s]
+  SolverStats stats;
+  RunMetrics metrics;
+  long controller_ticks = 0;
+  bool ok() const { return status == RunStatus::kOk; }
+};
+
+/// Run one scenario. Each output sample goes to `sink` (may be null); `cancel`, when set, is
+/// polled at every stop time.
+RunResult simulate(const Scenario& scenario, SampleSink* sink = nullptr,
+                   const std::atomic<bool>* cancel = nullptr);
+
+}  // namespace dobibs

@@ -1,0 +1,72 @@
+#include "dobibs/sim/verify.hpp"
+
+#include <cstdio>
+#include <sstream>
+
+#include "dobibs/cli/commands.hpp"
+#include "dobibs/io/config.hpp"
+#include "dobibs/io/h5_trace.hpp"
+
+namespace dobibs {
+
+int cmd_verify(const VerifyOptions& o) {
+  Scenario s;
+  if (o.config.empty()) {
+    s = with_overrides(verification_scenario(), o.overrides);
+  } else {
+    // The theorem's setting, whatever the file says: continuous control, ideal actuators, exact
+    // sensors, no wind, a constant d_f (the file's, or the default one).
+    s = load_scenario(o.config, o.overrides);
+    const Scenario v = verification_scenario();
+    s.controller.mode = v.controller.mode;
+    s.actuator.model = v.actuator.model;
+    s.sensors = v.sensors;
+    s.wind = v.wind;
+    if (s.disturbance.model != DisturbanceParams::Model::kConstant) s.disturbance = v.disturbance;
+    s.limits.ground_z.reset();
+  }
+  if (o.duration) {
+    if (!(*o.duration > 0.0) || *o.duration > 1e4)
+      throw ConfigError("--duration: expected a number of seconds in (0, 1e4]");
+    s.duration = *o.duration;
+  }
+  s.metrics.window_start = 0.0;
+  s.metrics.window_end.reset();
+  std::printf("Closed-loop error system check (Theorem 1, errata): continuous control, ideal "
+              "actuators, exact sensors,\nd_f = [%g, %g, %g] N, %g s, rtol %g, atol %g, %g samples/s.\n\n",
+              s.disturbance.force.x(), s.disturbance.force.y(), s.disturbance.force.z(), s.duration,
+              s.integrator.rtol, s.integrator.atol, s.output.rate);
+  const auto reports = verify_error_dynamics(s);
+  const std::string table = format_verify_reports(reports);
+  std::fputs(table.c_str(), stdout);
+  bool pass = true;
+  for (const auto& r : reports)
+    pass = pass && r.status == "ok" && r.max_rel_residual < 1e-6 && r.V5_nonincreasing &&
+           r.max_decay_error < 1e-6;
+  std::printf("\n%s\n", pass ? "PASS: the error states obey the corrected error system."
+                             : "FAIL: see the table above.");
+  if (!o.json.empty()) {
+    std::ostringstream j;
+    j.precision(17);
+    j << "[\n";
+    for (size_t i = 0; i < reports.size(); ++i) {
+      const auto& r = reports[i];
+      j << "  {\"variant\": \"" << r.variant << "\", \"status\": \"" << r.status
+        << "\", \"samples\": " << r.samples << ", \"max_rel_residual\": " << r.max_rel_residual
+        << ", \"max_rel_residual_printed\": " << r.max_rel_residual_printed
+        << ", \"max_abs_residual\": " << r.max_abs_residual
+        << ", \"max_abs_residual_printed\": " << r.max_abs_residual_printed
+        << ", \"k_df\": " << r.k_df << ", \"observed_decay_rate\": " << r.observed_decay_rate
+        << ", \"max_decay_error\": " << r.max_decay_error
+        << ", \"max_V5_dot_nominal\": " << r.max_V5_dot_nominal
+        << ", \"max_rel_V5_identity\": " << r.max_rel_V5_identity
+        << ", \"V5_nonincreasing\": " << (r.V5_nonincreasing ? "true" : "false") << "}"
+        << (i + 1 < reports.size() ? "," : "") << "\n";
+    }
+    j << "]\n";
+    write_file_atomic(o.json, j.str());
+  }
+  return pass ? 0 : 3;
+}
+
+}  // namespace dobibs

@@ -1,0 +1,274 @@
+#include "dobibs/core/dobibs_controller.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dobibs {
+
+namespace {
+
+/// Everything one evaluation computes, in the paper's symbols. "_h" marks a hat derivative:
+/// the time derivative along the model with d_f replaced by d^ and d^' treated as 0.
+struct Terms {
+  // measured state and reference
+  Vec3 p, v, omega;
+  Mat3 R;
+  Vec3 b1, b2, b3, b3_dot;
+  Mat3 P;  // I - b3 b3^T = R (I - n3 n3^T) R^T
+  std::array<Vec3, 5> pd;
+  // controller state
+  Vec3 delta1 = Vec3::Zero(), z = Vec3::Zero();
+  double u = 0.0;
+  // errors and backstepping quantities
+  Vec3 e, e_v, F, d_hat, a_hat;
+  Vec3 alpha1, delta2, delta2_dot, alpha2, delta3, h, alpha3, delta4, delta3_dot_h, beta;
+  Vec3 q, alpha4, delta5, T_dot, beta_dot_h, q_dot_h, alpha4_dot_h, r;
+  double u_dot = 0.0;
+  Vec3 omega_dot;
+};
+
+bool all_finite(const Measurement& y) {
+  return y.p.allFinite() && y.v.allFinite() && y.R.allFinite() && y.omega.allFinite();
+}
+
+}  // namespace
+
+DobibsController::DobibsController(bool integral, bool observer, const BacksteppingGains& gains,
+                                   const DobibsModel& model, const YawParams& yaw,
+                                   const ControllerClamps& clamps, double initial_thrust,
+                                   double min_thrust)
+    : iota_(integral),
+      obs_(observer),
+      gains_(gains),
+      model_(model),
+      yaw_(yaw),
+      clamps_(clamps),
+      u0_(initial_thrust),
+      u_min_(min_thrust),
+      n_((integral ? 3 : 0) + (observer ? 3 : 0) + 1) {}
+
+std::string DobibsController::name() const {
+  if (iota_) return obs_ ? "DOB-IBS" : "IBS";
+  return obs_ ? "DOB-BS" : "BS";
+}
+
+std::vector<std::string> DobibsController::state_names() const {
+  std::vector<std::string> names;
+  if (iota_) names.insert(names.end(), {"delta1_x", "delta1_y", "delta1_z"});
+  if (obs_) names.insert(names.end(), {"z_x", "z_y", "z_z"});
+  names.push_back("u");
+  return names;
+}
+
+void DobibsController::initial_state(double, const Measurement&, std::span<double> x0) const {
+  // Switch-on as in the authors' procedure: delta1 = 0, z = 0 (so d^ = k_df m v), u = u0.
+  std::fill(x0.begin(), x0.end(), 0.0);
+  x0[u_offset()] = u0_;
+}
+
+double DobibsController::c4() const {
+  const double i = iota_, o = obs_;
+  const auto& k = gains_;
+  return i * k.k1 + k.k2 + k.k3 + o * k.k_df;  // errata 4 and eq. (6)
+}
+
+double DobibsController::c_beta() const {
+  const double i = iota_, o = obs_, m = model_.m;
+  const auto& k = gains_;
+  // errata 2: 1/m^2 + k3 (i k1 + k2 + o k_df) + o k_df (i k1 + k2) + i (1 + k1 k2)
+  return 1.0 / (m * m) + k.k3 * (i * k.k1 + k.k2 + o * k.k_df) + o * k.k_df * (i * k.k1 + k.k2) +
+         i * (1.0 + k.k1 * k.k2);
+}
+
+double DobibsController::k_const() const { return c_beta() + 1.0 + gains_.k4 * c4(); }  // errata 3
+
+void DobibsController::project_state(std::span<double> x) const {
+  if (!clamps_.enabled) return;
+  if (iota_)
+    for (int i = 0; i < 3; ++i) x[i] = std::clamp(x[i], -clamps_.delta1, clamps_.delta1);
+  if (obs_)
+    for (int i = 0; i < 3; ++i)
+      x[z_offset() + i] = std::clamp(x[z_offset() + i], -clamps_.z, clamps_.z);
+  x[u_offset()] = std::clamp(x[u_offset()], -clamps_.thrust, clamps_.thrust);
+}
+
+ControllerStatus DobibsController::evaluate(double, const Measurement& y,
+                                            const ReferenceSample& ref,
+                                            std::span<const double> x, std::span<double> x_dot,
+                                            ControlCommand& cmd, ControllerLog* log) const {
+  std::fill(x_dot.begin(), x_dot.end(), 0.0);
+  cmd = ControlCommand{};
+  bool finite = all_finite(y);
+  for (double xi : x) finite = finite && std::isfinite(xi);
+  for (const auto& d : ref.d) finite = finite && d.allFinite();
+  if (!finite) return ControllerStatus::kNonFiniteInput;
+
+  const double i = iota_, o = obs_;
+  const double m = model_.m, g = model_.g;
+  const auto& k = gains_;
+  Terms t;
+  t.p = y.p;
+  t.v = y.v;
+  t.R = y.R;
+  t.omega = y.omega;
+  t.pd = ref.d;
+  t.b1 = t.R.col(0);
+  t.b2 = t.R.col(1);
+  t.b3 = t.R.col(2);
+  t.b3_dot = t.R * Vec3(t.omega.y(), -t.omega.x(), 0.0);  // R S(omega) n3, eq. (1c)
+  t.P = Mat3::Identity() - t.b3 * t.b3.transpose();
+
+  // Controller state, clamped as the authors' integrators were (when enabled).
+  std::array<double, 7> xs{};
+  std::copy(x.begin(), x.end(), xs.begin());
+  project_state(std::span<double>(xs.data(), x.size()));
+  if (iota_) t.delta1 = Vec3(xs[0], xs[1], xs[2]);
+  if (obs_) t.z = Vec3(xs[z_offset()], xs[z_offset() + 1], xs[z_offset() + 2]);
+  t.u = xs[u_offset()];
+  // The law divides by u (10); below u_min it is evaluated at u_min to stay finite and the
+  // status tells the caller to end the run.
+  const bool thrust_ok = t.u > u_min_;
+  if (!thrust_ok) t.u = u_min_;
+
+  // Observer, eq. (2): d^ = z + k_df m v,  z' = -k_df d^ - k_df F,  F = m g n3 - u b3.
+  t.F = m * g * kN3 - t.u * t.b3;
+  t.d_hat = o * (t.z + k.k_df * m * t.v);
+  const Vec3 z_dot = -k.k_df * t.d_hat - k.k_df * t.F;
+
+  // Step 1: alpha1 = p_d - k1 delta1, delta2 = p - alpha1.
+  t.e = t.p - t.pd[0];
+  t.e_v = t.v - t.pd[1];
+  const Vec3 delta1_dot = i * t.e;
+  t.alpha1 = t.pd[0] - i * k.k1 * t.delta1;
+  t.delta2 = t.e + i * k.k1 * t.delta1;
+  t.delta2_dot = t.e_v + i * k.k1 * t.e;
+
+  // Step 2: alpha2 = -delta1 - k1 (p - p_d) + p_d' - k2 delta2, delta3 = m v - m alpha2.
+  t.alpha2 = t.pd[1] - i * t.delta1 - i * k.k1 * t.e - k.k2 * t.delta2;
+  t.delta3 = m * (t.v - t.alpha2);
+
+  // Step 3: alpha3 = delta2/m + k3 delta3 + m g n3 + d^ + h, with h = -m alpha2'
+  // (the paper's m delta1' + m k1 (v - p_d') - m p_d'' + m k2 delta2'); delta4 = alpha3 - u b3.
+  t.h = m * i * t.e + m * i * k.k1 * t.e_v - m * t.pd[2] + m * k.k2 * t.delta2_dot;
+  t.alpha3 = t.delta2 / m + k.k3 * t.delta3 + m * g * kN3 + t.d_hat + t.h;
+  t.delta4 = t.alpha3 - t.u * t.b3;
+
+  // beta: alpha3' with d_f -> d^ (eq. (5) corrected by errata 1): alpha3' = beta + c4 d~.
+  t.a_hat = (t.F + t.d_hat) / m;
+  t.delta3_dot_h = t.F + t.d_hat + t.h;
+  t.beta = t.delta2_dot / m + k.k3 * t.delta3_dot_h + m * i * (1.0 + k.k1 * k.k2) * t.e_v +
+           m * (i * k.k1 + k.k2) * (t.a_hat - t.pd[2]) - m * t.pd[3];
+
+  // Step 4, eq. (7): u' = b3^T (beta + delta3 + k4 delta4); alpha4 = P (...); delta5.
+  t.q = t.beta + t.delta3 + k.k4 * t.delta4;
+  t.u_dot = t.b3.dot(t.q);
+  t.alpha4 = t.q - t.u_dot * t.b3;
+  t.delta5 = t.alpha4 - t.u * t.b3_dot;
+
+  // Hat derivatives along the model (errata appendix), T' = d/dt (u R n3).
+  t.T_dot = t.u_dot * t.b3 + t.u * t.b3_dot;
+  const Vec3 delta2_ddot_h = t.a_hat - t.pd[2] + i * k.k1 * t.e_v;
+  const Vec3 h_dot_h = m * i * (1.0 + k.k1 * k.k2) * t.e_v + m * (i * k.k1 + k.k2) * (t.a_hat - t.pd[2]) -
+                       m * t.pd[3];
+  const Vec3 delta3_ddot_h = -t.T_dot + h_dot_h;
+  t.beta_dot_h = delta2_ddot_h / m + k.k3 * delta3_ddot_h +
+                 m * i * (1.0 + k.k1 * k.k2) * (t.a_hat - t.pd[2]) +
+                 m * (i * k.k1 + k.k2) * (-t.T_dot / m - t.pd[3]) - m * t.pd[4];
+  const Vec3 delta4_dot_h = t.beta - t.T_dot;
+  t.q_dot_h = t.beta_dot_h + t.delta3_dot_h + k.k4 * delta4_dot_h;
+
+  // Eq. (8): alpha4'_hat = -(b3' b3^T + b3 b3'^T) q + P q'_hat.
+  t.alpha4_dot_h = -(t.b3_dot * t.b3.transpose() + t.b3 * t.b3_dot.transpose()) * t.q +
+                   t.P * t.q_dot_h;
+
+  // Step 5, eqs. (9)-(10): u R S(omega') n3 = r, solved for omega1', omega2'.
+  const Vec3 S2n3(t.omega.x() * t.omega.z(), t.omega.y() * t.omega.z(),
+                  -(t.omega.x() * t.omega.x() + t.omega.y() * t.omega.y()));  // S(omega)^2 n3
+  t.r = t.alpha4_dot_h + t.delta4 + k.k5 * t.delta5 - t.u_dot * t.b3_dot - t.u * (t.R * S2n3);
+  t.omega_dot.x() = -t.b2.dot(t.r) / t.u;  // (10a)
+  t.omega_dot.y() = t.b1.dot(t.r) / t.u;   // (10b)
+  t.omega_dot.z() = 0.0;                   // the paper: yaw uncontrolled
+  if (yaw_.law == YawParams::Law::kRegulate) {
+    // Optional yaw regulation; omega3' does not enter (9), so the translational loop is unchanged.
+    const double psi = std::atan2(t.R(1, 0), t.R(0, 0));
+    t.omega_dot.z() = -yaw_.k_psi * wrap_pi(psi - yaw_.psi_d) - yaw_.k_r * t.omega.z();
+  }
+
+  // Eq. (11): tau = J omega' + omega x J omega.
+  const Vec3 Jw = model_.J.cwiseProduct(t.omega);
+  cmd.thrust = t.u;
+  cmd.torque = model_.J.cwiseProduct(t.omega_dot) + t.omega.cross(Jw);
+
+  // State derivative [delta1'; z'; u'], with clamped integrators holding at their bounds.
+  auto put = [&](int off, const Vec3& d, double bound) {
+    for (int j = 0; j < 3; ++j) {
+      double dj = d[j];
+      if (clamps_.enabled && ((xs[off + j] >= bound && dj > 0) || (xs[off + j] <= -bound && dj < 0)))
+        dj = 0.0;
+      x_dot[off + j] = dj;
+    }
+  };
+  if (iota_) put(0, delta1_dot, clamps_.delta1);
+  if (obs_) put(z_offset(), z_dot, clamps_.z);
+  double ud = t.u_dot;
+  if (clamps_.enabled && t.u >= clamps_.thrust && ud > 0) ud = 0.0;
+  x_dot[u_offset()] = ud;
+
+  if (log) {
+    log->d_hat = t.d_hat;
+    log->z = t.z;
+    log->delta = {t.delta1, t.delta2, t.delta3, t.delta4, t.delta5};
+    log->alpha = {t.alpha1, t.alpha2, t.alpha3, t.alpha4};
+    log->beta = t.beta;
+    log->omega_dot = t.omega_dot;
+    log->u = t.u;
+    log->u_dot = t.u_dot;
+    log->V5 = 0.5 * (t.delta1.squaredNorm() + t.delta2.squaredNorm() + t.delta3.squaredNorm() +
+                     t.delta4.squaredNorm() + t.delta5.squaredNorm());
+  }
+  return thrust_ok ? ControllerStatus::kOk : ControllerStatus::kThrustNonPositive;
+}
+
+const char* to_string(ControllerStatus s) {
+  switch (s) {
+    case ControllerStatus::kOk: return "ok";
+    case ControllerStatus::kNonFiniteInput: return "non-finite controller input";
+    case ControllerStatus::kThrustNonPositive: return "thrust state u not positive";
+  }
+  return "?";
+}
+
+std::unique_ptr<Controller> make_controller(const ControllerParams& p, const VehicleParams& plant) {
+  DobibsModel model;
+  model.m = p.model.mass.value_or(plant.mass);
+  model.J = p.model.inertia.value_or(plant.inertia);
+  model.g = p.model.gravity.value_or(plant.gravity);
+  const double u0 = p.initial_thrust.value_or(model.m * model.g);
+  using T = ControllerParams::Type;
+  const bool integral = p.type == T::kIBS || p.type == T::kDobIBS;
+  const bool observer = p.type == T::kDobBS || p.type == T::kDobIBS;
+  return std::make_unique<DobibsController>(integral, observer, p.gains, model, p.yaw, p.clamps,
+                                            u0, p.min_thrust);
+}
+
+const char* to_string(ControllerParams::Type t) {
+  switch (t) {
+    case ControllerParams::Type::kBS: return "bs";
+    case ControllerParams::Type::kDobBS: return "dob_bs";
+    case ControllerParams::Type::kIBS: return "ibs";
+    case ControllerParams::Type::kDobIBS: return "dob_ibs";
+  }
+  return "?";
+}
+
+const char* display_name(ControllerParams::Type t) {
+  switch (t) {
+    case ControllerParams::Type::kBS: return "BS";
+    case ControllerParams::Type::kDobBS: return "DOB-BS";
+    case ControllerParams::Type::kIBS: return "IBS";
+    case ControllerParams::Type::kDobIBS: return "DOB-IBS";
+  }
+  return "?";
+}
+
+}  // namespace dobibs

@@ -1,0 +1,35 @@
+#include "dobibs/core/metrics.hpp"
+
+#include <cmath>
+
+namespace dobibs {
+
+void MetricsAccumulator::on_sample(const TraceSample& s) {
+  // Window is closed: [a, b], with a small slack for samples on the grid.
+  if (s.t < a_ - 1e-9 || s.t > b_ + 1e-9) return;
+  const Vec3 e = s.p - s.ref.d[0];
+  ++n_;
+  se_ += e.squaredNorm();
+  se_axis_ += e.cwiseProduct(e);
+  emax_ = std::max(emax_, e.norm());
+  u2_ += s.command.thrust * s.command.thrust;
+  tau2_ += s.command.torque.squaredNorm();
+  const auto& f = s.plant.rotor_command;
+  if (fmax_ > 0.0 && (f.minCoeff() <= 0.0 || f.maxCoeff() >= fmax_)) ++nsat_;
+}
+
+RunMetrics MetricsAccumulator::result() const {
+  RunMetrics m;
+  m.samples = n_;
+  if (n_ == 0) return m;
+  const double n = static_cast<double>(n_);
+  m.rmse = std::sqrt(se_ / n);
+  m.rmse_axis = (se_axis_ / n).cwiseSqrt();
+  m.max_error = emax_;
+  m.thrust_rms = std::sqrt(u2_ / n);
+  m.torque_rms = std::sqrt(tau2_ / n);
+  m.saturation_fraction = nsat_ / n;
+  return m;
+}
+
+}  // namespace dobibs

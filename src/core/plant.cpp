@@ -1,0 +1,126 @@
+#include "dobibs/core/plant.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dobibs {
+
+Mixer::Mixer(double L, double c) {
+  // Rotor positions in B at 45 deg off the axes: r = L [cos phi, sin phi, 0].
+  const double a = L / std::sqrt(2.0);
+  const double rx[4] = {a, -a, a, -a};
+  const double ry[4] = {a, -a, -a, a};
+  const double spin[4] = {1.0, 1.0, -1.0, -1.0};
+  for (int i = 0; i < 4; ++i) {
+    // Force -f b3 at r gives torque r x (-f n3) = f [-r_y, r_x, 0].
+    M_(0, i) = 1.0;
+    M_(1, i) = -ry[i];
+    M_(2, i) = rx[i];
+    M_(3, i) = spin[i] * c;
+  }
+  M_inv_ = M_.inverse();
+}
+
+Plant::Plant(const VehicleParams& vehicle, const ActuatorParams& actuator,
+             const DisturbanceParams& disturbance)
+    : vehicle_(vehicle),
+      actuator_(actuator),
+      disturbance_(disturbance),
+      mixer_(vehicle.arm_length, actuator.max_reaction_torque / actuator.max_rotor_thrust) {
+  layout_.rotors = actuator.model == ActuatorParams::Model::kRotors;
+}
+
+Vec3 Plant::disturbance(const Vec3& v, const Vec3& wind) const {
+  using M = DisturbanceParams::Model;
+  switch (disturbance_.model) {
+    case M::kNone: return Vec3::Zero();
+    case M::kConstant: return disturbance_.force;
+    case M::kLinearDrag: return disturbance_.linear_coefficient * (wind - v);  // eq. (13)
+    case M::kQuadraticDrag: {
+      const Vec3 a = wind - v;
+      return disturbance_.quadratic_coefficient * a.norm() * a;
+    }
+  }
+  return Vec3::Zero();
+}
+
+Vec4 Plant::rotor_commands(const ActuatorInput& in) const {
+  // Thrust-map error: the total thrust the vehicle makes is s u + b ("error in thrust scaling").
+  const double T = actuator_.thrust_scale * in.thrust + actuator_.thrust_bias;
+  Vec4 f = mixer_.allocate(T, in.torque);
+  for (int i = 0; i < 4; ++i) f[i] = std::clamp(f[i], 0.0, actuator_.max_rotor_thrust);
+  return f;
+}
+
+void Plant::derivative(std::span<const double> x, const ActuatorInput& in, const Vec3& wind,
+                       std::span<double> dx, PlantOutputs* out) const {
+  using L = PlantLayout;
+  const Eigen::Map<const Vec3> v(x.data() + L::kV);
+  const Eigen::Map<const Vec3> omega(x.data() + L::kW);
+  const double* qp = x.data() + L::kQ;
+  const double qn2 = qp[0] * qp[0] + qp[1] * qp[1] + qp[2] * qp[2] + qp[3] * qp[3];
+  const Quat q(qp[0], qp[1], qp[2], qp[3]);
+  const Mat3 R = q.normalized().toRotationMatrix();
+
+  double T;
+  Vec3 tau;
+  Vec4 f_cmd = Vec4::Zero(), f = Vec4::Zero();
+  if (layout_.rotors) {
+    f_cmd = rotor_commands(in);
+    f = Eigen::Map<const Vec4>(x.data() + L::kF);
+    const Vec4 w = mixer_.wrench(f);
+    T = w[0];
+    tau = w.tail<3>();
+    // Rotor lag: f' = (f_cmd - f) / tau_m.
+    Eigen::Map<Vec4>(dx.data() + L::kF) = (f_cmd - f) / actuator_.time_constant;
+  } else {
+    T = actuator_.thrust_scale * in.thrust + actuator_.thrust_bias;
+    tau = in.torque;
+  }
+  const Vec3 d_f = disturbance(v, wind);
+  const double m = vehicle_.mass;
+  const Vec3& J = vehicle_.inertia;
+
+  // (1a) p' = v; (1b) m v' = m g n3 - T R n3 + d_f.
+  Eigen::Map<Vec3>(dx.data() + L::kP) = v;
+  Eigen::Map<Vec3>(dx.data() + L::kV) = vehicle_.gravity * kN3 + (d_f - T * R.col(2)) / m;
+  // (1c) in quaternions: q' = 1/2 q (x) [0, omega], plus a drift correction towards |q| = 1.
+  const double w0 = omega.x(), w1 = omega.y(), w2 = omega.z();
+  const double lam = 0.5 * kQuatStabilisation * (1.0 - qn2);
+  dx[L::kQ + 0] = 0.5 * (-qp[1] * w0 - qp[2] * w1 - qp[3] * w2) + lam * qp[0];
+  dx[L::kQ + 1] = 0.5 * (qp[0] * w0 + qp[2] * w2 - qp[3] * w1) + lam * qp[1];
+  dx[L::kQ + 2] = 0.5 * (qp[0] * w1 - qp[1] * w2 + qp[3] * w0) + lam * qp[2];
+  dx[L::kQ + 3] = 0.5 * (qp[0] * w2 + qp[1] * w1 - qp[2] * w0) + lam * qp[3];
+  // (1d) J omega' = -omega x J omega + tau.
+  const Vec3 Jw = J.cwiseProduct(omega);
+  Eigen::Map<Vec3>(dx.data() + L::kW) = (tau - omega.cross(Jw)).cwiseQuotient(J);
+
+  if (out) {
+    out->rotor_command = f_cmd;
+    out->rotor_thrust = f;
+    out->thrust = T;
+    out->torque = tau;
+    out->d_f = d_f;
+  }
+}
+
+void Plant::make_state(const Vec3& p, const Vec3& v, const Mat3& R, const Vec3& omega,
+                       const ActuatorInput& in, std::span<double> x) const {
+  using L = PlantLayout;
+  Eigen::Map<Vec3>(x.data() + L::kP) = p;
+  Eigen::Map<Vec3>(x.data() + L::kV) = v;
+  const Quat q(R);
+  x[L::kQ] = q.w();
+  x[L::kQ + 1] = q.x();
+  x[L::kQ + 2] = q.y();
+  x[L::kQ + 3] = q.z();
+  Eigen::Map<Vec3>(x.data() + L::kW) = omega;
+  if (layout_.rotors) Eigen::Map<Vec4>(x.data() + L::kF) = rotor_commands(in);
+}
+
+void Plant::project(std::span<double> x) const {
+  Eigen::Map<Vec4> q(x.data() + PlantLayout::kQ);
+  q.normalize();
+}
+
+}  // namespace dobibs

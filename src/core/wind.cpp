@@ -1,0 +1,46 @@
+#include "dobibs/core/wind.hpp"
+
+#include <cmath>
+
+namespace dobibs {
+
+WindProcess::WindProcess(const WindParams& params, std::uint64_t seed)
+    : params_(params), rng_(seed), phi_(std::exp(-params.step / params.time_constant)) {
+  using M = WindParams::Model;
+  switch (params_.model) {
+    case M::kNone: w_.setZero(); break;
+    case M::kConstant: w_ = params_.mean; break;
+    case M::kOrnsteinUhlenbeck:
+    case M::kJmavsim:
+      if (params_.initial) {
+        w_ = *params_.initial;
+      } else if (params_.stationary_start) {
+        for (int i = 0; i < 3; ++i) w_[i] = params_.mean[i] + params_.sigma[i] * rng_.normal();
+      } else {
+        w_ = params_.mean;
+      }
+      break;
+  }
+}
+
+bool WindProcess::is_stochastic() const {
+  using M = WindParams::Model;
+  return params_.model == M::kOrnsteinUhlenbeck || params_.model == M::kJmavsim;
+}
+
+void WindProcess::step() {
+  using M = WindParams::Model;
+  const Vec3& W = params_.mean;
+  if (params_.model == M::kOrnsteinUhlenbeck) {
+    const double gain = std::sqrt(1.0 - phi_ * phi_);
+    for (int i = 0; i < 3; ++i)
+      w_[i] = W[i] + phi_ * (w_[i] - W[i]) + params_.sigma[i] * gain * rng_.normal();
+  } else if (params_.model == M::kJmavsim) {
+    const double xi = rng_.normal();
+    const double dt = params_.step;
+    for (int i = 0; i < 3; ++i)
+      w_[i] += dt * (params_.sigma[i] * xi + (W[i] - w_[i]) / params_.time_constant);
+  }
+}
+
+}  // namespace dobibs

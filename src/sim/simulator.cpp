@@ -1,0 +1,372 @@
+#include "dobibs/sim/simulator.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <vector>
+
+#include "dobibs/core/closed_loop.hpp"
+#include "dobibs/core/random.hpp"
+#include "dobibs/core/sensors.hpp"
+#include "dobibs/core/wind.hpp"
+
+namespace dobibs {
+
+const char* to_string(RunStatus s) {
+  switch (s) {
+    case RunStatus::kOk: return "ok";
+    case RunStatus::kSolverFailure: return "solver_failure";
+    case RunStatus::kNonFinite: return "non_finite";
+    case RunStatus::kThrustNonPositive: return "thrust_nonpositive";
+    case RunStatus::kTiltLimit: return "tilt_limit";
+    case RunStatus::kGround: return "ground";
+    case RunStatus::kDiverged: return "diverged";
+    case RunStatus::kInterrupted: return "interrupted";
+  }
+  return "?";
+}
+
+namespace {
+
+// Two event times closer than this are the same instant (all grids are multiples of >= 1e-6 s).
+constexpr double kTimeEps = 1e-9;
+
+/// A periodic stream of stop times: t_k = offset + k / rate.
+struct Stream {
+  enum class Kind { kWind = 0, kSample = 1, kVisible = 2, kTick = 3 };
+  Kind kind;
+  double rate;
+  double offset;
+  long k;
+  int channel;
+  double next() const { return offset + static_cast<double>(k) / rate; }
+};
+
+class Run {
+ public:
+  Run(const Scenario& sc, SampleSink* sink, const std::atomic<bool>* cancel)
+      : sc_(sc),
+        sink_(sink),
+        cancel_(cancel),
+        plant_(sc.vehicle, sc.actuator, sc.disturbance),
+        ctrl_(make_controller(sc.controller, sc.vehicle)),
+        traj_(make_trajectory(sc.trajectory)),
+        wind_(sc.wind, derive_seed(sc.seed, "wind")),
+        sensors_(sc.sensors, derive_seed(sc.seed, "sensors")),
+        continuous_(sc.controller.mode == ControllerParams::Mode::kContinuous),
+        n_plant_(plant_.layout().size()),
+        n_ctrl_(ctrl_->state_size()),
+        n_(n_plant_ + (continuous_ ? n_ctrl_ : 0)),
+        metrics_(sc.metrics.window_start, sc.metrics.window_end.value_or(sc.duration),
+                 sc.actuator.model == ActuatorParams::Model::kRotors ? sc.actuator.max_rotor_thrust
+                                                                     : 0.0),
+        solver_(n_, sc.integrator, &Run::rhs, this, 3, &Run::roots) {}
+
+  RunResult execute();
+
+ private:
+  static int rhs(double t, const double* y, double* ydot, void* self);
+  static int roots(double t, const double* y, double* g, void* self);
+
+  Measurement truth(const double* y) const { return measurement_from_state(y); }
+  /// Continuous mode: sampled channels are held from the last stop, exact ones follow y.
+  Measurement measure(const double* y) const {
+    Measurement m = truth(y);
+    if (sensors_.exact()) return m;
+    if (sensors_.sampled(SensorSuite::kPosition)) m.p = held_meas_.p;
+    if (sensors_.sampled(SensorSuite::kVelocity)) m.v = held_meas_.v;
+    if (sensors_.sampled(SensorSuite::kAttitude)) m.R = held_meas_.R;
+    if (sensors_.sampled(SensorSuite::kBodyRate)) m.omega = held_meas_.omega;
+    return m;
+  }
+  double next_event_time() const;
+  bool process_events(double t);
+  bool tick(double t);
+  void record(double t, const double* y);
+  void fail(RunStatus s, std::string reason, double t) {
+    if (result_.status != RunStatus::kOk) return;
+    result_.status = s;
+    result_.reason = std::move(reason);
+    result_.t_end = t;
+  }
+  bool check_state(double t, const double* y);
+  bool handle(CvodeSolver::Outcome o);
+
+  const Scenario& sc_;
+  SampleSink* sink_;
+  const std::atomic<bool>* cancel_;
+  Plant plant_;
+  std::unique_ptr<Controller> ctrl_;
+  std::unique_ptr<Trajectory> traj_;
+  WindProcess wind_;
+  SensorSuite sensors_;
+  bool continuous_;
+  int n_plant_, n_ctrl_, n_;
+  MetricsAccumulator metrics_;
+  CvodeSolver solver_;
+  std::vector<Stream> streams_;
+  std::vector<double> breakpoints_;
+  std::vector<double> y_;                       // full state at stop times
+  std::vector<double> xc_, xc_dot_, xc_dot_prev_;  // sampled mode controller state
+  bool have_prev_ = false;
+  ControlCommand held_cmd_;
+  ControllerLog held_log_;
+  Measurement held_meas_;
+  std::vector<double> scratch_;
+  RunResult result_;
+};
+
+int Run::rhs(double t, const double* y, double* ydot, void* self) {
+  auto& r = *static_cast<Run*>(self);
+  const std::span<const double> ys(y, static_cast<size_t>(r.n_));
+  const std::span<double> yd(ydot, static_cast<size_t>(r.n_));
+  if (r.continuous_) {
+    const ClosedLoop loop{r.plant_, *r.ctrl_, *r.traj_, r.wind_.current()};
+    const Measurement m = r.measure(y);
+    // u <= u_min is caught by a root function; a non-finite input makes the step fail.
+    if (loop.derivative(t, ys, yd, &m) == ControllerStatus::kNonFiniteInput) return 1;
+  } else {
+    r.plant_.derivative(ys, ActuatorInput{r.held_cmd_.thrust, r.held_cmd_.torque},
+                        r.wind_.current(), yd);
+  }
+  for (int i = 0; i < r.n_; ++i)
+    if (!std::isfinite(ydot[i])) return 1;
+  return 0;
+}
+
+int Run::roots(double, const double* y, double* g, void* self) {
+  auto& r = *static_cast<Run*>(self);
+  const double* q = y + PlantLayout::kQ;
+  const double qn2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+  const double b3z = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]) / qn2;  // n3^T R n3
+  g[0] = b3z - std::cos(r.sc_.limits.max_tilt);
+  g[1] = r.sc_.limits.ground_z ? *r.sc_.limits.ground_z - y[PlantLayout::kP + 2] : 1.0;
+  g[2] = r.continuous_ ? y[r.n_plant_ + r.n_ctrl_ - 1] - r.sc_.controller.min_thrust : 1.0;
+  return 0;
+}
+
+double Run::next_event_time() const {
+  double t = sc_.duration;
+  for (const auto& s : streams_) t = std::min(t, s.next());
+  for (double b : breakpoints_) t = std::min(t, b);
+  return t;
+}
+
+bool Run::tick(double t) {
+  const Measurement m = sensors_.read(t, truth(y_.data()));
+  const ReferenceSample ref = traj_->evaluate(t);
+  ControlCommand cmd;
+  ControllerLog log;
+  const auto st = ctrl_->evaluate(t, m, ref, xc_, xc_dot_, cmd, &log);
+  ++result_.controller_ticks;
+  if (st == ControllerStatus::kNonFiniteInput) {
+    fail(RunStatus::kNonFinite, "controller input not finite", t);
+    return false;
+  }
+  if (st == ControllerStatus::kThrustNonPositive) {
+    fail(RunStatus::kThrustNonPositive, "thrust state u <= " +
+                                            std::to_string(sc_.controller.min_thrust) + " N",
+         t);
+    return false;
+  }
+  held_cmd_ = cmd;
+  held_log_ = log;
+  // Discretisation of the controller's states (docs/model.md): forward Euler as in PX4, or
+  // second-order Adams-Bashforth, on the tick period h.
+  const double h = 1.0 / sc_.controller.rate;
+  const bool ab2 = sc_.controller.discretisation ==
+                       ControllerParams::Discretisation::kAdamsBashforth2 && have_prev_;
+  for (int i = 0; i < n_ctrl_; ++i)
+    xc_[i] += h * (ab2 ? 1.5 * xc_dot_[i] - 0.5 * xc_dot_prev_[i] : xc_dot_[i]);
+  xc_dot_prev_ = xc_dot_;
+  have_prev_ = true;
+  ctrl_->project_state(xc_);
+  return true;
+}
+
+bool Run::process_events(double t) {
+  // Order at one instant: the wind steps, sensors sample, delayed samples become visible,
+  // then the controller ticks on what is visible.
+  for (int kind = 0; kind <= 3; ++kind) {
+    for (auto& s : streams_) {
+      if (static_cast<int>(s.kind) != kind || s.next() > t + kTimeEps) continue;
+      switch (s.kind) {
+        case Stream::Kind::kWind: wind_.step(); break;
+        case Stream::Kind::kSample: sensors_.sample(s.channel, t, truth(y_.data())); break;
+        case Stream::Kind::kVisible: break;
+        case Stream::Kind::kTick:
+          if (!tick(t)) return false;
+          break;
+      }
+      ++s.k;
+    }
+    if (kind == 2 && continuous_ && !sensors_.exact()) held_meas_ = sensors_.read(t, truth(y_.data()));
+  }
+  breakpoints_.erase(std::remove_if(breakpoints_.begin(), breakpoints_.end(),
+                                    [&](double b) { return b <= t + kTimeEps; }),
+                     breakpoints_.end());
+  return true;
+}
+
+void Run::record(double t, const double* y) {
+  TraceSample s;
+  s.t = t;
+  const Measurement tr = truth(y);
+  s.p = tr.p;
+  s.v = tr.v;
+  s.omega = tr.omega;
+  s.q = Eigen::Map<const Vec4>(y + PlantLayout::kQ).normalized();
+  s.euler = euler_zyx(tr.R);
+  s.ref = traj_->evaluate(t);
+  s.wind = wind_.current();
+  scratch_.resize(n_);
+  if (continuous_) {
+    const ClosedLoop loop{plant_, *ctrl_, *traj_, s.wind};
+    const Measurement m = measure(y);
+    loop.derivative(t, {y, static_cast<size_t>(n_)}, scratch_, &m, &s.command, &s.log, &s.plant);
+  } else {
+    s.command = held_cmd_;
+    s.log = held_log_;
+    plant_.derivative({y, static_cast<size_t>(n_plant_)}, {s.command.thrust, s.command.torque},
+                      s.wind, scratch_, &s.plant);
+  }
+  s.state = {y, static_cast<size_t>(n_)};
+  metrics_.on_sample(s);
+  if (sink_) sink_->on_sample(s);
+}
+
+bool Run::check_state(double t, const double* y) {
+  for (int i = 0; i < n_; ++i) {
+    if (!std::isfinite(y[i])) {
+      fail(RunStatus::kNonFinite, "state not finite", t);
+      return false;
+    }
+  }
+  const Vec3 e = Eigen::Map<const Vec3>(y) - traj_->evaluate(t).d[0];
+  if (e.norm() > sc_.limits.max_position_error) {
+    fail(RunStatus::kDiverged, "||p - p_d|| = " + std::to_string(e.norm()) + " m", t);
+    return false;
+  }
+  return true;
+}
+
+bool Run::handle(CvodeSolver::Outcome o) {
+  const double t = solver_.time();
+  switch (o) {
+    case CvodeSolver::Outcome::kReachedTout:
+    case CvodeSolver::Outcome::kReachedStop: return check_state(t, solver_.state().data());
+    case CvodeSolver::Outcome::kRoot: {
+      const auto r = solver_.roots();
+      if (r[0]) fail(RunStatus::kTiltLimit, "tilt beyond " + std::to_string(sc_.limits.max_tilt) + " rad", t);
+      else if (r[1]) fail(RunStatus::kGround, "vehicle below ground", t);
+      else fail(RunStatus::kThrustNonPositive, "thrust state u reached " +
+                                                   std::to_string(sc_.controller.min_thrust) + " N", t);
+      return false;
+    }
+    case CvodeSolver::Outcome::kFailure: {
+      const auto y = solver_.state();
+      const bool finite = std::all_of(y.begin(), y.end(), [](double v) { return std::isfinite(v); });
+      fail(finite ? RunStatus::kSolverFailure : RunStatus::kNonFinite, solver_.failure_message(), t);
+      return false;
+    }
+  }
+  return false;
+}
+
+RunResult Run::execute() {
+  const auto& ic = sc_.initial;
+  y_.assign(n_, 0.0);
+  // Hover before switch-on: rotors at the plant's hover thrust m g / 4 each.
+  plant_.make_state(ic.position, ic.velocity, rotation_from_euler_zyx(ic.euler), ic.body_rate,
+                    ActuatorInput{}, y_);
+  if (plant_.layout().rotors)
+    for (int i = 0; i < 4; ++i)
+      y_[PlantLayout::kF + i] = std::min(sc_.vehicle.mass * sc_.vehicle.gravity / 4.0,
+                                         sc_.actuator.max_rotor_thrust);
+  xc_.assign(n_ctrl_, 0.0);
+  xc_dot_.assign(n_ctrl_, 0.0);
+  ctrl_->initial_state(0.0, truth(y_.data()), xc_);
+  if (continuous_) std::copy(xc_.begin(), xc_.end(), y_.begin() + n_plant_);
+  held_meas_ = truth(y_.data());
+
+  // Stop-time streams.
+  if (wind_.is_stochastic()) streams_.push_back({Stream::Kind::kWind, 1.0 / sc_.wind.step, 0.0, 1, -1});
+  for (int c = 0; c < SensorSuite::kChannels; ++c) {
+    if (!sensors_.sampled(c)) continue;
+    const double rate = 1.0 / sensors_.period(c);
+    streams_.push_back({Stream::Kind::kSample, rate, 0.0, 0, c});
+    if (continuous_ && sensors_.delay(c) > 0)
+      streams_.push_back({Stream::Kind::kVisible, rate, sensors_.delay(c), 0, c});
+  }
+  if (!continuous_) streams_.push_back({Stream::Kind::kTick, sc_.controller.rate, 0.0, 0, -1});
+  for (double b : traj_->breakpoints())
+    if (b > kTimeEps && b < sc_.duration - kTimeEps) breakpoints_.push_back(b);
+
+  const double out_rate = sc_.output.rate;
+  long out_k = 0;
+  auto out_time = [&](long k) { return static_cast<double>(k) / out_rate; };
+  auto record_due = [&](double t, const double* y) {
+    while (out_time(out_k) <= t + kTimeEps && out_time(out_k) <= sc_.duration + kTimeEps) {
+      record(out_time(out_k), y);
+      ++out_k;
+    }
+  };
+
+  double t = 0.0;
+  if (!process_events(0.0)) {
+    record(0.0, y_.data());
+    result_.stats = solver_.stats();
+    return result_;
+  }
+  solver_.reinit(0.0, y_);
+  record_due(0.0, y_.data());
+  bool alive = true;
+  while (alive && t < sc_.duration - kTimeEps) {
+    if (cancel_ && cancel_->load(std::memory_order_relaxed)) {
+      fail(RunStatus::kInterrupted, "interrupted", t);
+      break;
+    }
+    const double t_next = next_event_time();
+    while (alive && out_time(out_k) < t_next - kTimeEps) {
+      alive = handle(solver_.advance(out_time(out_k), t_next));
+      if (alive) {
+        record(out_time(out_k), solver_.state().data());
+        ++out_k;
+      }
+    }
+    if (alive && solver_.time() < t_next - kTimeEps) alive = handle(solver_.advance(t_next, t_next));
+    if (!alive) break;
+    t = t_next;
+    const auto y = solver_.state();
+    std::copy(y.begin(), y.end(), y_.begin());
+    if (t >= sc_.duration - kTimeEps) {
+      record_due(t, y_.data());
+      break;
+    }
+    plant_.project(y_);
+    if (continuous_) ctrl_->project_state({y_.data() + n_plant_, static_cast<size_t>(n_ctrl_)});
+    if (!process_events(t)) break;
+    solver_.reinit(t, y_);
+    record_due(t, y_.data());
+  }
+  if (result_.status != RunStatus::kOk) {
+    // The last sample shows where the run ended.
+    const auto y = solver_.state();
+    record(result_.t_end, y.data());
+  } else {
+    result_.t_end = t;
+  }
+  result_.stats = solver_.stats();
+  result_.metrics = metrics_.result();
+  return result_;
+}
+
+}  // namespace
+
+RunResult simulate(const Scenario& scenario, SampleSink* sink, const std::atomic<bool>* cancel) {
+  Run run(scenario, sink, cancel);
+  return run.execute();
+}
+
+}  // namespace dobibs
