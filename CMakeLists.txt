@@ -67,7 +67,8 @@ target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 # I/O: YAML configs and HDF5 outputs.
 add_library(dobibs_io
   src/io/config.cpp
-  src/io/h5_trace.cpp)
+  src/io/h5_trace.cpp
+  src/io/sweep.cpp)
 target_link_libraries(dobibs_io PUBLIC dobibs_sim PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(dobibs_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(dobibs_io PRIVATE ${HDF5_C_DEFINITIONS})
@@ -77,8 +78,10 @@ target_compile_options(dobibs_io PRIVATE ${DOBIBS_WARNINGS})
 add_library(dobibs_cli
   src/cli/run.cpp
   src/cli/verify.cpp
-  src/cli/eval_controller.cpp)
+  src/cli/eval_controller.cpp
+  src/cli/sweep.cpp)
 target_link_libraries(dobibs_cli PUBLIC dobibs_io Threads::Threads)
+target_compile_definitions(dobibs_cli PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(dobibs_cli PRIVATE ${DOBIBS_WARNINGS})
 
 add_executable(dobibs-sim apps/dobibs-sim.cpp)
@@ -86,6 +89,7 @@ target_link_libraries(dobibs-sim PRIVATE dobibs_cli CLI11::CLI11)
 target_compile_options(dobibs-sim PRIVATE ${DOBIBS_WARNINGS})
 install(TARGETS dobibs-sim RUNTIME DESTINATION bin)
 install(DIRECTORY configs/ DESTINATION share/dobibs-sim/configs)
+install(FILES scripts/slurm/sweep.sbatch.in DESTINATION share/dobibs-sim/slurm)
 
 if(DOBIBS_BUILD_TESTS)
   enable_testing()

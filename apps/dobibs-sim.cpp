@@ -72,6 +72,29 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("-o,--output", eval.output, "Output file (.csv or .json; default: stdout CSV)");
   eval_cmd->add_option("--format", eval.format, "csv or json (default: from the output name)");
 
+  // sweep
+  SweepOptions sweep;
+  auto* sweep_cmd = app.add_subcommand(
+      "sweep", "Run controllers x scenarios x grid x seeds in parallel (resumable, shardable)");
+  sweep_cmd->add_option("sweep", sweep.config, "Sweep YAML (e.g. configs/paper/table1.yaml)")->required();
+  sweep_cmd->add_option("-o,--output", sweep.output, "Output directory (default: the sweep's `output`)");
+  sweep_cmd->add_option("-j,--jobs", sweep.jobs,
+                        "Worker threads (default: SLURM_CPUS_PER_TASK, else all cores)");
+  sweep_cmd->add_option("--shard", sweep.shard,
+                        "Run only shard K/N (0 <= K < N); default inside a SLURM array task: "
+                        "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN / SLURM_ARRAY_TASK_COUNT");
+  sweep_cmd->add_flag("--plan", sweep.plan,
+                      "Print the run count and a core-hour estimate, write DIR/sweep.sbatch");
+  sweep_cmd->add_option("--tasks", sweep.plan_tasks, "Array size for --plan (default: ~50 runs per task)");
+  sweep_cmd->add_flag("-q,--quiet", sweep.quiet, "No progress bar and no summary table");
+  sweep_cmd->add_option("--set", sweep.overrides, "Override a key in every run: key.path=value");
+
+  // merge
+  MergeOptions merge;
+  auto* merge_cmd = app.add_subcommand("merge", "Combine shard outputs into the sweep's summary");
+  merge_cmd->add_option("dirs", merge.dirs, "Shard output directories")->required();
+  merge_cmd->add_option("-o,--output", merge.output, "Where to write the summary (default: first DIR)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -87,6 +110,8 @@ int main(int argc, char** argv) {
     if (*dump_cmd) return cmd_dump_config(dump);
     if (*verify_cmd) return cmd_verify(verify);
     if (*eval_cmd) return cmd_eval_controller(eval);
+    if (*sweep_cmd) return cmd_sweep(sweep, &g_cancel);
+    if (*merge_cmd) return cmd_merge(merge);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;

@@ -1,1 +1,169 @@
+// Closed-loop behaviour of whole runs: disturbance rejection, BS's steady offset, determinism,
+// failure statuses.
 #include <gtest/gtest.h>
+
+#include <cstring>
+
+#include "dobibs/core/dobibs_controller.hpp"
+#include "dobibs/sim/simulator.hpp"
+#include "dobibs/sim/verify.hpp"
+
+using namespace dobibs;
+
+namespace {
+
+Scenario hover_with_constant_force(ControllerParams::Type type, Vec3 force) {
+  Scenario s = verification_scenario();
+  s.controller.type = type;
+  s.trajectory = HoverParams{Vec3(0.0, 0.0, -1.0)};
+  s.initial.position = Vec3(0.5, 0.5, -1.0);
+  s.disturbance.force = force;
+  s.integrator.rtol = 1e-10;
+  s.integrator.atol = 1e-10;
+  s.duration = 40.0;
+  s.metrics.window_start = 35.0;
+  return s;
+}
+
+struct Last final : SampleSink {
+  TraceSample s;
+  std::vector<TraceSample> all;
+  void on_sample(const TraceSample& x) override {
+    s = x;
+    all.push_back(x);
+    all.back().state = {};
+  }
+};
+
+}  // namespace
+
+TEST(Rejection, ObserverAndIntegralVariantsRemoveAConstantForce) {
+  const Vec3 d(0.0, -0.45, -5.0);
+  for (auto t : {ControllerParams::Type::kDobBS, ControllerParams::Type::kIBS,
+                 ControllerParams::Type::kDobIBS}) {
+    Last last;
+    const auto r = simulate(hover_with_constant_force(t, d), &last);
+    ASSERT_TRUE(r.ok()) << r.reason;
+    // Slowest error mode decays like exp(-0.5 t) (observer) or faster: after 40 s the error is
+    // ~1e-8 of the initial 0.7 m.
+    EXPECT_LT((last.s.p - last.s.ref.d[0]).norm(), 1e-5) << display_name(t);
+  }
+}
+
+TEST(Rejection, BacksteppingKeepsTheOffsetOfItsErrorSystemEquilibrium) {
+  // Without integral and observer, d~ = d_f and the error system x' = A x + B d_f has the
+  // equilibrium x* = -A^{-1} (B d_f + E); without the integral delta2 = e = p - p_d.
+  const Vec3 d(0.0, -0.45, -5.0);
+  Last last;
+  const Scenario s = hover_with_constant_force(ControllerParams::Type::kBS, d);
+  const auto r = simulate(s, &last);
+  ASSERT_TRUE(r.ok()) << r.reason;
+  const auto ctrl = make_controller(s.controller, s.vehicle);
+  const auto& c = dynamic_cast<const DobibsController&>(*ctrl);
+  const auto& k = c.gains();
+  const double m = c.model().m;
+  // Block rows (no integral) of A with B = [0; I; c4 I; k P]; at equilibrium R = R*, P = P*.
+  Eigen::Matrix4d A;
+  A << -k.k2, 1.0 / m, 0, 0, -1.0 / m, -k.k3, 1, 0, 0, -1, -k.k4, 1, 0, 0, -1, -k.k5;
+  const Vec3 b3 = Quat(last.s.q[0], last.s.q[1], last.s.q[2], last.s.q[3]).toRotationMatrix().col(2);
+  const Mat3 P = Mat3::Identity() - b3 * b3.transpose();
+  Eigen::Matrix<double, 12, 12> Af = Eigen::Matrix<double, 12, 12>::Zero();
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) Af.block<3, 3>(3 * i, 3 * j) = A(i, j) * Mat3::Identity();
+  // E = b3 (b3^T delta4 - b3'^T delta5) with b3' = 0 at rest: row 5 becomes -P delta4 - k5 delta5.
+  Af.block<3, 3>(9, 6) = -P;
+  Eigen::Matrix<double, 12, 1> Bd;
+  Bd << Vec3::Zero(), d, c.c4() * d, c.k_const() * P * d;
+  const Eigen::Matrix<double, 12, 1> x_star = -Af.colPivHouseholderQr().solve(Bd);
+  const Vec3 e = last.s.p - last.s.ref.d[0];
+  EXPECT_GT(e.norm(), 0.05);  // a real offset (~0.2 m)
+  EXPECT_LT((e - x_star.head<3>()).norm(), 1e-6 * (1.0 + e.norm()));
+}
+
+TEST(Rejection, NoDisturbanceAllVariantsTrackTheFigure8) {
+  for (auto t : {ControllerParams::Type::kBS, ControllerParams::Type::kDobBS,
+                 ControllerParams::Type::kIBS, ControllerParams::Type::kDobIBS}) {
+    Scenario s = verification_scenario();
+    s.controller.type = t;
+    s.disturbance.model = DisturbanceParams::Model::kNone;
+    s.duration = 40.0;
+    s.metrics.window_start = 30.0;
+    s.integrator.rtol = 1e-10;
+    s.integrator.atol = 1e-10;
+    const auto r = simulate(s);
+    ASSERT_TRUE(r.ok()) << r.reason;
+    // Exponential convergence (rate >= ~0.3/s for these gains) from 0.7 m: < 1e-4 after 30 s.
+    EXPECT_LT(r.metrics.max_error, 1e-4) << display_name(t);
+  }
+}
+
+TEST(Determinism, SameSeedSameTraceBitForBit) {
+  Scenario s;  // the paper scenario: sampled, rotor lag, OU wind, sensor noise
+  s.duration = 5.0;
+  s.metrics.window_start = 1.0;
+  Last a, b;
+  simulate(s, &a);
+  simulate(s, &b);
+  ASSERT_EQ(a.all.size(), b.all.size());
+  for (size_t i = 0; i < a.all.size(); ++i) {
+    ASSERT_EQ(a.all[i].p, b.all[i].p);
+    ASSERT_EQ(a.all[i].wind, b.all[i].wind);
+  }
+  s.seed = 2;
+  Last c;
+  simulate(s, &c);
+  EXPECT_NE(a.all.back().wind, c.all.back().wind);
+}
+
+TEST(Determinism, ControllersShareTheWindRealisation) {
+  Scenario s;
+  s.duration = 3.0;
+  s.metrics.window_start = 1.0;
+  Last a, b;
+  simulate(s, &a);
+  s.controller.type = ControllerParams::Type::kBS;
+  simulate(s, &b);
+  ASSERT_EQ(a.all.size(), b.all.size());
+  for (size_t i = 0; i < a.all.size(); ++i) ASSERT_EQ(a.all[i].wind, b.all[i].wind);
+}
+
+TEST(Failures, GroundContactIsARecordedStatus) {
+  Scenario s = verification_scenario();
+  // A set-point 20 cm below the start with the "ground" (a table top) 5 cm below the start.
+  s.trajectory = HoverParams{Vec3(0.5, 0.5, -0.8)};
+  s.limits.ground_z = -0.95;
+  s.duration = 10.0;
+  s.metrics.window_start = 0.0;
+  const auto r = simulate(s);
+  EXPECT_EQ(r.status, RunStatus::kGround);
+  EXPECT_GT(r.t_end, 0.0);
+  EXPECT_LT(r.t_end, 10.0);
+}
+
+TEST(Failures, ThrustCollapseEndsTheRunWithAStatus) {
+  Scenario s = verification_scenario();
+  s.controller.mode = ControllerParams::Mode::kSampled;
+  s.controller.rate = 50.0;
+  s.controller.gains = BacksteppingGains{40, 40, 40, 40, 40, 0.5};  // unstable when sampled
+  s.duration = 10.0;
+  s.metrics.window_start = 0.0;
+  const auto r = simulate(s);
+  EXPECT_NE(r.status, RunStatus::kOk);
+  EXPECT_FALSE(r.reason.empty());
+}
+
+TEST(Sampled, TwoHundredFiftyHertzIsCloseToContinuous) {
+  Scenario s = verification_scenario();
+  s.duration = 20.0;
+  s.metrics.window_start = 10.0;
+  const auto rc = simulate(s);
+  s.controller.mode = ControllerParams::Mode::kSampled;
+  s.controller.rate = 250.0;
+  s.integrator.rtol = 1e-8;
+  s.integrator.atol = 1e-10;
+  const auto rs = simulate(s);
+  ASSERT_TRUE(rc.ok() && rs.ok());
+  EXPECT_EQ(rs.controller_ticks, 5000);
+  // Forward Euler at h = 4 ms: an O(h) difference in the tracking error.
+  EXPECT_LT(std::abs(rs.metrics.rmse - rc.metrics.rmse), 5e-3);
+}

@@ -220,6 +220,8 @@ ControllerStatus DobibsController::evaluate(double, const Measurement& y,
     log->delta = {t.delta1, t.delta2, t.delta3, t.delta4, t.delta5};
     log->alpha = {t.alpha1, t.alpha2, t.alpha3, t.alpha4};
     log->beta = t.beta;
+    log->beta_dot_hat = t.beta_dot_h;
+    log->alpha4_dot_hat = t.alpha4_dot_h;
     log->omega_dot = t.omega_dot;
     log->u = t.u;
     log->u_dot = t.u_dot;

@@ -182,44 +182,47 @@ void merge_into(ConfigNode& base, const ConfigNode& over) {
   }
 }
 
-void apply_override(ConfigNode& root, const std::string& assignment) {
-  const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0)
-    throw ConfigError("--set '" + assignment + "': expected key.path=value");
-  const std::string path = assignment.substr(0, eq);
-  const std::string value = assignment.substr(eq + 1);
-  ConfigNode v = parse_yaml(value, "--set " + path);
-  v.line = 0;
+void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
+              const std::string& context) {
   std::vector<std::string> keys;
   std::stringstream ss(path);
   for (std::string k; std::getline(ss, k, '.');) {
-    if (k.empty()) throw ConfigError("--set '" + assignment + "': empty key in the path");
+    if (k.empty()) throw ConfigError(context + ": empty key in the path '" + path + "'");
     keys.push_back(k);
   }
+  if (keys.empty()) throw ConfigError(context + ": empty key path");
   ConfigNode* n = &root;
   for (size_t i = 0; i < keys.size(); ++i) {
     if (n->kind != ConfigNode::Kind::kMap) {
       if (n->kind != ConfigNode::Kind::kNull)
-        throw ConfigError("--set '" + assignment + "': '" + keys[i - 1] + "' is not a section");
+        throw ConfigError(context + ": '" + keys[i - 1] + "' is not a section");
       n->kind = ConfigNode::Kind::kMap;
     }
     ConfigNode* c = n->find(keys[i]);
     if (!c) {
       ConfigNode fresh;
-      fresh.file = "--set " + path;
+      fresh.file = v.file;
       n->map.emplace_back(keys[i], fresh);
       c = &n->map.back().second;
     }
     if (i + 1 == keys.size()) {
-      ConfigNode tmp = *c;
-      if (tmp.kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap)
-        merge_into(tmp, v);
+      if (c->kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap)
+        merge_into(*c, v);
       else
-        tmp = v;
-      *c = tmp;
+        *c = v;
     }
     n = c;
   }
+}
+
+void apply_override(ConfigNode& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("--set '" + assignment + "': expected key.path=value");
+  const std::string path = assignment.substr(0, eq);
+  ConfigNode v = parse_yaml(assignment.substr(eq + 1), "--set " + path);
+  v.line = 0;
+  set_path(root, path, v, "--set '" + assignment + "'");
 }
 
 std::string emit_node(const ConfigNode& n) {
@@ -510,13 +513,15 @@ class Reader {
 /// Shortest decimal text that reads back to exactly the same double.
 std::string format_double(double v) {
   char buf[32];
+  if (v == std::floor(v) && std::abs(v) < 1e15) {
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
   for (int prec = 1; prec <= 17; ++prec) {
     std::snprintf(buf, sizeof buf, "%.*g", prec, v);
     if (std::strtod(buf, nullptr) == v) break;
   }
-  std::string s = buf;
-  // Keep it a YAML float: "1e-05" and "2" are fine numbers for us, but make integers explicit.
-  return s;
+  return buf;
 }
 
 class Writer {
@@ -690,6 +695,7 @@ template <class V> void visit(V& v, IntegratorParams& p) {
   v.choice("method", p.method, kMethods);
   v("rtol", p.rtol, range(1e-14, 1e-1));
   v("atol", p.atol, range(1e-16, 1.0));
+  v("atol_rotor", p.atol_rotor, range(1e-16, 10.0));
   v("max_step", p.max_step, nonneg());
   v("max_steps", p.max_steps, range(1, 1e9));
 }

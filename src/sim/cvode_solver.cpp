@@ -36,6 +36,7 @@ struct CvodeSolver::Impl {
   SUNContext ctx = nullptr;
   void* mem = nullptr;
   N_Vector y = nullptr;
+  N_Vector atol = nullptr;
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   SUNNonlinearSolver NLS = nullptr;
@@ -77,12 +78,13 @@ struct CvodeSolver::Impl {
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
     if (y) N_VDestroy(y);
+    if (atol) N_VDestroy(atol);
     if (ctx) SUNContext_Free(&ctx);
   }
 };
 
 CvodeSolver::CvodeSolver(int n, const IntegratorParams& p, RhsFn f, void* user, int nroots,
-                         RootFn g)
+                         RootFn g, std::span<const double> atol)
     : impl_(std::make_unique<Impl>()) {
   auto& s = *impl_;
   s.n = n;
@@ -98,7 +100,14 @@ CvodeSolver::CvodeSolver(int n, const IntegratorParams& p, RhsFn f, void* user, 
   check_ptr(s.mem, "CVodeCreate");
   check(CVodeInit(s.mem, &Impl::rhs, 0.0, s.y), "CVodeInit");
   check(CVodeSetUserData(s.mem, &s), "CVodeSetUserData");
-  check(CVodeSStolerances(s.mem, p.rtol, p.atol), "CVodeSStolerances");
+  if (atol.empty()) {
+    check(CVodeSStolerances(s.mem, p.rtol, p.atol), "CVodeSStolerances");
+  } else {
+    s.atol = N_VNew_Serial(n, s.ctx);
+    check_ptr(s.atol, "N_VNew_Serial");
+    std::copy(atol.begin(), atol.end(), N_VGetArrayPointer(s.atol));
+    check(CVodeSVtolerances(s.mem, p.rtol, s.atol), "CVodeSVtolerances");
+  }
   check(CVodeSetMaxNumSteps(s.mem, p.max_steps), "CVodeSetMaxNumSteps");
   if (p.max_step > 0) check(CVodeSetMaxStep(s.mem, p.max_step), "CVodeSetMaxStep");
   // BDF with a dense Newton solver for stiff settings; Adams with fixed-point iteration
@@ -127,13 +136,10 @@ CvodeSolver& CvodeSolver::operator=(CvodeSolver&&) noexcept = default;
 
 void CvodeSolver::reinit(double t, std::span<const double> y) {
   auto& s = *impl_;
-  double h_last = 0.0;
-  CVodeGetLastStep(s.mem, &h_last);
   s.done.add(s.segment());
   s.done.restarts += 1;
   std::copy(y.begin(), y.end(), N_VGetArrayPointer(s.y));
   check(CVodeReInit(s.mem, t, s.y), "CVodeReInit");
-  if (h_last > 0.0) check(CVodeSetInitStep(s.mem, h_last), "CVodeSetInitStep");
   t_ = t;
 }
 

@@ -61,12 +61,18 @@ class Run {
         metrics_(sc.metrics.window_start, sc.metrics.window_end.value_or(sc.duration),
                  sc.actuator.model == ActuatorParams::Model::kRotors ? sc.actuator.max_rotor_thrust
                                                                      : 0.0),
-        solver_(n_, sc.integrator, &Run::rhs, this, 3, &Run::roots) {}
+        solver_(n_, sc.integrator, &Run::rhs, this, 3, &Run::roots, absolute_tolerances()) {}
 
   RunResult execute();
 
  private:
   static int rhs(double t, const double* y, double* ydot, void* self);
+  std::vector<double> absolute_tolerances() const {
+    std::vector<double> a(n_, sc_.integrator.atol);
+    if (plant_.layout().rotors)
+      for (int i = 0; i < 4; ++i) a[PlantLayout::kF + i] = sc_.integrator.atol_rotor;
+    return a;
+  }
   static int roots(double t, const double* y, double* g, void* self);
 
   Measurement truth(const double* y) const { return measurement_from_state(y); }

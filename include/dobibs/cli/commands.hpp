@@ -32,6 +32,24 @@ struct EvalOptions : ConfigOptions {
   std::string format;
 };
 
+struct SweepOptions {
+  std::string config;
+  std::string output;
+  int jobs = 0;                        ///< 0: SLURM_CPUS_PER_TASK or all cores
+  std::string shard;                   ///< "K/N"; empty: from SLURM_ARRAY_TASK_ID if set
+  bool plan = false;
+  int plan_tasks = 0;                  ///< array size for --plan (0: about 50 runs per task)
+  bool quiet = false;
+  std::vector<std::string> overrides;
+};
+
+struct MergeOptions {
+  std::vector<std::string> dirs;
+  std::string output;
+};
+
+int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel);
+int cmd_merge(const MergeOptions& o);
 int cmd_run(const RunOptions& o, const std::atomic<bool>* cancel);
 int cmd_validate(const ConfigOptions& o);
 int cmd_dump_config(const ConfigOptions& o);

@@ -35,6 +35,8 @@ struct ControllerLog {
   std::array<Vec3, 5> delta{};   ///< delta1 [m s], delta2 [m], delta3 [N s], delta4 [N], delta5 [N/s]
   std::array<Vec3, 4> alpha{};   ///< alpha1 [m], alpha2 [m/s], alpha3 [N], alpha4 [N/s]
   Vec3 beta = Vec3::Zero();      ///< beta [N/s], estimate of alpha3'
+  Vec3 beta_dot_hat = Vec3::Zero();    ///< beta'_hat [N/s^2] (errata appendix)
+  Vec3 alpha4_dot_hat = Vec3::Zero();  ///< alpha4'_hat [N/s^2], eq. (8)
   Vec3 omega_dot = Vec3::Zero(); ///< assigned body angular acceleration [rad/s^2], eq. (10)
   double u = 0.0;                ///< thrust state [N]
   double u_dot = 0.0;            ///< eq. (7) [N/s]

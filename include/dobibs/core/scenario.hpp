@@ -148,7 +148,8 @@ struct IntegratorParams {
   enum class Method { kBdf, kAdams };
   Method method = Method::kAdams;
   double rtol = 1e-6;
-  double atol = 1e-8;
+  double atol = 1e-8;                      ///< absolute tolerance of p, v, q, omega, controller states
+  double atol_rotor = 1e-8;                ///< absolute tolerance of the rotor thrust states [N]
   double max_step = 0.0;                   ///< 0: unlimited
   long max_steps = 100000;                 ///< per stop interval
 };

@@ -43,6 +43,9 @@ ConfigNode parse_yaml(const std::string& text, const std::string& file);
 ConfigNode load_tree(const std::string& path);
 /// Apply one "a.b.c=value" override (value in YAML syntax) to a tree.
 void apply_override(ConfigNode& root, const std::string& assignment);
+/// Set the node at a dotted key path (creating sections), merging mappings.
+void set_path(ConfigNode& root, const std::string& dotted, const ConfigNode& value,
+              const std::string& context);
 /// Deep-merge `over` into `base`; a section whose `type` changes is replaced whole.
 void merge_into(ConfigNode& base, const ConfigNode& over);
 

@@ -37,3 +37,26 @@ void check_output_path(const std::string& path);
 void write_file_atomic(const std::string& path, const std::string& contents);
 
 }  // namespace dobibs
+
+namespace dobibs {
+
+/// A column of a table written to HDF5: numbers (float64) or strings, with units.
+struct H5Column {
+  std::string name;
+  std::string units;              ///< "" for dimensionless or strings
+  std::vector<double> numbers;    ///< used when strings is empty
+  std::vector<std::string> strings;
+  bool is_string = false;
+};
+/// A group of equally long columns, e.g. /runs or /aggregates.
+struct H5Group {
+  std::string name;
+  std::vector<H5Column> columns;
+};
+
+/// Write tables (one dataset per column, under /<group>/<column>) and root string attributes
+/// to `path`, atomically. Throws OutputError.
+void write_table_h5(const std::string& path, const std::vector<H5Group>& groups,
+                    const std::vector<std::pair<std::string, std::string>>& attributes);
+
+}  // namespace dobibs

@@ -42,15 +42,16 @@ class CvodeSolver {
 
   enum class Outcome { kReachedTout, kReachedStop, kRoot, kFailure };
 
+  /// `atol`, when not empty, gives one absolute tolerance per component (else params.atol).
   CvodeSolver(int n, const IntegratorParams& params, RhsFn f, void* user, int nroots = 0,
-              RootFn g = nullptr);
+              RootFn g = nullptr, std::span<const double> atol = {});
   ~CvodeSolver();
   CvodeSolver(CvodeSolver&&) noexcept;
   CvodeSolver& operator=(CvodeSolver&&) noexcept;
   CvodeSolver(const CvodeSolver&) = delete;
   CvodeSolver& operator=(const CvodeSolver&) = delete;
 
-  /// Restart at (t, y) after a discontinuity; the next first step is the last one taken.
+  /// Restart at (t, y) after a discontinuity (CVODE re-estimates its first step).
   void reinit(double t, std::span<const double> y);
   /// Integrate towards tout without passing tstop (tout <= tstop). On return the solution at
   /// the reached time is in state(); failure_flag() and failure_message() explain a kFailure.

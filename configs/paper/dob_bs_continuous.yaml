@@ -1,0 +1,9 @@
+# The paper's scenario with DOB_BS in continuous time: its states integrated by CVODE with the
+# plant (the loop Theorem 1 is about).
+base: scenario.yaml
+name: paper-dob_bs-continuous
+controller:
+  type: dob_bs
+  mode: continuous
+output:
+  path: out/paper-dob_bs-continuous.h5

@@ -1,0 +1,9 @@
+# The paper's scenario with DOB-IBS in continuous time: its states integrated by CVODE with the
+# plant (the loop Theorem 1 is about).
+base: scenario.yaml
+name: paper-dob_ibs-continuous
+controller:
+  type: dob_ibs
+  mode: continuous
+output:
+  path: out/paper-dob_ibs-continuous.h5

@@ -1,0 +1,126 @@
+// Sweeps: the cartesian product controllers x scenarios x grid points x seeds, each point a
+// fully resolved run. A run's seed derives from (base seed, scenario name, seed index) only, so
+// every controller and every grid point meets the same wind and noise realisation.
+// Each finished run is one small file written atomically (runs/<id>.run); the summaries are
+// rebuilt from those files, so a resumed, sharded or merged sweep gives the same bytes.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "dobibs/core/scenario.hpp"
+#include "dobibs/io/config.hpp"
+#include "dobibs/sim/simulator.hpp"
+
+namespace dobibs {
+
+struct SweepScenario {
+  std::string name;
+  ConfigNode tree;  ///< the resolved YAML tree (base file + its overrides)
+};
+
+struct GridAxis {
+  std::string key;                 ///< dotted config key, e.g. wind.sigma
+  std::vector<ConfigNode> values;  ///< YAML values
+};
+
+struct SweepSpec {
+  std::string name = "sweep";
+  std::string file;                           ///< where the spec came from
+  std::vector<ControllerParams::Type> controllers;
+  std::vector<SweepScenario> scenarios;
+  std::vector<GridAxis> grid;
+  int seeds = 1;
+  std::uint64_t base_seed = 1;
+  enum class Traces { kNone, kAll, kFirst } traces = Traces::kNone;
+  int trace_seeds = 0;                        ///< with kFirst: seeds 0..trace_seeds-1 keep traces
+  std::string output = "results/sweep";
+  std::map<std::string, double> paper_rmse;   ///< controller display name -> Table 1 value [m]
+  std::vector<std::string> overrides;         ///< applied to every run (--set)
+  std::string text;                           ///< the spec as loaded (for the output dir)
+};
+
+/// One point of the sweep.
+struct RunSpec {
+  long index = 0;                 ///< position in the canonical order
+  std::string id;                 ///< e.g. "paper/g000/dob_ibs/s007"
+  int scenario = 0, grid = 0, seed_index = 0;
+  ControllerParams::Type controller{};
+  std::uint64_t seed = 0;
+  bool trace = false;
+};
+
+/// What a finished run leaves behind (all fields deterministic: no wall time here).
+struct RunRecord {
+  RunSpec spec;
+  std::string status, reason;
+  double t_end = 0.0;
+  RunMetrics metrics;
+  SolverStats stats;
+  long ticks = 0;
+};
+
+SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& overrides = {});
+/// All runs in canonical order: scenario, grid point, seed, controller.
+std::vector<RunSpec> expand(const SweepSpec& spec);
+/// The resolved scenario of one run (throws ConfigError for a bad grid value).
+Scenario resolve_run(const SweepSpec& spec, const RunSpec& run);
+/// "scenario=paper wind.sigma=[3, 4, 0]"-style label of a grid point.
+std::string grid_label(const SweepSpec& spec, int grid_index);
+int grid_size(const SweepSpec& spec);
+
+/// Shard K of N (0-based K): runs whose index is K mod N.
+struct Shard {
+  int k = 0, n = 1;
+};
+std::optional<Shard> parse_shard(const std::string& text);  ///< "K/N"
+/// From SLURM_ARRAY_TASK_ID / _COUNT / _MIN (task ids need not start at 0).
+std::optional<Shard> shard_from_slurm_env();
+
+struct SweepProgress {
+  long done = 0, total = 0, failed = 0, skipped = 0;
+};
+
+struct SweepRunOptions {
+  std::string output_dir;
+  int jobs = 1;
+  Shard shard;
+  const std::atomic<bool>* cancel = nullptr;
+  std::function<void(const SweepProgress&)> on_progress;  ///< called from worker threads, serialised
+};
+
+struct SweepOutcome {
+  long total = 0, ran = 0, skipped = 0, failed = 0;
+  bool interrupted = false;
+};
+
+/// Run (or resume) the runs of one shard into output_dir; completed runs are skipped.
+SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& opts);
+
+/// Read run records found in the directories (missing ones are absent from the map).
+std::map<long, RunRecord> read_run_records(const std::vector<std::string>& dirs,
+                                           const SweepSpec& spec);
+
+struct Aggregate {
+  std::string scenario, grid, controller;
+  int scenario_index = 0, grid_index = 0;
+  long n = 0, failed = 0;
+  double mean = NAN, stddev = NAN, ci95 = NAN;  ///< RMSE over the successful seeds [m]
+  double max_error_mean = NAN, saturation_mean = NAN, thrust_rms_mean = NAN, torque_rms_mean = NAN;
+};
+std::vector<Aggregate> aggregate(const SweepSpec& spec, const std::map<long, RunRecord>& runs);
+
+/// Write runs.csv, summary.csv, summary.md and summary.h5 into dir (atomically, each file).
+/// Returns the Markdown table (with the paper's Table 1 when the spec has it).
+std::string write_summaries(const std::string& dir, const SweepSpec& spec,
+                            const std::map<long, RunRecord>& runs);
+
+/// Two-sided 95% Student t quantile for `dof` degrees of freedom.
+double t_quantile_975(long dof);
+
+}  // namespace dobibs

@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Install what is missing (Debian 12 / Ubuntu packages) and build dobibs-sim into build/.
+# Usage: scripts/setup.sh [extra cmake args]   (as root, or with sudo available)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(build-essential cmake pkg-config git
+          libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev libhdf5-dev hdf5-tools
+          libgtest-dev libbenchmark-dev
+          python3-numpy python3-h5py python3-matplotlib)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  SUDO=""
+  [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+  echo "setup: installing ${missing[*]}" >&2
+  $SUDO apt-get update -q >&2
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}" >&2
+fi
+
+BUILD_DIR=${BUILD_DIR:-build}
+cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >&2
+cmake --build "$BUILD_DIR" -j "$(nproc)" >&2
