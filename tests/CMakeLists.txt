@@ -8,8 +8,27 @@ add_executable(dobibs_tests
   test_controller.cpp
   test_error_dynamics.cpp
   test_config.cpp
-  test_simulator.cpp)
+  test_simulator.cpp
+  test_sweep.cpp)
 target_link_libraries(dobibs_tests PRIVATE dobibs_cli GTest::gtest_main)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})
 target_compile_definitions(dobibs_tests PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(dobibs_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+
+# Tests through the command line, as a user runs it (Python from Debian: /usr/bin/python3).
+set(DOBIBS_PY /usr/bin/python3)
+add_test(NAME cli_smoke COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/smoke.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+add_test(NAME cli_malformed_corpus COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/run_malformed.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_CURRENT_SOURCE_DIR}/malformed)
+add_test(NAME cli_verify COMMAND $<TARGET_FILE:dobibs-sim> verify --duration 10)
+set_tests_properties(cli_verify PROPERTIES PASS_REGULAR_EXPRESSION "PASS: the error states obey")
+add_test(NAME trace_readback COMMAND ${CMAKE_COMMAND}
+         -DBIN=$<TARGET_FILE:dobibs-sim> -DPY=${DOBIBS_PY} -DSRC=${CMAKE_SOURCE_DIR}
+         -DOUT=${CMAKE_CURRENT_BINARY_DIR}/trace_readback -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/trace_readback.cmake)
+add_test(NAME scripts_table_figures COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/test_scripts.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+# A real single-node SLURM cluster on localhost (installs slurm from Debian when missing).
+add_test(NAME slurm_cluster COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run_slurm_test.sh
+         $<TARGET_FILE:dobibs-sim>)
+set_tests_properties(slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE LABELS slurm TIMEOUT 600)

@@ -247,17 +247,20 @@ TEST(ConfigTree, MergeOverridesScalarsAndKeepsTheRest) {
 }
 
 TEST(ConfigTree, MergeReplacesASectionWhoseTypeChanges) {
-  ConfigNode base = parse_yaml("t: {type: figure8, A: 1, B: 2}\n", "base");
-  merge_into(base, parse_yaml("t: {type: circle, radius: 3}\n", "over"));
-  const ConfigNode* t = base.find("t");
+  ConfigNode base = parse_yaml("trajectory: {type: figure8, A: 1, B: 2}\n", "base");
+  merge_into(base, parse_yaml("trajectory: {type: circle, radius: 3}\n", "over"));
+  const ConfigNode* t = base.find("trajectory");
   EXPECT_EQ(t->find("type")->scalar, "circle");
   EXPECT_EQ(t->find("radius")->scalar, "3");
   EXPECT_FALSE(t->find("A"));
   EXPECT_FALSE(t->find("B"));
-  // Same type: merged.
-  merge_into(base, parse_yaml("t: {type: circle, period: 5}\n", "over2"));
-  EXPECT_EQ(base.find("t")->find("radius")->scalar, "3");
-  EXPECT_EQ(base.find("t")->find("period")->scalar, "5");
+  // Same type: merged. Other sections with a `type` (controller) always merge.
+  ConfigNode c = parse_yaml("controller: {type: dob_ibs, rate: 50}\n", "base");
+  merge_into(c, parse_yaml("controller: {type: bs}\n", "over"));
+  EXPECT_EQ(c.find("controller")->find("rate")->scalar, "50");
+  merge_into(base, parse_yaml("trajectory: {type: circle, period: 5}\n", "over2"));
+  EXPECT_EQ(base.find("trajectory")->find("radius")->scalar, "3");
+  EXPECT_EQ(base.find("trajectory")->find("period")->scalar, "5");
 }
 
 TEST_F(ConfigTempDir, BaseChainMergesThreeLevels) {
@@ -375,7 +378,7 @@ TEST(ConfigOverride, MalformedAssignmentsThrow) {
 
 // Known loader bug (set_path splits with std::getline, which drops a trailing empty field):
 // "duration.=5" sets `duration` silently. Enable once the path parser rejects it.
-TEST(ConfigOverride, DISABLED_TrailingDotIsRejected) {
+TEST(ConfigOverride, TrailingDotIsRejected) {
   ConfigNode t = parse_yaml("duration: 10\n", "t.yaml");
   expect_contains(config_error([&] { apply_override(t, "duration.=5"); }), {"empty key"});
 }

@@ -374,22 +374,27 @@ TEST(Sensors, DelayedSampledPositionShowsTheNewestVisibleSample) {
 
 TEST(Sensors, SampleIsVisibleExactlyAtItsDelay) {
   // On the boundary t = t_k + delay the sample k is visible; 1 us before, sample k - 1 is.
-  SensorParams sp = exact_sensors();
-  sp.position = SensorChannel{Vec3::Zero(), 50.0, 0.04, 0.0};
-  SensorSuite s(sp, 1);
-  int k_next = 0;
-  auto sample_until = [&](double t) {
-    while (k_next / 50.0 <= t + 1e-12) {
-      s.sample(SensorSuite::kPosition, k_next / 50.0, truth_at(k_next / 50.0));
-      ++k_next;
+  // delay = 0.04 puts the boundary on a sampling instant (sampled first, then read, as in the
+  // simulator); delay = 0.03 puts it between samples, where only the visibility rule decides.
+  for (double delay : {0.04, 0.03}) {
+    SensorParams sp = exact_sensors();
+    sp.position = SensorChannel{Vec3::Zero(), 50.0, delay, 0.0};
+    SensorSuite s(sp, 1);
+    int k_next = 0;
+    auto sample_until = [&](double t) {
+      while (k_next / 50.0 <= t + 1e-12) {
+        s.sample(SensorSuite::kPosition, k_next / 50.0, truth_at(k_next / 50.0));
+        ++k_next;
+      }
+    };
+    for (int k = 1; k < 40; ++k) {
+      const double tb = k / 50.0 + delay;
+      sample_until(tb - 1e-6);
+      EXPECT_EQ(s.read(tb - 1e-6, truth_at(tb - 1e-6)).p.x(), (k - 1) / 50.0)
+          << "delay " << delay << " k " << k;
+      sample_until(tb);
+      EXPECT_EQ(s.read(tb, truth_at(tb)).p.x(), k / 50.0) << "delay " << delay << " k " << k;
     }
-  };
-  for (int k = 1; k < 40; ++k) {
-    const double tb = k / 50.0 + 0.04;
-    sample_until(tb - 1e-6);
-    EXPECT_EQ(s.read(tb - 1e-6, truth_at(tb - 1e-6)).p.x(), (k - 1) / 50.0) << "k = " << k;
-    sample_until(tb);
-    EXPECT_EQ(s.read(tb, truth_at(tb)).p.x(), k / 50.0) << "k = " << k;
   }
 }
 
@@ -535,4 +540,28 @@ TEST(Sensors, AttitudeLowPassFollowsTheGeodesic) {
     const Vec3 expected = theta0 * std::exp(-2.0 * M_PI * fc * k / rate) * axis;
     ASSERT_LT((remaining - expected).norm(), 1e-12) << "k = " << k;
   }
+}
+
+TEST(WindJmavsim, StationaryStartDrawsFromTheRecurrencesOwnStationaryLaw) {
+  // a = 1 - Delta/tau, std = Delta sigma / sqrt(1 - a^2) = 0.380 m/s for sigma = 6 (notes: 0.38),
+  // and one shared normal: axes 1 and 2 perfectly correlated. 4 standard errors over M seeds.
+  WindParams p;
+  p.model = WindParams::Model::kJmavsim;
+  p.stationary_start = true;
+  const double a = 1.0 - p.step / p.time_constant;
+  const double expect = p.step * p.sigma[0] / std::sqrt(1.0 - a * a);
+  const int M = 20000;
+  double s1 = 0, s11 = 0, s12 = 0, s22 = 0;
+  for (int k = 0; k < M; ++k) {
+    const WindProcess w(p, 1000 + k);
+    const double x = w.current()[0] - p.mean[0], y = w.current()[1] - p.mean[1];
+    s1 += x;
+    s11 += x * x;
+    s22 += y * y;
+    s12 += x * y;
+  }
+  const double sd = std::sqrt(s11 / M);
+  EXPECT_NEAR(sd, expect, 4.0 * expect / std::sqrt(2.0 * M));
+  EXPECT_NEAR(s1 / M, 0.0, 4.0 * expect / std::sqrt(M));
+  EXPECT_NEAR(s12 / std::sqrt(s11 * s22), 1.0, 1e-12);
 }

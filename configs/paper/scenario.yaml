@@ -43,6 +43,11 @@ trajectory:
   ramp_duration: 8            # ... over the first 8 s
 initial:
   position: [0.5, 0.5, -1]    # hover
+integrator:                   # docs/integrator-study.md
+  method: adams               # CVODE Adams-Moulton, fixed-point iteration
+  rtol: 1e-4
+  atol: 1e-6                  # p [m], v [m/s], q, omega [rad/s], controller states
+  atol_rotor: 1e-4            # rotor thrusts [N]
 output:
   rate: 100                   # trace samples per second
   path: out/paper.h5

@@ -122,13 +122,15 @@ int plan(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
   for (const auto& x : o.overrides) sets += " --set '" + x + "'";
   script = replace_all(script, "@JOB_NAME@", spec.name);
   script = replace_all(script, "@ARRAY@", "0-" + std::to_string(tasks - 1));
+  script = replace_all(script, "@TASKS@", std::to_string(tasks));
   script = replace_all(script, "@TIME_MIN@", std::to_string(limit_min));
   script = replace_all(script, "@CPUS@", std::to_string(cpus));
   script = replace_all(script, "@OUTPUT@", fs::absolute(dir).string());
   script = replace_all(script, "@SWEEP@", fs::absolute(spec.file).string());
   script = replace_all(script, "@DOBIBS@", exe);
   script = replace_all(script, "@SETS@", sets);
-  fs::create_directories(dir);
+  // slurmd opens the --output/--error files before the script runs: their directory must exist.
+  fs::create_directories(fs::path(dir) / "slurm");
   const std::string path = (fs::path(dir) / "sweep.sbatch").string();
   write_file_atomic(path, script);
   std::printf("sbatch       %s (array 0-%d, %d cpus per task, time limit %ld min)\n", path.c_str(),

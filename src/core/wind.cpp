@@ -14,8 +14,15 @@ WindProcess::WindProcess(const WindParams& params, std::uint64_t seed)
     case M::kJmavsim:
       if (params_.initial) {
         w_ = *params_.initial;
-      } else if (params_.stationary_start) {
+      } else if (params_.stationary_start && params_.model == M::kOrnsteinUhlenbeck) {
         for (int i = 0; i < 3; ++i) w_[i] = params_.mean[i] + params_.sigma[i] * rng_.normal();
+      } else if (params_.stationary_start) {
+        // jMAVSim's recurrence is AR(1) with a = 1 - Delta/tau driven by one shared normal scaled
+        // by Delta sigma: its stationary law has std Delta sigma / sqrt(1 - a^2), axes correlated.
+        const double a = 1.0 - params_.step / params_.time_constant;
+        const double xi = rng_.normal();
+        for (int i = 0; i < 3; ++i)
+          w_[i] = params_.mean[i] + params_.step * params_.sigma[i] / std::sqrt(1.0 - a * a) * xi;
       } else {
         w_ = params_.mean;
       }

@@ -72,7 +72,14 @@ ConfigNode convert(const YAML::Node& y, const std::string& file) {
             throw ConfigError(file + ":" + std::to_string(m.line + 1) + ":" +
                               std::to_string(m.column + 1) + ": duplicate key '" + key + "'");
           }
-        n.map.emplace_back(key, convert(kv.second, file));
+        ConfigNode value = convert(kv.second, file);
+        if (value.kind == ConfigNode::Kind::kNull) {
+          // yaml-cpp places an empty value at the next token; the key's line is the one to show.
+          const auto km = kv.first.Mark();
+          value.line = km.line + 1;
+          value.column = km.column + 1;
+        }
+        n.map.emplace_back(key, std::move(value));
       }
       break;
   }
@@ -89,6 +96,13 @@ std::string read_file(const std::string& path) {
   ss << in.rdbuf();
   return ss.str();
 }
+
+}  // namespace
+
+/// Sections whose `type` selects among alternatives with different keys (a std::variant).
+bool is_variant_section(const std::string& key) { return key == "trajectory"; }
+
+namespace {
 
 // Sections that may be given as the name of a file holding the mapping.
 const char* const kFileSections[] = {"vehicle",    "actuator", "disturbance", "wind",
@@ -111,17 +125,27 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
   if (n.kind != ConfigNode::Kind::kMap)
     throw ConfigError(n.where() + ": expected a YAML mapping at the top of the file");
   const fs::path dir = fs::path(path).parent_path();
-  auto resolve = [&](const ConfigNode& ref) {
+  auto resolve = [&](const ConfigNode& ref, const std::string& key) {
     if (ref.kind != ConfigNode::Kind::kScalar || ref.scalar.empty())
-      throw ConfigError(ref.where() + ": expected a file name");
-    return (dir / ref.scalar).string();
+      throw ConfigError(ref.where() + ": " + key + ": expected a file name, got " +
+                        (ref.kind == ConfigNode::Kind::kMap ? "a mapping" : "a list or nothing"));
+    const std::string p = (dir / ref.scalar).string();
+    std::error_code ec2;
+    if (!fs::exists(p, ec2))
+      throw ConfigError(ref.where() + ": " + key + ": no such file '" + p + "'");
+    return p;
   };
   // Sections given as file names.
   for (auto& [k, v] : n.map) {
     if (v.kind != ConfigNode::Kind::kScalar) continue;
     if (std::find(std::begin(kFileSections), std::end(kFileSections), k) == std::end(kFileSections))
       continue;
-    v = load_tree_impl(resolve(v), stack);
+    const std::string& f = v.scalar;
+    const bool yaml_name = f.size() > 5 && (f.ends_with(".yaml") || f.ends_with(".yml"));
+    if (!yaml_name)
+      throw ConfigError(v.where() + ": " + k + ": expected a mapping or a file name ending in "
+                        ".yaml, got '" + f + "'");
+    v = load_tree_impl(resolve(v, k), stack);
   }
   // base: one file or a list, merged in order, then this file on top.
   ConfigNode result;
@@ -135,7 +159,7 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
       for (const auto& e : b->seq) bases.push_back(&e);
     else
       bases.push_back(b);
-    for (const auto* e : bases) merge_into(result, load_tree_impl(resolve(*e), stack));
+    for (const auto* e : bases) merge_into(result, load_tree_impl(resolve(*e, "base"), stack));
     n.map.erase(std::remove_if(n.map.begin(), n.map.end(),
                                [](const auto& kv) { return kv.first == "base"; }),
                 n.map.end());
@@ -168,17 +192,17 @@ void merge_into(ConfigNode& base, const ConfigNode& over) {
     base = over;
     return;
   }
-  const ConfigNode* bt = base.find("type");
-  const ConfigNode* ot = over.find("type");
-  if (bt && ot && bt->scalar != ot->scalar) {
-    base = over;  // another alternative of a variant: its keys are not the base's
-    return;
-  }
   for (const auto& [k, v] : over.map) {
-    if (ConfigNode* b = base.find(k))
-      merge_into(*b, v);
-    else
+    ConfigNode* b = base.find(k);
+    if (!b) {
       base.map.emplace_back(k, v);
+    } else if (is_variant_section(k) && b->kind == ConfigNode::Kind::kMap &&
+               v.kind == ConfigNode::Kind::kMap && b->find("type") && v.find("type") &&
+               b->find("type")->scalar != v.find("type")->scalar) {
+      *b = v;  // another alternative of a variant: the old alternative's keys do not apply
+    } else {
+      merge_into(*b, v);
+    }
   }
 }
 
@@ -190,7 +214,8 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
     if (k.empty()) throw ConfigError(context + ": empty key in the path '" + path + "'");
     keys.push_back(k);
   }
-  if (keys.empty()) throw ConfigError(context + ": empty key path");
+  if (keys.empty() || path.back() == '.')
+    throw ConfigError(context + ": empty key in the path '" + path + "'");
   ConfigNode* n = &root;
   for (size_t i = 0; i < keys.size(); ++i) {
     if (n->kind != ConfigNode::Kind::kMap) {
@@ -206,7 +231,20 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
       c = &n->map.back().second;
     }
     if (i + 1 == keys.size()) {
-      if (c->kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap)
+      if (keys[i] == "type" && i > 0 && is_variant_section(keys[i - 1]) &&
+          c->kind == ConfigNode::Kind::kScalar &&
+          v.kind == ConfigNode::Kind::kScalar && c->scalar != v.scalar) {
+        // Another alternative of a variant section: the old alternative's keys do not apply.
+        n->map.erase(std::remove_if(n->map.begin(), n->map.end(),
+                                    [](const auto& kv) { return kv.first != "type"; }),
+                     n->map.end());
+        c = n->find("type");
+      }
+      const bool other_alternative =
+          is_variant_section(keys[i]) && c->kind == ConfigNode::Kind::kMap &&
+          v.kind == ConfigNode::Kind::kMap && c->find("type") && v.find("type") &&
+          c->find("type")->scalar != v.find("type")->scalar;
+      if (c->kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap && !other_alternative)
         merge_into(*c, v);
       else
         *c = v;
@@ -486,7 +524,9 @@ class Reader {
     bool ok = false;
     const double v = parse_double(c, key, &ok);
     if (!ok) bad(c, key, chk.describe());
-    if (!std::isfinite(v)) bad(c, key, "a finite number (" + chk.describe() + ")");
+    if (!std::isfinite(v))
+      bad(c, key, chk.kind == Check::Kind::kFinite ? chk.describe()
+                                                  : "a finite number (" + chk.describe() + ")");
     if (!chk.ok(v)) bad(c, key, chk.describe());
     return v;
   }
@@ -777,20 +817,21 @@ template <class V> void visit_rest(V& v, Scenario& s) {
 
 [[noreturn]] void cross_error(const Locations& loc, const std::string& key, const std::string& msg) {
   auto it = loc.find(key);
-  throw ConfigError((it != loc.end() ? it->second + ": " : std::string()) + key + ": " + msg);
+  const bool known = it != loc.end() && !it->second.empty();
+  throw ConfigError((known ? it->second + ": " : std::string()) + key + ": " + msg);
 }
 
 void check_scenario(const Scenario& s, const Locations& loc) {
   const double T = s.duration;
   if (s.metrics.window_start >= T)
     cross_error(loc, "metrics.window_start",
-                "expected a time before the end of the run (duration " + std::to_string(T) +
-                    " s), got " + std::to_string(s.metrics.window_start));
+                "expected a time before the end of the run (duration " + format_double(T) +
+                    " s), got " + format_double(s.metrics.window_start));
   if (s.metrics.window_end) {
     if (*s.metrics.window_end > T + 1e-9)
       cross_error(loc, "metrics.window_end",
-                  "expected a time within the run (<= duration " + std::to_string(T) + " s), got " +
-                      std::to_string(*s.metrics.window_end));
+                  "expected a time within the run (<= duration " + format_double(T) + " s), got " +
+                      format_double(*s.metrics.window_end));
     if (*s.metrics.window_end <= s.metrics.window_start)
       cross_error(loc, "metrics.window_end", "expected a time after metrics.window_start");
   }
@@ -810,7 +851,7 @@ void check_scenario(const Scenario& s, const Locations& loc) {
   if (s.limits.ground_z && s.initial.position.z() >= *s.limits.ground_z)
     cross_error(loc, "initial.position",
                 "expected a start above the ground (z < limits.ground_z = " +
-                    std::to_string(*s.limits.ground_z) + " in NED)");
+                    format_double(*s.limits.ground_z) + " in NED)");
   if (s.controller.mode == ControllerParams::Mode::kSampled && s.controller.rate * T > 1e8)
     cross_error(loc, "controller.rate", "rate x duration exceeds 1e8 controller ticks");
   if (s.output.rate * T > 1e7)
@@ -819,7 +860,9 @@ void check_scenario(const Scenario& s, const Locations& loc) {
   if (s.wind.model == WindParams::Model::kJmavsim && s.wind.step >= s.wind.time_constant)
     cross_error(loc, "wind.step", "expected a step below wind.time_constant for the jmavsim recurrence");
   if (s.controller.initial_thrust && s.controller.initial_thrust <= s.controller.min_thrust)
-    cross_error(loc, "controller.initial_thrust", "expected a value above controller.min_thrust");
+    cross_error(loc, "controller.initial_thrust",
+                "expected a thrust above controller.min_thrust (default: the controller model's "
+                "m g), got " + format_double(*s.controller.initial_thrust));
 }
 
 }  // namespace
@@ -832,13 +875,17 @@ Scenario scenario_from_tree(const ConfigNode& root) {
   read_trajectory(r, s.trajectory);
   visit_rest(r, s);
   r.finish();
-  check_scenario(s, loc);
-  // Derived defaults, resolved so that dump-config shows what runs.
+  // Derived defaults, resolved before the checks (so that they are checked too) and so that
+  // dump-config shows what runs.
   if (!s.controller.model.mass) s.controller.model.mass = s.vehicle.mass;
   if (!s.controller.model.inertia) s.controller.model.inertia = s.vehicle.inertia;
   if (!s.controller.model.gravity) s.controller.model.gravity = s.vehicle.gravity;
-  if (!s.controller.initial_thrust)
+  if (!s.controller.initial_thrust) {
     s.controller.initial_thrust = *s.controller.model.mass * *s.controller.model.gravity;
+    if (!loc.count("controller.initial_thrust"))
+      loc["controller.initial_thrust"] = loc.count("vehicle.gravity") ? loc["vehicle.gravity"] : "";
+  }
+  check_scenario(s, loc);
   if (!s.metrics.window_end) s.metrics.window_end = s.duration;
   return s;
 }
@@ -865,7 +912,17 @@ Scenario default_scenario(const std::vector<std::string>& overrides) {
   return scenario_from_tree(tree);
 }
 
-Scenario with_overrides(const Scenario& s, const std::vector<std::string>& overrides) {
+Scenario with_overrides(const Scenario& in, const std::vector<std::string>& overrides) {
+  // Derived defaults that still equal what they derive from are unset again, so that an
+  // override of the vehicle or the duration carries over to them as it does in a file.
+  Scenario s = in;
+  auto& cm = s.controller.model;
+  if (cm.mass == s.vehicle.mass) cm.mass.reset();
+  if (cm.inertia == s.vehicle.inertia) cm.inertia.reset();
+  if (cm.gravity == s.vehicle.gravity) cm.gravity.reset();
+  if (s.controller.initial_thrust == cm.mass.value_or(s.vehicle.mass) * cm.gravity.value_or(s.vehicle.gravity))
+    s.controller.initial_thrust.reset();
+  if (s.metrics.window_end == s.duration) s.metrics.window_end.reset();
   ConfigNode tree = parse_yaml(dump_scenario(s), "<built-in scenario '" + s.name + "'>");
   for (const auto& o : overrides) apply_override(tree, o);
   return scenario_from_tree(tree);

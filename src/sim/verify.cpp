@@ -47,10 +47,12 @@ Eigen::VectorXd ErrorSystem::x1_dot(double t, std::span<const double> y, double 
     return x;
   };
   // The reference's higher derivatives jump at its breakpoints (and at t = 0, the switch-on):
-  // there the right derivative is taken with a one-sided second-order stencil.
-  bool straddles = t - h < 0.0;
-  for (double b : loop.trajectory.breakpoints()) straddles = straddles || std::abs(t - b) < h;
-  if (straddles) return (-3.0 * x1_at(0.0) + 4.0 * x1_at(1.0) - x1_at(2.0)) / (2.0 * h);
+  // there the right derivative is taken with a one-sided fourth-order stencil.
+  bool straddles = t - 2.0 * h < 0.0;
+  for (double b : loop.trajectory.breakpoints()) straddles = straddles || std::abs(t - b) < 2.0 * h;
+  if (straddles)
+    return (-25.0 * x1_at(0.0) + 48.0 * x1_at(1.0) - 36.0 * x1_at(2.0) + 16.0 * x1_at(3.0) -
+            3.0 * x1_at(4.0)) / (12.0 * h);
   // Fourth-order central stencil in the flow parameter s of x1(t + s, y + s f).
   return (-x1_at(2.0) + 8.0 * x1_at(1.0) - 8.0 * x1_at(-1.0) + x1_at(-2.0)) / (12.0 * h);
 }
@@ -228,7 +230,7 @@ std::string format_verify_reports(const std::vector<VerifyReport>& reports) {
   char buf[512];
   o << "| variant | status | samples | max rel. residual (corrected) | max rel. residual (printed B) "
        "| max abs. residual (printed B) | k_df | observed decay rate of d~ | max |d~ - d~0 e^-kt| / |d~0| "
-       "| max V5' / max |V5'| (d_f = 0) | max rel. error of V5' = -sum k_i ||delta_i||^2 "
+       "| max V5' / max ‖V5'‖ (d_f = 0) | max rel. error of V5' = −Σ k_i ‖δ_i‖² "
        "| V5 non-increasing | V5 jump at the ramp end |\n";
   o << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : reports) {

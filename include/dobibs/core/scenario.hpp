@@ -147,9 +147,11 @@ struct InitialState {
 struct IntegratorParams {
   enum class Method { kBdf, kAdams };
   Method method = Method::kAdams;
-  double rtol = 1e-6;
-  double atol = 1e-8;                      ///< absolute tolerance of p, v, q, omega, controller states
-  double atol_rotor = 1e-8;                ///< absolute tolerance of the rotor thrust states [N]
+  // Defaults from the convergence study (docs/integrator-study.md): trajectory within ~3e-5 m
+  // and RMSE within ~4e-5 relative of a 1e-11 reference on the paper scenario.
+  double rtol = 1e-4;
+  double atol = 1e-6;                      ///< absolute tolerance of p, v, q, omega, controller states
+  double atol_rotor = 1e-4;                ///< absolute tolerance of the rotor thrust states [N]
   double max_step = 0.0;                   ///< 0: unlimited
   long max_steps = 100000;                 ///< per stop interval
 };

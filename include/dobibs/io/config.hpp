@@ -46,7 +46,9 @@ void apply_override(ConfigNode& root, const std::string& assignment);
 /// Set the node at a dotted key path (creating sections), merging mappings.
 void set_path(ConfigNode& root, const std::string& dotted, const ConfigNode& value,
               const std::string& context);
-/// Deep-merge `over` into `base`; a section whose `type` changes is replaced whole.
+/// True for sections whose `type` selects alternatives with different keys (trajectory).
+bool is_variant_section(const std::string& key);
+/// Deep-merge `over` into `base`; a variant section whose `type` changes is replaced whole.
 void merge_into(ConfigNode& base, const ConfigNode& over);
 
 /// Build a Scenario from a tree: unknown keys, wrong types, wrong lengths and out-of-range

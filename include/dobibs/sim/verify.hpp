@@ -41,7 +41,7 @@ struct ErrorSystem {
   /// x1 and d^ at (t, y).
   void coordinates(double t, std::span<const double> y, Eigen::VectorXd& x1, Vec3& d_hat) const;
   /// x1' along the vector field by a central difference of step h [s].
-  Eigen::VectorXd x1_dot(double t, std::span<const double> y, double h = 1e-5) const;
+  Eigen::VectorXd x1_dot(double t, std::span<const double> y, double h = 1e-4) const;
   /// A x1 + B d~ + E (corrected) or A x1 + B_printed d~ (printed) at (t, y).
   Eigen::VectorXd predicted(double t, std::span<const double> y, const Vec3& d_tilde,
                             bool printed) const;

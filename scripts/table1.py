@@ -1,0 +1,147 @@
+#!/usr/bin/python3
+"""Table 1 of the paper (steady-state RMSE of ||p~|| per controller) from a sweep's summary.h5.
+
+usage: table1.py SWEEP_DIR [-o OUT_PREFIX] [--scenario NAME] [--grid INDEX] [--paper LIST]
+
+Reads SWEEP_DIR/summary.h5 (layout `dobibs-sweep-summary`, docs/hdf5-layout.md), table
+/aggregates, one row per controller of the chosen scenario and grid point, and writes
+OUT_PREFIX.md (Markdown) and OUT_PREFIX.tex (a LaTeX booktabs tabular; needs
+\\usepackage{booktabs}). Columns: controller, n (successful runs), failed runs, mean RMSE
+± 95% confidence half-width (Student t over seeds, as computed by the sweep), standard
+deviation, the paper's value and the ratio ours/paper. The Markdown is also printed to stdout.
+
+Exit status: 0 on success, 2 on bad input (missing directory, not a sweep summary, unknown
+scenario or grid point, malformed --paper).
+"""
+
+import argparse
+import math
+import os
+import sys
+
+sys.dont_write_bytecode = True  # no __pycache__ next to the scripts
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import dobibs_h5 as dh  # noqa: E402
+
+# Table 1 of Moeini et al. (one jMAVSim SITL flight per controller), RMSE of ||p~|| [m].
+PAPER_RMSE = {"BS": 0.26645, "DOB-BS": 0.14387, "IBS": 0.088845, "DOB-IBS": 0.052095}
+DEFAULT_PAPER = ",".join(f"{k}={v:g}" for k, v in PAPER_RMSE.items())
+DECIMALS = 5  # of the RMSE columns [m]
+
+
+def parse_paper(text):
+    """'BS=0.26645,DOB-BS=0.14387' -> {'BS': 0.26645, ...}; '' or 'none' -> {}."""
+    out = {}
+    if text.strip().lower() in ("", "none"):
+        return out
+    for item in text.split(","):
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        try:
+            v = float(value)
+        except ValueError:
+            v = math.nan
+        if not sep or not name or not math.isfinite(v) or v <= 0:
+            raise dh.InputError(f"--paper: expected NAME=VALUE with a positive VALUE, got {item!r}")
+        out[name] = v
+    return out
+
+
+def fmt(x, decimals=DECIMALS):
+    return f"{x:.{decimals}f}" if dh.is_number(x) else "–"
+
+
+def build_rows(cell, paper):
+    rows = []
+    for a in cell:
+        p = paper.get(a["controller"])
+        ratio = a["rmse_mean"] / p if p and dh.is_number(a["rmse_mean"]) else math.nan
+        rows.append({
+            "controller": a["controller"], "n": int(a["n"]), "failed": int(a["failed"]),
+            "mean": a["rmse_mean"], "ci95": a["rmse_ci95"], "std": a["rmse_std"],
+            "paper": p, "ratio": ratio,
+        })
+    return rows
+
+
+def markdown(rows, title, source):
+    lines = [f"**Table 1.** {title}", "",
+             "| Controller | n | failed | RMSE mean ± 95% CI [m] | std [m] | paper [m] | ours / paper |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        ci = f" ± {fmt(r['ci95'])}" if dh.is_number(r["ci95"]) else ""
+        paper = f"{r['paper']:g}" if r["paper"] else "–"
+        ratio = f"{r['ratio']:.2f}" if dh.is_number(r["ratio"]) else "–"
+        lines.append(f"| {r['controller']} | {r['n']} | {r['failed']} | {fmt(r['mean'])}{ci} | "
+                     f"{fmt(r['std'])} | {paper} | {ratio} |")
+    lines += ["", source, ""]
+    return "\n".join(lines)
+
+
+def tex_escape(s):
+    rep = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#",
+           "_": r"\_", "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\^{}"}
+    return "".join(rep.get(c, c) for c in s)
+
+
+def latex(rows, title, source):
+    out = [f"% Table 1: {tex_escape(title)}", f"% {tex_escape(source)}",
+           "% Needs \\usepackage{booktabs}.",
+           "\\begin{tabular}{lrrrrrr}", "\\toprule",
+           "Controller & $n$ & failed & RMSE [m] & std [m] & paper [m] & ours/paper \\\\",
+           "\\midrule"]
+    for r in rows:
+        mean = (f"${fmt(r['mean'])} \\pm {fmt(r['ci95'])}$" if dh.is_number(r["ci95"])
+                else (f"${fmt(r['mean'])}$" if dh.is_number(r["mean"]) else "--"))
+        std = f"${fmt(r['std'])}$" if dh.is_number(r["std"]) else "--"
+        paper = f"${r['paper']:g}$" if r["paper"] else "--"
+        ratio = f"${r['ratio']:.2f}$" if dh.is_number(r["ratio"]) else "--"
+        out.append(f"{tex_escape(r['controller'])} & {r['n']} & {r['failed']} & {mean} & {std} & "
+                   f"{paper} & {ratio} \\\\")
+    out += ["\\bottomrule", "\\end{tabular}", ""]
+    return "\n".join(out)
+
+
+def main():
+    ap = argparse.ArgumentParser(
+        description="Regenerate the paper's Table 1 (steady-state RMSE of ||p~|| per controller) "
+                    "from SWEEP_DIR/summary.h5; writes OUT_PREFIX.md and OUT_PREFIX.tex and "
+                    "prints the Markdown.",
+        epilog="Exit status: 0 on success, 2 on bad input.")
+    ap.add_argument("sweep_dir", metavar="SWEEP_DIR", help="output directory of `dobibs-sim sweep`")
+    ap.add_argument("-o", "--output", metavar="OUT_PREFIX",
+                    help="output path without extension (default: SWEEP_DIR/table1)")
+    ap.add_argument("--scenario", metavar="NAME", help="sweep scenario (default: the first)")
+    ap.add_argument("--grid", metavar="INDEX", type=int, help="grid point index (default: 0)")
+    ap.add_argument("--paper", metavar="LIST", default=DEFAULT_PAPER,
+                    help="the paper's values, NAME=RMSE[,...] by controller display name, or "
+                         f"'none' (default: {DEFAULT_PAPER})")
+    args = ap.parse_args()
+
+    paper = parse_paper(args.paper)
+    s = dh.Summary(args.sweep_dir)
+    scenario = s.resolve_scenario(args.scenario)
+    grid, label = s.resolve_grid(scenario, args.grid)
+    rows = build_rows(s.cell(scenario, grid), paper)
+
+    where = f"scenario `{scenario}`" + ("" if label == "-" else f", grid point {grid} ({label})")
+    title = (f"Steady-state RMSE of ‖p̃‖ = ‖p − p_d‖, sweep `{s.name}`, {where}; mean over seeds "
+             "± 95% confidence half-width (Student t); paper: one SITL flight per controller.")
+    source = (f"Source: {os.path.join(args.sweep_dir, 'summary.h5')}"
+              + (f" (code {s.attrs['code_version']})" if s.attrs.get("code_version") else ""))
+    md = markdown(rows, title, source)
+    tex_title = (f"steady-state RMSE of ||p - p_d||, sweep {s.name}, scenario {scenario}"
+                 + ("" if label == "-" else f", grid point {grid} ({label})")
+                 + "; mean +- 95% CI over seeds")
+    tex = latex(rows, tex_title, source)
+
+    prefix = args.output or os.path.join(args.sweep_dir, "table1")
+    dh.write_text_atomic(prefix + ".md", md)
+    dh.write_text_atomic(prefix + ".tex", tex)
+    sys.stdout.write(md)
+    print(f"wrote {prefix}.md, {prefix}.tex", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    dh.run_main(main)

@@ -1,0 +1,324 @@
+#!/usr/bin/python3
+"""Tests of the figure and table scripts (scripts/table1.py, figures.py, grid_plot.py).
+
+usage: test_scripts.py DOBIBS_SIM_BINARY REPO_ROOT
+
+Runs a small sweep (the paper scenario shortened to 6 s, 2 seeds, 2 wind.sigma grid points,
+traces of seed 0) in a temporary directory, runs the three scripts on it with this Python
+(sys.executable; it needs Debian's python3-numpy, python3-h5py and python3-matplotlib, so run
+it with /usr/bin/python3) and checks what they wrote against summary.h5. Prints one line per
+check and a final line "N passed, M failed"; exits 1 if any check failed, 2 on bad usage.
+"""
+
+import importlib
+import os
+import re
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+TIMEOUT_S = 120
+BINARY = REPO = WORK = None
+RESULTS = []  # (name, ok, detail)
+
+CONTROLLERS = ["BS", "DOB-BS", "IBS", "DOB-IBS"]
+PAPER = {"BS": 0.26645, "DOB-BS": 0.14387, "IBS": 0.088845, "DOB-IBS": 0.052095}
+FIGURES = ["fig3_trajectories", "fig4_error_norm", "fig5_dobibs_position_error",
+           "fig6_dobibs_disturbance_estimate", "fig7_dobibs_euler", "fig8_dobibs_inputs"]
+SWEEP_YAML = """\
+name: scripts_test
+controllers: [bs, dob_bs, ibs, dob_ibs]
+scenarios:
+  - name: paper
+    file: {scenario}
+    set: {{duration: 6, metrics.window_start: 3}}
+seeds: 2
+traces: {{first: 1}}
+grid:
+  wind.sigma: [[3, 4, 0], [6, 8, 0]]
+"""
+
+
+def run(cmd, timeout=TIMEOUT_S):
+    """Run a command in WORK; returns (exit code, stdout, stderr); exit code None on timeout."""
+    try:
+        p = subprocess.run(cmd, cwd=WORK, capture_output=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return None, "", f"timed out after {timeout} s"
+    return p.returncode, p.stdout.decode("utf-8", "replace"), p.stderr.decode("utf-8", "replace")
+
+
+def script(name, *args):
+    return run([sys.executable, os.path.join(REPO, "scripts", name), *args])
+
+
+def check(name):
+    """Decorator: a check passes unless it raises; AssertionError text is the failure detail."""
+
+    def wrap(fn):
+        t0 = time.monotonic()
+        try:
+            fn()
+            ok, detail = True, ""
+        except AssertionError as e:
+            ok, detail = False, str(e)
+        except Exception as e:  # noqa: BLE001 - a crashing check is a failure, not an abort
+            ok, detail = False, f"{type(e).__name__}: {e}"
+        ms = (time.monotonic() - t0) * 1e3
+        RESULTS.append((name, ok, detail))
+        print(f"{'ok  ' if ok else 'FAIL'} {name} ({ms:.0f} ms)" + ("" if ok else f"\n     {detail}"))
+        return fn
+
+    return wrap
+
+
+def expect_exit(result, want, what):
+    code, _, err = result
+    assert code == want, f"{what}: exit code {code}, expected {want}; stderr: {err.strip()[-600:]!r}"
+    assert "Traceback" not in err, f"{what}: Python traceback on stderr: {err.strip()[-600:]!r}"
+
+
+def png_size(path):
+    """(width, height) from the PNG signature and IHDR chunk; AssertionError if not a PNG."""
+    with open(path, "rb") as fh:
+        head = fh.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", f"{path}: no PNG signature"
+    length, kind = struct.unpack(">I4s", head[8:16])
+    assert kind == b"IHDR" and length == 13, f"{path}: first chunk is {kind!r}, not IHDR"
+    return struct.unpack(">II", head[16:24])
+
+
+def check_png(path, max_bytes=300_000):
+    assert os.path.isfile(path), f"{path} missing"
+    size = os.path.getsize(path)
+    assert 0 < size < max_bytes, f"{path}: {size} bytes (expected 1 .. {max_bytes})"
+    w, h = png_size(path)
+    assert 300 <= w <= 2500 and 200 <= h <= 2500, f"{path}: implausible image size {w} x {h}"
+
+
+def check_pdf(path):
+    assert os.path.isfile(path), f"{path} missing"
+    assert os.path.getsize(path) > 0, f"{path} is empty"
+    with open(path, "rb") as fh:
+        assert fh.read(5) == b"%PDF-", f"{path}: no PDF header"
+
+
+def no_temp_files(d):
+    left = [f for f in os.listdir(d) if ".tmp" in f]
+    assert not left, f"temporary files left in {d}: {left}"
+
+
+def aggregates(summary_h5, grid):
+    """{controller: row} of /aggregates at one grid point, read directly with h5py."""
+    import h5py  # noqa: PLC0415
+
+    def col(ds):
+        if h5py.check_string_dtype(ds.dtype) is not None:
+            return [v.decode("utf-8") if isinstance(v, bytes) else str(v) for v in ds[()]]
+        return list(ds[()])
+
+    with h5py.File(summary_h5, "r") as f:
+        cols = {k: col(ds) for k, ds in f["aggregates"].items()}
+    out = {}
+    for i in range(len(cols["controller"])):
+        if int(cols["grid"][i]) == grid:
+            out[cols["controller"][i]] = {k: v[i] for k, v in cols.items()}
+    return out
+
+
+def close(printed, value):
+    """`printed` (text) equals `value` to the precision it is printed with."""
+    decimals = len(printed.split(".")[1]) if "." in printed else 0
+    return abs(float(printed) - float(value)) <= 0.5 * 10 ** -decimals + 1e-12
+
+
+def md_rows(text):
+    """Data rows of the Markdown table: lists of cell strings (header and rule left out)."""
+    rows = [ln for ln in text.splitlines() if ln.startswith("|")]
+    assert len(rows) >= 2 and re.match(r"^\|[-:| ]+\|$", rows[1]), "no Markdown table found"
+    return [[c.strip() for c in r.strip().strip("|").split("|")] for r in rows[2:]]
+
+
+def check_table(md, agg, paper):
+    rows = md_rows(md)
+    names = [r[0] for r in rows]
+    assert names == CONTROLLERS, f"table rows {names}, expected {CONTROLLERS}"
+    for r in rows:
+        a = agg[r[0]]
+        assert int(r[1]) == int(a["n"]), f"{r[0]}: n {r[1]} != {a['n']}"
+        assert int(r[2]) == int(a["failed"]), f"{r[0]}: failed {r[2]} != {a['failed']}"
+        m = re.fullmatch(r"([0-9.]+) ± ([0-9.]+)", r[3])
+        assert m, f"{r[0]}: cannot read mean ± CI from {r[3]!r}"
+        assert close(m.group(1), a["rmse_mean"]), f"{r[0]}: mean {m.group(1)} != {a['rmse_mean']}"
+        assert close(m.group(2), a["rmse_ci95"]), f"{r[0]}: CI {m.group(2)} != {a['rmse_ci95']}"
+        assert close(r[4], a["rmse_std"]), f"{r[0]}: std {r[4]} != {a['rmse_std']}"
+        assert close(r[5], paper[r[0]]), f"{r[0]}: paper {r[5]} != {paper[r[0]]}"
+        assert close(r[6], a["rmse_mean"] / paper[r[0]]), f"{r[0]}: ratio {r[6]} wrong"
+
+
+def run_all():
+    for module in ("numpy", "h5py", "matplotlib"):  # a missing module is one failed check
+        importlib.import_module(module)
+
+    sweep = os.path.join(WORK, "sweep")
+    spec = os.path.join(WORK, "sweep.yaml")
+    with open(spec, "w", encoding="utf-8") as fh:
+        fh.write(SWEEP_YAML.format(scenario=os.path.join(REPO, "configs", "paper", "scenario.yaml")))
+
+    @check("a small sweep with traces runs (16 runs, 6 s each)")
+    def _():
+        r = run([BINARY, "sweep", spec, "-o", sweep, "-j", "2", "-q"])
+        expect_exit(r, 0, "dobibs-sim sweep")
+        assert os.path.isfile(os.path.join(sweep, "summary.h5")), "no summary.h5"
+        traces = [os.path.join(sweep, "traces", "paper", f"g00{g}", c, "s000.h5")
+                  for g in (0, 1) for c in ("bs", "dob_bs", "ibs", "dob_ibs")]
+        missing = [t for t in traces if not os.path.isfile(t)]
+        assert not missing, f"traces missing: {missing}"
+
+    summary = os.path.join(sweep, "summary.h5")
+
+    for name, words in (("table1.py", ["--paper", "--grid", "OUT_PREFIX"]),
+                        ("figures.py", ["--seed", "--window-start", "OUT_DIR"]),
+                        ("grid_plot.py", ["--key", "--component", "OUT_PREFIX"])):
+        @check(f"{name} --help exits 0 and lists its options")
+        def _(name=name, words=words):
+            r = script(name, "--help")
+            expect_exit(r, 0, f"{name} --help")
+            for w in words:
+                assert w in r[1], f"--help lacks {w!r}"
+
+    out1 = os.path.join(WORK, "t1", "table1")
+
+    @check("table1.py writes .md and .tex, prints the Markdown")
+    def _():
+        r = script("table1.py", sweep, "-o", out1)
+        expect_exit(r, 0, "table1.py")
+        with open(out1 + ".md", encoding="utf-8") as fh:
+            md = fh.read()
+        assert r[1] == md, "stdout differs from the .md file"
+        no_temp_files(os.path.dirname(out1))
+
+    @check("table1.py Markdown: one row per controller, numbers equal to summary.h5 (grid 0)")
+    def _():
+        with open(out1 + ".md", encoding="utf-8") as fh:
+            check_table(fh.read(), aggregates(summary, 0), PAPER)
+
+    @check("table1.py LaTeX: booktabs tabular with one row per controller")
+    def _():
+        with open(out1 + ".tex", encoding="utf-8") as fh:
+            tex = fh.read()
+        for s in ("\\begin{tabular}", "\\toprule", "\\midrule", "\\bottomrule", "\\end{tabular}"):
+            assert s in tex, f".tex lacks {s}"
+        rows = [ln for ln in tex.splitlines() if ln.split(" & ")[0] in CONTROLLERS]
+        assert len(rows) == 4, f"{len(rows)} controller rows in the .tex, expected 4"
+        agg = aggregates(summary, 0)
+        m = re.search(r"\$([0-9.]+) \\pm ([0-9.]+)\$", rows[3])
+        assert m and close(m.group(1), agg["DOB-IBS"]["rmse_mean"]), f"DOB-IBS row {rows[3]!r}"
+
+    @check("table1.py --grid 1 --paper: values of grid point 1, ratios to the given values")
+    def _():
+        paper = {"BS": 0.2, "DOB-BS": 0.1, "IBS": 0.05, "DOB-IBS": 0.04}
+        out = os.path.join(WORK, "t1", "grid1")
+        r = script("table1.py", sweep, "-o", out, "--grid", "1",
+                   "--paper", ",".join(f"{k}={v}" for k, v in paper.items()))
+        expect_exit(r, 0, "table1.py --grid 1")
+        check_table(r[1], aggregates(summary, 1), paper)
+        assert "wind.sigma" in r[1], "the grid point is not named in the table caption"
+
+    figs = os.path.join(WORK, "figs")
+
+    @check("figures.py writes figures 3-8 as PNG and PDF")
+    def _():
+        r = script("figures.py", sweep, "-o", figs)
+        expect_exit(r, 0, "figures.py")
+        for f in FIGURES:
+            check_png(os.path.join(figs, f + ".png"))
+            check_pdf(os.path.join(figs, f + ".pdf"))
+        no_temp_files(figs)
+
+    @check("figures.py --grid 1 --window-start 4 --seed 0 works")
+    def _():
+        out = os.path.join(WORK, "figs_g1")
+        r = script("figures.py", sweep, "-o", out, "--grid", "1", "--window-start", "4")
+        expect_exit(r, 0, "figures.py --grid 1")
+        for f in FIGURES:
+            check_png(os.path.join(out, f + ".png"))
+
+    grid_out = os.path.join(WORK, "grid", "sigma")
+
+    @check("grid_plot.py --key wind.sigma writes PNG and PDF (norm and --component 1)")
+    def _():
+        r = script("grid_plot.py", sweep, "--key", "wind.sigma", "-o", grid_out)
+        expect_exit(r, 0, "grid_plot.py")
+        check_png(grid_out + ".png")
+        check_pdf(grid_out + ".pdf")
+        r = script("grid_plot.py", sweep, "--key", "wind.sigma", "--component", "1",
+                   "-o", grid_out + "_y")
+        expect_exit(r, 0, "grid_plot.py --component 1")
+        check_png(grid_out + "_y.png")
+        check_pdf(grid_out + "_y.pdf")
+        no_temp_files(os.path.dirname(grid_out))
+
+    missing = os.path.join(WORK, "no-such-dir")
+    empty = os.path.join(WORK, "empty")
+    os.makedirs(empty, exist_ok=True)
+    bad = [
+        ("table1.py: missing directory", "table1.py", [missing]),
+        ("figures.py: missing directory", "figures.py", [missing]),
+        ("grid_plot.py: missing directory", "grid_plot.py", [missing, "--key", "wind.sigma"]),
+        ("table1.py: directory without summary.h5", "table1.py", [empty]),
+        ("figures.py: directory without summary.h5", "figures.py", [empty]),
+        ("table1.py: unknown grid point", "table1.py", [sweep, "--grid", "7", "-o", out1 + "_x"]),
+        ("table1.py: unknown scenario", "table1.py", [sweep, "--scenario", "nope"]),
+        ("table1.py: malformed --paper", "table1.py", [sweep, "--paper", "BS"]),
+        ("figures.py: seed without traces", "figures.py", [sweep, "--seed", "1", "-o", figs]),
+        ("grid_plot.py: key not in the grid", "grid_plot.py", [sweep, "--key", "wind.mean"]),
+        ("grid_plot.py: component out of range", "grid_plot.py",
+         [sweep, "--key", "wind.sigma", "--component", "3"]),
+        ("grid_plot.py: no --key", "grid_plot.py", [sweep]),
+    ]
+    for name, prog, args in bad:
+        @check(f"bad input exits 2 with a message: {name}")
+        def _(prog=prog, args=args):
+            r = script(prog, *args)
+            expect_exit(r, 2, f"{prog} {' '.join(args)}")
+            assert "error" in r[2], f"stderr has no error message: {r[2]!r}"
+
+    @check("a failed call leaves no partial output")
+    def _():
+        assert not os.path.exists(out1 + "_x.md"), "table1.py wrote output despite the error"
+
+
+def main():
+    global BINARY, REPO, WORK
+    if len(sys.argv) != 3:
+        print("usage: test_scripts.py DOBIBS_SIM_BINARY REPO_ROOT", file=sys.stderr)
+        return 2
+    BINARY, REPO = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
+    if not (os.path.isfile(BINARY) and os.access(BINARY, os.X_OK)):
+        print(f"{BINARY}: not an executable", file=sys.stderr)
+        return 2
+    if not os.path.isfile(os.path.join(REPO, "scripts", "table1.py")):
+        print(f"{REPO}: no scripts/table1.py", file=sys.stderr)
+        return 2
+    WORK = tempfile.mkdtemp(prefix="dobibs-scripts-")
+    t0 = time.monotonic()
+    try:
+        try:
+            run_all()
+        except ImportError as e:
+            RESULTS.append(("import numpy, h5py and matplotlib", False, f"{e} (run with /usr/bin/python3)"))
+            print(f"FAIL import numpy, h5py and matplotlib\n     {e}")
+    finally:
+        shutil.rmtree(WORK, ignore_errors=True)
+    failed = sum(1 for _, ok, _ in RESULTS if not ok)
+    print(f"# {time.monotonic() - t0:.1f} s")
+    print(f"{len(RESULTS) - failed} passed, {failed} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,3 @@
+# unknown controller mode
+base: ../../configs/paper/scenario.yaml
+controller: {mode: hybrid}

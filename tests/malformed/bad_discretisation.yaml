@@ -1,0 +1,3 @@
+# unknown discretisation
+base: ../../configs/paper/scenario.yaml
+controller: {discretisation: rk4}

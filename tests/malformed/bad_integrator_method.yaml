@@ -1,0 +1,3 @@
+# unknown integrator method
+base: ../../configs/paper/scenario.yaml
+integrator: {method: rk45}

@@ -1,0 +1,2 @@
+# base names a directory
+base: include

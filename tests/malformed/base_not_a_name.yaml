@@ -1,0 +1,2 @@
+# base given as a mapping
+base: {file: scenario.yaml}

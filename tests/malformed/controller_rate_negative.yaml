@@ -1,0 +1,4 @@
+# negative controller rate
+base: ../../configs/paper/scenario.yaml
+controller:
+  rate: -250

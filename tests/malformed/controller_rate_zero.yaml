@@ -1,0 +1,3 @@
+# zero controller rate
+base: ../../configs/paper/scenario.yaml
+controller: {rate: 0}

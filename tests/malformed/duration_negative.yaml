@@ -1,0 +1,3 @@
+# negative duration
+base: ../../configs/paper/scenario.yaml
+duration: -60

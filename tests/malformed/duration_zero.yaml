@@ -1,0 +1,3 @@
+# zero duration
+base: ../../configs/paper/scenario.yaml
+duration: 0

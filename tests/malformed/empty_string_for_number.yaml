@@ -1,0 +1,3 @@
+# empty string where a number is expected
+base: ../../configs/paper/scenario.yaml
+vehicle: {mass: ""}

@@ -1,0 +1,3 @@
+# yaw beyond pi
+base: ../../configs/paper/scenario.yaml
+initial: {euler: [0, 0, 3.2]}

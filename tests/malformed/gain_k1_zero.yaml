@@ -1,0 +1,3 @@
+# non-positive gain k1
+base: ../../configs/paper/scenario.yaml
+controller: {gains: {k1: 0}}

@@ -1,0 +1,3 @@
+# non-positive gain k4
+base: ../../configs/paper/scenario.yaml
+controller: {gains: {k4: -0.1}}

@@ -1,0 +1,3 @@
+# gain given as a word
+base: ../../configs/paper/scenario.yaml
+controller: {gains: {k2: four}}

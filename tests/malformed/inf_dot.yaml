@@ -1,0 +1,3 @@
+# YAML .inf
+base: ../../configs/paper/scenario.yaml
+duration: .inf

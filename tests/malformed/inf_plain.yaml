@@ -1,0 +1,3 @@
+# plain inf
+base: ../../configs/paper/scenario.yaml
+actuator: {max_rotor_thrust: inf}

@@ -1,0 +1,3 @@
+# list where a number is expected
+base: ../../configs/paper/scenario.yaml
+controller: {rate: [250]}

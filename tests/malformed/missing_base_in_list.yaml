@@ -1,0 +1,2 @@
+# the second of two bases does not exist
+base: [../../configs/paper/scenario.yaml, nowhere/extra.yaml]

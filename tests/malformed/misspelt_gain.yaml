@@ -1,0 +1,3 @@
+# misspelt gain (transposed letters)
+base: ../../configs/paper/scenario.yaml
+controller: {gains: {k_fd: 0.5}}

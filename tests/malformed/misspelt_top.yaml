@@ -1,0 +1,3 @@
+# misspelt top-level key
+base: ../../configs/paper/scenario.yaml
+duraton: 30

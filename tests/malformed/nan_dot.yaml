@@ -1,0 +1,3 @@
+# YAML .nan
+base: ../../configs/paper/scenario.yaml
+vehicle: {mass: .nan}

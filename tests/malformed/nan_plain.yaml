@@ -1,0 +1,5 @@
+# plain nan
+base: ../../configs/paper/scenario.yaml
+controller:
+  gains:
+    k3: nan

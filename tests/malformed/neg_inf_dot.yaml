@@ -1,0 +1,3 @@
+# YAML -.inf
+base: ../../configs/paper/scenario.yaml
+limits: {ground_z: -.inf}

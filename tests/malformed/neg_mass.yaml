@@ -1,0 +1,4 @@
+# negative mass
+base: ../../configs/paper/scenario.yaml
+vehicle:
+  mass: -1.6

@@ -1,0 +1,4 @@
+# number where a section is expected
+base: ../../configs/paper/scenario.yaml
+controller:
+  gains: 4

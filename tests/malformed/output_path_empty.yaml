@@ -1,0 +1,3 @@
+# empty output path
+base: ../../configs/paper/scenario.yaml
+output: {path: ""}

@@ -1,0 +1,3 @@
+# zero output rate
+base: ../../configs/paper/scenario.yaml
+output: {rate: 0}

@@ -1,0 +1,4 @@
+# rtol out of range (zero)
+base: ../../configs/paper/scenario.yaml
+integrator:
+  rtol: 0

@@ -1,0 +1,3 @@
+# negative seed
+base: ../../configs/paper/scenario.yaml
+seed: -1

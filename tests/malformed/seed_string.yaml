@@ -1,0 +1,3 @@
+# seed given as a word
+base: ../../configs/paper/scenario.yaml
+seed: lucky

@@ -1,0 +1,2 @@
+# a file that is its own base
+base: self_include.yaml

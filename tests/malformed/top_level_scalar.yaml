@@ -1,0 +1,2 @@
+# a scalar where the top-level mapping is expected
+just some text

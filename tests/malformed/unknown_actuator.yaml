@@ -1,0 +1,3 @@
+# unknown actuator model
+base: ../../configs/paper/scenario.yaml
+actuator: {model: servo}

@@ -1,0 +1,3 @@
+# unknown controller type
+base: ../../configs/paper/scenario.yaml
+controller: {type: pid}

@@ -1,0 +1,3 @@
+# unknown disturbance model
+base: ../../configs/paper/scenario.yaml
+disturbance: {model: gust}

@@ -1,0 +1,3 @@
+# unknown key at the top level
+base: ../../configs/paper/scenario.yaml
+colour: red

@@ -1,0 +1,4 @@
+# unknown trajectory type
+base: ../../configs/paper/scenario.yaml
+trajectory:
+  type: spiral

@@ -1,0 +1,3 @@
+# unknown wind model
+base: ../../configs/paper/scenario.yaml
+wind: {model: dryden}

@@ -1,0 +1,3 @@
+# empty metrics window
+base: ../../configs/paper/scenario.yaml
+metrics: {window_end: 20}
