@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
                             "integrator.atol_rotor=1e-11"}));
   std::printf("reference: BDF rtol = atol = 1e-11, RMSE %.10f m, %ld steps\n\n", ref.r.metrics.rmse,
               ref.r.stats.steps);
-  std::printf("| method | rtol | atol | atol_rotor | max |p - p_ref| [m] | rel. RMSE error | ms wall / sim s | steps / sim s | RHS / sim s |\n");
+  std::printf("| method | rtol | atol | atol_rotor | max ‖p − p_ref‖ [m] | rel. RMSE error | ms wall / sim s | steps / sim s | RHS / sim s |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|\n");
   const char* methods[] = {"adams", "bdf"};
   const double tols[][3] = {{1e-3, 1e-5, 1e-3}, {1e-4, 1e-6, 1e-4}, {1e-4, 1e-6, 1e-3},
