@@ -134,8 +134,9 @@ def csv_problems(path, header):
     return []
 
 
-def scan(d, headers):
-    """Check every file under d. Returns (problems, state) where state counts what is there."""
+def scan(d, headers, traced=lambda run_id: run_id.endswith("/s000")):
+    """Check every file under d. Returns (problems, state) where state counts what is there.
+    traced(run_id): whether that run writes a trace (seed 0 only, as in this sweep)."""
     problems = []
     state = {"records": 0, "traces": 0, "temps": 0, "summary": set(), "temp_names": []}
     if not os.path.isdir(d):
@@ -187,7 +188,7 @@ def scan(d, headers):
             problems.extend(f"{rel}: {e}" for e in errs)
     # The record is written last: a traced run's record implies its complete trace.
     for r in records:
-        if r.endswith("/s000") and r not in traces:
+        if traced(r) and r not in traces:
             problems.append(f"runs/{r}.run exists but traces/{r}.h5 does not")
     state["records"] = len(records)
     state["traces"] = len(traces)
