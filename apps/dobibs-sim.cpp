@@ -1,4 +1,4 @@
-// dobibs-sim: a thin table of subcommands; each is a function in src/ (docs/cli.md).
+// dobibs-sim: a thin table of subcommands; each is a function in src/cli/ (usage: README.md).
 // Exit codes: 0 success, 2 bad input (config, arguments, unwritable output path), 3 the
 // simulation ended with a failure status (recorded in the output), 4 an output could not be
 // written mid-run, 130 interrupted, 1 internal error.

@@ -190,3 +190,16 @@ TEST(SweepSpecErrors, BadSpecsAreConfigErrors) {
   bad("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\nsedes: 3\n");
   bad("name: x\n");
 }
+
+TEST(SweepSpecErrors, KeysTheSweepSetsItselfAreRefused) {
+  SmallSweep s;
+  EXPECT_THROW(load_sweep(s.file.string(), {"controller.type=bs"}), ConfigError);
+  EXPECT_THROW(load_sweep(s.file.string(), {"seed=3"}), ConfigError);
+  SmallSweep g("  controller.type: [bs]\n");
+  EXPECT_THROW(load_sweep(g.file.string()), ConfigError);
+  SmallSweep b("base: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n");
+  EXPECT_THROW(load_sweep(b.file.string()), ConfigError);
+  // A 64-bit base seed is exact.
+  SmallSweep big("base_seed: 18446744073709551615\n");
+  EXPECT_EQ(load_sweep(big.file.string()).base_seed, 18446744073709551615ULL);
+}

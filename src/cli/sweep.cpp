@@ -182,7 +182,7 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
     const auto s = parse_shard(o.shard);
     if (!s) throw ConfigError("--shard: expected K/N with 0 <= K < N, got '" + o.shard + "'");
     shard = *s;
-    sharded = true;
+    sharded = shard.n > 1;
   } else if (const auto s = shard_from_slurm_env()) {
     shard = *s;
     sharded = shard.n > 1;

@@ -103,6 +103,14 @@ std::string read_file(const std::string& path) {
 bool is_variant_section(const std::string& key) { return key == "trajectory"; }
 
 namespace {
+/// The alternative a variant section names; a section without `type` is the default one.
+std::string variant_type(const ConfigNode& section) {
+  const ConfigNode* t = section.find("type");
+  return t && t->kind == ConfigNode::Kind::kScalar ? t->scalar : "figure8";
+}
+}  // namespace
+
+namespace {
 
 // Sections that may be given as the name of a file holding the mapping.
 const char* const kFileSections[] = {"vehicle",    "actuator", "disturbance", "wind",
@@ -197,8 +205,8 @@ void merge_into(ConfigNode& base, const ConfigNode& over) {
     if (!b) {
       base.map.emplace_back(k, v);
     } else if (is_variant_section(k) && b->kind == ConfigNode::Kind::kMap &&
-               v.kind == ConfigNode::Kind::kMap && b->find("type") && v.find("type") &&
-               b->find("type")->scalar != v.find("type")->scalar) {
+               v.kind == ConfigNode::Kind::kMap && v.find("type") &&
+               variant_type(*b) != variant_type(v)) {
       *b = v;  // another alternative of a variant: the old alternative's keys do not apply
     } else {
       merge_into(*b, v);
@@ -232,8 +240,7 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
     }
     if (i + 1 == keys.size()) {
       if (keys[i] == "type" && i > 0 && is_variant_section(keys[i - 1]) &&
-          c->kind == ConfigNode::Kind::kScalar &&
-          v.kind == ConfigNode::Kind::kScalar && c->scalar != v.scalar) {
+          v.kind == ConfigNode::Kind::kScalar && variant_type(*n) != v.scalar) {
         // Another alternative of a variant section: the old alternative's keys do not apply.
         n->map.erase(std::remove_if(n->map.begin(), n->map.end(),
                                     [](const auto& kv) { return kv.first != "type"; }),
@@ -242,8 +249,7 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
       }
       const bool other_alternative =
           is_variant_section(keys[i]) && c->kind == ConfigNode::Kind::kMap &&
-          v.kind == ConfigNode::Kind::kMap && c->find("type") && v.find("type") &&
-          c->find("type")->scalar != v.find("type")->scalar;
+          v.kind == ConfigNode::Kind::kMap && v.find("type") && variant_type(*c) != variant_type(v);
       if (c->kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap && !other_alternative)
         merge_into(*c, v);
       else
@@ -263,26 +269,37 @@ void apply_override(ConfigNode& root, const std::string& assignment) {
   set_path(root, path, v, "--set '" + assignment + "'");
 }
 
-std::string emit_node(const ConfigNode& n) {
-  std::function<YAML::Node(const ConfigNode&)> to_yaml = [&](const ConfigNode& c) -> YAML::Node {
-    switch (c.kind) {
-      case ConfigNode::Kind::kNull: return YAML::Node(YAML::NodeType::Null);
-      case ConfigNode::Kind::kScalar: return YAML::Node(c.scalar);
-      case ConfigNode::Kind::kSeq: {
-        YAML::Node s(YAML::NodeType::Sequence);
-        for (const auto& e : c.seq) s.push_back(to_yaml(e));
-        return s;
-      }
-      case ConfigNode::Kind::kMap: {
-        YAML::Node m(YAML::NodeType::Map);
-        for (const auto& [k, v] : c.map) m[k] = to_yaml(v);
-        return m;
-      }
+namespace {
+YAML::Node to_yaml_node(const ConfigNode& c) {
+  switch (c.kind) {
+    case ConfigNode::Kind::kNull: return YAML::Node(YAML::NodeType::Null);
+    case ConfigNode::Kind::kScalar: return YAML::Node(c.scalar);
+    case ConfigNode::Kind::kSeq: {
+      YAML::Node s(YAML::NodeType::Sequence);
+      for (const auto& e : c.seq) s.push_back(to_yaml_node(e));
+      return s;
     }
-    return {};
-  };
+    case ConfigNode::Kind::kMap: {
+      YAML::Node m(YAML::NodeType::Map);
+      for (const auto& [k, v] : c.map) m[k] = to_yaml_node(v);
+      return m;
+    }
+  }
+  return {};
+}
+}  // namespace
+
+std::string emit_node_flow(const ConfigNode& n) {
   YAML::Emitter e;
-  e << to_yaml(n);
+  e.SetSeqFormat(YAML::Flow);
+  e.SetMapFormat(YAML::Flow);
+  e << to_yaml_node(n);
+  return e.c_str();
+}
+
+std::string emit_node(const ConfigNode& n) {
+  YAML::Emitter e;
+  e << to_yaml_node(n);
   return e.c_str();
 }
 
@@ -323,6 +340,7 @@ double parse_double(const ConfigNode& n, const std::string& key, bool* ok) {
   char* end = nullptr;
   const double v = std::strtod(s.c_str(), &end);
   if (end == s.c_str() || *end != '\0') return 0.0;
+  if (s.find_first_of("xXpP") != std::string::npos) return 0.0;  // no hexadecimal floats
   (void)key;
   *ok = true;
   return v;
@@ -826,7 +844,8 @@ void check_scenario(const Scenario& s, const Locations& loc) {
   if (s.metrics.window_start >= T)
     cross_error(loc, "metrics.window_start",
                 "expected a time before the end of the run (duration " + format_double(T) +
-                    " s), got " + format_double(s.metrics.window_start));
+                    " s), got " + format_double(s.metrics.window_start) +
+                    (loc.count("metrics.window_start") ? "" : " (the default; set metrics.window_start)"));
   if (s.metrics.window_end) {
     if (*s.metrics.window_end > T + 1e-9)
       cross_error(loc, "metrics.window_end",

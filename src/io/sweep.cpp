@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cerrno>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -180,6 +181,16 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     for (const auto& o : overrides) apply_override(sc.tree, o);
     return sc;
   };
+  if (root.find("scenarios") && root.find("base"))
+    spec_error(*root.find("base"), "base", "give either 'base' (one scenario file) or 'scenarios', not both");
+  // Keys a sweep sets itself: overriding them per run would be silently ignored.
+  auto reserved = [](const std::string& key) {
+    return key == "controller.type" || key == "seed" || key == "name" || key == "controller";
+  };
+  for (const auto& o : overrides)
+    if (reserved(o.substr(0, o.find('='))))
+      throw ConfigError("--set '" + o + "': the sweep sets this key itself (use the sweep's "
+                        "controllers, seeds and scenario names)");
   if (const auto* list = root.find("scenarios")) {
     if (list->kind != ConfigNode::Kind::kSeq || list->seq.empty())
       spec_error(*list, "scenarios", "expected a non-empty list of {name, file, set}");
@@ -223,10 +234,21 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     s.controllers = {ControllerParams::Type::kDobIBS};
   }
   if (const auto* n = root.find("seeds")) s.seeds = static_cast<int>(parse_int(*n, "seeds", 1, 1000000));
-  if (const auto* n = root.find("base_seed")) s.base_seed = static_cast<std::uint64_t>(parse_int(*n, "base_seed", 0, 9000000000000000000L));
+  if (const auto* n = root.find("base_seed")) {
+    // Parsed as an integer (not through a double) so that every uint64 seed is exact.
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long v = std::strtoull(n->scalar.c_str(), &end, 10);
+    if (n->kind != ConfigNode::Kind::kScalar || n->scalar.empty() || *end != '\0' ||
+        errno == ERANGE || n->scalar[0] == '-')
+      spec_error(*n, "base_seed", "expected a non-negative integer below 2^64, got '" + n->scalar + "'");
+    s.base_seed = v;
+  }
   if (const auto* g = root.find("grid")) {
     if (g->kind != ConfigNode::Kind::kMap) spec_error(*g, "grid", "expected a mapping key.path: [values]");
     for (const auto& [k, v] : g->map) {
+      if (reserved(k))
+        spec_error(v, "grid." + k, "the sweep sets this key itself (use 'controllers' or 'seeds')");
       if (v.kind != ConfigNode::Kind::kSeq || v.seq.empty())
         spec_error(v, "grid." + k, "expected a non-empty list of values");
       s.grid.push_back({k, v.seq});
@@ -284,8 +306,7 @@ std::string grid_label(const SweepSpec& spec, int g) {
   const auto idx = grid_indices(spec, g);
   std::string label;
   for (size_t a = 0; a < spec.grid.size(); ++a) {
-    std::string v = emit_node(spec.grid[a].values[idx[a]]);
-    std::replace(v.begin(), v.end(), '\n', ' ');
+    std::string v = emit_node_flow(spec.grid[a].values[idx[a]]);
     label += (label.empty() ? "" : " ") + spec.grid[a].key + "=" + v;
   }
   return label.empty() ? "-" : label;

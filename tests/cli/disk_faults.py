@@ -73,8 +73,11 @@ class Mount:
 
     def __enter__(self):
         os.makedirs(self.path, exist_ok=True)
-        p = subprocess.run(["mount", "-t", "tmpfs", "-o", self.options, "tmpfs", self.path],
-                           capture_output=True, text=True)
+        try:
+            p = subprocess.run(["mount", "-t", "tmpfs", "-o", self.options, "tmpfs", self.path],
+                               capture_output=True, text=True)
+        except OSError as e:  # no mount(8)
+            raise PermissionError(str(e)) from e
         if p.returncode != 0:
             raise PermissionError(p.stderr.strip() or f"mount exited {p.returncode}")
         self.mounted = True

@@ -22,8 +22,9 @@ struct VehicleParams {
   double arm_length = 0.165;               ///< L [m], "x" frame
 };
 
-/// Actuator model: `ideal` (T = u, tau_b = tau exactly) or `rotors` (x mixer, first-order lag,
-/// per-rotor saturation to [0, T_max], reaction torque proportional to rotor thrust).
+/// Actuator model: `ideal` (T = s u + b, tau_b = tau exactly; T = u with the default thrust map)
+/// or `rotors` (x mixer, first-order lag, per-rotor saturation to [0, T_max], reaction torque
+/// proportional to rotor thrust). The thrust map s u + b applies to both.
 struct ActuatorParams {
   enum class Model { kIdeal, kRotors };
   Model model = Model::kRotors;
@@ -49,7 +50,7 @@ struct WindParams {
   Model model = Model::kOrnsteinUhlenbeck;
   Vec3 mean{0.0, -15.0, 0.0};              ///< W [m/s] (also the constant wind)
   double time_constant = 2.0;              ///< tau_w [s]
-  Vec3 sigma{6.0, 8.0, 0.0};               ///< stationary std per axis [m/s]
+  Vec3 sigma{6.0, 8.0, 0.0};               ///< ou: stationary std per axis; jmavsim: noise scale [m/s]
   double step = 0.004;                     ///< discretisation step of the wind process [s]
   std::optional<Vec3> initial;             ///< w(0); default: W (OU) or a stationary draw
   bool stationary_start = false;           ///< draw w(0) from the stationary law

@@ -70,5 +70,7 @@ std::string dump_scenario(const Scenario& s);
 double node_to_double(const ConfigNode& n, const std::string& key);
 std::string node_to_string(const ConfigNode& n, const std::string& key);
 std::string emit_node(const ConfigNode& n);
+/// One-line YAML (flow style), e.g. "[3, 4, 0]" — used in grid labels.
+std::string emit_node_flow(const ConfigNode& n);
 
 }  // namespace dobibs

@@ -1,0 +1,171 @@
+#!/usr/bin/env bash
+# Sanitizer and fuzz hardening of dobibs-sim.
+#
+#   (a) gcc build with AddressSanitizer + UndefinedBehaviorSanitizer (-DDOBIBS_SANITIZE=ON) in
+#       build-asan/: the GoogleTest suite, the malformed-config corpus
+#       (tests/cli/run_malformed.py, which also rejects any sanitizer text on stderr), and a few
+#       real runs through the CLI (run, a threaded sweep with traces and its resume, verify),
+#       with leak detection on and every report fatal.
+#   (b) clang libFuzzer build (-DDOBIBS_FUZZ=ON, ASan + UBSan) in build-fuzz/: the
+#       config-loader target tests/fuzz/fuzz_config.cpp for SECONDS, seeded with every
+#       configs/**/*.yaml, tests/malformed/**/*.yaml and some --set strings, with
+#       tests/fuzz/yaml.dict. Any crash, sanitizer report, leak, timeout or OOM fails; the
+#       reproducer is kept in build-fuzz/artifacts/.
+#
+# Usage: scripts/hardening.sh [SECONDS]        (fuzzing time, default 60; 0 skips fuzzing)
+# Environment: BUILD_ASAN (default build-asan), BUILD_FUZZ (default build-fuzz),
+#              JOBS (build parallelism, default nproc), HARDENING_SKIP_ASAN=1.
+# Prints the figures at the end; exits non-zero on any failure.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root=$PWD
+secs=${1:-60}
+asan_dir=${BUILD_ASAN:-build-asan}
+fuzz_dir=${BUILD_FUZZ:-build-fuzz}
+jobs=${JOBS:-$(nproc)}
+py=/usr/bin/python3
+
+t_all=$(date +%s)
+now() { date +%s; }
+log() { echo "hardening: $*" >&2; }
+fail() { log "FAIL: $*"; exit 1; }
+
+# Every sanitizer report is fatal; leaks are reported at exit.
+export ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1
+export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
+export LSAN_OPTIONS=report_objects=1
+
+tests_run=0
+malformed=0
+cli_runs=0
+fuzz_execs=0
+t_asan_build=0
+t_asan_tests=0
+t_fuzz_build=0
+t_fuzz_run=0
+
+# ----------------------------------------------------------------------------------------------
+# (a) ASan + UBSan (gcc)
+if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
+  t0=$(now)
+  log "configuring $asan_dir (gcc, -DDOBIBS_SANITIZE=ON)"
+  cmake -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDOBIBS_SANITIZE=ON \
+        -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=ON >/dev/null
+  log "building $asan_dir (-j $jobs)"
+  cmake --build "$asan_dir" -j "$jobs" --target dobibs-sim dobibs_tests >/dev/null
+  t_asan_build=$(( $(now) - t0 ))
+
+  t0=$(now)
+  log "GoogleTest suite under ASan+UBSan"
+  gtest_log="$asan_dir/hardening-gtest.log"
+  if ! "$asan_dir/tests/dobibs_tests" --gtest_brief=1 >"$gtest_log" 2>&1; then
+    tail -n 60 "$gtest_log" >&2
+    fail "dobibs_tests under sanitizers (log: $gtest_log)"
+  fi
+  if grep -qE "AddressSanitizer|LeakSanitizer|runtime error:" "$gtest_log"; then
+    grep -nE -A20 "AddressSanitizer|LeakSanitizer|runtime error:" "$gtest_log" | head -n 60 >&2
+    fail "sanitizer report in the GoogleTest run (log: $gtest_log)"
+  fi
+  tests_run=$(sed -n 's/^\[==========\] \([0-9]*\) tests\? from .* ran\..*/\1/p' "$gtest_log" | tail -n 1)
+  [ -n "$tests_run" ] || fail "cannot read the test count from $gtest_log"
+  log "$tests_run tests passed under ASan+UBSan"
+
+  log "malformed corpus under ASan+UBSan"
+  mal_log="$asan_dir/hardening-malformed.log"
+  if ! "$py" tests/cli/run_malformed.py "$asan_dir/dobibs-sim" tests/malformed >"$mal_log" 2>&1; then
+    grep -A8 '^FAIL' "$mal_log" | head -n 60 >&2
+    fail "malformed corpus under sanitizers (log: $mal_log)"
+  fi
+  malformed=$(sed -n 's/^\([0-9]*\) passed, 0 failed$/\1/p' "$mal_log" | tail -n 1)
+  [ -n "$malformed" ] || fail "cannot read the malformed count from $mal_log"
+  log "$malformed malformed inputs rejected cleanly"
+
+  # Real runs: the HDF5 writers, the sweep's worker threads, resume, verify.
+  log "CLI runs under ASan+UBSan"
+  work=$(mktemp -d)
+  trap 'rm -rf "$work"' EXIT
+  bin="$root/$asan_dir/dobibs-sim"
+  case "$asan_dir" in /*) bin="$asan_dir/dobibs-sim" ;; esac
+  cat >"$work/sweep.yaml" <<EOF
+name: hardening
+controllers: [bs, dob_bs, ibs, dob_ibs]
+scenarios:
+  - name: paper
+    file: $root/configs/paper/scenario.yaml
+    set: {duration: 1, metrics.window_start: 0.5}
+seeds: 2
+traces: all
+EOF
+  cli() {
+    local want=$1
+    shift
+    local rc=0
+    (cd "$work" && "$bin" "$@") >"$work/out.log" 2>&1 || rc=$?
+    if [ "$rc" != "$want" ] || grep -qE "AddressSanitizer|LeakSanitizer|runtime error:" "$work/out.log"; then
+      head -n 60 "$work/out.log" >&2
+      fail "dobibs-sim $* under sanitizers: exit $rc (expected $want)"
+    fi
+    cli_runs=$((cli_runs + 1))
+  }
+  cli 0 run -q -o "$work/run.h5" --set duration=5 --set metrics.window_start=1
+  cli 0 run -q -o "$work/cont.h5" --set duration=2 --set metrics.window_start=1 \
+        --set controller.mode=continuous --set integrator.method=bdf
+  cli 0 sweep "$work/sweep.yaml" -o "$work/sweep" -j 2 -q
+  rm -f "$work/sweep/runs/paper/g000/ibs/s001.run" "$work/sweep/summary.h5"
+  cli 0 sweep "$work/sweep.yaml" -o "$work/sweep" -j 2 -q      # resume: one run, summaries
+  cli 0 merge "$work/sweep"
+  cli 0 verify --duration 2
+  cli 0 dump-config
+  cli 2 validate "$work/sweep.yaml"                             # a sweep is not a scenario
+  log "$cli_runs CLI runs clean"
+  t_asan_tests=$(( $(now) - t0 ))
+fi
+
+# ----------------------------------------------------------------------------------------------
+# (b) libFuzzer (clang)
+if [ "$secs" != 0 ]; then
+  command -v clang++ >/dev/null || fail "clang++ not found (apt-get install clang)"
+  t0=$(now)
+  san="-fsanitize=address,undefined -fsanitize=fuzzer-no-link -fno-omit-frame-pointer -O1 -g"
+  log "configuring $fuzz_dir (clang, -DDOBIBS_FUZZ=ON)"
+  CC=clang CXX=clang++ cmake -S . -B "$fuzz_dir" -DCMAKE_BUILD_TYPE=None \
+        -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
+        -DDOBIBS_FUZZ=ON -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=OFF -DDOBIBS_WERROR=OFF \
+        >/dev/null
+  log "building $fuzz_dir (-j $jobs)"
+  cmake --build "$fuzz_dir" -j "$jobs" --target dobibs_fuzz_config >/dev/null
+  t_fuzz_build=$(( $(now) - t0 ))
+  fuzzer=$(find "$fuzz_dir" -name dobibs_fuzz_config -type f -perm -u+x | head -n 1)
+  [ -n "$fuzzer" ] || fail "no dobibs_fuzz_config in $fuzz_dir"
+
+  t0=$(now)
+  seeds="$fuzz_dir/corpus-seed"
+  found="$fuzz_dir/corpus"          # new inputs found by the fuzzer; kept between runs
+  mkdir -p "$found" "$fuzz_dir/artifacts"
+  bash tests/fuzz/build_corpus.sh "$root" "$seeds" >&2
+  fuzz_log="$fuzz_dir/fuzz.log"
+  log "fuzzing the config loader for $secs s"
+  rc=0
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+    "$fuzzer" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=8192 \
+              -dict=tests/fuzz/yaml.dict -artifact_prefix="$fuzz_dir/artifacts/" \
+              -print_final_stats=1 "$found" "$seeds" >"$fuzz_log" 2>&1 || rc=$?
+  t_fuzz_run=$(( $(now) - t0 ))
+  fuzz_execs=$(sed -n 's/^Done \([0-9]*\) runs in .*/\1/p' "$fuzz_log" | tail -n 1)
+  if [ "$rc" != 0 ] || [ -z "$fuzz_execs" ] ||
+     grep -qE "ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error:|FINDING:" "$fuzz_log"; then
+    grep -nE -B2 -A40 "ERROR:|runtime error:|FINDING:|deadly signal|Test unit written" "$fuzz_log" | head -n 100 >&2
+    ls -la "$fuzz_dir/artifacts" >&2 || true
+    fail "fuzzer finding (exit $rc; log: $fuzz_log; reproducer in $fuzz_dir/artifacts/)"
+  fi
+  log "$fuzz_execs fuzz executions, no finding"
+fi
+
+# ----------------------------------------------------------------------------------------------
+echo "hardening summary:"
+echo "  tests run under ASan+UBSan:      ${tests_run} GoogleTest tests, ${cli_runs} CLI runs"
+echo "  malformed inputs tried:          ${malformed} (all exit 2, no sanitizer text)"
+echo "  fuzz executions:                 ${fuzz_execs} in ${secs} s"
+echo "  time: asan build ${t_asan_build} s, asan tests ${t_asan_tests} s," \
+     "fuzz build ${t_fuzz_build} s, fuzzing ${t_fuzz_run} s, total $(( $(now) - t_all )) s"
+echo "hardening: PASS"
