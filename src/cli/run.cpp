@@ -1,4 +1,7 @@
+#include <algorithm>
 #include <chrono>
+#include <set>
+#include <tuple>
 #include <cstdio>
 #include <iostream>
 
@@ -6,6 +9,7 @@
 #include "dobibs/core/controller.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
+#include "dobibs/io/sweep.hpp"
 #include "dobibs/sim/simulator.hpp"
 
 namespace dobibs {
@@ -14,14 +18,85 @@ Scenario load_from_options(const ConfigOptions& o) {
   return o.config.empty() ? default_scenario(o.overrides) : load_scenario(o.config, o.overrides);
 }
 
+namespace {
+
+enum class FileKind { kScenario, kSweep, kSection };
+
+/// What a YAML file in configs/ is: a scenario, a sweep (top-level `controllers` or
+/// `scenarios`), or a section shared by scenarios (e.g. configs/vehicles/*.yaml), named by the
+/// section it loads as.
+FileKind classify(const std::string& path, std::string* section) {
+  const ConfigNode root = parse_yaml(read_text_file(path), path);
+  if (root.kind != ConfigNode::Kind::kMap) return FileKind::kScenario;  // the loader reports it
+  if (root.find("controllers") || root.find("scenarios")) return FileKind::kSweep;
+  static const char* const top[] = {"name", "seed", "duration", "base", "vehicle", "actuator",
+                                    "disturbance", "wind", "sensors", "controller", "trajectory",
+                                    "initial", "integrator", "output", "limits", "metrics"};
+  for (const auto& [k, v] : root.map)
+    if (std::find(std::begin(top), std::end(top), k) != std::end(top)) return FileKind::kScenario;
+  // No scenario key at all: find the section whose keys these are.
+  for (const char* s : {"vehicle", "actuator", "disturbance", "wind", "sensors", "controller",
+                        "trajectory", "initial", "integrator", "output", "limits", "metrics"}) {
+    ConfigNode tree = parse_yaml(default_scenario_yaml(), "<bundled>");
+    set_path(tree, s, load_tree_section(path), path);
+    try {
+      scenario_from_tree(tree);
+      *section = s;
+      return FileKind::kSection;
+    } catch (const ConfigError&) {
+    }
+  }
+  return FileKind::kScenario;  // load it as one, for the loader's message
+}
+
+}  // namespace
+
 int cmd_validate(const ConfigOptions& o) {
+  std::string section;
+  const FileKind kind = o.config.empty() ? FileKind::kScenario : classify(o.config, &section);
+  if (kind == FileKind::kSweep) {
+    const SweepSpec spec = load_sweep(o.config, o.overrides);  // resolves every configuration
+    std::printf("%s: ok (sweep %s: %zu runs = %zu scenarios x %d grid points x %d seeds x %zu "
+                "controllers)\n", o.config.c_str(), spec.name.c_str(), expand(spec).size(),
+                spec.scenarios.size(), grid_size(spec), spec.seeds, spec.controllers.size());
+    return 0;
+  }
+  if (kind == FileKind::kSection) {
+    std::printf("%s: ok (a '%s' section for scenarios: `%s: %s`)\n", o.config.c_str(),
+                section.c_str(), section.c_str(), o.config.c_str());
+    return 0;
+  }
   const Scenario s = load_from_options(o);
-  std::printf("%s: ok (%s, %s, %.6g s)\n", o.config.c_str(), s.name.c_str(),
-              display_name(s.controller.type), s.duration);
+  std::printf("%s: ok (%s, %s, %.6g s)\n", o.config.empty() ? "<bundled>" : o.config.c_str(),
+              s.name.c_str(), display_name(s.controller.type), s.duration);
   return 0;
 }
 
 int cmd_dump_config(const ConfigOptions& o) {
+  std::string section;
+  const FileKind kind = o.config.empty() ? FileKind::kScenario : classify(o.config, &section);
+  if (kind == FileKind::kSweep) {
+    // Every distinct resolved configuration of the sweep, one YAML document each.
+    const SweepSpec spec = load_sweep(o.config, o.overrides);
+    std::set<std::tuple<int, int, int>> seen;
+    for (const auto& r : expand(spec)) {
+      if (!seen.insert({r.scenario, r.grid, static_cast<int>(r.controller)}).second) continue;
+      Scenario s = resolve_run(spec, r);
+      std::printf("--- # scenario %s, grid point %d (%s), %s; seed shown for seed index 0\n",
+                  spec.scenarios[r.scenario].name.c_str(), r.grid, grid_label(spec, r.grid).c_str(),
+                  display_name(r.controller));
+      std::fputs(dump_scenario(s).c_str(), stdout);
+    }
+    return 0;
+  }
+  if (kind == FileKind::kSection) {
+    ConfigNode tree = parse_yaml(default_scenario_yaml(), "<bundled>");
+    set_path(tree, section, load_tree_section(o.config), o.config);
+    for (const auto& x : o.overrides) apply_override(tree, x);
+    std::printf("# %s as the '%s' section of the bundled scenario\n", o.config.c_str(), section.c_str());
+    std::fputs(dump_scenario(scenario_from_tree(tree)).c_str(), stdout);
+    return 0;
+  }
   std::fputs(dump_scenario(load_from_options(o)).c_str(), stdout);
   return 0;
 }

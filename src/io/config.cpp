@@ -86,7 +86,7 @@ ConfigNode convert(const YAML::Node& y, const std::string& file) {
   return n;
 }
 
-std::string read_file(const std::string& path) {
+std::string read_file_impl(const std::string& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw ConfigError(path + ": no such file");
   if (fs::is_directory(path, ec)) throw ConfigError(path + ": is a directory, expected a YAML file");
@@ -127,7 +127,7 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
     throw ConfigError(path + ": circular include (" + chain + key + ")");
   }
   stack.push_back(key);
-  ConfigNode n = parse_yaml(read_file(path), path);
+  ConfigNode n = parse_yaml(read_file_impl(path), path);
   if (n.kind == ConfigNode::Kind::kNull)
     throw ConfigError(path + ": file is empty, expected a YAML mapping");
   if (n.kind != ConfigNode::Kind::kMap)
@@ -189,6 +189,10 @@ ConfigNode parse_yaml(const std::string& text, const std::string& file) {
     throw ConfigError(file + ": YAML error: " + e.msg);
   }
 }
+
+std::string read_text_file(const std::string& path) { return read_file_impl(path); }
+
+ConfigNode load_tree_section(const std::string& path) { return load_tree(path); }
 
 ConfigNode load_tree(const std::string& path) {
   std::vector<std::string> stack;

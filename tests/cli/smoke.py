@@ -270,11 +270,14 @@ def run_all():
     for f in sweeps:
         rel = os.path.relpath(f, REPO)
 
-        @check(f"validate rejects the sweep file {rel} cleanly (exit 2)")
+        @check(f"validate and dump-config accept the sweep file {rel}")
         def _(f=f):
             code, out, err = sim("validate", f)
-            expect_exit(code, out, err, 2, "validate of a sweep file")
-            assert err.startswith("error: "), f"stderr {err!r}"
+            expect_exit(code, out, err, 0, "validate of a sweep file")
+            assert "sweep" in out and "runs" in out, f"stdout {out!r}"
+            code, out, err = sim("dump-config", f)
+            expect_exit(code, out, err, 0, "dump-config of a sweep file")
+            assert out.count("--- # scenario") >= 4, "one resolved document per configuration"
             no_crash_text(out, err)
 
 

@@ -41,6 +41,10 @@ struct ConfigNode {
 ConfigNode parse_yaml(const std::string& text, const std::string& file);
 /// Read and parse a file, resolving `base:` chains and section files relative to it.
 ConfigNode load_tree(const std::string& path);
+/// A file's text; ConfigError naming the file when it is missing or unreadable.
+std::string read_text_file(const std::string& path);
+/// A section file (e.g. configs/vehicles/anclq2.yaml) as a tree, with its own includes resolved.
+ConfigNode load_tree_section(const std::string& path);
 /// Apply one "a.b.c=value" override (value in YAML syntax) to a tree.
 void apply_override(ConfigNode& root, const std::string& assignment);
 /// Set the node at a dotted key path (creating sections), merging mappings.
