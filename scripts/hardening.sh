@@ -52,7 +52,10 @@ if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
   cmake -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDOBIBS_SANITIZE=ON \
         -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=ON >/dev/null
   log "building $asan_dir (-j $jobs)"
-  cmake --build "$asan_dir" -j "$jobs" --target dobibs-sim dobibs_tests >/dev/null
+  if ! cmake --build "$asan_dir" -j "$jobs" --target dobibs-sim dobibs_tests >"$asan_dir/hardening-build.log" 2>&1; then
+    grep -E -A5 "error|Error" "$asan_dir/hardening-build.log" | head -n 60 >&2
+    fail "the sanitizer build failed (log: $asan_dir/hardening-build.log)"
+  fi
   t_asan_build=$(( $(now) - t0 ))
 
   t0=$(now)
@@ -124,8 +127,21 @@ fi
 # ----------------------------------------------------------------------------------------------
 # (b) libFuzzer (clang)
 if [ "$secs" != 0 ]; then
-  command -v clang++ >/dev/null || fail "clang++ not found (apt-get install clang)"
   t0=$(now)
+  # clang with libFuzzer (Debian: clang, libclang-rt-dev); installed like scripts/setup.sh does.
+  probe=$(mktemp -d)
+  echo 'extern "C" int LLVMFuzzerTestOneInput(const char*, unsigned long) { return 0; }' >"$probe/p.cpp"
+  if ! clang++ -fsanitize=fuzzer,address,undefined "$probe/p.cpp" -o "$probe/p" >/dev/null 2>&1; then
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+    log "installing clang and libclang-rt-dev (libFuzzer)"
+    $SUDO apt-get update -q >&2
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
+      clang libclang-rt-dev >&2
+    clang++ -fsanitize=fuzzer,address,undefined "$probe/p.cpp" -o "$probe/p" ||
+      fail "clang++ cannot link a libFuzzer target"
+  fi
+  rm -rf "$probe"
   san="-fsanitize=address,undefined -fsanitize=fuzzer-no-link -fno-omit-frame-pointer -O1 -g"
   log "configuring $fuzz_dir (clang, -DDOBIBS_FUZZ=ON)"
   CC=clang CXX=clang++ cmake -S . -B "$fuzz_dir" -DCMAKE_BUILD_TYPE=None \
@@ -133,7 +149,10 @@ if [ "$secs" != 0 ]; then
         -DDOBIBS_FUZZ=ON -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=OFF -DDOBIBS_WERROR=OFF \
         >/dev/null
   log "building $fuzz_dir (-j $jobs)"
-  cmake --build "$fuzz_dir" -j "$jobs" --target dobibs_fuzz_config >/dev/null
+  if ! cmake --build "$fuzz_dir" -j "$jobs" --target dobibs_fuzz_config >"$fuzz_dir/hardening-build.log" 2>&1; then
+    grep -E -A5 "error" "$fuzz_dir/hardening-build.log" | head -n 60 >&2
+    fail "the clang fuzz build failed (log: $fuzz_dir/hardening-build.log)"
+  fi
   t_fuzz_build=$(( $(now) - t0 ))
   fuzzer=$(find "$fuzz_dir" -name dobibs_fuzz_config -type f -perm -u+x | head -n 1)
   [ -n "$fuzzer" ] || fail "no dobibs_fuzz_config in $fuzz_dir"
