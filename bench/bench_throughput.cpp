@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
   const Scenario paper = default_scenario(sets);
   measure("paper: DOB-IBS 250 Hz (default)", paper, repeat);
   for (auto [label, extra] : std::vector<std::pair<const char*, std::vector<std::string>>>{
-           {"  rtol 1e-4, atol 1e-6", {"integrator.rtol=1e-4", "integrator.atol=1e-6"}},
+           {"  tight: rtol 1e-6, atol 1e-8", {"integrator.rtol=1e-6", "integrator.atol=1e-8", "integrator.atol_rotor=1e-8"}},
            {"  BDF (dense Newton)", {"integrator.method=bdf"}},
            {"  ideal actuators", {"actuator.model=ideal"}},
            {"  50 Hz control", {"controller.rate=50"}},

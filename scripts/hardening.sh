@@ -49,7 +49,8 @@ t_fuzz_run=0
 if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
   t0=$(now)
   log "configuring $asan_dir (gcc, -DDOBIBS_SANITIZE=ON)"
-  cmake -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDOBIBS_SANITIZE=ON \
+  # -O1 -g1 (line tables): a third faster to build than -O2 -g, with file:line in every report.
+  cmake -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" -DDOBIBS_SANITIZE=ON \
         -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=ON >/dev/null
   log "building $asan_dir (-j $jobs)"
   if ! cmake --build "$asan_dir" -j "$jobs" --target dobibs-sim dobibs_tests >"$asan_dir/hardening-build.log" 2>&1; then
@@ -57,6 +58,7 @@ if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
     fail "the sanitizer build failed (log: $asan_dir/hardening-build.log)"
   fi
   t_asan_build=$(( $(now) - t0 ))
+  log "sanitizer build: $t_asan_build s"
 
   t0=$(now)
   log "GoogleTest suite under ASan+UBSan"
@@ -119,9 +121,12 @@ EOF
   cli 0 merge "$work/sweep"
   cli 0 verify --duration 2
   cli 0 dump-config
-  cli 2 validate "$work/sweep.yaml"                             # a sweep is not a scenario
+  cli 0 validate "$work/sweep.yaml"
+  cli 0 dump-config "$work/sweep.yaml"
+  cli 2 run -q --set duration=-1
   log "$cli_runs CLI runs clean"
   t_asan_tests=$(( $(now) - t0 ))
+  log "tests under sanitizers: $t_asan_tests s"
 fi
 
 # ----------------------------------------------------------------------------------------------
@@ -142,7 +147,7 @@ if [ "$secs" != 0 ]; then
       fail "clang++ cannot link a libFuzzer target"
   fi
   rm -rf "$probe"
-  san="-fsanitize=address,undefined -fsanitize=fuzzer-no-link -fno-omit-frame-pointer -O1 -g"
+  san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link -fno-omit-frame-pointer -O1 -g"
   log "configuring $fuzz_dir (clang, -DDOBIBS_FUZZ=ON)"
   CC=clang CXX=clang++ cmake -S . -B "$fuzz_dir" -DCMAKE_BUILD_TYPE=None \
         -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
@@ -154,6 +159,7 @@ if [ "$secs" != 0 ]; then
     fail "the clang fuzz build failed (log: $fuzz_dir/hardening-build.log)"
   fi
   t_fuzz_build=$(( $(now) - t0 ))
+  log "fuzz build: $t_fuzz_build s"
   fuzzer=$(find "$fuzz_dir" -name dobibs_fuzz_config -type f -perm -u+x | head -n 1)
   [ -n "$fuzzer" ] || fail "no dobibs_fuzz_config in $fuzz_dir"
 

@@ -34,3 +34,11 @@ add_test(NAME slurm_cluster COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run_s
 set_tests_properties(slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE LABELS slurm TIMEOUT 600)
 add_test(NAME cli_eval_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller.py
          $<TARGET_FILE:dobibs-sim>)
+# Faults: SIGKILL/SIGINT/SIGTERM at many points of a real sweep and run, then resume; a full and
+# a read-only disk (tmpfs mounts; skipped where mounting is not permitted).
+add_test(NAME cli_kill_resume COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli_kill_resume PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+add_test(NAME cli_disk_faults COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/disk_faults.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli_disk_faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

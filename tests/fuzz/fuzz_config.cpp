@@ -1,7 +1,7 @@
 // libFuzzer target for the YAML configuration loader (src/io/config.cpp).
 //
 // Every input is tried two ways:
-//   1. as the text of a scenario file: parse_yaml, emit_node, scenario_from_tree;
+//   1. as the text of a scenario file: parse_yaml, emit_node(_flow), scenario_from_tree;
 //   2. as one `--set` override (key.path=value) applied to the bundled scenario's tree
 //      (parse_yaml(default_scenario_yaml())), then scenario_from_tree.
 // Bad input must be rejected with ConfigError and nothing else: any other exception (it escapes
@@ -49,7 +49,9 @@ void as_file(const std::string& text) {
   } catch (const ConfigError&) {
     return;
   }
-  (void)dobibs::emit_node(tree);  // used for grid labels; must not throw on any parsed tree
+  // Emitting is used for grid labels and dumps; it must not throw on any parsed tree.
+  (void)dobibs::emit_node(tree);
+  (void)dobibs::emit_node_flow(tree);
   try {
     check_round_trip(dobibs::scenario_from_tree(tree));
   } catch (const ConfigError&) {
