@@ -25,6 +25,14 @@ fuzz_dir=${BUILD_FUZZ:-build-fuzz}
 jobs=${JOBS:-$(nproc)}
 py=/usr/bin/python3
 
+# Ninja builds the objects of dependent libraries in parallel (make waits for each library).
+gen=()
+if command -v ninja >/dev/null; then gen=(-G Ninja); fi
+generator_args() {  # keep the generator an existing build directory was made with
+  if [ -f "$1/CMakeCache.txt" ]; then return; fi
+  printf '%s\n' "${gen[@]}"
+}
+
 t_all=$(date +%s)
 now() { date +%s; }
 log() { echo "hardening: $*" >&2; }
@@ -50,7 +58,8 @@ if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
   t0=$(now)
   log "configuring $asan_dir (gcc, -DDOBIBS_SANITIZE=ON)"
   # -O1 -g1 (line tables): a third faster to build than -O2 -g, with file:line in every report.
-  cmake -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" -DDOBIBS_SANITIZE=ON \
+  mapfile -t g < <(generator_args "$asan_dir")
+  cmake "${g[@]}" -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" -DDOBIBS_SANITIZE=ON \
         -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=ON >/dev/null
   log "building $asan_dir (-j $jobs)"
   if ! cmake --build "$asan_dir" -j "$jobs" --target dobibs-sim dobibs_tests >"$asan_dir/hardening-build.log" 2>&1; then
@@ -149,7 +158,8 @@ if [ "$secs" != 0 ]; then
   rm -rf "$probe"
   san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link -fno-omit-frame-pointer -O1 -g"
   log "configuring $fuzz_dir (clang, -DDOBIBS_FUZZ=ON)"
-  CC=clang CXX=clang++ cmake -S . -B "$fuzz_dir" -DCMAKE_BUILD_TYPE=None \
+  mapfile -t g < <(generator_args "$fuzz_dir")
+  CC=clang CXX=clang++ cmake "${g[@]}" -S . -B "$fuzz_dir" -DCMAKE_BUILD_TYPE=None \
         -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
         -DDOBIBS_FUZZ=ON -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=OFF -DDOBIBS_WERROR=OFF \
         >/dev/null

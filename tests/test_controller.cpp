@@ -21,15 +21,6 @@ const ControllerParams::Type kAllTypes[] = {ControllerParams::Type::kBS,
                                             ControllerParams::Type::kIBS,
                                             ControllerParams::Type::kDobIBS};
 
-struct StateRecorder final : SampleSink {
-  std::vector<double> t;
-  std::vector<std::vector<double>> y;
-  void on_sample(const TraceSample& s) override {
-    t.push_back(s.t);
-    y.emplace_back(s.state.begin(), s.state.end());
-  }
-};
-
 /// A few states along a continuous closed loop of the verification scenario (constant d_f).
 StateRecorder closed_loop_states(ControllerParams::Type type, Scenario& sc) {
   sc = verification_scenario();

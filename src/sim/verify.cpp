@@ -6,20 +6,6 @@
 
 namespace dobibs {
 
-namespace {
-
-/// Keeps (t, y) at each output sample.
-struct StateRecorder final : SampleSink {
-  std::vector<double> t;
-  std::vector<std::vector<double>> y;
-  void on_sample(const TraceSample& s) override {
-    t.push_back(s.t);
-    y.emplace_back(s.state.begin(), s.state.end());
-  }
-};
-
-}  // namespace
-
 void ErrorSystem::coordinates(double t, std::span<const double> y, Eigen::VectorXd& x1,
                               Vec3& d_hat) const {
   const size_t np = static_cast<size_t>(loop.plant.layout().size());

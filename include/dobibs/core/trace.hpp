@@ -38,6 +38,17 @@ class TraceRecorder final : public SampleSink {
   std::vector<TraceSample> samples;
 };
 
+/// Keeps (t, full integrator state) at each sample: for checks along a trajectory.
+class StateRecorder final : public SampleSink {
+ public:
+  void on_sample(const TraceSample& s) override {
+    t.push_back(s.t);
+    y.emplace_back(s.state.begin(), s.state.end());
+  }
+  std::vector<double> t;
+  std::vector<std::vector<double>> y;
+};
+
 /// Forwards each sample to several sinks.
 class SinkFanout final : public SampleSink {
  public:
