@@ -1,27 +1,23 @@
 #!/usr/bin/env bash
-# Sanitizer and fuzz hardening of dobibs-sim.
-#
-#   (a) gcc build with AddressSanitizer + UndefinedBehaviorSanitizer (-DDOBIBS_SANITIZE=ON) in
-#       build-asan/: the GoogleTest suite, the malformed-config corpus
-#       (tests/cli/run_malformed.py, which also rejects any sanitizer text on stderr), and a few
-#       real runs through the CLI (run, a threaded sweep with traces and its resume, verify),
-#       with leak detection on and every report fatal.
-#   (b) clang libFuzzer build (-DDOBIBS_FUZZ=ON, ASan + UBSan) in build-fuzz/: the
-#       config-loader target tests/fuzz/fuzz_config.cpp for SECONDS, seeded with every
+# Sanitizer and fuzz hardening of dobibs-sim, one clang build in build-asan/ (ASan + UBSan, and
+# libFuzzer's coverage instrumentation so that the fuzz target links the same libraries):
+#   (a) the GoogleTest suite, the malformed-config corpus (tests/cli/run_malformed.py, which
+#       also rejects any sanitizer text on stderr) and a few real CLI runs (run, a threaded
+#       sweep with traces and its resume, merge, verify, validate, dump-config), with leak
+#       detection on and every report fatal;
+#   (b) the config-loader fuzz target tests/fuzz/fuzz_config.cpp for SECONDS, seeded with every
 #       configs/**/*.yaml, tests/malformed/**/*.yaml and some --set strings, with
 #       tests/fuzz/yaml.dict. Any crash, sanitizer report, leak, timeout or OOM fails; the
-#       reproducer is kept in build-fuzz/artifacts/.
+#       reproducer is kept in build-asan/artifacts/.
 #
 # Usage: scripts/hardening.sh [SECONDS]        (fuzzing time, default 60; 0 skips fuzzing)
-# Environment: BUILD_ASAN (default build-asan), BUILD_FUZZ (default build-fuzz),
-#              JOBS (build parallelism, default nproc), HARDENING_SKIP_ASAN=1.
-# Prints the figures at the end; exits non-zero on any failure.
+# Environment: BUILD_ASAN (default build-asan), JOBS (build parallelism, default nproc).
+# Installs clang and libclang-rt-dev when missing. Prints the figures; non-zero on any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
 secs=${1:-60}
 asan_dir=${BUILD_ASAN:-build-asan}
-fuzz_dir=${BUILD_FUZZ:-build-fuzz}
 jobs=${JOBS:-$(nproc)}
 py=/usr/bin/python3
 
@@ -53,16 +49,38 @@ t_fuzz_build=0
 t_fuzz_run=0
 
 # ----------------------------------------------------------------------------------------------
-# (a) ASan + UBSan (gcc)
-if [ "${HARDENING_SKIP_ASAN:-0}" != 1 ]; then
+# clang with libFuzzer (Debian: clang, libclang-rt-dev), installed when missing.
+  probe=$(mktemp -d)
+  echo 'extern "C" int LLVMFuzzerTestOneInput(const char*, unsigned long) { return 0; }' >"$probe/p.cpp"
+  if ! clang++ -fsanitize=fuzzer,address,undefined "$probe/p.cpp" -o "$probe/p" >/dev/null 2>&1; then
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+    log "installing clang and libclang-rt-dev (libFuzzer)"
+    $SUDO apt-get update -q >&2
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
+      clang libclang-rt-dev >&2
+    clang++ -fsanitize=fuzzer,address,undefined "$probe/p.cpp" -o "$probe/p" ||
+      fail "clang++ cannot link a libFuzzer target"
+  fi
+  rm -rf "$probe"
+san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link -fno-omit-frame-pointer -O1 -g1"
+
+# ----------------------------------------------------------------------------------------------
+# (a) ASan + UBSan (clang)
+{
   t0=$(now)
   log "configuring $asan_dir (gcc, -DDOBIBS_SANITIZE=ON)"
+  # One clang build serves both stages: ASan + UBSan everywhere, and libFuzzer's coverage
+  # instrumentation (fuzzer-no-link) so the fuzz target links against the same libraries. One
+  # build instead of a gcc one and a clang one halves the stage's cost on two cores.
   # -O1 -g1 (line tables): a third faster to build than -O2 -g, with file:line in every report.
   mapfile -t g < <(generator_args "$asan_dir")
-  cmake "${g[@]}" -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -g1" -DDOBIBS_SANITIZE=ON \
-        -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=ON >/dev/null
-  log "building $asan_dir (-j $jobs)"
-  if ! cmake --build "$asan_dir" -j "$jobs" --target dobibs-sim dobibs_tests >"$asan_dir/hardening-build.log" 2>&1; then
+  CC=clang CXX=clang++ cmake "${g[@]}" -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=None \
+        -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
+        -DDOBIBS_FUZZ=ON -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=ON -DDOBIBS_WERROR=OFF >/dev/null
+  log "building $asan_dir (clang, ASan+UBSan, -j $jobs)"
+  if ! cmake --build "$asan_dir" -j "$jobs" --target dobibs-sim dobibs_tests dobibs_fuzz_config \
+       >"$asan_dir/hardening-build.log" 2>&1; then
     grep -E -A5 "error|Error" "$asan_dir/hardening-build.log" | head -n 60 >&2
     fail "the sanitizer build failed (log: $asan_dir/hardening-build.log)"
   fi
@@ -136,40 +154,12 @@ EOF
   log "$cli_runs CLI runs clean"
   t_asan_tests=$(( $(now) - t0 ))
   log "tests under sanitizers: $t_asan_tests s"
-fi
+}
 
 # ----------------------------------------------------------------------------------------------
 # (b) libFuzzer (clang)
 if [ "$secs" != 0 ]; then
-  t0=$(now)
-  # clang with libFuzzer (Debian: clang, libclang-rt-dev); installed like scripts/setup.sh does.
-  probe=$(mktemp -d)
-  echo 'extern "C" int LLVMFuzzerTestOneInput(const char*, unsigned long) { return 0; }' >"$probe/p.cpp"
-  if ! clang++ -fsanitize=fuzzer,address,undefined "$probe/p.cpp" -o "$probe/p" >/dev/null 2>&1; then
-    SUDO=""
-    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
-    log "installing clang and libclang-rt-dev (libFuzzer)"
-    $SUDO apt-get update -q >&2
-    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends \
-      clang libclang-rt-dev >&2
-    clang++ -fsanitize=fuzzer,address,undefined "$probe/p.cpp" -o "$probe/p" ||
-      fail "clang++ cannot link a libFuzzer target"
-  fi
-  rm -rf "$probe"
-  san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link -fno-omit-frame-pointer -O1 -g"
-  log "configuring $fuzz_dir (clang, -DDOBIBS_FUZZ=ON)"
-  mapfile -t g < <(generator_args "$fuzz_dir")
-  CC=clang CXX=clang++ cmake "${g[@]}" -S . -B "$fuzz_dir" -DCMAKE_BUILD_TYPE=None \
-        -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
-        -DDOBIBS_FUZZ=ON -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=OFF -DDOBIBS_WERROR=OFF \
-        >/dev/null
-  log "building $fuzz_dir (-j $jobs)"
-  if ! cmake --build "$fuzz_dir" -j "$jobs" --target dobibs_fuzz_config >"$fuzz_dir/hardening-build.log" 2>&1; then
-    grep -E -A5 "error" "$fuzz_dir/hardening-build.log" | head -n 60 >&2
-    fail "the clang fuzz build failed (log: $fuzz_dir/hardening-build.log)"
-  fi
-  t_fuzz_build=$(( $(now) - t0 ))
-  log "fuzz build: $t_fuzz_build s"
+  fuzz_dir=$asan_dir
   fuzzer=$(find "$fuzz_dir" -name dobibs_fuzz_config -type f -perm -u+x | head -n 1)
   [ -n "$fuzzer" ] || fail "no dobibs_fuzz_config in $fuzz_dir"
 
@@ -201,6 +191,6 @@ echo "hardening summary:"
 echo "  tests run under ASan+UBSan:      ${tests_run} GoogleTest tests, ${cli_runs} CLI runs"
 echo "  malformed inputs tried:          ${malformed} (all exit 2, no sanitizer text)"
 echo "  fuzz executions:                 ${fuzz_execs} in ${secs} s"
-echo "  time: asan build ${t_asan_build} s, asan tests ${t_asan_tests} s," \
-     "fuzz build ${t_fuzz_build} s, fuzzing ${t_fuzz_run} s, total $(( $(now) - t_all )) s"
+echo "  time: sanitizer build ${t_asan_build} s, tests ${t_asan_tests} s, fuzzing ${t_fuzz_run} s," \
+     "total $(( $(now) - t_all )) s"
 echo "hardening: PASS"

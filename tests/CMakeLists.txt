@@ -38,7 +38,7 @@ add_test(NAME cli_eval_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DI
 # a read-only disk (tmpfs mounts; skipped where mounting is not permitted).
 add_test(NAME cli_kill_resume COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
-set_tests_properties(cli_kill_resume PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+set_tests_properties(cli_kill_resume PROPERTIES RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
 add_test(NAME cli_disk_faults COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/disk_faults.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli_disk_faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -28,7 +28,8 @@ enum class FileKind { kScenario, kSweep, kSection };
 FileKind classify(const std::string& path, std::string* section) {
   const ConfigNode root = parse_yaml(read_text_file(path), path);
   if (root.kind != ConfigNode::Kind::kMap) return FileKind::kScenario;  // the loader reports it
-  if (root.find("controllers") || root.find("scenarios")) return FileKind::kSweep;
+  for (const char* k : {"controllers", "scenarios", "seeds", "base_seed", "grid", "traces", "paper_rmse"})
+    if (root.find(k)) return FileKind::kSweep;
   static const char* const top[] = {"name", "seed", "duration", "base", "vehicle", "actuator",
                                     "disturbance", "wind", "sensors", "controller", "trajectory",
                                     "initial", "integrator", "output", "limits", "metrics"};

@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -472,7 +473,7 @@ class Reader {
     errno = 0;
     const unsigned long long v = std::strtoull(s.c_str(), &end, 10);
     if (c->kind != ConfigNode::Kind::kScalar || s.empty() || *end != '\0' || errno == ERANGE ||
-        s[0] == '-')
+        !std::isdigit(static_cast<unsigned char>(s[0])))
       bad(*c, key_path(key), "a non-negative integer below 2^64");
     out = v;
   }

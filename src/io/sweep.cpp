@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cctype>
 #include <cerrno>
 #include <cstdlib>
 #include <filesystem>
@@ -240,7 +241,7 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     errno = 0;
     const unsigned long long v = std::strtoull(n->scalar.c_str(), &end, 10);
     if (n->kind != ConfigNode::Kind::kScalar || n->scalar.empty() || *end != '\0' ||
-        errno == ERANGE || n->scalar[0] == '-')
+        errno == ERANGE || !std::isdigit(static_cast<unsigned char>(n->scalar[0])))
       spec_error(*n, "base_seed", "expected a non-negative integer below 2^64, got '" + n->scalar + "'");
     s.base_seed = v;
   }

@@ -416,7 +416,8 @@ def sigkill_case(ctx, label, trigger):
     sent = trigger(p, d)
     rc, err = finish(p)
     if not sent or rc != -signal.SIGKILL:
-        report(True, f"{label}: (the sweep ended, exit {rc}, before the kill; nothing to check)")
+        report(rc == 0, f"{label}: (the sweep ended before the kill, exit {rc})",
+               err.strip()[:300])
         shutil.rmtree(d, ignore_errors=True)
         return
     kills["sweep SIGKILL"] += 1

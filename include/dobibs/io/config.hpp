@@ -24,6 +24,9 @@ class ConfigError : public std::runtime_error {
 /// A YAML node that remembers where it came from (file and 1-based line, column).
 struct ConfigNode {
   enum class Kind { kNull, kScalar, kMap, kSeq };
+  // User-provided: `map` holds pairs of this still-incomplete type, which libstdc++ rejects
+  // under clang for an aggregate.
+  ConfigNode() {}
   Kind kind = Kind::kNull;
   std::string scalar;
   std::vector<std::pair<std::string, ConfigNode>> map;  // in file order
