@@ -69,7 +69,7 @@ san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuz
 # (a) ASan + UBSan (clang)
 {
   t0=$(now)
-  log "configuring $asan_dir (gcc, -DDOBIBS_SANITIZE=ON)"
+  log "configuring $asan_dir (clang, ASan+UBSan, libFuzzer instrumentation)"
   # One clang build serves both stages: ASan + UBSan everywhere, and libFuzzer's coverage
   # instrumentation (fuzzer-no-link) so the fuzz target links against the same libraries. One
   # build instead of a gcc one and a clang one halves the stage's cost on two cores.
