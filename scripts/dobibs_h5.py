@@ -312,15 +312,16 @@ def _temp_in(path):
     return fd, tmp
 
 
-def write_text_atomic(path, text):
-    """Write `text` (UTF-8) to a temporary file next to `path`, then rename it onto `path`."""
+def _write_atomic(path, mode, write):
+    """Call write(file) on a temporary file next to `path` (opened with `mode`), then rename it
+    onto `path`; the temporary file is removed on any failure."""
     try:
         fd, tmp = _temp_in(path)
     except OSError as e:
         raise InputError(f"cannot write {path}: {e.strerror or e}") from e
     try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
+        with os.fdopen(fd, mode, **({"encoding": "utf-8"} if "b" not in mode else {})) as fh:
+            write(fh)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except BaseException as e:
@@ -329,26 +330,17 @@ def write_text_atomic(path, text):
         if isinstance(e, OSError):
             raise InputError(f"cannot write {path}: {e.strerror or e}") from e
         raise
+
+
+def write_text_atomic(path, text):
+    """Write `text` (UTF-8) to a temporary file next to `path`, then rename it onto `path`."""
+    _write_atomic(path, "w", lambda fh: fh.write(text))
 
 
 def savefig_atomic(fig, path, **kwargs):
     """fig.savefig to a temporary file next to `path` (format from its extension), then rename."""
     fmt = os.path.splitext(path)[1].lstrip(".").lower()
-    try:
-        fd, tmp = _temp_in(path)
-    except OSError as e:
-        raise InputError(f"cannot write {path}: {e.strerror or e}") from e
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format=fmt, **kwargs)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException as e:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        if isinstance(e, OSError):
-            raise InputError(f"cannot write {path}: {e.strerror or e}") from e
-        raise
+    _write_atomic(path, "wb", lambda fh: fig.savefig(fh, format=fmt, **kwargs))
 
 
 def pyplot():

@@ -152,18 +152,26 @@ TEST(Failures, ThrustCollapseEndsTheRunWithAStatus) {
   EXPECT_FALSE(r.reason.empty());
 }
 
-TEST(Sampled, TwoHundredFiftyHertzIsCloseToContinuous) {
+TEST(Sampled, ConvergesToContinuousAsTheRateGrows) {
   Scenario s = verification_scenario();
   s.duration = 20.0;
   s.metrics.window_start = 10.0;
   const auto rc = simulate(s);
   s.controller.mode = ControllerParams::Mode::kSampled;
-  s.controller.rate = 250.0;
   s.integrator.rtol = 1e-8;
   s.integrator.atol = 1e-10;
-  const auto rs = simulate(s);
-  ASSERT_TRUE(rc.ok() && rs.ok());
-  EXPECT_EQ(rs.controller_ticks, 5000);
-  // Forward Euler at h = 4 ms: an O(h) difference in the tracking error.
-  EXPECT_LT(std::abs(rs.metrics.rmse - rc.metrics.rmse), 5e-3);
+  s.controller.rate = 250.0;
+  const auto r250 = simulate(s);
+  s.controller.rate = 50.0;
+  const auto r50 = simulate(s);
+  ASSERT_TRUE(rc.ok() && r250.ok() && r50.ok());
+  EXPECT_EQ(r250.controller_ticks, 5000);
+  // Zero-order hold and forward Euler at h perturb the loop by O(h): the steady-state RMSE
+  // (3.0e-4 m continuous) moves by ~1e-5 m at 250 Hz (measured 9e-6) and several times more at
+  // 50 Hz (measured 1.4e-4). Both bounds fail if sampling were ignored or mis-timed.
+  const double d250 = std::abs(r250.metrics.rmse - rc.metrics.rmse);
+  const double d50 = std::abs(r50.metrics.rmse - rc.metrics.rmse);
+  EXPECT_LT(d250, 0.1 * rc.metrics.rmse);
+  EXPECT_GT(d50, 3.0 * d250);
+  EXPECT_GT(d250, 0.0);
 }

@@ -526,7 +526,6 @@ std::vector<Aggregate> aggregate(const SweepSpec& spec, const std::map<long, Run
       for (auto c : spec.controllers) {
         Aggregate a;
         a.scenario = spec.scenarios[sc].name;
-        a.scenario_index = sc;
         a.grid_index = g;
         a.grid = grid_label(spec, g);
         a.controller = display_name(c);

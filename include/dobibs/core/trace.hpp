@@ -49,16 +49,4 @@ class StateRecorder final : public SampleSink {
   std::vector<std::vector<double>> y;
 };
 
-/// Forwards each sample to several sinks.
-class SinkFanout final : public SampleSink {
- public:
-  explicit SinkFanout(std::vector<SampleSink*> sinks) : sinks_(std::move(sinks)) {}
-  void on_sample(const TraceSample& s) override {
-    for (auto* k : sinks_) k->on_sample(s);
-  }
-
- private:
-  std::vector<SampleSink*> sinks_;
-};
-
 }  // namespace dobibs

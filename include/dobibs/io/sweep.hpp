@@ -108,7 +108,7 @@ std::map<long, RunRecord> read_run_records(const std::vector<std::string>& dirs,
 
 struct Aggregate {
   std::string scenario, grid, controller;
-  int scenario_index = 0, grid_index = 0;
+  int grid_index = 0;
   long n = 0, failed = 0;
   double mean = NAN, stddev = NAN, ci95 = NAN;  ///< RMSE over the successful seeds [m]
   double max_error_mean = NAN, saturation_mean = NAN, thrust_rms_mean = NAN, torque_rms_mean = NAN;
