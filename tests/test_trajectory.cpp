@@ -83,3 +83,38 @@ TEST(SinChain, FourthDerivativeOfComposition) {
   const auto a = sin_chain(2.0, th(t + h)), b = sin_chain(2.0, th(t - h)), c = sin_chain(2.0, th(t));
   for (int k = 1; k <= 4; ++k) EXPECT_NEAR((a[k - 1] - b[k - 1]) / (2 * h), c[k], 1e-5 * std::max(1.0, std::abs(c[k])));
 }
+
+// The authors' figure-8 (phase: authors): theta = 2 pi_a t / T(t), feed-forward with T frozen.
+TEST(Figure8Authors, PositionIsTheAuthorsFormula) {
+  Figure8Params p;
+  p.phase = Figure8Params::Phase::kAuthors;
+  Figure8 f{p};
+  for (double t : {0.0, 3.3, 7.9, 8.0, 15.2, 41.7}) {
+    const double T = t < 8.0 ? 20.0 - t : 12.0;  // T = 20 - t until T = 12
+    const auto r = f.evaluate(t);
+    EXPECT_NEAR(r.d[0].x(), 1.0 + 1.5 * std::sin(2 * 3.14 * t / T), 1e-14) << t;
+    EXPECT_NEAR(r.d[0].y(), 0.75 * std::sin(4 * 3.14 * t / T), 1e-14) << t;
+    EXPECT_NEAR(r.d[0].z(), -0.85, 1e-15);
+    // Feed-forward velocity as the authors wrote it: 2 pi_a A cos(theta) / T.
+    EXPECT_NEAR(r.d[1].x(), 2 * 3.14 * 1.5 * std::cos(2 * 3.14 * t / T) / T, 1e-13) << t;
+    EXPECT_NEAR(r.d[4].y(), 0.75 * std::pow(4 * 3.14 / T, 4) * std::sin(4 * 3.14 * t / T),
+                1e-10 * std::pow(4 * 3.14 / T, 4)) << t;
+  }
+}
+
+TEST(Figure8Authors, FeedForwardIsConsistentOnlyAfterTheRamp) {
+  Figure8Params p;
+  p.phase = Figure8Params::Phase::kAuthors;
+  Figure8 f{p};
+  // After the ramp T is constant, so the derivatives are exact.
+  check_derivatives(f, 8.1, 30.0, 1e-6);
+  // During the ramp the true velocity of p_d exceeds the feed-forward: d/dt(2 pi t/(20 - t)) =
+  // 2 pi 20 / (20 - t)^2 against the assumed 2 pi / (20 - t); at t = 6 s the ratio is 20/14.
+  const double h = 1e-5, t = 6.0;
+  const Vec3 fd = (f.evaluate(t + h).d[0] - f.evaluate(t - h).d[0]) / (2 * h);
+  const Vec3 ff = f.evaluate(t).d[1];
+  const double theta = 2 * 3.14 * t / 14.0;
+  EXPECT_NEAR(fd.x(), 1.5 * std::cos(theta) * 2 * 3.14 * 20.0 / (14.0 * 14.0), 1e-8);
+  EXPECT_NEAR(ff.x(), 1.5 * std::cos(theta) * 2 * 3.14 / 14.0, 1e-12);
+  EXPECT_GT(std::abs(fd.x() - ff.x()), 0.1);
+}

@@ -37,11 +37,39 @@ std::array<double, 5> Figure8::phase(double t) const {
 }
 
 ReferenceSample Figure8::evaluate(double t) const {
+  if (p_.phase == Figure8Params::Phase::kAuthors) return evaluate_authors(t);
   const auto th = phase(t);
   const auto x = sin_chain(1.0, th);
   const auto y = sin_chain(2.0, th);
   ReferenceSample r;
   for (int k = 0; k < 5; ++k) r.d[k] = Vec3(p_.A * x[k], p_.B * y[k], 0.0);
+  r.d[0] += p_.center;
+  return r;
+}
+
+double Figure8::period(double t) const {
+  const double T0 = p_.period_start, T1 = p_.period_end, tr = p_.ramp_duration;
+  if (tr <= 0.0 || t >= tr) return T1;
+  if (t <= 0.0) return T0;
+  return T0 + (T1 - T0) * t / tr;
+}
+
+ReferenceSample Figure8::evaluate_authors(double t) const {
+  // The authors' mc_dobibs_control: theta = 2 pi_a t / T(t), recomputed at every call, and the
+  // feed-forward derivatives of A sin(theta), B sin(2 theta) taken with T frozen at T(t), i.e.
+  // d^k/dt^k sin(n w t) = (n w)^k sin(n w t + k pi/2) with w = 2 pi_a / T(t). While T ramps these
+  // are not the derivatives of the p_d they come with (docs/model.md).
+  const double w = 2.0 * p_.authors_pi / period(t);
+  const double theta = w * t;
+  ReferenceSample r;
+  double wk = 1.0, w2k = 1.0;
+  for (int k = 0; k < 5; ++k) {
+    const double shift = k * M_PI / 2.0;
+    r.d[k] = Vec3(p_.A * wk * std::sin(theta + shift), p_.B * w2k * std::sin(2.0 * theta + shift),
+                  0.0);
+    wk *= w;
+    w2k *= 2.0 * w;
+  }
   r.d[0] += p_.center;
   return r;
 }

@@ -653,6 +653,8 @@ const Names<ControllerParams::Discretisation> kDiscretisations = {
     {"adams_bashforth2", ControllerParams::Discretisation::kAdamsBashforth2}};
 const Names<YawParams::Law> kYawLaws = {{"none", YawParams::Law::kNone},
                                         {"regulate", YawParams::Law::kRegulate}};
+const Names<Figure8Params::Phase> kFigure8Phases = {{"integrated", Figure8Params::Phase::kIntegrated},
+                                                    {"authors", Figure8Params::Phase::kAuthors}};
 const Names<IntegratorParams::Method> kMethods = {{"adams", IntegratorParams::Method::kAdams},
                                                   {"bdf", IntegratorParams::Method::kBdf}};
 
@@ -741,6 +743,8 @@ template <class V> void visit(V& v, Figure8Params& p) {
   v("period_start", p.period_start, range(1e-2, 1e6));
   v("period_end", p.period_end, range(1e-2, 1e6));
   v("ramp_duration", p.ramp_duration, nonneg());
+  v.choice("phase", p.phase, kFigure8Phases);
+  v("authors_pi", p.authors_pi, range(3.0, 3.3));
 }
 template <class V> void visit(V& v, HoverParams& p) { v("position", p.position, finite()); }
 template <class V> void visit(V& v, CircleParams& p) {

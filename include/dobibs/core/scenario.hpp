@@ -127,6 +127,12 @@ struct Figure8Params {
   double period_start = 20.0;              ///< T(0) [s]
   double period_end = 12.0;                ///< T after the ramp [s]
   double ramp_duration = 8.0;              ///< T ramps linearly over [0, ramp_duration] [s]
+  /// How the phase theta is formed: `integrated` (theta' = 2 pi / T(t), exact derivatives) or
+  /// `authors` (the authors' PX4 code: theta = 2 pi_a t / T(t) recomputed every call, with the
+  /// feed-forward derivatives of sin(2 pi_a t / T) taken as if T were constant).
+  enum class Phase { kIntegrated, kAuthors };
+  Phase phase = Phase::kIntegrated;
+  double authors_pi = 3.14;                ///< the value of pi in the authors' code (phase: authors)
 };
 struct HoverParams {
   Vec3 position{0.0, 0.0, -1.0};

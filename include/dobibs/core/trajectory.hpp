@@ -27,16 +27,19 @@ class Trajectory {
 /// The paper's figure-8 (Section 4): p_d = [A sin(theta) + c_x, B sin(2 theta) + c_y, c_z],
 /// with the phase integrated exactly, theta' = 2 pi / T(t), and T(t) ramping linearly from
 /// T0 to T1 over [0, t_r]. The authors' code recomputed theta = 2 pi t / T(t), whose derivative
-/// is not 2 pi / T(t) while T changes (docs/model.md).
+/// is not 2 pi / T(t) while T changes; `phase: authors` reproduces that (docs/model.md).
 class Figure8 final : public Trajectory {
  public:
   explicit Figure8(const Figure8Params& p) : p_(p) {}
   ReferenceSample evaluate(double t) const override;
   std::vector<double> breakpoints() const override;
-  /// theta and its derivatives 0..4 at t.
+  /// theta and its derivatives 0..4 at t (phase: integrated).
   std::array<double, 5> phase(double t) const;
+  /// The period T(t) [s]: T0 ramping linearly to T1 over [0, t_r], then T1.
+  double period(double t) const;
 
  private:
+  ReferenceSample evaluate_authors(double t) const;
   Figure8Params p_;
 };
 
