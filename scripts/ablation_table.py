@@ -16,8 +16,10 @@ import os
 import sys
 
 sys.dont_write_bytecode = True
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import dobibs_h5 as dh  # noqa: E402
+# The dobibs package of this checkout (python/dobibs).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
+import dobibs  # noqa: E402
+from dobibs import scripting as dh  # noqa: E402
 
 PAPER = {"BS": 0.26645, "DOB-BS": 0.14387, "IBS": 0.088845, "DOB-IBS": 0.052095}
 ORDER = ["BS", "DOB-BS", "IBS", "DOB-IBS"]
@@ -30,7 +32,7 @@ def main():
     ap.add_argument("--grid", type=int, default=0)
     ap.add_argument("--baseline", default="paper")
     a = ap.parse_args()
-    s = dh.Summary(a.sweep_dir)
+    s = dobibs.load_sweep(a.sweep_dir)
     ctrls = s.controllers()
     cells = {(r["scenario"], r["controller"]): r for r in s.aggregates if int(r["grid"]) == a.grid}
     lines = ["| scenario | " + " | ".join(ctrls) + " | paper's ordering |",

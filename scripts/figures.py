@@ -33,8 +33,10 @@ except ImportError as _e:  # pragma: no cover - depends on the installation
     sys.exit(2)
 
 sys.dont_write_bytecode = True  # no __pycache__ next to the scripts
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import dobibs_h5 as dh  # noqa: E402
+# The dobibs package of this checkout (python/dobibs).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
+import dobibs  # noqa: E402
+from dobibs import scripting as dh  # noqa: E402
 
 FOCUS = "DOB-IBS"  # the controller of figures 5-8
 AXES = ("x (north)", "y (east)", "z (down)")
@@ -48,8 +50,8 @@ def error(tr):
 
 
 def status_note(tr):
-    st = tr["attrs"].get("status", "ok")
-    return "" if st == "ok" else f" [{st} at t = {tr['attrs'].get('t_end', float('nan')):.2f} s]"
+    st = tr.attrs.get("status", "ok")
+    return "" if st == "ok" else f" [{st} at t = {tr.attrs.get('t_end', float('nan')):.2f} s]"
 
 
 def mark_window(ax, t0, t_end, label=True):
@@ -132,14 +134,14 @@ class Figures:
             ax = axs[0, i]
             p, pd = tr["state/position"], tr["reference/position"]
             # The desired path over its last period only, so the dashes stay visible.
-            period = dh.config_number(tr["attrs"].get("config_yaml", ""), "trajectory",
+            period = dh.config_number(tr.attrs.get("config_yaml", ""), "trajectory",
                                       "period_end")
             last = tr["time"] >= tr["time"][-1] - (period or np.inf)
             ax.plot(pd[last, 1], pd[last, 0], "k--", lw=1.0, label="desired $p_d$", zorder=3)
             ax.plot(p[:, 1], p[:, 0], color=dh.controller_color(name, i), lw=0.9,
                     label="actual $p$ (colour: controller)", zorder=2)
             ax.plot(p[0, 1], p[0, 0], "o", ms=4, color="k", mfc="none", label="start", zorder=4)
-            rmse = tr["attrs"].get("rmse")
+            rmse = tr.attrs.get("rmse")
             ax.set_title(f"{name}" + (f"\nRMSE {rmse:.3f} m" if dh.is_number(rmse) else "")
                          + status_note(tr), fontsize=9)
             ax.set_aspect("equal", adjustable="box")
@@ -169,7 +171,7 @@ class Figures:
         mark_window(ax, self.window_start, t_end)
         for i, (name, tr) in enumerate(self.traces.items()):
             e = np.linalg.norm(error(tr), axis=1)
-            rmse = tr["attrs"].get("rmse")
+            rmse = tr.attrs.get("rmse")
             lbl = name + (f" (RMSE {rmse:.3f} m)" if dh.is_number(rmse) else "") + status_note(tr)
             ax.plot(tr["time"], e, color=dh.controller_color(name, i), lw=0.9, label=lbl)
         ax.set_xlim(0, t_end)
@@ -251,7 +253,7 @@ class Figures:
         fig, axs = plt.subplots(3, 1, figsize=(9.0, 6.8), sharex=True)
         t = tr["time"]
         te = self.t_end(tr)
-        cfg = tr["attrs"].get("config_yaml", "")
+        cfg = tr.attrs.get("config_yaml", "")
         mass = dh.config_number(cfg, "vehicle", "mass")
         g = dh.config_number(cfg, "vehicle", "gravity")
         tmax = dh.config_number(cfg, "actuator", "max_rotor_thrust")
@@ -333,7 +335,7 @@ def main():
                          "(default: metrics.window_start of the traces, else 20)")
     args = ap.parse_args()
 
-    s = dh.Summary(args.sweep_dir)
+    s = dobibs.load_sweep(args.sweep_dir)
     scenario = s.resolve_scenario(args.scenario)
     grid, label = s.resolve_grid(scenario, args.grid)
     paths = s.trace_paths(scenario, grid, args.seed)
@@ -342,20 +344,20 @@ def main():
             f"{args.sweep_dir}: no traces for scenario {scenario!r}, grid point {grid}, seed "
             f"index {args.seed} (the sweep keeps traces only with `traces: all` or "
             "`traces: {first: K}`, K > seed index)")
-    traces = {name: dh.read_trace(p) for name, p in paths.items()}
+    traces = {name: dobibs.load_trace(p) for name, p in paths.items()}
     missing = [c for c in s.controllers() if c not in traces]
     if missing:
         print(f"note: no trace for {', '.join(missing)}; left out of figures 3-4", file=sys.stderr)
 
     window = args.window_start
     if window is None:
-        found = [dh.config_number(tr["attrs"].get("config_yaml", ""), "metrics", "window_start")
+        found = [dh.config_number(tr.attrs.get("config_yaml", ""), "metrics", "window_start")
                  for tr in traces.values()]
         window = next((w for w in found if w is not None), 20.0)
 
     first = next(iter(traces.values()))
     where = (f"sweep {s.name}, scenario {scenario}" + ("" if label == "-" else f" ({label})")
-             + f", seed index {args.seed} (seed {first['attrs'].get('seed')})")
+             + f", seed index {args.seed} (seed {first.attrs.get('seed')})")
     out_dir = args.output or os.path.join(args.sweep_dir, "figures")
     plt = dh.pyplot()
     figs = Figures(plt, traces, out_dir, where, window)

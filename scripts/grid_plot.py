@@ -20,8 +20,10 @@ import os
 import sys
 
 sys.dont_write_bytecode = True  # no __pycache__ next to the scripts
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import dobibs_h5 as dh  # noqa: E402
+# The dobibs package of this checkout (python/dobibs).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
+import dobibs  # noqa: E402
+from dobibs import scripting as dh  # noqa: E402
 
 LINESTYLES = ("-", "--", ":", "-.")
 # Units of common grid keys (summary.h5 does not record the units of grid values).
@@ -71,14 +73,14 @@ def main():
     ap.add_argument("--log-x", action="store_true", help="logarithmic x axis")
     args = ap.parse_args()
 
-    s = dh.Summary(args.sweep_dir)
+    s = dobibs.load_sweep(args.sweep_dir)
     scenario = s.resolve_scenario(args.scenario)
     rows = [r for r in s.aggregates if r["scenario"] == scenario]
 
     # Group the rows into lines: controller x (the other grid keys' values).
     lines, keys_seen, kinds = {}, set(), set()
     for r in rows:
-        values = dh.parse_grid_label(r["grid_label"])
+        values = dobibs.parse_grid_label(r["grid_label"])
         keys_seen.update(values)
         if args.key not in values:
             continue

@@ -20,8 +20,10 @@ import os
 import sys
 
 sys.dont_write_bytecode = True  # no __pycache__ next to the scripts
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import dobibs_h5 as dh  # noqa: E402
+# The dobibs package of this checkout (python/dobibs).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
+import dobibs  # noqa: E402
+from dobibs import scripting as dh  # noqa: E402
 
 # Table 1 of Moeini et al. (one jMAVSim SITL flight per controller), RMSE of ||p~|| [m].
 PAPER_RMSE = {"BS": 0.26645, "DOB-BS": 0.14387, "IBS": 0.088845, "DOB-IBS": 0.052095}
@@ -119,7 +121,7 @@ def main():
     args = ap.parse_args()
 
     paper = parse_paper(args.paper)
-    s = dh.Summary(args.sweep_dir)
+    s = dobibs.load_sweep(args.sweep_dir)
     scenario = s.resolve_scenario(args.scenario)
     grid, label = s.resolve_grid(scenario, args.grid)
     rows = build_rows(s.cell(scenario, grid), paper)

@@ -1,0 +1,82 @@
+"""Shared pieces of the readers: the error type, HDF5 string decoding, a small YAML value reader."""
+
+import math
+import re
+
+
+class InputError(Exception):
+    """A file that is missing or is not what the reader expects (the message names the file)."""
+
+
+def h5py_module():
+    """The h5py module, or InputError saying how to get it."""
+    try:
+        import h5py  # noqa: PLC0415
+    except ImportError as e:  # pragma: no cover - depends on the installation
+        raise InputError(f"{e}; install h5py (Debian: python3-h5py) or use /usr/bin/python3") from e
+    return h5py
+
+
+def open_h5(path, expected_format):
+    """Open `path` read-only and check its root `format` attribute; returns the h5py.File."""
+    h5py = h5py_module()
+    try:
+        f = h5py.File(path, "r")
+    except OSError as e:
+        raise InputError(f"{path}: cannot read as HDF5 ({e})") from e
+    fmt = attr(f, "format")
+    if fmt != expected_format:
+        f.close()
+        raise InputError(f"{path}: format is {fmt!r}, expected {expected_format!r}")
+    return f
+
+
+def decode(value):
+    """An HDF5 string as str: accepts str, bytes (fixed-length or h5py < 3 vlen), numpy scalars."""
+    if isinstance(value, bytes):
+        return value.decode("utf-8")
+    if hasattr(value, "item") and not isinstance(value, str):
+        value = value.item()
+        if isinstance(value, bytes):
+            return value.decode("utf-8")
+    return str(value)
+
+
+def attr(obj, name, default=None):
+    """Attribute `name` of an h5py object (strings decoded, scalars as Python numbers)."""
+    if name not in obj.attrs:
+        return default
+    v = obj.attrs[name]
+    if isinstance(v, (bytes, str)) or (hasattr(v, "dtype") and v.dtype.kind in "OSU" and v.ndim == 0):
+        return decode(v)
+    if hasattr(v, "ndim") and v.ndim == 0:
+        return v.item()
+    if hasattr(v, "dtype") and v.dtype.kind in "OS":
+        return [decode(x) for x in v]
+    return v
+
+
+def attrs_dict(obj):
+    """All attributes of an h5py object, decoded as by `attr`."""
+    return {k: attr(obj, k) for k in obj.attrs}
+
+
+def is_number(x):
+    """A finite int or float (not a bool)."""
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def config_number(config_yaml, section, key):
+    """A number `key` directly under the top-level `section:` of a dumped scenario, or None.
+
+    A deliberately small reader for the block-style YAML that `dump-config` writes (two-space
+    indentation), for when PyYAML is not installed; `Trace.config_value` uses PyYAML if it can.
+    """
+    m = re.search(rf"^{re.escape(section)}:\s*\n((?:[ \t]+.*\n?)*)", config_yaml or "", re.M)
+    if not m:
+        return None
+    k = re.search(rf"^  {re.escape(key)}:\s*([-+0-9.eE]+|\.?inf|nan)\s*$", m.group(1), re.M)
+    try:
+        return float(k.group(1)) if k else None
+    except ValueError:
+        return None
