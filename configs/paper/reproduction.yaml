@@ -1,6 +1,6 @@
 # Reproduction study (docs/reproduction.md): the paper's text model, then one effect of the
 # authors' PX4/jMAVSim SITL set-up at a time, then all together. Parameters are the facts in
-# shared/notes/reference-implementation.md. No per-controller tuning: gains 4 and 0.5 throughout.
+# docs/implementation-facts.md. No per-controller tuning: gains 4 and 0.5 throughout.
 name: reproduction
 controllers: [bs, dob_bs, ibs, dob_ibs]
 seeds: 10

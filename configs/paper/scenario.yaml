@@ -1,7 +1,7 @@
 # The paper's Section 4 scenario as its text states it (Moeini et al., "Disturbance
 # Observer-Based Integral Backstepping Control for UAVs"), flown by DOB-IBS at 250 Hz with
 # zero-order hold. Everything not in the text (sensors) uses jMAVSim's defaults
-# (shared/notes/reference-implementation.md). `dobibs-sim run` with no file runs the same.
+# (docs/implementation-facts.md). `dobibs-sim run` with no file runs the same.
 name: paper
 seed: 1
 duration: 60                  # s

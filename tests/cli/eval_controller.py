@@ -6,7 +6,7 @@ usage: eval_controller.py DOBIBS_SIM_BINARY
 Writes random states (positions, velocities, attitudes, rates, controller states, times on the
 figure-8 and a supplied reference) to a CSV, runs eval-controller for each variant with CSV and
 JSON output, and compares every intermediate with a NumPy implementation written directly from
-the errata's appendix (shared/notes/paper-errata.md), not from the C++ code. Agreement must be
+the errata's appendix (docs/errata.md), not from the C++ code. Agreement must be
 1e-10 relative (the two evaluate the same algebra in a different order; round-off is ~1e-13).
 """
 

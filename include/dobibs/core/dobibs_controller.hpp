@@ -1,7 +1,7 @@
 // The paper's disturbance observer-based integral backstepping law (Section 3) and its three
 // reductions (Section 4): BS, DOB-BS, IBS, DOB-IBS, selected by two flags:
 //   iota = 1 with the integral state delta1, o = 1 with the disturbance observer (2).
-// Printed errors of the paper are corrected as in shared/notes/paper-errata.md (errata 1-8);
+// Printed errors of the paper are corrected as in docs/errata.md (errata 1-8);
 // the arrangement follows the errata's appendix, one small function per backstepping step.
 #pragma once
 

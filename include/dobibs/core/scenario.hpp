@@ -64,7 +64,7 @@ struct SensorChannel {
   double lowpass_cutoff = 0.0;             ///< first-order low-pass cutoff [Hz] on samples; 0 = off
 };
 
-/// Defaults: jMAVSim's (shared/notes/reference-implementation.md): GPS-like position at 50 Hz
+/// Defaults: jMAVSim's (docs/implementation-facts.md): GPS-like position at 50 Hz
 /// with 40 ms delay and 1 cm noise, noiseless GPS velocity at 50 Hz with the same delay, attitude
 /// (magnetometer-grade, 0.001 rad) and gyro (0.001 rad/s) at 250 Hz.
 struct SensorParams {
