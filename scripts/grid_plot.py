@@ -2,16 +2,19 @@
 """Mean RMSE (with a shaded 95% confidence band) against one swept grid parameter.
 
 usage: grid_plot.py SWEEP_DIR --key KEY [-o OUT_PREFIX] [--component I] [--scenario NAME]
+                    [--log-x]
 
 Reads SWEEP_DIR/summary.h5, table /aggregates: one row per (scenario, grid point, controller),
 with `grid_label` holding the grid point as "key=value ..." text. The value of KEY is the x
 axis; a vector value (e.g. wind.sigma=[3, 4, 0]) is reduced to its Euclidean norm, or to
 component I with --component I. One line per controller (and per combination of the other
-grid keys, if the grid has several). Writes OUT_PREFIX.png and OUT_PREFIX.pdf
-(default OUT_PREFIX: SWEEP_DIR/grid_<KEY>).
+grid keys, if the grid has several). The y axis fits the data (means ± CI), it does not start
+at 0; --log-x labels every decade of a logarithmic x axis (and 2 and 5 when fewer than two
+decades are in view). Writes OUT_PREFIX.png and OUT_PREFIX.pdf (default OUT_PREFIX:
+SWEEP_DIR/grid_<KEY>).
 
 Exit status: 0 on success, 2 on bad input (missing directory, KEY not in the grid, component
-out of range, values that are not numbers).
+out of range, values that are not numbers, --log-x with values that are not positive).
 """
 
 import argparse
@@ -57,7 +60,7 @@ def x_value(value, key, component):
     return None, "category"
 
 
-def main():
+def parse_args(argv=None):
     ap = argparse.ArgumentParser(
         description="Plot the mean steady-state RMSE (shaded: 95% confidence half-width) against "
                     "one grid parameter of a sweep, one line per controller; writes PNG and PDF.",
@@ -70,9 +73,66 @@ def main():
     ap.add_argument("--component", type=int, metavar="I",
                     help="for a vector-valued KEY: plot component I (0-based) instead of the norm")
     ap.add_argument("--scenario", metavar="NAME", help="sweep scenario (default: the first)")
-    ap.add_argument("--log-x", action="store_true", help="logarithmic x axis")
-    args = ap.parse_args()
+    ap.add_argument("--log-x", action="store_true",
+                    help="logarithmic x axis (every decade labelled, minor ticks at 2-9; the "
+                         "values must be positive)")
+    return ap.parse_args(argv)
 
+
+def log_tick_label(x, _pos=None):
+    """A tick value as plain text: 0.1, 1, 20, 5000 (no 10^k notation)."""
+    return f"{x:g}"
+
+
+def decades_in(lo, hi):
+    """The powers of ten in [lo, hi]."""
+    return [10.0 ** k for k in range(math.floor(math.log10(lo)), math.ceil(math.log10(hi)) + 1)
+            if lo <= 10.0 ** k <= hi]
+
+
+def set_log_x(ax, xs):
+    """Logarithmic x axis fitted to `xs`: a labelled major tick on every decade, minor ticks at
+    2-9 times each decade; when fewer than two decades are in view, the minor ticks at 2 and 5
+    are labelled too, so that every axis has at least two labels."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter  # noqa: PLC0415
+    lo, hi = min(xs), max(xs)
+    pad = (hi / lo) ** 0.05 if hi > lo else 1.5
+    ax.set_xscale("log")
+    ax.set_xlim(lo / pad, hi * pad)
+    ax.xaxis.set_major_locator(LogLocator(base=10, numticks=100))
+    ax.xaxis.set_major_formatter(FuncFormatter(log_tick_label))
+    ax.xaxis.set_minor_locator(LogLocator(base=10, subs=range(2, 10), numticks=100))
+    if len(decades_in(lo / pad, hi * pad)) < 2:
+        def minor_label(x, _pos=None):
+            lead = round(x / 10.0 ** math.floor(math.log10(x) + 1e-9))
+            return log_tick_label(x) if lead in (2, 5) else ""
+        ax.xaxis.set_minor_formatter(FuncFormatter(minor_label))
+    else:
+        ax.xaxis.set_minor_formatter(NullFormatter())
+
+
+def fit_y(ax, lows, highs):
+    """y limits around the data (mean ± CI of every point) with a 6% margin rather than from 0;
+    never below 0, since an RMSE is not negative."""
+    lows = [v for v in lows if math.isfinite(v)]
+    highs = [v for v in highs if math.isfinite(v)]
+    if not lows or not highs:
+        return
+    lo, hi = max(min(lows), 0.0), max(highs)
+    margin = 0.06 * (hi - lo) if hi > lo else 0.06 * abs(hi) or 1e-3
+    ax.set_ylim(max(lo - margin, 0.0), hi + margin)
+
+
+def main():
+    args = parse_args()
+    fig, prefix = figure(args)
+    for p in dh.save_png_pdf(fig, prefix):
+        print(p)
+    return 0
+
+
+def figure(args):
+    """The figure for parsed arguments, and the output prefix."""
     s = dobibs.load_sweep(args.sweep_dir)
     scenario = s.resolve_scenario(args.scenario)
     rows = [r for r in s.aggregates if r["scenario"] == scenario]
@@ -100,11 +160,18 @@ def main():
         cats = list(dict.fromkeys(str(p[1]) for pts in lines.values() for p in pts))
         lines = {k: [(cats.index(str(p[1])),) + p[1:] for p in pts] for k, pts in lines.items()}
     n_values = len({p[0] for pts in lines.values() for p in pts})
+    log_x = args.log_x and not categorical
+    if log_x:
+        bad = sorted({p[0] for pts in lines.values() for p in pts if not p[0] > 0})
+        if bad:
+            raise dh.InputError(f"--log-x: {args.key} has values that are not positive "
+                                f"({', '.join(f'{b:g}' for b in bad)})")
 
     plt = dh.pyplot()
     fig, ax = plt.subplots(figsize=(6.8 + (2.6 if len(lines) > 6 else 0), 4.0))
     controllers = s.controllers()
     rests = list(dict.fromkeys(rest for _, rest in lines))
+    lows, highs = [], []
     for (ctrl, rest), pts in sorted(lines.items(),
                                     key=lambda kv: (controllers.index(kv[0][0]), rests.index(kv[0][1]))):
         pts.sort(key=lambda p: p[0])
@@ -118,6 +185,8 @@ def main():
         ax.plot(xs, mean, ls, marker="o", ms=3.5, color=color, label=label)
         ax.fill_between(xs, [m - c for m, c in zip(mean, ci)], [m + c for m, c in zip(mean, ci)],
                         color=color, alpha=0.18, lw=0)
+        lows += [m - c for m, c in zip(mean, ci)]
+        highs += [m + c for m, c in zip(mean, ci)]
 
     key = args.key
     if categorical:
@@ -134,9 +203,9 @@ def main():
         xlabel += f" [{UNITS[key]}]"
     ax.set_xlabel(xlabel)
     ax.set_ylabel(r"steady-state RMSE of $\Vert p - p_d\Vert$ [m]")
-    if args.log_x and not categorical:
-        ax.set_xscale("log")
-    ax.set_ylim(bottom=0)
+    if log_x:
+        set_log_x(ax, [p[0] for pts in lines.values() for p in pts])
+    fit_y(ax, lows, highs)
     if len(lines) > 6:
         ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5), borderaxespad=0, fontsize=7)
     else:
@@ -146,9 +215,7 @@ def main():
                  f"sweep {s.name}, scenario {scenario}, {n_values} grid value(s)")
     fig.tight_layout()
     prefix = args.output or os.path.join(args.sweep_dir, "grid_" + key.replace("/", "_"))
-    for p in dh.save_png_pdf(fig, prefix):
-        print(p)
-    return 0
+    return fig, prefix
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ check and a final line "N passed, M failed"; exits 1 if any check failed, 2 on b
 """
 
 import importlib
+import importlib.util
 import os
 import re
 import shutil
@@ -39,6 +40,17 @@ seeds: 2
 traces: {{first: 1}}
 grid:
   wind.sigma: [[3, 4, 0], [6, 8, 0]]
+"""
+KDF_YAML = """\
+name: kdf
+controllers: [dob_bs, dob_ibs]
+scenarios:
+  - name: paper
+    file: {scenario}
+    set: {{duration: 6, metrics.window_start: 3}}
+seeds: 3
+grid:
+  controller.gains.k_df: [0.1, 0.3, 1, 3, 10]
 """
 
 
@@ -159,6 +171,35 @@ def check_table(md, agg, paper):
         assert close(r[6], a["rmse_mean"] / paper[r[0]]), f"{r[0]}: ratio {r[6]} wrong"
 
 
+def band_range(summary_h5):
+    """(lowest mean - CI, highest mean + CI) over the aggregates of a summary."""
+    import h5py  # noqa: PLC0415
+    with h5py.File(summary_h5, "r") as f:
+        mean, ci = f["aggregates/rmse_mean"][()], f["aggregates/rmse_ci95"][()]
+    return float(min(mean - ci)), float(max(mean + ci))
+
+
+def grid_plot_module():
+    """scripts/grid_plot.py imported as a module (its figure() returns the matplotlib figure)."""
+    spec = importlib.util.spec_from_file_location("grid_plot", os.path.join(REPO, "scripts", "grid_plot.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def axis_ticks(fig):
+    """(major [(label, x)], minor [(label, x)], x limits, y limits) of the figure's axes, with
+    only the ticks inside the x limits."""
+    ax = fig.axes[0]
+    fig.canvas.draw()
+    x0, x1 = ax.get_xlim()
+
+    def ticks(minor):
+        return [(t.get_text(), x) for t, x in zip(ax.get_xticklabels(minor=minor), ax.get_xticks(minor=minor))
+                if x0 <= x <= x1]
+    return ticks(False), ticks(True), (x0, x1), ax.get_ylim()
+
+
 def run_all():
     for module in ("numpy", "h5py", "matplotlib"):  # a missing module is one failed check
         importlib.import_module(module)
@@ -261,6 +302,38 @@ def run_all():
         check_png(grid_out + "_y.png")
         check_pdf(grid_out + "_y.pdf")
         no_temp_files(os.path.dirname(grid_out))
+
+    kdf = os.path.join(WORK, "kdf")
+    kdf_spec = os.path.join(WORK, "kdf.yaml")
+    with open(kdf_spec, "w", encoding="utf-8") as fh:
+        fh.write(KDF_YAML.format(scenario=os.path.join(REPO, "configs", "paper", "scenario.yaml")))
+
+    @check("grid_plot.py --log-x: a label on every decade, minor ticks, y fitted to the data")
+    def _():
+        r = run([BINARY, "sweep", kdf_spec, "-o", kdf, "-j", "2", "-q"])
+        expect_exit(r, 0, "dobibs-sim sweep (k_df grid)")
+        r = script("grid_plot.py", kdf, "--key", "controller.gains.k_df", "--log-x", "-o", grid_out + "_log")
+        expect_exit(r, 0, "grid_plot.py --log-x")
+        check_png(grid_out + "_log.png")
+        gp = grid_plot_module()
+        # Five values over two decades: labels 0.1, 1, 10 and nothing else; unlabelled minor ticks.
+        fig, _ = gp.figure(gp.parse_args([kdf, "--key", "controller.gains.k_df", "--log-x"]))
+        major, minor, (x0, x1), (y0, y1) = axis_ticks(fig)
+        assert fig.axes[0].get_xscale() == "log"
+        assert [t for t, _ in major] == ["0.1", "1", "10"], major
+        assert len(minor) >= 16 and not any(t for t, _ in minor), minor
+        assert 0.05 < x0 < 0.1 and 10 < x1 < 20, (x0, x1)
+        lo, hi = band_range(os.path.join(kdf, "summary.h5"))
+        assert y0 <= max(lo, 0) and hi <= y1 <= hi + 0.1 * (hi - max(lo, 0)), (y0, y1, lo, hi)
+        assert y0 > 0 or lo <= 0, f"y axis starts at {y0} although every band is above {lo}"
+        # Less than two decades in view (‖σ‖ = 5, 10): the 2 and 5 minor ticks are labelled too.
+        fig, _ = gp.figure(gp.parse_args([sweep, "--key", "wind.sigma", "--log-x"]))
+        major, minor, _, _ = axis_ticks(fig)
+        assert sorted(t for t, _ in major + minor if t) == ["10", "5"], (major, minor)
+        # Linear axis: the y range fits the data too (it does not start at 0 unless the data does).
+        fig, _ = gp.figure(gp.parse_args([kdf, "--key", "controller.gains.k_df"]))
+        _, _, _, (y0, _) = axis_ticks(fig)
+        assert fig.axes[0].get_xscale() == "linear" and (y0 > 0 or lo <= 0), y0
 
     missing = os.path.join(WORK, "no-such-dir")
     empty = os.path.join(WORK, "empty")
