@@ -45,3 +45,7 @@ set_tests_properties(cli_disk_faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The dobibs Python package (python/dobibs) on a real trace and sweep; pip install offline.
 add_test(NAME python_package COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_package.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+# Every command block of docs/guide.md marked <!-- tested -->, in a scratch copy of the checkout.
+add_test(NAME guide COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/guide.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+set_tests_properties(guide PROPERTIES TIMEOUT 900)

@@ -200,14 +200,19 @@ def axis_ticks(fig):
     return ticks(False), ticks(True), (x0, x1), ax.get_ylim()
 
 
+def sweep_spec(name, template):
+    """Write WORK/NAME.yaml from a sweep template; returns (output directory, sweep file)."""
+    spec = os.path.join(WORK, name + ".yaml")
+    with open(spec, "w", encoding="utf-8") as fh:
+        fh.write(template.format(scenario=os.path.join(REPO, "configs", "paper", "scenario.yaml")))
+    return os.path.join(WORK, name), spec
+
+
 def run_all():
     for module in ("numpy", "h5py", "matplotlib"):  # a missing module is one failed check
         importlib.import_module(module)
 
-    sweep = os.path.join(WORK, "sweep")
-    spec = os.path.join(WORK, "sweep.yaml")
-    with open(spec, "w", encoding="utf-8") as fh:
-        fh.write(SWEEP_YAML.format(scenario=os.path.join(REPO, "configs", "paper", "scenario.yaml")))
+    sweep, spec = sweep_spec("sweep", SWEEP_YAML)
 
     @check("a small sweep with traces runs (16 runs, 6 s each)")
     def _():
@@ -303,10 +308,7 @@ def run_all():
         check_pdf(grid_out + "_y.pdf")
         no_temp_files(os.path.dirname(grid_out))
 
-    kdf = os.path.join(WORK, "kdf")
-    kdf_spec = os.path.join(WORK, "kdf.yaml")
-    with open(kdf_spec, "w", encoding="utf-8") as fh:
-        fh.write(KDF_YAML.format(scenario=os.path.join(REPO, "configs", "paper", "scenario.yaml")))
+    kdf, kdf_spec = sweep_spec("kdf", KDF_YAML)
 
     @check("grid_plot.py --log-x: a label on every decade, minor ticks, y fitted to the data")
     def _():
