@@ -56,6 +56,17 @@ target_include_directories(dobibs_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(dobibs_core PUBLIC Eigen3::Eigen)
 target_compile_options(dobibs_core PRIVATE ${DOBIBS_WARNINGS})
 
+# SITL replica components (jMAVSim sensors, LPE, attitude_estimator_q, PX4 mixer, timing).
+# Eigen only, like the core; not wired into the simulator yet.
+add_library(dobibs_sitl
+  src/sitl/jmavsim_sensors.cpp
+  src/sitl/lpe.cpp
+  src/sitl/attitude_q.cpp
+  src/sitl/output_path.cpp
+  src/sitl/timing.cpp)
+target_link_libraries(dobibs_sitl PUBLIC dobibs_core)
+target_compile_options(dobibs_sitl PRIVATE ${DOBIBS_WARNINGS})
+
 # Simulation: CVODE.
 add_library(dobibs_sim
   src/sim/cvode_solver.cpp

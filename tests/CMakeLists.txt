@@ -9,8 +9,9 @@ add_executable(dobibs_tests
   test_error_dynamics.cpp
   test_config.cpp
   test_simulator.cpp
-  test_sweep.cpp)
-target_link_libraries(dobibs_tests PRIVATE dobibs_cli GTest::gtest_main)
+  test_sweep.cpp
+  test_sitl_mixer.cpp)
+target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})
 target_compile_definitions(dobibs_tests PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(dobibs_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
