@@ -11,7 +11,8 @@ add_executable(dobibs_tests
   test_simulator.cpp
   test_sweep.cpp
   test_sitl_mixer.cpp
-  test_sitl_lpe.cpp)
+  test_sitl_lpe.cpp
+  test_sitl_attitude.cpp)
 target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})
 target_compile_definitions(dobibs_tests PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -47,4 +48,6 @@ set_tests_properties(cli_disk_faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # SITL replica: the estimator's steady-state gain against scipy's discrete Riccati solution,
 # the Butterworth design against scipy.signal.butter.
 add_test(NAME sitl_riccati COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_riccati.py
+         $<TARGET_FILE:dobibs_tests>)
+add_test(NAME sitl_butterworth COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_butterworth.py
          $<TARGET_FILE:dobibs_tests>)
