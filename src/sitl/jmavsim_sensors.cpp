@@ -19,6 +19,7 @@ JmavsimSensorParams JmavsimSensorParams::history2019() {
 namespace {
 Vec3 normal3(RandomStream& r, double s) { return s * Vec3(r.normal(), r.normal(), r.normal()); }
 constexpr double kDeg = M_PI / 180.0;
+constexpr double kTimeEps = 1e-9;  // s
 }  // namespace
 
 JmavsimSensors::JmavsimSensors(const JmavsimSensorParams& params, std::uint64_t seed)
@@ -35,12 +36,13 @@ void JmavsimSensors::step(double t, const SensorTruth& truth) {
   t_prev_ = t;
   has_prev_ = true;
 
-  if (gps_next_ <= t) {
+  // jMAVSim compares whole milliseconds; kTimeEps stands in for that exactness with doubles.
+  if (gps_next_ <= t + kTimeEps) {
     gps_next_ = t + params_.gps_interval;
     gps_updated_ = true;
     delay_line_.push_back(make_message(t, truth));
     // The newest sample at least gps_delay old replaces the output; younger ones wait.
-    while (!delay_line_.empty() && t - delay_line_.front().time >= params_.gps_delay - 1e-12) {
+    while (!delay_line_.empty() && t - delay_line_.front().time >= params_.gps_delay - kTimeEps) {
       gps_out_ = delay_line_.front();
       delay_line_.pop_front();
     }

@@ -7,8 +7,9 @@
 // - GPS position: the true position plus a per-axis random walk updated every simulator step,
 //   w += 10 sqrt(dt) xi dt - w / 30 (increment 10 dt^1.5 xi, decay 1/30 per step, not per
 //   second); the barometer reads the same noisy altitude plus its own noise.
-// - GPS messages every gps_interval, through a delay line (the newest sample at least gps_delay
-//   old; none before), latitude/longitude sent as integers of 1e-7 deg and altitude as integer
+// - GPS messages when a simulator step reaches the previous message + gps_interval (at 4 ms
+//   steps: 20 ms stays 20 ms, but 50 ms becomes 52 ms), through a delay line examined at GPS
+//   ticks only (the newest sample at least gps_delay old; none before: master 40 ms, 2019 208 ms), latitude/longitude sent as integers of 1e-7 deg and altitude as integer
 //   mm, both truncated toward zero ((long) casts); velocity truncated to whole cm/s.
 // - Local tangent plane: dobibs converts N/E metres to latitude/longitude with the
 //   equirectangular small-offset map lat = lat0 + x/R, lon = lon0 + y/(R cos lat0), R = 6371 km,
