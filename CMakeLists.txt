@@ -63,7 +63,8 @@ add_library(dobibs_sitl
   src/sitl/lpe.cpp
   src/sitl/attitude_q.cpp
   src/sitl/output_path.cpp
-  src/sitl/timing.cpp)
+  src/sitl/timing.cpp
+  src/sitl/pipeline.cpp)
 target_link_libraries(dobibs_sitl PUBLIC dobibs_core)
 target_compile_options(dobibs_sitl PRIVATE ${DOBIBS_WARNINGS})
 

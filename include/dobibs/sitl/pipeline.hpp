@@ -1,0 +1,103 @@
+// The SITL replica's pipeline between the true state and the rotors, as one event-driven unit:
+// jMAVSim sensor messages every simulator step -> attitude filter on every IMU message -> LPE on
+// the first IMU message after its interval (GPS through the gpssim hold, baro every loop) ->
+// the controller on the first LPE publication after its interval (measured dt) -> the output
+// module on its own (optionally jittered) clock: normalisation, clamps, PX4 "4w" mixer -> held
+// per-rotor thrust commands in the plant's rotor order. Pure: no wall clock, no globals;
+// deterministic given the seed. The controller is one std::function hook, so any control law
+// can be adapted to it.
+#pragma once
+
+#include <functional>
+
+#include "dobibs/sitl/attitude_q.hpp"
+#include "dobibs/sitl/jmavsim_sensors.hpp"
+#include "dobibs/sitl/lpe.hpp"
+#include "dobibs/sitl/output_path.hpp"
+#include "dobibs/sitl/timing.hpp"
+
+namespace dobibs::sitl {
+
+struct SitlPipelineParams {
+  JmavsimSensorParams sensors;        ///< jMAVSim sensor settings (master by default)
+  GpsDriverParams gps_driver;         ///< PX4 gpssim hold
+  LpeParams lpe;
+  AttitudeQParams attitude;
+  OutputPathParams output;
+  double sim_step = 0.004;            ///< jMAVSim step: IMU messages and GPS ticks [s]
+  double lpe_interval = 0.010;        ///< LPE's subscription interval on the IMU [s]
+  double controller_interval = 0.020; ///< mc_dobibs_control's interval on LPE's output [s]
+  JitterParams output_clock{0.020, 0.0, 0.0, 0.0};  ///< PWM output module (50 Hz default)
+  double max_rotor_thrust = 7.75;     ///< N per rotor at command 1 (jMAVSim)
+  double hover_thrust = 15.7;         ///< u held until the controller's first output [N]
+};
+
+/// What the controller sees: the estimators' outputs.
+struct SitlEstimate {
+  double t = 0.0;
+  Vec3 p = Vec3::Zero();       ///< LPE position, 5 Hz low-passed (N) [m]
+  Vec3 v = Vec3::Zero();       ///< LPE velocity, low-passed (N) [m/s]
+  Mat3 R = Mat3::Identity();   ///< attitude estimate R_NB
+  Vec3 omega = Vec3::Zero();   ///< published rates: filtered gyro + bias (B) [rad/s]
+};
+
+/// The controller's output in the authors' terms: thrust u [N] and the body angular
+/// acceleration omega_dot [rad/s^2] that is sent as J_i omega_dot_i.
+struct SitlControl {
+  double u = 15.7;
+  Vec3 omega_dot = Vec3::Zero();
+};
+
+/// The hook: (time, measured dt since its previous call, estimate) -> control.
+using SitlController = std::function<SitlControl(double t, double dt, const SitlEstimate&)>;
+
+class SitlPipeline {
+ public:
+  SitlPipeline(const SitlPipelineParams& params, std::uint64_t seed, SitlController controller);
+
+  /// Initialise at t0 from the truth (estimators start at the true state, as after PX4's
+  /// own take-off and hover) and hold the hover command.
+  void init(double t0, const SensorTruth& truth);
+  /// The next time at which something happens (a simulator step or an output tick).
+  double next_event_time() const;
+  /// Process every event due at t (t = next_event_time()), reading the truth at t.
+  void advance(double t, const SensorTruth& truth);
+
+  /// Held per-rotor thrust commands [N], plant rotor order (plant.hpp).
+  const Vec4& rotor_thrusts() const { return rotor_thrusts_; }
+  /// The mixer inputs and outputs of the last output tick.
+  const MixerInput& mixer_input() const { return mixer_input_; }
+  const Vec4& mixer_outputs() const { return mixer_outputs_; }
+  const SitlEstimate& estimate() const { return estimate_; }
+  const LocalPositionEstimator& lpe() const { return lpe_; }
+  const AttitudeEstimatorQ& attitude() const { return att_; }
+  int controller_calls() const { return controller_calls_; }
+
+ private:
+  void simulator_step(double t, const SensorTruth& truth);
+  void lpe_step(double t, const ImuMessage& imu);
+  void output_tick();
+
+  SitlPipelineParams params_;
+  SitlController controller_;
+  JmavsimSensors sensors_;
+  GpsDriverHold gps_driver_;
+  LocalPositionEstimator lpe_;
+  AttitudeEstimatorQ att_;
+  Px4MultirotorMixer mixer_;
+  JitteredClock output_clock_;
+  std::uint64_t seed_;
+  IntervalSubscription lpe_sub_, ctrl_sub_;
+  MeasuredDt lpe_dt_, ctrl_dt_;
+  double next_step_ = 0.0;
+  double baro_origin_ = 0.0;
+  std::optional<GpsMessage> gps_pending_;  ///< published by gpssim, not yet read by LPE
+  SitlEstimate estimate_;
+  SitlControl control_;
+  MixerInput mixer_input_;
+  Vec4 mixer_outputs_ = Vec4::Zero();
+  Vec4 rotor_thrusts_ = Vec4::Zero();
+  int controller_calls_ = 0;
+};
+
+}  // namespace dobibs::sitl
