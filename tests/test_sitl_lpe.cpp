@@ -267,3 +267,36 @@ TEST(SitlLpe, ZeroNoiseMatchedDelayConvergesToTruth) {
   const double b = 2 * M_PI * 5 * dt, lag = (1 + b) / b * dt - dt;  // discrete first-order lag
   EXPECT_NEAR((truth_v(t_end) - lpe.velocity()).norm(), a.norm() * lag, err_v + 1e-12);
 }
+
+// The schedule the authors' SITL had: LPE every 12 ms (baro every loop), GPS on every 17th loop
+// (~4.9 Hz). The steady GPS gains are the small ones of sitl-replica.md §2 [I]: position 0.063
+// on the position residual, velocity 0.16 on the velocity residual (measured 0.0638, 0.1640).
+TEST(SitlLpe, SteadyGainsOnTheSitlScheduleAreTheNotesValues) {
+  LpeParams p;
+  LocalPositionEstimator lpe(p);
+  lpe.init(0.0, Vec3::Zero(), Vec3::Zero());
+  const Vec3 a = specific_force(Mat3::Identity(), Vec3::Zero(), p.gravity);
+  const double dt = 0.012, h = 0.0;
+  const LpeGps gps{Vec3::Zero(), Vec3::Zero()};
+  Eigen::Matrix<double, 10, 6> K;
+  for (int k = 1; k <= 17 * 1500; ++k) {  // 306 s, five times the covariance's slowest time
+    const double t = k * dt;
+    const bool gps_now = k % 17 == 0;
+    if (gps_now) {
+      lpe.predict(dt, Mat3::Identity(), a, Vec3::Zero());
+      Eigen::Matrix<double, 6, 10> C = Eigen::Matrix<double, 6, 10>::Zero();
+      C.block<3, 3>(0, kP).setIdentity();
+      C.block<3, 3>(3, kV).setIdentity();
+      const LpeMat& P = lpe.covariance();
+      K = P * C.transpose() * (C * P * C.transpose() + lpe.gps_noise()).inverse();
+      lpe.correct_gps(t, gps, Vec3::Zero());
+      lpe.correct_baro(h, Vec3::Zero());
+      lpe.save_history(t);
+    } else {
+      lpe.update(t, dt, Mat3::Identity(), a, Vec3::Zero(), &h, nullptr);
+    }
+  }
+  EXPECT_NEAR(K(0, 0), 0.063, 0.0015);
+  EXPECT_NEAR(K(3, 3), 0.16, 0.005);
+  EXPECT_NEAR(K(1, 1), K(0, 0), 1e-12);
+}
