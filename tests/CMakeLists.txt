@@ -9,8 +9,14 @@ add_executable(dobibs_tests
   test_error_dynamics.cpp
   test_config.cpp
   test_simulator.cpp
-  test_sweep.cpp)
-target_link_libraries(dobibs_tests PRIVATE dobibs_cli GTest::gtest_main)
+  test_sweep.cpp
+  test_sitl_mixer.cpp
+  test_sitl_lpe.cpp
+  test_sitl_attitude.cpp
+  test_sitl_sensors.cpp
+  test_sitl_timing.cpp
+  test_sitl_pipeline.cpp)
+target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})
 target_compile_definitions(dobibs_tests PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(dobibs_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
@@ -49,3 +55,9 @@ add_test(NAME python_package COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cl
 add_test(NAME guide COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/guide.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 set_tests_properties(guide PROPERTIES TIMEOUT 900)
+# SITL replica: the estimator's steady-state gain against scipy's discrete Riccati solution,
+# the Butterworth design against scipy.signal.butter.
+add_test(NAME sitl_riccati COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_riccati.py
+         $<TARGET_FILE:dobibs_tests>)
+add_test(NAME sitl_butterworth COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_butterworth.py
+         $<TARGET_FILE:dobibs_tests>)
