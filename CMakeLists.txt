@@ -68,7 +68,12 @@ target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 add_library(dobibs_io
   src/io/config.cpp
   src/io/h5_trace.cpp
-  src/io/sweep.cpp)
+  src/io/atomic_file.cpp
+  src/io/record_schema.cpp
+  src/io/sweep/plan.cpp
+  src/io/sweep/records.cpp
+  src/io/sweep/runner.cpp
+  src/io/sweep/summary.cpp)
 target_link_libraries(dobibs_io PUBLIC dobibs_sim PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(dobibs_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(dobibs_io PRIVATE ${HDF5_C_DEFINITIONS})

@@ -1,5 +1,5 @@
-// HDF5 writers (layout: docs/hdf5-layout.md): run traces, sweep summary tables, and the
-// atomic-output helpers.
+// HDF5 writers (layout: docs/hdf5-layout.md): run traces and sweep summary tables, written
+// atomically through io/atomic_file.
 //
 // Every HDF5 id lives in a move-only RAII handle, and every HDF5 return code is checked; a
 // failure throws and the handles unwind in reverse order. HDF5 builds the file in memory; our own
@@ -10,7 +10,6 @@
 #include "dobibs/io/h5_trace.hpp"
 
 #include <hdf5.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -28,6 +27,7 @@
 #include <vector>
 
 #include "dobibs/core/version.hpp"
+#include "dobibs/io/record_schema.hpp"
 
 namespace dobibs {
 
@@ -44,10 +44,6 @@ constexpr std::size_t kCoreIncrement = std::size_t{4} << 20;
 
 // Serialises every HDF5 call in the process (the library build is not thread-safe).
 std::mutex g_hdf5_mutex;
-
-// Distinguishes temporary names of concurrent writers within one process; the pid separates
-// processes.
-std::atomic<unsigned long> g_temp_counter{0};
 
 // An HDF5 failure, described by what the writer was doing; turned into OutputError (with the
 // path) at the API boundary.
@@ -342,6 +338,16 @@ std::vector<Series> trace_series(bool reference_derivatives) {
   return out;
 }
 
+// One schema field (io/record_schema.hpp) as a root attribute: counts as int64, reals as float64.
+template <class T>
+void attr_field(hid_t root, const Field<T>& f, const T& record) {
+  if (!f.trace_name) return;
+  if (f.kind == Field<T>::Kind::kCount)
+    attr_int64(root, f.trace_name, static_cast<std::int64_t>(f.get(record)));
+  else
+    attr_double(root, f.trace_name, f.get(record));
+}
+
 void write_root_attributes(hid_t root, const TraceFileInfo& info, const RunResult& r) {
   attr_string(root, "format", "dobibs-trace");
   attr_int32(root, "format_version", kFormatVersion);
@@ -353,24 +359,12 @@ void write_root_attributes(hid_t root, const TraceFileInfo& info, const RunResul
   attr_string(root, "reason", r.reason);
   attr_double(root, "t_end", r.t_end);
 
-  const SolverStats& st = r.stats;
-  attr_int64(root, "solver_steps", st.steps);
-  attr_int64(root, "solver_rhs_evals", st.rhs_evals);
-  attr_int64(root, "solver_error_test_failures", st.error_test_failures);
-  attr_int64(root, "solver_nonlinear_convergence_failures", st.nonlinear_convergence_failures);
-  attr_int64(root, "solver_nonlinear_iterations", st.nonlinear_iterations);
-  attr_int64(root, "solver_jacobian_evals", st.jacobian_evals);
-  attr_int64(root, "solver_restarts", st.restarts);
+  for (const auto& f : solver_fields()) attr_field(root, f, r.stats);
   attr_int64(root, "controller_ticks", r.controller_ticks);
 
-  const RunMetrics& m = r.metrics;
-  attr_double(root, "rmse", m.rmse);
-  attr_doubles(root, "rmse_axis", {m.rmse_axis.x(), m.rmse_axis.y(), m.rmse_axis.z()});
-  attr_double(root, "max_error", m.max_error);
-  attr_double(root, "thrust_rms", m.thrust_rms);
-  attr_double(root, "torque_rms", m.torque_rms);
-  attr_double(root, "saturation_fraction", m.saturation_fraction);
-  attr_int64(root, "metric_samples", m.samples);
+  for (const auto& f : metric_fields()) attr_field(root, f, r.metrics);
+  const Vec3& axis = r.metrics.rmse_axis;
+  attr_doubles(root, "rmse_axis", {axis.x(), axis.y(), axis.z()});  // rmse_x, _y, _z as one
 }
 
 void write_trace_content(hid_t root, const TraceFileInfo& info, const RunResult& result,
@@ -422,121 +416,19 @@ std::vector<char> build_image(const FileContent& content) {
   return image;
 }
 
-// Paths of one output: the final name, and the directory its temporary siblings go in.
-struct OutputPath {
-  fs::path final_path;
-  fs::path dir;  // empty for a bare file name (the current directory)
-  std::string name;
-};
-
-[[noreturn]] void output_fail(const std::string& path, const std::string& reason) {
-  throw OutputError("cannot write " + path + ": " + reason);
-}
-
-// Validate the path and create missing parent directories.
-OutputPath prepare_output(const std::string& path) {
-  if (path.empty()) output_fail("\"\"", "empty path");
-  OutputPath out;
-  out.final_path = fs::path(path);
-  out.name = out.final_path.filename().string();
-  if (out.name.empty() || out.name == "." || out.name == "..")
-    output_fail(path, "the path does not name a file");
-  out.dir = out.final_path.parent_path();
-
-  std::error_code ec;
-  if (!out.dir.empty()) {
-    const auto st = fs::status(out.dir, ec);
-    if (fs::exists(st)) {
-      if (!fs::is_directory(st)) output_fail(path, out.dir.string() + " is not a directory");
-    } else {
-      fs::create_directories(out.dir, ec);
-      if (ec)
-        output_fail(path, "cannot create directory " + out.dir.string() + ": " + ec.message());
-    }
-  }
-  if (fs::is_directory(out.final_path, ec)) output_fail(path, "the path is a directory");
-  return out;
-}
-
-void remove_quietly(const fs::path& p) {
-  std::error_code ec;
-  fs::remove(p, ec);
-}
-
-// A new temporary file next to the final path, open for writing.
-struct TempFile {
-  fs::path path;
-  std::FILE* stream;
-};
-
-// Create the temporary file exclusively ("x"): a name collision fails instead of sharing a file,
-// and errno tells an unwritable directory from other failures.
-TempFile create_temp(const std::string& path, const OutputPath& out) {
-  const std::string temp_name = "." + out.name + ".tmp." + std::to_string(::getpid()) + "." +
-                                std::to_string(g_temp_counter.fetch_add(1));
-  const fs::path temp = out.dir / temp_name;
-  std::FILE* f = std::fopen(temp.c_str(), "wbx");
-  if (f == nullptr) {
-    const int err = errno;
-    const std::string msg = std::generic_category().message(err);
-    // The directory exists (prepare_output made sure), so ENOENT too means that nothing can be
-    // created in it (e.g. /proc).
-    if (err == EACCES || err == EPERM || err == EROFS || err == ENOENT)
-      output_fail(path, "directory is not writable (" + msg + ")");
-    output_fail(path, "cannot create temporary file " + temp.string() + " (" + msg + ")");
-  }
-  return {temp, f};
-}
-
-void commit_temp(const std::string& path, const fs::path& temp, const OutputPath& out) {
-  std::error_code ec;
-  fs::rename(temp, out.final_path, ec);
-  if (ec) {
-    remove_quietly(temp);
-    output_fail(path, "cannot rename " + temp.string() + " into place: " + ec.message());
-  }
-}
-
-// Write `size` bytes to the (new, empty) temporary file, close it and rename it into place. On
-// any failure the temporary file is removed and OutputError names the final path.
-void finish_atomic(const std::string& path, const OutputPath& out, const TempFile& tmp,
-                   const char* data, std::size_t size) {
-  const auto& [temp, f] = tmp;
-  // Keep the errno of the first failing step (later calls may overwrite it); stdio need not
-  // set errno, hence the EIO fallback.
-  int err = 0;
-  auto note = [&err](bool failed) {
-    if (failed && err == 0) err = errno != 0 ? errno : EIO;
-  };
-  errno = 0;
-  note(std::fwrite(data, 1, size, f) != size);
-  note(std::fflush(f) != 0);
-  note(std::ferror(f) != 0);
-  note(std::fclose(f) != 0);
-  if (err != 0) {
-    remove_quietly(temp);
-    output_fail(path, "cannot write temporary file " + temp.string() + " (" +
-                          std::generic_category().message(err) + ")");
-  }
-  commit_temp(path, temp, out);
-}
-
 // Build an HDF5 file with `content` and put it at `path` atomically; throws OutputError.
 void write_h5_atomic(const std::string& path, const FileContent& content) {
   // Create the temporary file first, so that an unusable path fails before the compression.
-  const OutputPath out = prepare_output(path);
-  const TempFile tmp = create_temp(path, out);
+  AtomicFile file(path);
   std::vector<char> image;
   try {
     std::lock_guard<std::mutex> lock(g_hdf5_mutex);
     image = build_image(content);
   } catch (const std::exception& e) {  // Hdf5Failure, or bad_alloc from the buffers
-    std::fclose(tmp.stream);
-    remove_quietly(tmp.path);
-    output_fail(path, e.what());
+    file.fail(e.what());
   }
   // The disk write needs no lock: every writer has its own temporary file.
-  finish_atomic(path, out, tmp, image.data(), image.size());
+  file.commit(image.data(), image.size());
 }
 
 // A group or dataset name: one non-empty link name ("/" would nest, "." names the parent).
@@ -634,18 +526,6 @@ void write_table_h5(const std::string& path, const std::vector<H5Group>& groups,
                     const std::vector<std::pair<std::string, std::string>>& attributes) {
   validate_table(path, groups, attributes);
   write_h5_atomic(path, [&](hid_t root) { write_table_content(root, groups, attributes); });
-}
-
-void check_output_path(const std::string& path) {
-  const OutputPath out = prepare_output(path);
-  const auto [probe, f] = create_temp(path, out);
-  std::fclose(f);  // nothing was written, so nothing can be lost
-  remove_quietly(probe);
-}
-
-void write_file_atomic(const std::string& path, const std::string& contents) {
-  const OutputPath out = prepare_output(path);
-  finish_atomic(path, out, create_temp(path, out), contents.data(), contents.size());
 }
 
 }  // namespace dobibs

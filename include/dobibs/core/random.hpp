@@ -17,11 +17,16 @@ inline std::uint64_t splitmix64(std::uint64_t& s) {
   return z ^ (z >> 31);
 }
 
+/// 64-bit FNV-1a hash of a byte string (the one hash of names and configurations).
+inline std::uint64_t fnv1a(std::string_view text) {
+  std::uint64_t h = 0xcbf29ce484222325ULL;
+  for (unsigned char c : text) h = (h ^ c) * 0x100000001b3ULL;
+  return h;
+}
+
 /// FNV-1a hash of a name, mixed with a seed: the seed of a named sub-stream.
 inline std::uint64_t derive_seed(std::uint64_t seed, std::string_view name) {
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  for (unsigned char c : name) h = (h ^ c) * 0x100000001b3ULL;
-  std::uint64_t s = seed ^ h;
+  std::uint64_t s = seed ^ fnv1a(name);
   return splitmix64(s);
 }
 

@@ -8,15 +8,10 @@
 
 #include "dobibs/core/scenario.hpp"
 #include "dobibs/core/trace.hpp"
+#include "dobibs/io/atomic_file.hpp"  // OutputError; the writers below are atomic
 #include "dobibs/sim/simulator.hpp"
 
 namespace dobibs {
-
-/// Raised when an output cannot be written (unwritable directory, full disk, HDF5 failure).
-class OutputError : public std::runtime_error {
- public:
-  explicit OutputError(const std::string& what) : std::runtime_error(what) {}
-};
 
 struct TraceFileInfo {
   std::string config_yaml;   ///< the fully resolved scenario (dump_scenario)
@@ -28,13 +23,6 @@ struct TraceFileInfo {
 /// Write the trace of one run to `path` (atomically). Throws OutputError.
 void write_trace_h5(const std::string& path, const TraceFileInfo& info, const RunResult& result,
                     const std::vector<TraceSample>& samples, bool reference_derivatives);
-
-/// Check early that `path` can be created (its directory exists or can be made, and is
-/// writable); throws OutputError naming the path otherwise. Creates missing parent directories.
-void check_output_path(const std::string& path);
-
-/// Write `contents` to `path` atomically (temporary file in the same directory, then rename).
-void write_file_atomic(const std::string& path, const std::string& contents);
 
 }  // namespace dobibs
 

@@ -1,0 +1,49 @@
+// Atomic output files: written under a temporary name in the target directory and renamed into
+// place, so a crash never leaves a half-written file under the final name.
+#pragma once
+
+#include <cstddef>
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+
+namespace dobibs {
+
+/// Raised when an output cannot be written (unwritable directory, full disk, HDF5 failure).
+class OutputError : public std::runtime_error {
+ public:
+  explicit OutputError(const std::string& what) : std::runtime_error(what) {}
+};
+
+/// OutputError "cannot write <path>: <reason>".
+[[noreturn]] void output_fail(const std::string& path, const std::string& reason);
+
+/// Check early that `path` can be created (its directory exists or can be made, and is
+/// writable); throws OutputError naming the path otherwise. Creates missing parent directories.
+void check_output_path(const std::string& path);
+
+/// Write `contents` to `path` atomically (temporary file in the same directory, then rename).
+void write_file_atomic(const std::string& path, const std::string& contents);
+
+/// The two halves of write_file_atomic, for writers that should fail on an unusable path before
+/// they do expensive work: the constructor creates the temporary file, commit() fills it and
+/// renames it into place. Destroyed uncommitted, the temporary file is removed.
+class AtomicFile {
+ public:
+  explicit AtomicFile(const std::string& path);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  void commit(const char* data, std::size_t size);
+  /// Remove the temporary file and throw OutputError naming the final path.
+  [[noreturn]] void fail(const std::string& reason);
+
+ private:
+  void discard();
+  std::string path_;
+  std::filesystem::path final_path_, temp_;
+  std::FILE* stream_ = nullptr;
+};
+
+}  // namespace dobibs

@@ -1,0 +1,280 @@
+// The plan of a sweep: the spec file, its expansion into runs (canonical order, paired seeds),
+// the resolved scenario of each run, and shards.
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "dobibs/core/random.hpp"
+#include "dobibs/io/sweep.hpp"
+
+namespace dobibs {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void spec_error(const ConfigNode& n, const std::string& key, const std::string& what) {
+  throw ConfigError(n.where() + ": " + key + ": " + what);
+}
+
+const std::pair<const char*, ControllerParams::Type> kControllerNames[] = {
+    {"bs", ControllerParams::Type::kBS},
+    {"dob_bs", ControllerParams::Type::kDobBS},
+    {"ibs", ControllerParams::Type::kIBS},
+    {"dob_ibs", ControllerParams::Type::kDobIBS}};
+
+long parse_int(const ConfigNode& n, const std::string& key, long lo, long hi) {
+  const double v = node_to_double(n, key);
+  if (v != std::floor(v) || v < lo || v > hi)
+    spec_error(n, key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                           "], got '" + n.scalar + "'");
+  return static_cast<long>(v);
+}
+
+}  // namespace
+
+SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream probe(path);
+  if (!probe) throw ConfigError(path + ": no such file");
+  std::stringstream ss;
+  ss << probe.rdbuf();
+  const ConfigNode root = parse_yaml(ss.str(), path);
+  if (root.kind == ConfigNode::Kind::kNull) throw ConfigError(path + ": file is empty, expected a sweep");
+  if (root.kind != ConfigNode::Kind::kMap) throw ConfigError(root.where() + ": expected a mapping");
+  SweepSpec s;
+  s.file = path;
+  s.overrides = overrides;
+  s.text = ss.str();
+  const fs::path dir = fs::path(path).parent_path();
+  const std::vector<std::string> known = {"name",  "base",   "controllers", "scenarios",
+                                          "seeds", "base_seed", "grid", "traces",
+                                          "output", "paper_rmse"};
+  for (const auto& [k, v] : root.map)
+    if (std::find(known.begin(), known.end(), k) == known.end()) {
+      std::string all;
+      for (const auto& x : known) all += (all.empty() ? "" : ", ") + x;
+      throw ConfigError(v.where() + ": unknown key '" + k + "'; expected one of: " + all);
+    }
+  if (const auto* n = root.find("name")) s.name = node_to_string(*n, "name");
+
+  // Scenario trees: a list of {name, file, set}, or one `base` file.
+  auto scenario_from = [&](const std::string& name, const ConfigNode& file_node,
+                           const ConfigNode* set) {
+    SweepScenario sc;
+    sc.name = name;
+    sc.tree = load_tree((dir / node_to_string(file_node, "file")).string());
+    if (set) {
+      if (set->kind != ConfigNode::Kind::kMap)
+        spec_error(*set, "scenarios.set", "expected a mapping of key.path: value");
+      for (const auto& [k, v] : set->map) set_path(sc.tree, k, v, v.where() + ": " + k);
+    }
+    for (const auto& o : overrides) apply_override(sc.tree, o);
+    return sc;
+  };
+  if (root.find("scenarios") && root.find("base"))
+    spec_error(*root.find("base"), "base", "give either 'base' (one scenario file) or 'scenarios', not both");
+  // Keys a sweep sets itself: overriding them per run would be silently ignored.
+  auto reserved = [](const std::string& key) {
+    return key == "controller.type" || key == "seed" || key == "name" || key == "controller";
+  };
+  for (const auto& o : overrides)
+    if (reserved(o.substr(0, o.find('='))))
+      throw ConfigError("--set '" + o + "': the sweep sets this key itself (use the sweep's "
+                        "controllers, seeds and scenario names)");
+  if (const auto* list = root.find("scenarios")) {
+    if (list->kind != ConfigNode::Kind::kSeq || list->seq.empty())
+      spec_error(*list, "scenarios", "expected a non-empty list of {name, file, set}");
+    for (const auto& e : list->seq) {
+      if (e.kind != ConfigNode::Kind::kMap) spec_error(e, "scenarios[]", "expected {name, file, set}");
+      for (const auto& [k, v] : e.map)
+        if (k != "name" && k != "file" && k != "set")
+          throw ConfigError(v.where() + ": unknown key 'scenarios[]." + k + "'; expected name, file, set");
+      const auto* nm = e.find("name");
+      const auto* fl = e.find("file");
+      if (!nm || !fl) spec_error(e, "scenarios[]", "expected both 'name' and 'file'");
+      const std::string name = node_to_string(*nm, "scenarios[].name");
+      if (name.empty() || name.find_first_of("/ \t") != std::string::npos)
+        spec_error(*nm, "scenarios[].name", "expected a name without '/' or spaces");
+      for (const auto& other : s.scenarios)
+        if (other.name == name) spec_error(*nm, "scenarios[].name", "duplicate name '" + name + "'");
+      s.scenarios.push_back(scenario_from(name, *fl, e.find("set")));
+    }
+  } else if (const auto* b = root.find("base")) {
+    s.scenarios.push_back(scenario_from("default", *b, nullptr));
+  } else {
+    throw ConfigError(root.where() + ": expected 'base' (a scenario file) or 'scenarios'");
+  }
+
+  if (const auto* c = root.find("controllers")) {
+    if (c->kind != ConfigNode::Kind::kSeq || c->seq.empty())
+      spec_error(*c, "controllers", "expected a non-empty list of bs, dob_bs, ibs, dob_ibs");
+    for (const auto& e : c->seq) {
+      const std::string name = node_to_string(e, "controllers[]");
+      bool found = false;
+      for (const auto& [n, t] : kControllerNames)
+        if (name == n) {
+          if (std::find(s.controllers.begin(), s.controllers.end(), t) != s.controllers.end())
+            spec_error(e, "controllers", "duplicate controller '" + name + "'");
+          s.controllers.push_back(t);
+          found = true;
+        }
+      if (!found) spec_error(e, "controllers[]", "expected one of bs, dob_bs, ibs, dob_ibs, got '" + name + "'");
+    }
+  } else {
+    s.controllers = {ControllerParams::Type::kDobIBS};
+  }
+  if (const auto* n = root.find("seeds")) s.seeds = static_cast<int>(parse_int(*n, "seeds", 1, 1000000));
+  if (const auto* n = root.find("base_seed")) {
+    // Parsed as an integer (not through a double) so that every uint64 seed is exact.
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long v = std::strtoull(n->scalar.c_str(), &end, 10);
+    if (n->kind != ConfigNode::Kind::kScalar || n->scalar.empty() || *end != '\0' ||
+        errno == ERANGE || !std::isdigit(static_cast<unsigned char>(n->scalar[0])))
+      spec_error(*n, "base_seed", "expected a non-negative integer below 2^64, got '" + n->scalar + "'");
+    s.base_seed = v;
+  }
+  if (const auto* g = root.find("grid")) {
+    if (g->kind != ConfigNode::Kind::kMap) spec_error(*g, "grid", "expected a mapping key.path: [values]");
+    for (const auto& [k, v] : g->map) {
+      if (reserved(k))
+        spec_error(v, "grid." + k, "the sweep sets this key itself (use 'controllers' or 'seeds')");
+      if (v.kind != ConfigNode::Kind::kSeq || v.seq.empty())
+        spec_error(v, "grid." + k, "expected a non-empty list of values");
+      s.grid.push_back({k, v.seq});
+    }
+  }
+  if (const auto* t = root.find("traces")) {
+    if (t->kind == ConfigNode::Kind::kScalar && t->scalar == "none") {
+      s.traces = SweepSpec::Traces::kNone;
+    } else if (t->kind == ConfigNode::Kind::kScalar && t->scalar == "all") {
+      s.traces = SweepSpec::Traces::kAll;
+    } else if (t->kind == ConfigNode::Kind::kMap && t->find("first") && t->map.size() == 1) {
+      s.traces = SweepSpec::Traces::kFirst;
+      s.trace_seeds = static_cast<int>(parse_int(*t->find("first"), "traces.first", 1, 1000000));
+    } else {
+      spec_error(*t, "traces", "expected none, all or {first: K}");
+    }
+  }
+  if (const auto* o = root.find("output")) s.output = node_to_string(*o, "output");
+  if (const auto* p = root.find("paper_rmse")) {
+    if (p->kind != ConfigNode::Kind::kMap) spec_error(*p, "paper_rmse", "expected a mapping controller: value");
+    for (const auto& [k, v] : p->map) s.paper_rmse[k] = node_to_double(v, "paper_rmse." + k);
+  }
+  // Resolve every distinct configuration once now, so a bad grid value fails before any run.
+  for (int sc = 0; sc < static_cast<int>(s.scenarios.size()); ++sc)
+    for (int g = 0; g < grid_size(s); ++g) {
+      RunSpec r;
+      r.scenario = sc;
+      r.grid = g;
+      r.controller = s.controllers.front();
+      resolve_run(s, r);
+    }
+  return s;
+}
+
+int grid_size(const SweepSpec& spec) {
+  int n = 1;
+  for (const auto& a : spec.grid) n *= static_cast<int>(a.values.size());
+  return n;
+}
+
+namespace {
+/// Index into each grid axis for a flat grid point index (last axis fastest).
+std::vector<int> grid_indices(const SweepSpec& spec, int g) {
+  std::vector<int> idx(spec.grid.size());
+  for (int a = static_cast<int>(spec.grid.size()) - 1; a >= 0; --a) {
+    const int n = static_cast<int>(spec.grid[a].values.size());
+    idx[a] = g % n;
+    g /= n;
+  }
+  return idx;
+}
+}  // namespace
+
+std::string grid_label(const SweepSpec& spec, int g) {
+  const auto idx = grid_indices(spec, g);
+  std::string label;
+  for (size_t a = 0; a < spec.grid.size(); ++a) {
+    std::string v = emit_node_flow(spec.grid[a].values[idx[a]]);
+    label += (label.empty() ? "" : " ") + spec.grid[a].key + "=" + v;
+  }
+  return label.empty() ? "-" : label;
+}
+
+std::vector<RunSpec> expand(const SweepSpec& spec) {
+  std::vector<RunSpec> runs;
+  long index = 0;
+  const int G = grid_size(spec);
+  for (int sc = 0; sc < static_cast<int>(spec.scenarios.size()); ++sc) {
+    // Paired seeds: derived from the scenario's name and the seed index, never the controller
+    // or the grid point.
+    const std::uint64_t scenario_seed = derive_seed(spec.base_seed, spec.scenarios[sc].name);
+    for (int g = 0; g < G; ++g)
+      for (int k = 0; k < spec.seeds; ++k)
+        for (auto c : spec.controllers) {
+          RunSpec r;
+          r.index = index++;
+          r.scenario = sc;
+          r.grid = g;
+          r.seed_index = k;
+          r.controller = c;
+          r.seed = derive_seed(scenario_seed, static_cast<std::uint64_t>(k));
+          char id[256];
+          std::snprintf(id, sizeof id, "%s/g%03d/%s/s%03d", spec.scenarios[sc].name.c_str(), g,
+                        to_string(c), k);
+          r.id = id;
+          r.trace = spec.traces == SweepSpec::Traces::kAll ||
+                    (spec.traces == SweepSpec::Traces::kFirst && k < spec.trace_seeds);
+          runs.push_back(r);
+        }
+  }
+  return runs;
+}
+
+Scenario resolve_run(const SweepSpec& spec, const RunSpec& run) {
+  ConfigNode tree = spec.scenarios[run.scenario].tree;
+  const auto idx = grid_indices(spec, run.grid);
+  for (size_t a = 0; a < spec.grid.size(); ++a)
+    set_path(tree, spec.grid[a].key, spec.grid[a].values[idx[a]],
+             spec.file + ": grid." + spec.grid[a].key);
+  ConfigNode type;
+  type.kind = ConfigNode::Kind::kScalar;
+  type.scalar = to_string(run.controller);
+  type.file = spec.file;
+  set_path(tree, "controller.type", type, spec.file + ": controllers");
+  Scenario s = scenario_from_tree(tree);
+  s.seed = run.seed;
+  s.name = spec.scenarios[run.scenario].name;
+  return s;
+}
+
+std::optional<Shard> parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  if (slash == std::string::npos) return std::nullopt;
+  char* e1 = nullptr;
+  char* e2 = nullptr;
+  const long k = std::strtol(text.c_str(), &e1, 10);
+  const long n = std::strtol(text.c_str() + slash + 1, &e2, 10);
+  if (e1 != text.c_str() + slash || *e2 != '\0' || n < 1 || k < 0 || k >= n) return std::nullopt;
+  return Shard{static_cast<int>(k), static_cast<int>(n)};
+}
+
+std::optional<Shard> shard_from_slurm_env() {
+  const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
+  const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
+  if (!id || !count) return std::nullopt;
+  const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
+  const long k = std::strtol(id, nullptr, 10) - (min ? std::strtol(min, nullptr, 10) : 0);
+  const long n = std::strtol(count, nullptr, 10);
+  if (n < 1 || k < 0 || k >= n) return std::nullopt;
+  return Shard{static_cast<int>(k), static_cast<int>(n)};
+}
+
+}  // namespace dobibs

@@ -1,0 +1,39 @@
+// The run record: one small text file per finished run (runs/<id>.run) and the runs table
+// (runs.csv, /runs in summary.h5), both laid out from io/record_schema.hpp. Private to src/io.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "dobibs/io/sweep.hpp"
+
+namespace dobibs::records {
+
+/// "%.17g": the text reads back to the same double.
+std::string fmt17(double v);
+
+/// Where one run's record lives inside an output directory.
+std::string record_path(const std::string& dir, const RunSpec& r);
+/// Identity of a run's resolved configuration: the dump without the seed, mixed with the seed.
+std::uint64_t config_hash(const Scenario& s);
+
+std::string serialise(const RunRecord& r, std::uint64_t config_hash);
+/// Parse a record; nullopt when the file is incomplete or belongs to another configuration.
+std::optional<RunRecord> deserialise(const std::string& text, const RunSpec& spec,
+                                     std::uint64_t config_hash);
+
+/// A column of the runs table.
+struct RunColumn {
+  std::string name, unit;
+  bool is_string = false;  ///< a string column in summary.h5 (numbers otherwise)
+  bool is_count = false;   ///< numbers written as integers in a record
+  std::function<std::string(const RunRecord&, const SweepSpec&)> text;  ///< label columns
+  std::function<double(const RunRecord&)> number;                       ///< numeric columns
+};
+/// The labels of a run, then t_end, the tabled metric and solver fields, and the tick count.
+const std::vector<RunColumn>& run_columns();
+
+}  // namespace dobibs::records
