@@ -66,7 +66,9 @@ target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 
 # I/O: YAML configs and HDF5 outputs.
 add_library(dobibs_io
-  src/io/config.cpp
+  src/io/config_tree.cpp
+  src/io/schema.cpp
+  src/io/scenario_io.cpp
   src/io/h5_trace.cpp
   src/io/atomic_file.cpp
   src/io/record_schema.cpp

@@ -403,6 +403,30 @@ TEST(ConfigOverride, OverridesAreCheckedLikeTheFile) {
                   {"metrics.window_start", "expected a time before the end of the run"});
 }
 
+TEST(ConfigCheck, ScenarioBuiltInCodeIsCheckedToo) {
+  Scenario s;  // the bundled defaults pass
+  EXPECT_NO_THROW(check_scenario(s));
+  s.duration = 5.0;  // before the default metrics window start
+  expect_contains(config_error([&] { check_scenario(s); }),
+                  {"metrics.window_start", "expected a time before the end of the run"});
+  Scenario t;
+  t.sensors.position.rate = 0.0;
+  t.sensors.position.noise_std = Vec3::Constant(0.1);
+  expect_contains(config_error([&] { check_scenario(t); }), {"sensors.position.rate"});
+}
+
+TEST(ConfigSchema, SectionsAndVariantsComeFromOneTable) {
+  const auto& sections = scenario_sections();
+  const std::vector<std::string> expected = {"vehicle", "actuator", "disturbance", "wind",
+                                             "sensors", "controller", "trajectory", "initial",
+                                             "integrator", "output", "limits", "metrics"};
+  EXPECT_EQ(sections, expected);
+  ASSERT_NE(find_variant_section("trajectory"), nullptr);
+  EXPECT_STREQ(find_variant_section("trajectory")->default_type, "figure8");
+  EXPECT_EQ(find_variant_section("vehicle"), nullptr);
+  EXPECT_EQ(controller_type_names().size(), 4u);
+}
+
 TEST(ConfigOverride, DefaultAndWithOverrides) {
   const Scenario d = default_scenario({"controller.type=bs", "vehicle.mass=2"});
   EXPECT_EQ(d.controller.type, ControllerParams::Type::kBS);

@@ -4,8 +4,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
+#include "dobibs/io/record_schema.hpp"
 #include "dobibs/io/sweep.hpp"
 
 using namespace dobibs;
@@ -202,4 +204,91 @@ TEST(SweepSpecErrors, KeysTheSweepSetsItselfAreRefused) {
   // A 64-bit base seed is exact.
   SmallSweep big("base_seed: 18446744073709551615\n");
   EXPECT_EQ(load_sweep(big.file.string()).base_seed, 18446744073709551615ULL);
+}
+
+TEST(SweepSpecErrors, UnknownKeysGetTheScenarioReadersHint) {
+  auto message = [](const std::string& body) {
+    SmallSweep s;
+    std::ofstream(s.file) << body;
+    try {
+      load_sweep(s.file.string());
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string top =
+      message("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\nsedes: 3\n");
+  EXPECT_NE(top.find("sweep.yaml:3:8: unknown key 'sedes' (did you mean 'seeds'?); expected one "
+                     "of: name, base, controllers, scenarios, seeds, base_seed, grid, traces, "
+                     "output, paper_rmse"),
+            std::string::npos)
+      << top;
+  const std::string entry = message("scenarios:\n  - {name: a, fle: x.yaml}\n");
+  EXPECT_NE(entry.find("unknown key 'scenarios[].fle' (did you mean 'file'?); expected one of: "
+                       "name, file, set"),
+            std::string::npos)
+      << entry;
+  const std::string seed = message("name: x\nbase: " DOBIBS_SOURCE_DIR
+                                   "/configs/paper/scenario.yaml\nbase_seed: -1\n");
+  EXPECT_NE(seed.find("base_seed: expected a non-negative integer below 2^64, got '-1'"),
+            std::string::npos)
+      << seed;
+  const std::string seeds = message("name: x\nbase: " DOBIBS_SOURCE_DIR
+                                    "/configs/paper/scenario.yaml\nseeds: 2.5\n");
+  EXPECT_NE(seeds.find("seeds: expected an integer in [1, 1000000], got '2.5'"), std::string::npos)
+      << seeds;
+}
+
+TEST(SweepSpec, SweepOnlyKeysAreNotScenarioKeys) {
+  const auto& top = scenario_keys();
+  for (const auto& k : sweep_only_keys())
+    EXPECT_EQ(std::find(top.begin(), top.end(), k), top.end()) << k;
+  EXPECT_NE(std::find(sweep_only_keys().begin(), sweep_only_keys().end(), "controllers"),
+            sweep_only_keys().end());
+}
+
+TEST(RecordSchema, EveryFieldReadsBackWhatItWritesAndNamesAreUnique) {
+  RunMetrics m;
+  SolverStats st;
+  Aggregate a;
+  std::set<std::string> names;
+  double v = 1.0;
+  for (const auto& f : metric_fields()) {
+    f.set(m, v);
+    EXPECT_EQ(f.get(m), v) << f.name;
+    EXPECT_TRUE(names.insert(f.name).second) << f.name;
+    v += 1.0;
+  }
+  EXPECT_EQ(m.rmse_axis, Vec3(2.0, 3.0, 4.0));  // rmse_x, rmse_y, rmse_z in that order
+  for (const auto& f : solver_fields()) {
+    f.set(st, v);
+    EXPECT_EQ(f.get(st), v) << f.name;
+    EXPECT_TRUE(names.insert(f.name).second) << f.name;
+    EXPECT_EQ(std::string(f.trace_name), std::string("solver_") + f.name);
+    v += 1.0;
+  }
+  for (const auto& af : aggregate_fields()) {
+    af.field.set(a, v);
+    EXPECT_EQ(af.field.get(a), v) << af.field.name;
+    if (af.mean_of) {
+      EXPECT_NE(find_metric_field(af.mean_of), nullptr) << af.mean_of;
+    }
+    v += 1.0;
+  }
+  EXPECT_EQ(find_metric_field("no_such_metric"), nullptr);
+}
+
+TEST(RecordSchema, RunsCsvHeaderFollowsTheSchema) {
+  SmallSweep s;
+  const SweepSpec spec = load_sweep(s.file.string());
+  write_summaries(s.dir.string(), spec, {});
+  std::string header = read(s.dir / "runs.csv");
+  header = header.substr(0, header.find('\n'));
+  std::string expected = "index,id,scenario,grid,grid_label,controller,seed_index,seed,status,reason,t_end";
+  for (const auto& f : metric_fields()) expected += std::string(",") + f.name;
+  for (const auto& f : solver_fields())
+    if (f.tabled) expected += std::string(",") + f.name;
+  expected += ",ticks";
+  EXPECT_EQ(header, expected);
 }

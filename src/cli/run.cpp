@@ -28,16 +28,13 @@ enum class FileKind { kScenario, kSweep, kSection };
 FileKind classify(const std::string& path, std::string* section) {
   const ConfigNode root = parse_yaml(read_text_file(path), path);
   if (root.kind != ConfigNode::Kind::kMap) return FileKind::kScenario;  // the loader reports it
-  for (const char* k : {"controllers", "scenarios", "seeds", "base_seed", "grid", "traces", "paper_rmse"})
+  for (const auto& k : sweep_only_keys())
     if (root.find(k)) return FileKind::kSweep;
-  static const char* const top[] = {"name", "seed", "duration", "base", "vehicle", "actuator",
-                                    "disturbance", "wind", "sensors", "controller", "trajectory",
-                                    "initial", "integrator", "output", "limits", "metrics"};
+  const auto& top = scenario_keys();
   for (const auto& [k, v] : root.map)
-    if (std::find(std::begin(top), std::end(top), k) != std::end(top)) return FileKind::kScenario;
+    if (k == "base" || std::find(top.begin(), top.end(), k) != top.end()) return FileKind::kScenario;
   // No scenario key at all: find the section whose keys these are.
-  for (const char* s : {"vehicle", "actuator", "disturbance", "wind", "sensors", "controller",
-                        "trajectory", "initial", "integrator", "output", "limits", "metrics"}) {
+  for (const auto& s : scenario_sections()) {
     ConfigNode tree = parse_yaml(default_scenario_yaml(), "<bundled>");
     set_path(tree, s, load_tree_section(path), path);
     try {

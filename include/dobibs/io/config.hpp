@@ -4,6 +4,7 @@
 // value found and what was expected.
 #pragma once
 
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <stdexcept>
@@ -53,6 +54,15 @@ void apply_override(ConfigNode& root, const std::string& assignment);
 /// Set the node at a dotted key path (creating sections), merging mappings.
 void set_path(ConfigNode& root, const std::string& dotted, const ConfigNode& value,
               const std::string& context);
+/// A section whose `type` selects one of several alternatives with different keys (a
+/// std::variant in Scenario). The table is in config_tree.cpp (trajectory today); making
+/// another section a variant is one row there plus read_variant/write_variant in scenario_io.cpp.
+struct VariantSection {
+  const char* key;           ///< top-level section, e.g. "trajectory"
+  const char* default_type;  ///< the alternative a section without `type` means
+};
+/// The variant section called `key`, or nullptr.
+const VariantSection* find_variant_section(const std::string& key);
 /// True for sections whose `type` selects alternatives with different keys (trajectory).
 bool is_variant_section(const std::string& key);
 /// Deep-merge `over` into `base`; a variant section whose `type` changes is replaced whole.
@@ -61,13 +71,28 @@ void merge_into(ConfigNode& base, const ConfigNode& over);
 /// Build a Scenario from a tree: unknown keys, wrong types, wrong lengths and out-of-range
 /// values are ConfigErrors; optional defaults that derive from other keys are resolved.
 Scenario scenario_from_tree(const ConfigNode& root);
+/// The cross-field checks of scenario_from_tree (metrics window within the run, sampled sensor
+/// channels, start above the ground, tick and sample budgets, ...) for a Scenario however it
+/// was built (in code, e.g. verify's or a bench's). Throws ConfigError naming the key.
+void check_scenario(const Scenario& s);
+/// The top-level keys of a scenario file in file order, and those of them that are sections
+/// (which may also be given as a file name). Derived from the schema, not listed by hand.
+const std::vector<std::string>& scenario_keys();
+const std::vector<std::string>& scenario_sections();
+/// The names of controller.type in configs ("bs", "dob_bs", ...), in declaration order.
+const std::vector<std::pair<const char*, ControllerParams::Type>>& controller_type_names();
 /// load_tree + overrides + scenario_from_tree.
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides = {});
 /// The bundled paper scenario (configs/paper/scenario.yaml, compiled in).
 Scenario default_scenario(const std::vector<std::string>& overrides = {});
 const char* default_scenario_yaml();
 
-/// A scenario with overrides applied (through its YAML form, so they are checked the same way).
+/// A scenario as a config tree (its dump). Optional keys left unset in `s` (derived defaults of a
+/// scenario built in code) stay unset, so overrides applied to the tree carry over to them.
+ConfigNode scenario_tree(const Scenario& s);
+/// scenario_tree + overrides + scenario_from_tree: the overrides go through the tree, so they
+/// are checked the same way as in a file. A scenario that came out of scenario_from_tree has its
+/// derived defaults resolved: they are then frozen (apply overrides to its tree instead).
 Scenario with_overrides(const Scenario& s, const std::vector<std::string>& overrides);
 
 /// The fully resolved scenario as YAML (every key, defaults included); loads back to the same.
@@ -75,6 +100,10 @@ std::string dump_scenario(const Scenario& s);
 
 /// Helpers shared with the sweep loader.
 double node_to_double(const ConfigNode& n, const std::string& key);
+/// The one integer parser of config input: a decimal integer below 2^64, exactly (seeds).
+std::uint64_t node_to_uint64(const ConfigNode& n, const std::string& key);
+/// A number that is an integer in [lo, hi] (counts: seeds, traces.first).
+long node_to_integer(const ConfigNode& n, const std::string& key, long lo, long hi);
 std::string node_to_string(const ConfigNode& n, const std::string& key);
 std::string emit_node(const ConfigNode& n);
 /// One-line YAML (flow style), e.g. "[3, 4, 0]" — used in grid labels.

@@ -66,6 +66,8 @@ struct RunRecord {
 };
 
 SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& overrides = {});
+/// Top-level keys only a sweep file has (a file with one of them is a sweep, not a scenario).
+const std::vector<std::string>& sweep_only_keys();
 /// All runs in canonical order: scenario, grid point, seed, controller.
 std::vector<RunSpec> expand(const SweepSpec& spec);
 /// The resolved scenario of one run (throws ConfigError for a bad grid value).

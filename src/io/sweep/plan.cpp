@@ -12,6 +12,7 @@
 
 #include "dobibs/core/random.hpp"
 #include "dobibs/io/sweep.hpp"
+#include "../schema.hpp"
 
 namespace dobibs {
 
@@ -23,18 +24,21 @@ namespace {
   throw ConfigError(n.where() + ": " + key + ": " + what);
 }
 
-const std::pair<const char*, ControllerParams::Type> kControllerNames[] = {
-    {"bs", ControllerParams::Type::kBS},
-    {"dob_bs", ControllerParams::Type::kDobBS},
-    {"ibs", ControllerParams::Type::kIBS},
-    {"dob_ibs", ControllerParams::Type::kDobIBS}};
+// The keys of a sweep file, in the order the "expected one of" message lists them; those a
+// scenario file never has tell a sweep from a scenario (`validate`).
+struct SweepKey {
+  const char* name;
+  bool sweep_only;
+};
+const SweepKey kSweepKeys[] = {{"name", false},     {"base", false},   {"controllers", true},
+                               {"scenarios", true}, {"seeds", true},   {"base_seed", true},
+                               {"grid", true},      {"traces", true},  {"output", false},
+                               {"paper_rmse", true}};
 
-long parse_int(const ConfigNode& n, const std::string& key, long lo, long hi) {
-  const double v = node_to_double(n, key);
-  if (v != std::floor(v) || v < lo || v > hi)
-    spec_error(n, key, "expected an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                           "], got '" + n.scalar + "'");
-  return static_cast<long>(v);
+std::string controller_names() {
+  std::string all;
+  for (const auto& [n, t] : controller_type_names()) all += (all.empty() ? "" : ", ") + std::string(n);
+  return all;
 }
 
 }  // namespace
@@ -52,15 +56,13 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
   s.overrides = overrides;
   s.text = ss.str();
   const fs::path dir = fs::path(path).parent_path();
-  const std::vector<std::string> known = {"name",  "base",   "controllers", "scenarios",
-                                          "seeds", "base_seed", "grid", "traces",
-                                          "output", "paper_rmse"};
-  for (const auto& [k, v] : root.map)
-    if (std::find(known.begin(), known.end(), k) == known.end()) {
-      std::string all;
-      for (const auto& x : known) all += (all.empty() ? "" : ", ") + x;
-      throw ConfigError(v.where() + ": unknown key '" + k + "'; expected one of: " + all);
-    }
+  // The same strict reader as a scenario's top level: unknown keys with a "did you mean" hint.
+  schema::Locations loc;
+  {
+    schema::Reader keys(root, "", loc);
+    for (const auto& k : kSweepKeys) keys.get(k.name);
+    keys.finish();
+  }
   if (const auto* n = root.find("name")) s.name = node_to_string(*n, "name");
 
   // Scenario trees: a list of {name, file, set}, or one `base` file.
@@ -92,9 +94,11 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       spec_error(*list, "scenarios", "expected a non-empty list of {name, file, set}");
     for (const auto& e : list->seq) {
       if (e.kind != ConfigNode::Kind::kMap) spec_error(e, "scenarios[]", "expected {name, file, set}");
-      for (const auto& [k, v] : e.map)
-        if (k != "name" && k != "file" && k != "set")
-          throw ConfigError(v.where() + ": unknown key 'scenarios[]." + k + "'; expected name, file, set");
+      {
+        schema::Reader keys(e, "scenarios[]", loc);
+        for (const char* k : {"name", "file", "set"}) keys.get(k);
+        keys.finish();
+      }
       const auto* nm = e.find("name");
       const auto* fl = e.find("file");
       if (!nm || !fl) spec_error(e, "scenarios[]", "expected both 'name' and 'file'");
@@ -113,33 +117,24 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
 
   if (const auto* c = root.find("controllers")) {
     if (c->kind != ConfigNode::Kind::kSeq || c->seq.empty())
-      spec_error(*c, "controllers", "expected a non-empty list of bs, dob_bs, ibs, dob_ibs");
+      spec_error(*c, "controllers", "expected a non-empty list of " + controller_names());
     for (const auto& e : c->seq) {
       const std::string name = node_to_string(e, "controllers[]");
       bool found = false;
-      for (const auto& [n, t] : kControllerNames)
+      for (const auto& [n, t] : controller_type_names())
         if (name == n) {
           if (std::find(s.controllers.begin(), s.controllers.end(), t) != s.controllers.end())
             spec_error(e, "controllers", "duplicate controller '" + name + "'");
           s.controllers.push_back(t);
           found = true;
         }
-      if (!found) spec_error(e, "controllers[]", "expected one of bs, dob_bs, ibs, dob_ibs, got '" + name + "'");
+      if (!found) spec_error(e, "controllers[]", "expected one of " + controller_names() + ", got '" + name + "'");
     }
   } else {
     s.controllers = {ControllerParams::Type::kDobIBS};
   }
-  if (const auto* n = root.find("seeds")) s.seeds = static_cast<int>(parse_int(*n, "seeds", 1, 1000000));
-  if (const auto* n = root.find("base_seed")) {
-    // Parsed as an integer (not through a double) so that every uint64 seed is exact.
-    char* end = nullptr;
-    errno = 0;
-    const unsigned long long v = std::strtoull(n->scalar.c_str(), &end, 10);
-    if (n->kind != ConfigNode::Kind::kScalar || n->scalar.empty() || *end != '\0' ||
-        errno == ERANGE || !std::isdigit(static_cast<unsigned char>(n->scalar[0])))
-      spec_error(*n, "base_seed", "expected a non-negative integer below 2^64, got '" + n->scalar + "'");
-    s.base_seed = v;
-  }
+  if (const auto* n = root.find("seeds")) s.seeds = static_cast<int>(node_to_integer(*n, "seeds", 1, 1000000));
+  if (const auto* n = root.find("base_seed")) s.base_seed = node_to_uint64(*n, "base_seed");
   if (const auto* g = root.find("grid")) {
     if (g->kind != ConfigNode::Kind::kMap) spec_error(*g, "grid", "expected a mapping key.path: [values]");
     for (const auto& [k, v] : g->map) {
@@ -157,7 +152,7 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       s.traces = SweepSpec::Traces::kAll;
     } else if (t->kind == ConfigNode::Kind::kMap && t->find("first") && t->map.size() == 1) {
       s.traces = SweepSpec::Traces::kFirst;
-      s.trace_seeds = static_cast<int>(parse_int(*t->find("first"), "traces.first", 1, 1000000));
+      s.trace_seeds = static_cast<int>(node_to_integer(*t->find("first"), "traces.first", 1, 1000000));
     } else {
       spec_error(*t, "traces", "expected none, all or {first: K}");
     }
@@ -177,6 +172,16 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       resolve_run(s, r);
     }
   return s;
+}
+
+const std::vector<std::string>& sweep_only_keys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> out;
+    for (const auto& k : kSweepKeys)
+      if (k.sweep_only) out.emplace_back(k.name);
+    return out;
+  }();
+  return keys;
 }
 
 int grid_size(const SweepSpec& spec) {

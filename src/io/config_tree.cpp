@@ -1,0 +1,313 @@
+// Config trees: YAML parsed into nodes that remember their origin, `base:` chains and section
+// files, merging, dotted-path assignment and command-line overrides.
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "dobibs/io/config.hpp"
+
+namespace dobibs {
+
+namespace fs = std::filesystem;
+
+const ConfigNode* ConfigNode::find(const std::string& key) const {
+  for (const auto& [k, v] : map)
+    if (k == key) return &v;
+  return nullptr;
+}
+ConfigNode* ConfigNode::find(const std::string& key) {
+  for (auto& [k, v] : map)
+    if (k == key) return &v;
+  return nullptr;
+}
+std::string ConfigNode::where() const {
+  if (line <= 0) return file;
+  return file + ":" + std::to_string(line) + ":" + std::to_string(column);
+}
+
+namespace {
+
+ConfigNode convert(const YAML::Node& y, const std::string& file) {
+  ConfigNode n;
+  n.file = file;
+  const auto mark = y.Mark();
+  if (mark.line >= 0) {
+    n.line = mark.line + 1;
+    n.column = mark.column + 1;
+  }
+  switch (y.Type()) {
+    case YAML::NodeType::Null:
+    case YAML::NodeType::Undefined: n.kind = ConfigNode::Kind::kNull; break;
+    case YAML::NodeType::Scalar:
+      n.kind = ConfigNode::Kind::kScalar;
+      n.scalar = y.Scalar();
+      // An explicit "null"/"~" is a null; a quoted "null" stays a string.
+      break;
+    case YAML::NodeType::Sequence:
+      n.kind = ConfigNode::Kind::kSeq;
+      for (const auto& e : y) n.seq.push_back(convert(e, file));
+      break;
+    case YAML::NodeType::Map:
+      n.kind = ConfigNode::Kind::kMap;
+      for (const auto& kv : y) {
+        const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
+        if (!kv.first.IsScalar()) {
+          const auto m = kv.first.Mark();
+          throw ConfigError(file + ":" + std::to_string(m.line + 1) +
+                            ": a mapping key must be a plain name");
+        }
+        for (const auto& [k, v] : n.map)
+          if (k == key) {
+            const auto m = kv.first.Mark();
+            throw ConfigError(file + ":" + std::to_string(m.line + 1) + ":" +
+                              std::to_string(m.column + 1) + ": duplicate key '" + key + "'");
+          }
+        ConfigNode value = convert(kv.second, file);
+        if (value.kind == ConfigNode::Kind::kNull) {
+          // yaml-cpp places an empty value at the next token; the key's line is the one to show.
+          const auto km = kv.first.Mark();
+          value.line = km.line + 1;
+          value.column = km.column + 1;
+        }
+        n.map.emplace_back(key, std::move(value));
+      }
+      break;
+  }
+  return n;
+}
+
+std::string read_file_impl(const std::string& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw ConfigError(path + ": no such file");
+  if (fs::is_directory(path, ec)) throw ConfigError(path + ": is a directory, expected a YAML file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot be read");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+namespace {
+// Sections whose `type` selects among alternatives with different keys (a std::variant in
+// Scenario), with the alternative a section without `type` means. To make a section a variant:
+// one row here, and read_variant/write_variant for it in scenario_io.cpp.
+const VariantSection kVariantSections[] = {{"trajectory", "figure8"}};
+}  // namespace
+
+const VariantSection* find_variant_section(const std::string& key) {
+  for (const auto& v : kVariantSections)
+    if (key == v.key) return &v;
+  return nullptr;
+}
+
+bool is_variant_section(const std::string& key) { return find_variant_section(key) != nullptr; }
+
+namespace {
+/// The alternative a variant section `key` names; a section without `type` is the default one.
+std::string variant_type(const std::string& key, const ConfigNode& section) {
+  const ConfigNode* t = section.find("type");
+  return t && t->kind == ConfigNode::Kind::kScalar ? t->scalar : find_variant_section(key)->default_type;
+}
+}  // namespace
+
+namespace {
+
+
+ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& stack) {
+  std::error_code ec;
+  const fs::path canon = fs::weakly_canonical(fs::absolute(path), ec);
+  const std::string key = canon.string();
+  if (std::find(stack.begin(), stack.end(), key) != stack.end()) {
+    std::string chain;
+    for (const auto& s : stack) chain += s + " -> ";
+    throw ConfigError(path + ": circular include (" + chain + key + ")");
+  }
+  stack.push_back(key);
+  ConfigNode n = parse_yaml(read_file_impl(path), path);
+  if (n.kind == ConfigNode::Kind::kNull)
+    throw ConfigError(path + ": file is empty, expected a YAML mapping");
+  if (n.kind != ConfigNode::Kind::kMap)
+    throw ConfigError(n.where() + ": expected a YAML mapping at the top of the file");
+  const fs::path dir = fs::path(path).parent_path();
+  auto resolve = [&](const ConfigNode& ref, const std::string& key) {
+    if (ref.kind != ConfigNode::Kind::kScalar || ref.scalar.empty())
+      throw ConfigError(ref.where() + ": " + key + ": expected a file name, got " +
+                        (ref.kind == ConfigNode::Kind::kMap ? "a mapping" : "a list or nothing"));
+    const std::string p = (dir / ref.scalar).string();
+    std::error_code ec2;
+    if (!fs::exists(p, ec2))
+      throw ConfigError(ref.where() + ": " + key + ": no such file '" + p + "'");
+    return p;
+  };
+  // Sections given as file names.
+  for (auto& [k, v] : n.map) {
+    if (v.kind != ConfigNode::Kind::kScalar) continue;
+    // Sections (not plain keys) may be given as the name of a file holding the mapping.
+    const auto& sections = scenario_sections();
+    if (std::find(sections.begin(), sections.end(), k) == sections.end()) continue;
+    const std::string& f = v.scalar;
+    const bool yaml_name = f.size() > 5 && (f.ends_with(".yaml") || f.ends_with(".yml"));
+    if (!yaml_name)
+      throw ConfigError(v.where() + ": " + k + ": expected a mapping or a file name ending in "
+                        ".yaml, got '" + f + "'");
+    v = load_tree_impl(resolve(v, k), stack);
+  }
+  // base: one file or a list, merged in order, then this file on top.
+  ConfigNode result;
+  result.kind = ConfigNode::Kind::kMap;
+  result.file = path;
+  result.line = n.line;
+  result.column = n.column;
+  if (const ConfigNode* b = n.find("base")) {
+    std::vector<const ConfigNode*> bases;
+    if (b->kind == ConfigNode::Kind::kSeq)
+      for (const auto& e : b->seq) bases.push_back(&e);
+    else
+      bases.push_back(b);
+    for (const auto* e : bases) merge_into(result, load_tree_impl(resolve(*e, "base"), stack));
+    n.map.erase(std::remove_if(n.map.begin(), n.map.end(),
+                               [](const auto& kv) { return kv.first == "base"; }),
+                n.map.end());
+  }
+  merge_into(result, n);
+  stack.pop_back();
+  return result;
+}
+
+}  // namespace
+
+ConfigNode parse_yaml(const std::string& text, const std::string& file) {
+  try {
+    return convert(YAML::Load(text), file);
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(file + ":" + std::to_string(e.mark.line + 1) + ":" +
+                      std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(file + ": YAML error: " + e.msg);
+  }
+}
+
+std::string read_text_file(const std::string& path) { return read_file_impl(path); }
+
+ConfigNode load_tree_section(const std::string& path) { return load_tree(path); }
+
+ConfigNode load_tree(const std::string& path) {
+  std::vector<std::string> stack;
+  return load_tree_impl(path, stack);
+}
+
+void merge_into(ConfigNode& base, const ConfigNode& over) {
+  if (base.kind != ConfigNode::Kind::kMap || over.kind != ConfigNode::Kind::kMap) {
+    base = over;
+    return;
+  }
+  for (const auto& [k, v] : over.map) {
+    ConfigNode* b = base.find(k);
+    if (!b) {
+      base.map.emplace_back(k, v);
+    } else if (is_variant_section(k) && b->kind == ConfigNode::Kind::kMap &&
+               v.kind == ConfigNode::Kind::kMap && v.find("type") &&
+               variant_type(k, *b) != variant_type(k, v)) {
+      *b = v;  // another alternative of a variant: the old alternative's keys do not apply
+    } else {
+      merge_into(*b, v);
+    }
+  }
+}
+
+void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
+              const std::string& context) {
+  std::vector<std::string> keys;
+  std::stringstream ss(path);
+  for (std::string k; std::getline(ss, k, '.');) {
+    if (k.empty()) throw ConfigError(context + ": empty key in the path '" + path + "'");
+    keys.push_back(k);
+  }
+  if (keys.empty() || path.back() == '.')
+    throw ConfigError(context + ": empty key in the path '" + path + "'");
+  ConfigNode* n = &root;
+  for (size_t i = 0; i < keys.size(); ++i) {
+    if (n->kind != ConfigNode::Kind::kMap) {
+      if (n->kind != ConfigNode::Kind::kNull)
+        throw ConfigError(context + ": '" + keys[i - 1] + "' is not a section");
+      n->kind = ConfigNode::Kind::kMap;
+    }
+    ConfigNode* c = n->find(keys[i]);
+    if (!c) {
+      ConfigNode fresh;
+      fresh.file = v.file;
+      n->map.emplace_back(keys[i], fresh);
+      c = &n->map.back().second;
+    }
+    if (i + 1 == keys.size()) {
+      if (keys[i] == "type" && i > 0 && is_variant_section(keys[i - 1]) &&
+          v.kind == ConfigNode::Kind::kScalar && variant_type(keys[i - 1], *n) != v.scalar) {
+        // Another alternative of a variant section: the old alternative's keys do not apply.
+        n->map.erase(std::remove_if(n->map.begin(), n->map.end(),
+                                    [](const auto& kv) { return kv.first != "type"; }),
+                     n->map.end());
+        c = n->find("type");
+      }
+      const bool other_alternative =
+          is_variant_section(keys[i]) && c->kind == ConfigNode::Kind::kMap &&
+          v.kind == ConfigNode::Kind::kMap && v.find("type") &&
+          variant_type(keys[i], *c) != variant_type(keys[i], v);
+      if (c->kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap && !other_alternative)
+        merge_into(*c, v);
+      else
+        *c = v;
+    }
+    n = c;
+  }
+}
+
+void apply_override(ConfigNode& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("--set '" + assignment + "': expected key.path=value");
+  const std::string path = assignment.substr(0, eq);
+  ConfigNode v = parse_yaml(assignment.substr(eq + 1), "--set " + path);
+  v.line = 0;
+  set_path(root, path, v, "--set '" + assignment + "'");
+}
+
+namespace {
+YAML::Node to_yaml_node(const ConfigNode& c) {
+  switch (c.kind) {
+    case ConfigNode::Kind::kNull: return YAML::Node(YAML::NodeType::Null);
+    case ConfigNode::Kind::kScalar: return YAML::Node(c.scalar);
+    case ConfigNode::Kind::kSeq: {
+      YAML::Node s(YAML::NodeType::Sequence);
+      for (const auto& e : c.seq) s.push_back(to_yaml_node(e));
+      return s;
+    }
+    case ConfigNode::Kind::kMap: {
+      YAML::Node m(YAML::NodeType::Map);
+      for (const auto& [k, v] : c.map) m[k] = to_yaml_node(v);
+      return m;
+    }
+  }
+  return {};
+}
+}  // namespace
+
+std::string emit_node_flow(const ConfigNode& n) {
+  YAML::Emitter e;
+  e.SetSeqFormat(YAML::Flow);
+  e.SetMapFormat(YAML::Flow);
+  e << to_yaml_node(n);
+  return e.c_str();
+}
+
+std::string emit_node(const ConfigNode& n) {
+  YAML::Emitter e;
+  e << to_yaml_node(n);
+  return e.c_str();
+}
+
+}  // namespace dobibs

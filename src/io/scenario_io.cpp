@@ -1,0 +1,392 @@
+// Scenarios <-> config trees: the schema of every Scenario struct (one visit per struct), the
+// variant sections, the cross-field checks, the derived defaults, and load/dump.
+#include <yaml-cpp/yaml.h>
+
+#include <array>
+#include <cmath>
+#include <variant>
+
+#include "dobibs/io/config.hpp"
+#include "schema.hpp"
+
+namespace dobibs {
+
+namespace schema {
+
+// Enum names used in configs.
+const Names<ActuatorParams::Model> kActuatorModels = {{"ideal", ActuatorParams::Model::kIdeal},
+                                                      {"rotors", ActuatorParams::Model::kRotors}};
+const Names<DisturbanceParams::Model> kDisturbanceModels = {
+    {"none", DisturbanceParams::Model::kNone},
+    {"constant", DisturbanceParams::Model::kConstant},
+    {"linear_drag", DisturbanceParams::Model::kLinearDrag},
+    {"quadratic_drag", DisturbanceParams::Model::kQuadraticDrag}};
+const Names<WindParams::Model> kWindModels = {{"none", WindParams::Model::kNone},
+                                              {"constant", WindParams::Model::kConstant},
+                                              {"ou", WindParams::Model::kOrnsteinUhlenbeck},
+                                              {"jmavsim", WindParams::Model::kJmavsim}};
+const Names<ControllerParams::Type> kControllerTypes = {{"bs", ControllerParams::Type::kBS},
+                                                        {"dob_bs", ControllerParams::Type::kDobBS},
+                                                        {"ibs", ControllerParams::Type::kIBS},
+                                                        {"dob_ibs", ControllerParams::Type::kDobIBS}};
+const Names<ControllerParams::Mode> kModes = {{"continuous", ControllerParams::Mode::kContinuous},
+                                              {"sampled", ControllerParams::Mode::kSampled}};
+const Names<ControllerParams::Discretisation> kDiscretisations = {
+    {"forward_euler", ControllerParams::Discretisation::kForwardEuler},
+    {"adams_bashforth2", ControllerParams::Discretisation::kAdamsBashforth2}};
+const Names<YawParams::Law> kYawLaws = {{"none", YawParams::Law::kNone},
+                                        {"regulate", YawParams::Law::kRegulate}};
+const Names<IntegratorParams::Method> kMethods = {{"adams", IntegratorParams::Method::kAdams},
+                                                  {"bdf", IntegratorParams::Method::kBdf}};
+
+template <class V> void visit(V& v, VehicleParams& p) {
+  v("mass", p.mass, range(1e-3, 1e4));
+  v("inertia", p.inertia, range(1e-7, 1e4));
+  v("gravity", p.gravity, range(0.0, 100.0));
+  v("arm_length", p.arm_length, range(1e-3, 100.0));
+}
+template <class V> void visit(V& v, ActuatorParams& p) {
+  v.choice("model", p.model, kActuatorModels);
+  v("time_constant", p.time_constant, range(1e-5, 10.0));
+  v("max_rotor_thrust", p.max_rotor_thrust, positive());
+  v("max_reaction_torque", p.max_reaction_torque, positive());
+  v("thrust_scale", p.thrust_scale, range(1e-3, 100.0));
+  v("thrust_bias", p.thrust_bias, finite());
+}
+template <class V> void visit(V& v, DisturbanceParams& p) {
+  v.choice("model", p.model, kDisturbanceModels);
+  v("force", p.force, finite());
+  v("linear_coefficient", p.linear_coefficient, nonneg());
+  v("quadratic_coefficient", p.quadratic_coefficient, nonneg());
+}
+template <class V> void visit(V& v, WindParams& p) {
+  v.choice("model", p.model, kWindModels);
+  v("mean", p.mean, finite());
+  v("time_constant", p.time_constant, positive());
+  v("sigma", p.sigma, nonneg());
+  v("step", p.step, range(1e-6, 100.0));
+  v("initial", p.initial, finite());
+  v("stationary_start", p.stationary_start);
+}
+template <class V> void visit(V& v, SensorChannel& p) {
+  v("noise_std", p.noise_std, nonneg());
+  v("rate", p.rate, range(0.0, 1e5));
+  v("delay", p.delay, range(0.0, 10.0));
+  v("lowpass_cutoff", p.lowpass_cutoff, range(0.0, 1e5));
+}
+template <class V> void visit(V& v, SensorParams& p) {
+  v.section("position", p.position);
+  v.section("velocity", p.velocity);
+  v.section("attitude", p.attitude);
+  v.section("body_rate", p.body_rate);
+}
+template <class V> void visit(V& v, BacksteppingGains& p) {
+  v("k1", p.k1, positive());
+  v("k2", p.k2, positive());
+  v("k3", p.k3, positive());
+  v("k4", p.k4, positive());
+  v("k5", p.k5, positive());
+  v("k_df", p.k_df, positive());
+}
+template <class V> void visit(V& v, ControllerClamps& p) {
+  v("enabled", p.enabled);
+  v("delta1", p.delta1, positive());
+  v("thrust", p.thrust, positive());
+  v("z", p.z, positive());
+}
+template <class V> void visit(V& v, YawParams& p) {
+  v.choice("law", p.law, kYawLaws);
+  v("k_psi", p.k_psi, positive());
+  v("k_r", p.k_r, positive());
+  v("psi_d", p.psi_d, range(-M_PI, M_PI));
+}
+template <class V> void visit(V& v, ControllerModel& p) {
+  v("mass", p.mass, range(1e-3, 1e4));
+  v("inertia", p.inertia, range(1e-7, 1e4));
+  v("gravity", p.gravity, range(0.0, 100.0));
+}
+template <class V> void visit(V& v, ControllerParams& p) {
+  v.choice("type", p.type, kControllerTypes);
+  v.choice("mode", p.mode, kModes);
+  v("rate", p.rate, range(1e-3, 1e5));
+  v.choice("discretisation", p.discretisation, kDiscretisations);
+  v.section("gains", p.gains);
+  v.section("clamps", p.clamps);
+  v.section("yaw", p.yaw);
+  v.section("model", p.model);
+  v("initial_thrust", p.initial_thrust, positive());
+  v("min_thrust", p.min_thrust, positive());
+}
+template <class V> void visit(V& v, Figure8Params& p) {
+  v("A", p.A, finite());
+  v("B", p.B, finite());
+  v("center", p.center, finite());
+  v("period_start", p.period_start, range(1e-2, 1e6));
+  v("period_end", p.period_end, range(1e-2, 1e6));
+  v("ramp_duration", p.ramp_duration, nonneg());
+}
+template <class V> void visit(V& v, HoverParams& p) { v("position", p.position, finite()); }
+template <class V> void visit(V& v, CircleParams& p) {
+  v("radius", p.radius, nonneg());
+  v("center", p.center, finite());
+  v("period", p.period, range(1e-2, 1e6));
+}
+template <class V> void visit(V& v, InitialState& p) {
+  v("position", p.position, finite());
+  v("velocity", p.velocity, finite());
+  v("euler", p.euler, range(-M_PI, M_PI));
+  v("body_rate", p.body_rate, finite());
+}
+template <class V> void visit(V& v, IntegratorParams& p) {
+  v.choice("method", p.method, kMethods);
+  v("rtol", p.rtol, range(1e-14, 1e-1));
+  v("atol", p.atol, range(1e-16, 1.0));
+  v("atol_rotor", p.atol_rotor, range(1e-16, 10.0));
+  v("max_step", p.max_step, nonneg());
+  v("max_steps", p.max_steps, range(1, 1e9));
+}
+template <class V> void visit(V& v, OutputParams& p) {
+  v("rate", p.rate, range(1e-3, 1e6));
+  v("path", p.path);
+  v("reference_derivatives", p.reference_derivatives);
+}
+template <class V> void visit(V& v, LimitsParams& p) {
+  v("max_tilt", p.max_tilt, range(1e-3, M_PI));
+  v("ground_z", p.ground_z, finite());
+  v("max_position_error", p.max_position_error, positive());
+}
+template <class V> void visit(V& v, MetricsParams& p) {
+  v("window_start", p.window_start, nonneg());
+  v("window_end", p.window_end, positive());
+}
+
+// A section whose `type` picks one alternative of a std::variant (config.hpp: VariantSection).
+// `names` gives each alternative's type name in the variant's order. Reading keeps the current
+// alternative's values when the type stays and starts from the defaults when it changes.
+template <class... P>
+void read_variant(Reader& r, const char* key, std::variant<P...>& t,
+                  const std::array<const char*, sizeof...(P)>& names) {
+  const ConfigNode* c = r.get(key);
+  if (!c) return;
+  Reader sub(*c, r.key_path(key), r.locations());
+  const std::size_t before = t.index();
+  std::string type = names[before];
+  sub("type", type);
+  std::size_t i = 0;
+  bool found = false;
+  auto try_alternative = [&](auto tag) {
+    using Alt = typename decltype(tag)::type;
+    if (!found && type == names[i]) {
+      Alt p = before == i ? std::get<Alt>(t) : Alt{};
+      visit(sub, p);
+      t = p;
+      found = true;
+    }
+    ++i;
+  };
+  (try_alternative(std::type_identity<P>{}), ...);
+  if (!found)
+    bad(*c->find("type"), sub.key_path("type"),
+        "one of " + join_names(std::vector<std::string>(names.begin(), names.end())));
+  sub.finish();
+}
+
+template <class... P>
+void write_variant(Writer& w, YAML::Emitter& e, const char* key, std::variant<P...>& t,
+                   const std::array<const char*, sizeof...(P)>& names) {
+  e << YAML::Key << key << YAML::Value << YAML::BeginMap;
+  e << YAML::Key << "type" << YAML::Value << names[t.index()];
+  std::visit([&](auto& p) { visit(w, p); }, t);
+  e << YAML::EndMap;
+}
+
+const std::array<const char*, 3> kTrajectoryTypes = {"figure8", "hover", "circle"};
+static_assert(std::is_same_v<std::variant_alternative_t<0, TrajectoryParams>, Figure8Params> &&
+              std::is_same_v<std::variant_alternative_t<1, TrajectoryParams>, HoverParams> &&
+              std::is_same_v<std::variant_alternative_t<2, TrajectoryParams>, CircleParams>,
+              "kTrajectoryTypes follows the order of TrajectoryParams");
+
+/// Lists the keys a visit declares: every top-level key, and which of them are sections.
+struct KeyLister {
+  std::vector<std::string> keys, sections;
+  template <class T, class... Rest>
+  void operator()(const char* key, T&, Rest&&...) { keys.emplace_back(key); }
+  template <class E, class N>
+  void choice(const char* key, E&, const N&) { keys.emplace_back(key); }
+  template <class S>
+  void section(const char* key, S&) {
+    keys.emplace_back(key);
+    sections.emplace_back(key);
+  }
+};
+
+template <class V> void visit_top(V& v, Scenario& s) {
+  v("name", s.name);
+  v("seed", s.seed);
+  v("duration", s.duration, range(1e-3, 1e5));
+  v.section("vehicle", s.vehicle);
+  v.section("actuator", s.actuator);
+  v.section("disturbance", s.disturbance);
+  v.section("wind", s.wind);
+  v.section("sensors", s.sensors);
+  v.section("controller", s.controller);
+}
+template <class V> void visit_rest(V& v, Scenario& s) {
+  v.section("initial", s.initial);
+  v.section("integrator", s.integrator);
+  v.section("output", s.output);
+  v.section("limits", s.limits);
+  v.section("metrics", s.metrics);
+}
+
+}  // namespace schema
+
+using namespace schema;
+
+namespace {
+
+[[noreturn]] void cross_error(const Locations& loc, const std::string& key, const std::string& msg) {
+  auto it = loc.find(key);
+  const bool known = it != loc.end() && !it->second.empty();
+  throw ConfigError((known ? it->second + ": " : std::string()) + key + ": " + msg);
+}
+
+void check_scenario_at(const Scenario& s, const Locations& loc) {
+  const double T = s.duration;
+  if (s.metrics.window_start >= T)
+    cross_error(loc, "metrics.window_start",
+                "expected a time before the end of the run (duration " + format_double(T) +
+                    " s), got " + format_double(s.metrics.window_start) +
+                    (loc.count("metrics.window_start") ? "" : " (the default; set metrics.window_start)"));
+  if (s.metrics.window_end) {
+    if (*s.metrics.window_end > T + 1e-9)
+      cross_error(loc, "metrics.window_end",
+                  "expected a time within the run (<= duration " + format_double(T) + " s), got " +
+                      format_double(*s.metrics.window_end));
+    if (*s.metrics.window_end <= s.metrics.window_start)
+      cross_error(loc, "metrics.window_end", "expected a time after metrics.window_start");
+  }
+  const SensorChannel* ch[4] = {&s.sensors.position, &s.sensors.velocity, &s.sensors.attitude,
+                                &s.sensors.body_rate};
+  const char* names[4] = {"position", "velocity", "attitude", "body_rate"};
+  for (int i = 0; i < 4; ++i) {
+    const std::string base = std::string("sensors.") + names[i];
+    if (ch[i]->rate == 0.0 && (ch[i]->noise_std.maxCoeff() > 0.0 || ch[i]->delay > 0.0 ||
+                               ch[i]->lowpass_cutoff > 0.0))
+      cross_error(loc, base + ".rate",
+                  "expected a positive sample rate when noise, delay or low-pass is set (white "
+                  "noise and delay need a sampled channel), got 0");
+    if (ch[i]->rate > 0.0 && ch[i]->lowpass_cutoff >= ch[i]->rate / 2.0)
+      cross_error(loc, base + ".lowpass_cutoff", "expected a cutoff below half the sample rate");
+  }
+  if (s.limits.ground_z && s.initial.position.z() >= *s.limits.ground_z)
+    cross_error(loc, "initial.position",
+                "expected a start above the ground (z < limits.ground_z = " +
+                    format_double(*s.limits.ground_z) + " in NED)");
+  if (s.controller.mode == ControllerParams::Mode::kSampled && s.controller.rate * T > 1e8)
+    cross_error(loc, "controller.rate", "rate x duration exceeds 1e8 controller ticks");
+  if (s.output.rate * T > 1e7)
+    cross_error(loc, "output.rate", "rate x duration exceeds 1e7 output samples");
+  if (s.output.path.empty()) cross_error(loc, "output.path", "expected a file name, got ''");
+  if (s.wind.model == WindParams::Model::kJmavsim && s.wind.step >= s.wind.time_constant)
+    cross_error(loc, "wind.step", "expected a step below wind.time_constant for the jmavsim recurrence");
+  if (s.controller.initial_thrust && s.controller.initial_thrust <= s.controller.min_thrust)
+    cross_error(loc, "controller.initial_thrust",
+                "expected a thrust above controller.min_thrust (default: the controller model's "
+                "m g), got " + format_double(*s.controller.initial_thrust));
+}
+
+}  // namespace
+
+Scenario scenario_from_tree(const ConfigNode& root) {
+  Scenario s;
+  Locations loc;
+  Reader r(root, "", loc);
+  visit_top(r, s);
+  read_variant(r, "trajectory", s.trajectory, kTrajectoryTypes);
+  visit_rest(r, s);
+  r.finish();
+  // Derived defaults, resolved before the checks (so that they are checked too) and so that
+  // dump-config shows what runs.
+  if (!s.controller.model.mass) s.controller.model.mass = s.vehicle.mass;
+  if (!s.controller.model.inertia) s.controller.model.inertia = s.vehicle.inertia;
+  if (!s.controller.model.gravity) s.controller.model.gravity = s.vehicle.gravity;
+  if (!s.controller.initial_thrust) {
+    s.controller.initial_thrust = *s.controller.model.mass * *s.controller.model.gravity;
+    if (!loc.count("controller.initial_thrust"))
+      loc["controller.initial_thrust"] = loc.count("vehicle.gravity") ? loc["vehicle.gravity"] : "";
+  }
+  check_scenario_at(s, loc);
+  if (!s.metrics.window_end) s.metrics.window_end = s.duration;
+  return s;
+}
+
+Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
+  ConfigNode tree = load_tree(path);
+  for (const auto& o : overrides) apply_override(tree, o);
+  return scenario_from_tree(tree);
+}
+
+const char* default_scenario_yaml() {
+  static const std::string text = [] {
+    Scenario s;
+    return dump_scenario(s);
+  }();
+  return text.c_str();
+}
+
+Scenario default_scenario(const std::vector<std::string>& overrides) {
+  ConfigNode tree = parse_yaml(default_scenario_yaml(), "<bundled paper scenario>");
+  // The bundled scenario leaves derived defaults unset so that overrides of the vehicle carry
+  // over to the controller's model, as they do for a file.
+  for (const auto& o : overrides) apply_override(tree, o);
+  return scenario_from_tree(tree);
+}
+
+ConfigNode scenario_tree(const Scenario& s) {
+  return parse_yaml(dump_scenario(s), "<built-in scenario '" + s.name + "'>");
+}
+
+Scenario with_overrides(const Scenario& s, const std::vector<std::string>& overrides) {
+  ConfigNode tree = scenario_tree(s);
+  for (const auto& o : overrides) apply_override(tree, o);
+  return scenario_from_tree(tree);
+}
+
+const std::vector<std::pair<const char*, ControllerParams::Type>>& controller_type_names() {
+  return kControllerTypes;
+}
+
+void check_scenario(const Scenario& s) { check_scenario_at(s, Locations{}); }
+
+namespace {
+const KeyLister& scenario_key_list() {
+  static const KeyLister list = [] {
+    KeyLister l;
+    Scenario s;
+    visit_top(l, s);
+    l.section("trajectory", s.trajectory);
+    visit_rest(l, s);
+    return l;
+  }();
+  return list;
+}
+}  // namespace
+
+const std::vector<std::string>& scenario_sections() { return scenario_key_list().sections; }
+const std::vector<std::string>& scenario_keys() { return scenario_key_list().keys; }
+
+std::string dump_scenario(const Scenario& in) {
+  Scenario s = in;
+  YAML::Emitter e;
+  e << YAML::BeginMap;
+  Writer w(e);
+  visit_top(w, s);
+  write_variant(w, e, "trajectory", s.trajectory, kTrajectoryTypes);
+  visit_rest(w, s);
+  e << YAML::EndMap;
+  return std::string(e.c_str()) + "\n";
+}
+
+
+}  // namespace dobibs
