@@ -27,6 +27,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED)
 find_package(yaml-cpp 0.7 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 set(HDF5_PREFER_PARALLEL OFF)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED)
@@ -71,12 +72,13 @@ add_library(dobibs_io
   src/io/scenario_io.cpp
   src/io/h5_trace.cpp
   src/io/atomic_file.cpp
+  src/io/json.cpp
   src/io/record_schema.cpp
   src/io/sweep/plan.cpp
   src/io/sweep/records.cpp
   src/io/sweep/runner.cpp
   src/io/sweep/summary.cpp)
-target_link_libraries(dobibs_io PUBLIC dobibs_sim PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
+target_link_libraries(dobibs_io PUBLIC dobibs_sim nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(dobibs_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(dobibs_io PRIVATE ${HDF5_C_DEFINITIONS})
 target_compile_options(dobibs_io PRIVATE ${DOBIBS_WARNINGS})

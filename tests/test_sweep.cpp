@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "dobibs/io/json.hpp"
 #include "dobibs/io/record_schema.hpp"
 #include "dobibs/io/sweep.hpp"
 
@@ -291,4 +292,24 @@ TEST(RecordSchema, RunsCsvHeaderFollowsTheSchema) {
     if (f.tabled) expected += std::string(",") + f.name;
   expected += ",ticks";
   EXPECT_EQ(header, expected);
+}
+
+TEST(RecordSchema, JsonOfARunFollowsTheSchemaAndWritesNonFiniteAsNull) {
+  RunMetrics m;
+  m.rmse = 0.25;
+  m.samples = 7;
+  SolverStats st;
+  st.jacobian_evals = 3;
+  const Json j = run_outcome_json(m, st);
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : j.items()) keys.push_back(k);
+  std::vector<std::string> expected;
+  for (const auto& f : metric_fields()) expected.emplace_back(f.name);
+  for (const auto& f : solver_fields()) expected.emplace_back(f.name);
+  EXPECT_EQ(keys, expected);
+  EXPECT_EQ(j["rmse"].get<double>(), 0.25);
+  EXPECT_TRUE(j["max_error"].is_null());  // NaN by default
+  EXPECT_EQ(j["samples"].get<long>(), 7);
+  EXPECT_EQ(j["jacobian_evals"].get<long>(), 3);
+  EXPECT_EQ(json_text(Json{{"a", "x\"y"}}), "{\n  \"a\": \"x\\\"y\"\n}\n");
 }
