@@ -2,6 +2,7 @@
 // and the summary statistics.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -312,4 +313,12 @@ TEST(RecordSchema, JsonOfARunFollowsTheSchemaAndWritesNonFiniteAsNull) {
   EXPECT_EQ(j["samples"].get<long>(), 7);
   EXPECT_EQ(j["jacobian_evals"].get<long>(), 3);
   EXPECT_EQ(json_text(Json{{"a", "x\"y"}}), "{\n  \"a\": \"x\\\"y\"\n}\n");
+}
+
+TEST(CoreBoundaries, MetricsAccumulatorRejectsNanWindowAndNegativeThrustLimit) {
+  EXPECT_THROW(MetricsAccumulator(std::nan(""), 1.0, 0.0), std::invalid_argument);
+  EXPECT_THROW(MetricsAccumulator(0.0, 1.0, -1.0), std::invalid_argument);
+  MetricsAccumulator empty(2.0, 1.0, 0.0);  // start after end: nothing collected
+  EXPECT_EQ(empty.result().samples, 0);
+  EXPECT_TRUE(std::isnan(empty.result().rmse));
 }

@@ -1,8 +1,21 @@
 #include "dobibs/core/metrics.hpp"
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace dobibs {
+
+MetricsAccumulator::MetricsAccumulator(double window_start, double window_end,
+                                       double max_rotor_thrust)
+    : a_(window_start), b_(window_end), fmax_(max_rotor_thrust) {
+  // An empty window (start after end, e.g. a short test run) is allowed: no samples, NaN metrics.
+  if (std::isnan(window_start) || std::isnan(window_end))
+    throw std::invalid_argument("MetricsAccumulator: window [" + std::to_string(window_start) +
+                                ", " + std::to_string(window_end) + "] is not a number");
+  if (!(max_rotor_thrust >= 0.0))
+    throw std::invalid_argument("MetricsAccumulator: max_rotor_thrust must be >= 0");
+}
 
 void MetricsAccumulator::on_sample(const TraceSample& s) {
   // Window is closed: [a, b], with a small slack for samples on the grid.

@@ -1,5 +1,7 @@
 #include "dobibs/core/plant.hpp"
 
+#include <cassert>
+
 #include <algorithm>
 #include <cmath>
 
@@ -55,6 +57,8 @@ Vec4 Plant::rotor_commands(const ActuatorInput& in) const {
 void Plant::derivative(std::span<const double> x, const ActuatorInput& in, const Vec3& wind,
                        std::span<double> dx, PlantOutputs* out) const {
   using L = PlantLayout;
+  assert(x.size() >= static_cast<std::size_t>(layout_.size()) && "plant state too short");
+  assert(dx.size() >= static_cast<std::size_t>(layout_.size()) && "plant derivative too short");
   const Eigen::Map<const Vec3> v(x.data() + L::kV);
   const Eigen::Map<const Vec3> omega(x.data() + L::kW);
   const double* qp = x.data() + L::kQ;
@@ -107,6 +111,7 @@ void Plant::derivative(std::span<const double> x, const ActuatorInput& in, const
 void Plant::make_state(const Vec3& p, const Vec3& v, const Mat3& R, const Vec3& omega,
                        const ActuatorInput& in, std::span<double> x) const {
   using L = PlantLayout;
+  assert(x.size() >= static_cast<std::size_t>(layout_.size()) && "plant state too short");
   Eigen::Map<Vec3>(x.data() + L::kP) = p;
   Eigen::Map<Vec3>(x.data() + L::kV) = v;
   const Quat q(R);
@@ -119,6 +124,7 @@ void Plant::make_state(const Vec3& p, const Vec3& v, const Mat3& R, const Vec3& 
 }
 
 void Plant::project(std::span<double> x) const {
+  assert(x.size() >= static_cast<std::size_t>(layout_.size()) && "plant state too short");
   Eigen::Map<Vec4> q(x.data() + PlantLayout::kQ);
   q.normalize();
 }

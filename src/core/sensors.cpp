@@ -1,5 +1,7 @@
 #include "dobibs/core/sensors.hpp"
 
+#include <cassert>
+
 #include <cmath>
 
 namespace dobibs {
@@ -22,6 +24,7 @@ SensorSuite::SensorSuite(const SensorParams& p, std::uint64_t seed)
 }
 
 void SensorSuite::sample(int c, double t, const Measurement& truth) {
+  assert(c >= 0 && c < static_cast<int>(params_.size()) && "sensor channel out of range");
   const auto& cp = params_[c];
   Entry e;
   e.visible_at = t + cp.delay;

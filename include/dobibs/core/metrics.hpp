@@ -19,8 +19,9 @@ struct RunMetrics {
 
 class MetricsAccumulator final : public SampleSink {
  public:
-  MetricsAccumulator(double window_start, double window_end, double max_rotor_thrust)
-      : a_(window_start), b_(window_end), fmax_(max_rotor_thrust) {}
+  /// Throws std::invalid_argument for a NaN window bound or a negative rotor thrust limit
+  /// (0: no saturation count). A window with start > end collects nothing (NaN metrics).
+  MetricsAccumulator(double window_start, double window_end, double max_rotor_thrust);
   void on_sample(const TraceSample& s) override;
   RunMetrics result() const;
 
