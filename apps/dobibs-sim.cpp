@@ -11,7 +11,7 @@
 
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/config.hpp"
-#include "dobibs/io/h5_trace.hpp"
+#include "dobibs/io/atomic_file.hpp"
 #include "dobibs/cli/commands.hpp"
 
 namespace {

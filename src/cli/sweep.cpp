@@ -13,7 +13,7 @@
 #include <thread>
 
 #include "dobibs/cli/commands.hpp"
-#include "dobibs/io/h5_trace.hpp"
+#include "dobibs/io/atomic_file.hpp"
 
 namespace dobibs {
 
