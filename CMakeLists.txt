@@ -56,12 +56,14 @@ target_include_directories(dobibs_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(dobibs_core PUBLIC Eigen3::Eigen)
 target_compile_options(dobibs_core PRIVATE ${DOBIBS_WARNINGS})
 
-# Simulation: CVODE.
+# Simulation: CVODE and ARKODE.
 add_library(dobibs_sim
+  src/sim/integrator.cpp
   src/sim/cvode_solver.cpp
+  src/sim/arkode_solver.cpp
   src/sim/simulator.cpp
   src/sim/verify.cpp)
-target_link_libraries(dobibs_sim PUBLIC dobibs_core PRIVATE SUNDIALS::cvode_shared)
+target_link_libraries(dobibs_sim PUBLIC dobibs_core PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared)
 target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 
 # I/O: YAML configs and HDF5 outputs.

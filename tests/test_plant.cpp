@@ -501,7 +501,7 @@ class CaptureSink final : public SampleSink {
   std::vector<Captured> samples;
 };
 
-Scenario replay_scenario(double rtol) {
+Scenario replay_scenario(double rtol, IntegratorParams::Method method) {
   Scenario sc;
   sc.actuator.model = ActuatorParams::Model::kIdeal;
   sc.disturbance.model = DisturbanceParams::Model::kNone;
@@ -515,7 +515,7 @@ Scenario replay_scenario(double rtol) {
   sc.initial.euler = Vec3(0.05, -0.03, 0.2);
   sc.duration = 2.0;
   sc.output.rate = 100.0;
-  sc.integrator.method = IntegratorParams::Method::kAdams;
+  sc.integrator.method = method;
   sc.integrator.rtol = rtol;
   sc.integrator.atol = rtol * 1e-2;
   sc.metrics.window_start = 0.0;
@@ -566,15 +566,26 @@ TEST(Plant, SimulatorAgreesWithRk4ReplayOfHeldCommands) {
   // (1.3e-8 at rtol 1e-10, 1.4e-9 at rtol 1e-11: local errors of 200 restarted integrations,
   // attitude errors growing into position as g t^2 / 2), so rtol 1e-11 is used against the
   // bound 1e-8 m. A command applied one tick early or late moves p by ~1e-4 m.
-  const ReplayErrors tight = replay(replay_scenario(1e-11));
-  EXPECT_LT(tight.max_p, 1e-8);
-  EXPECT_LT(tight.final_p, 1e-8);
-  EXPECT_LT(tight.final_v, 1e-8);
-  EXPECT_GT(tight.travelled, 0.05);  // the run did something: it moved towards the hover point
-  // The remaining difference is CVODE's tolerance-proportional error, not a model mismatch:
-  // 100x looser tolerances give a much larger difference (ideally 100x; asserted > 10x).
-  const ReplayErrors loose = replay(replay_scenario(1e-9));
-  EXPECT_GT(loose.final_p, 10.0 * tight.final_p);
+  // The same holds for every integrator method (CVODE's multistep restarts and ARKODE's
+  // one-step restarts from the previous step size alike).
+  for (auto m : {IntegratorParams::Method::kAdams, IntegratorParams::Method::kBdf,
+                 IntegratorParams::Method::kDormandPrince54,
+                 IntegratorParams::Method::kBogackiShampine32}) {
+    SCOPED_TRACE(static_cast<int>(m));
+    const ReplayErrors tight = replay(replay_scenario(1e-11, m));
+    EXPECT_LT(tight.max_p, 1e-8);
+    EXPECT_LT(tight.final_p, 1e-8);
+    EXPECT_LT(tight.final_v, 1e-8);
+    EXPECT_GT(tight.travelled, 0.05);  // the run did something: it moved towards the hover point
+    // The remaining difference is the integrator's tolerance-proportional error, not a model
+    // mismatch: 100x looser tolerances give a much larger difference (ideally 100x; asserted
+    // > 10x). Not for Dormand-Prince: with its steps bounded by the 10 ms ticks its error is
+    // below 3e-10 m at every rtol <= 1e-6 (measured 2.5e-10 at 1e-8, 5e-11 at 1e-6), dominated
+    // by the forced step lengths rather than the tolerance, so the bounds above are its test.
+    if (m == IntegratorParams::Method::kDormandPrince54) continue;
+    const ReplayErrors loose = replay(replay_scenario(1e-9, m));
+    EXPECT_GT(loose.final_p, 10.0 * tight.final_p);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

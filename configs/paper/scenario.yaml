@@ -44,7 +44,7 @@ trajectory:
 initial:
   position: [0.5, 0.5, -1]    # hover
 integrator:                   # docs/integrator-study.md
-  method: adams               # CVODE Adams-Moulton, fixed-point iteration
+  method: dp54                # ARKODE explicit Dormand-Prince 5(4), restarted at each tick
   rtol: 1e-4
   atol: 1e-6                  # p [m], v [m/s], q, omega [rad/s], controller states
   atol_rotor: 1e-4            # rotor thrusts [N]

@@ -654,7 +654,9 @@ const Names<ControllerParams::Discretisation> kDiscretisations = {
 const Names<YawParams::Law> kYawLaws = {{"none", YawParams::Law::kNone},
                                         {"regulate", YawParams::Law::kRegulate}};
 const Names<IntegratorParams::Method> kMethods = {{"adams", IntegratorParams::Method::kAdams},
-                                                  {"bdf", IntegratorParams::Method::kBdf}};
+                                                  {"bdf", IntegratorParams::Method::kBdf},
+                                                  {"dp54", IntegratorParams::Method::kDormandPrince54},
+                                                  {"bs32", IntegratorParams::Method::kBogackiShampine32}};
 
 template <class V> void visit(V& v, VehicleParams& p) {
   v("mass", p.mass, range(1e-3, 1e4));

@@ -12,16 +12,6 @@
 
 namespace dobibs {
 
-void SolverStats::add(const SolverStats& o) {
-  steps += o.steps;
-  rhs_evals += o.rhs_evals;
-  error_test_failures += o.error_test_failures;
-  nonlinear_convergence_failures += o.nonlinear_convergence_failures;
-  nonlinear_iterations += o.nonlinear_iterations;
-  jacobian_evals += o.jacobian_evals;
-  restarts += o.restarts;
-}
-
 namespace {
 void check(int flag, const char* call) {
   if (flag < 0) throw CvodeError(std::string(call) + " failed: " + CVodeGetReturnFlagName(flag), flag);
@@ -45,7 +35,6 @@ struct CvodeSolver::Impl {
   RhsFn f = nullptr;
   RootFn g = nullptr;
   void* user = nullptr;
-  std::vector<int> roots;
   SolverStats done;  // statistics of the segments before the last restart
 
   static int rhs(realtype t, N_Vector y, N_Vector ydot, void* self) {
@@ -95,6 +84,7 @@ CvodeSolver::CvodeSolver(int n, const IntegratorParams& p, RhsFn f, void* user, 
   s.y = N_VNew_Serial(n, s.ctx);
   check_ptr(s.y, "N_VNew_Serial");
   N_VConst(0.0, s.y);
+  y_ = {N_VGetArrayPointer(s.y), static_cast<size_t>(n)};
   const bool bdf = p.method == IntegratorParams::Method::kBdf;
   s.mem = CVodeCreate(bdf ? CV_BDF : CV_ADAMS, s.ctx);
   check_ptr(s.mem, "CVodeCreate");
@@ -126,13 +116,11 @@ CvodeSolver::CvodeSolver(int n, const IntegratorParams& p, RhsFn f, void* user, 
   }
   if (nroots > 0) {
     check(CVodeRootInit(s.mem, nroots, &Impl::root), "CVodeRootInit");
-    s.roots.assign(nroots, 0);
+    roots_.assign(nroots, 0);
   }
 }
 
 CvodeSolver::~CvodeSolver() = default;
-CvodeSolver::CvodeSolver(CvodeSolver&&) noexcept = default;
-CvodeSolver& CvodeSolver::operator=(CvodeSolver&&) noexcept = default;
 
 void CvodeSolver::reinit(double t, std::span<const double> y) {
   auto& s = *impl_;
@@ -153,7 +141,7 @@ CvodeSolver::Outcome CvodeSolver::advance(double tout, double tstop) {
     case CV_SUCCESS: return Outcome::kReachedTout;
     case CV_TSTOP_RETURN: return Outcome::kReachedStop;
     case CV_ROOT_RETURN:
-      check(CVodeGetRootInfo(s.mem, s.roots.data()), "CVodeGetRootInfo");
+      check(CVodeGetRootInfo(s.mem, roots_.data()), "CVodeGetRootInfo");
       return Outcome::kRoot;
     default:
       failure_flag_ = flag;
@@ -162,14 +150,6 @@ CvodeSolver::Outcome CvodeSolver::advance(double tout, double tstop) {
       return Outcome::kFailure;
   }
 }
-
-std::span<double> CvodeSolver::state() {
-  return {N_VGetArrayPointer(impl_->y), static_cast<size_t>(impl_->n)};
-}
-std::span<const double> CvodeSolver::state() const {
-  return {N_VGetArrayPointer(impl_->y), static_cast<size_t>(impl_->n)};
-}
-std::span<const int> CvodeSolver::roots() const { return impl_->roots; }
 
 SolverStats CvodeSolver::stats() const {
   SolverStats s = impl_->done;

@@ -61,7 +61,8 @@ class Run {
         metrics_(sc.metrics.window_start, sc.metrics.window_end.value_or(sc.duration),
                  sc.actuator.model == ActuatorParams::Model::kRotors ? sc.actuator.max_rotor_thrust
                                                                      : 0.0),
-        solver_(n_, sc.integrator, &Run::rhs, this, 3, &Run::roots, absolute_tolerances()) {}
+        solver_(make_integrator(n_, sc.integrator, &Run::rhs, this, 3, &Run::roots,
+                                absolute_tolerances())) {}
 
   RunResult execute();
 
@@ -86,6 +87,15 @@ class Run {
     if (sensors_.sampled(SensorSuite::kBodyRate)) m.omega = held_meas_.omega;
     return m;
   }
+  /// p_d and its derivatives at t, evaluated once per distinct t (a stop's tick, state check
+  /// and output sample share one evaluation).
+  const ReferenceSample& reference(double t) {
+    if (t != ref_t_) {
+      ref_ = traj_->evaluate(t);
+      ref_t_ = t;
+    }
+    return ref_;
+  }
   double next_event_time() const;
   bool process_events(double t);
   bool tick(double t);
@@ -97,7 +107,7 @@ class Run {
     result_.t_end = t;
   }
   bool check_state(double t, const double* y);
-  bool handle(CvodeSolver::Outcome o);
+  bool handle(Integrator::Outcome o);
 
   const Scenario& sc_;
   SampleSink* sink_;
@@ -110,7 +120,7 @@ class Run {
   bool continuous_;
   int n_plant_, n_ctrl_, n_;
   MetricsAccumulator metrics_;
-  CvodeSolver solver_;
+  std::unique_ptr<Integrator> solver_;
   std::vector<Stream> streams_;
   std::vector<double> breakpoints_;
   std::vector<double> y_;                       // full state at stop times
@@ -120,6 +130,8 @@ class Run {
   ControllerLog held_log_;
   Measurement held_meas_;
   std::vector<double> scratch_;
+  ReferenceSample ref_;
+  double ref_t_ = std::numeric_limits<double>::quiet_NaN();
   RunResult result_;
 };
 
@@ -161,7 +173,7 @@ double Run::next_event_time() const {
 
 bool Run::tick(double t) {
   const Measurement m = sensors_.read(t, truth(y_.data()));
-  const ReferenceSample ref = traj_->evaluate(t);
+  const ReferenceSample& ref = reference(t);
   ControlCommand cmd;
   ControllerLog log;
   const auto st = ctrl_->evaluate(t, m, ref, xc_, xc_dot_, cmd, &log);
@@ -224,7 +236,7 @@ void Run::record(double t, const double* y) {
   s.omega = tr.omega;
   s.q = Eigen::Map<const Vec4>(y + PlantLayout::kQ).normalized();
   s.euler = euler_zyx(tr.R);
-  s.ref = traj_->evaluate(t);
+  s.ref = reference(t);
   s.wind = wind_.current();
   scratch_.resize(n_);
   if (continuous_) {
@@ -249,7 +261,7 @@ bool Run::check_state(double t, const double* y) {
       return false;
     }
   }
-  const Vec3 e = Eigen::Map<const Vec3>(y) - traj_->evaluate(t).d[0];
+  const Vec3 e = Eigen::Map<const Vec3>(y) - reference(t).d[0];
   if (e.norm() > sc_.limits.max_position_error) {
     fail(RunStatus::kDiverged, "||p - p_d|| = " + std::to_string(e.norm()) + " m", t);
     return false;
@@ -257,23 +269,23 @@ bool Run::check_state(double t, const double* y) {
   return true;
 }
 
-bool Run::handle(CvodeSolver::Outcome o) {
-  const double t = solver_.time();
+bool Run::handle(Integrator::Outcome o) {
+  const double t = solver_->time();
   switch (o) {
-    case CvodeSolver::Outcome::kReachedTout:
-    case CvodeSolver::Outcome::kReachedStop: return check_state(t, solver_.state().data());
-    case CvodeSolver::Outcome::kRoot: {
-      const auto r = solver_.roots();
+    case Integrator::Outcome::kReachedTout:
+    case Integrator::Outcome::kReachedStop: return check_state(t, solver_->state().data());
+    case Integrator::Outcome::kRoot: {
+      const auto r = solver_->roots();
       if (r[0]) fail(RunStatus::kTiltLimit, "tilt beyond " + std::to_string(sc_.limits.max_tilt) + " rad", t);
       else if (r[1]) fail(RunStatus::kGround, "vehicle below ground", t);
       else fail(RunStatus::kThrustNonPositive, "thrust state u reached " +
                                                    std::to_string(sc_.controller.min_thrust) + " N", t);
       return false;
     }
-    case CvodeSolver::Outcome::kFailure: {
-      const auto y = solver_.state();
+    case Integrator::Outcome::kFailure: {
+      const auto y = solver_->state();
       const bool finite = std::all_of(y.begin(), y.end(), [](double v) { return std::isfinite(v); });
-      fail(finite ? RunStatus::kSolverFailure : RunStatus::kNonFinite, solver_.failure_message(), t);
+      fail(finite ? RunStatus::kSolverFailure : RunStatus::kNonFinite, solver_->failure_message(), t);
       return false;
     }
   }
@@ -322,10 +334,10 @@ RunResult Run::execute() {
   double t = 0.0;
   if (!process_events(0.0)) {
     record(0.0, y_.data());
-    result_.stats = solver_.stats();
+    result_.stats = solver_->stats();
     return result_;
   }
-  solver_.reinit(0.0, y_);
+  solver_->reinit(0.0, y_);
   record_due(0.0, y_.data());
   bool alive = true;
   while (alive && t < sc_.duration - kTimeEps) {
@@ -335,16 +347,16 @@ RunResult Run::execute() {
     }
     const double t_next = next_event_time();
     while (alive && out_time(out_k) < t_next - kTimeEps) {
-      alive = handle(solver_.advance(out_time(out_k), t_next));
+      alive = handle(solver_->advance(out_time(out_k), t_next));
       if (alive) {
-        record(out_time(out_k), solver_.state().data());
+        record(out_time(out_k), solver_->state().data());
         ++out_k;
       }
     }
-    if (alive && solver_.time() < t_next - kTimeEps) alive = handle(solver_.advance(t_next, t_next));
+    if (alive && solver_->time() < t_next - kTimeEps) alive = handle(solver_->advance(t_next, t_next));
     if (!alive) break;
     t = t_next;
-    const auto y = solver_.state();
+    const auto y = solver_->state();
     std::copy(y.begin(), y.end(), y_.begin());
     if (t >= sc_.duration - kTimeEps) {
       record_due(t, y_.data());
@@ -353,17 +365,17 @@ RunResult Run::execute() {
     plant_.project(y_);
     if (continuous_) ctrl_->project_state({y_.data() + n_plant_, static_cast<size_t>(n_ctrl_)});
     if (!process_events(t)) break;
-    solver_.reinit(t, y_);
+    solver_->reinit(t, y_);
     record_due(t, y_.data());
   }
   if (result_.status != RunStatus::kOk) {
     // The last sample shows where the run ended.
-    const auto y = solver_.state();
+    const auto y = solver_->state();
     record(result_.t_end, y.data());
   } else {
     result_.t_end = t;
   }
-  result_.stats = solver_.stats();
+  result_.stats = solver_->stats();
   result_.metrics = metrics_.result();
   return result_;
 }

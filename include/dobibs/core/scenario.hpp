@@ -146,10 +146,14 @@ struct InitialState {
 };
 
 struct IntegratorParams {
-  enum class Method { kBdf, kAdams };
-  Method method = Method::kAdams;
-  // Defaults from the convergence study (docs/integrator-study.md): trajectory within ~3e-5 m
-  // and RMSE within ~4e-5 relative of a 1e-11 reference on the paper scenario.
+  /// CVODE multistep (BDF, Adams) or ARKODE ERKStep one-step explicit Runge-Kutta pairs:
+  /// Dormand-Prince 5(4) and Bogacki-Shampine 3(2).
+  enum class Method { kBdf, kAdams, kDormandPrince54, kBogackiShampine32 };
+  // Defaults from the convergence study (docs/integrator-study.md), the same for sampled and
+  // continuous control: Dormand-Prince 5(4) keeps the paper scenario's trajectory within ~2e-7 m
+  // (sampled) and ~1.5e-6 m (continuous) of a BDF 1e-11 reference at ~1/3.5 and ~1/2.2 of the
+  // cost of CVODE Adams at the same tolerances.
+  Method method = Method::kDormandPrince54;
   double rtol = 1e-4;
   double atol = 1e-6;                      ///< absolute tolerance of p, v, q, omega, controller states
   double atol_rotor = 1e-4;                ///< absolute tolerance of the rotor thrust states [N]

@@ -1,4 +1,4 @@
-// One closed-loop run: the plant (and, in continuous mode, the controller's states) under CVODE,
+// One closed-loop run: the plant (and, in continuous mode, the controller's states) under CVODE or ARKODE,
 // with every known discontinuity (controller ticks, wind steps, sensor samples, trajectory
 // breakpoints) a stop time followed by a restart. A run is a pure function of its Scenario.
 #pragma once
@@ -9,7 +9,7 @@
 #include "dobibs/core/metrics.hpp"
 #include "dobibs/core/scenario.hpp"
 #include "dobibs/core/trace.hpp"
-#include "dobibs/sim/cvode_solver.hpp"
+#include "dobibs/sim/integrator.hpp"
 
 namespace dobibs {
 
