@@ -38,7 +38,11 @@ namespace fs = std::filesystem;
 constexpr int kFormatVersion = 1;         // dobibs-trace
 constexpr int kSummaryFormatVersion = 1;  // dobibs-sweep-summary
 constexpr hsize_t kChunkRows = 4096;
-constexpr unsigned kDeflateLevel = 4;
+// Deflate level 1 after shuffle, chosen by measurement (docs/integrator-study.md, paper scenario,
+// 6001 samples): 3.38 MB and 283 ms CPU per traced run against 3.35 MB and 296 ms at level 4
+// and 5.61 MB and 260 ms uncompressed (untraced: 96 ms) - 1% larger files for a quarter of the
+// compressor's time; higher levels buy nothing on shuffled doubles.
+constexpr unsigned kDeflateLevel = 1;
 // Growth step of the in-memory file image.
 constexpr std::size_t kCoreIncrement = std::size_t{4} << 20;
 
