@@ -8,7 +8,7 @@
 //     default tolerances: mean RMSE per controller and total CPU seconds.
 // CPU time is the thread's own (the machine is shared, so wall time is noisy); with --repeat N
 // every configuration runs N times, interleaved, and the minimum is kept.
-// Usage: dobibs_tolerance_study [--duration S] [--repeat N] [--no-sweep] [--only paper|continuous]
+// Usage: dobibs_tolerance_study [--duration S] [--repeat N] [--no-sweep] [--only paper|continuous|sweep]
 #include <time.h>
 
 #include <algorithm>
@@ -77,7 +77,7 @@ void study(const char* title, const std::string& file, const std::vector<std::st
   const Out ref = run(with(setting_overrides({"bdf", 1e-11, 1e-11, 1e-11})), 1);
   std::printf("\n### %s (%s)\n\nreference: BDF rtol = atol = 1e-11, RMSE %.10f m, %ld steps\n\n",
               title, file.c_str(), ref.r.metrics.rmse, ref.r.stats.steps);
-  std::printf("| method | rtol | atol | atol_rotor | max ‖p − p_ref‖ [m] | |RMSE − RMSE_ref| [m] | ms CPU / sim s | ms wall / sim s | steps / sim s | RHS / sim s | err. test fails / sim s |\n");
+  std::printf("| method | rtol | atol | atol_rotor | max ‖p − p_ref‖ [m] | RMSE − RMSE_ref (abs.) [m] | ms CPU / sim s | ms wall / sim s | steps / sim s | RHS / sim s | err. test fails / sim s |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   const std::vector<Setting> settings = {
       {"adams", 1e-4, 1e-6, 1e-4}, {"adams", 1e-6, 1e-8, 1e-8},

@@ -140,6 +140,31 @@ TEST(Failures, GroundContactIsARecordedStatus) {
   EXPECT_LT(r.t_end, 10.0);
 }
 
+TEST(Failures, EveryMethodLocatesTheGroundContactAtTheSameTime) {
+  // The root (p_z = ground_z) is found on each method's interpolant (CVODE's Nordsieck array,
+  // ARKODE's Hermite interpolant) to ~100 eps (|t| + |h|); with rtol 1e-10 the trajectories agree
+  // to ~1e-9 m, so the contact times (t ~ 0.52 s) agree to measured <= 3e-10 s (BDF 2.6e-10,
+  // dp54 2e-12, bs32 6e-11). Bound 1e-8 s; a root taken at the end of a step instead of located
+  // inside it would be off by up to a step (~1e-3 s).
+  Scenario s = verification_scenario();
+  s.trajectory = HoverParams{Vec3(0.5, 0.5, -0.8)};
+  s.limits.ground_z = -0.95;
+  s.duration = 10.0;
+  s.metrics.window_start = 0.0;
+  s.integrator.rtol = 1e-10;
+  s.integrator.atol = 1e-10;
+  s.integrator.method = IntegratorParams::Method::kAdams;
+  const auto ref = simulate(s);
+  ASSERT_EQ(ref.status, RunStatus::kGround);
+  for (auto m : {IntegratorParams::Method::kBdf, IntegratorParams::Method::kDormandPrince54,
+                 IntegratorParams::Method::kBogackiShampine32}) {
+    s.integrator.method = m;
+    const auto r = simulate(s);
+    EXPECT_EQ(r.status, RunStatus::kGround) << static_cast<int>(m);
+    EXPECT_NEAR(r.t_end, ref.t_end, 1e-8) << static_cast<int>(m);
+  }
+}
+
 TEST(Failures, ThrustCollapseEndsTheRunWithAStatus) {
   Scenario s = verification_scenario();
   s.controller.mode = ControllerParams::Mode::kSampled;

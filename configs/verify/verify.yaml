@@ -13,7 +13,7 @@ sensors:
   attitude: {noise_std: [0, 0, 0], rate: 0, delay: 0}
   body_rate: {noise_std: [0, 0, 0], rate: 0, delay: 0}
 controller: {mode: continuous}
-integrator: {rtol: 1e-12, atol: 1e-12}
+integrator: {method: adams, rtol: 1e-12, atol: 1e-12}  # as the built-in verify settings
 output: {rate: 20, path: out/verify.h5}
 limits: {ground_z: null}
 metrics: {window_start: 5}
