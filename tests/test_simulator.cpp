@@ -127,14 +127,20 @@ TEST(Determinism, ControllersShareTheWindRealisation) {
   for (size_t i = 0; i < a.all.size(); ++i) ASSERT_EQ(a.all[i].wind, b.all[i].wind);
 }
 
-TEST(Failures, GroundContactIsARecordedStatus) {
+namespace {
+/// A set-point 20 cm below the start with the "ground" (a table top) 5 cm below the start.
+Scenario ground_contact_scenario() {
   Scenario s = verification_scenario();
-  // A set-point 20 cm below the start with the "ground" (a table top) 5 cm below the start.
   s.trajectory = HoverParams{Vec3(0.5, 0.5, -0.8)};
   s.limits.ground_z = -0.95;
   s.duration = 10.0;
   s.metrics.window_start = 0.0;
-  const auto r = simulate(s);
+  return s;
+}
+}  // namespace
+
+TEST(Failures, GroundContactIsARecordedStatus) {
+  const auto r = simulate(ground_contact_scenario());
   EXPECT_EQ(r.status, RunStatus::kGround);
   EXPECT_GT(r.t_end, 0.0);
   EXPECT_LT(r.t_end, 10.0);
@@ -146,11 +152,7 @@ TEST(Failures, EveryMethodLocatesTheGroundContactAtTheSameTime) {
   // to ~1e-9 m, so the contact times (t ~ 0.52 s) agree to measured <= 3e-10 s (BDF 2.6e-10,
   // dp54 2e-12, bs32 6e-11). Bound 1e-8 s; a root taken at the end of a step instead of located
   // inside it would be off by up to a step (~1e-3 s).
-  Scenario s = verification_scenario();
-  s.trajectory = HoverParams{Vec3(0.5, 0.5, -0.8)};
-  s.limits.ground_z = -0.95;
-  s.duration = 10.0;
-  s.metrics.window_start = 0.0;
+  Scenario s = ground_contact_scenario();
   s.integrator.rtol = 1e-10;
   s.integrator.atol = 1e-10;
   s.integrator.method = IntegratorParams::Method::kAdams;
