@@ -39,7 +39,9 @@ const Names<YawParams::Law> kYawLaws = {{"none", YawParams::Law::kNone},
 const Names<Figure8Params::Phase> kFigure8Phases = {{"integrated", Figure8Params::Phase::kIntegrated},
                                                     {"authors", Figure8Params::Phase::kAuthors}};
 const Names<IntegratorParams::Method> kMethods = {{"adams", IntegratorParams::Method::kAdams},
-                                                  {"bdf", IntegratorParams::Method::kBdf}};
+                                                  {"bdf", IntegratorParams::Method::kBdf},
+                                                  {"dp54", IntegratorParams::Method::kDormandPrince54},
+                                                  {"bs32", IntegratorParams::Method::kBogackiShampine32}};
 
 template <class V> void visit(V& v, VehicleParams& p) {
   v("mass", p.mass, range(1e-3, 1e4));
