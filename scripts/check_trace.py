@@ -19,7 +19,7 @@ FORMAT = "dobibs-trace"
 FORMAT_VERSION = 1
 
 RUN_STATUSES = {
-    "ok", "solver_failure", "non_finite", "thrust_nonpositive", "tilt_limit", "ground",
+    "ok", "solver_failure", "non_finite", "controller_guard", "tilt_limit", "ground",
     "diverged", "interrupted",
 }
 
@@ -48,6 +48,10 @@ DATASETS = {
     "/actuators/torque": (3, "N m"),
     "/environment/wind": (3, "m/s"),
     "/environment/disturbance": (3, "N"),
+}
+# /controller/* holds exactly the channels the running law declares (each with units and a
+# description, N rows). The paper's four backstepping laws declare this fixed set.
+BACKSTEPPING_CHANNELS = {
     "/controller/d_hat": (3, "N"),
     "/controller/z": (3, "N"),
     "/controller/delta1": (3, "m s"),
@@ -65,6 +69,7 @@ DATASETS = {
     "/controller/u_dot": (0, "N/s"),
     "/controller/V5": (0, "mixed"),
 }
+BACKSTEPPING_CONTROLLERS = {"BS", "DOB-BS", "IBS", "DOB-IBS"}
 # Written all together, or not at all (reference_derivatives).
 REFERENCE_DERIVATIVES = {
     "/reference/velocity": (3, "m/s"),
@@ -277,7 +282,30 @@ class Checker:
             data[path] = self.check_dataset(path, cols, units, n)
         self.reference_derivatives = len(present) == len(REFERENCE_DERIVATIVES)
 
-        known = set(DATASETS) | set(REFERENCE_DERIVATIVES) | set(GROUPS)
+        controller = self.f.attrs.get("controller")
+        try:
+            controller = as_str(controller, "controller") if controller is not None else ""
+        except Invalid:
+            controller = ""
+        channels = {}
+        if controller in BACKSTEPPING_CONTROLLERS:
+            channels = dict(BACKSTEPPING_CHANNELS)
+        ctrl_group = self.f.get("/controller")
+        if isinstance(ctrl_group, h5py.Group):
+            for name, obj in ctrl_group.items():
+                path = "/controller/" + name
+                if path in channels or not isinstance(obj, h5py.Dataset):
+                    continue
+                units = obj.attrs.get("units")
+                try:
+                    units = as_str(units, f"{path} attribute 'units'") if units is not None else ""
+                except Invalid:
+                    units = ""
+                channels[path] = (0 if obj.ndim == 1 else obj.shape[-1], units)
+        for path, (cols, units) in channels.items():
+            data[path] = self.check_dataset(path, cols, units, n)
+
+        known = set(DATASETS) | set(REFERENCE_DERIVATIVES) | set(GROUPS) | set(channels)
         extra = []
         self.f.visit(lambda name: extra.append("/" + name) if "/" + name not in known else None)
         for path in extra:

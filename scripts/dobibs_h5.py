@@ -233,6 +233,10 @@ def read_trace(path, datasets=TRACE_DATASETS):
         out = {"attrs": {k: attr(f, k) for k in f.attrs}, "path": path}
         for d in datasets:
             if d not in f:
+                # /controller/* holds whatever the running law declares (a PX4 or SE(3) trace
+                # has no backstepping channels): optional; everything else is required.
+                if d.startswith("controller/"):
+                    continue
                 raise InputError(f"{path}: no dataset /{d}")
             out[d] = f[d][()]
     if len(out["time"]) == 0:

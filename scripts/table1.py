@@ -8,7 +8,8 @@ Reads SWEEP_DIR/summary.h5 (layout `dobibs-sweep-summary`, docs/hdf5-layout.md),
 OUT_PREFIX.md (Markdown) and OUT_PREFIX.tex (a LaTeX booktabs tabular; needs
 \\usepackage{booktabs}). Columns: controller, n (successful runs), failed runs, mean RMSE
 ± 95% confidence half-width (Student t over seeds, as computed by the sweep), standard
-deviation, the paper's value and the ratio ours/paper. The Markdown is also printed to stdout.
+deviation, the paper's value and the ratio ours/paper ("not in the paper" for the baselines,
+e.g. SE3 from configs/paper/table1-baselines.yaml). The Markdown is also printed to stdout.
 
 Exit status: 0 on success, 2 on bad input (missing directory, not a sweep summary, unknown
 scenario or grid point, malformed --paper).
@@ -27,6 +28,13 @@ import dobibs_h5 as dh  # noqa: E402
 PAPER_RMSE = {"BS": 0.26645, "DOB-BS": 0.14387, "IBS": 0.088845, "DOB-IBS": 0.052095}
 DEFAULT_PAPER = ",".join(f"{k}={v:g}" for k, v in PAPER_RMSE.items())
 DECIMALS = 5  # of the RMSE columns [m]
+# Rows of controllers the paper did not fly (the baselines: SE3, PX4, ...) say so in the paper
+# column, so a reader never mistakes a baseline for a reproduced number.
+NOT_IN_PAPER = "not in the paper"
+
+
+def in_paper(row):
+    return row["controller"] in PAPER_RMSE
 
 
 def parse_paper(text):
@@ -70,7 +78,7 @@ def markdown(rows, title, source):
              "|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         ci = f" ± {fmt(r['ci95'])}" if dh.is_number(r["ci95"]) else ""
-        paper = f"{r['paper']:g}" if r["paper"] else "–"
+        paper = f"{r['paper']:g}" if r["paper"] else ("–" if in_paper(r) else NOT_IN_PAPER)
         ratio = f"{r['ratio']:.2f}" if dh.is_number(r["ratio"]) else "–"
         lines.append(f"| {r['controller']} | {r['n']} | {r['failed']} | {fmt(r['mean'])}{ci} | "
                      f"{fmt(r['std'])} | {paper} | {ratio} |")
@@ -94,7 +102,7 @@ def latex(rows, title, source):
         mean = (f"${fmt(r['mean'])} \\pm {fmt(r['ci95'])}$" if dh.is_number(r["ci95"])
                 else (f"${fmt(r['mean'])}$" if dh.is_number(r["mean"]) else "--"))
         std = f"${fmt(r['std'])}$" if dh.is_number(r["std"]) else "--"
-        paper = f"${r['paper']:g}$" if r["paper"] else "--"
+        paper = f"${r['paper']:g}$" if r["paper"] else ("--" if in_paper(r) else NOT_IN_PAPER)
         ratio = f"${r['ratio']:.2f}$" if dh.is_number(r["ratio"]) else "--"
         out.append(f"{tex_escape(r['controller'])} & {r['n']} & {r['failed']} & {mean} & {std} & "
                    f"{paper} & {ratio} \\\\")

@@ -6,6 +6,8 @@ add_executable(dobibs_tests
   test_plant.cpp
   test_wind.cpp
   test_controller.cpp
+  test_controller_contract.cpp
+  test_se3.cpp
   test_error_dynamics.cpp
   test_config.cpp
   test_simulator.cpp

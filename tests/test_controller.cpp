@@ -34,13 +34,14 @@ StateRecorder closed_loop_states(ControllerParams::Type type, Scenario& sc) {
   return rec;
 }
 
-ControllerLog log_at(const Controller& c, const Trajectory& traj, double t,
-                     const std::vector<double>& y, int np) {
+BacksteppingLog log_at(const Controller& cc, const Trajectory& traj, double t,
+                       const std::vector<double>& y, int np) {
+  const auto& c = dynamic_cast<const DobibsController&>(cc);
   ControlCommand cmd;
-  ControllerLog log;
+  BacksteppingLog log;
   std::vector<double> xd(c.state_size());
-  c.evaluate(t, measurement_from_state(y.data()), traj.evaluate(t),
-             std::span<const double>(y.data() + np, c.state_size()), xd, cmd, &log);
+  c.evaluate_terms(measurement_from_state(y.data()), traj.evaluate(t),
+                   std::span<const double>(y.data() + np, c.state_size()), xd, cmd, &log);
   return log;
 }
 
@@ -114,11 +115,11 @@ std::vector<double> hat_field(const DobibsController& c, const Trajectory& traj,
                               const std::vector<double>& y, const Vec3& d_hat_held, int np) {
   std::vector<double> f(y.size(), 0.0);
   ControlCommand cmd;
-  ControllerLog log;
+  BacksteppingLog log;
   std::vector<double> xd(c.state_size());
   const Measurement m = measurement_from_state(y.data());
-  c.evaluate(t, m, traj.evaluate(t), std::span<const double>(y.data() + np, c.state_size()), xd,
-             cmd, &log);
+  c.evaluate_terms(m, traj.evaluate(t), std::span<const double>(y.data() + np, c.state_size()), xd,
+                   cmd, &log);
   const double mass = c.model().m, g = c.model().g;
   VehicleParams v;
   v.mass = mass;
@@ -171,98 +172,27 @@ TEST(DobibsDerivatives, BetaDotHatAndAlpha4DotHatMatchFiniteDifferencesWithDhatH
   }
 }
 
-// ----- Contract tests: every controller from the factory -----
-
-class ControllerContract : public ::testing::TestWithParam<ControllerParams::Type> {
- protected:
-  std::unique_ptr<Controller> make() const {
+TEST(DobibsGuard, NonPositiveThrustIsReportedNotDividedBy) {
+  for (auto type : kAllTypes) {
     ControllerParams p;
-    p.type = GetParam();
-    return make_controller(p, VehicleParams{});
-  }
-};
-
-TEST_P(ControllerContract, StateDimensionMatchesVariant) {
-  const auto c = make();
-  const bool integral = GetParam() == ControllerParams::Type::kIBS || GetParam() == ControllerParams::Type::kDobIBS;
-  const bool observer = GetParam() == ControllerParams::Type::kDobBS || GetParam() == ControllerParams::Type::kDobIBS;
-  EXPECT_EQ(c->state_size(), 1 + 3 * integral + 3 * observer);
-  EXPECT_EQ(static_cast<int>(c->state_names().size()), c->state_size());
-  EXPECT_EQ(c->state_names().back(), "u");
-}
-
-TEST_P(ControllerContract, HoverAtTheReferenceGivesHoverThrustAndZeroTorque) {
-  const auto c = make();
-  const VehicleParams v;
-  Measurement m{Vec3(0, 0, -1), Vec3::Zero(), Mat3::Identity(), Vec3::Zero()};
-  const ReferenceSample ref = Hover(HoverParams{}).evaluate(0.0);
-  std::vector<double> x(c->state_size()), xd(c->state_size());
-  c->initial_state(0.0, m, x);
-  EXPECT_DOUBLE_EQ(x.back(), v.mass * v.gravity);
-  ControlCommand cmd;
-  ControllerLog log;
-  ASSERT_EQ(c->evaluate(0.0, m, ref, x, xd, cmd, &log), ControllerStatus::kOk);
-  EXPECT_NEAR(cmd.thrust, v.mass * v.gravity, 1e-12);
-  EXPECT_LT(cmd.torque.norm(), 1e-12);
-  for (double d : xd) EXPECT_NEAR(d, 0.0, 1e-12);
-  EXPECT_NEAR(log.V5, 0.0, 1e-20);
-}
-
-TEST_P(ControllerContract, FiniteInputsGiveFiniteOutputsAndAreDeterministic) {
-  const auto c = make();
-  const Figure8 traj{Figure8Params{}};
-  RandomStream rng(42);
-  for (int trial = 0; trial < 200; ++trial) {
-    Measurement m;
-    for (int i = 0; i < 3; ++i) {
-      m.p[i] = 2 * rng.normal();
-      m.v[i] = 3 * rng.normal();
-      m.omega[i] = rng.normal();
-    }
-    m.R = Quat(rng.normal(), 0.3 * rng.normal(), 0.3 * rng.normal(), rng.normal()).normalized().toRotationMatrix();
-    std::vector<double> x(c->state_size());
-    for (auto& xi : x) xi = rng.normal();
-    x.back() = 5.0 + 20.0 * rng.uniform();
-    const double t = 30.0 * rng.uniform();
-    std::vector<double> xd1(x.size()), xd2(x.size());
-    ControlCommand c1, c2;
-    ControllerLog l1, l2;
-    ASSERT_EQ(c->evaluate(t, m, traj.evaluate(t), x, xd1, c1, &l1), ControllerStatus::kOk);
-    ASSERT_EQ(c->evaluate(t, m, traj.evaluate(t), x, xd2, c2, &l2), ControllerStatus::kOk);
-    EXPECT_TRUE(std::isfinite(c1.thrust) && c1.torque.allFinite());
-    for (double d : xd1) EXPECT_TRUE(std::isfinite(d));
-    // Bit for bit.
-    EXPECT_EQ(std::memcmp(xd1.data(), xd2.data(), xd1.size() * sizeof(double)), 0);
-    EXPECT_EQ(c1.torque, c2.torque);
-    EXPECT_EQ(l1.V5, l2.V5);
+    p.type = type;
+    const auto c = make_controller(p, VehicleParams{});
+    Measurement m{Vec3(0, 0, -1), Vec3::Zero(), Mat3::Identity(), Vec3::Zero()};
+    std::vector<double> x(c->state_size()), xd(c->state_size()), g(c->guards().size());
+    x.back() = -1.0;
+    ControlCommand cmd;
+    EXPECT_EQ(c->evaluate(0.0, m, Hover(HoverParams{}).evaluate(0.0), x, xd, cmd, nullptr),
+              ControllerStatus::kGuardViolated);
+    EXPECT_TRUE(cmd.torque.allFinite());
+    ASSERT_EQ(g.size(), 1u);
+    c->guard_values(x, g);
+    EXPECT_DOUBLE_EQ(g[0], -1.0 - p.min_thrust);
+    EXPECT_EQ(c->state_names().back(), "u");
+    const bool integral = type == ControllerParams::Type::kIBS || type == ControllerParams::Type::kDobIBS;
+    const bool observer = type == ControllerParams::Type::kDobBS || type == ControllerParams::Type::kDobIBS;
+    EXPECT_EQ(c->state_size(), 1 + 3 * integral + 3 * observer);
   }
 }
-
-TEST_P(ControllerContract, NonFiniteMeasurementIsReported) {
-  const auto c = make();
-  Measurement m{Vec3(0, 0, -1), Vec3::Zero(), Mat3::Identity(), Vec3::Zero()};
-  m.v.y() = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> x(c->state_size()), xd(c->state_size());
-  c->initial_state(0.0, m, x);
-  ControlCommand cmd;
-  EXPECT_EQ(c->evaluate(0.0, m, Hover(HoverParams{}).evaluate(0.0), x, xd, cmd, nullptr),
-            ControllerStatus::kNonFiniteInput);
-  EXPECT_TRUE(std::isfinite(cmd.thrust) && cmd.torque.allFinite());
-}
-
-TEST_P(ControllerContract, NonPositiveThrustIsReportedNotDividedBy) {
-  const auto c = make();
-  Measurement m{Vec3(0, 0, -1), Vec3::Zero(), Mat3::Identity(), Vec3::Zero()};
-  std::vector<double> x(c->state_size()), xd(c->state_size());
-  x.back() = -1.0;
-  ControlCommand cmd;
-  EXPECT_EQ(c->evaluate(0.0, m, Hover(HoverParams{}).evaluate(0.0), x, xd, cmd, nullptr),
-            ControllerStatus::kThrustNonPositive);
-  EXPECT_TRUE(cmd.torque.allFinite());
-}
-
-INSTANTIATE_TEST_SUITE_P(AllVariants, ControllerContract, ::testing::ValuesIn(kAllTypes),
-                         [](const auto& info) { return std::string(to_string(info.param)); });
 
 TEST(DobibsYaw, RegulationLeavesTheTranslationalLawUnchanged) {
   // omega3' does not enter (9): thrust, u' and omega1', omega2' are identical with and without.
@@ -274,10 +204,10 @@ TEST(DobibsYaw, RegulationLeavesTheTranslationalLawUnchanged) {
                 rotation_from_euler_zyx(Vec3(0.1, -0.05, 0.4)), Vec3(0.1, 0.0, 0.3)};
   std::vector<double> x = {0.1, 0.0, -0.1, 0.5, -0.2, 0.1, 15.0}, xa(7), xb(7);
   ControlCommand ca, cb;
-  ControllerLog la, lb;
+  BacksteppingLog la, lb;
   const auto ref = Figure8(Figure8Params{}).evaluate(2.0);
-  a->evaluate(2.0, m, ref, x, xa, ca, &la);
-  b->evaluate(2.0, m, ref, x, xb, cb, &lb);
+  dynamic_cast<const DobibsController&>(*a).evaluate_terms(m, ref, x, xa, ca, &la);
+  dynamic_cast<const DobibsController&>(*b).evaluate_terms(m, ref, x, xb, cb, &lb);
   EXPECT_EQ(xa, xb);
   EXPECT_EQ(la.omega_dot.x(), lb.omega_dot.x());
   EXPECT_EQ(la.omega_dot.y(), lb.omega_dot.y());

@@ -6,7 +6,7 @@
 #include <sstream>
 
 #include "dobibs/cli/commands.hpp"
-#include "dobibs/core/dobibs_controller.hpp"
+#include "dobibs/core/controller.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
 
@@ -37,7 +37,8 @@ int cmd_eval_controller(const EvalOptions& o) {
   const Scenario s = load_from_options(o);
   const auto ctrl = make_controller(s.controller, s.vehicle);
   const auto traj = make_trajectory(s.trajectory);
-  const auto* dob = dynamic_cast<const DobibsController*>(ctrl.get());
+  const auto channels = ctrl->log_channels();
+  const auto constants = ctrl->constants();
 
   std::ifstream in(o.input);
   if (!in) throw ConfigError(o.input + ": cannot be read");
@@ -75,11 +76,9 @@ int cmd_eval_controller(const EvalOptions& o) {
 
   std::vector<std::string> names = {"t", "status", "thrust", "torque_x", "torque_y", "torque_z"};
   for (const auto& n : ctrl->state_names()) names.push_back("xdot_" + n);
-  const char* vecs[] = {"d_hat", "z", "delta1", "delta2", "delta3", "delta4", "delta5", "alpha1",
-                        "alpha2", "alpha3", "alpha4", "beta", "omega_dot"};
-  for (const char* v : vecs)
-    for (const char* a : ax) names.push_back(std::string(v) + "_" + a);
-  names.insert(names.end(), {"u", "u_dot", "V5", "c4", "c_beta", "k"});
+  // The law's declared log channels, then its named constants.
+  for (const auto& c : log_columns(channels)) names.push_back(c);
+  for (const auto& [name, value] : constants) names.push_back(name);
 
   std::vector<std::vector<std::string>> rows;
   long lineno = 1;
@@ -119,17 +118,9 @@ int cmd_eval_controller(const EvalOptions& o) {
     std::vector<std::string> r = {fmt(t), to_string(st), fmt(cmd.thrust)};
     for (int k = 0; k < 3; ++k) r.push_back(fmt(cmd.torque[k]));
     for (double v : xdot) r.push_back(fmt(v));
-    const Vec3* vv[] = {&log.d_hat,    &log.z,        &log.delta[0], &log.delta[1], &log.delta[2],
-                        &log.delta[3], &log.delta[4], &log.alpha[0], &log.alpha[1], &log.alpha[2],
-                        &log.alpha[3], &log.beta,     &log.omega_dot};
-    for (const Vec3* v : vv)
-      for (int k = 0; k < 3; ++k) r.push_back(fmt((*v)[k]));
-    r.push_back(fmt(log.u));
-    r.push_back(fmt(log.u_dot));
-    r.push_back(fmt(log.V5));
-    r.push_back(fmt(dob ? dob->c4() : NAN));
-    r.push_back(fmt(dob ? dob->c_beta() : NAN));
-    r.push_back(fmt(dob ? dob->k_const() : NAN));
+    log.resize(static_cast<size_t>(log_size(channels)), 0.0);  // a non-ok status may leave it empty
+    for (double v : log) r.push_back(fmt(v));
+    for (const auto& [name, value] : constants) r.push_back(fmt(value));
     rows.push_back(std::move(r));
   }
 

@@ -3,35 +3,106 @@
 #include <algorithm>
 #include <cmath>
 
+#include "dobibs/core/controller_registry.hpp"
+
 namespace dobibs {
 
 namespace {
-
-/// Everything one evaluation computes, in the paper's symbols. "_h" marks a hat derivative:
-/// the time derivative along the model with d_f replaced by d^ and d^' treated as 0.
-struct Terms {
-  // measured state and reference
-  Vec3 p, v, omega;
-  Mat3 R;
-  Vec3 b1, b2, b3, b3_dot;
-  Mat3 P;  // I - b3 b3^T = R (I - n3 n3^T) R^T
-  std::array<Vec3, 5> pd;
-  // controller state
-  Vec3 delta1 = Vec3::Zero(), z = Vec3::Zero();
-  double u = 0.0;
-  // errors and backstepping quantities
-  Vec3 e, e_v, F, d_hat, a_hat;
-  Vec3 alpha1, delta2, delta2_dot, alpha2, delta3, h, alpha3, delta4, delta3_dot_h, beta;
-  Vec3 q, alpha4, delta5, T_dot, beta_dot_h, q_dot_h, alpha4_dot_h, r;
-  double u_dot = 0.0;
-  Vec3 omega_dot;
-};
 
 bool all_finite(const Measurement& y) {
   return y.p.allFinite() && y.v.allFinite() && y.R.allFinite() && y.omega.allFinite();
 }
 
+void put(ControllerLog& out, const Vec3& v) { out.insert(out.end(), {v.x(), v.y(), v.z()}); }
+
 }  // namespace
+
+namespace backstepping {
+
+void frame(BacksteppingTerms& t) {
+  t.b1 = t.R.col(0);
+  t.b2 = t.R.col(1);
+  t.b3 = t.R.col(2);
+  t.b3_dot = t.R * Vec3(t.omega.y(), -t.omega.x(), 0.0);  // R S(omega) n3, eq. (1c)
+  t.P = Mat3::Identity() - t.b3 * t.b3.transpose();
+}
+
+void observer(const BacksteppingLaw& L, BacksteppingTerms& t) {
+  const double m = L.model.m, g = L.model.g;
+  // Eq. (2): d^ = z + k_df m v,  z' = -k_df d^ - k_df F,  F = m g n3 - u b3.
+  t.F = m * g * kN3 - t.u * t.b3;
+  t.d_hat = L.o * (t.z + L.k.k_df * m * t.v);
+  t.z_dot = -L.k.k_df * t.d_hat - L.k.k_df * t.F;
+}
+
+void steps_1_2(const BacksteppingLaw& L, BacksteppingTerms& t) {
+  const double i = L.iota, m = L.model.m;
+  const auto& k = L.k;
+  // Step 1: alpha1 = p_d - k1 delta1, delta2 = p - alpha1.
+  t.e = t.p - t.pd[0];
+  t.e_v = t.v - t.pd[1];
+  t.delta1_dot = i * t.e;
+  t.alpha1 = t.pd[0] - i * k.k1 * t.delta1;
+  t.delta2 = t.e + i * k.k1 * t.delta1;
+  t.delta2_dot = t.e_v + i * k.k1 * t.e;
+  // Step 2: alpha2 = -delta1 - k1 (p - p_d) + p_d' - k2 delta2, delta3 = m v - m alpha2.
+  t.alpha2 = t.pd[1] - i * t.delta1 - i * k.k1 * t.e - k.k2 * t.delta2;
+  t.delta3 = m * (t.v - t.alpha2);
+}
+
+void step_3(const BacksteppingLaw& L, BacksteppingTerms& t) {
+  const double i = L.iota, m = L.model.m, g = L.model.g;
+  const auto& k = L.k;
+  // alpha3 = delta2/m + k3 delta3 + m g n3 + d^ + h, with h = -m alpha2'
+  // (the paper's m delta1' + m k1 (v - p_d') - m p_d'' + m k2 delta2'); delta4 = alpha3 - u b3.
+  t.h = m * i * t.e + m * i * k.k1 * t.e_v - m * t.pd[2] + m * k.k2 * t.delta2_dot;
+  t.alpha3 = t.delta2 / m + k.k3 * t.delta3 + m * g * kN3 + t.d_hat + t.h;
+  t.delta4 = t.alpha3 - t.u * t.b3;
+  // beta: alpha3' with d_f -> d^ (eq. (5) corrected by errata 1): alpha3' = beta + c4 d~.
+  t.a_hat = (t.F + t.d_hat) / m;
+  t.delta3_dot_h = t.F + t.d_hat + t.h;
+  t.beta = t.delta2_dot / m + k.k3 * t.delta3_dot_h + m * i * (1.0 + k.k1 * k.k2) * t.e_v +
+           m * (i * k.k1 + k.k2) * (t.a_hat - t.pd[2]) - m * t.pd[3];
+}
+
+void step_4(const BacksteppingLaw& L, BacksteppingTerms& t) {
+  // Eq. (7): u' = b3^T (beta + delta3 + k4 delta4); alpha4 = P (...); delta5 = alpha4 - u b3'.
+  t.q = t.beta + t.delta3 + L.k.k4 * t.delta4;
+  t.u_dot = t.b3.dot(t.q);
+  t.alpha4 = t.q - t.u_dot * t.b3;
+  t.delta5 = t.alpha4 - t.u * t.b3_dot;
+}
+
+void hat_derivatives(const BacksteppingLaw& L, BacksteppingTerms& t) {
+  const double i = L.iota, m = L.model.m;
+  const auto& k = L.k;
+  // Hat derivatives along the model (errata appendix), T' = d/dt (u R n3).
+  t.T_dot = t.u_dot * t.b3 + t.u * t.b3_dot;
+  const Vec3 delta2_ddot_h = t.a_hat - t.pd[2] + i * k.k1 * t.e_v;
+  const Vec3 h_dot_h = m * i * (1.0 + k.k1 * k.k2) * t.e_v + m * (i * k.k1 + k.k2) * (t.a_hat - t.pd[2]) -
+                       m * t.pd[3];
+  const Vec3 delta3_ddot_h = -t.T_dot + h_dot_h;
+  t.beta_dot_h = delta2_ddot_h / m + k.k3 * delta3_ddot_h +
+                 m * i * (1.0 + k.k1 * k.k2) * (t.a_hat - t.pd[2]) +
+                 m * (i * k.k1 + k.k2) * (-t.T_dot / m - t.pd[3]) - m * t.pd[4];
+  const Vec3 delta4_dot_h = t.beta - t.T_dot;
+  t.q_dot_h = t.beta_dot_h + t.delta3_dot_h + k.k4 * delta4_dot_h;
+  // Eq. (8): alpha4'_hat = -(b3' b3^T + b3 b3'^T) q + P q'_hat.
+  t.alpha4_dot_h = -(t.b3_dot * t.b3.transpose() + t.b3 * t.b3_dot.transpose()) * t.q +
+                   t.P * t.q_dot_h;
+}
+
+void step_5(const BacksteppingLaw& L, BacksteppingTerms& t) {
+  // Eqs. (9)-(10): u R S(omega') n3 = r, solved for omega1', omega2'.
+  const Vec3 S2n3(t.omega.x() * t.omega.z(), t.omega.y() * t.omega.z(),
+                  -(t.omega.x() * t.omega.x() + t.omega.y() * t.omega.y()));  // S(omega)^2 n3
+  t.r = t.alpha4_dot_h + t.delta4 + L.k.k5 * t.delta5 - t.u_dot * t.b3_dot - t.u * (t.R * S2n3);
+  t.omega_dot.x() = -t.b2.dot(t.r) / t.u;  // (10a)
+  t.omega_dot.y() = t.b1.dot(t.r) / t.u;   // (10b)
+  t.omega_dot.z() = 0.0;                   // the paper: yaw uncontrolled
+}
+
+}  // namespace backstepping
 
 DobibsController::DobibsController(bool integral, bool observer, const BacksteppingGains& gains,
                                    const DobibsModel& model, const YawParams& yaw,
@@ -58,6 +129,43 @@ std::vector<std::string> DobibsController::state_names() const {
   if (obs_) names.insert(names.end(), {"z_x", "z_y", "z_z"});
   names.push_back("u");
   return names;
+}
+
+std::vector<LogChannel> DobibsController::log_channels() const {
+  // The same channels for the four variants (zero where a variant has no such term), so their
+  // traces share one layout (docs/hdf5-layout.md).
+  std::vector<LogChannel> c = {{"d_hat", 3, "N", "disturbance estimate d_f^ in N, eq. (2a)"},
+                               {"z", 3, "N", "observer state z_df in N, eq. (2b)"}};
+  static const char* const kDeltaUnits[5] = {"m s", "m", "N s", "N", "N/s"};
+  static const char* const kDeltaText[5] = {"integral of the position error", "p - alpha1",
+                                            "m (v - alpha2)", "alpha3 - u b3", "alpha4 - u b3'"};
+  for (int k = 0; k < 5; ++k)
+    c.push_back({"delta" + std::to_string(k + 1), 3, kDeltaUnits[k],
+                 "backstepping error delta" + std::to_string(k + 1) + " = " + kDeltaText[k] + ", in N"});
+  static const char* const kAlphaUnits[4] = {"m", "m/s", "N", "N/s"};
+  for (int k = 0; k < 4; ++k)
+    c.push_back({"alpha" + std::to_string(k + 1), 3, kAlphaUnits[k],
+                 "virtual control alpha" + std::to_string(k + 1) + " in N"});
+  c.push_back({"beta", 3, "N/s", "beta, estimate of alpha3' in N"});
+  c.push_back({"omega_dot", 3, "rad/s^2", "assigned angular acceleration in B, eq. (10)"});
+  c.push_back({"u", 1, "N", "thrust state u"});
+  c.push_back({"u_dot", 1, "N/s", "thrust rate u', eq. (7)"});
+  c.push_back({"V5", 1, "mixed",
+               "Lyapunov function 0.5 sum_i ||delta_i||^2 over the SI values of delta1..delta5"});
+  return c;
+}
+
+std::vector<std::pair<std::string, double>> DobibsController::constants() const {
+  return {{"c4", c4()}, {"c_beta", c_beta()}, {"k", k_const()}};
+}
+
+std::vector<RunGuard> DobibsController::guards() const {
+  return {{"thrust_positive", "thrust state u <= " + std::to_string(u_min_) +
+                                  " N (the law divides by u, eq. (10))"}};
+}
+
+void DobibsController::guard_values(std::span<const double> x, std::span<double> g) const {
+  g[0] = x[static_cast<size_t>(u_offset())] - u_min_;
 }
 
 void DobibsController::initial_state(double, const Measurement&, std::span<double> x0) const {
@@ -96,6 +204,26 @@ ControllerStatus DobibsController::evaluate(double, const Measurement& y,
                                             const ReferenceSample& ref,
                                             std::span<const double> x, std::span<double> x_dot,
                                             ControlCommand& cmd, ControllerLog* log) const {
+  BacksteppingLog typed;
+  const auto st = evaluate_terms(y, ref, x, x_dot, cmd, log ? &typed : nullptr);
+  if (log) {
+    log->clear();
+    log->reserve(48);
+    put(*log, typed.d_hat);
+    put(*log, typed.z);
+    for (const auto& d : typed.delta) put(*log, d);
+    for (const auto& a : typed.alpha) put(*log, a);
+    put(*log, typed.beta);
+    put(*log, typed.omega_dot);
+    log->insert(log->end(), {typed.u, typed.u_dot, typed.V5});
+  }
+  return st;
+}
+
+ControllerStatus DobibsController::evaluate_terms(const Measurement& y, const ReferenceSample& ref,
+                                                  std::span<const double> x,
+                                                  std::span<double> x_dot, ControlCommand& cmd,
+                                                  BacksteppingLog* log) const {
   std::fill(x_dot.begin(), x_dot.end(), 0.0);
   cmd = ControlCommand{};
   bool finite = all_finite(y);
@@ -103,20 +231,14 @@ ControllerStatus DobibsController::evaluate(double, const Measurement& y,
   for (const auto& d : ref.d) finite = finite && d.allFinite();
   if (!finite) return ControllerStatus::kNonFiniteInput;
 
-  const double i = iota_, o = obs_;
-  const double m = model_.m, g = model_.g;
-  const auto& k = gains_;
-  Terms t;
+  const BacksteppingLaw L{double(iota_), double(obs_), gains_, model_};
+  BacksteppingTerms t;
   t.p = y.p;
   t.v = y.v;
   t.R = y.R;
   t.omega = y.omega;
   t.pd = ref.d;
-  t.b1 = t.R.col(0);
-  t.b2 = t.R.col(1);
-  t.b3 = t.R.col(2);
-  t.b3_dot = t.R * Vec3(t.omega.y(), -t.omega.x(), 0.0);  // R S(omega) n3, eq. (1c)
-  t.P = Mat3::Identity() - t.b3 * t.b3.transpose();
+  backstepping::frame(t);
 
   // Controller state, clamped as the authors' integrators were (when enabled).
   std::array<double, 7> xs{};
@@ -130,64 +252,12 @@ ControllerStatus DobibsController::evaluate(double, const Measurement& y,
   const bool thrust_ok = t.u > u_min_;
   if (!thrust_ok) t.u = u_min_;
 
-  // Observer, eq. (2): d^ = z + k_df m v,  z' = -k_df d^ - k_df F,  F = m g n3 - u b3.
-  t.F = m * g * kN3 - t.u * t.b3;
-  t.d_hat = o * (t.z + k.k_df * m * t.v);
-  const Vec3 z_dot = -k.k_df * t.d_hat - k.k_df * t.F;
-
-  // Step 1: alpha1 = p_d - k1 delta1, delta2 = p - alpha1.
-  t.e = t.p - t.pd[0];
-  t.e_v = t.v - t.pd[1];
-  const Vec3 delta1_dot = i * t.e;
-  t.alpha1 = t.pd[0] - i * k.k1 * t.delta1;
-  t.delta2 = t.e + i * k.k1 * t.delta1;
-  t.delta2_dot = t.e_v + i * k.k1 * t.e;
-
-  // Step 2: alpha2 = -delta1 - k1 (p - p_d) + p_d' - k2 delta2, delta3 = m v - m alpha2.
-  t.alpha2 = t.pd[1] - i * t.delta1 - i * k.k1 * t.e - k.k2 * t.delta2;
-  t.delta3 = m * (t.v - t.alpha2);
-
-  // Step 3: alpha3 = delta2/m + k3 delta3 + m g n3 + d^ + h, with h = -m alpha2'
-  // (the paper's m delta1' + m k1 (v - p_d') - m p_d'' + m k2 delta2'); delta4 = alpha3 - u b3.
-  t.h = m * i * t.e + m * i * k.k1 * t.e_v - m * t.pd[2] + m * k.k2 * t.delta2_dot;
-  t.alpha3 = t.delta2 / m + k.k3 * t.delta3 + m * g * kN3 + t.d_hat + t.h;
-  t.delta4 = t.alpha3 - t.u * t.b3;
-
-  // beta: alpha3' with d_f -> d^ (eq. (5) corrected by errata 1): alpha3' = beta + c4 d~.
-  t.a_hat = (t.F + t.d_hat) / m;
-  t.delta3_dot_h = t.F + t.d_hat + t.h;
-  t.beta = t.delta2_dot / m + k.k3 * t.delta3_dot_h + m * i * (1.0 + k.k1 * k.k2) * t.e_v +
-           m * (i * k.k1 + k.k2) * (t.a_hat - t.pd[2]) - m * t.pd[3];
-
-  // Step 4, eq. (7): u' = b3^T (beta + delta3 + k4 delta4); alpha4 = P (...); delta5.
-  t.q = t.beta + t.delta3 + k.k4 * t.delta4;
-  t.u_dot = t.b3.dot(t.q);
-  t.alpha4 = t.q - t.u_dot * t.b3;
-  t.delta5 = t.alpha4 - t.u * t.b3_dot;
-
-  // Hat derivatives along the model (errata appendix), T' = d/dt (u R n3).
-  t.T_dot = t.u_dot * t.b3 + t.u * t.b3_dot;
-  const Vec3 delta2_ddot_h = t.a_hat - t.pd[2] + i * k.k1 * t.e_v;
-  const Vec3 h_dot_h = m * i * (1.0 + k.k1 * k.k2) * t.e_v + m * (i * k.k1 + k.k2) * (t.a_hat - t.pd[2]) -
-                       m * t.pd[3];
-  const Vec3 delta3_ddot_h = -t.T_dot + h_dot_h;
-  t.beta_dot_h = delta2_ddot_h / m + k.k3 * delta3_ddot_h +
-                 m * i * (1.0 + k.k1 * k.k2) * (t.a_hat - t.pd[2]) +
-                 m * (i * k.k1 + k.k2) * (-t.T_dot / m - t.pd[3]) - m * t.pd[4];
-  const Vec3 delta4_dot_h = t.beta - t.T_dot;
-  t.q_dot_h = t.beta_dot_h + t.delta3_dot_h + k.k4 * delta4_dot_h;
-
-  // Eq. (8): alpha4'_hat = -(b3' b3^T + b3 b3'^T) q + P q'_hat.
-  t.alpha4_dot_h = -(t.b3_dot * t.b3.transpose() + t.b3 * t.b3_dot.transpose()) * t.q +
-                   t.P * t.q_dot_h;
-
-  // Step 5, eqs. (9)-(10): u R S(omega') n3 = r, solved for omega1', omega2'.
-  const Vec3 S2n3(t.omega.x() * t.omega.z(), t.omega.y() * t.omega.z(),
-                  -(t.omega.x() * t.omega.x() + t.omega.y() * t.omega.y()));  // S(omega)^2 n3
-  t.r = t.alpha4_dot_h + t.delta4 + k.k5 * t.delta5 - t.u_dot * t.b3_dot - t.u * (t.R * S2n3);
-  t.omega_dot.x() = -t.b2.dot(t.r) / t.u;  // (10a)
-  t.omega_dot.y() = t.b1.dot(t.r) / t.u;   // (10b)
-  t.omega_dot.z() = 0.0;                   // the paper: yaw uncontrolled
+  backstepping::observer(L, t);
+  backstepping::steps_1_2(L, t);
+  backstepping::step_3(L, t);
+  backstepping::step_4(L, t);
+  backstepping::hat_derivatives(L, t);
+  backstepping::step_5(L, t);
   if (yaw_.law == YawParams::Law::kRegulate) {
     // Optional yaw regulation; omega3' does not enter (9), so the translational loop is unchanged.
     const double psi = std::atan2(t.R(1, 0), t.R(0, 0));
@@ -200,7 +270,7 @@ ControllerStatus DobibsController::evaluate(double, const Measurement& y,
   cmd.torque = model_.J.cwiseProduct(t.omega_dot) + t.omega.cross(Jw);
 
   // State derivative [delta1'; z'; u'], with clamped integrators holding at their bounds.
-  auto put = [&](int off, const Vec3& d, double bound) {
+  auto put_dot = [&](int off, const Vec3& d, double bound) {
     for (int j = 0; j < 3; ++j) {
       double dj = d[j];
       if (clamps_.enabled && ((xs[off + j] >= bound && dj > 0) || (xs[off + j] <= -bound && dj < 0)))
@@ -208,8 +278,8 @@ ControllerStatus DobibsController::evaluate(double, const Measurement& y,
       x_dot[off + j] = dj;
     }
   };
-  if (iota_) put(0, delta1_dot, clamps_.delta1);
-  if (obs_) put(z_offset(), z_dot, clamps_.z);
+  if (iota_) put_dot(0, t.delta1_dot, clamps_.delta1);
+  if (obs_) put_dot(z_offset(), t.z_dot, clamps_.z);
   double ud = t.u_dot;
   if (clamps_.enabled && t.u >= clamps_.thrust && ud > 0) ud = 0.0;
   x_dot[u_offset()] = ud;
@@ -228,19 +298,11 @@ ControllerStatus DobibsController::evaluate(double, const Measurement& y,
     log->V5 = 0.5 * (t.delta1.squaredNorm() + t.delta2.squaredNorm() + t.delta3.squaredNorm() +
                      t.delta4.squaredNorm() + t.delta5.squaredNorm());
   }
-  return thrust_ok ? ControllerStatus::kOk : ControllerStatus::kThrustNonPositive;
+  return thrust_ok ? ControllerStatus::kOk : ControllerStatus::kGuardViolated;
 }
 
-const char* to_string(ControllerStatus s) {
-  switch (s) {
-    case ControllerStatus::kOk: return "ok";
-    case ControllerStatus::kNonFiniteInput: return "non-finite controller input";
-    case ControllerStatus::kThrustNonPositive: return "thrust state u not positive";
-  }
-  return "?";
-}
-
-std::unique_ptr<Controller> make_controller(const ControllerParams& p, const VehicleParams& plant) {
+std::unique_ptr<DobibsController> make_dobibs_controller(const ControllerParams& p,
+                                                         const VehicleParams& plant) {
   DobibsModel model;
   model.m = p.model.mass.value_or(plant.mass);
   model.J = p.model.inertia.value_or(plant.inertia);
@@ -251,26 +313,6 @@ std::unique_ptr<Controller> make_controller(const ControllerParams& p, const Veh
   const bool observer = p.type == T::kDobBS || p.type == T::kDobIBS;
   return std::make_unique<DobibsController>(integral, observer, p.gains, model, p.yaw, p.clamps,
                                             u0, p.min_thrust);
-}
-
-const char* to_string(ControllerParams::Type t) {
-  switch (t) {
-    case ControllerParams::Type::kBS: return "bs";
-    case ControllerParams::Type::kDobBS: return "dob_bs";
-    case ControllerParams::Type::kIBS: return "ibs";
-    case ControllerParams::Type::kDobIBS: return "dob_ibs";
-  }
-  return "?";
-}
-
-const char* display_name(ControllerParams::Type t) {
-  switch (t) {
-    case ControllerParams::Type::kBS: return "BS";
-    case ControllerParams::Type::kDobBS: return "DOB-BS";
-    case ControllerParams::Type::kIBS: return "IBS";
-    case ControllerParams::Type::kDobIBS: return "DOB-IBS";
-  }
-  return "?";
 }
 
 }  // namespace dobibs

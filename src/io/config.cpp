@@ -1,5 +1,7 @@
 #include "dobibs/io/config.hpp"
 
+#include "dobibs/core/controller_registry.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -642,10 +644,12 @@ const Names<WindParams::Model> kWindModels = {{"none", WindParams::Model::kNone}
                                               {"constant", WindParams::Model::kConstant},
                                               {"ou", WindParams::Model::kOrnsteinUhlenbeck},
                                               {"jmavsim", WindParams::Model::kJmavsim}};
-const Names<ControllerParams::Type> kControllerTypes = {{"bs", ControllerParams::Type::kBS},
-                                                        {"dob_bs", ControllerParams::Type::kDobBS},
-                                                        {"ibs", ControllerParams::Type::kIBS},
-                                                        {"dob_ibs", ControllerParams::Type::kDobIBS}};
+// Controller names come from the registry (the only list of controllers).
+const Names<ControllerParams::Type> kControllerTypes = [] {
+  Names<ControllerParams::Type> n;
+  for (const auto& e : controller_registry()) n.emplace_back(e.name, e.type);
+  return n;
+}();
 const Names<ControllerParams::Mode> kModes = {{"continuous", ControllerParams::Mode::kContinuous},
                                               {"sampled", ControllerParams::Mode::kSampled}};
 const Names<ControllerParams::Discretisation> kDiscretisations = {
@@ -722,6 +726,14 @@ template <class V> void visit(V& v, ControllerModel& p) {
   v("inertia", p.inertia, range(1e-7, 1e4));
   v("gravity", p.gravity, range(0.0, 100.0));
 }
+// Per-law sections (controller.<entry.section>): one visit per law's parameter struct.
+template <class V> void visit(V& v, Se3Params& p) {
+  v("k_x", p.k_x, positive());
+  v("k_v", p.k_v, positive());
+  v("k_R", p.k_R, positive());
+  v("k_Omega", p.k_Omega, positive());
+  v("psi_d", p.psi_d, range(-M_PI, M_PI));
+}
 template <class V> void visit(V& v, ControllerParams& p) {
   v.choice("type", p.type, kControllerTypes);
   v.choice("mode", p.mode, kModes);
@@ -733,6 +745,7 @@ template <class V> void visit(V& v, ControllerParams& p) {
   v.section("model", p.model);
   v("initial_thrust", p.initial_thrust, positive());
   v("min_thrust", p.min_thrust, positive());
+  v.section("se3", p.se3);
 }
 template <class V> void visit(V& v, Figure8Params& p) {
   v("A", p.A, finite());

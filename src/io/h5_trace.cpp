@@ -258,7 +258,8 @@ std::function<void(const TraceSample&, double*)> scalar(F f) {
   return [f](const TraceSample& s, double* row) { row[0] = f(s); };
 }
 
-std::vector<Series> trace_series(bool reference_derivatives) {
+std::vector<Series> trace_series(bool reference_derivatives,
+                                 const std::vector<LogChannel>& channels) {
   std::vector<Series> out;
   auto add = [&](std::string path, int cols, std::string units, std::string description,
                  std::function<void(const TraceSample&, double*)> get) {
@@ -311,34 +312,16 @@ std::vector<Series> trace_series(bool reference_derivatives) {
   add("/environment/disturbance", 3, "N", "true disturbance force d_f in N",
       vec([](auto& s) -> auto& { return s.plant.d_f; }));
 
-  add("/controller/d_hat", 3, "N", "disturbance estimate d_f^ in N, eq. (2a)",
-      vec([](auto& s) -> auto& { return s.log.d_hat; }));
-  add("/controller/z", 3, "N", "observer state z_df in N, eq. (2b)",
-      vec([](auto& s) -> auto& { return s.log.z; }));
-  static const char* const kDeltaUnits[5] = {"m s", "m", "N s", "N", "N/s"};
-  static const char* const kDeltaText[5] = {"integral of the position error", "p - alpha1",
-                                            "m (v - alpha2)", "alpha3 - u b3", "alpha4 - u b3'"};
-  for (int k = 0; k < 5; ++k) {
-    add("/controller/delta" + std::to_string(k + 1), 3, kDeltaUnits[k],
-        "backstepping error delta" + std::to_string(k + 1) + " = " + kDeltaText[k] + ", in N",
-        vec([k](auto& s) -> auto& { return s.log.delta[static_cast<std::size_t>(k)]; }));
+  // The controller's own channels, exactly as the running law declares them.
+  std::size_t offset = 0;
+  for (const LogChannel& c : channels) {
+    add("/controller/" + c.name, c.size == 1 ? 0 : c.size, c.unit, c.description,
+        [offset, n = c.size](const TraceSample& s, double* row) {
+          for (int k = 0; k < n; ++k)
+            row[k] = offset + static_cast<std::size_t>(k) < s.log.size() ? s.log[offset + static_cast<std::size_t>(k)] : 0.0;
+        });
+    offset += static_cast<std::size_t>(c.size);
   }
-  static const char* const kAlphaUnits[4] = {"m", "m/s", "N", "N/s"};
-  for (int k = 0; k < 4; ++k) {
-    add("/controller/alpha" + std::to_string(k + 1), 3, kAlphaUnits[k],
-        "virtual control alpha" + std::to_string(k + 1) + " in N",
-        vec([k](auto& s) -> auto& { return s.log.alpha[static_cast<std::size_t>(k)]; }));
-  }
-  add("/controller/beta", 3, "N/s", "beta, estimate of alpha3' in N",
-      vec([](auto& s) -> auto& { return s.log.beta; }));
-  add("/controller/omega_dot", 3, "rad/s^2", "assigned angular acceleration in B, eq. (10)",
-      vec([](auto& s) -> auto& { return s.log.omega_dot; }));
-  add("/controller/u", 0, "N", "thrust state u", scalar([](auto& s) { return s.log.u; }));
-  add("/controller/u_dot", 0, "N/s", "thrust rate u', eq. (7)",
-      scalar([](auto& s) { return s.log.u_dot; }));
-  add("/controller/V5", 0, "mixed",
-      "Lyapunov function 0.5 sum_i ||delta_i||^2 over the SI values of delta1..delta5",
-      scalar([](auto& s) { return s.log.V5; }));
   return out;
 }
 
@@ -382,7 +365,8 @@ void write_trace_content(hid_t root, const TraceFileInfo& info, const RunResult&
     if (std::string(name) == "controller")
       attr_strings(g.get(), "controller_state_names", info.controller_state_names);
   }
-  for (const Series& s : trace_series(reference_derivatives)) write_series(root, samples, s);
+  for (const Series& s : trace_series(reference_derivatives, result.controller_channels))
+    write_series(root, samples, s);
 }
 
 // Fills a new file through its root group (paths may be absolute).

@@ -13,7 +13,7 @@
 #include <thread>
 #include <tuple>
 
-#include "dobibs/core/controller.hpp"
+#include "dobibs/core/controller_registry.hpp"
 #include "dobibs/core/random.hpp"
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/h5_trace.hpp"
@@ -28,11 +28,12 @@ namespace {
   throw ConfigError(n.where() + ": " + key + ": " + what);
 }
 
-const std::pair<const char*, ControllerParams::Type> kControllerNames[] = {
-    {"bs", ControllerParams::Type::kBS},
-    {"dob_bs", ControllerParams::Type::kDobBS},
-    {"ibs", ControllerParams::Type::kIBS},
-    {"dob_ibs", ControllerParams::Type::kDobIBS}};
+/// "bs, dob_bs, ..." from the registry, for messages.
+std::string controller_names() {
+  std::string out;
+  for (const auto& e : controller_registry()) out += (out.empty() ? "" : ", ") + std::string(e.name);
+  return out;
+}
 
 long parse_int(const ConfigNode& n, const std::string& key, long lo, long hi) {
   const double v = node_to_double(n, key);
@@ -218,18 +219,14 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
 
   if (const auto* c = root.find("controllers")) {
     if (c->kind != ConfigNode::Kind::kSeq || c->seq.empty())
-      spec_error(*c, "controllers", "expected a non-empty list of bs, dob_bs, ibs, dob_ibs");
+      spec_error(*c, "controllers", "expected a non-empty list of " + controller_names());
     for (const auto& e : c->seq) {
       const std::string name = node_to_string(e, "controllers[]");
-      bool found = false;
-      for (const auto& [n, t] : kControllerNames)
-        if (name == n) {
-          if (std::find(s.controllers.begin(), s.controllers.end(), t) != s.controllers.end())
-            spec_error(e, "controllers", "duplicate controller '" + name + "'");
-          s.controllers.push_back(t);
-          found = true;
-        }
-      if (!found) spec_error(e, "controllers[]", "expected one of bs, dob_bs, ibs, dob_ibs, got '" + name + "'");
+      const ControllerEntry* entry = find_controller(name);
+      if (!entry) spec_error(e, "controllers[]", "expected one of " + controller_names() + ", got '" + name + "'");
+      if (std::find(s.controllers.begin(), s.controllers.end(), entry->type) != s.controllers.end())
+        spec_error(e, "controllers", "duplicate controller '" + name + "'");
+      s.controllers.push_back(entry->type);
     }
   } else {
     s.controllers = {ControllerParams::Type::kDobIBS};

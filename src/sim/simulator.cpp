@@ -18,7 +18,7 @@ const char* to_string(RunStatus s) {
     case RunStatus::kOk: return "ok";
     case RunStatus::kSolverFailure: return "solver_failure";
     case RunStatus::kNonFinite: return "non_finite";
-    case RunStatus::kThrustNonPositive: return "thrust_nonpositive";
+    case RunStatus::kControllerGuard: return "controller_guard";
     case RunStatus::kTiltLimit: return "tilt_limit";
     case RunStatus::kGround: return "ground";
     case RunStatus::kDiverged: return "diverged";
@@ -58,10 +58,14 @@ class Run {
         n_plant_(plant_.layout().size()),
         n_ctrl_(ctrl_->state_size()),
         n_(n_plant_ + (continuous_ ? n_ctrl_ : 0)),
+        guards_(ctrl_->guards()),
         metrics_(sc.metrics.window_start, sc.metrics.window_end.value_or(sc.duration),
                  sc.actuator.model == ActuatorParams::Model::kRotors ? sc.actuator.max_rotor_thrust
                                                                      : 0.0),
-        solver_(n_, sc.integrator, &Run::rhs, this, 3, &Run::roots, absolute_tolerances()) {}
+        solver_(n_, sc.integrator, &Run::rhs, this, kPlantRoots + static_cast<int>(guards_.size()),
+                &Run::roots, absolute_tolerances()) {
+    result_.controller_channels = ctrl_->log_channels();
+  }
 
   RunResult execute();
 
@@ -74,6 +78,12 @@ class Run {
     return a;
   }
   static int roots(double t, const double* y, double* g, void* self);
+  static constexpr int kPlantRoots = 2;  // tilt limit, ground; then the controller's guards
+  std::string guard_reason() const {
+    std::string r;
+    for (const auto& g : guards_) r += (r.empty() ? "" : "; ") + g.name + ": " + g.description;
+    return r.empty() ? "controller law undefined at this state" : r;
+  }
 
   Measurement truth(const double* y) const { return measurement_from_state(y); }
   /// Continuous mode: sampled channels are held from the last stop, exact ones follow y.
@@ -109,6 +119,7 @@ class Run {
   SensorSuite sensors_;
   bool continuous_;
   int n_plant_, n_ctrl_, n_;
+  std::vector<RunGuard> guards_;
   MetricsAccumulator metrics_;
   CvodeSolver solver_;
   std::vector<Stream> streams_;
@@ -130,7 +141,8 @@ int Run::rhs(double t, const double* y, double* ydot, void* self) {
   if (r.continuous_) {
     const ClosedLoop loop{r.plant_, *r.ctrl_, *r.traj_, r.wind_.current()};
     const Measurement m = r.measure(y);
-    // u <= u_min is caught by a root function; a non-finite input makes the step fail.
+    // Guards (e.g. u <= u_min) are caught by root functions; a non-finite input makes the
+    // step fail.
     if (loop.derivative(t, ys, yd, &m) == ControllerStatus::kNonFiniteInput) return 1;
   } else {
     r.plant_.derivative(ys, ActuatorInput{r.held_cmd_.thrust, r.held_cmd_.torque},
@@ -148,7 +160,13 @@ int Run::roots(double, const double* y, double* g, void* self) {
   const double b3z = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]) / qn2;  // n3^T R n3
   g[0] = b3z - std::cos(r.sc_.limits.max_tilt);
   g[1] = r.sc_.limits.ground_z ? *r.sc_.limits.ground_z - y[PlantLayout::kP + 2] : 1.0;
-  g[2] = r.continuous_ ? y[r.n_plant_ + r.n_ctrl_ - 1] - r.sc_.controller.min_thrust : 1.0;
+  // The controller's guards act on its states, which are in y only in continuous mode (in
+  // sampled mode they are checked at the tick).
+  const auto ng = r.guards_.size();
+  if (r.continuous_ && ng > 0)
+    r.ctrl_->guard_values({y + r.n_plant_, static_cast<size_t>(r.n_ctrl_)}, {g + kPlantRoots, ng});
+  else
+    std::fill(g + kPlantRoots, g + kPlantRoots + ng, 1.0);
   return 0;
 }
 
@@ -170,14 +188,18 @@ bool Run::tick(double t) {
     fail(RunStatus::kNonFinite, "controller input not finite", t);
     return false;
   }
-  if (st == ControllerStatus::kThrustNonPositive) {
-    fail(RunStatus::kThrustNonPositive, "thrust state u <= " +
-                                            std::to_string(sc_.controller.min_thrust) + " N",
-         t);
+  if (st == ControllerStatus::kGuardViolated) {
+    fail(RunStatus::kControllerGuard, guard_reason(), t);
     return false;
   }
   held_cmd_ = cmd;
-  held_log_ = log;
+  held_log_ = std::move(log);
+  if (ctrl_->state_update() == StateUpdate::kNextState) {
+    // A discrete law computed its next state itself (filters, held set-points).
+    xc_ = xc_dot_;
+    ctrl_->project_state(xc_);
+    return true;
+  }
   // Discretisation of the controller's states (docs/model.md): forward Euler as in PX4, or
   // second-order Adams-Bashforth, on the tick period h.
   const double h = 1.0 / sc_.controller.rate;
@@ -266,8 +288,7 @@ bool Run::handle(CvodeSolver::Outcome o) {
       const auto r = solver_.roots();
       if (r[0]) fail(RunStatus::kTiltLimit, "tilt beyond " + std::to_string(sc_.limits.max_tilt) + " rad", t);
       else if (r[1]) fail(RunStatus::kGround, "vehicle below ground", t);
-      else fail(RunStatus::kThrustNonPositive, "thrust state u reached " +
-                                                   std::to_string(sc_.controller.min_thrust) + " N", t);
+      else fail(RunStatus::kControllerGuard, guard_reason(), t);
       return false;
     }
     case CvodeSolver::Outcome::kFailure: {

@@ -4,6 +4,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "dobibs/core/controller_registry.hpp"
+
 namespace dobibs {
 
 void ErrorSystem::coordinates(double t, std::span<const double> y, Eigen::VectorXd& x1,
@@ -11,10 +13,10 @@ void ErrorSystem::coordinates(double t, std::span<const double> y, Eigen::Vector
   const size_t np = static_cast<size_t>(loop.plant.layout().size());
   const size_t nc = static_cast<size_t>(ctrl.state_size());
   ControlCommand cmd;
-  ControllerLog log;
+  BacksteppingLog log;
   std::vector<double> xdot(nc);
-  ctrl.evaluate(t, measurement_from_state(y.data()), loop.trajectory.evaluate(t), y.subspan(np, nc),
-                xdot, cmd, &log);
+  ctrl.evaluate_terms(measurement_from_state(y.data()), loop.trajectory.evaluate(t),
+                      y.subspan(np, nc), xdot, cmd, &log);
   const int first = ctrl.integral() ? 0 : 1;
   x1.resize(3 * (5 - first));
   for (int i = first; i < 5; ++i) x1.segment<3>(3 * (i - first)) = log.delta[i];
@@ -106,17 +108,17 @@ Scenario verification_scenario() {
 }
 
 std::vector<VerifyReport> verify_error_dynamics(const Scenario& base) {
-  using T = ControllerParams::Type;
   std::vector<VerifyReport> reports;
-  for (T type : {T::kBS, T::kDobBS, T::kIBS, T::kDobIBS}) {
+  for (const ControllerEntry& entry : controller_registry()) {
+    if (!entry.error_system) continue;
     Scenario sc = base;
-    sc.controller.type = type;
+    sc.controller.type = entry.type;
     VerifyReport rep;
-    rep.variant = display_name(type);
+    rep.variant = entry.display;
 
     const Plant plant(sc.vehicle, sc.actuator, sc.disturbance);
-    const auto ctrl_ptr = make_controller(sc.controller, sc.vehicle);
-    const auto& ctrl = dynamic_cast<const DobibsController&>(*ctrl_ptr);
+    const auto ctrl_ptr = make_dobibs_controller(sc.controller, sc.vehicle);
+    const DobibsController& ctrl = *ctrl_ptr;
     const auto traj = make_trajectory(sc.trajectory);
     const ClosedLoop loop{plant, ctrl, *traj, Vec3::Zero()};
     const ErrorSystem es{loop, ctrl};

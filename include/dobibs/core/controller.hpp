@@ -1,12 +1,16 @@
 // One interface for every position controller. A controller is a const function of
 // (parameters, time, measurement, reference, its own state) that returns a command, the
-// derivative of its state and the intermediates worth logging. It owns no mutable state:
-// the simulator integrates (continuous mode) or advances (sampled mode) the state.
+// derivative of its state (or, for a discrete law, its next state) and the intermediates worth
+// logging. It owns no mutable state: the simulator integrates (continuous mode) or advances
+// (sampled mode) the state. Everything the simulator, the trace writer and the CLI need to know
+// about a law is declared through this interface (state names, log channels, run guards), so
+// none of them knows a controller's layout. Adding a law: docs/adding-a-controller.md.
 #pragma once
 
 #include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "dobibs/core/scenario.hpp"
@@ -28,22 +32,35 @@ struct ControlCommand {
   Vec3 torque = Vec3::Zero();
 };
 
-/// Intermediates of the backstepping family (zero where a controller does not have them).
-struct ControllerLog {
-  Vec3 d_hat = Vec3::Zero();     ///< disturbance estimate d_f^ [N], eq. (2a)
-  Vec3 z = Vec3::Zero();         ///< observer state z_df [N], eq. (2b)
-  std::array<Vec3, 5> delta{};   ///< delta1 [m s], delta2 [m], delta3 [N s], delta4 [N], delta5 [N/s]
-  std::array<Vec3, 4> alpha{};   ///< alpha1 [m], alpha2 [m/s], alpha3 [N], alpha4 [N/s]
-  Vec3 beta = Vec3::Zero();      ///< beta [N/s], estimate of alpha3'
-  Vec3 beta_dot_hat = Vec3::Zero();    ///< beta'_hat [N/s^2] (errata appendix)
-  Vec3 alpha4_dot_hat = Vec3::Zero();  ///< alpha4'_hat [N/s^2], eq. (8)
-  Vec3 omega_dot = Vec3::Zero(); ///< assigned body angular acceleration [rad/s^2], eq. (10)
-  double u = 0.0;                ///< thrust state [N]
-  double u_dot = 0.0;            ///< eq. (7) [N/s]
-  double V5 = 0.0;               ///< Lyapunov function 0.5 sum ||delta_i||^2
+/// One logged intermediate of a law: written to the trace as /controller/<name> (a scalar series
+/// when size is 1, else size columns) and by eval-controller as <name> or <name>_x.._z.
+struct LogChannel {
+  std::string name;
+  int size = 1;
+  std::string unit;
+  std::string description;
 };
 
-enum class ControllerStatus { kOk, kNonFiniteInput, kThrustNonPositive };
+/// The values of a law's log channels at one evaluation, concatenated in declaration order.
+using ControllerLog = std::vector<double>;
+
+/// A condition a law needs to stay defined (e.g. the backstepping laws divide by u > 0). Its
+/// value is a function of the controller's state, positive while the condition holds; the
+/// simulator ends the run (status controller_guard) when it reaches zero: a root function in
+/// continuous mode, a check at each tick in sampled mode.
+struct RunGuard {
+  std::string name;         ///< e.g. "thrust_positive"
+  std::string description;  ///< why the run ended, e.g. "thrust state u <= u_min"
+};
+
+/// How the law's own state advances when it is sampled (a control-loop tick of period h).
+///  - kDerivative: evaluate() writes x'; the loop discretises it (forward Euler or AB2), and the
+///    law can also run continuously with its states in the integrator.
+///  - kNextState: evaluate() writes x(t + h) directly (filters, held set-points, multi-rate
+///    loops); such a law only runs sampled, at the tick period it was built with.
+enum class StateUpdate { kDerivative, kNextState };
+
+enum class ControllerStatus { kOk, kNonFiniteInput, kGuardViolated };
 const char* to_string(ControllerStatus s);
 
 class Controller {
@@ -54,18 +71,33 @@ class Controller {
   virtual int state_size() const = 0;
   /// Names of the state components, for outputs ("delta1_x", ..., "u").
   virtual std::vector<std::string> state_names() const = 0;
+  /// The intermediates this law logs; evaluate() fills exactly these values.
+  virtual std::vector<LogChannel> log_channels() const = 0;
+  /// Named constants of the law reported beside its log (eval-controller), e.g. c4.
+  virtual std::vector<std::pair<std::string, double>> constants() const { return {}; }
   /// The state at switch-on, given the first measurement.
   virtual void initial_state(double t, const Measurement& y, std::span<double> x0) const = 0;
-  /// Evaluate the law. Writes the command, the state derivative (size state_size()) and, when
-  /// log is non-null, the intermediates. Never throws; a non-kOk status leaves outputs finite.
+  /// Evaluate the law. Writes the command, the state update (x' or x(t + h), per
+  /// state_update(); size state_size()) and, when log is non-null, the log channels' values.
+  /// Never throws; a non-kOk status leaves outputs finite.
   virtual ControllerStatus evaluate(double t, const Measurement& y, const ReferenceSample& ref,
-                                    std::span<const double> x, std::span<double> x_dot,
+                                    std::span<const double> x, std::span<double> x_update,
                                     ControlCommand& cmd, ControllerLog* log) const = 0;
   /// Project a state onto the admissible set after a discrete update (integrator clamps).
   virtual void project_state(std::span<double> /*x*/) const {}
+  virtual StateUpdate state_update() const { return StateUpdate::kDerivative; }
+  /// The law's run guards and their values at state x (g.size() == guards().size(), > 0 ok).
+  virtual std::vector<RunGuard> guards() const { return {}; }
+  virtual void guard_values(std::span<const double> /*x*/, std::span<double> /*g*/) const {}
 };
 
-/// The factory: every controller type named in a config.
+/// Total number of values of a channel list (the size of a ControllerLog).
+int log_size(const std::vector<LogChannel>& channels);
+/// Column names of a channel list: <name> for a scalar, <name>_x/_y/_z for 3-vectors, else
+/// <name>_0 ... (eval-controller's output header).
+std::vector<std::string> log_columns(const std::vector<LogChannel>& channels);
+
+/// The factory: the registry's entry for params.type (controller_registry.hpp).
 std::unique_ptr<Controller> make_controller(const ControllerParams& params,
                                             const VehicleParams& plant_vehicle);
 

@@ -10,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "dobibs/core/controllers/se3_params.hpp"
 #include "dobibs/core/math.hpp"
 
 namespace dobibs {
@@ -105,8 +106,11 @@ struct ControllerModel {
   std::optional<double> gravity;           ///< default: the plant's
 };
 
+/// The controller section. `type` names a law in the registry (controller_registry.hpp); the
+/// backstepping laws read gains/clamps/yaw/min_thrust, every other law its own sub-section
+/// (controller.se3, ...). mode/rate/discretisation belong to the control loop, not to a law.
 struct ControllerParams {
-  enum class Type { kBS, kDobBS, kIBS, kDobIBS };
+  enum class Type { kBS, kDobBS, kIBS, kDobIBS, kSE3 };
   enum class Mode { kContinuous, kSampled };
   enum class Discretisation { kForwardEuler, kAdamsBashforth2 };
   Type type = Type::kDobIBS;
@@ -119,6 +123,7 @@ struct ControllerParams {
   ControllerModel model;
   std::optional<double> initial_thrust;    ///< u(0) [N]; default: model m g (hover)
   double min_thrust = 1e-3;                ///< u below this ends the run (law divides by u)
+  Se3Params se3;                           ///< type se3
 };
 
 struct Figure8Params {
@@ -192,9 +197,9 @@ struct Scenario {
   std::uint64_t seed = 1;
 };
 
-/// Name used in configs and outputs for a controller type ("bs", "dob_bs", "ibs", "dob_ibs").
+/// Name used in configs and outputs for a controller type ("bs", ..., "se3"); from the registry.
 const char* to_string(ControllerParams::Type t);
-/// Display name ("BS", "DOB-BS", "IBS", "DOB-IBS").
+/// Display name ("BS", "DOB-BS", "IBS", "DOB-IBS", "SE3"); from the registry.
 const char* display_name(ControllerParams::Type t);
 
 }  // namespace dobibs

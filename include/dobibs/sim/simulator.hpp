@@ -17,7 +17,7 @@ enum class RunStatus {
   kOk,
   kSolverFailure,     ///< CVODE could not continue
   kNonFinite,         ///< NaN or infinity in the state or the controller
-  kThrustNonPositive, ///< the thrust state u fell to u_min (the law divides by u)
+  kControllerGuard,   ///< a run guard the controller declares tripped (backstepping: u <= u_min)
   kTiltLimit,         ///< angle between b3 and n3 beyond limits.max_tilt
   kGround,            ///< vehicle below limits.ground_z
   kDiverged,          ///< ||p - p_d|| beyond limits.max_position_error
@@ -32,6 +32,7 @@ struct RunResult {
   SolverStats stats;
   RunMetrics metrics;
   long controller_ticks = 0;
+  std::vector<LogChannel> controller_channels;  ///< what TraceSample::log holds, in order
   bool ok() const { return status == RunStatus::kOk; }
 };
 

@@ -1,0 +1,19 @@
+# Table 1 with the baselines researchers compare against (not in the paper): the paper's four
+# controllers, unchanged (same scenario, gains 4 and 0.5, no re-tuning), plus geometric SE(3)
+# tracking (Lee et al. 2010) with its documented default gains (docs/baselines.md). Same
+# scenario, same 20 paired seeds as table1.yaml: every controller meets the same wind and noise
+# for a given seed index. Rendered by scripts/table1.py (baseline rows marked "not in the paper").
+name: table1-baselines
+controllers: [bs, dob_bs, ibs, dob_ibs, se3]
+scenarios:
+  - name: paper
+    file: scenario.yaml
+seeds: 20
+base_seed: 2020
+traces: {first: 1}
+output: results/table1-baselines
+paper_rmse:              # Table 1, steady-state RMSE of ||p~|| [m]; the baselines have none
+  BS: 0.26645
+  DOB-BS: 0.14387
+  IBS: 0.088845
+  DOB-IBS: 0.052095

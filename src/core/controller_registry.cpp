@@ -1,0 +1,81 @@
+// The registry: the only list of controllers. One line per law.
+#include "dobibs/core/controller_registry.hpp"
+
+#include <cassert>
+
+#include "dobibs/core/controllers/se3_controller.hpp"
+#include "dobibs/core/dobibs_controller.hpp"
+
+namespace dobibs {
+
+namespace {
+
+std::unique_ptr<Controller> make_backstepping(const ControllerParams& p, const VehicleParams& v) {
+  return make_dobibs_controller(p, v);
+}
+
+using T = ControllerParams::Type;
+const ControllerEntry kRegistry[] = {
+    {"bs", "BS", T::kBS, "", "backstepping (paper, Section 4)", &make_backstepping, true},
+    {"dob_bs", "DOB-BS", T::kDobBS, "", "backstepping with the disturbance observer (2)",
+     &make_backstepping, true},
+    {"ibs", "IBS", T::kIBS, "", "integral backstepping", &make_backstepping, true},
+    {"dob_ibs", "DOB-IBS", T::kDobIBS, "",
+     "disturbance observer-based integral backstepping (the paper's law)", &make_backstepping, true},
+    {"se3", "SE3", T::kSE3, "se3",
+     "geometric tracking on SE(3), Lee et al. 2010 (baseline, not in the paper)",
+     &make_se3_controller},
+};
+
+}  // namespace
+
+std::span<const ControllerEntry> controller_registry() { return kRegistry; }
+
+const ControllerEntry& controller_entry(ControllerParams::Type t) {
+  for (const auto& e : kRegistry)
+    if (e.type == t) return e;
+  assert(false && "controller type not registered");
+  return kRegistry[0];
+}
+
+const ControllerEntry* find_controller(const std::string& name) {
+  for (const auto& e : kRegistry)
+    if (name == e.name) return &e;
+  return nullptr;
+}
+
+std::unique_ptr<Controller> make_controller(const ControllerParams& p, const VehicleParams& plant) {
+  return controller_entry(p.type).make(p, plant);
+}
+
+const char* to_string(ControllerParams::Type t) { return controller_entry(t).name; }
+const char* display_name(ControllerParams::Type t) { return controller_entry(t).display; }
+
+const char* to_string(ControllerStatus s) {
+  switch (s) {
+    case ControllerStatus::kOk: return "ok";
+    case ControllerStatus::kNonFiniteInput: return "non-finite controller input";
+    case ControllerStatus::kGuardViolated: return "controller guard violated";
+  }
+  return "?";
+}
+
+int log_size(const std::vector<LogChannel>& channels) {
+  int n = 0;
+  for (const auto& c : channels) n += c.size;
+  return n;
+}
+
+std::vector<std::string> log_columns(const std::vector<LogChannel>& channels) {
+  std::vector<std::string> out;
+  static const char* const kAxes[3] = {"x", "y", "z"};
+  for (const auto& c : channels) {
+    if (c.size == 1) out.push_back(c.name);
+    else
+      for (int k = 0; k < c.size; ++k)
+        out.push_back(c.name + "_" + (c.size == 3 ? kAxes[k] : std::to_string(k)));
+  }
+  return out;
+}
+
+}  // namespace dobibs

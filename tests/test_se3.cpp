@@ -1,0 +1,154 @@
+// Geometric SE(3) tracking: the exact Omega_c, Omega_c' against finite differences of R_c along
+// the closed loop, tracking of the figure-8, and attitude convergence from a large rotation.
+#include <gtest/gtest.h>
+
+#include "dobibs/core/closed_loop.hpp"
+#include "dobibs/core/controllers/se3_controller.hpp"
+#include "dobibs/sim/simulator.hpp"
+#include "dobibs/sim/verify.hpp"
+
+using namespace dobibs;
+
+namespace {
+
+/// The verification scenario (ideal actuators, exact sensors, continuous) without disturbance.
+Scenario se3_scenario() {
+  Scenario s = verification_scenario();
+  s.controller.type = ControllerParams::Type::kSE3;
+  s.disturbance.model = DisturbanceParams::Model::kNone;
+  return s;
+}
+
+Se3Terms terms_at(const Se3Controller& c, const Trajectory& traj, double t,
+                  const std::vector<double>& y) {
+  Se3Terms k;
+  EXPECT_TRUE(c.terms(measurement_from_state(y.data()), traj.evaluate(t), k));
+  return k;
+}
+
+/// d/ds g(t + s, y + s f) at s = 0 by a 4th-order central stencil.
+template <class G>
+auto flow_derivative(G g, double t, const std::vector<double>& y, const std::vector<double>& f,
+                     double h) {
+  auto at = [&](double a) {
+    std::vector<double> ys(y.size());
+    for (size_t i = 0; i < y.size(); ++i) ys[i] = y[i] + a * h * f[i];
+    return g(t + a * h, ys);
+  };
+  return decltype(at(0.0))((-at(2) + 8.0 * at(1) - 8.0 * at(-1) + at(-2)) / (12.0 * h));
+}
+
+}  // namespace
+
+TEST(Se3Math, UnitVectorDerivativesMatchFiniteDifferences) {
+  // a(t) = [1 + t, 2 t^2 - 0.5, sin 3t + 0.2]: compare u', u'' with stencils of u = a/|a|.
+  auto a = [](double t) { return Vec3(1 + t, 2 * t * t - 0.5, std::sin(3 * t) + 0.2); };
+  auto a1 = [](double t) { return Vec3(1, 4 * t, 3 * std::cos(3 * t)); };
+  auto a2 = [](double t) { return Vec3(0, 4, -9 * std::sin(3 * t)); };
+  for (double t : {-0.7, 0.0, 0.4, 1.3}) {
+    Vec3 u, ud, udd;
+    unit_vector_derivatives(a(t), a1(t), a2(t), u, ud, udd);
+    const double h = 1e-3;
+    auto un = [&](double s) { return Vec3(a(s).normalized()); };
+    const double h1 = 1e-4;  // first derivative: truncation ~h1^4 |u^(5)|, round-off ~1e-16/h1
+    const Vec3 fd1 =
+        (-un(t + 2 * h1) + 8 * un(t + h1) - 8 * un(t - h1) + un(t - 2 * h1)) / (12 * h1);
+    const Vec3 fd2 = (-un(t + 2 * h) + 16 * un(t + h) - 30 * un(t) + 16 * un(t - h) - un(t - 2 * h)) /
+                     (12 * h * h);
+    EXPECT_NEAR((u - un(t)).norm(), 0.0, 1e-15);
+    EXPECT_LT((ud - fd1).norm(), 1e-9) << t;   // truncation ~h^4 u^(5)
+    EXPECT_LT((udd - fd2).norm(), 1e-6) << t;  // truncation ~h^4, round-off ~1e-16/h^2
+  }
+}
+
+// Omega_c = (R_c^T R_c')^v and Omega_c' are the exact derivatives of R_c along the model flow:
+// check them against stencils along the closed loop (ideal actuators, no disturbance, so the
+// plant is the law's model). With d_f the identity would fail: e_a omits d_f by design.
+TEST(Se3Derivatives, OmegaCAndOmegaCDotMatchFiniteDifferencesOfRc) {
+  Scenario sc = se3_scenario();
+  sc.duration = 6.0;
+  sc.output.rate = 2.0;
+  StateRecorder rec;
+  ASSERT_TRUE(simulate(sc, &rec).ok());
+  const Plant plant(sc.vehicle, sc.actuator, sc.disturbance);
+  const auto ctrl = make_se3_controller(sc.controller, sc.vehicle);
+  const auto& c = dynamic_cast<const Se3Controller&>(*ctrl);
+  const auto traj = make_trajectory(sc.trajectory);
+  const ClosedLoop loop{plant, c, *traj, Vec3::Zero()};
+  int checked = 0;
+  for (size_t n = 1; n < rec.t.size(); ++n) {
+    const double t = rec.t[n];
+    bool near_break = false;
+    for (double b : traj->breakpoints()) near_break = near_break || std::abs(t - b) < 1e-2;
+    if (near_break) continue;  // p_d'' jumps at the end of the period ramp
+    const auto& y = rec.y[n];
+    std::vector<double> f(y.size());
+    loop.derivative(t, y, f);
+    const Se3Terms k = terms_at(c, *traj, t, y);
+    const Mat3 Rc_dot_fd = flow_derivative(
+        [&](double ts, const std::vector<double>& ys) { return Mat3(terms_at(c, *traj, ts, ys).R_c); },
+        t, y, f, 1e-4);
+    const Vec3 Wc_fd = vee(k.R_c.transpose() * Rc_dot_fd);
+    const Vec3 Wc_dot_fd = flow_derivative(
+        [&](double ts, const std::vector<double>& ys) { return Vec3(terms_at(c, *traj, ts, ys).Omega_c); },
+        t, y, f, 1e-4);
+    EXPECT_LT((Wc_fd - k.Omega_c).norm(), 1e-8 * std::max(1.0, k.Omega_c.norm())) << "t = " << t;
+    EXPECT_LT((Wc_dot_fd - k.Omega_c_dot).norm(), 1e-7 * std::max(1.0, k.Omega_c_dot.norm()))
+        << "t = " << t;
+    // The peers' shortcut Omega_c = [0, 0, psi_d'] = 0 is measurably wrong here.
+    EXPECT_GT(k.Omega_c.norm(), 1e-3) << "t = " << t;
+    ++checked;
+  }
+  EXPECT_GE(checked, 8);
+}
+
+// Without disturbance the error dynamics are exponentially stable (Lee et al., Prop. 3): from
+// the paper's start 0.7 m away the figure-8 error falls below the bounds measured here with a
+// margin (continuous: converged to integration accuracy; sampled at 250 Hz with zero-order hold).
+TEST(Se3Tracking, Figure8WithoutDisturbanceContinuousAndSampled) {
+  for (auto mode : {ControllerParams::Mode::kContinuous, ControllerParams::Mode::kSampled}) {
+    Scenario s = se3_scenario();
+    s.controller.mode = mode;
+    s.duration = 30.0;
+    s.metrics.window_start = 20.0;
+    s.integrator.rtol = 1e-10;
+    s.integrator.atol = 1e-10;
+    const auto r = simulate(s);
+    ASSERT_TRUE(r.ok()) << r.reason;
+    const bool cont = mode == ControllerParams::Mode::kContinuous;
+    EXPECT_LT(r.metrics.max_error, cont ? 1e-6 : 2e-3) << (cont ? "continuous" : "sampled");
+  }
+}
+
+// Lee's almost-global attitude claim: from a 170 degree initial roll (Psi(0) = 1 - cos 170deg
+// = 1.98 < 2) the attitude error converges and the vehicle recovers the hover point.
+TEST(Se3Tracking, ConvergesFrom170DegreeInitialRotation) {
+  Scenario s = se3_scenario();
+  s.trajectory = HoverParams{Vec3(0.0, 0.0, -1.0)};
+  s.initial.position = Vec3(0.0, 0.0, -1.0);
+  s.initial.euler = Vec3(170.0 * M_PI / 180.0, 0.0, 0.0);
+  s.limits.max_tilt = M_PI;     // the attitude passes through large tilts by design
+  s.limits.ground_z.reset();
+  s.duration = 15.0;
+  s.metrics.window_start = 10.0;
+  struct Psi final : SampleSink {
+    Se3Controller c{Se3Params{}, RigidBodyModel{}};
+    Hover ref{HoverParams{Vec3(0.0, 0.0, -1.0)}};
+    std::vector<std::pair<double, double>> psi;  // (t, 1/2 tr(I - R_c^T R))
+    void on_sample(const TraceSample& x) override {
+      Se3Terms k;
+      const Measurement m{x.p, x.v, rotation_from_quat(x.q.data()), x.omega};
+      if (c.terms(m, ref.evaluate(x.t), k))
+        psi.emplace_back(x.t, 0.5 * (Mat3::Identity() - k.R_c.transpose() * m.R).trace());
+    }
+  } sink;
+  const auto r = simulate(s, &sink);
+  ASSERT_TRUE(r.ok()) << r.reason;
+  ASSERT_FALSE(sink.psi.empty());
+  EXPECT_GT(sink.psi.front().second, 1.9);  // it really starts almost upside down
+  for (const auto& [t, psi] : sink.psi)
+    if (t >= 5.0) {
+      EXPECT_LT(psi, 1e-4) << "t = " << t;
+    }
+  EXPECT_LT(r.metrics.max_error, 1e-3);  // back at the hover point over [10, 15] s
+}
