@@ -11,8 +11,10 @@
 #include "dobibs/core/random.hpp"
 #include "dobibs/sim/simulator.hpp"
 #include "dobibs/sim/verify.hpp"
+#include "flow_derivative.hpp"
 
 using namespace dobibs;
+using dobibs::test_support::flow_derivative;
 
 namespace {
 
@@ -43,18 +45,6 @@ BacksteppingLog log_at(const Controller& cc, const Trajectory& traj, double t,
   c.evaluate_terms(measurement_from_state(y.data()), traj.evaluate(t),
                    std::span<const double>(y.data() + np, c.state_size()), xd, cmd, &log);
   return log;
-}
-
-/// d/ds g(t + s, y + s f) at s = 0 by a 4th-order central stencil.
-template <class G>
-Vec3 flow_derivative(G g, double t, const std::vector<double>& y, const std::vector<double>& f,
-                     double h) {
-  auto at = [&](double a) {
-    std::vector<double> ys(y.size());
-    for (size_t i = 0; i < y.size(); ++i) ys[i] = y[i] + a * h * f[i];
-    return g(t + a * h, ys);
-  };
-  return (-at(2) + 8.0 * at(1) - 8.0 * at(-1) + at(-2)) / (12.0 * h);
 }
 
 }  // namespace

@@ -6,8 +6,10 @@
 #include "dobibs/core/controllers/se3_controller.hpp"
 #include "dobibs/sim/simulator.hpp"
 #include "dobibs/sim/verify.hpp"
+#include "flow_derivative.hpp"
 
 using namespace dobibs;
+using dobibs::test_support::flow_derivative;
 
 namespace {
 
@@ -24,18 +26,6 @@ Se3Terms terms_at(const Se3Controller& c, const Trajectory& traj, double t,
   Se3Terms k;
   EXPECT_TRUE(c.terms(measurement_from_state(y.data()), traj.evaluate(t), k));
   return k;
-}
-
-/// d/ds g(t + s, y + s f) at s = 0 by a 4th-order central stencil.
-template <class G>
-auto flow_derivative(G g, double t, const std::vector<double>& y, const std::vector<double>& f,
-                     double h) {
-  auto at = [&](double a) {
-    std::vector<double> ys(y.size());
-    for (size_t i = 0; i < y.size(); ++i) ys[i] = y[i] + a * h * f[i];
-    return g(t + a * h, ys);
-  };
-  return decltype(at(0.0))((-at(2) + 8.0 * at(1) - 8.0 * at(-1) + at(-2)) / (12.0 * h));
 }
 
 }  // namespace

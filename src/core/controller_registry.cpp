@@ -60,6 +60,14 @@ const char* to_string(ControllerStatus s) {
   return "?";
 }
 
+RigidBodyModel resolve_model(const ControllerParams& p, const VehicleParams& plant) {
+  RigidBodyModel model;
+  model.m = p.model.mass.value_or(plant.mass);
+  model.J = p.model.inertia.value_or(plant.inertia);
+  model.g = p.model.gravity.value_or(plant.gravity);
+  return model;
+}
+
 int log_size(const std::vector<LogChannel>& channels) {
   int n = 0;
   for (const auto& c : channels) n += c.size;

@@ -303,10 +303,7 @@ ControllerStatus DobibsController::evaluate_terms(const Measurement& y, const Re
 
 std::unique_ptr<DobibsController> make_dobibs_controller(const ControllerParams& p,
                                                          const VehicleParams& plant) {
-  DobibsModel model;
-  model.m = p.model.mass.value_or(plant.mass);
-  model.J = p.model.inertia.value_or(plant.inertia);
-  model.g = p.model.gravity.value_or(plant.gravity);
+  const DobibsModel model = resolve_model(p, plant);
   const double u0 = p.initial_thrust.value_or(model.m * model.g);
   using T = ControllerParams::Type;
   const bool integral = p.type == T::kIBS || p.type == T::kDobIBS;

@@ -32,6 +32,15 @@ struct ControlCommand {
   Vec3 torque = Vec3::Zero();
 };
 
+/// A law's model of the vehicle, fully resolved (controller.model, defaulting to the plant's).
+struct RigidBodyModel {
+  double m = 1.6;             ///< mass [kg]
+  Vec3 J{0.03, 0.03, 0.05};   ///< diag inertia [kg m^2]
+  double g = 9.81;            ///< gravity [m/s^2]
+};
+/// controller.model resolved against the plant's vehicle.
+RigidBodyModel resolve_model(const ControllerParams& p, const VehicleParams& plant);
+
 /// One logged intermediate of a law: written to the trace as /controller/<name> (a scalar series
 /// when size is 1, else size columns) and by eval-controller as <name> or <name>_x.._z.
 struct LogChannel {

@@ -9,12 +9,8 @@
 
 namespace dobibs {
 
-/// The controller's model and gains, fully resolved.
-struct DobibsModel {
-  double m = 1.6;                  ///< mass [kg]
-  Vec3 J{0.03, 0.03, 0.05};        ///< diag inertia [kg m^2]
-  double g = 9.81;                 ///< gravity [m/s^2]
-};
+/// The controller's model, fully resolved.
+using DobibsModel = RigidBodyModel;
 
 /// Intermediates of the backstepping law, typed (the generic log is these, flattened).
 struct BacksteppingLog {

@@ -115,11 +115,7 @@ ControllerStatus Se3Controller::evaluate(double, const Measurement& y, const Ref
 
 std::unique_ptr<Controller> make_se3_controller(const ControllerParams& p,
                                                 const VehicleParams& plant) {
-  RigidBodyModel model;
-  model.m = p.model.mass.value_or(plant.mass);
-  model.J = p.model.inertia.value_or(plant.inertia);
-  model.g = p.model.gravity.value_or(plant.gravity);
-  return std::make_unique<Se3Controller>(p.se3, model);
+  return std::make_unique<Se3Controller>(p.se3, resolve_model(p, plant));
 }
 
 }  // namespace dobibs

@@ -16,13 +16,6 @@
 
 namespace dobibs {
 
-/// The law's model of the vehicle (defaults: the plant's).
-struct RigidBodyModel {
-  double m = 1.6;             ///< mass [kg]
-  Vec3 J{0.03, 0.03, 0.05};   ///< diag inertia [kg m^2]
-  double g = 9.81;            ///< gravity [m/s^2]
-};
-
 /// Everything one evaluation computes, in Lee's symbols.
 struct Se3Terms {
   Vec3 e_x, e_v, e_a, e_a_dot, A, A_dot, A_ddot;
