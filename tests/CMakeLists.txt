@@ -34,6 +34,8 @@ add_test(NAME scripts_table_figures COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_
 add_test(NAME slurm_cluster COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run_slurm_test.sh
          $<TARGET_FILE:dobibs-sim>)
 set_tests_properties(slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE LABELS slurm TIMEOUT 600)
+add_test(NAME cli_controller_channels COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/controller_channels.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_eval_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller.py
          $<TARGET_FILE:dobibs-sim>)
 # Faults: SIGKILL/SIGINT/SIGTERM at many points of a real sweep and run, then resume; a full and
