@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include "dobibs/core/controller_registry.hpp"
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
@@ -27,8 +28,12 @@ int main(int argc, char** argv) {
                "control of multirotor UAVs (Moeini et al.)"};
   app.set_version_flag("--version", std::string("dobibs-sim ") + version_string());
   app.require_subcommand(1);
+  // The controllers come from the registry (controller.type, a sweep's controllers:).
+  std::string controllers = "\nControllers (controller.type):";
+  for (const auto& e : dobibs::controller_registry())
+    controllers += std::string("\n  ") + e.name + "  " + e.description;
   app.footer("Exit codes: 0 ok, 1 internal error, 2 bad input, 3 simulation failed (recorded), "
-             "4 output write failed, 130 interrupted.");
+             "4 output write failed, 130 interrupted." + controllers);
 
   // run
   RunOptions run;
