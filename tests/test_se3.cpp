@@ -93,8 +93,8 @@ TEST(Se3Derivatives, OmegaCAndOmegaCDotMatchFiniteDifferencesOfRc) {
 }
 
 // Without disturbance the error dynamics are exponentially stable (Lee et al., Prop. 3): from
-// the paper's start 0.7 m away the figure-8 error falls below the bounds measured here with a
-// margin (continuous: converged to integration accuracy; sampled at 250 Hz with zero-order hold).
+// the paper's start 0.7 m away the figure-8 error over [20, 30] s falls below bounds set with a
+// margin over the measured values (continuous; sampled at 250 Hz with zero-order hold).
 TEST(Se3Tracking, Figure8WithoutDisturbanceContinuousAndSampled) {
   for (auto mode : {ControllerParams::Mode::kContinuous, ControllerParams::Mode::kSampled}) {
     Scenario s = se3_scenario();
@@ -106,7 +106,8 @@ TEST(Se3Tracking, Figure8WithoutDisturbanceContinuousAndSampled) {
     const auto r = simulate(s);
     ASSERT_TRUE(r.ok()) << r.reason;
     const bool cont = mode == ControllerParams::Mode::kContinuous;
-    EXPECT_LT(r.metrics.max_error, cont ? 1e-6 : 2e-3) << (cont ? "continuous" : "sampled");
+    // Measured: continuous 1.5e-13 m (integration accuracy), sampled 4.9e-6 m (the 4 ms hold).
+    EXPECT_LT(r.metrics.max_error, cont ? 1e-9 : 2e-5) << (cont ? "continuous" : "sampled");
   }
 }
 
