@@ -14,6 +14,7 @@
 #include <variant>
 #include <vector>
 
+#include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/config.hpp"
 
 using namespace dobibs;
@@ -424,7 +425,10 @@ TEST(ConfigSchema, SectionsAndVariantsComeFromOneTable) {
   ASSERT_NE(find_variant_section("trajectory"), nullptr);
   EXPECT_STREQ(find_variant_section("trajectory")->default_type, "figure8");
   EXPECT_EQ(find_variant_section("vehicle"), nullptr);
-  EXPECT_EQ(controller_type_names().size(), 4u);
+  // The loader's controller names are the registry's, in its order.
+  ASSERT_EQ(controller_type_names().size(), controller_registry().size());
+  for (size_t i = 0; i < controller_registry().size(); ++i)
+    EXPECT_STREQ(controller_type_names()[i].first, controller_registry()[i].name);
 }
 
 TEST(ConfigOverride, DefaultAndWithOverrides) {
