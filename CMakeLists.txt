@@ -48,6 +48,8 @@ add_library(dobibs_core
   src/core/dobibs_controller.cpp
   src/core/plant.cpp
   src/core/wind.cpp
+  src/core/turbulence.cpp
+  src/core/gust.cpp
   src/core/sensors.cpp
   src/core/metrics.cpp
   src/core/closed_loop.cpp
@@ -67,6 +69,7 @@ target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 # I/O: YAML configs and HDF5 outputs.
 add_library(dobibs_io
   src/io/config.cpp
+  src/io/wind_csv.cpp
   src/io/h5_trace.cpp
   src/io/sweep.cpp)
 target_link_libraries(dobibs_io PUBLIC dobibs_sim PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})

@@ -5,6 +5,7 @@ add_executable(dobibs_tests
   test_trajectory.cpp
   test_plant.cpp
   test_wind.cpp
+  test_turbulence.cpp
   test_controller.cpp
   test_error_dynamics.cpp
   test_config.cpp

@@ -28,6 +28,7 @@ Plant::Plant(const VehicleParams& vehicle, const ActuatorParams& actuator,
       disturbance_(disturbance),
       mixer_(vehicle.arm_length, actuator.max_reaction_torque / actuator.max_rotor_thrust) {
   layout_.rotors = actuator.model == ActuatorParams::Model::kRotors;
+  aero_ = disturbance.aero.enabled();
 }
 
 Vec3 Plant::disturbance(const Vec3& v, const Vec3& wind) const {
@@ -42,6 +43,23 @@ Vec3 Plant::disturbance(const Vec3& v, const Vec3& wind) const {
     }
   }
   return Vec3::Zero();
+}
+
+Vec3 Plant::aero_force(const Mat3& R, double T, const Vec3& v, const Vec3& wind) const {
+  const AeroParams& c = disturbance_.aero;
+  const Vec3 a = wind - v;            // relative air velocity (N)
+  const Vec3 a_B = R.transpose() * a;  // ... in B
+  const Vec3 b3 = R.col(2);
+  // Parasitic drag per body axis: R (c o a_B + k o a_B |a_B|).
+  Vec3 F = R * (c.parasitic_linear.cwiseProduct(a_B) + c.parasitic_quadratic.cwiseProduct(a_B) * a_B.norm());
+  // Rotor drag (H-force) in the rotor plane, proportional to the thrust.
+  const double a_axial = b3.dot(a);
+  const Vec3 a_plane = a - a_axial * b3;
+  F += c.rotor_drag * T * a_plane;
+  // Thrust change: translational lift (in-plane airspeed) and axial inflow; thrust acts along -b3.
+  const double dT = c.translational_lift * a_plane.squaredNorm() - c.axial_inflow * T * a_axial;
+  F -= dT * b3;
+  return F;
 }
 
 Vec4 Plant::rotor_commands(const ActuatorInput& in) const {
@@ -77,7 +95,8 @@ void Plant::derivative(std::span<const double> x, const ActuatorInput& in, const
     T = actuator_.thrust_scale * in.thrust + actuator_.thrust_bias;
     tau = in.torque;
   }
-  const Vec3 d_f = disturbance(v, wind);
+  Vec3 d_f = disturbance(v, wind);
+  if (aero_) d_f += aero_force(R, T, v, wind);
   const double m = vehicle_.mass;
   const Vec3& J = vehicle_.inertia;
 

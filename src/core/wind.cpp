@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "dobibs/core/gust.hpp"
+
 namespace dobibs {
 
 WindProcess::WindProcess(const WindParams& params, std::uint64_t seed)
@@ -27,17 +29,44 @@ WindProcess::WindProcess(const WindParams& params, std::uint64_t seed)
         w_ = params_.mean;
       }
       break;
+    case M::kDryden:
+    case M::kVonKarman:
+      turbulence_.emplace(
+          params_.model == M::kDryden ? TurbulenceForm::kDryden : TurbulenceForm::kVonKarman,
+          params_.turbulence, params_.mean, params_.step);
+      if (params_.stationary_start) turbulence_->draw_stationary(rng_);
+      w_ = params_.mean + turbulence_->velocity();
+      break;
+    case M::kGust:
+    case M::kSinusoid:
+    case M::kCsv:
+      gust_duration_ = params_.gust.length
+                           ? *params_.gust.length / turbulence_airspeed(params_.turbulence, params_.mean)
+                           : params_.gust.duration;
+      w_ = profile(0.0);
+      break;
+  }
+}
+
+Vec3 WindProcess::profile(double t) const {
+  using M = WindParams::Model;
+  switch (params_.model) {
+    case M::kGust: return params_.mean + gust_velocity(params_.gust, gust_duration_, t);
+    case M::kSinusoid: return params_.mean + sinusoid_velocity(params_.sinusoid, t);
+    case M::kCsv: return params_.mean + interpolate(params_.csv.series, t);
+    default: return params_.mean;
   }
 }
 
 bool WindProcess::is_stochastic() const {
   using M = WindParams::Model;
-  return params_.model == M::kOrnsteinUhlenbeck || params_.model == M::kJmavsim;
+  return params_.model != M::kNone && params_.model != M::kConstant;
 }
 
 void WindProcess::step() {
   using M = WindParams::Model;
   const Vec3& W = params_.mean;
+  ++k_;
   if (params_.model == M::kOrnsteinUhlenbeck) {
     const double gain = std::sqrt(1.0 - phi_ * phi_);
     for (int i = 0; i < 3; ++i)
@@ -47,6 +76,11 @@ void WindProcess::step() {
     const double dt = params_.step;
     for (int i = 0; i < 3; ++i)
       w_[i] += dt * (params_.sigma[i] * xi + (W[i] - w_[i]) / params_.time_constant);
+  } else if (turbulence_) {
+    turbulence_->step(rng_);
+    w_ = W + turbulence_->velocity();
+  } else if (params_.model != M::kNone && params_.model != M::kConstant) {
+    w_ = profile(time());
   }
 }
 

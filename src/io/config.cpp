@@ -1,5 +1,8 @@
 #include "dobibs/io/config.hpp"
 
+#include "dobibs/core/turbulence.hpp"
+#include "dobibs/io/wind_csv.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -641,7 +644,19 @@ const Names<DisturbanceParams::Model> kDisturbanceModels = {
 const Names<WindParams::Model> kWindModels = {{"none", WindParams::Model::kNone},
                                               {"constant", WindParams::Model::kConstant},
                                               {"ou", WindParams::Model::kOrnsteinUhlenbeck},
-                                              {"jmavsim", WindParams::Model::kJmavsim}};
+                                              {"jmavsim", WindParams::Model::kJmavsim},
+                                              {"dryden", WindParams::Model::kDryden},
+                                              {"von_karman", WindParams::Model::kVonKarman},
+                                              {"gust", WindParams::Model::kGust},
+                                              {"sinusoid", WindParams::Model::kSinusoid},
+                                              {"csv", WindParams::Model::kCsv}};
+const Names<TurbulenceParams::Severity> kSeverities = {
+    {"light", TurbulenceParams::Severity::kLight},
+    {"moderate", TurbulenceParams::Severity::kModerate},
+    {"severe", TurbulenceParams::Severity::kSevere}};
+const Names<GustParams::Shape> kGustShapes = {{"one_minus_cosine", GustParams::Shape::kOneMinusCosine},
+                                              {"step", GustParams::Shape::kStep},
+                                              {"ramp", GustParams::Shape::kRamp}};
 const Names<ControllerParams::Type> kControllerTypes = {{"bs", ControllerParams::Type::kBS},
                                                         {"dob_bs", ControllerParams::Type::kDobBS},
                                                         {"ibs", ControllerParams::Type::kIBS},
@@ -670,11 +685,49 @@ template <class V> void visit(V& v, ActuatorParams& p) {
   v("thrust_scale", p.thrust_scale, range(1e-3, 100.0));
   v("thrust_bias", p.thrust_bias, finite());
 }
+template <class V> void visit(V& v, AeroParams& p) {
+  v("parasitic_linear", p.parasitic_linear, range(0.0, 100.0));
+  v("parasitic_quadratic", p.parasitic_quadratic, range(0.0, 100.0));
+  v("rotor_drag", p.rotor_drag, range(0.0, 10.0));
+  v("translational_lift", p.translational_lift, range(0.0, 100.0));
+  v("axial_inflow", p.axial_inflow, range(0.0, 10.0));
+}
 template <class V> void visit(V& v, DisturbanceParams& p) {
   v.choice("model", p.model, kDisturbanceModels);
   v("force", p.force, finite());
   v("linear_coefficient", p.linear_coefficient, nonneg());
   v("quadratic_coefficient", p.quadratic_coefficient, nonneg());
+  v.section("aero", p.aero);
+}
+template <class V> void visit(V& v, TurbulenceParams& p) {
+  v.choice("severity", p.severity, kSeverities);
+  v("altitude", p.altitude, range(0.0, 304.8));
+  v("sigma", p.sigma, range(0.0, 100.0));
+  v("scale_length", p.scale_length, range(1e-3, 1e5));
+  v("airspeed", p.airspeed, range(0.1, 1000.0));
+  v("airspeed_floor", p.airspeed_floor, range(0.1, 1000.0));
+}
+template <class V> void visit(V& v, GustParams& p) {
+  v.choice("shape", p.shape, kGustShapes);
+  v("amplitude", p.amplitude, range(-200.0, 200.0));
+  v("onset", p.onset, range(0.0, 1e5));
+  v("duration", p.duration, range(1e-3, 1e5));
+  v("length", p.length, range(1e-3, 1e6));
+  v("period", p.period, range(0.0, 1e5));
+}
+template <class V> void visit(V& v, SinusoidParams& p) {
+  v("amplitude", p.amplitude, range(-200.0, 200.0));
+  v("frequency", p.frequency, range(0.0, 1e4));
+  v("phase", p.phase, finite());
+}
+template <class V> void visit(V& v, WindCsvParams& p) {
+  v("path", p.path);
+  if constexpr (std::is_same_v<V, Reader>) {
+    // A relative path is relative to the config file that names it.
+    const ConfigNode* c = v.node().find("path");
+    if (c && !p.path.empty() && !c->file.empty() && c->file[0] != '<' && fs::path(p.path).is_relative())
+      p.path = (fs::path(c->file).parent_path() / p.path).lexically_normal().string();
+  }
 }
 template <class V> void visit(V& v, WindParams& p) {
   v.choice("model", p.model, kWindModels);
@@ -684,6 +737,12 @@ template <class V> void visit(V& v, WindParams& p) {
   v("step", p.step, range(1e-6, 100.0));
   v("initial", p.initial, finite());
   v("stationary_start", p.stationary_start);
+  v.section("turbulence", p.turbulence);
+  v.section("gust", p.gust);
+  v.section("sinusoid", p.sinusoid);
+  v.section("csv", p.csv);
+  if constexpr (std::is_same_v<V, Reader>)
+    if (p.model == WindParams::Model::kCsv && !p.csv.path.empty()) p.csv.series = load_wind_csv(p.csv.path);
 }
 template <class V> void visit(V& v, SensorChannel& p) {
   v("noise_std", p.noise_std, nonneg());
@@ -844,6 +903,28 @@ template <class V> void visit_rest(V& v, Scenario& s) {
   throw ConfigError((known ? it->second + ": " : std::string()) + key + ": " + msg);
 }
 
+void check_wind_models(const WindParams& w, const Locations& loc) {
+  using M = WindParams::Model;
+  if (w.model == M::kCsv && w.csv.path.empty())
+    cross_error(loc, "wind.csv.path", "expected a CSV file name (t,wn,we,wd) for wind.model csv");
+  if (w.initial && w.model != M::kOrnsteinUhlenbeck && w.model != M::kJmavsim)
+    cross_error(loc, "wind.initial", "expected null: an initial wind applies to wind.model ou and jmavsim only");
+  if (w.model == M::kGust && w.gust.period > 0.0 && w.gust.shape != GustParams::Shape::kOneMinusCosine)
+    cross_error(loc, "wind.gust.period", "expected 0: only the one_minus_cosine gust repeats");
+  const double d = w.gust.length ? *w.gust.length / turbulence_airspeed(w.turbulence, w.mean) : w.gust.duration;
+  if (w.model == M::kGust && w.gust.period > 0.0 && w.gust.period < d)
+    cross_error(loc, "wind.gust.period", "expected a period of at least the gust duration (" + format_double(d) + " s)");
+  if (w.model == M::kDryden || w.model == M::kVonKarman) {
+    // The filters' fastest time constant is ~0.1 L / V; the exact discretisation holds for any
+    // step, but a step far beyond L / V samples the gust too coarsely to mean anything.
+    const TurbulenceScales sc = resolve_scales(w.turbulence);
+    const double T = sc.length.minCoeff() / turbulence_airspeed(w.turbulence, w.mean);
+    if (w.step > T)
+      cross_error(loc, "wind.step", "expected a step below the shortest turbulence time scale L/V = " +
+                                        format_double(T) + " s");
+  }
+}
+
 void check_scenario(const Scenario& s, const Locations& loc) {
   const double T = s.duration;
   if (s.metrics.window_start >= T)
@@ -883,6 +964,7 @@ void check_scenario(const Scenario& s, const Locations& loc) {
   if (s.output.path.empty()) cross_error(loc, "output.path", "expected a file name, got ''");
   if (s.wind.model == WindParams::Model::kJmavsim && s.wind.step >= s.wind.time_constant)
     cross_error(loc, "wind.step", "expected a step below wind.time_constant for the jmavsim recurrence");
+  check_wind_models(s.wind, loc);
   if (s.controller.initial_thrust && s.controller.initial_thrust <= s.controller.min_thrust)
     cross_error(loc, "controller.initial_thrust",
                 "expected a thrust above controller.min_thrust (default: the controller model's "

@@ -60,6 +60,9 @@ class Plant {
   Vec4 rotor_commands(const ActuatorInput& in) const;
   /// Disturbance force d_f for velocity v and wind w (eq. (13) and options).
   Vec3 disturbance(const Vec3& v, const Vec3& wind) const;
+  /// The optional aerodynamic forces (AeroParams) in N for attitude R, actual total thrust T,
+  /// velocity v and wind w; part of the true d_f (docs/disturbances.md).
+  Vec3 aero_force(const Mat3& R, double T, const Vec3& v, const Vec3& wind) const;
   /// A plant state from position, velocity, attitude and rate; rotors at the thrusts that the
   /// input `in` commands (steady state of the lag).
   void make_state(const Vec3& p, const Vec3& v, const Mat3& R, const Vec3& omega,
@@ -79,6 +82,7 @@ class Plant {
   DisturbanceParams disturbance_;
   PlantLayout layout_;
   Mixer mixer_;
+  bool aero_ = false;
 };
 
 }  // namespace dobibs

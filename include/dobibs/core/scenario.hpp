@@ -35,6 +35,20 @@ struct ActuatorParams {
   double thrust_bias = 0.0;                ///< b [N]
 };
 
+/// Optional aerodynamic effects added to d_f (docs/disturbances.md). All zero (off) by default.
+/// a = w - v is the air velocity relative to the vehicle (N), a_B = R^T a, b3 = R n3.
+struct AeroParams {
+  Vec3 parasitic_linear = Vec3::Zero();    ///< c_i: body-axis drag R (c o a_B) [N s/m]
+  Vec3 parasitic_quadratic = Vec3::Zero(); ///< k_i: body-axis drag R (k o a_B) |a_B| [N s^2/m^2]
+  double rotor_drag = 0.0;                 ///< k_h: H-force k_h T (I - b3 b3^T) a [s/m]
+  double translational_lift = 0.0;         ///< k_tl: thrust gain k_tl |(I - b3 b3^T) a|^2 [N s^2/m^2]
+  double axial_inflow = 0.0;               ///< k_z: thrust change -k_z T (b3 . a) [s/m]
+  bool enabled() const {
+    return parasitic_linear != Vec3::Zero() || parasitic_quadratic != Vec3::Zero() ||
+           rotor_drag != 0.0 || translational_lift != 0.0 || axial_inflow != 0.0;
+  }
+};
+
 /// External force d_f (paper eq. (13) and options).
 struct DisturbanceParams {
   enum class Model { kNone, kConstant, kLinearDrag, kQuadraticDrag };
@@ -42,11 +56,53 @@ struct DisturbanceParams {
   Vec3 force = Vec3::Zero();               ///< constant d_f [N] (model constant)
   double linear_coefficient = 0.03;        ///< c in d_f = c (w - v) [N s/m]
   double quadratic_coefficient = 0.01;     ///< k in d_f = k |w - v| (w - v) [N s^2/m^2]
+  AeroParams aero;                         ///< optional aerodynamic effects (off)
+};
+
+/// Dryden / von Karman turbulence (MIL-F-8785C low-altitude forms; docs/disturbances.md).
+struct TurbulenceParams {
+  enum class Severity { kLight, kModerate, kSevere };
+  Severity severity = Severity::kLight;    ///< sets W20 = 15 / 30 / 45 kt
+  double altitude = 3.048;                 ///< h [m], floored at 10 ft = 3.048 m
+  std::optional<Vec3> sigma;               ///< (sigma_u, sigma_v, sigma_w) [m/s]; default: severity
+  std::optional<Vec3> scale_length;        ///< (L_u, L_v, L_w) [m]; default: from the altitude
+  std::optional<double> airspeed;          ///< V [m/s] that sets the time scale; default below
+  double airspeed_floor = 1.0;             ///< default V = max(|W|, airspeed_floor) [m/s]
+};
+
+/// Discrete gust added to the mean wind: 1-cosine, step or ramp, optionally repeated.
+struct GustParams {
+  enum class Shape { kOneMinusCosine, kStep, kRamp };
+  Shape shape = Shape::kOneMinusCosine;
+  Vec3 amplitude{0.0, -5.0, 0.0};          ///< peak gust velocity (direction and size) in N [m/s]
+  double onset = 5.0;                      ///< t_0 [s]
+  double duration = 2.0;                   ///< d [s]: 1-cosine length / ramp rise time
+  std::optional<double> length;            ///< gust length [m]; duration = length / V if set
+  double period = 0.0;                     ///< repeat every period [s] (1-cosine only); 0: once
+};
+
+/// Sinusoidal wind added to the mean: A sin(2 pi f t + phase) per axis.
+struct SinusoidParams {
+  Vec3 amplitude{0.0, 2.0, 0.0};           ///< A [m/s]
+  double frequency = 0.2;                  ///< f [Hz]
+  Vec3 phase = Vec3::Zero();               ///< [rad]
+};
+
+/// A measured wind time series (t, w_n, w_e, w_d), linearly interpolated, held at its ends.
+struct WindSeries {
+  std::vector<double> t;                   ///< strictly increasing [s]
+  std::vector<Vec3> w;                     ///< [m/s] in N
+};
+struct WindCsvParams {
+  WindCsvParams() {}  // user-provided: GCC 12 warns (maybe-uninitialized) on value-initialised copies
+  std::string path;                        ///< CSV file with header t,wn,we,wd
+  WindSeries series;                       ///< filled by the loader (io/wind_csv.hpp)
 };
 
 /// Wind velocity w in N.
 struct WindParams {
-  enum class Model { kNone, kConstant, kOrnsteinUhlenbeck, kJmavsim };
+  enum class Model { kNone, kConstant, kOrnsteinUhlenbeck, kJmavsim, kDryden, kVonKarman, kGust,
+                     kSinusoid, kCsv };
   Model model = Model::kOrnsteinUhlenbeck;
   Vec3 mean{0.0, -15.0, 0.0};              ///< W [m/s] (also the constant wind)
   double time_constant = 2.0;              ///< tau_w [s]
@@ -54,6 +110,10 @@ struct WindParams {
   double step = 0.004;                     ///< discretisation step of the wind process [s]
   std::optional<Vec3> initial;             ///< w(0); default: W (OU) or a stationary draw
   bool stationary_start = false;           ///< draw w(0) from the stationary law
+  TurbulenceParams turbulence;             ///< dryden, von_karman
+  GustParams gust;                         ///< gust
+  SinusoidParams sinusoid;                 ///< sinusoid
+  WindCsvParams csv;                       ///< csv
 };
 
 /// One sensed quantity: white Gaussian noise, sampling rate (0: continuous, exact) and delay.

@@ -1,0 +1,120 @@
+#include "dobibs/io/wind_csv.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+namespace dobibs {
+
+namespace {
+
+const char* const kColumns[4] = {"t", "wn", "we", "wd"};
+
+struct Field {
+  std::string text;
+  int column;  // 1-based character column of the field's first non-blank character
+};
+
+std::vector<Field> split(const std::string& line) {
+  std::vector<Field> out;
+  size_t start = 0;
+  while (true) {
+    const size_t comma = line.find(',', start);
+    const size_t end = comma == std::string::npos ? line.size() : comma;
+    size_t a = start, b = end;
+    while (a < b && (line[a] == ' ' || line[a] == '\t')) ++a;
+    while (b > a && (line[b - 1] == ' ' || line[b - 1] == '\t' || line[b - 1] == '\r')) --b;
+    out.push_back({line.substr(a, b - a), static_cast<int>(a) + 1});
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+bool skip(const std::string& line) {
+  for (char c : line) {
+    if (c == '#') return true;
+    if (c != ' ' && c != '\t' && c != '\r') return false;
+  }
+  return true;
+}
+
+std::string column_list() { return "4 columns t, wn, we, wd"; }
+
+}  // namespace
+
+WindCsvError::WindCsvError(const std::string& file, int line, int column,
+                           const std::string& expected, const std::string& got)
+    : ConfigError(file + ":" + std::to_string(line) + ":" + std::to_string(column) +
+                  ": wind CSV: expected " + expected + ", got " + got) {}
+
+WindSeries parse_wind_csv(const std::string& text, const std::string& file) {
+  std::istringstream in(text);
+  std::string line;
+  int n = 0;
+  bool header = false;
+  WindSeries s;
+  while (std::getline(in, line)) {
+    ++n;
+    if (skip(line)) continue;
+    const std::vector<Field> f = split(line);
+    if (!header) {
+      for (size_t i = 0; i < 4; ++i) {
+        if (i >= f.size())
+          throw WindCsvError(file, n, static_cast<int>(line.size()) + 1,
+                             "the header t,wn,we,wd (missing column '" + std::string(kColumns[i]) + "')",
+                             "'" + line + "'");
+        if (f[i].text != kColumns[i])
+          throw WindCsvError(file, n, f[i].column, "column " + std::to_string(i + 1) + " named '" +
+                             kColumns[i] + "' (header t,wn,we,wd)", "'" + f[i].text + "'");
+      }
+      if (f.size() > 4)
+        throw WindCsvError(file, n, f[4].column, "the header t,wn,we,wd and no more columns",
+                           "'" + f[4].text + "'");
+      header = true;
+      continue;
+    }
+    if (f.size() != 4) {
+      const int col = f.size() < 4 ? static_cast<int>(line.size()) + 1 : f[4].column;
+      throw WindCsvError(file, n, col, column_list(),
+                         std::to_string(f.size()) + " column" + (f.size() == 1 ? "" : "s"));
+    }
+    double v[4];
+    for (size_t i = 0; i < 4; ++i) {
+      const std::string& x = f[i].text;
+      char* end = nullptr;
+      errno = 0;
+      v[i] = x.empty() ? NAN : std::strtod(x.c_str(), &end);
+      if (x.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v[i]))
+        throw WindCsvError(file, n, f[i].column,
+                           "a finite number in column '" + std::string(kColumns[i]) + "'",
+                           "'" + x + "'");
+    }
+    if (!s.t.empty() && !(v[0] > s.t.back())) {
+      std::ostringstream prev;
+      prev.precision(17);
+      prev << s.t.back();
+      throw WindCsvError(file, n, f[0].column,
+                         "a time t greater than the previous row's " + prev.str() + " (strictly increasing)",
+                         "'" + f[0].text + "'");
+    }
+    s.t.push_back(v[0]);
+    s.w.emplace_back(v[1], v[2], v[3]);
+  }
+  if (!header) throw WindCsvError(file, n + 1, 1, "the header t,wn,we,wd", "an empty file");
+  if (s.t.empty()) throw WindCsvError(file, n + 1, 1, "at least one data row after the header", "none");
+  return s;
+}
+
+WindSeries load_wind_csv(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw ConfigError(path + ": wind CSV: cannot read the file (expected a CSV file t,wn,we,wd)");
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  return parse_wind_csv(ss.str(), path);
+}
+
+}  // namespace dobibs
