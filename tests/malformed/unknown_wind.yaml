@@ -1,3 +1,3 @@
 # unknown wind model
 base: ../../configs/paper/scenario.yaml
-wind: {model: dryden}
+wind: {model: kaimal}
