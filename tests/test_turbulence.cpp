@@ -60,6 +60,38 @@ std::vector<double> stationary_segment(TurbulenceForm form, bool lon, double T, 
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
+// The ziggurat normals that drive the filters.
+
+TEST(Turbulence, ZigguratNormalsAreStandardNormal) {
+  // N = 2e6 draws: SE(mean) = 1/sqrt(N), SE(var) = sqrt(2/N), SE(4th moment) = sqrt(96/N),
+  // SE(lag-1 correlation) = 1/sqrt(N); tail probabilities P(|z| > q) for q = 1, 2, 3, 3.4426
+  // (the base layer's R), 4 with SE sqrt(p (1 - p) / N). A wrong layer table or tail shows as a
+  // wrong variance, 4th moment or tail mass (the tail beyond R is 5.8e-4, ~10 SE of its own).
+  RandomStream r(99);
+  const int n = 2000000;
+  const double N = n;
+  double m = 0, m2 = 0, m4 = 0, c1 = 0, prev = 0;
+  const double q[5] = {1.0, 2.0, 3.0, 3.442619855899, 4.0};
+  double tail[5] = {0, 0, 0, 0, 0};
+  for (int i = 0; i < n; ++i) {
+    const double z = ziggurat_normal(r);
+    m += z, m2 += z * z, m4 += z * z * z * z;
+    if (i) c1 += z * prev;
+    prev = z;
+    for (int j = 0; j < 5; ++j) tail[j] += std::abs(z) > q[j];
+  }
+  m /= N, m2 /= N, m4 /= N, c1 /= N - 1;
+  EXPECT_NEAR(m, 0.0, 4.0 / std::sqrt(N));
+  EXPECT_NEAR(m2, 1.0, 4.0 * std::sqrt(2.0 / N));
+  EXPECT_NEAR(m4, 3.0, 4.0 * std::sqrt(96.0 / N));
+  EXPECT_NEAR(c1, 0.0, 4.0 / std::sqrt(N));
+  for (int j = 0; j < 5; ++j) {
+    const double p = std::erfc(q[j] / std::sqrt(2.0));
+    EXPECT_NEAR(tail[j] / N, p, 4.0 * std::sqrt(p * (1 - p) / N)) << "q = " << q[j];
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
 // Intensities, scale lengths, analytic spectra.
 
 TEST(Turbulence, LowAltitudeScalesFollowMilF8785C) {

@@ -51,6 +51,51 @@ MatX continuous_lyapunov(const MatX& A, const MatX& BBt) {
 
 }  // namespace
 
+namespace {
+
+/// Marsaglia & Tsang (2000), "The ziggurat method for generating random variables": 128 layers
+/// of equal area V under f(x) = exp(-x^2/2), x_1 = R; x_0 = V / f(R) is the base layer's width.
+struct Ziggurat {
+  static constexpr double kR = 3.442619855899;
+  static constexpr double kV = 9.91256303526217e-3;
+  double x[129];
+  double fx[129];
+  Ziggurat() {
+    x[0] = kV / std::exp(-0.5 * kR * kR);
+    x[1] = kR;
+    for (int i = 1; i < 127; ++i) x[i + 1] = std::sqrt(-2.0 * std::log(kV / x[i] + std::exp(-0.5 * x[i] * x[i])));
+    x[128] = 0.0;
+    for (int i = 0; i < 129; ++i) fx[i] = std::exp(-0.5 * x[i] * x[i]);
+  }
+};
+const Ziggurat kZiggurat;
+
+}  // namespace
+
+double ziggurat_normal(RandomStream& rng) {
+  const Ziggurat& z = kZiggurat;
+  while (true) {
+    const std::uint64_t b = rng.next();
+    const int i = static_cast<int>(b & 127u);
+    const bool negative = (b >> 7) & 1u;
+    const double u = (static_cast<double>(b >> 11) + 0.5) * 0x1.0p-53;  // (0, 1)
+    const double x = u * z.x[i];
+    if (x < z.x[i + 1]) return negative ? -x : x;  // inside the layer's rectangle under f
+    if (i == 0) {
+      // Tail beyond R (Marsaglia 1964): a = -ln(u1)/R, accept when -2 ln(u2) > a^2.
+      double a, c;
+      do {
+        a = -std::log(rng.uniform()) / Ziggurat::kR;
+        c = -std::log(rng.uniform());
+      } while (c + c < a * a);
+      return negative ? -(Ziggurat::kR + a) : Ziggurat::kR + a;
+    }
+    // Wedge between f(x_i) and f(x_{i+1}).
+    if (z.fx[i] + rng.uniform() * (z.fx[i + 1] - z.fx[i]) < std::exp(-0.5 * x * x))
+      return negative ? -x : x;
+  }
+}
+
 TurbulenceScales low_altitude_scales(double altitude_m, TurbulenceParams::Severity severity) {
   const double h = std::clamp(altitude_m / kFoot, 10.0, 1000.0);  // ft
   const double base = 0.177 + 0.000823 * h;

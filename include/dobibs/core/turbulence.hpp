@@ -46,6 +46,12 @@ RationalShape turbulence_shape(TurbulenceForm form, bool longitudinal);
 double turbulence_psd(TurbulenceForm form, bool longitudinal, double sigma, double L, double V,
                       double omega);
 
+/// A standard normal from the stream by Marsaglia & Tsang's 128-layer ziggurat (one 64-bit word
+/// per draw 98.8 % of the time, no transcendental function on that path): the turbulence filters
+/// draw 5 (Dryden) or 8 (von Karman) normals per step, and Box-Muller would make a step 2-3x
+/// the OU step. Exactness is unaffected (the draws are N(0, 1); tests/test_turbulence.cpp).
+double ziggurat_normal(RandomStream& rng);
+
 /// y = C x with x' = A x + B n (controllable canonical form of K G(T s)), n white of unit
 /// intensity, K chosen so that the stationary variance of y is exactly sigma^2. Discretised
 /// exactly on the step Delta: x_{k+1} = Phi x_k + e_k, Phi = e^{A Delta},
@@ -62,7 +68,7 @@ class ShapingFilter {
   }
   void step(RandomStream& rng) {
     double xi[kMax], x[kMax];
-    for (int i = 0; i < n_; ++i) xi[i] = rng.normal();
+    for (int i = 0; i < n_; ++i) xi[i] = ziggurat_normal(rng);
     for (int i = 0; i < n_; ++i) {
       double s = 0.0;
       for (int j = 0; j < n_; ++j) s += phi_[i][j] * x_[j];
