@@ -8,6 +8,7 @@ add_executable(dobibs_tests
   test_controller.cpp
   test_controller_contract.cpp
   test_se3.cpp
+  test_px4.cpp
   test_error_dynamics.cpp
   test_config.cpp
   test_simulator.cpp

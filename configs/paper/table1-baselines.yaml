@@ -1,10 +1,11 @@
 # Table 1 with the baselines researchers compare against (not in the paper): the paper's four
 # controllers, unchanged (same scenario, gains 4 and 0.5, no re-tuning), plus geometric SE(3)
-# tracking (Lee et al. 2010) with its documented default gains (docs/baselines.md). Same
+# tracking (Lee et al. 2010) with its documented default gains and the PX4-style cascade with
+# PX4's current defaults, both on the scenario's 250 Hz control loop (docs/baselines.md). Same
 # scenario, same 20 paired seeds as table1.yaml: every controller meets the same wind and noise
 # for a given seed index. Rendered by scripts/table1.py (baseline rows marked "not in the paper").
 name: table1-baselines
-controllers: [bs, dob_bs, ibs, dob_ibs, se3]
+controllers: [bs, dob_bs, ibs, dob_ibs, se3, px4]
 scenarios:
   - name: paper
     file: scenario.yaml

@@ -3,6 +3,7 @@
 
 #include <cassert>
 
+#include "dobibs/core/controllers/px4_controller.hpp"
 #include "dobibs/core/controllers/se3_controller.hpp"
 #include "dobibs/core/dobibs_controller.hpp"
 
@@ -25,6 +26,9 @@ const ControllerEntry kRegistry[] = {
     {"se3", "SE3", T::kSE3, "se3",
      "geometric tracking on SE(3), Lee et al. 2010 (baseline, not in the paper)",
      &make_se3_controller},
+    {"px4", "PX4", T::kPX4, "px4",
+     "PX4-style multi-rate cascade, current defaults (baseline, not in the paper)",
+     &make_px4_controller},
 };
 
 }  // namespace

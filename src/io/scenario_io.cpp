@@ -120,11 +120,53 @@ template <class V> void visit(V& v, Se3Params& p) {
   v("k_Omega", p.k_Omega, positive());
   v("psi_d", p.psi_d, range(-M_PI, M_PI));
 }
+const Names<Px4Params::VelocityOutput> kPx4VelocityOutputs = {
+    {"acceleration", Px4Params::VelocityOutput::kAcceleration},
+    {"thrust", Px4Params::VelocityOutput::kThrust}};
+template <class V> void visit(V& v, Px4Params& p) {
+  v.choice("velocity_output", p.velocity_output, kPx4VelocityOutputs);
+  v("anti_windup", p.anti_windup);
+  v("desaturate", p.desaturate);
+  for (auto [key, x] : {std::pair{"MPC_XY_P", &p.MPC_XY_P}, {"MPC_Z_P", &p.MPC_Z_P},
+                        {"MPC_XY_VEL_P_ACC", &p.MPC_XY_VEL_P_ACC}, {"MPC_Z_VEL_P_ACC", &p.MPC_Z_VEL_P_ACC},
+                        {"MPC_VELD_LP", &p.MPC_VELD_LP}, {"MPC_XY_VEL_MAX", &p.MPC_XY_VEL_MAX},
+                        {"MPC_Z_VEL_MAX_UP", &p.MPC_Z_VEL_MAX_UP}, {"MPC_Z_VEL_MAX_DN", &p.MPC_Z_VEL_MAX_DN},
+                        {"MC_ROLL_P", &p.MC_ROLL_P}, {"MC_PITCH_P", &p.MC_PITCH_P}, {"MC_YAW_P", &p.MC_YAW_P},
+                        {"MC_ROLLRATE_MAX", &p.MC_ROLLRATE_MAX}, {"MC_PITCHRATE_MAX", &p.MC_PITCHRATE_MAX},
+                        {"MC_YAWRATE_MAX", &p.MC_YAWRATE_MAX}, {"MC_ROLLRATE_K", &p.MC_ROLLRATE_K},
+                        {"MC_PITCHRATE_K", &p.MC_PITCHRATE_K}, {"MC_YAWRATE_K", &p.MC_YAWRATE_K},
+                        {"rotor_thrust_max", &p.rotor_thrust_max}, {"rotor_torque_max", &p.rotor_torque_max}})
+    v(key, *x, positive());
+  for (auto [key, x] : {std::pair{"MPC_XY_VEL_I_ACC", &p.MPC_XY_VEL_I_ACC}, {"MPC_XY_VEL_D_ACC", &p.MPC_XY_VEL_D_ACC},
+                        {"MPC_Z_VEL_I_ACC", &p.MPC_Z_VEL_I_ACC}, {"MPC_Z_VEL_D_ACC", &p.MPC_Z_VEL_D_ACC},
+                        {"MC_ROLLRATE_P", &p.MC_ROLLRATE_P}, {"MC_ROLLRATE_I", &p.MC_ROLLRATE_I},
+                        {"MC_ROLLRATE_D", &p.MC_ROLLRATE_D}, {"MC_ROLLRATE_FF", &p.MC_ROLLRATE_FF},
+                        {"MC_RR_INT_LIM", &p.MC_RR_INT_LIM}, {"MC_PITCHRATE_P", &p.MC_PITCHRATE_P},
+                        {"MC_PITCHRATE_I", &p.MC_PITCHRATE_I}, {"MC_PITCHRATE_D", &p.MC_PITCHRATE_D},
+                        {"MC_PITCHRATE_FF", &p.MC_PITCHRATE_FF}, {"MC_PR_INT_LIM", &p.MC_PR_INT_LIM},
+                        {"MC_YAWRATE_P", &p.MC_YAWRATE_P}, {"MC_YAWRATE_I", &p.MC_YAWRATE_I},
+                        {"MC_YAWRATE_D", &p.MC_YAWRATE_D}, {"MC_YAWRATE_FF", &p.MC_YAWRATE_FF},
+                        {"MC_YR_INT_LIM", &p.MC_YR_INT_LIM}, {"IMU_DGYRO_CUTOFF", &p.IMU_DGYRO_CUTOFF},
+                        {"MC_YAW_TQ_CUTOFF", &p.MC_YAW_TQ_CUTOFF}})
+    v(key, *x, nonneg());
+  v("MPC_TILTMAX_AIR", p.MPC_TILTMAX_AIR, range(0.1, 89.0));
+  v("MPC_THR_MIN", p.MPC_THR_MIN, range(0.0, 1.0));
+  v("MPC_THR_MAX", p.MPC_THR_MAX, range(1e-3, 1.0));
+  v("MPC_THR_HOVER", p.MPC_THR_HOVER, range(1e-3, 1.0));
+  v("MPC_THR_XY_MARG", p.MPC_THR_XY_MARG, range(0.0, 1.0));
+  v("MC_YAW_WEIGHT", p.MC_YAW_WEIGHT, range(0.0, 1.0));
+  v("yaw_sp", p.yaw_sp, range(-M_PI, M_PI));
+}
+template <class V> void visit(V& v, ControllerParams::LoopRates& p) {
+  v("position", p.position, range(1e-3, 1e5));
+  v("attitude", p.attitude, range(1e-3, 1e5));
+}
 template <class V> void visit(V& v, ControllerParams& p) {
   v.choice("type", p.type, kControllerTypes);
   v.choice("mode", p.mode, kModes);
   v("rate", p.rate, range(1e-3, 1e5));
   v.choice("discretisation", p.discretisation, kDiscretisations);
+  v.section("loop_rates", p.loop_rates);
   v.section("gains", p.gains);
   v.section("clamps", p.clamps);
   v.section("yaw", p.yaw);
@@ -132,6 +174,7 @@ template <class V> void visit(V& v, ControllerParams& p) {
   v("initial_thrust", p.initial_thrust, positive());
   v("min_thrust", p.min_thrust, positive());
   v.section("se3", p.se3);
+  v.section("px4", p.px4);
 }
 template <class V> void visit(V& v, Figure8Params& p) {
   v("A", p.A, finite());
@@ -297,6 +340,11 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
     if (ch[i]->rate > 0.0 && ch[i]->lowpass_cutoff >= ch[i]->rate / 2.0)
       cross_error(loc, base + ".lowpass_cutoff", "expected a cutoff below half the sample rate");
   }
+  if (s.controller.mode == ControllerParams::Mode::kContinuous &&
+      make_controller(s.controller, s.vehicle)->state_update() == StateUpdate::kNextState)
+    cross_error(loc, "controller.mode",
+                std::string("expected sampled: controller.type ") + to_string(s.controller.type) +
+                    " is a discrete law (it computes its next state per tick), got continuous");
   if (s.limits.ground_z && s.initial.position.z() >= *s.limits.ground_z)
     cross_error(loc, "initial.position",
                 "expected a start above the ground (z < limits.ground_z = " +

@@ -3,9 +3,9 @@
 
 usage: controller_channels.py DOBIBS_SIM_BINARY SOURCE_DIR
 
-Runs a short DOB-IBS and a short SE3 run, then checks with h5py: the backstepping trace has the
-documented backstepping channels (docs/hdf5-layout.md), the SE3 trace has SE3's own channels and
-none of the backstepping ones, every channel has units and a description, and both traces pass
+Runs a short DOB-IBS, SE3 and PX4 run, then checks with h5py: the backstepping trace has the
+documented backstepping channels (docs/hdf5-layout.md), the SE3 and PX4 traces have their own
+channels and none of the backstepping ones, every channel has units and a description, and every trace passes
 scripts/check_trace.py. Exit 0 on success, 1 on a failed check.
 """
 import os
@@ -18,13 +18,14 @@ import h5py
 BACKSTEPPING = {"d_hat", "z", "delta1", "delta2", "delta3", "delta4", "delta5", "alpha1", "alpha2",
                 "alpha3", "alpha4", "beta", "omega_dot", "u", "u_dot", "V5"}
 SE3 = {"e_x", "e_v", "e_R", "e_Omega", "Omega_c", "Omega_c_dot", "f"}
+PX4 = {"thr_sp", "vel_int", "rate_sp", "rate_int", "torque_sp", "motors", "saturation"}
 
 
 def main():
     binary, src = sys.argv[1], sys.argv[2]
     failures = []
     with tempfile.TemporaryDirectory() as d:
-        for ctype, expected in (("dob_ibs", BACKSTEPPING), ("se3", SE3)):
+        for ctype, expected in (("dob_ibs", BACKSTEPPING), ("se3", SE3), ("px4", PX4)):
             out = os.path.join(d, ctype + ".h5")
             subprocess.run([binary, "run", os.path.join(src, "configs/paper/scenario.yaml"),
                             "--set", f"controller.type={ctype}", "--set", "duration=0.5",
@@ -32,6 +33,8 @@ def main():
                             "-o", out, "-q"], check=True)
             with h5py.File(out, "r") as f:
                 names = set(f["controller"].keys())
+                if ctype != "dob_ibs" and names & BACKSTEPPING:
+                    failures.append(f"{ctype}: backstepping channels {sorted(names & BACKSTEPPING)}")
                 if names != expected:
                     failures.append(f"{ctype}: /controller has {sorted(names)}, expected {sorted(expected)}")
                 for n in names:

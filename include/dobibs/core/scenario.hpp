@@ -10,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "dobibs/core/controllers/px4_params.hpp"
 #include "dobibs/core/controllers/se3_params.hpp"
 #include "dobibs/core/math.hpp"
 
@@ -110,13 +111,19 @@ struct ControllerModel {
 /// backstepping laws read gains/clamps/yaw/min_thrust, every other law its own sub-section
 /// (controller.se3, ...). mode/rate/discretisation belong to the control loop, not to a law.
 struct ControllerParams {
-  enum class Type { kBS, kDobBS, kIBS, kDobIBS, kSE3 };
+  enum class Type { kBS, kDobBS, kIBS, kDobIBS, kSE3, kPX4 };
   enum class Mode { kContinuous, kSampled };
   enum class Discretisation { kForwardEuler, kAdamsBashforth2 };
   Type type = Type::kDobIBS;
   Mode mode = Mode::kSampled;
   double rate = 250.0;                     ///< ticks per second in sampled mode
   Discretisation discretisation = Discretisation::kForwardEuler;
+  /// Sub-loop rates of a multi-rate law (px4: `rate` is its body-rate loop); each loop runs
+  /// every round(rate / loop rate) ticks and holds its output in between.
+  struct LoopRates {
+    double position = 100.0;               ///< position/velocity loop [Hz]
+    double attitude = 200.0;               ///< attitude loop [Hz]
+  } loop_rates;
   BacksteppingGains gains;
   ControllerClamps clamps;
   YawParams yaw;
@@ -124,6 +131,7 @@ struct ControllerParams {
   std::optional<double> initial_thrust;    ///< u(0) [N]; default: model m g (hover)
   double min_thrust = 1e-3;                ///< u below this ends the run (law divides by u)
   Se3Params se3;                           ///< type se3
+  Px4Params px4;                           ///< type px4
 };
 
 struct Figure8Params {
