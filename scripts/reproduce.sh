@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Set up, build and run the main job: the Table 1 reproduction sweep (4 controllers x 20 paired
-# seeds on the paper's Section 4 scenario), printing our table next to the paper's, then
+# Set up, build and run the main job: the Table 1 reproduction sweep (the paper's 4 controllers
+# plus the SE(3) and PX4-style baselines, marked "not in the paper", x 20 paired seeds on the
+# paper's Section 4 scenario), printing our table next to the paper's, then
 # rendering Table 1 (Markdown, LaTeX) and Figures 3-8 into the output directory.
 # Re-running resumes: completed runs are kept. Works from any directory; see --help.
 set -euo pipefail
@@ -9,7 +10,8 @@ usage() {
   cat <<EOF
 usage: $(basename "$0") [--no-setup] [-o OUT_DIR | OUT_DIR] [SWEEP_OPTIONS...] [-- SWEEP_OPTIONS...]
 
-Runs the Table 1 sweep (configs/paper/table1.yaml), prints the table, and writes
+Runs the Table 1 sweep with the two baselines (configs/paper/table1-baselines.yaml: the
+paper's four rows are those of configs/paper/table1.yaml, same seeds), prints the table, and writes
 OUT_DIR/table1.md and .tex, OUT_DIR/figures/ (Figures 3-8) and the sweep's own outputs
 (runs.csv, summary.csv, summary.md, summary.h5). Re-running resumes.
 
@@ -75,7 +77,7 @@ elif [ ! -x "$build_dir/dobibs-sim" ]; then
   exit 2
 fi
 
-"$build_dir/dobibs-sim" sweep "$repo/configs/paper/table1.yaml" -o "$out" "${sweep_args[@]}"
+"$build_dir/dobibs-sim" sweep "$repo/configs/paper/table1-baselines.yaml" -o "$out" "${sweep_args[@]}"
 echo
 /usr/bin/python3 "$repo/scripts/table1.py" "$out" -o "$out/table1"
 /usr/bin/python3 "$repo/scripts/figures.py" "$out" -o "$out/figures" >/dev/null
