@@ -190,36 +190,56 @@ TEST(Px4Tracking, Figure8WithoutDisturbanceSampled) {
 }
 
 namespace {
-/// A 4 m climb step with the collective limited to 0.6 (the climb saturates for seconds): the
-/// largest overshoot above the target [m].
-double climb_overshoot(bool anti_windup) {
+/// The largest overshoot [m] past a step target along one axis (0 = north, 2 = down), from
+/// hover at [0, 0, -1] to `target`, with anti-windup on or off; `limit` makes the step saturate.
+double step_overshoot(const Vec3& target, int axis, bool anti_windup,
+                      void (*limit)(Px4Params&)) {
   Scenario s = px4_scenario();
   s.actuator.model = ActuatorParams::Model::kRotors;
-  s.trajectory = HoverParams{Vec3(0.0, 0.0, -5.0)};
+  s.trajectory = HoverParams{target};
   s.initial.position = Vec3(0.0, 0.0, -1.0);
-  s.controller.px4.MPC_THR_MAX = 0.6;
+  limit(s.controller.px4);
   s.controller.px4.anti_windup = anti_windup;
-  s.duration = 15.0;
-  s.metrics.window_start = 10.0;
+  s.duration = 20.0;
+  s.metrics.window_start = 15.0;
   struct Peak final : SampleSink {
+    Vec3 target;
+    int axis = 0;
     double top = 0.0;
-    void on_sample(const TraceSample& x) override { top = std::max(top, -5.0 - x.p.z()); }
+    void on_sample(const TraceSample& x) override {
+      const double dir = target[axis] > 0 ? 1.0 : -1.0;  // the step's direction along the axis
+      top = std::max(top, dir * (x.p[axis] - target[axis]));
+    }
   } peak;
+  peak.target = target;
+  peak.axis = axis;
   const auto r = simulate(s, &peak);
   EXPECT_TRUE(r.ok()) << r.reason;
   return peak.top;
 }
 }  // namespace
 
-// Anti-windup keeps a saturating step bounded: with it the climb overshoots by less than the
-// bound; switched off (controller.px4.anti_windup: false) the wound-up vertical integrator
-// overshoots beyond it, so this test fails without anti-windup.
-TEST(Px4AntiWindup, SaturatingClimbStepStaysBoundedAndFailsWithoutAntiWindup) {
-  const double with = climb_overshoot(true), without = climb_overshoot(false);
-  RecordProperty("overshoot_with", std::to_string(with));
-  RecordProperty("overshoot_without", std::to_string(without));
-  EXPECT_LT(with, 0.1);    // measured 0.000 m (no overshoot)
-  EXPECT_GT(without, 0.1);  // measured 0.360 m
+// Anti-windup keeps a saturating step bounded; switched off (controller.px4.anti_windup: false)
+// the wound-up integrators overshoot beyond the bound, so each case fails without anti-windup.
+//  - vertical: a 4 m climb with the collective limited to MPC_THR_MAX 0.6 (saturated for
+//    seconds; the vertical integrator is frozen while saturated);
+//  - horizontal: a 6 m step with the tilt limited to 10 degrees (the tracking anti-windup feeds
+//    the saturation back into the velocity integrator).
+TEST(Px4AntiWindup, SaturatingStepsStayBoundedAndFailWithoutAntiWindup) {
+  auto climb = [](Px4Params& p) { p.MPC_THR_MAX = 0.6; };
+  auto tilt = [](Px4Params& p) { p.MPC_TILTMAX_AIR = 10.0; };
+  const double z_with = step_overshoot(Vec3(0, 0, -5), 2, true, climb);
+  const double z_without = step_overshoot(Vec3(0, 0, -5), 2, false, climb);
+  const double x_with = step_overshoot(Vec3(6, 0, -1), 0, true, tilt);
+  const double x_without = step_overshoot(Vec3(6, 0, -1), 0, false, tilt);
+  RecordProperty("climb_overshoot_with", std::to_string(z_with));
+  RecordProperty("climb_overshoot_without", std::to_string(z_without));
+  RecordProperty("xy_overshoot_with", std::to_string(x_with));
+  RecordProperty("xy_overshoot_without", std::to_string(x_without));
+  EXPECT_LT(z_with, 0.1);      // measured 0.000 m (no overshoot)
+  EXPECT_GT(z_without, 0.1);   // measured 0.360 m
+  EXPECT_LT(x_with, 1.0);      // measured 0.363 m
+  EXPECT_GT(x_without, 1.0);   // measured 3.230 m
 }
 
 // The loader rejects a continuous run of a discrete law, naming the key.
