@@ -8,6 +8,8 @@
 #include <set>
 #include <sstream>
 
+#include "dobibs/core/sensors.hpp"
+#include "dobibs/core/wind.hpp"
 #include "dobibs/io/json.hpp"
 #include "dobibs/io/record_schema.hpp"
 #include "dobibs/io/sweep.hpp"
@@ -80,6 +82,83 @@ TEST(SweepSeeds, PairedAcrossControllersAndGridNotAcrossSeedIndices) {
   EXPECT_NE(by_index[1], by_index[2]);
 }
 
+namespace {
+/// Two scenarios that differ only in the wind mean, with the given extra keys on the second.
+std::string two_winds(const std::string& second_extra) {
+  return "name: winds\n"
+         "controllers: [dob_ibs]\n"
+         "scenarios:\n"
+         "  - name: w15\n"
+         "    file: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+         "    set: {wind.mean: [0, -15, 0]}\n"
+         "  - name: w20\n"
+         "    file: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+         "    set: {wind.mean: [0, -20, 0]}\n" +
+         second_extra + "seeds: 4\nbase_seed: 7\n";
+}
+}  // namespace
+
+TEST(SweepSeeds, PairedAcrossScenariosUnlessAScenarioOptsOut) {
+  SmallSweep paired("");
+  std::ofstream(paired.file) << two_winds("");
+  const auto spec = load_sweep(paired.file.string());
+  const auto runs = expand(spec);
+  ASSERT_EQ(runs.size(), 8u);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(runs[k].seed, runs[4 + k].seed) << k;
+    EXPECT_EQ(runs[k].seed, derive_seed(std::uint64_t{7}, static_cast<std::uint64_t>(k)));
+  }
+  const Scenario a = resolve_run(spec, runs[1]), b = resolve_run(spec, runs[5]);
+  ASSERT_EQ(a.seed, b.seed);
+  // The wind innovations: with w(0) = W, w_k - W is the same sequence for both means.
+  WindProcess wa(a.wind, derive_seed(a.seed, "wind")), wb(b.wind, derive_seed(b.seed, "wind"));
+  double spread = 0;
+  for (int i = 0; i < 2000; ++i) {
+    wa.step();
+    wb.step();
+    EXPECT_NEAR((wa.current() - a.wind.mean - (wb.current() - b.wind.mean)).norm(), 0.0, 1e-12) << i;
+    spread = std::max(spread, (wa.current() - a.wind.mean).norm());
+  }
+  EXPECT_GT(spread, 1.0);  // the wind did move: the check compared real innovations
+  // The sensor noise: the same truth gives the same measurement in both scenarios.
+  SensorSuite sa(a.sensors, derive_seed(a.seed, "sensors")), sb(b.sensors, derive_seed(b.seed, "sensors"));
+  Measurement truth;
+  truth.p = Vec3(0.5, 0.5, -1);
+  truth.v = Vec3(0.1, 0.2, 0.3);
+  truth.omega = Vec3(0.01, 0.02, 0.03);
+  truth.R = Mat3::Identity();
+  int noisy = 0;
+  for (int i = 0; i < 200; ++i) {
+    const double t = 0.004 * i;
+    for (int c = 0; c < 4; ++c)
+      if (sa.sampled(c)) {
+        sa.sample(c, t, truth);
+        sb.sample(c, t, truth);
+      }
+    const Measurement ma = sa.read(t + 0.1, truth), mb = sb.read(t + 0.1, truth);
+    EXPECT_EQ(ma.p, mb.p);
+    EXPECT_EQ(ma.v, mb.v);
+    EXPECT_EQ(ma.omega, mb.omega);
+    EXPECT_EQ(ma.R, mb.R);
+    noisy += (ma.p - truth.p).norm() > 0;
+  }
+  EXPECT_GT(noisy, 0);  // the paper scenario's sensors are noisy: the equality is not trivial
+
+  // Opting out: pair_seeds: false salts with the scenario's name, seed_salt with its text.
+  SmallSweep own("");
+  std::ofstream(own.file) << two_winds("    pair_seeds: false\n");
+  const auto r2 = expand(load_sweep(own.file.string()));
+  EXPECT_EQ(r2[0].seed, runs[0].seed);
+  EXPECT_EQ(r2[4].seed, derive_seed(derive_seed(std::uint64_t{7}, std::string_view("w20")), std::uint64_t{0}));
+  EXPECT_NE(r2[4].seed, r2[0].seed);
+  SmallSweep salted("");
+  std::ofstream(salted.file) << two_winds("    seed_salt: w20\n");
+  EXPECT_EQ(expand(load_sweep(salted.file.string()))[4].seed, r2[4].seed);
+  SmallSweep both("");
+  std::ofstream(both.file) << two_winds("    pair_seeds: false\n    seed_salt: x\n");
+  EXPECT_THROW(load_sweep(both.file.string()), ConfigError);
+}
+
 TEST(SweepShards, PartitionTheRunsAndParseSlurmEnvironment) {
   EXPECT_FALSE(parse_shard("3/3"));
   EXPECT_FALSE(parse_shard("a/3"));
@@ -149,11 +228,47 @@ TEST(SweepResume, RecordOfAnotherConfigurationIsNotReused) {
   EXPECT_EQ(out.ran, static_cast<long>(expand(changed).size()));
 }
 
+TEST(SweepStatistics, StudentTailsMatchClosedForms) {
+  // dof 1 is Cauchy: P(|T| >= t) = 1 - (2/pi) atan t; dof 2: 1 - t / sqrt(2 + t^2).
+  for (double t : {0.0, 0.3, 1.0, 2.5, 12.0, 80.0}) {
+    EXPECT_NEAR(student_t_two_sided_p(t, 1), 1 - 2 / M_PI * std::atan(t), 1e-14) << t;
+    EXPECT_NEAR(student_t_two_sided_p(-t, 2), 1 - t / std::sqrt(2 + t * t), 1e-14) << t;
+  }
+  // dof 4: F(t) = 1/2 + (3/4) s (1 - s^2/3) with s = t / sqrt(4 + t^2), so
+  // P(|T| >= t) = 1 - (3/2) s + (1/2) s^3.
+  for (double t : {0.5, 2.0, 7.0}) {
+    const double s = t / std::sqrt(4 + t * t);
+    EXPECT_NEAR(student_t_two_sided_p(t, 4), 1 - 1.5 * s + 0.5 * s * s * s, 1e-14) << t;
+  }
+  // The 0.975 quantiles, exact: closed forms for dof 1 and 2, otherwise the root of the
+  // regularised incomplete beta computed by mpmath at 30 digits (scipy.stats.t.ppf is only good
+  // to ~1e-9 here: 4.302652729911 for dof 2 against the exact 4.302652729749).
+  EXPECT_NEAR(t_quantile_975(1), std::tan(M_PI * 0.475), 1e-11);
+  EXPECT_NEAR(t_quantile_975(2), std::sqrt(2 * 0.9025 / (1 - 0.9025)), 1e-12);  // t/sqrt(2+t^2) = 0.95
+  EXPECT_NEAR(t_quantile_975(19), 2.09302405440830974, 1e-12);
+  EXPECT_NEAR(t_quantile_975(60), 2.00029782201426048, 1e-12);
+  EXPECT_NEAR(t_quantile_975(1000), 1.96233908082640846, 1e-12);
+  EXPECT_TRUE(std::isnan(t_quantile_975(0)));
+}
+
+TEST(SweepStatistics, PairedStatisticsByHand) {
+  // d = {0.1, 0.3, 0.2}: mean 0.2, sd 0.1, t = 0.2 / (0.1 / sqrt 3) = 2 sqrt 3 on 2 dof, so
+  // p = 1 - t / sqrt(2 + t^2) = 1 - 2 sqrt 3 / sqrt 14.
+  const auto s = paired_statistics({0.1, 0.3, 0.2});
+  EXPECT_EQ(s.n, 3);
+  EXPECT_NEAR(s.mean, 0.2, 1e-15);
+  EXPECT_NEAR(s.stddev, 0.1, 1e-15);
+  EXPECT_NEAR(s.ci95, std::sqrt(2 * 0.9025 / (1 - 0.9025)) * 0.1 / std::sqrt(3.0), 1e-13);
+  EXPECT_NEAR(s.p, 1 - 2 * std::sqrt(3.0) / std::sqrt(14.0), 1e-13);
+  const auto one = paired_statistics({0.5});
+  EXPECT_EQ(one.n, 1);
+  EXPECT_EQ(one.mean, 0.5);
+  EXPECT_TRUE(std::isnan(one.ci95) && std::isnan(one.p));
+  EXPECT_EQ(paired_statistics({0.0, 0.0}).p, 1.0);  // identical pairs: no evidence of a difference
+  EXPECT_TRUE(std::isnan(paired_statistics({0.1, 0.1}).p));
+}
+
 TEST(SweepStatistics, MeanStdAndStudentConfidenceInterval) {
-  EXPECT_NEAR(t_quantile_975(1), 12.706, 1e-3);
-  EXPECT_NEAR(t_quantile_975(19), 2.093, 1e-3);
-  EXPECT_NEAR(t_quantile_975(60), 2.000, 2e-3);   // tables: 2.0003
-  EXPECT_NEAR(t_quantile_975(1000), 1.962, 1e-3);
   SmallSweep s;
   const auto spec = load_sweep(s.file.string());
   std::map<long, RunRecord> recs;
@@ -178,7 +293,68 @@ TEST(SweepStatistics, MeanStdAndStudentConfidenceInterval) {
   const double sd = std::sqrt(((0.1 - 0.7 / 3) * (0.1 - 0.7 / 3) + (0.2 - 0.7 / 3) * (0.2 - 0.7 / 3) +
                                (0.4 - 0.7 / 3) * (0.4 - 0.7 / 3)) / 2);
   EXPECT_NEAR(a.stddev, sd, 1e-15);
-  EXPECT_NEAR(a.ci95, 4.303 * sd / std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(a.ci95, std::sqrt(2 * 0.9025 / (1 - 0.9025)) * sd / std::sqrt(3.0), 1e-12);
+}
+
+TEST(SweepStatistics, PairedDifferencesAgainstReferenceControllerAndGridPoint) {
+  SmallSweep s;  // controllers [bs, dob_ibs], grid k1 in {3, 4}, seeds 0..2
+  const auto spec = load_sweep(s.file.string());
+  std::map<long, RunRecord> recs;
+  // rmse = base(controller) + grid step + seed effect: differences are known exactly.
+  const double seed_effect[] = {0.0, 0.05, 0.2};
+  for (const auto& r : expand(spec)) {
+    RunRecord rec;
+    rec.spec = r;
+    rec.status = "ok";
+    const bool bs = r.controller == ControllerParams::Type::kBS;
+    rec.metrics.rmse = (bs ? 0.3 + 0.01 * r.seed_index : 0.1) + 0.5 * r.grid + seed_effect[r.seed_index];
+    recs[r.index] = rec;
+  }
+  recs[2].status = "diverged";  // g000 bs s001: its pair with dob_ibs s001 is left out
+  const auto aggs = aggregate(spec, recs);
+  ASSERT_EQ(aggs.size(), 4u);  // g000 bs, g000 dob_ibs, g001 bs, g001 dob_ibs
+  // BS - DOB-IBS at g000: seeds 0 and 2 only: differences 0.2 and 0.22.
+  EXPECT_EQ(aggs[0].ref_pairs, 2);
+  EXPECT_NEAR(aggs[0].ref_diff_mean, 0.21, 1e-15);
+  EXPECT_NEAR(aggs[0].ref_diff_ci95, std::tan(M_PI * 0.475) * (0.02 / std::sqrt(2.0)) / std::sqrt(2.0), 1e-10);
+  // t = 0.21 / 0.01 = 21 on 1 dof: p = 1 - (2/pi) atan 21.
+  EXPECT_NEAR(aggs[0].ref_diff_p, 1 - 2 / M_PI * std::atan(21.0), 1e-12);
+  // The reference (DOB-IBS, the last listed) is not compared with itself.
+  EXPECT_EQ(aggs[1].ref_pairs, 0);
+  EXPECT_TRUE(std::isnan(aggs[1].ref_diff_mean));
+  // At g001 all three pairs: differences 0.2, 0.21, 0.22.
+  EXPECT_EQ(aggs[2].ref_pairs, 3);
+  EXPECT_NEAR(aggs[2].ref_diff_mean, 0.21, 1e-14);
+  // Grid point 1 minus grid point 0 (the default reference), same controller: exactly 0.5.
+  EXPECT_EQ(aggs[0].grid_pairs, 0);
+  EXPECT_EQ(aggs[2].grid_pairs, 2);  // bs s001 failed at g000
+  EXPECT_NEAR(aggs[2].grid_diff_mean, 0.5, 1e-14);
+  EXPECT_NEAR(aggs[2].grid_diff_ci95, 0.0, 1e-14);
+  EXPECT_EQ(aggs[3].grid_pairs, 3);
+  EXPECT_NEAR(aggs[3].grid_diff_mean, 0.5, 1e-14);
+}
+
+TEST(SweepStatistics, PairedReferencesAreConfigurable) {
+  SmallSweep s("paired: {reference: bs, grid_reference: 1}\n");
+  const auto spec = load_sweep(s.file.string());
+  EXPECT_EQ(spec.paired_reference, 0);
+  EXPECT_EQ(spec.grid_reference, 1);
+  SmallSweep by_display("paired: {reference: DOB-IBS}\n");
+  EXPECT_EQ(load_sweep(by_display.file.string()).paired_reference, 1);
+  auto message = [](const std::string& extra) {
+    SmallSweep bad(extra);
+    try {
+      load_sweep(bad.file.string());
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("paired: {reference: ibs}\n")
+                .find("paired.reference: expected one of the sweep's controllers (bs, dob_ibs), got 'ibs'"),
+            std::string::npos);
+  EXPECT_NE(message("paired: {grid_reference: 2}\n").find("paired.grid_reference"), std::string::npos);
+  EXPECT_NE(message("paired: {refrence: bs}\n").find("unknown key 'paired.refrence'"), std::string::npos);
 }
 
 TEST(SweepSpecErrors, BadSpecsAreConfigErrors) {
@@ -223,12 +399,12 @@ TEST(SweepSpecErrors, UnknownKeysGetTheScenarioReadersHint) {
       message("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\nsedes: 3\n");
   EXPECT_NE(top.find("sweep.yaml:3:8: unknown key 'sedes' (did you mean 'seeds'?); expected one "
                      "of: name, base, controllers, scenarios, seeds, base_seed, grid, traces, "
-                     "output, paper_rmse"),
+                     "output, paper_rmse, paired, slurm"),
             std::string::npos)
       << top;
   const std::string entry = message("scenarios:\n  - {name: a, fle: x.yaml}\n");
   EXPECT_NE(entry.find("unknown key 'scenarios[].fle' (did you mean 'file'?); expected one of: "
-                       "name, file, set"),
+                       "name, file, set, pair_seeds, seed_salt"),
             std::string::npos)
       << entry;
   const std::string seed = message("name: x\nbase: " DOBIBS_SOURCE_DIR

@@ -14,7 +14,7 @@ SUMMARY_FORMAT = "dobibs-sweep-summary"
 STRING_COLUMNS = {"id", "scenario", "grid_label", "controller", "status", "reason"}
 INTEGER_COLUMNS = {"index", "grid", "seed_index", "seed", "n", "failed", "samples", "steps",
                    "rhs_evals", "error_test_failures", "nonlinear_convergence_failures",
-                   "restarts", "ticks"}
+                   "restarts", "ticks", "ref_pairs", "grid_pairs"}
 
 
 def _np():

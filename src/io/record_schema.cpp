@@ -71,6 +71,23 @@ const AggregateField kAggregateFields[] = {
       [](const Aggregate& a) { return a.thrust_rms_mean; }, [](Aggregate& a, double v) { a.thrust_rms_mean = v; }}, "thrust_rms"},
     {{"torque_rms_mean", nullptr, "N m", "mean of torque_rms", AK::kReal,
       [](const Aggregate& a) { return a.torque_rms_mean; }, [](Aggregate& a, double v) { a.torque_rms_mean = v; }}, "torque_rms"},
+    // Paired differences of the RMSE (this group minus a reference, same seed index).
+    {{"ref_pairs", nullptr, "", "seed indices where this and the reference controller both succeeded", AK::kCount,
+      [](const Aggregate& a) { return static_cast<double>(a.ref_pairs); }, [](Aggregate& a, double v) { a.ref_pairs = static_cast<long>(v); }}},
+    {{"ref_diff_mean", nullptr, "m", "mean paired RMSE difference, this minus the reference controller", AK::kReal,
+      [](const Aggregate& a) { return a.ref_diff_mean; }, [](Aggregate& a, double v) { a.ref_diff_mean = v; }}},
+    {{"ref_diff_ci95", nullptr, "m", "95% confidence half-width of ref_diff_mean (Student t)", AK::kReal,
+      [](const Aggregate& a) { return a.ref_diff_ci95; }, [](Aggregate& a, double v) { a.ref_diff_ci95 = v; }}},
+    {{"ref_diff_p", nullptr, "", "paired t-test p-value (two-sided) against the reference controller", AK::kReal,
+      [](const Aggregate& a) { return a.ref_diff_p; }, [](Aggregate& a, double v) { a.ref_diff_p = v; }}},
+    {{"grid_pairs", nullptr, "", "seed indices where this and the reference grid point both succeeded", AK::kCount,
+      [](const Aggregate& a) { return static_cast<double>(a.grid_pairs); }, [](Aggregate& a, double v) { a.grid_pairs = static_cast<long>(v); }}},
+    {{"grid_diff_mean", nullptr, "m", "mean paired RMSE difference, this minus the reference grid point", AK::kReal,
+      [](const Aggregate& a) { return a.grid_diff_mean; }, [](Aggregate& a, double v) { a.grid_diff_mean = v; }}},
+    {{"grid_diff_ci95", nullptr, "m", "95% confidence half-width of grid_diff_mean (Student t)", AK::kReal,
+      [](const Aggregate& a) { return a.grid_diff_ci95; }, [](Aggregate& a, double v) { a.grid_diff_ci95 = v; }}},
+    {{"grid_diff_p", nullptr, "", "paired t-test p-value (two-sided) against the reference grid point", AK::kReal,
+      [](const Aggregate& a) { return a.grid_diff_p; }, [](Aggregate& a, double v) { a.grid_diff_p = v; }}},
 };
 // clang-format on
 

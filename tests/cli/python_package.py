@@ -200,9 +200,44 @@ def checks(dobibs, binary, repo, work, trace_path, sweep_dir):
             assert abs(rm.mean() - a["rmse_mean"]) < 1e-12
             assert abs(rm.std(ddof=1) - a["rmse_std"]) < 1e-12
             ci = t975 * rm.std(ddof=1) / np.sqrt(len(rm))
-            # The sweep's Student t quantiles are tabulated to 3 decimals (4.303 for 2 degrees of
-            # freedom, exact 4.30265): a relative difference of at most 0.0005 / 2.0 = 2.5e-4.
-            assert abs(ci - a["rmse_ci95"]) <= 2.5e-4 * ci, (ci, a["rmse_ci95"])
+            # The sweep's Student t quantile is exact (to ~1e-15 relative), as is the closed form.
+            assert abs(ci - a["rmse_ci95"]) <= 1e-12 * ci, (ci, a["rmse_ci95"])
+
+    @check("paired differences agree with scipy.stats.ttest_rel (against DOB-IBS and grid point 0)")
+    def _():
+        from scipy import stats  # noqa: PLC0415
+        runs = sw.runs
+
+        def rmse(controller, grid):
+            r = runs.where(controller=controller, grid=grid)
+            return r["rmse"][np.argsort(r["seed_index"])]
+
+        def agree(a, x, y, prefix):
+            d = x - y
+            res = stats.ttest_rel(x, y)
+            ci = stats.t.ppf(0.975, len(d) - 1) * d.std(ddof=1) / np.sqrt(len(d))
+            assert a[prefix + "_pairs"] == len(d) == 3, a[prefix + "_pairs"]
+            assert abs(a[prefix + "_diff_mean"] - d.mean()) < 1e-15, (a[prefix + "_diff_mean"], d.mean())
+            # scipy's t.ppf is good to ~1e-10 relative; its p-value to ~1e-12.
+            assert abs(a[prefix + "_diff_ci95"] - ci) <= 1e-8 * ci + 1e-300, (a[prefix + "_diff_ci95"], ci)
+            if not d.any():  # identical pairs (BS has no k_df): scipy gives nan, the sweep p = 1
+                assert a[prefix + "_diff_p"] == 1.0 and a[prefix + "_diff_ci95"] == 0.0
+                return
+            assert abs(a[prefix + "_diff_p"] - res.pvalue) <= 1e-9 * res.pvalue, (a[prefix + "_diff_p"], res.pvalue)
+
+        assert sw.attrs["paired_reference"] == "DOB-IBS" and sw.attrs["grid_reference"] == "controller.gains.k_df=0.5"
+        for a in sw.aggregates:
+            if a["controller"] == "BS":
+                agree(a, rmse("BS", a["grid"]), rmse("DOB-IBS", a["grid"]), "ref")
+            else:
+                assert a["ref_pairs"] == 0 and np.isnan(a["ref_diff_mean"])
+            if a["grid"] == 1:
+                agree(a, rmse(a["controller"], 1), rmse(a["controller"], 0), "grid")
+            else:
+                assert a["grid_pairs"] == 0 and np.isnan(a["grid_diff_p"])
+        with open(os.path.join(sweep_dir, "summary.md"), encoding="utf-8") as fh:
+            md = fh.read()
+        assert "## Paired differences against DOB-IBS" in md and "| BS − DOB-IBS |" in md, md
 
     @check("Sweep.trace: the kept trace of a run matches its runs row (seed, rmse)")
     def _():

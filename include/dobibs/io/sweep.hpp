@@ -1,6 +1,7 @@
 // Sweeps: the cartesian product controllers x scenarios x grid points x seeds, each point a
-// fully resolved run. A run's seed derives from (base seed, scenario name, seed index) only, so
-// every controller and every grid point meets the same wind and noise realisation.
+// fully resolved run. A run's seed derives from (base seed, seed index) only, so every
+// controller, every grid point and every scenario meets the same random streams for a given
+// seed index (a scenario can opt out with a seed salt, see SweepScenario).
 // Each finished run is one small file written atomically (runs/<id>.run); the summaries are
 // rebuilt from those files, so a resumed, sharded or merged sweep gives the same bytes.
 #pragma once
@@ -22,6 +23,10 @@ namespace dobibs {
 struct SweepScenario {
   std::string name;
   ConfigNode tree;  ///< the resolved YAML tree (base file + its overrides)
+  /// Empty: seeds paired with every other scenario (derived from base seed and seed index).
+  /// Otherwise mixed into the base seed, so this scenario meets its own realisations
+  /// (`seed_salt: <text>`, or `pair_seeds: false`, which salts with the scenario's name).
+  std::string seed_salt;
 };
 
 struct GridAxis {
@@ -41,6 +46,16 @@ struct SweepSpec {
   int trace_seeds = 0;                        ///< with kFirst: seeds 0..trace_seeds-1 keep traces
   std::string output = "results/sweep";
   std::map<std::string, double> paper_rmse;   ///< controller display name -> Table 1 value [m]
+  /// Paired differences in the summary (`paired:`): against controller `reference` (index into
+  /// controllers) and against grid point `grid_reference`.
+  int paired_reference = -1;                  ///< -1: the last listed controller
+  int grid_reference = 0;
+  /// `slurm:` defaults for --plan (flags override them); empty: not written.
+  struct Slurm {
+    std::string partition, account, mem, time;  ///< time: SLURM syntax, e.g. 02:00:00
+    std::vector<std::string> sbatch;            ///< extra "#SBATCH" option lines, e.g. --qos=short
+    std::string preamble;                       ///< shell lines before the run (module load ...)
+  } slurm;
   std::vector<std::string> overrides;         ///< applied to every run (--set)
   std::string text;                           ///< the spec as loaded (for the output dir)
 };
@@ -68,6 +83,9 @@ struct RunRecord {
 SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& overrides = {});
 /// Top-level keys only a sweep file has (a file with one of them is a sweep, not a scenario).
 const std::vector<std::string>& sweep_only_keys();
+/// The seed of seed index k of scenario sc: derive(base seed, k), or with the scenario's salt
+/// derive(derive(base seed, salt), k). Never the controller or the grid point.
+std::uint64_t run_seed(const SweepSpec& spec, int scenario, int seed_index);
 /// All runs in canonical order: scenario, grid point, seed, controller.
 std::vector<RunSpec> expand(const SweepSpec& spec);
 /// The resolved scenario of one run (throws ConfigError for a bad grid value).
@@ -114,6 +132,13 @@ struct Aggregate {
   long n = 0, failed = 0;
   double mean = NAN, stddev = NAN, ci95 = NAN;  ///< RMSE over the successful seeds [m]
   double max_error_mean = NAN, saturation_mean = NAN, thrust_rms_mean = NAN, torque_rms_mean = NAN;
+  /// Paired RMSE differences (this group minus a reference group, seed index by seed index,
+  /// over the seeds where both runs succeeded): against the reference controller at the same
+  /// grid point, and against the reference grid point for the same controller. The reference
+  /// itself has 0 pairs and NaN statistics.
+  long ref_pairs = 0, grid_pairs = 0;
+  double ref_diff_mean = NAN, ref_diff_ci95 = NAN, ref_diff_p = NAN;
+  double grid_diff_mean = NAN, grid_diff_ci95 = NAN, grid_diff_p = NAN;
 };
 std::vector<Aggregate> aggregate(const SweepSpec& spec, const std::map<long, RunRecord>& runs);
 
@@ -122,7 +147,19 @@ std::vector<Aggregate> aggregate(const SweepSpec& spec, const std::map<long, Run
 std::string write_summaries(const std::string& dir, const SweepSpec& spec,
                             const std::map<long, RunRecord>& runs);
 
-/// Two-sided 95% Student t quantile for `dof` degrees of freedom.
+/// Two-sided 95% Student t quantile for `dof` degrees of freedom (the 0.975 quantile, exact to
+/// ~1e-13: the root of student_t_two_sided_p(t, dof) = 0.05).
 double t_quantile_975(long dof);
+/// P(|T| >= |t|) for Student's t with `dof` degrees of freedom: I_{dof/(dof+t^2)}(dof/2, 1/2).
+double student_t_two_sided_p(double t, double dof);
+
+/// Mean, sample standard deviation, 95% CI half-width (Student t) and paired t-test p-value
+/// (two-sided, H0: mean difference 0) of a sample of differences. n < 2: NaN spread; sd = 0:
+/// p = NaN unless the mean is also 0 (p = 1).
+struct PairedStatistics {
+  long n = 0;
+  double mean = NAN, stddev = NAN, ci95 = NAN, p = NAN;
+};
+PairedStatistics paired_statistics(const std::vector<double>& differences);
 
 }  // namespace dobibs

@@ -33,7 +33,7 @@ struct SweepKey {
 const SweepKey kSweepKeys[] = {{"name", false},     {"base", false},   {"controllers", true},
                                {"scenarios", true}, {"seeds", true},   {"base_seed", true},
                                {"grid", true},      {"traces", true},  {"output", false},
-                               {"paper_rmse", true}};
+                               {"paper_rmse", true}, {"paired", true},  {"slurm", true}};
 
 std::string controller_names() {
   std::string all;
@@ -94,9 +94,13 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       spec_error(*list, "scenarios", "expected a non-empty list of {name, file, set}");
     for (const auto& e : list->seq) {
       if (e.kind != ConfigNode::Kind::kMap) spec_error(e, "scenarios[]", "expected {name, file, set}");
+      bool pair_seeds = true;
+      std::string seed_salt;
       {
         schema::Reader keys(e, "scenarios[]", loc);
         for (const char* k : {"name", "file", "set"}) keys.get(k);
+        keys("pair_seeds", pair_seeds);
+        keys("seed_salt", seed_salt);
         keys.finish();
       }
       const auto* nm = e.find("name");
@@ -108,6 +112,12 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       for (const auto& other : s.scenarios)
         if (other.name == name) spec_error(*nm, "scenarios[].name", "duplicate name '" + name + "'");
       s.scenarios.push_back(scenario_from(name, *fl, e.find("set")));
+      if (e.find("pair_seeds") && e.find("seed_salt"))
+        spec_error(*e.find("seed_salt"), "scenarios[].seed_salt",
+                   "give either 'pair_seeds: false' or 'seed_salt', not both");
+      if (e.find("seed_salt") && seed_salt.empty())
+        spec_error(*e.find("seed_salt"), "scenarios[].seed_salt", "expected a non-empty text");
+      s.scenarios.back().seed_salt = pair_seeds ? seed_salt : name;
     }
   } else if (const auto* b = root.find("base")) {
     s.scenarios.push_back(scenario_from("default", *b, nullptr));
@@ -162,6 +172,41 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     if (p->kind != ConfigNode::Kind::kMap) spec_error(*p, "paper_rmse", "expected a mapping controller: value");
     for (const auto& [k, v] : p->map) s.paper_rmse[k] = node_to_double(v, "paper_rmse." + k);
   }
+  if (const auto* p = root.find("paired")) {
+    schema::Reader keys(*p, "paired", loc);
+    std::string ref;
+    keys("reference", ref);
+    long gref = 0;
+    if (const auto* g = keys.get("grid_reference"))
+      gref = node_to_integer(*g, "paired.grid_reference", 0, grid_size(s) - 1);
+    keys.finish();
+    s.grid_reference = static_cast<int>(gref);
+    if (p->find("reference")) {
+      for (size_t k = 0; k < s.controllers.size(); ++k)
+        if (ref == to_string(s.controllers[k]) || ref == display_name(s.controllers[k]))
+          s.paired_reference = static_cast<int>(k);
+      if (s.paired_reference < 0) {
+        std::string listed;
+        for (auto c : s.controllers) listed += (listed.empty() ? "" : ", ") + std::string(to_string(c));
+        spec_error(*p->find("reference"), "paired.reference",
+                   "expected one of the sweep's controllers (" + listed + "), got '" + ref + "'");
+      }
+    }
+  }
+  if (const auto* sl = root.find("slurm")) {
+    schema::Reader keys(*sl, "slurm", loc);
+    keys("partition", s.slurm.partition);
+    keys("account", s.slurm.account);
+    keys("mem", s.slurm.mem);
+    keys("time", s.slurm.time);
+    keys("preamble", s.slurm.preamble);
+    if (const auto* x = keys.get("sbatch")) {
+      if (x->kind != ConfigNode::Kind::kSeq)
+        spec_error(*x, "slurm.sbatch", "expected a list of sbatch options, e.g. [--qos=short]");
+      for (const auto& e : x->seq) s.slurm.sbatch.push_back(node_to_string(e, "slurm.sbatch[]"));
+    }
+    keys.finish();
+  }
   // Resolve every distinct configuration once now, so a bad grid value fails before any run.
   for (int sc = 0; sc < static_cast<int>(s.scenarios.size()); ++sc)
     for (int g = 0; g < grid_size(s); ++g) {
@@ -213,14 +258,17 @@ std::string grid_label(const SweepSpec& spec, int g) {
   return label.empty() ? "-" : label;
 }
 
+std::uint64_t run_seed(const SweepSpec& spec, int scenario, int seed_index) {
+  const std::string& salt = spec.scenarios[scenario].seed_salt;
+  const std::uint64_t base = salt.empty() ? spec.base_seed : derive_seed(spec.base_seed, salt);
+  return derive_seed(base, static_cast<std::uint64_t>(seed_index));
+}
+
 std::vector<RunSpec> expand(const SweepSpec& spec) {
   std::vector<RunSpec> runs;
   long index = 0;
   const int G = grid_size(spec);
   for (int sc = 0; sc < static_cast<int>(spec.scenarios.size()); ++sc) {
-    // Paired seeds: derived from the scenario's name and the seed index, never the controller
-    // or the grid point.
-    const std::uint64_t scenario_seed = derive_seed(spec.base_seed, spec.scenarios[sc].name);
     for (int g = 0; g < G; ++g)
       for (int k = 0; k < spec.seeds; ++k)
         for (auto c : spec.controllers) {
@@ -230,7 +278,7 @@ std::vector<RunSpec> expand(const SweepSpec& spec) {
           r.grid = g;
           r.seed_index = k;
           r.controller = c;
-          r.seed = derive_seed(scenario_seed, static_cast<std::uint64_t>(k));
+          r.seed = run_seed(spec, sc, k);
           char id[256];
           std::snprintf(id, sizeof id, "%s/g%03d/%s/s%03d", spec.scenarios[sc].name.c_str(), g,
                         to_string(c), k);

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <tuple>
 #include <sstream>
 
 #include "dobibs/core/version.hpp"
@@ -17,16 +19,91 @@ namespace dobibs {
 namespace fs = std::filesystem;
 using records::fmt17;
 
+namespace {
+
+/// Continued fraction of the regularised incomplete beta function I_x(a, b), evaluated with the
+/// modified Lentz method; converges quickly for x < (a + 1) / (a + b + 2).
+double beta_continued_fraction(double a, double b, double x) {
+  constexpr double kTiny = 1e-300, kEps = 4e-16;
+  double c = 1.0, d = 1.0 - (a + b) * x / (a + 1.0);
+  if (std::fabs(d) < kTiny) d = kTiny;
+  d = 1.0 / d;
+  double f = d;
+  for (int m = 1; m <= 1000; ++m) {
+    const double m2 = 2.0 * m;
+    // Even step: d_{2m} = m (b - m) x / ((a + 2m - 1)(a + 2m)).
+    double num = m * (b - m) * x / ((a + m2 - 1.0) * (a + m2));
+    d = 1.0 + num * d;
+    c = 1.0 + num / c;
+    if (std::fabs(d) < kTiny) d = kTiny;
+    if (std::fabs(c) < kTiny) c = kTiny;
+    d = 1.0 / d;
+    f *= d * c;
+    // Odd step: d_{2m+1} = -(a + m)(a + b + m) x / ((a + 2m)(a + 2m + 1)).
+    num = -(a + m) * (a + b + m) * x / ((a + m2) * (a + m2 + 1.0));
+    d = 1.0 + num * d;
+    c = 1.0 + num / c;
+    if (std::fabs(d) < kTiny) d = kTiny;
+    if (std::fabs(c) < kTiny) c = kTiny;
+    d = 1.0 / d;
+    const double delta = d * c;
+    f *= delta;
+    if (std::fabs(delta - 1.0) < kEps) break;
+  }
+  return f;
+}
+
+/// Regularised incomplete beta function I_x(a, b) for a, b > 0 and x in [0, 1].
+double incomplete_beta(double a, double b, double x) {
+  if (x <= 0.0) return 0.0;
+  if (x >= 1.0) return 1.0;
+  const double log_front = std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) +
+                           b * std::log1p(-x);
+  const double front = std::exp(log_front);
+  // Use the symmetry I_x(a, b) = 1 - I_{1-x}(b, a) where the fraction converges slowly.
+  if (x < (a + 1.0) / (a + b + 2.0)) return front * beta_continued_fraction(a, b, x) / a;
+  return 1.0 - front * beta_continued_fraction(b, a, 1.0 - x) / b;
+}
+
+}  // namespace
+
+double student_t_two_sided_p(double t, double dof) {
+  if (!std::isfinite(t)) return std::isnan(t) ? NAN : 0.0;
+  if (!(dof > 0)) return NAN;
+  return incomplete_beta(0.5 * dof, 0.5, dof / (dof + t * t));
+}
+
 double t_quantile_975(long dof) {
-  static const double table[] = {0,      12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365,
-                                 2.306,  2.262,  2.228, 2.201, 2.179, 2.160, 2.145, 2.131,
-                                 2.120,  2.110,  2.101, 2.093, 2.086, 2.080, 2.074, 2.069,
-                                 2.064,  2.060,  2.056, 2.052, 2.048, 2.045, 2.042};
   if (dof < 1) return NAN;
-  if (dof <= 30) return table[dof];
-  // Cornish-Fisher expansion around the normal quantile 1.959964.
-  const double z = 1.959963985, n = static_cast<double>(dof);
-  return z + (z * z * z + z) / (4 * n) + (5 * std::pow(z, 5) + 16 * z * z * z + 3 * z) / (96 * n * n);
+  // The two-sided p falls monotonically in t: bisect to the last representable bit.
+  double lo = 0.0, hi = 16.0;
+  while (student_t_two_sided_p(hi, static_cast<double>(dof)) > 0.05) hi *= 2.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-15 * hi; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (student_t_two_sided_p(mid, static_cast<double>(dof)) > 0.05 ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+PairedStatistics paired_statistics(const std::vector<double>& d) {
+  PairedStatistics s;
+  s.n = static_cast<long>(d.size());
+  if (s.n == 0) return s;
+  const double n = static_cast<double>(s.n);
+  double sum = 0;
+  for (double x : d) sum += x;
+  s.mean = sum / n;
+  if (s.n < 2) return s;
+  double ss = 0;
+  for (double x : d) ss += (x - s.mean) * (x - s.mean);
+  s.stddev = std::sqrt(ss / (n - 1));
+  const double se = s.stddev / std::sqrt(n);
+  s.ci95 = t_quantile_975(s.n - 1) * se;
+  if (se > 0)
+    s.p = student_t_two_sided_p(s.mean / se, n - 1);
+  else if (s.mean == 0)
+    s.p = 1.0;
+  return s;
 }
 
 namespace {
@@ -53,12 +130,33 @@ void fill_statistics(Aggregate& a, const std::vector<const RunRecord*>& ok) {
 
 }  // namespace
 
+namespace {
+
+/// RMSE by seed index of the successful runs of one (scenario, grid point, controller) group.
+using SeedRmse = std::map<int, double>;
+
+/// The differences a - b over the seed indices where both runs succeeded (a pair with a failed
+/// or non-finite member is left out: it has no difference to average).
+PairedStatistics paired_difference(const SeedRmse& a, const SeedRmse& b) {
+  std::vector<double> d;
+  for (const auto& [k, x] : a)
+    if (auto it = b.find(k); it != b.end()) d.push_back(x - it->second);
+  return paired_statistics(d);
+}
+
+}  // namespace
+
 std::vector<Aggregate> aggregate(const SweepSpec& spec, const std::map<long, RunRecord>& runs) {
   std::vector<Aggregate> out;
   const int G = grid_size(spec);
+  const int C = static_cast<int>(spec.controllers.size());
+  const int ref_c = spec.paired_reference < 0 ? C - 1 : spec.paired_reference;
+  // Group index (scenario, grid point, controller position) -> successful RMSE by seed index.
+  std::map<std::tuple<int, int, int>, SeedRmse> by_seed;
   for (int sc = 0; sc < static_cast<int>(spec.scenarios.size()); ++sc)
     for (int g = 0; g < G; ++g)
-      for (auto c : spec.controllers) {
+      for (int ci = 0; ci < C; ++ci) {
+        const auto c = spec.controllers[ci];
         Aggregate a;
         a.scenario = spec.scenarios[sc].name;
         a.grid_index = g;
@@ -75,7 +173,31 @@ std::vector<Aggregate> aggregate(const SweepSpec& spec, const std::map<long, Run
         // Sum in seed order so the result does not depend on which shard ran what.
         std::sort(ok.begin(), ok.end(), [](auto* x, auto* y) { return x->spec.index < y->spec.index; });
         fill_statistics(a, ok);
+        auto& seeds = by_seed[{sc, g, ci}];
+        for (auto* r : ok) seeds[r->spec.seed_index] = r->metrics.rmse;
         out.push_back(a);
+      }
+  // Paired differences, in the same order as `out`.
+  size_t k = 0;
+  for (int sc = 0; sc < static_cast<int>(spec.scenarios.size()); ++sc)
+    for (int g = 0; g < G; ++g)
+      for (int ci = 0; ci < C; ++ci, ++k) {
+        Aggregate& a = out[k];
+        const SeedRmse& mine = by_seed[{sc, g, ci}];
+        if (ci != ref_c) {
+          const auto d = paired_difference(mine, by_seed[{sc, g, ref_c}]);
+          a.ref_pairs = d.n;
+          a.ref_diff_mean = d.mean;
+          a.ref_diff_ci95 = d.ci95;
+          a.ref_diff_p = d.p;
+        }
+        if (g != spec.grid_reference) {
+          const auto d = paired_difference(mine, by_seed[{sc, spec.grid_reference, ci}]);
+          a.grid_pairs = d.n;
+          a.grid_diff_mean = d.mean;
+          a.grid_diff_ci95 = d.ci95;
+          a.grid_diff_p = d.p;
+        }
       }
   return out;
 }
@@ -163,6 +285,50 @@ H5Group write_aggregates_table(const std::string& dir, const std::vector<Aggrega
   return group;
 }
 
+std::string reference_controller(const SweepSpec& spec) {
+  return display_name(spec.controllers[spec.paired_reference < 0 ? spec.controllers.size() - 1
+                                                                 : spec.paired_reference]);
+}
+
+/// "| pairs | mean | ± CI | p |" cells of one paired difference.
+std::string paired_cells(long pairs, double mean, double ci95, double p) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, " %ld | %+.5f | %.5f | %.3g |", pairs, mean, ci95, p);
+  return buf;
+}
+
+/// The paired differences of summary.md: against the reference controller, then (with a grid)
+/// against the reference grid point.
+std::string paired_markdown(const SweepSpec& spec, const std::vector<Aggregate>& aggs) {
+  std::ostringstream md;
+  const std::string ref = reference_controller(spec);
+  if (spec.controllers.size() > 1) {
+    md << "\n## Paired differences against " << ref << "\n\n"
+       << "RMSE of each controller minus " << ref << "'s on the same seed index (same wind and "
+       << "noise), over the seeds where both succeeded; mean ± 95% confidence half-width "
+       << "(Student t) and the two-sided paired t-test p-value.\n\n"
+       << "| scenario | grid point | difference | pairs | mean [m] | ± 95% CI [m] | p |\n"
+       << "|---|---|---|---|---|---|---|\n";
+    for (const auto& a : aggs)
+      if (a.controller != ref)
+        md << "| " << a.scenario << " | " << a.grid << " | " << a.controller << " − " << ref << " |"
+           << paired_cells(a.ref_pairs, a.ref_diff_mean, a.ref_diff_ci95, a.ref_diff_p) << "\n";
+  }
+  if (grid_size(spec) > 1) {
+    const std::string gref = grid_label(spec, spec.grid_reference);
+    md << "\n## Paired differences against grid point " << gref << "\n\n"
+       << "RMSE at each grid point minus the same controller's at " << gref
+       << " on the same seed index.\n\n"
+       << "| scenario | controller | grid point | pairs | mean [m] | ± 95% CI [m] | p |\n"
+       << "|---|---|---|---|---|---|---|\n";
+    for (const auto& a : aggs)
+      if (a.grid_index != spec.grid_reference)
+        md << "| " << a.scenario << " | " << a.controller << " | " << a.grid << " |"
+           << paired_cells(a.grid_pairs, a.grid_diff_mean, a.grid_diff_ci95, a.grid_diff_p) << "\n";
+  }
+  return md.str();
+}
+
 /// summary.md: the table a reader looks at first (a chosen subset of the aggregates).
 std::string markdown_summary(const SweepSpec& spec, const std::map<long, RunRecord>& runs,
                              const std::vector<Aggregate>& aggs) {
@@ -192,6 +358,7 @@ std::string markdown_summary(const SweepSpec& spec, const std::map<long, RunReco
     }
     md << "\n";
   }
+  md << paired_markdown(spec, aggs);
   std::vector<const RunRecord*> fails;
   for (const auto& [i, r] : runs)
     if (r.status != "ok") fails.push_back(&r);
@@ -219,7 +386,11 @@ std::string write_summaries(const std::string& dir, const SweepSpec& spec,
   const std::string md = markdown_summary(spec, runs, aggs);
   write_file_atomic((fs::path(dir) / "summary.md").string(), md);
   write_table_h5((fs::path(dir) / "summary.h5").string(), {runs_group, aggregates_group},
-                 {{"sweep", spec.name}, {"sweep_yaml", spec.text}, {"code_version", version_string()}});
+                 {{"sweep", spec.name},
+                  {"sweep_yaml", spec.text},
+                  {"code_version", version_string()},
+                  {"paired_reference", reference_controller(spec)},
+                  {"grid_reference", grid_label(spec, spec.grid_reference)}});
   return md;
 }
 
