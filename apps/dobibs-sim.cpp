@@ -91,6 +91,16 @@ int main(int argc, char** argv) {
   sweep_cmd->add_flag("--plan", sweep.plan,
                       "Print the run count and a core-hour estimate, write DIR/sweep.sbatch");
   sweep_cmd->add_option("--tasks", sweep.plan_tasks, "Array size for --plan (default: ~50 runs per task)");
+  sweep_cmd->add_option("--partition", sweep.partition, "--plan: #SBATCH --partition (default: slurm.partition)");
+  sweep_cmd->add_option("--account", sweep.account, "--plan: #SBATCH --account (default: slurm.account)");
+  sweep_cmd->add_option("--mem", sweep.mem, "--plan: #SBATCH --mem, e.g. 2G (default: slurm.mem)");
+  sweep_cmd->add_option("--time", sweep.time,
+                        "--plan: #SBATCH --time, e.g. 02:00:00 (default: slurm.time, else 3x the estimate)");
+  sweep_cmd->add_option("--sbatch", sweep.sbatch,
+                        "--plan: an extra sbatch option, e.g. --qos=short (repeatable; after slurm.sbatch)");
+  sweep_cmd->add_option("--preamble", sweep.preamble,
+                        "--plan: a shell line run before the sweep, e.g. 'module load hdf5' "
+                        "(repeatable; after slurm.preamble)");
   sweep_cmd->add_flag("-q,--quiet", sweep.quiet, "No progress bar and no summary table");
   sweep_cmd->add_option("--set", sweep.overrides, "Override a key in every run: key.path=value");
 

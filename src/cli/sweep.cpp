@@ -123,18 +123,54 @@ int plan(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
   script = replace_all(script, "@JOB_NAME@", spec.name);
   script = replace_all(script, "@ARRAY@", "0-" + std::to_string(tasks - 1));
   script = replace_all(script, "@TASKS@", std::to_string(tasks));
-  script = replace_all(script, "@TIME_MIN@", std::to_string(limit_min));
+  // The sbatch options: flags over the sweep's `slurm:` section; lists are appended.
+  const auto pick = [](const std::string& flag, const std::string& key) { return flag.empty() ? key : flag; };
+  std::vector<std::string> options;
+  const auto option = [&](const char* name, const std::string& value) {
+    if (!value.empty()) options.push_back(std::string("--") + name + "=" + value);
+  };
+  option("partition", pick(o.partition, spec.slurm.partition));
+  option("account", pick(o.account, spec.slurm.account));
+  option("mem", pick(o.mem, spec.slurm.mem));
+  for (const auto* list : {&spec.slurm.sbatch, &o.sbatch})
+    for (const auto& x : *list) {
+      if (x.rfind("--", 0) != 0 && x.rfind("-", 0) != 0)
+        throw ConfigError("--sbatch / slurm.sbatch: expected an sbatch option such as --qos=short, got '" + x + "'");
+      if (x.find('\n') != std::string::npos) throw ConfigError("--sbatch: '" + x + "' spans lines");
+      options.push_back(x);
+    }
+  std::string extra;
+  for (const auto& x : options) extra += "#SBATCH " + x + "\n";
+  std::string preamble = spec.slurm.preamble;
+  if (!preamble.empty() && preamble.back() != '\n') preamble += "\n";
+  for (const auto& x : o.preamble) preamble += x + "\n";
+  const std::string time = pick(o.time, spec.slurm.time);
+  // Absolute paths baked into the script: on a cluster they must name the same files there.
+  const std::string output_abs = fs::absolute(dir).string();
+  const std::string sweep_abs = fs::absolute(spec.file).string();
+  const std::string paths = exe + ", " + sweep_abs + " (and the scenario files it names), " + output_abs;
+  script = replace_all(script, "@TIME@", time.empty() ? std::to_string(limit_min) : time);
+  script = replace_all(script, "@SBATCH_EXTRA@", extra);
+  script = replace_all(script, "@PREAMBLE@", preamble);
+  script = replace_all(script, "@PATHS@", paths);
   script = replace_all(script, "@CPUS@", std::to_string(cpus));
-  script = replace_all(script, "@OUTPUT@", fs::absolute(dir).string());
-  script = replace_all(script, "@SWEEP@", fs::absolute(spec.file).string());
+  script = replace_all(script, "@OUTPUT@", output_abs);
+  script = replace_all(script, "@SWEEP@", sweep_abs);
   script = replace_all(script, "@DOBIBS@", exe);
   script = replace_all(script, "@SETS@", sets);
   // slurmd opens the --output/--error files before the script runs: their directory must exist.
   fs::create_directories(fs::path(dir) / "slurm");
   const std::string path = (fs::path(dir) / "sweep.sbatch").string();
   write_file_atomic(path, script);
-  std::printf("sbatch       %s (array 0-%d, %d cpus per task, time limit %ld min)\n", path.c_str(),
-              tasks - 1, cpus, limit_min);
+  std::printf("sbatch       %s (array 0-%d, %d cpus per task, time limit %s)\n", path.c_str(),
+              tasks - 1, cpus, time.empty() ? (std::to_string(limit_min) + " min").c_str() : time.c_str());
+  for (const auto& x : options) std::printf("             #SBATCH %s\n", x.c_str());
+  std::fprintf(stderr,
+               "warning: %s names absolute paths that must exist on the cluster's compute nodes "
+               "(shared file system, same layout): the executable %s, the sweep file %s and the "
+               "scenario files it names, and the output directory %s; plan on the cluster itself "
+               "if they differ there\n",
+               path.c_str(), exe.c_str(), sweep_abs.c_str(), output_abs.c_str());
   std::printf("\nOn the cluster:\n  sbatch --wait %s\n  %s merge %s\n", path.c_str(), exe.c_str(),
               fs::absolute(dir).string().c_str());
   return 0;

@@ -88,6 +88,14 @@ def main():
             if not os.path.isfile(os.path.join(work, path)):
                 print(f"FAIL the guide's commands did not write {path}")
                 failures += 1
+        # The sbatch options the cluster section passes reach the script.
+        sbatch = os.path.join(work, "out/cluster/sweep.sbatch")
+        text = open(sbatch, encoding="utf-8").read() if os.path.isfile(sbatch) else ""
+        for line in ("#SBATCH --partition=short", "#SBATCH --account=my-project", "#SBATCH --mem=2G",
+                     "#SBATCH --time=00:30:00", "#SBATCH --qos=normal", "export OMP_NUM_THREADS=1"):
+            if line not in text.splitlines():
+                print(f"FAIL out/cluster/sweep.sbatch lacks the line {line!r}")
+                failures += 1
     finally:
         shutil.rmtree(work, ignore_errors=True)
     print(f"{len(tested)} blocks run, {failures} failure(s)")

@@ -39,6 +39,11 @@ struct SweepOptions {
   std::string shard;                   ///< "K/N"; empty: from SLURM_ARRAY_TASK_ID if set
   bool plan = false;
   int plan_tasks = 0;                  ///< array size for --plan (0: about 50 runs per task)
+  /// --plan's sbatch options; each overrides the sweep's `slurm:` key of the same name, and
+  /// sbatch/preamble lines are appended to the sweep's.
+  std::string partition, account, mem, time;
+  std::vector<std::string> sbatch;     ///< extra sbatch options, e.g. --qos=short
+  std::vector<std::string> preamble;   ///< shell lines run before dobibs-sim (module load ...)
   bool quiet = false;
   std::vector<std::string> overrides;
 };
