@@ -91,6 +91,7 @@ add_library(dobibs_io
   src/io/h5_trace.cpp
   src/io/atomic_file.cpp
   src/io/json.cpp
+  src/io/trace_reader.cpp
   src/io/record_schema.cpp
   src/io/sweep/plan.cpp
   src/io/sweep/records.cpp

@@ -70,12 +70,30 @@ int main(int argc, char** argv) {
   // eval-controller
   EvalOptions eval;
   auto* eval_cmd = app.add_subcommand(
-      "eval-controller", "Evaluate a controller at states read from a CSV file; write every intermediate");
-  eval_cmd->add_option("input", eval.input, "CSV of states (see --help-format)")->required();
+      "eval-controller",
+      "Evaluate a controller at states read from a CSV file, or from a trace at given times; "
+      "write every intermediate");
+  eval_cmd->add_option("input", eval.input,
+                       "CSV of states: t, p_x..p_z, v_x..v_z, q_w..q_z, omega_x..omega_z, the "
+                       "law's state, optionally pd{0..4}_{x,y,z} (--columns lists them)");
+  eval_cmd->add_option("--trace", eval.trace,
+                       "Take the states from this HDF5 trace (the last sample at or before each "
+                       "time); the law's parameters are the trace's unless -c is given");
+  eval_cmd->add_option("--times", eval.times, "With --trace: comma-separated times [s], e.g. 20,30.5");
+  eval_cmd->add_flag("--columns", eval.columns,
+                     "List the input and output columns (units, meaning) for the configured law and exit");
   eval_cmd->add_option("-c,--config", eval.config, "Scenario YAML for the controller parameters");
   eval_cmd->add_option("--set", eval.overrides, "Override a config key: key.path=value");
   eval_cmd->add_option("-o,--output", eval.output, "Output file (.csv or .json; default: stdout CSV)");
   eval_cmd->add_option("--format", eval.format, "csv or json (default: from the output name)");
+  eval_cmd->footer(
+      "Output columns, in order: t, status (ok, non-finite controller input, controller guard "
+      "violated), thrust [N], "
+      "torque_x..z [N m], xdot_<state> (x' of each state component, or its next value for a "
+      "sampled-only law), the law's declared log channels (e.g. DOB-IBS: d_hat, z, delta1..5, "
+      "alpha1..4, beta, omega_dot, u, u_dot, ...) and its constants (DOB-IBS: c4, c_beta, k of "
+      "the closed-loop error system). `eval-controller --columns [-c FILE]` lists every column "
+      "of the configured law with its unit and meaning.");
 
   // sweep
   SweepOptions sweep;

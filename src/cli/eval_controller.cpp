@@ -1,5 +1,8 @@
-// `dobibs-sim eval-controller`: evaluate a controller at states read from a CSV file and write
-// every intermediate, so a port of the law to a flight stack can be compared number by number.
+// `dobibs-sim eval-controller`: evaluate a controller at states read from a CSV file (or taken
+// from a trace at given times) and write every intermediate, so a port of the law to a flight
+// stack can be compared number by number. Works for every registered law through the
+// Controller interface: its state names, declared log channels and constants.
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -9,6 +12,7 @@
 #include "dobibs/core/controller.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
+#include "dobibs/io/trace_reader.hpp"
 
 namespace dobibs {
 
@@ -31,25 +35,131 @@ std::string fmt(double v) {
   return buf;
 }
 
+/// The input states as text fields: from the CSV file, or from a trace at the given times.
+struct StateInput {
+  std::string source;                         ///< for messages: the CSV or the trace file
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;
+  std::vector<std::string> where;             ///< per row: "file:line" or "file at t = T s"
+  std::string config_yaml;                    ///< a trace's own scenario (empty for a CSV)
+};
+
+StateInput read_csv_states(const std::string& path) {
+  StateInput in;
+  in.source = path;
+  std::ifstream f(path);
+  if (!f) throw ConfigError(path + ": cannot be read");
+  std::string line;
+  if (!std::getline(f, line)) throw ConfigError(path + ": file is empty, expected a CSV header");
+  in.header = split_csv(line);
+  long lineno = 1;
+  while (std::getline(f, line)) {
+    ++lineno;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    in.rows.push_back(split_csv(line));
+    in.where.push_back(path + ":" + std::to_string(lineno));
+  }
+  return in;
+}
+
+std::vector<double> parse_times(const std::string& text) {
+  std::vector<double> out;
+  for (const auto& f : split_csv(text)) {
+    char* end = nullptr;
+    const double v = std::strtod(f.c_str(), &end);
+    if (f.empty() || *end != '\0' || !std::isfinite(v))
+      throw ConfigError("--times: expected comma-separated times in seconds, e.g. 20,30.5; got '" + f + "'");
+    out.push_back(v);
+  }
+  if (out.empty()) throw ConfigError("--times: expected at least one time");
+  return out;
+}
+
+StateInput read_trace_input(const std::string& path, const std::string& times) {
+  const TraceStates ts = read_trace_states(path, parse_times(times));
+  StateInput in;
+  in.source = path;
+  in.header = ts.columns;
+  in.config_yaml = ts.config_yaml;
+  for (const auto& r : ts.rows) {
+    std::vector<std::string> f;
+    for (double v : r) f.push_back(fmt(v));
+    in.rows.push_back(std::move(f));
+    in.where.push_back(path + " at t = " + fmt(r.front()) + " s");
+  }
+  return in;
+}
+
+/// The scenario for the law: -c FILE, else a trace's own, else the bundled one; then --set.
+Scenario eval_scenario(const EvalOptions& o, const StateInput& in) {
+  if (!o.config.empty() || in.config_yaml.empty()) return load_from_options(o);
+  ConfigNode tree = parse_yaml(in.config_yaml, in.source + ": config_yaml");
+  for (const auto& x : o.overrides) apply_override(tree, x);
+  return scenario_from_tree(tree);
+}
+
 }  // namespace
 
-int cmd_eval_controller(const EvalOptions& o) {
+std::string eval_controller_columns(const EvalOptions& o) {
   const Scenario s = load_from_options(o);
+  const auto ctrl = make_controller(s.controller, s.vehicle);
+  std::ostringstream out;
+  const bool next = ctrl->state_update() == StateUpdate::kNextState;
+  out << "Output columns of eval-controller for " << display_name(s.controller.type)
+      << " (controller.type " << to_string(s.controller.type) << "), in order:\n"
+      << "  t                 s     the input row's time\n"
+      << "  status                  " << to_string(ControllerStatus::kOk) << ", "
+      << to_string(ControllerStatus::kNonFiniteInput) << " or "
+      << to_string(ControllerStatus::kGuardViolated) << "\n"
+      << "  thrust            N     thrust command u, along -b3\n"
+      << "  torque_x..z       N m   torque command tau in B, eq. (11)\n";
+  for (const auto& n : ctrl->state_names())
+    out << "  xdot_" << n << std::string(n.size() < 12 ? 12 - n.size() : 1, ' ') << "      "
+        << (next ? "next value of the law's state " : "time derivative of the law's state ") << n << "\n";
+  for (const auto& c : ctrl->log_channels()) {
+    std::string cols = c.name;
+    if (c.size == 3) cols += "_x.." + std::string("z");
+    else if (c.size > 1) cols += "_0.." + std::to_string(c.size - 1);
+    out << "  " << cols << std::string(cols.size() < 18 ? 18 - cols.size() : 1, ' ')
+        << (c.unit.empty() ? std::string(6, ' ') : c.unit + std::string(c.unit.size() < 6 ? 6 - c.unit.size() : 1, ' '))
+        << c.description << "\n";
+  }
+  for (const auto& [name, value] : ctrl->constants())
+    out << "  " << name << std::string(name.size() < 18 ? 18 - name.size() : 1, ' ')
+        << "      a constant of the law's closed-loop error system at these gains, here "
+        << fmt(value) << " (docs/controllers.md, docs/errata.md)\n";
+  out << "Input columns: t, p_x..p_z, v_x..v_z, q_w..q_z (R_NB, scalar first), "
+         "omega_x..omega_z, the law's state (";
+  const auto names = ctrl->state_names();
+  for (size_t i = 0; i < names.size(); ++i) out << (i ? ", " : "") << names[i];
+  out << "), optionally pd{0..4}_{x,y,z} (the reference and its derivatives; default: the "
+         "scenario's trajectory at t). See docs/controllers.md for the symbols.\n";
+  return out.str();
+}
+
+int cmd_eval_controller(const EvalOptions& o) {
+  if (o.columns) {
+    std::fputs(eval_controller_columns(o).c_str(), stdout);
+    return 0;
+  }
+  if (o.trace.empty() == o.input.empty())
+    throw ConfigError("eval-controller: give either a CSV of states or --trace FILE --times T1,T2,...");
+  if (!o.trace.empty() && o.times.empty()) throw ConfigError("--trace: give the times too (--times 20,30.5)");
+  if (o.trace.empty() && !o.times.empty()) throw ConfigError("--times: needs --trace FILE");
+  const StateInput input = o.trace.empty() ? read_csv_states(o.input) : read_trace_input(o.trace, o.times);
+  const Scenario s = eval_scenario(o, input);
   const auto ctrl = make_controller(s.controller, s.vehicle);
   const auto traj = make_trajectory(s.trajectory);
   const auto channels = ctrl->log_channels();
   const auto constants = ctrl->constants();
 
-  std::ifstream in(o.input);
-  if (!in) throw ConfigError(o.input + ": cannot be read");
-  std::string line;
-  if (!std::getline(in, line)) throw ConfigError(o.input + ": file is empty, expected a CSV header");
-  const auto header = split_csv(line);
+  const auto& header = input.header;
+  const std::string source = input.source;
   std::map<std::string, size_t> col;
   for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
   auto need = [&](const std::string& name) {
     if (!col.count(name))
-      throw ConfigError(o.input + ":1: missing column '" + name +
+      throw ConfigError(source + (o.trace.empty() ? ":1" : "") + ": missing column '" + name +
                         "'; expected t, p_x..p_z, v_x..v_z, q_w..q_z, omega_x..omega_z, the "
                         "controller state (" + [&] {
                           std::string s2;
@@ -81,20 +191,17 @@ int cmd_eval_controller(const EvalOptions& o) {
   for (const auto& [name, value] : constants) names.push_back(name);
 
   std::vector<std::vector<std::string>> rows;
-  long lineno = 1;
-  while (std::getline(in, line)) {
-    ++lineno;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto f = split_csv(line);
+  for (size_t row = 0; row < input.rows.size(); ++row) {
+    const auto& f = input.rows[row];
+    const std::string& where = input.where[row];
     auto num = [&](size_t i) {
       if (i >= f.size())
-        throw ConfigError(o.input + ":" + std::to_string(lineno) + ": expected " +
-                          std::to_string(header.size()) + " fields, got " + std::to_string(f.size()));
+        throw ConfigError(where + ": expected " + std::to_string(header.size()) + " fields, got " +
+                          std::to_string(f.size()));
       char* end = nullptr;
       const double v = std::strtod(f[i].c_str(), &end);
       if (f[i].empty() || *end != '\0')
-        throw ConfigError(o.input + ":" + std::to_string(lineno) + ": column '" + header[i] +
-                          "': expected a number, got '" + f[i] + "'");
+        throw ConfigError(where + ": column '" + header[i] + "': expected a number, got '" + f[i] + "'");
       return v;
     };
     const double t = num(it);

@@ -27,9 +27,12 @@ struct VerifyOptions : ConfigOptions {
 };
 
 struct EvalOptions : ConfigOptions {
-  std::string input;
+  std::string input;                   ///< CSV of states; or:
+  std::string trace;                   ///< a trace whose states at `times` are evaluated
+  std::string times;                   ///< "20,30.5" [s]
   std::string output;
   std::string format;
+  bool columns = false;                ///< print the output columns and exit
 };
 
 struct SweepOptions {
@@ -60,6 +63,8 @@ int cmd_validate(const ConfigOptions& o);
 int cmd_dump_config(const ConfigOptions& o);
 int cmd_verify(const VerifyOptions& o);
 int cmd_eval_controller(const EvalOptions& o);
+/// The --columns listing of eval-controller for the configured law (also in its --help).
+std::string eval_controller_columns(const EvalOptions& o);
 
 /// Load the scenario named by the options (or the bundled one) with its overrides.
 struct Scenario;
