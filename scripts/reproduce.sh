@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Set up, build and run the main job: the Table 1 reproduction sweep (4 controllers x 20 paired
-# seeds on the paper's Section 4 scenario), printing our table next to the paper's, then
+# seeds on the paper's Section 4 scenario), printing our table next to the paper's and the paired
+# differences against DOB-IBS (e.g. "IBS − DOB-IBS = … ± … m (paired, 20 seeds)"), then
 # rendering Table 1 (Markdown, LaTeX) and Figures 3-8 into the output directory.
 # Re-running resumes: completed runs are kept. Works from any directory; see --help.
 set -euo pipefail

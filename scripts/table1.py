@@ -9,7 +9,11 @@ OUT_PREFIX.md (Markdown) and OUT_PREFIX.tex (a LaTeX booktabs tabular; needs
 \\usepackage{booktabs}). Columns: controller, n (successful runs), failed runs, mean RMSE
 ± 95% confidence half-width (Student t over seeds, as computed by the sweep), standard
 deviation, the paper's value and the ratio ours/paper ("not in the paper" for the baselines,
-e.g. SE3 from configs/paper/table1-baselines.yaml). The Markdown is also printed to stdout.
+e.g. SE3 from configs/paper/table1-baselines.yaml). Below the table, each controller's paired
+difference against the sweep's reference controller (paired.reference, default the last listed):
+"IBS − DOB-IBS = +0.00031 ± 0.00052 m (paired, 20 seeds, p = 0.23)", the mean over seed indices
+where both runs succeeded ± its 95% CI, and the paired t-test p-value, as computed by the sweep.
+The Markdown is also printed to stdout.
 
 Exit status: 0 on success, 2 on bad input (missing directory, not a sweep summary, unknown
 scenario or grid point, malformed --paper).
@@ -74,7 +78,23 @@ def build_rows(cell, paper):
     return rows
 
 
-def markdown(rows, title, source):
+def paired_lines(cell, reference):
+    """'IBS − DOB-IBS = +0.00031 ± 0.00052 m (paired, 20 seeds, p = 0.23)' per non-reference row."""
+    out = []
+    if not reference:  # a summary without summary.h5's attributes: the row compared with none
+        reference = next((a["controller"] for a in cell if a.get("ref_pairs", 0) == 0), "")
+    for a in cell:
+        if a["controller"] == reference or not a.get("ref_pairs", 0):
+            continue
+        ci = f" ± {fmt(a['ref_diff_ci95'])}" if dh.is_number(a["ref_diff_ci95"]) else ""
+        mean = f"{a['ref_diff_mean']:+.{DECIMALS}f}" if dh.is_number(a["ref_diff_mean"]) else "–"
+        p = f", p = {a['ref_diff_p']:.2g}" if dh.is_number(a["ref_diff_p"]) else ""
+        out.append(f"{a['controller']} − {reference} = {mean}{ci} m "
+                   f"(paired, {int(a['ref_pairs'])} seeds{p})")
+    return out
+
+
+def markdown(rows, title, source, paired=()):
     lines = [f"**Table 1.** {title}", "",
              "| Controller | n | failed | RMSE mean ± 95% CI [m] | std [m] | paper [m] | ours / paper |",
              "|---|---:|---:|---:|---:|---:|---:|"]
@@ -84,6 +104,9 @@ def markdown(rows, title, source):
         ratio = f"{r['ratio']:.2f}" if dh.is_number(r["ratio"]) else "–"
         lines.append(f"| {r['controller']} | {r['n']} | {r['failed']} | {fmt(r['mean'])}{ci} | "
                      f"{fmt(r['std'])} | {paper} | {ratio} |")
+    if paired:
+        lines += ["", "Paired differences of the RMSE (same seed index: same wind and noise), "
+                  "mean ± 95% CI:", ""] + [f"- {x}" for x in paired]
     lines += ["", source, ""]
     return "\n".join(lines)
 
@@ -139,7 +162,9 @@ def main():
              "± 95% confidence half-width (Student t); paper: one SITL flight per controller.")
     source = (f"Source: {os.path.join(args.sweep_dir, 'summary.h5')}"
               + (f" (code {s.attrs['code_version']})" if s.attrs.get("code_version") else ""))
-    md = markdown(rows, title, source)
+    cell = s.cell(scenario, grid)
+    paired = paired_lines(cell, s.attrs.get("paired_reference", ""))
+    md = markdown(rows, title, source, paired)
     tex_title = (f"steady-state RMSE of ||p - p_d||, sweep {s.name}, scenario {scenario}"
                  + ("" if label == "-" else f", grid point {grid} ({label})")
                  + "; mean +- 95% CI over seeds")

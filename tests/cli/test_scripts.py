@@ -252,6 +252,20 @@ def run_all():
         with open(out1 + ".md", encoding="utf-8") as fh:
             check_table(fh.read(), aggregates(summary, 0), PAPER)
 
+    @check("table1.py Markdown: paired differences against the last controller, as in summary.h5")
+    def _():
+        with open(out1 + ".md", encoding="utf-8") as fh:
+            md = fh.read()
+        agg = aggregates(summary, 0)
+        ref = CONTROLLERS[-1]
+        lines = re.findall(r"^- (\S+) − (\S+) = ([+-][0-9.]+) ± ([0-9.]+) m \(paired, (\d+) seeds, p = (\S+)\)$",
+                           md, re.M)
+        assert [x[0] for x in lines] == list(CONTROLLERS[:-1]) and all(x[1] == ref for x in lines), lines
+        for c, _, mean, ci, n, p in lines:
+            a = agg[c]
+            assert close(mean, a["ref_diff_mean"]) and close(ci, a["ref_diff_ci95"]), (c, mean, ci)
+            assert int(n) == a["ref_pairs"] and abs(float(p) - a["ref_diff_p"]) <= 0.05 * a["ref_diff_p"], (c, n, p)
+
     @check("table1.py LaTeX: booktabs tabular with one row per controller")
     def _():
         with open(out1 + ".tex", encoding="utf-8") as fh:
