@@ -88,7 +88,9 @@ add_library(dobibs_io
   src/io/config_tree.cpp
   src/io/schema.cpp
   src/io/scenario_io.cpp
+  src/io/h5_util.cpp
   src/io/h5_trace.cpp
+  src/io/h5_table.cpp
   src/io/atomic_file.cpp
   src/io/json.cpp
   src/io/record_schema.cpp

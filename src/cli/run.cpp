@@ -4,6 +4,7 @@
 #include <tuple>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/controller.hpp"
@@ -111,9 +112,10 @@ int cmd_run(const RunOptions& o, const std::atomic<bool>* cancel) {
       throw ConfigError(std::string("output.path: ") + e.what());
     }
   }
-  TraceRecorder recorder;
+  std::optional<TraceBuffer> recorder;
+  if (trace) recorder.emplace(s);
   const auto t0 = std::chrono::steady_clock::now();
-  const RunResult r = simulate(s, trace ? &recorder : nullptr, cancel);
+  const RunResult r = simulate(s, recorder ? &*recorder : nullptr, cancel);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (trace) {
     TraceFileInfo info;
@@ -121,7 +123,7 @@ int cmd_run(const RunOptions& o, const std::atomic<bool>* cancel) {
     info.seed = s.seed;
     info.controller = display_name(s.controller.type);
     info.controller_state_names = make_controller(s.controller, s.vehicle)->state_names();
-    write_trace_h5(s.output.path, info, r, recorder.samples, s.output.reference_derivatives);
+    write_trace_h5(s.output.path, info, r, *recorder);
   }
   if (!o.quiet) {
     std::printf("scenario     %s (%s, %s)\n", s.name.c_str(), display_name(s.controller.type),

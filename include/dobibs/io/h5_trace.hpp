@@ -3,12 +3,14 @@
 // crash never leaves a half-written file under the final name.
 #pragma once
 
+#include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "dobibs/core/scenario.hpp"
 #include "dobibs/core/trace.hpp"
-#include "dobibs/io/atomic_file.hpp"  // OutputError; the writers below are atomic
+#include "dobibs/io/atomic_file.hpp"  // OutputError; the writer below is atomic
 #include "dobibs/sim/simulator.hpp"
 
 namespace dobibs {
@@ -20,31 +22,31 @@ struct TraceFileInfo {
   std::vector<std::string> controller_state_names;
 };
 
+/// The trace of a run as it is recorded: one buffer per dataset of the file (exactly the
+/// datasets write_trace_h5 writes, in their row-major layout), reserved for the run's expected
+/// number of samples, so recording a sample is a few copies and no allocation.
+class TraceBuffer final : public SampleSink {
+ public:
+  /// For a run of `s`: its output rate and duration, output.reference_derivatives and the
+  /// channels its controller logs.
+  explicit TraceBuffer(const Scenario& s);
+  ~TraceBuffer() override;
+  TraceBuffer(const TraceBuffer&) = delete;
+  TraceBuffer& operator=(const TraceBuffer&) = delete;
+
+  void on_sample(const TraceSample& s) override;
+  std::size_t size() const { return rows_; }
+
+  struct Columns;  // the datasets and their buffers (h5_trace.cpp)
+  const Columns& columns() const { return *columns_; }
+
+ private:
+  std::unique_ptr<Columns> columns_;
+  std::size_t rows_ = 0;
+};
+
 /// Write the trace of one run to `path` (atomically). Throws OutputError.
 void write_trace_h5(const std::string& path, const TraceFileInfo& info, const RunResult& result,
-                    const std::vector<TraceSample>& samples, bool reference_derivatives);
-
-}  // namespace dobibs
-
-namespace dobibs {
-
-/// A column of a table written to HDF5: numbers (float64) or strings, with units.
-struct H5Column {
-  std::string name;
-  std::string units;              ///< "" for dimensionless or strings
-  std::vector<double> numbers;    ///< used when strings is empty
-  std::vector<std::string> strings;
-  bool is_string = false;
-};
-/// A group of equally long columns, e.g. /runs or /aggregates.
-struct H5Group {
-  std::string name;
-  std::vector<H5Column> columns;
-};
-
-/// Write tables (one dataset per column, under /<group>/<column>) and root string attributes
-/// to `path`, atomically. Throws OutputError.
-void write_table_h5(const std::string& path, const std::vector<H5Group>& groups,
-                    const std::vector<std::pair<std::string, std::string>>& attributes);
+                    const TraceBuffer& trace);
 
 }  // namespace dobibs

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "dobibs/core/controller.hpp"
@@ -21,8 +22,9 @@ RunRecord execute(const SweepSpec& spec, const RunSpec& run, const std::string& 
   const Scenario s = resolve_run(spec, run);
   RunRecord rec;
   rec.spec = run;
-  TraceRecorder recorder;
-  const RunResult r = simulate(s, run.trace ? &recorder : nullptr, cancel);
+  std::optional<TraceBuffer> trace;
+  if (run.trace) trace.emplace(s);
+  const RunResult r = simulate(s, trace ? &*trace : nullptr, cancel);
   rec.status = to_string(r.status);
   rec.reason = r.reason;
   rec.t_end = r.t_end;
@@ -37,7 +39,7 @@ RunRecord execute(const SweepSpec& spec, const RunSpec& run, const std::string& 
     info.controller = display_name(s.controller.type);
     info.controller_state_names = make_controller(s.controller, s.vehicle)->state_names();
     write_trace_h5((fs::path(dir) / "traces" / (run.id + ".h5")).string(), info, r,
-                   recorder.samples, s.output.reference_derivatives);
+                   *trace);
   }
   // The record comes last: its presence means the run (and its trace) is complete.
   write_file_atomic(records::record_path(dir, run),

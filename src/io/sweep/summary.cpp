@@ -8,7 +8,7 @@
 
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/atomic_file.hpp"
-#include "dobibs/io/h5_trace.hpp"
+#include "dobibs/io/h5_table.hpp"
 #include "dobibs/io/record_schema.hpp"
 #include "records.hpp"
 

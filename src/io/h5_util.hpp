@@ -1,0 +1,104 @@
+// The HDF5 layer shared by the trace writer (h5_trace.cpp) and the table writer (h5_table.cpp):
+// RAII handles for every HDF5 id, checked calls, attribute and dataset helpers, and the one path
+// that builds a file in memory and puts it in place atomically. Private to src/io.
+//
+// Every HDF5 id lives in a move-only Handle, and every HDF5 return code is checked; a failure
+// throws and the handles unwind in reverse order. The Debian serial HDF5 build is not
+// thread-safe, so write_h5_atomic runs all HDF5 calls of a file under one global mutex (sweeps
+// write traces from several threads); the helpers below must only be called from its content
+// callback.
+#pragma once
+
+#include <hdf5.h>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace dobibs::h5 {
+
+/// Throw (as OutputError at write_h5_atomic's boundary) with the innermost HDF5 message.
+[[noreturn]] void fail(const std::string& what);
+inline void check(herr_t rc, const std::string& what) {
+  if (rc < 0) fail(what);
+}
+
+/// Owns one HDF5 id and closes it with the matching H5*close function.
+template <herr_t (*Close)(hid_t)>
+class Handle {
+ public:
+  Handle(hid_t id, const std::string& what) : id_(id) {
+    if (id_ < 0) fail(what);
+  }
+  ~Handle() {
+    // Errors here cannot be reported (we may be unwinding); close() reports them.
+    if (id_ >= 0) Close(id_);
+  }
+  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, -1)) {}
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) {
+      if (id_ >= 0) Close(id_);
+      id_ = std::exchange(o.id_, -1);
+    }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+
+  hid_t get() const { return id_; }
+  /// Close now and report failure (for the file, whose close writes its last metadata).
+  void close(const std::string& what) {
+    const hid_t id = std::exchange(id_, -1);
+    check(Close(id), what);
+  }
+
+ private:
+  hid_t id_;
+};
+
+using File = Handle<H5Fclose>;
+using Group = Handle<H5Gclose>;
+using Space = Handle<H5Sclose>;
+using Dataset = Handle<H5Dclose>;
+using PropList = Handle<H5Pclose>;
+using Attribute = Handle<H5Aclose>;
+using Datatype = Handle<H5Tclose>;
+
+/// Variable-length UTF-8 C strings (no length limit; h5py reads them back as str).
+Datatype string_type(const std::string& what);
+
+// Scalar (or 1-D) attributes with fixed little-endian file types: files are byte-identical
+// across hosts.
+void attr_string(hid_t obj, const std::string& name, const std::string& value);
+void attr_strings(hid_t obj, const std::string& name, const std::vector<std::string>& values);
+void attr_double(hid_t obj, const std::string& name, double v);
+void attr_doubles(hid_t obj, const std::string& name, const std::vector<double>& v);
+void attr_int64(hid_t obj, const std::string& name, std::int64_t v);
+void attr_uint64(hid_t obj, const std::string& name, std::uint64_t v);
+void attr_int32(hid_t obj, const std::string& name, std::int32_t v);
+
+/// How a dataset's data is stored: contiguous and unfiltered, or chunked along the rows
+/// (4096 rows per chunk), shuffled and deflated.
+enum class Storage { kContiguous, kCompressed };
+
+/// Create the dataset `path` (absolute, or relative to `loc`) of shape `dims` (rows first) and
+/// write `data` (in `mem_type`; not read when there are no rows), stored as `storage` says; an
+/// empty dataset is always contiguous. No modification time is stored, so equal content gives
+/// equal bytes.
+Dataset write_dataset(hid_t loc, const std::string& path, hid_t file_type, hid_t mem_type,
+                      const std::vector<hsize_t>& dims, const void* data, Storage storage);
+
+/// A group without a stored modification time (see write_dataset).
+Group create_group(hid_t loc, const std::string& name, const std::string& what);
+
+/// Fills a new file through its root group (paths may be absolute).
+using FileContent = std::function<void(hid_t root)>;
+/// Build an HDF5 file with `content` in memory and put it at `path` atomically (io/atomic_file);
+/// throws OutputError naming the path. `size_hint` (bytes, 0: unknown) sizes the in-memory image
+/// up front, so a large file is not grown (and zero-filled) step by step.
+void write_h5_atomic(const std::string& path, const FileContent& content,
+                     std::size_t size_hint = 0);
+
+}  // namespace dobibs::h5
