@@ -96,6 +96,7 @@ int plan(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
   s.duration = std::min(full, 5.0);
   s.metrics.window_start = 0.0;
   s.metrics.window_end.reset();
+  check_scenario(s);
   const auto t0 = std::chrono::steady_clock::now();
   simulate(s);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -3,6 +3,8 @@
 #include "h5_util.hpp"
 
 #include <algorithm>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -57,11 +59,35 @@ void write_attribute(hid_t obj, const std::string& name, hid_t file_type, hid_t 
   check(H5Awrite(attr.get(), mem_type, data), "cannot write " + what);
 }
 
-// The file image in a buffer that is not zero-filled first (it is overwritten at once).
+// The file image: the core driver's own buffer, taken over when the file closes (the callbacks
+// below), so the image is not copied once more.
 struct Image {
-  std::unique_ptr<char[]> data;
+  struct Free {
+    void operator()(char* p) const { std::free(p); }
+  };
+  std::unique_ptr<char, Free> data;
   std::size_t size = 0;
 };
+
+// Memory callbacks of the core driver: plain malloc/realloc, except that the buffer freed at
+// file close is kept in *udata (an Image) instead.
+void* image_malloc(size_t size, H5FD_file_image_op_t, void*) { return std::malloc(size); }
+void* image_memcpy(void* dest, const void* src, size_t size, H5FD_file_image_op_t, void*) {
+  return std::memcpy(dest, src, size);
+}
+void* image_realloc(void* ptr, size_t size, H5FD_file_image_op_t, void*) {
+  return std::realloc(ptr, size);
+}
+// Property-list copies share the one Image, which outlives them (it lives in build_image).
+void* udata_copy(void* udata) { return udata; }
+herr_t udata_free(void*) { return 0; }
+herr_t image_free(void* ptr, H5FD_file_image_op_t op, void* udata) {
+  if (op == H5FD_FILE_IMAGE_OP_FILE_CLOSE && ptr != nullptr)
+    static_cast<Image*>(udata)->data.reset(static_cast<char*>(ptr));
+  else
+    std::free(ptr);
+  return 0;
+}
 
 // Build the whole file in memory (core driver, no backing store) and return its image. HDF5
 // then never touches the disk: a write error (full disk, I/O error) surfaces in our own stdio
@@ -78,6 +104,10 @@ Image build_image(const FileContent& content, std::size_t size_hint) {
   // SEMI: closing the file fails if an object is still open, instead of silently deferring the
   // close; a leaked handle is then a visible error.
   check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_SEMI), "file close degree");
+  Image image;
+  H5FD_file_image_callbacks_t callbacks{image_malloc, image_memcpy, image_realloc, image_free,
+                                        udata_copy,   udata_free,    &image};
+  check(H5Pset_file_image_callbacks(fapl.get(), &callbacks), "file image callbacks");
   // No modification time on the root group either (see write_dataset).
   PropList fcpl(H5Pcreate(H5P_FILE_CREATE), "file creation property list");
   check(H5Pset_obj_track_times(fcpl.get(), 0), "root group time tracking");
@@ -91,11 +121,9 @@ Image build_image(const FileContent& content, std::size_t size_hint) {
   check(H5Fflush(file.get(), H5F_SCOPE_GLOBAL), "cannot flush the HDF5 file");
   const ssize_t size = H5Fget_file_image(file.get(), nullptr, 0);
   if (size < 0) fail("cannot get the size of the HDF5 file image");
-  Image image{std::unique_ptr<char[]>(new char[static_cast<std::size_t>(size)]),
-              static_cast<std::size_t>(size)};
-  if (H5Fget_file_image(file.get(), image.data.get(), image.size) != size)
-    fail("cannot copy the HDF5 file image");
   file.close("cannot close the HDF5 file");
+  if (!image.data) fail("the HDF5 core driver did not hand over the file image");
+  image.size = static_cast<std::size_t>(size);
   return image;
 }
 
