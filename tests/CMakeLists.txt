@@ -12,6 +12,7 @@ add_executable(dobibs_tests
   test_config.cpp
   test_simulator.cpp
   test_sweep.cpp
+  test_h5_trace.cpp
   test_sitl_mixer.cpp
   test_sitl_lpe.cpp
   test_sitl_attitude.cpp
