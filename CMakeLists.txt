@@ -91,7 +91,9 @@ add_library(dobibs_io
   src/io/schema.cpp
   src/io/scenario_io.cpp
   src/io/wind_csv.cpp
+  src/io/h5_util.cpp
   src/io/h5_trace.cpp
+  src/io/h5_table.cpp
   src/io/atomic_file.cpp
   src/io/json.cpp
   src/io/trace_reader.cpp
