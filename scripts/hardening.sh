@@ -8,7 +8,9 @@
 #   (b) the config-loader fuzz target tests/fuzz/fuzz_config.cpp for SECONDS, seeded with every
 #       configs/**/*.yaml, tests/malformed/**/*.yaml and some --set strings, with
 #       tests/fuzz/yaml.dict. Any crash, sanitizer report, leak, timeout or OOM fails; the
-#       reproducer is kept in build-asan/artifacts/.
+#       reproducer is kept in build-asan/artifacts/. One input may take at most 5 s, 1 GiB RSS
+#       and a 512 MiB single allocation: a config loader that parses a 8 KiB input longer or
+#       bigger than that has an unbounded expansion (alias bombs, nesting), and that is a finding.
 #
 # Usage: scripts/hardening.sh [SECONDS]        (fuzzing time, default 60; 0 skips fuzzing)
 # Environment: BUILD_ASAN (default build-asan), JOBS (build parallelism, default nproc).
@@ -172,7 +174,7 @@ if [ "$secs" != 0 ]; then
   log "fuzzing the config loader for $secs s"
   rc=0
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
-    "$fuzzer" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -max_len=8192 \
+    "$fuzzer" -max_total_time="$secs" -timeout=5 -rss_limit_mb=1024 -malloc_limit_mb=512 -max_len=8192 \
               -dict=tests/fuzz/yaml.dict -artifact_prefix="$fuzz_dir/artifacts/" \
               -print_final_stats=1 "$found" "$seeds" >"$fuzz_log" 2>&1 || rc=$?
   t_fuzz_run=$(( $(now) - t0 ))

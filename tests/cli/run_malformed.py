@@ -18,7 +18,10 @@ as its working directory (FILE is passed as an absolute path), and must:
   - print nothing to stdout;
   - leave SANDBOX exactly as it was (same entries, SENTINEL byte-identical).
 Every *.yaml directly in CORPUS_DIR must be listed at least once.
-Prints one line per case and a final line "N passed, M failed"; exits 1 if any failed.
+A last column "xfail: REASON" marks a case known to fail on the current code: its failure is
+reported as XFAIL and not counted; when it passes it is reported as XPASS and counted as failed
+(remove the marker with the fix).
+Prints one line per case, "# K xfail", and a final line "N passed, M failed"; exits 1 if any failed.
 """
 
 import hashlib
@@ -82,7 +85,13 @@ def read_cases(corpus):
             if not os.path.isfile(os.path.join(corpus, cols[0])):
                 problems.append(f"expected.tsv:{n}: no file {cols[0]} in {corpus}")
                 continue
-            cases.append((cols[0], cols[1], cols[2:]))
+            xfail = None
+            if cols[-1].startswith("xfail:"):
+                xfail = cols.pop()[len("xfail:"):].strip()
+                if len(cols) < 3:
+                    problems.append(f"expected.tsv:{n}: an xfail case still needs a substring")
+                    continue
+            cases.append((cols[0], cols[1], cols[2:], xfail))
     listed = {c[0] for c in cases}
     for name in sorted(os.listdir(corpus)):
         if name.endswith(".yaml") and name not in listed:
@@ -157,16 +166,22 @@ def main():
         print(f"{corpus}: no expected.tsv", file=sys.stderr)
         return 2
     cases, problems = read_cases(corpus)
-    passed = failed = 0
+    passed = failed = xfailed = 0
     for p in problems:
         print(f"FAIL corpus: {p}")
         failed += 1
     t0 = time.monotonic()
-    for name, mode, substrings in cases:
+    for name, mode, substrings, xfail in cases:
         t = time.monotonic()
         reasons = run_case(binary, corpus, name, mode, substrings)
         ms = (time.monotonic() - t) * 1e3
-        if reasons:
+        if xfail and reasons:
+            xfailed += 1
+            print(f"XFAIL {name} [{mode}] ({ms:.0f} ms): {xfail}")
+        elif xfail:
+            failed += 1
+            print(f"XPASS {name} [{mode}] ({ms:.0f} ms): passes now; remove its xfail column")
+        elif reasons:
             failed += 1
             print(f"FAIL {name} [{mode}] ({ms:.0f} ms)")
             for r in reasons:
@@ -175,6 +190,7 @@ def main():
             passed += 1
             print(f"ok   {name} [{mode}] ({ms:.0f} ms)")
     print(f"# {len(cases)} cases in {time.monotonic() - t0:.1f} s")
+    print(f"# {xfailed} xfail")
     print(f"{passed} passed, {failed} failed")
     return 1 if failed else 0
 

@@ -1,0 +1,2 @@
+# A self-referencing alias (issue 12): must be rejected, not recursed into forever.
+a: &a [*a]

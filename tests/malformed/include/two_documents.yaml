@@ -1,0 +1,3 @@
+base: ../../../configs/paper/scenario.yaml
+---
+duration: -1
