@@ -42,3 +42,8 @@ set_tests_properties(cli_kill_resume PROPERTIES RUN_SERIAL TRUE TIMEOUT 300 SKIP
 add_test(NAME cli_disk_faults COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/disk_faults.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli_disk_faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+# Hostile input and faults (issue 12): resource bombs, special files, signals, clobbering,
+# silent wrong results. Cases failing on today's code are XFAIL (tests/cli/hostile.py, XFAIL).
+add_test(NAME cli_hostile COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli_hostile PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)

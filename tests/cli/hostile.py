@@ -1,0 +1,1821 @@
+#!/usr/bin/python3
+"""Hostile input and faults (issue 12): every case must exit cleanly, fast, in bounded memory,
+and leave every file it did not own byte-identical.
+
+usage: hostile.py DOBIBS_SIM_BINARY REPO_ROOT [-k SUBSTRING] [-v] [-j N]
+
+Each case is a command line, the files it is given (created in a fresh sandbox directory, which
+is also its working directory) and what must hold afterwards:
+  - the exit code (2 bad input, 130 interrupted, 0/3 where a result is expected);
+  - stderr substrings (case-insensitive; a tuple means "any of"): the file, the key, the limit hit;
+  - bounded time: the process is killed after `timeout` seconds and the case FAILS as a hang;
+    after a SIGINT/SIGTERM it must exit within SIGNAL_EXIT_S;
+  - bounded memory: RLIMIT_AS (2 GiB unless the case says otherwise); death by any signal, or
+    crash text (Segmentation, Aborted, terminate, what():, sanitizer reports) FAILS;
+  - never clobber: every entry that existed before (regular files by content, symlinks by
+    target, FIFOs and device nodes by kind) is unchanged, and a case expecting exit 2 creates
+    nothing at all; a SENTINEL/ directory in every sandbox is checked too;
+  - case-specific checks (JSON parsed strictly, determinism across two runs, resume results).
+
+A case that fails on today's code carries `xfail_reason` (see XFAIL below): it is reported as
+XFAIL and does not fail the test; when it passes it is reported as XPASS, which FAILS the test,
+so that the marker is removed when the fix lands. Last line: "N passed, M xfail, K failed".
+"""
+
+import hashlib
+import json
+import os
+import re
+import resource
+import shlex
+import shutil
+import signal
+import stat
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+GIB = 1 << 30
+DEFAULT_AS = 2 * GIB
+DEFAULT_TIMEOUT_S = 10.0
+SIGNAL_EXIT_S = 1.5  # the issue asks for "within about 1 s"; margin for a loaded machine
+FORBIDDEN = ["segmentation fault", "aborted", "terminate called", "what():", "core dumped",
+             "addresssanitizer", "leaksanitizer", "runtime error:", "stack trace", "internal error",
+             "traceback"]
+SENTINEL_BYTES = b"dobibs-sim hostile-input sentinel: must not change\n" + bytes(range(256))
+
+BIN = REPO = None
+SCENARIO = None  # REPO/configs/paper/scenario.yaml
+
+# ----------------------------------------------------------------------------------------------
+# Cases failing on today's code (main at the time of writing), with the reason. The next phase
+# removes an entry when its fix lands; an entry whose case passes is reported as XPASS (a failure).
+XFAIL = {}
+
+
+def xf(reason, *names):
+    for n in names:
+        XFAIL[n] = reason
+
+
+# ----------------------------------------------------------------------------------------------
+
+
+class Case:
+    def __init__(self, name, cls, argv, files=None, setup=None, rc=2, err=(), timeout=None,
+                 mem=DEFAULT_AS, sig=None, trigger=None, check=None, env=None, may_change=(),
+                 allow_new=None, nproc=None, as_user=None, stdout_empty=False, skip=None,
+                 wrap=None):
+        self.name, self.cls, self.argv = name, cls, argv
+        self.files = files or {}
+        self.setup = setup
+        self.rc = rc if isinstance(rc, (tuple, set, frozenset)) else (rc,)
+        self.err = list(err)
+        self.timeout = timeout or DEFAULT_TIMEOUT_S
+        self.mem = mem
+        self.sig = sig            # signal number sent when trigger holds
+        self.trigger = trigger    # seconds after start, or fn(sandbox) -> bool
+        self.check = check        # fn(sandbox, result) -> list of problems
+        self.env = env or {}
+        self.may_change = may_change  # relative paths (prefixes) allowed to change
+        # New entries: None = nothing new when every allowed rc is 2; else a list of prefixes.
+        self.allow_new = allow_new
+        self.nproc = nproc
+        self.as_user = as_user
+        self.stdout_empty = stdout_empty
+        self.skip = skip          # fn() -> reason or None
+        self.wrap = wrap          # fn(argv, sandbox) -> argv (e.g. run inside a namespace)
+        self.xfail_reason = None
+
+
+CASES = []
+
+
+def case(*a, **k):
+    c = Case(*a, **k)
+    if any(x.name == c.name for x in CASES):
+        raise SystemExit(f"duplicate case name {c.name}")
+    CASES.append(c)
+    return c
+
+
+# ----------------------------------------------------------------------------------------------
+# Sandboxes
+
+
+def snapshot(root):
+    """Every entry under root: relative path -> a description that changes when it changes."""
+    out = {}
+    for dirpath, dirnames, filenames in os.walk(root):
+        for n in dirnames + filenames:
+            p = os.path.join(dirpath, n)
+            rel = os.path.relpath(p, root)
+            st = os.lstat(p)
+            m = st.st_mode
+            if stat.S_ISLNK(m):
+                out[rel] = ("link", os.readlink(p))
+            elif stat.S_ISDIR(m):
+                out[rel] = ("dir",)
+            elif stat.S_ISREG(m):
+                with open(p, "rb") as f:
+                    out[rel] = ("file", hashlib.sha256(f.read()).hexdigest(), st.st_ino)
+            elif stat.S_ISFIFO(m):
+                out[rel] = ("fifo", st.st_ino)
+            elif stat.S_ISCHR(m) or stat.S_ISBLK(m):
+                out[rel] = ("dev", st.st_rdev, st.st_ino)
+            else:
+                out[rel] = ("other", m)
+        # do not descend into symlinked directories (os.walk does not by default)
+    return out
+
+
+def fmt(s, d):
+    return s.replace("{d}", d).replace("{repo}", REPO).replace("{scenario}", SCENARIO)
+
+
+def make_files(d, files):
+    for rel, content in files.items():
+        p = os.path.join(d, rel)
+        os.makedirs(os.path.dirname(p), exist_ok=True)
+        if callable(content):
+            content = content(d)
+        if isinstance(content, str):
+            content = fmt(content, d).encode("utf-8")
+        with open(p, "wb") as f:
+            f.write(content)
+
+
+class Result:
+    pass
+
+
+def limits(mem, nproc, as_user):
+    def pre():
+        os.setsid()
+        resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+        if mem:
+            resource.setrlimit(resource.RLIMIT_AS, (mem, mem))
+        if as_user is not None:
+            os.setgid(as_user)
+            os.setuid(as_user)
+        if nproc is not None:
+            resource.setrlimit(resource.RLIMIT_NPROC, (nproc, nproc))
+
+    return pre
+
+
+def execute(argv, cwd, env=None, timeout=DEFAULT_TIMEOUT_S, mem=DEFAULT_AS, sig=None,
+            trigger=None, nproc=None, as_user=None):
+    """Run argv; returns a Result (rc None on a hang, negative on death by signal)."""
+    r = Result()
+    full_env = dict(os.environ)
+    for k in ("SLURM_ARRAY_TASK_ID", "SLURM_ARRAY_TASK_COUNT", "SLURM_ARRAY_TASK_MIN",
+              "SLURM_CPUS_PER_TASK", "SLURM_JOB_ID"):
+        full_env.pop(k, None)
+    full_env.update(env or {})
+    t0 = time.monotonic()
+    p = subprocess.Popen(argv, cwd=cwd, env=full_env, stdin=subprocess.DEVNULL,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         preexec_fn=limits(mem, nproc, as_user))
+    out, err = [], []
+    readers = [threading.Thread(target=lambda s=s, b=b: b.append(s.read()), daemon=True)
+               for s, b in ((p.stdout, out), (p.stderr, err))]
+    for t in readers:
+        t.start()
+    r.hang = r.sig_late = False
+    r.sig_sent = None
+    deadline = t0 + timeout
+    while p.poll() is None:
+        now = time.monotonic()
+        if sig is not None and r.sig_sent is None:
+            fire = trigger(cwd) if callable(trigger) else now - t0 >= (trigger or 0)
+            if fire:
+                p.send_signal(sig)
+                r.sig_sent = now
+                deadline = now + SIGNAL_EXIT_S
+        if now >= deadline:
+            if r.sig_sent is not None:
+                r.sig_late = True
+            else:
+                r.hang = True
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait()
+            break
+        time.sleep(0.002)
+    r.wall = time.monotonic() - t0
+    r.after_sig = None if r.sig_sent is None else time.monotonic() - r.sig_sent
+    for t in readers:
+        t.join(5)
+    r.rc = None if (r.hang or r.sig_late) else p.returncode
+    r.raw_rc = p.returncode
+    r.out = (out[0] if out else b"").decode("utf-8", "replace")
+    r.err = (err[0] if err else b"").decode("utf-8", "replace")
+    return r
+
+
+def run_case(c):
+    """A list of problems (empty: the case passed)."""
+    if c.skip:
+        why = c.skip()
+        if why:
+            return None, why
+    d = tempfile.mkdtemp(prefix="dobibs-hostile-")
+    try:
+        os.chmod(d, 0o777)
+        os.makedirs(os.path.join(d, "SENTINEL"))
+        with open(os.path.join(d, "SENTINEL", "bytes"), "wb") as f:
+            f.write(SENTINEL_BYTES)
+        make_files(d, c.files)
+        if c.setup:
+            c.setup(d)
+        before = snapshot(d)
+        argv = [BIN] + [fmt(a, d) for a in c.argv]
+        if c.wrap:
+            argv = c.wrap(argv, d)
+        env = {k: fmt(v, d) for k, v in c.env.items()}
+        r = execute(argv, d, env, c.timeout, c.mem, c.sig, c.trigger, c.nproc, c.as_user)
+        problems = []
+        if r.hang:
+            problems.append(f"HANG: still running after {c.timeout:.0f} s (killed)")
+        elif r.sig_late:
+            problems.append(f"did not exit within {SIGNAL_EXIT_S} s of signal {c.sig}")
+        elif r.rc < 0:
+            problems.append(f"CRASH: killed by signal {-r.rc} ({signal.Signals(-r.rc).name})")
+        elif r.rc not in c.rc:
+            problems.append(f"exit code {r.rc}, expected {' or '.join(map(str, c.rc))}")
+        if c.sig is not None and r.sig_sent is None and not r.hang:
+            problems.append("the signal was never sent (the command ended first)")
+        low = r.err.lower() + r.out.lower()[:20000]
+        for s in FORBIDDEN:
+            if s in low:
+                problems.append(f"crash text {s!r}")
+        if r.rc is not None and r.rc == 2 and not r.err.startswith("error: "):
+            problems.append("stderr does not start with 'error: '")
+        el = r.err.lower()
+        for s in c.err:
+            alts = s if isinstance(s, tuple) else (s,)
+            alts = tuple(fmt(a, d) for a in alts)
+            if not any(a.lower() in el for a in alts):
+                problems.append(f"stderr lacks {' | '.join(map(repr, alts))}")
+        if c.stdout_empty and r.out:
+            problems.append(f"stdout not empty: {r.out[:120]!r}")
+        after = snapshot(d)
+        changed = [k for k in before
+                   if after.get(k) != before[k] and not any(k.startswith(m) for m in c.may_change)]
+        if changed:
+            problems.append(f"CLOBBER: changed or removed {sorted(changed)[:6]}")
+        added = sorted(set(after) - set(before))
+        allow = c.allow_new
+        if allow is None:
+            allow = [] if set(c.rc) == {2} else [""]
+        bad_new = [k for k in added if not any(k.startswith(a) for a in allow)]
+        if bad_new:
+            problems.append(f"created {bad_new[:6]} (bad input must leave nothing behind)")
+        if c.check and not r.hang:
+            try:
+                problems += c.check(d, r)
+            except Exception as e:  # noqa: BLE001 -- a check that crashes is a failure
+                problems.append(f"check raised {type(e).__name__}: {e}")
+        if problems:
+            took = f"{r.wall:.2f} s"
+            if r.after_sig is not None:
+                took += f", {r.after_sig:.2f} s after the signal"
+            problems.append(f"[{took}] stderr: {r.err.strip()[:300]!r}")
+        return problems, None
+    finally:
+        subprocess.run(["chmod", "-R", "u+rwX", d], capture_output=True)
+        shutil.rmtree(d, ignore_errors=True)
+
+
+# ----------------------------------------------------------------------------------------------
+# Building blocks
+
+SHORT = "duration: 0.2\nmetrics: {window_start: 0.1}\n"
+
+
+def scen(extra="", base=None):
+    """A short scenario on top of the paper's; top-level keys in `extra` replace the defaults."""
+    defaults = {"duration": "0.2", "metrics": "{window_start: 0.1}", "output": "{path: out/x.h5}"}
+    for k in re.findall(r"^([A-Za-z_]+):", extra, re.M):
+        defaults.pop(k, None)
+    head = "".join(f"{k}: {v}\n" for k, v in defaults.items())
+    return f"base: {base or '{scenario}'}\n{head}{extra}"
+
+
+def sweep_yaml(extra="", scen_file="cfg.yaml", name="paper", seeds=2, controllers="[bs, ibs]",
+               traces="none"):
+    return (f"name: hostile\ncontrollers: {controllers}\nscenarios:\n"
+            f"  - {{name: {name}, file: {scen_file}}}\nseeds: {seeds}\ntraces: {traces}\n{extra}")
+
+
+def grid(axes, values=2):
+    """A grid of `axes` keys with `values` values each, all valid (distinct keys)."""
+    pool = ["controller.gains.k1", "controller.gains.k2", "controller.gains.k3",
+            "controller.gains.k4", "controller.gains.k5", "controller.gains.k_df",
+            "vehicle.mass", "vehicle.arm_length", "vehicle.gravity", "actuator.time_constant",
+            "actuator.thrust_scale", "actuator.thrust_bias", "actuator.max_rotor_thrust",
+            "actuator.max_reaction_torque", "disturbance.linear_coefficient",
+            "disturbance.quadratic_coefficient", "wind.time_constant", "wind.step",
+            "controller.clamps.delta1", "controller.clamps.thrust", "controller.clamps.z",
+            "controller.yaw.k_psi", "controller.yaw.k_r", "controller.yaw.psi_d",
+            "controller.model.mass", "controller.model.gravity", "controller.min_thrust",
+            "trajectory.A", "trajectory.B", "trajectory.period_start", "trajectory.period_end",
+            "trajectory.ramp_duration", "integrator.rtol", "integrator.atol",
+            "integrator.atol_rotor", "integrator.max_step", "limits.max_tilt",
+            "limits.max_position_error", "limits.ground_z", "output.rate",
+            "metrics.window_end", "initial.position"]
+    vals = {"controller.yaw.psi_d": ["0", "0.1", "0.2"], "initial.position": ["[0.5, 0.5, -1]", "[0.4, 0.5, -1]", "[0.3, 0.5, -1]"],
+            "limits.ground_z": ["0", "0.1", "0.2"], "actuator.thrust_bias": ["0", "0.01", "0.02"],
+            "metrics.window_end": ["0.2", "0.19", "0.18"], "integrator.max_step": ["0", "0.01", "0.02"],
+            "wind.step": ["0.004", "0.005", "0.006"], "vehicle.gravity": ["9.81", "9.8", "9.7"],
+            "integrator.rtol": ["1e-4", "2e-4", "3e-4"], "integrator.atol": ["1e-6", "2e-6", "3e-6"],
+            "integrator.atol_rotor": ["1e-4", "2e-4", "3e-4"], "output.rate": ["100", "50", "20"],
+            "trajectory.ramp_duration": ["8", "7", "6"]}
+    if axes > len(pool):
+        raise ValueError("too many axes")
+    lines = []
+    for i in range(axes):
+        k = pool[i]
+        v = vals.get(k, [f"{1 + 0.01 * j}" for j in range(values)])[:values]
+        if k in ("vehicle.mass",):
+            v = ["1.2", "1.25", "1.3"][:values]
+        lines.append(f"  {k}: [{', '.join(v)}]")
+    return "grid:\n" + "\n".join(lines) + "\n"
+
+
+def mkfifo(rel):
+    def s(d):
+        os.mkfifo(os.path.join(d, rel))
+    return s
+
+
+def symlink(target, rel):
+    def s(d):
+        os.symlink(fmt(target, d), os.path.join(d, rel))
+    return s
+
+
+def hardlink(src, rel):
+    def s(d):
+        os.link(os.path.join(d, src), os.path.join(d, rel))
+    return s
+
+
+def mknod(rel, major=1, minor=3):
+    def s(d):
+        os.mknod(os.path.join(d, rel), 0o666 | stat.S_IFCHR, os.makedev(major, minor))
+    return s
+
+
+def mkdir(rel):
+    def s(d):
+        os.makedirs(os.path.join(d, rel), exist_ok=True)
+    return s
+
+
+def chain(*fns):
+    def s(d):
+        for f in fns:
+            f(d)
+    return s
+
+
+def file_appears(pattern):
+    rx = re.compile(pattern)
+
+    def t(d):
+        for dirpath, _, names in os.walk(d):
+            for n in names:
+                if rx.search(os.path.relpath(os.path.join(dirpath, n), d)):
+                    return True
+        return False
+    return t
+
+
+def strict_json(text):
+    def bad_constant(x):
+        raise ValueError(f"non-JSON token {x}")
+    return json.loads(text, parse_constant=bad_constant)
+
+
+# ----------------------------------------------------------------------------------------------
+# 1. YAML resource bombs: aliases, billion laughs, nesting, size, key counts
+
+ALIAS_ERR = ("alias", "recurs", "cycle")
+LIMIT_ERR = ("limit", "at most", "maximum", "too many", "too large", "too deep", "exceeds")
+
+
+def yaml_cases():
+    self_ref = "a: &a [*a]\n"
+    variants = {
+        "alias_self_seq": self_ref,
+        "alias_self_map": "a: &a {b: *a}\n",
+        "alias_nested": "a: &a {b: [1, {c: [*a]}]}\n",
+        "alias_in_section": scen("controller: &c {gains: *c}\n"),
+        "alias_in_vector": scen("vehicle: {inertia: &i [*i, 1, 1]}\n"),
+        "alias_self_block": "a: &a\n  - b: *a\n",
+        "alias_mutual": "a: &a [&b [*a, *b]]\n",
+    }
+    for name, text in variants.items():
+        subs = ("validate", "dump-config", "run") if name in ("alias_self_seq", "alias_in_section") else ("validate",)
+        for sub in subs:
+            argv = [sub, "{d}/bomb.yaml"] + (["-o", "{d}/out/x.h5"] if sub == "run" else [])
+            case(f"{name}[{sub}]", "yaml-alias", argv, files={"bomb.yaml": text},
+                 err=["bomb.yaml", ALIAS_ERR], timeout=5)
+    case("alias_via_base[validate]", "yaml-alias", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen(base="bomb.yaml"), "bomb.yaml": self_ref},
+         err=["bomb.yaml", ALIAS_ERR], timeout=5)
+    case("alias_via_section_file[validate]", "yaml-alias", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen("vehicle: veh.yaml\n"), "veh.yaml": "mass: &m [*m]\n"},
+         err=["veh.yaml", ALIAS_ERR], timeout=5)
+    for sub in ("validate", "dump-config", "run"):
+        argv = [sub, "{d}/cfg.yaml", "--set", "controller.gains=&a [*a]"]
+        if sub == "run":
+            argv += ["-o", "{d}/out/x.h5"]
+        case(f"alias_via_set[{sub}]", "yaml-alias", argv, files={"cfg.yaml": scen()},
+             err=["--set", ALIAS_ERR], timeout=5)
+    case("alias_via_set_bundled[run]", "yaml-alias",
+         ["run", "--set", "wind={a: &a [*a]}", "-o", "{d}/out/x.h5"], err=["--set", ALIAS_ERR],
+         timeout=5)
+    case("alias_in_sweep[validate]", "yaml-alias", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("paper_rmse: &p {BS: *p}\n")},
+         err=["sweep.yaml", ALIAS_ERR], timeout=5)
+    case("alias_in_sweep_grid[sweep]", "yaml-alias", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("grid: {wind.mean: &g [*g]}\n")},
+         err=["sweep.yaml", ALIAS_ERR], timeout=5)
+    case("alias_via_sweep_set[sweep]", "yaml-alias",
+         ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--set", "wind.mean=&a [*a]"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()}, err=["--set", ALIAS_ERR],
+         timeout=5)
+    # A legitimate alias must keep working (the limit must not reject ordinary YAML).
+    case("alias_legit_reuse[validate]", "yaml-alias", ["validate", "{d}/cfg.yaml"], rc=0,
+         files={"cfg.yaml": scen("sensors:\n  position: &s {noise_std: [0.01, 0.01, 0.01], rate: 50, delay: 0.04}\n"
+                                 "  velocity: *s\n")})
+
+    # Billion laughs: 9 levels of 9 aliases = 9^9 ~ 3.9e8 nodes from a 400-byte file.
+    lol = ["l0: &l0 [x, x, x, x, x, x, x, x, x]"]
+    for i in range(1, 9):
+        lol.append(f"l{i}: &l{i} [" + ", ".join([f"*l{i - 1}"] * 9) + "]")
+    laughs = "\n".join(lol) + "\n"
+    for sub in ("validate", "dump-config", "run"):
+        argv = [sub, "{d}/lol.yaml"] + (["-o", "{d}/out/x.h5"] if sub == "run" else [])
+        case(f"billion_laughs[{sub}]", "yaml-bomb", argv, files={"lol.yaml": laughs},
+             err=["lol.yaml", ("alias", "nodes", "expansion")], timeout=3)
+    case("billion_laughs_as_base[validate]", "yaml-bomb", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen(base="lol.yaml"), "lol.yaml": laughs},
+         err=["lol.yaml", ("alias", "nodes", "expansion")], timeout=3)
+    set_bomb = ("wind={l0: &l0 [x,x,x,x,x,x,x,x], " +
+                ", ".join(f"l{i}: &l{i} [" + ",".join([f"*l{i - 1}"] * 8) + "]" for i in range(1, 9)) + "}")
+    case("billion_laughs_via_set[validate]", "yaml-bomb",
+         ["validate", "{d}/cfg.yaml", "--set", set_bomb], files={"cfg.yaml": scen()},
+         err=["--set", ("alias", "nodes", "expansion")], timeout=3)
+    case("billion_laughs_in_sweep[validate]", "yaml-bomb", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("paper_rmse:\n  " +
+                                                                   laughs.replace("\n", "\n  "))},
+         err=["sweep.yaml", ("alias", "nodes", "expansion")], timeout=3)
+
+    # Deep nesting.
+    for depth in (10000, 100000):
+        case(f"deep_flow_seq_{depth}[validate]", "yaml-nesting", ["validate", "{d}/n.yaml"],
+             files={"n.yaml": "a: " + "[" * depth + "]" * depth + "\n"},
+             err=["n.yaml", ("nest", "depth", "deep")], timeout=5)
+    case("deep_flow_map[validate]", "yaml-nesting", ["validate", "{d}/n.yaml"],
+         files={"n.yaml": "a: " + "{a: " * 20000 + "1" + "}" * 20000 + "\n"},
+         err=["n.yaml", ("nest", "depth", "deep")], timeout=5)
+    case("deep_block_seq[validate]", "yaml-nesting", ["validate", "{d}/n.yaml"],
+         files={"n.yaml": "a:\n" + "".join(" " * i + "-\n" for i in range(1, 3000)) + " " * 3000 + "- 1\n"},
+         err=["n.yaml", ("nest", "depth", "deep")], timeout=5)
+    case("deep_via_set[validate]", "yaml-nesting",
+         ["validate", "{d}/cfg.yaml", "--set", "wind=" + "[" * 20000 + "]" * 20000],
+         files={"cfg.yaml": scen()}, err=["--set", ("nest", "depth", "deep")], timeout=5)
+    case("deep_via_set_path[validate]", "yaml-nesting",
+         ["validate", "{d}/cfg.yaml", "--set", "." .join(["wind"] * 20000) + "=1"],
+         files={"cfg.yaml": scen()}, err=["--set", ("nest", "depth", "deep", "unknown key", "not a section")], timeout=5)
+    # Moderate nesting that the limit must still accept (a typical config is < 6 deep).
+    case("nesting_32_is_fine[validate]", "yaml-nesting", ["validate", "{d}/n.yaml"],
+         files={"n.yaml": scen("extra: " + "[" * 32 + "]" * 32 + "\n")},
+         err=["unknown key 'extra'"], timeout=5)
+
+    # Huge documents and many keys.
+    def big(d):
+        return b"# " + b"x" * (8 << 20) + b"\nduration: 1\n"
+    case("huge_comment_8MiB[validate]", "yaml-size", ["validate", "{d}/big.yaml"],
+         files={"big.yaml": big}, err=["big.yaml", ("size", "large", "MiB", "bytes")], timeout=5)
+    case("huge_scalar_8MiB[validate]", "yaml-size", ["validate", "{d}/big.yaml"],
+         files={"big.yaml": lambda d: b"name: " + b"n" * (8 << 20) + b"\n"},
+         err=["big.yaml", ("size", "large", "MiB", "bytes")], timeout=5)
+    case("huge_base_file[validate]", "yaml-size", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen(base="big.yaml"), "big.yaml": big},
+         err=["big.yaml", ("size", "large", "MiB", "bytes")], timeout=5)
+    def keys40k(d):
+        return "".join(f"k{i}: {i}\n" for i in range(40000))
+    case("keys_40000_top[validate]", "yaml-keys", ["validate", "{d}/keys.yaml"],
+         files={"keys.yaml": keys40k}, err=["keys.yaml", ("unknown key", "too many keys")],
+         timeout=2)
+    case("keys_40000_nested[validate]", "yaml-keys", ["validate", "{d}/keys.yaml"],
+         files={"keys.yaml": scen("wind:\n" + "".join(f"  k{i}: {i}\n" for i in range(40000)))},
+         err=["keys.yaml", ("unknown key", "too many keys")], timeout=2)
+    case("keys_40000_last_duplicate[validate]", "yaml-keys", ["validate", "{d}/keys.yaml"],
+         files={"keys.yaml": lambda d: keys40k(d) + "k0: again\n"}, err=["keys.yaml", ("duplicate", "too many keys")],
+         timeout=2)
+    case("keys_20000_in_sweep_grid[validate]", "yaml-keys", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("grid:\n" + "".join(
+             f"  x{i}: [1]\n" for i in range(20000)))},
+         err=["sweep.yaml", ("unknown key", "too many", "grid", "axes")], timeout=5)
+    case("list_2e5_items[validate]", "yaml-keys", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": lambda d: fmt(scen("vehicle: {inertia: [" + ", ".join(["1"] * 200000) + "]}\n"), d)},
+         err=["cfg.yaml", ("vehicle.inertia", "too many", "size")], timeout=5)
+    case("set_10000_times[validate]", "yaml-keys",
+         ["validate", "{d}/cfg.yaml"] + [a for i in range(10000) for a in ("--set", f"seed={i}")],
+         files={"cfg.yaml": scen()}, rc=(0, 2), allow_new=[], timeout=5)
+
+
+# ----------------------------------------------------------------------------------------------
+# 2. Sweep counts in 64 bits
+
+
+def count_cases():
+    for axes in (20, 31, 32, 40):
+        files = {"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(axes))}
+        for sub, argv in (("validate", ["validate", "{d}/sweep.yaml"]),
+                          ("plan", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--plan"]),
+                          ("sweep", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"]),
+                          ("dump-config", ["dump-config", "{d}/sweep.yaml"])):
+            case(f"grid_{axes}_axes_x2[{sub}]", "sweep-count", argv, files=files,
+                 err=["sweep.yaml", ("grid", "runs"), LIMIT_ERR], timeout=3)
+    # 2^16 grid points x 1e6 seeds x 4 controllers: 2.6e11 runs must be refused up front.
+    files = {"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(16), seeds=1000000,
+                                                          controllers="[bs, dob_bs, ibs, dob_ibs]")}
+    for sub, argv in (("validate", ["validate", "{d}/sweep.yaml"]),
+                      ("plan", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--plan"])):
+        case(f"runs_2.6e11[{sub}]", "sweep-count", argv, files=files,
+             err=["sweep.yaml", "runs", LIMIT_ERR], timeout=3)
+    # A grid that is big but allowed must still be counted right (64-bit arithmetic).
+    files = {"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(10))}
+    case("grid_10_axes_counted[validate]", "sweep-count", ["validate", "{d}/sweep.yaml"], rc=0,
+         files=files, timeout=30,
+         check=lambda d, r: [] if "4096 runs" in r.out else [f"stdout lacks '4096 runs': {r.out[:200]!r}"])
+    for seeds in ("1000001", "4294967297", "99999999999999999999", "-1", "0", "1.5", "1e3"):
+        case(f"seeds_{seeds}[validate]", "sweep-count", ["validate", "{d}/sweep.yaml"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(seeds=seeds)},
+             err=["sweep.yaml", "seeds"], timeout=5)
+    for first in ("4294967297", "-1"):
+        case(f"traces_first_{first}[validate]", "sweep-count", ["validate", "{d}/sweep.yaml"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(traces=f"{{first: {first}}}")},
+             err=["sweep.yaml", "traces.first"], timeout=5)
+    tiny = {"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(seeds=1, controllers="[bs]")}
+    for shard in ("0/99999999999", "4294967296/4294967297", "1/4294967296", "-1/2", "2/2",
+                  "0/0", "1/0", "0/-1", " 0/2", "0/2 ", "0x0/2", "0/2/3", "/", "0/1e3"):
+        tag = shard.replace(" ", "_sp_") if shard.strip() else "empty"
+        case(f"shard_{tag}[sweep]",
+             "sweep-count", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "--shard", shard],
+             files=tiny, err=["--shard"], timeout=5)
+    for tid, cnt, mn, tag in (("99999999999", "2", None, "id_huge"), ("5", "2", None, "id_ge_count"),
+                              ("1", "4294967297", None, "count_wraps"), ("abc", "2", None, "id_text"),
+                              ("1", "2", "5", "min_above_id"), ("", "2", None, "id_empty"),
+                              ("1", "0", None, "count_zero"), ("1", "2x", None, "count_suffix")):
+        env = {"SLURM_ARRAY_TASK_ID": tid, "SLURM_ARRAY_TASK_COUNT": cnt}
+        if mn is not None:
+            env["SLURM_ARRAY_TASK_MIN"] = mn
+        case(f"slurm_array_{tag}[sweep]", "sweep-count", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+             files=tiny, env=env, err=["SLURM_ARRAY_TASK"], timeout=5)
+    for tasks in ("0", "-1", "99999999999", "4294967297"):
+        case(f"plan_tasks_{tasks}[plan]", "sweep-count",
+             ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--plan", "--tasks", tasks], files=tiny,
+             err=["--tasks"], timeout=5)
+    for jobs in ("-1", "99999999999", "4294967297"):
+        case(f"jobs_{jobs}[sweep]", "sweep-count", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "-j", jobs],
+             files=tiny, err=[("--jobs", "-j")], timeout=5)
+    for env_cpus in ("99999999999", "-3", "abc"):
+        case(f"slurm_cpus_{env_cpus}[sweep]", "sweep-count", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+             files=tiny, env={"SLURM_CPUS_PER_TASK": env_cpus}, err=["SLURM_CPUS_PER_TASK"], timeout=5)
+    for bs in ("18446744073709551616", "-1", "+1", "0x10", "1e3", " 1"):
+        case(f"base_seed_{bs.strip()}{'_sp' if bs != bs.strip() else ''}[validate]", "sweep-count",
+             ["validate", "{d}/sweep.yaml"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(f"base_seed: '{bs}'\n")},
+             err=["sweep.yaml", "base_seed"], timeout=5)
+
+
+# ----------------------------------------------------------------------------------------------
+# 3. Thread creation failure
+
+
+def thread_cases():
+    many = {"cfg.yaml": scen("duration: 0.05\nmetrics: {window_start: 0.01}\n"),
+            "sweep.yaml": sweep_yaml(seeds=16, controllers="[bs, dob_bs, ibs, dob_ibs]")}
+
+    def nobody_ok():
+        try:
+            import pwd
+            pwd.getpwnam("nobody")
+        except KeyError:
+            return "no user nobody"
+        if os.getuid() != 0:
+            return "needs root to run as nobody"
+        return None
+
+    # As root RLIMIT_NPROC is not enforced, so the sweep runs as nobody with room for 3 threads.
+    for j in ("64", "8"):
+        case(f"threads_nproc_limited_j{j}[sweep]", "threads",
+             ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "-j", j], files=many,
+             nproc=3, as_user=65534, rc=(0, 2), allow_new=["o"], timeout=30, skip=nobody_ok,
+             err=[], check=lambda d, r: ([] if r.rc == 0 or "thread" in r.err.lower()
+                                         else ["exit 2 without naming the thread failure"]))
+    # Address space too small for 64 thread stacks: pthread_create fails with EAGAIN.
+    case("threads_address_space_j64[sweep]", "threads",
+         ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "-j", "64"], files=many, mem=600 << 20,
+         rc=(0, 2), allow_new=["o"], timeout=30,
+         check=lambda d, r: ([] if r.rc == 0 or "thread" in r.err.lower()
+                             else ["exit 2 without naming the thread failure"]))
+
+
+# ----------------------------------------------------------------------------------------------
+# 4. Special files as inputs
+
+
+def special_file_cases():
+    reg = ("regular file", "not a file", "named pipe", "device", "not a regular")
+    fifo = mkfifo("fifo.yaml")
+    for sub, argv in (("validate", ["validate", "{d}/fifo.yaml"]),
+                      ("dump-config", ["dump-config", "{d}/fifo.yaml"]),
+                      ("run", ["run", "{d}/fifo.yaml", "-o", "{d}/out/x.h5"]),
+                      ("verify", ["verify", "{d}/fifo.yaml", "--duration", "0.1"]),
+                      ("sweep", ["sweep", "{d}/fifo.yaml", "-o", "{d}/o"]),
+                      ("eval-config", ["eval-controller", "{d}/s.csv", "-c", "{d}/fifo.yaml"])):
+        case(f"fifo_as_config[{sub}]", "special-files", argv, setup=fifo,
+             files={"s.csv": "t\n"}, err=["fifo.yaml", reg], timeout=2)
+    case("fifo_as_base[validate]", "special-files", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen(base="fifo.yaml")}, setup=fifo, err=["fifo.yaml", reg], timeout=2)
+    case("fifo_as_section[validate]", "special-files", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen("vehicle: fifo.yaml\n")}, setup=fifo, err=["fifo.yaml", reg],
+         timeout=2)
+    case("fifo_as_sweep_scenario[validate]", "special-files", ["validate", "{d}/sweep.yaml"],
+         files={"sweep.yaml": sweep_yaml(scen_file="fifo.yaml")}, setup=fifo,
+         err=["fifo.yaml", reg], timeout=2)
+    case("fifo_as_eval_input[eval-controller]", "special-files",
+         ["eval-controller", "{d}/fifo.yaml"], setup=fifo, err=["fifo.yaml", reg], timeout=2)
+    case("fifo_as_merge_origin[merge]", "special-files", ["merge", "{d}/o"],
+         setup=chain(mkdir("o"), mkfifo("o/sweep.origin")), err=["sweep.origin", reg], timeout=2)
+    for dev in ("/dev/zero", "/dev/urandom"):
+        tag = dev.rsplit("/", 1)[1]
+        case(f"{tag}_as_base[validate]", "special-files", ["validate", "{d}/cfg.yaml"],
+             files={"cfg.yaml": scen(base=dev)}, err=[dev, reg], timeout=2)
+        case(f"{tag}_as_config[validate]", "special-files", ["validate", dev], err=[dev, reg],
+             timeout=2)
+        case(f"{tag}_as_sweep[sweep]", "special-files", ["sweep", dev, "-o", "{d}/o"],
+             err=[dev, reg], timeout=2)
+        case(f"{tag}_as_eval_input[eval-controller]", "special-files", ["eval-controller", dev],
+             err=[dev, reg], timeout=2)
+    case("devnull_as_config[validate]", "special-files", ["validate", "/dev/null"],
+         err=["/dev/null", reg + ("empty",)], timeout=2)
+    case("symlink_to_devzero_as_base[validate]", "special-files", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen(base="z.yaml")}, setup=symlink("/dev/zero", "z.yaml"),
+         err=["z.yaml", reg], timeout=2)
+    for sub, argv in (("validate", ["validate", "{d}/dir.yaml"]),
+                      ("sweep", ["sweep", "{d}/dir.yaml", "-o", "{d}/o"]),
+                      ("eval-controller", ["eval-controller", "{d}/dir.yaml"]),
+                      ("verify", ["verify", "{d}/dir.yaml"])):
+        case(f"directory_as_config[{sub}]", "special-files", argv, setup=mkdir("dir.yaml"),
+             err=["dir.yaml", "directory"], timeout=2)
+    case("directory_as_sweep_scenario[validate]", "special-files", ["validate", "{d}/sweep.yaml"],
+         files={"sweep.yaml": sweep_yaml(scen_file="dir.yaml")}, setup=mkdir("dir.yaml"),
+         err=["dir.yaml", "directory"], timeout=2)
+    def big(d):
+        return b"#" * (8 << 20) + b"\n"
+    for sub, argv in (("validate", ["validate", "{d}/big.yaml"]),
+                      ("sweep", ["sweep", "{d}/big.yaml", "-o", "{d}/o"])):
+        case(f"file_8MiB[{sub}]", "special-files", argv, files={"big.yaml": big},
+             err=["big.yaml", ("size", "large", "MiB", "bytes")], timeout=5)
+
+
+# ----------------------------------------------------------------------------------------------
+# 5. Signals: every command stops within about 1 s, exit 130, nothing half-written
+
+
+def signal_cases():
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        sn = sig.name
+        case(f"verify_{sn}[verify]", "signals", ["verify", "--duration", "400", "--json", "{d}/v.json"], sig=sig,
+             trigger=1.0, rc=130, timeout=60, err=["interrupted"], allow_new=[])
+        # A long stiff solver call: continuous control, tight tolerances, huge max_steps.
+        stiff = scen("duration: 100000\ncontroller: {mode: continuous}\nwind: {model: constant}\n"
+                     "sensors:\n" + "".join(f"  {c}: {{noise_std: [0, 0, 0], rate: 0, delay: 0}}\n"
+                                         for c in ("position", "velocity", "attitude", "body_rate")) +
+                     "integrator: {method: adams, rtol: 1e-14, atol: 1e-16, atol_rotor: 1e-16, max_steps: 1e9}\n"
+                     "output: {rate: 0.001}\nactuator: {time_constant: 1e-5}\n")
+        case(f"stiff_solver_{sn}[run]", "signals", ["run", "{d}/stiff.yaml", "-o", "{d}/out/x.h5", "-q"],
+             files={"stiff.yaml": stiff}, sig=sig, trigger=1.0, rc=130, timeout=60,
+             allow_new=["out"], check=no_final("out/x.h5", allow_interrupted=True))
+        # Config loading: a sweep with 4096 grid points resolves every point up front.
+        case(f"sweep_loading_{sn}[validate]", "signals", ["validate", "{d}/sweep.yaml"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig, trigger=1.0,
+             rc=130, timeout=60, err=["interrupted"], allow_new=[])
+        # eval-controller on 300 000 rows.
+        case(f"eval_big_csv_{sn}[eval-controller]", "signals",
+             ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"], files={"s.csv": big_csv(300000)},
+             sig=sig, trigger=1.0, rc=130, timeout=60, allow_new=[])
+        # SIGTERM/SIGINT while run writes its HDF5 trace (the temporary file exists).
+        case(f"h5_write_{sn}[run]", "signals",
+             ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5", "-q"],
+             files={"cfg.yaml": "base: {scenario}\nduration: 10\nmetrics: {window_start: 5}\noutput: {rate: 10000}\n"},
+             setup=mkdir("out"), sig=sig, trigger=file_appears(r"^out/\.x\.h5\.tmp\."), rc=130,
+             timeout=60, allow_new=["out"], check=no_final("out/x.h5", allow_interrupted=False))
+        # An interrupted run must keep the previous complete trace of the same name.
+        case(f"interrupted_run_keeps_trace_{sn}[run]", "signals",
+             ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5", "-q"],
+             files={"cfg.yaml": "base: {scenario}\nduration: 60\n", "out/x.h5": b"previous complete trace\n"},
+             sig=sig, trigger=1.0, rc=130, timeout=60, allow_new=["out"],
+             check=lambda d, r: [])
+        case(f"sweep_resume_scan_{sn}[sweep]", "signals", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig,
+             trigger=1.0, rc=130, timeout=60, allow_new=["o"])
+
+
+def no_final(rel, allow_interrupted):
+    """After an interrupt: the final name is absent (or, if allowed, a complete file), and no
+    temporary file is left."""
+    def check(d, r):
+        probs = []
+        p = os.path.join(d, rel)
+        if os.path.exists(p) and not allow_interrupted:
+            probs.append(f"{rel} exists after the interrupt (half-written or completed after the signal)")
+        for dirpath, _, names in os.walk(d):
+            for n in names:
+                if ".tmp." in n:
+                    probs.append(f"temporary file left: {os.path.relpath(os.path.join(dirpath, n), d)}")
+        return probs
+    return check
+
+
+def big_csv(n):
+    def make(d):
+        cols = ["t", "p_x", "p_y", "p_z", "v_x", "v_y", "v_z", "q_w", "q_x", "q_y", "q_z",
+                "omega_x", "omega_y", "omega_z", "delta1_x", "delta1_y", "delta1_z", "z_x",
+                "z_y", "z_z", "u"]
+        row = "1,1,0,-1,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,10\n"
+        return (",".join(cols) + "\n" + row * n).encode()
+    return make
+
+
+# ----------------------------------------------------------------------------------------------
+# 6. Work limit
+
+
+def work_cases():
+    err = [("estimate", "work"), "limits.max_work"]
+    for tag, extra in (("wind_step", "duration: 100000\nwind: {step: 1e-6}\n"),
+                       ("output_rate", "duration: 300\noutput: {rate: 1e6}\n"),
+                       ("controller_rate", "duration: 100000\ncontroller: {rate: 100000}\n"),
+                       ("sensor_rate", "duration: 100000\nsensors: {position: {rate: 100000}}\n")):
+        text = f"base: {{scenario}}\n{extra}"
+        for sub, argv in (("validate", ["validate", "{d}/w.yaml"]),
+                          ("run", ["run", "{d}/w.yaml", "-o", "{d}/out/x.h5"]))[:1 if tag in ("wind_step", "sensor_rate") else 2]:
+            case(f"work_{tag}[{sub}]", "work-limit", argv, files={"w.yaml": text}, err=err, timeout=5)
+    case("work_override_accepted[validate]", "work-limit",
+         ["validate", "{d}/w.yaml", "--set", "limits.max_work=1e13"], rc=0,
+         files={"w.yaml": "base: {scenario}\nduration: 100000\nwind: {step: 1e-6}\n"}, timeout=5)
+    case("work_via_set[run]", "work-limit",
+         ["run", "--set", "wind.step=1e-6", "--set", "duration=100000", "-o", "{d}/out/x.h5"],
+         err=err, timeout=5)
+    case("work_in_sweep_grid[validate]", "work-limit", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("grid:\n  duration: [0.2, 100000]\n  wind.step: [1e-6]\n")},
+         err=err, timeout=5)
+
+
+# ----------------------------------------------------------------------------------------------
+# 7. Never clobber
+
+
+INPUT_ERR = ("input", "read by", "same file", "is the config", "would overwrite")
+NOT_REGULAR = ("regular file", "not a file", "named pipe", "device", "symlink", "symbolic link",
+               "directory", "not a regular")
+
+
+def clobber_cases():
+    cfg = {"cfg.yaml": scen(), "sub/keep": "x"}
+    for tag, out in (("direct", "{d}/cfg.yaml"), ("dot_slash", "./cfg.yaml"),
+                     ("dot_dot", "sub/../cfg.yaml"), ("double_slash", "{d}//cfg.yaml")):
+        case(f"output_is_config_{tag}[run]", "clobber", ["run", "{d}/cfg.yaml", "-o", out, "-q"],
+             files=cfg, err=["cfg.yaml", INPUT_ERR], timeout=10)
+    case("output_is_config_symlink[run]", "clobber", ["run", "{d}/cfg.yaml", "-o", "{d}/link.h5", "-q"],
+         files=cfg, setup=symlink("{d}/cfg.yaml", "link.h5"), err=[("cfg.yaml", "link.h5"), INPUT_ERR + NOT_REGULAR], timeout=10)
+    case("output_is_config_hardlink[run]", "clobber", ["run", "{d}/cfg.yaml", "-o", "{d}/hard.h5", "-q"],
+         files=cfg, setup=hardlink("cfg.yaml", "hard.h5"), err=["hard.h5", INPUT_ERR], timeout=10)
+    case("output_is_base[run]", "clobber", ["run", "{d}/cfg.yaml", "-o", "{d}/base.yaml", "-q"],
+         files={"cfg.yaml": scen(base="base.yaml"), "base.yaml": "base: {scenario}\n"},
+         err=["base.yaml", INPUT_ERR], timeout=10)
+    case("output_is_section_file[run]", "clobber", ["run", "{d}/cfg.yaml", "-o", "{d}/veh.yaml", "-q"],
+         files={"cfg.yaml": scen("vehicle: veh.yaml\n"),
+                "veh.yaml": "mass: 1.2\ninertia: [0.0131, 0.0131, 0.0234]\ngravity: 9.81\narm_length: 0.215\n"},
+         err=["veh.yaml", INPUT_ERR], timeout=10)
+    # The paper's own chain (scenario.yaml -> ../vehicles/anclq2.yaml), copied into the sandbox:
+    # never point an output at the repository itself.
+    def copy_configs(d):
+        shutil.copytree(os.path.join(REPO, "configs"), os.path.join(d, "configs"))
+    case("output_is_bundled_section_copy[run]", "clobber",
+         ["run", "{d}/configs/paper/bs.yaml", "-o", "{d}/configs/vehicles/anclq2.yaml", "-q",
+          "--set", "duration=0.2", "--set", "metrics.window_start=0.1"],
+         setup=copy_configs, err=["anclq2.yaml", INPUT_ERR], timeout=10)
+    case("output_path_in_config_is_config[run]", "clobber", ["run", "{d}/cfg.yaml", "-q"],
+         files={"cfg.yaml": scen("output: {path: cfg.yaml}\n")}, err=["cfg.yaml", INPUT_ERR], timeout=10)
+    case("output_path_via_set_is_config[run]", "clobber",
+         ["run", "{d}/cfg.yaml", "-q", "--set", "output.path={d}/cfg.yaml"], files=cfg,
+         err=["cfg.yaml", INPUT_ERR], timeout=10)
+    case("output_is_config_no_trace_ok[run]", "clobber",
+         ["run", "{d}/cfg.yaml", "-o", "{d}/cfg.yaml", "-q", "--no-trace"], files=cfg, rc=(0, 2),
+         allow_new=[], timeout=10)
+    case("eval_output_is_input[eval-controller]", "clobber",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/s.csv"], files={"s.csv": big_csv(2)},
+         err=["s.csv", INPUT_ERR], timeout=10)
+    case("eval_output_is_config[eval-controller]", "clobber",
+         ["eval-controller", "{d}/s.csv", "-c", "{d}/cfg.yaml", "-o", "{d}/cfg.yaml"],
+         files={"s.csv": big_csv(2), "cfg.yaml": scen()}, err=["cfg.yaml", INPUT_ERR], timeout=10)
+    case("eval_output_is_base[eval-controller]", "clobber",
+         ["eval-controller", "{d}/s.csv", "-c", "{d}/cfg.yaml", "-o", "{d}/base.yaml", "--format", "json"],
+         files={"s.csv": big_csv(2), "cfg.yaml": scen(base="base.yaml"), "base.yaml": "base: {scenario}\n"},
+         err=["base.yaml", INPUT_ERR], timeout=10)
+    case("verify_json_is_config[verify]", "clobber",
+         ["verify", "{d}/cfg.yaml", "--duration", "0.5", "--json", "{d}/cfg.yaml"],
+         files={"cfg.yaml": "base: {repo}/configs/verify/verify.yaml\n"}, err=["cfg.yaml", INPUT_ERR],
+         timeout=20)
+    case("sweep_output_is_file[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/cfg.yaml", "-q"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()}, err=["cfg.yaml"], timeout=10)
+    case("sweep_output_holds_inputs[sweep]", "clobber", ["sweep", "{d}/in/sweep.yaml", "-o", "{d}/in", "-q"],
+         files={"in/cfg.yaml": scen(), "in/sweep.yaml": sweep_yaml(), "in/runs.csv": "mine\n",
+                "in/summary.md": "mine\n"}, rc=2, err=[("runs.csv", "summary.md", "not empty", "not a sweep")],
+         timeout=10)
+    # Outputs that are not regular files.
+    for tag, setup, name in (("fifo", mkfifo("out.h5"), "out.h5"), ("device", mknod("out.h5"), "out.h5"),
+                             ("directory", mkdir("out.h5"), "out.h5"),
+                             ("symlink_to_system_file", chain(mkdir("sys"), lambda d: open(os.path.join(d, "sys", "passwd"), "w").write("root:x:0:0\n"),
+                                                              symlink("{d}/sys/passwd", "out.h5")), "out.h5"),
+                             ("dangling_symlink", symlink("{d}/nowhere/x.h5", "out.h5"), "out.h5")):
+        case(f"output_is_{tag}[run]", "clobber", ["run", "{d}/cfg.yaml", "-o", "{d}/" + name, "-q"],
+             files=cfg, setup=setup, err=[name, NOT_REGULAR], timeout=10)
+        case(f"eval_output_is_{tag}[eval-controller]", "clobber",
+             ["eval-controller", "{d}/s.csv", "-o", "{d}/" + name], files={"s.csv": big_csv(2)},
+             setup=setup, err=[name, NOT_REGULAR], timeout=10)
+    case("verify_json_is_fifo[verify]", "clobber", ["verify", "--duration", "0.5", "--json", "{d}/v.json"],
+         setup=mkfifo("v.json"), err=["v.json", NOT_REGULAR], timeout=20)
+    case("sweep_summary_is_fifo[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()}, setup=chain(mkdir("o"), mkfifo("o/summary.csv")),
+         err=["summary.csv", NOT_REGULAR], timeout=20)
+    case("sweep_trace_is_symlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(traces="all"), "victim": "keep me\n"},
+         setup=chain(mkdir("o/traces/paper/g000/bs"), symlink("{d}/victim", "o/traces/paper/g000/bs/s000.h5")),
+         err=["s000.h5", NOT_REGULAR], timeout=20)
+
+    # /dev/null literally, inside a private mount namespace with its own /dev (never the real one).
+    def in_ns(argv, d):
+        script = ("mount -t tmpfs -o size=1m tmpfs /dev && mknod -m 666 /dev/null c 1 3 && "
+                  "mknod -m 666 /dev/urandom c 1 9 && exec \"$@\"")
+        return ["unshare", "-m", "--propagation", "private", "sh", "-c", script, "sh"] + argv
+
+    def ns_skip():
+        if os.getuid() != 0:
+            return "needs root"
+        p = subprocess.run(["unshare", "-m", "--propagation", "private", "sh", "-c",
+                            "mount -t tmpfs tmpfs /dev && mknod /dev/null c 1 3"], capture_output=True)
+        return None if p.returncode == 0 else "cannot mount a private /dev"
+
+    case("output_is_dev_null[run]", "clobber", ["run", "{d}/cfg.yaml", "-o", "/dev/null", "-q"], files=cfg,
+         wrap=in_ns, skip=ns_skip, err=["/dev/null", NOT_REGULAR], timeout=10)
+    # merge -o onto another sweep's directory.
+    case("merge_onto_other_sweep[merge]", "clobber", ["merge", "{d}/a", "-o", "{d}/b"],
+         setup=two_sweeps, err=["{d}/b", ("another sweep", "belongs")], timeout=20)
+    case("merge_onto_file[merge]", "clobber", ["merge", "{d}/a", "-o", "{d}/cfg.yaml"],
+         setup=two_sweeps, err=["cfg.yaml", ("directory", NOT_REGULAR[0])], timeout=20)
+    case("merge_onto_config_dir[merge]", "clobber", ["merge", "{d}/a", "-o", "{d}"],
+         setup=two_sweeps, err=[("not empty", "not a sweep", "another sweep", "holds")], timeout=20)
+
+
+REPO_DIGESTS = {}
+
+REF_LOCK = threading.Lock()
+REF = {}
+
+
+def reference_sweep(traces="all"):
+    """A complete small sweep (2 controllers x 2 seeds, 0.2 s), made once and copied per case."""
+    with REF_LOCK:
+        if traces in REF:
+            return REF[traces]
+        d = tempfile.mkdtemp(prefix="dobibs-hostile-ref-")
+        make_files(d, {"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(traces=traces)})
+        r = execute([BIN, "sweep", os.path.join(d, "sweep.yaml"), "-o", os.path.join(d, "o"), "-q", "-j", "2"], d,
+                    timeout=60)
+        if r.rc != 0:
+            raise RuntimeError(f"reference sweep failed: exit {r.rc}: {r.err[:300]}")
+        REF[traces] = d
+        return d
+
+
+def copy_ref(d, traces="all", names=("cfg.yaml", "sweep.yaml", "o")):
+    ref = reference_sweep(traces)
+    for n in names:
+        s = os.path.join(ref, n)
+        if os.path.isdir(s):
+            shutil.copytree(s, os.path.join(d, n), symlinks=True)
+        else:
+            shutil.copy2(s, os.path.join(d, n))
+    # The copy belongs to the sweep file next to it (sweep.origin names the absolute path).
+    origin = os.path.join(d, "o", "sweep.origin")
+    if os.path.exists(origin):
+        with open(origin) as f:
+            text = f.read()
+        with open(origin, "w") as f:
+            f.write(text.replace(os.path.join(ref, "sweep.yaml"), os.path.join(d, "sweep.yaml")))
+
+
+def two_sweeps(d):
+    """a/: the reference sweep; b/: the results of another sweep (another file)."""
+    copy_ref(d)
+    ref = reference_sweep()
+    shutil.copytree(os.path.join(ref, "o"), os.path.join(d, "a"))
+    shutil.rmtree(os.path.join(d, "o"))
+    with REF_LOCK:
+        if "other" not in REF:
+            od = tempfile.mkdtemp(prefix="dobibs-hostile-ref-")
+            make_files(od, {"cfg.yaml": scen(), "other.yaml": sweep_yaml(seeds=1)})
+            r = execute([BIN, "sweep", os.path.join(od, "other.yaml"), "-o", os.path.join(od, "b"), "-q",
+                         "-j", "2"], od, timeout=60)
+            if r.rc != 0:
+                raise RuntimeError(f"second sweep failed: {r.err[:300]}")
+            REF["other"] = od
+    shutil.copytree(os.path.join(REF["other"], "b"), os.path.join(d, "b"))
+
+
+# ----------------------------------------------------------------------------------------------
+# 8. Unwritable outputs found before any work
+
+
+def unwritable_cases():
+    cfg = {"cfg.yaml": scen(), "afile": "x", "s.csv": big_csv(2)}
+    long_cfg = {"cfg.yaml": "base: {scenario}\nduration: 20\nmetrics: {window_start: 10}\n", "afile": "x", "s.csv": big_csv(30000)}
+    quick = ("cannot", "not a directory", "writ")
+    for tag, out in (("parent_is_file", "{d}/afile/x"), ("in_proc", "/proc/hostile-nope/x")):
+        case(f"unwritable_{tag}[run]", "unwritable", ["run", "{d}/cfg.yaml", "-o", out + ".h5"],
+             files=long_cfg, err=[out.split("/")[-2] if tag == "parent_is_file" else "/proc/", quick], timeout=5)
+        case(f"unwritable_{tag}[eval-controller]", "unwritable",
+             ["eval-controller", "{d}/s.csv", "-o", out + ".json"], files=long_cfg,
+             err=[quick], timeout=5)
+        case(f"unwritable_{tag}[verify]", "unwritable", ["verify", "--json", out + ".json"],
+             files=cfg, err=[quick], timeout=5)
+        case(f"unwritable_{tag}[sweep]", "unwritable", ["sweep", "{d}/sweep.yaml", "-o", out],
+             files={**cfg, "sweep.yaml": sweep_yaml()}, err=[quick], timeout=5)
+        case(f"unwritable_{tag}[merge]", "unwritable", ["merge", "{d}/o", "-o", out], setup=copy_ref,
+             err=[quick], timeout=10)
+    # Too-long names: the final name fits in NAME_MAX (255) but the temporary name does not, or
+    # neither does. Missing parent directories must not be created before the check.
+    for n in (240, 256):
+        name = "n" * (n - 3) + ".h5"
+        for sub, argv in (("run", ["run", "{d}/cfg.yaml", "-o", "{d}/new/dirs/" + name, "-q"]),
+                          ("eval-controller", ["eval-controller", "{d}/s.csv", "-o", "{d}/new/dirs/" + name[:-3] + ".csv"])):
+            case(f"long_name_{n}[{sub}]", "unwritable", argv, files=cfg,
+                 rc=(0, 2) if n < 250 else 2, allow_new=["new"] if n < 250 else [],
+                 check=(lambda d, r: [] if r.rc == 0 or not os.path.exists(os.path.join(d, "new"))
+                        else ["exit 2 but created new/ (directories left behind)"]),
+                 err=[] if n < 250 else [("name", "long")], timeout=10)
+    case("long_name_sweep_dir[sweep]", "unwritable",
+         ["sweep", "{d}/sweep.yaml", "-o", "{d}/new/" + "d" * 256, "-q"],
+         files={**cfg, "sweep.yaml": sweep_yaml()}, err=[("name", "long")], timeout=10)
+    # -o "" is bad input everywhere.
+    for sub, argv in (("run", ["run", "{d}/cfg.yaml", "-o", "", "-q"]),
+                      ("eval-controller", ["eval-controller", "{d}/s.csv", "-o", ""]),
+                      ("sweep", ["sweep", "{d}/sweep.yaml", "-o", "", "-q"]),
+                      ("merge", ["merge", "{d}/o", "-o", ""]),
+                      ("verify", ["verify", "--duration", "0.2", "--json", ""]),
+                      ("set_output_path", ["run", "{d}/cfg.yaml", "--set", "output.path=", "-q"]),
+                      ("config_output_path", ["run", "{d}/empty_out.yaml", "-q"])):
+        case(f"empty_output[{sub}]", "unwritable", argv,
+             files={**cfg, "sweep.yaml": sweep_yaml(), "empty_out.yaml": scen("output: {path: ''}\n")},
+             setup=copy_ref if sub == "merge" else None,
+             err=[("empty", '""', "''", "got null")], timeout=10)
+
+
+# ----------------------------------------------------------------------------------------------
+# 9. Silent wrong results: eval-controller and JSON
+
+
+EVAL_COLS = ["t", "p_x", "p_y", "p_z", "v_x", "v_y", "v_z", "q_w", "q_x", "q_y", "q_z",
+             "omega_x", "omega_y", "omega_z", "delta1_x", "delta1_y", "delta1_z", "z_x", "z_y",
+             "z_z", "u"]
+EVAL_ROW = dict(zip(EVAL_COLS, "1 1 0 -1 0 0 0 1 0 0 0 0 0 0 0 0 0 0 0 0 10".split()))
+
+
+def eval_csv(**over):
+    row = dict(EVAL_ROW)
+    row.update({k: str(v) for k, v in over.items()})
+    return ",".join(EVAL_COLS) + "\n" + ",".join(row[c] for c in EVAL_COLS) + "\n"
+
+
+def eval_deterministic(fmt_name):
+    """Run the same eval twice more; outputs byte-identical, JSON strict, finite-or-flagged."""
+    def check(d, r):
+        probs = []
+        if r.rc == 2:
+            return probs  # rejected as bad input: fine
+        outs = []
+        for i in range(1):
+            o = os.path.join(d, f"again{i}.{fmt_name}")
+            rr = execute([BIN, "eval-controller", os.path.join(d, "s.csv"), "-o", o], d, timeout=10)
+            if rr.rc != r.rc:
+                probs.append(f"second run exit {rr.rc} != {r.rc}")
+            with open(o, "rb") as f:
+                outs.append(f.read())
+        with open(os.path.join(d, f"e.{fmt_name}"), "rb") as f:
+            first = f.read()
+        if first != outs[0]:
+            probs.append("NONDETERMINISTIC: two runs of the same input differ")
+        text = first.decode()
+        if fmt_name == "json":
+            try:
+                rows = strict_json(text)
+            except ValueError as e:
+                return probs + [f"INVALID JSON: {e}"]
+        else:
+            lines = text.splitlines()
+            hdr = lines[0].split(",")
+            rows = [dict(zip(hdr, ln.split(","))) for ln in lines[1:]]
+        for row in rows:
+            status = row.get("status")
+            bad = []
+            for k, v in row.items():
+                if k == "status":
+                    continue
+                if v is None or (isinstance(v, str) and v.lower() in ("nan", "-nan", "inf", "-inf")):
+                    bad.append(k)
+                elif isinstance(v, float) and v != v:
+                    bad.append(k)
+            # non-finite values must come with a non-ok status (or, in JSON, as null + status)
+            if bad and status == "ok":
+                probs.append(f"SILENT: status ok with non-finite {bad[:4]}")
+        return probs
+    return check
+
+
+def eval_cases():
+    inputs = {"t_1e400": {"t": "1e400"}, "t_1e308": {"t": "1e308"}, "t_neg0": {"t": "-0"},
+              "t_denormal": {"t": "4.9e-324"}, "t_neg": {"t": "-1e300"},
+              "p_1e300": {"p_x": "1e300"}, "v_1e200": {"v_x": "1e200"},
+              "omega_1e300": {"omega_x": "1e300"}, "u_1e308": {"u": "1e308"},
+              "u_denormal": {"u": "4.9e-324"}, "u_zero": {"u": "0"}, "z_1e300": {"z_x": "1e300"},
+              "delta1_inf": {"delta1_x": "inf"}, "p_nan": {"p_x": "nan"},
+              "q_denormal": {"q_w": "4.9e-324", "q_x": "0", "q_y": "0", "q_z": "0"},
+              "q_huge": {"q_w": "1e300", "q_x": "1e300", "q_y": "0", "q_z": "0"}}
+    for tag, over in inputs.items():
+        for f in ("json", "csv") if tag in ("t_1e400", "t_1e308", "p_nan", "omega_1e300") else ("json",):
+            case(f"eval_{tag}[{f}]", "silent", ["eval-controller", "{d}/s.csv", "-o", "{d}/e." + f],
+                 files={"s.csv": eval_csv(**over)}, rc=(0, 2), allow_new=["e.", "again"],
+                 check=eval_deterministic(f), timeout=10)
+    for tag, q in (("zero", (0, 0, 0, 0)), ("neg_zero", ("-0", "-0", "-0", "-0")),
+                   ("tiny", ("1e-200", "0", "0", "0"))):
+        case(f"eval_quaternion_{tag}[eval-controller]", "silent",
+             ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+             files={"s.csv": eval_csv(q_w=q[0], q_x=q[1], q_y=q[2], q_z=q[3])},
+             err=["s.csv", ("quaternion", "q_w")], timeout=10)
+    case("eval_quaternion_unnormalised_ok[eval-controller]", "silent",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+         files={"s.csv": eval_csv(q_w=2, q_x=0, q_y=0, q_z=0)}, rc=0, allow_new=["e.json"],
+         check=lambda d, r: [] if strict_json(open(os.path.join(d, "e.json")).read())[0]["status"] == "ok"
+         else ["a non-unit quaternion (2,0,0,0) is a rotation: expected status ok"], timeout=10)
+    # verify --json with values that are NaN (a run too short to fit a decay rate).
+    case("verify_json_strict[verify]", "silent", ["verify", "--duration", "0.001", "--json", "{d}/v.json"],
+         rc=(0, 3), allow_new=["v.json"], timeout=30, check=json_file_strict("v.json"))
+
+
+def json_file_strict(rel):
+    def check(d, r):
+        p = os.path.join(d, rel)
+        if not os.path.exists(p):
+            return [f"{rel} not written"]
+        try:
+            strict_json(open(p).read())
+        except ValueError as e:
+            return [f"INVALID JSON in {rel}: {e}"]
+        return []
+    return check
+
+
+# ----------------------------------------------------------------------------------------------
+# 10. Resume trust
+
+
+def resume_check(want_ran, traces="all", extra=None):
+    """After the re-run: results identical to the reference, `want_ran` runs re-run."""
+    def check(d, r):
+        probs = []
+        ref = os.path.join(reference_sweep(traces), "o")
+        st = open(os.path.join(d, "o", "shards", "0-of-1.status")).read()
+        m = re.search(r"^ran (\d+)$", st, re.M)
+        if not m or int(m.group(1)) != want_ran:
+            probs.append(f"expected {want_ran} run(s) re-run, status says {st.split()!r}")
+        for n in ("runs.csv", "summary.csv", "summary.md"):
+            if open(os.path.join(d, "o", n), "rb").read() != open(os.path.join(ref, n), "rb").read():
+                probs.append(f"SILENT: {n} differs from an uninterrupted sweep")
+        for dirpath, _, names in os.walk(os.path.join(ref, "runs")):
+            for n in names:
+                rel = os.path.relpath(os.path.join(dirpath, n), ref)
+                if open(os.path.join(d, "o", rel), "rb").read() != open(os.path.join(ref, rel), "rb").read():
+                    probs.append(f"{rel} differs from the reference")
+        for dirpath, _, names in os.walk(os.path.join(ref, "traces")):
+            for n in names:
+                rel = os.path.relpath(os.path.join(dirpath, n), ref)
+                if not os.path.exists(os.path.join(d, "o", rel)):
+                    probs.append(f"{rel} missing after the re-run")
+        if extra:
+            probs += extra(d, r)
+        return probs
+    return check
+
+
+def resume_cases():
+    rec = "o/runs/paper/g000/bs/s000.run"
+    trace = "o/traces/paper/g000/bs/s000.h5"
+
+    def edit(rel, fn):
+        def s(d):
+            copy_ref(d)
+            p = os.path.join(d, rel)
+            with open(p, "rb") as f:
+                data = f.read()
+            with open(p, "wb") as f:
+                f.write(fn(data))
+        return s
+
+    def header_only(data):
+        keep = [ln for ln in data.split(b"\n") if ln.split(b" ")[0] in (b"id", b"index", b"seed", b"config_hash")]
+        return b"\n".join(keep) + b"\nend\n"
+
+    def edit_rmse(data):
+        return re.sub(rb"^rmse [^\n]*", b"rmse 0.0001", data, flags=re.M)
+
+    def edit_status(data):
+        return re.sub(rb"^status [^\n]*", b"status ok", re.sub(rb"^t_end [^\n]*", b"t_end 0.1", data, flags=re.M), flags=re.M)
+
+    def dropped_line(data):
+        return re.sub(rb"^max_error [^\n]*\n", b"", data, flags=re.M)
+
+    reported = ("re-run", "rerun", "invalid", "corrupt", "checksum", "damaged", "stale")
+    argv = ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "-j", "2"]
+    for tag, fn in (("header_only", header_only), ("edited_rmse", edit_rmse),
+                    ("edited_status_t_end", edit_status), ("dropped_line", dropped_line),
+                    ("binary_junk", lambda data: b"\x00\xff" * 100 + b"\nend\n"),
+                    ("empty", lambda data: b"")):
+        case(f"resume_record_{tag}[sweep]", "resume", argv, setup=edit(rec, fn), rc=0,
+             may_change=["o/"], check=resume_check(1), err=[reported], timeout=30)
+    case("resume_record_of_other_run[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(rec, lambda data: open(os.path.join(reference_sweep(), "o/runs/paper/g000/bs/s001.run"), "rb").read()),
+         check=resume_check(1), err=[reported], timeout=30)
+    case("resume_deleted_trace[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=lambda d: (copy_ref(d), os.remove(os.path.join(d, trace))), check=resume_check(1),
+         err=[("trace",)], timeout=30)
+    case("resume_truncated_trace[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(trace, lambda data: data[:len(data) // 2]), check=resume_check(1),
+         err=[("trace",)], timeout=30)
+    case("resume_traces_none_to_all[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=lambda d: (copy_ref(d, traces="none")) or make_files(d, {"sweep.yaml": sweep_yaml(traces="all")}),
+         check=resume_check(4), timeout=30)
+    stale = "o/runs/paper/g000/bs/.s000.run.tmp.999999.0"
+    case("resume_cleans_stale_tmp[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=lambda d: (copy_ref(d), open(os.path.join(d, stale), "w").write("id paper/g000/bs/s000\n")),
+         check=resume_check(0, extra=lambda d, r: [f"stale {stale} still there"] if os.path.exists(os.path.join(d, stale)) else []),
+         timeout=30)
+    case("resume_stale_tmp_trace[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=lambda d: (copy_ref(d), open(os.path.join(d, "o/traces/paper/g000/bs/.s000.h5.tmp.999999.3"), "w").write("x")),
+         check=resume_check(0, extra=lambda d, r: ["stale trace temp still there"] if os.path.exists(os.path.join(d, "o/traces/paper/g000/bs/.s000.h5.tmp.999999.3")) else []),
+         timeout=30)
+    # merge must apply the same trust rules as resume.
+    case("merge_rejects_edited_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
+         setup=edit(rec, edit_rmse), err=["s000", ("missing", "invalid", "checksum")],
+         check=lambda d, r: [] if "0.0001" not in open(os.path.join(d, "o", "runs.csv")).read()
+         else ["SILENT: merge used the edited RMSE"], timeout=30)
+
+
+# ----------------------------------------------------------------------------------------------
+# 11. Names, --set values, documents
+
+
+def name_cases():
+    for tag, name in (("newline", '"a\\nb"'), ("nul", '"a\\0b"'), ("dotdot", '".."'), ("dot", '"."'),
+                      ("slash", '"a/b"'), ("cr", '"a\\rb"'), ("len_241", "x" * 241), ("len_300", "x" * 300),
+                      ("dotdot_prefix", '"../x"'), ("tab", '"a\\tb"'), ("empty", '""')):
+        for sub, argv in (("validate", ["validate", "{d}/sweep.yaml"]),
+                          ("sweep", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"])):
+            case(f"scenario_name_{tag}[{sub}]", "names", argv,
+                 files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(name=name)},
+                 err=["scenarios[].name"], timeout=10)
+    case("scenario_name_240_ok[validate]", "names", ["validate", "{d}/sweep.yaml"], rc=0,
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(name="x" * 240)}, timeout=10)
+    for tag, name in (("newline", '"a\\nb"'), ("nul", '"a\\0b"'), ("len_300", "x" * 300)):
+        case(f"sweep_name_{tag}[plan]", "names", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--plan"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml().replace("name: hostile", f"name: {name}", 1)},
+             err=["sweep.yaml", "name"], timeout=10)
+
+    def sbatch_quoted(d, r):
+        p = os.path.join(d, "o p", "sweep.sbatch")
+        if not os.path.exists(p):
+            return ["no sweep.sbatch"]
+        line = [ln for ln in open(p) if ln.startswith("exec ")][0]
+        args = shlex.split(line.replace('"${SLURM_ARRAY_TASK_ID}', '"0'))
+        return [] if os.path.join(d, "o p") in args else [f"sweep.sbatch does not quote the output dir: {line.strip()!r}"]
+    case("plan_output_with_space[plan]", "names", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o p", "--plan"], rc=0,
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()}, check=sbatch_quoted, timeout=20)
+    for tag, val in (("newline", "name=a\nb"), ("newline_seed", "seed=1\n2"), ("cr", "name=a\rb"),
+                     ("doc_marker", "duration=3\n---\nduration: 5"), ("doc_end", "duration=3\n...\nx"),
+                     ("nul_free_doc", "wind.mean=[0, 0, 0]\n--- [1, 2, 3]")):
+        for sub, argv in (("validate", ["validate", "{d}/cfg.yaml", "--set", val]),
+                          ("sweep", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "--set", val])):
+            if sub == "sweep" and val.startswith(("name", "seed")):
+                val2 = "wind.mean=[0, 0, 0]\n#x" if "newline" in tag else "wind.mean=[0, 0, 0]\r"
+                argv = ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "--set", val2]
+            why = ("newline", "line break", "document", "control character")
+            if tag == "newline_seed" and sub == "validate":
+                why += ("expected a non-negative integer",)  # YAML folds it to '1 2': also clear
+            case(f"set_value_{tag}[{sub}]", "set-values", argv,
+                 files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()},
+                 err=["--set", why], timeout=10)
+    for tag, text in (("scenario", scen() + "---\nduration: -1\n"),
+                      ("scenario_doc_end", scen() + "...\n---\nfoo: 1\n"),
+                      ("leading_doc", "---\n" + scen() + "---\n")):
+        case(f"extra_document_{tag}[validate]", "set-values", ["validate", "{d}/cfg.yaml"],
+             files={"cfg.yaml": text}, err=["cfg.yaml", "document"], timeout=10)
+    case("extra_document_in_base[validate]", "set-values", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen(base="b.yaml"), "b.yaml": "base: {scenario}\n---\nduration: -1\n"},
+         err=["b.yaml", "document"], timeout=10)
+    case("extra_document_in_section[validate]", "set-values", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen("vehicle: v.yaml\n"),
+                "v.yaml": "mass: 1.2\ninertia: [0.0131, 0.0131, 0.0234]\ngravity: 9.81\narm_length: 0.215\n---\nmass: 9\n"},
+         err=["v.yaml", "document"], timeout=10)
+    case("extra_document_in_sweep[validate]", "set-values", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml() + "---\nseeds: 5\n"},
+         err=["sweep.yaml", "document"], timeout=10)
+    case("single_leading_doc_marker_ok[validate]", "set-values", ["validate", "{d}/cfg.yaml"], rc=0,
+         files={"cfg.yaml": "---\n" + scen()}, timeout=10)
+
+
+# ----------------------------------------------------------------------------------------------
+# 12. Seed spellings: one parser, same verdicts
+
+
+SEEDS = ["1", "+1", " 1", "1 ", "0x1", "1e3", "-1", "010", "1.0", "18446744073709551615",
+         "18446744073709551616", "36893488147419103232", "", "0b1", "1_000"]
+
+
+def seed_verdicts():
+    """Each spelling through the config file and the command line; same verdict and value."""
+    problems = []
+    d = tempfile.mkdtemp(prefix="dobibs-hostile-seed-")
+    try:
+        summary = []
+        for s in SEEDS:
+            cfg = os.path.join(d, "c.yaml")
+            with open(cfg, "w") as f:
+                f.write(f"base: {SCENARIO}\nduration: 0.05\nmetrics: {{window_start: 0.01}}\nseed: '{s}'\n")
+            a = execute([BIN, "dump-config", cfg], d, timeout=10)
+            a_seed = re.search(r"^seed: (\S+)", a.out, re.M)
+            out = os.path.join(d, "x.h5")
+            if os.path.exists(out):
+                os.remove(out)
+            b = execute([BIN, "run", "--seed", s, "-q", "-o", out,
+                         "--set", "duration=0.05", "--set", "metrics.window_start=0.01"], d, timeout=20)
+            b_seed = None
+            if b.rc == 0 and os.path.exists(out):
+                try:
+                    import h5py
+                    with h5py.File(out, "r") as f:
+                        v = f.attrs.get("seed")
+                        b_seed = str(int(v)) if v is not None and not isinstance(v, (bytes, str)) else (v.decode() if isinstance(v, bytes) else v)
+                except Exception as e:  # noqa: BLE001
+                    b_seed = f"unreadable: {e}"
+            va = ("accept " + a_seed.group(1).strip("'\"")) if a.rc == 0 and a_seed else f"reject {a.rc}"
+            vb = ("accept " + str(b_seed)) if b.rc == 0 else f"reject {b.rc}"
+            summary.append((s, va, vb))
+            if va != vb:
+                problems.append(f"seed {s!r}: config {va}, --seed {vb}")
+            plain = s.isdigit() and int(s) < 2 ** 64
+            if not plain and (a.rc == 0 or b.rc == 0) and s not in ("010",):
+                problems.append(f"seed {s!r} accepted (config: {va}, --seed: {vb}); expected plain decimal digits only")
+            for x, name in ((a, "config"), (b, "--seed")):
+                if x.rc not in (0, 2):
+                    problems.append(f"seed {s!r} via {name}: exit {x.rc}")
+                if not plain and x.rc == 2 and "seed" not in x.err.lower():
+                    problems.append(f"seed {s!r} via {name}: message does not name the seed: {x.err[:120]!r}")
+        return problems
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+
+
+# ----------------------------------------------------------------------------------------------
+# 13. Metrics window, validate = sweep, v.yml, misc
+
+
+def misc_cases():
+    empty_window = "metrics: {window_start: 0.1011, window_end: 0.1019}\nsensors: {position: {rate: 50}}\noutput: {rate: 100}\n"
+
+    def run_status(d, r):
+        if r.rc == 2:
+            return [] if "window" in r.err.lower() else ["exit 2 without naming the window"]
+        return [] if "status       ok" not in r.out else ["SILENT: status ok with an empty metrics window"]
+    case("metrics_window_empty[run]", "metrics-window", ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5"],
+         files={"cfg.yaml": scen(empty_window)}, rc=(2, 3), allow_new=["out"], check=run_status, timeout=10)
+
+    def sweep_consistent(d, r):
+        if r.rc == 2:
+            return [] if "window" in r.err.lower() else ["exit 2 without naming the window"]
+        import csv
+        runs = list(csv.DictReader(open(os.path.join(d, "o", "runs.csv"))))
+        summ = list(csv.DictReader(open(os.path.join(d, "o", "summary.csv"))))
+        md = open(os.path.join(d, "o", "summary.md")).read()
+        n_failed_runs = sum(1 for x in runs if x["status"] != "ok")
+        n_failed_summary = sum(int(x["failed"]) for x in summ)
+        m = re.search(r"## Failed runs \((\d+)\)", md)
+        n_md = int(m.group(1)) if m else 0
+        probs = []
+        if not (n_failed_runs == n_failed_summary == n_md):
+            probs.append(f"INCONSISTENT: runs.csv {n_failed_runs} failed, summary.csv {n_failed_summary}, "
+                         f"summary.md lists {n_md}")
+        if any(x["status"] == "ok" and x["rmse"].lower() in ("nan", "-nan") for x in runs):
+            probs.append("SILENT: status ok with RMSE NaN")
+        return probs
+    case("metrics_window_empty[sweep]", "metrics-window", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files={"cfg.yaml": scen(empty_window), "sweep.yaml": sweep_yaml()}, rc=(0, 2, 3), allow_new=["o"],
+         check=sweep_consistent, timeout=20)
+    case("metrics_window_after_duration[validate]", "metrics-window", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen("metrics: {window_start: 0.5}\n")}, err=["window"], timeout=10)
+
+    # validate accepts exactly what sweep runs: a sweep with only base: and output:.
+    only_base = {"cfg.yaml": scen(), "s.yaml": "base: cfg.yaml\noutput: {d}/o\n"}
+    case("validate_sweep_base_output[validate]", "validate-vs-sweep", ["validate", "{d}/s.yaml"], rc=0,
+         files=only_base, check=lambda d, r: [] if "sweep" in r.out else [f"not validated as a sweep: {r.out[:100]!r}"],
+         timeout=10)
+    case("validate_sweep_base_output[sweep]", "validate-vs-sweep", ["sweep", "{d}/s.yaml", "-q"], rc=0,
+         files=only_base, allow_new=["o"], timeout=20)
+    case("dump_config_sweep_base_output[dump-config]", "validate-vs-sweep", ["dump-config", "{d}/s.yaml"], rc=0,
+         files=only_base, timeout=10)
+    # vehicle: v.yml and vv.yml are the same kind of name.
+    veh = "mass: 1.2\ninertia: [0.0131, 0.0131, 0.0234]\ngravity: 9.81\narm_length: 0.215\n"
+    for fname in ("v.yml", "vv.yml", "v.yaml", "a.b.yml"):
+        case(f"section_file_name_{fname}[validate]", "file-names", ["validate", "{d}/cfg.yaml"], rc=0,
+             files={"cfg.yaml": scen(f"vehicle: {fname}\n"), fname: veh}, timeout=10)
+    for fname in (".yml", ".yaml"):
+        case(f"section_file_name_bare{fname}[validate]", "file-names", ["validate", "{d}/cfg.yaml"], rc=(0, 2),
+             files={"cfg.yaml": scen(f"vehicle: '{fname}'\n"), fname: veh}, timeout=10,
+             check=same_verdict_as(".yml" if fname == ".yaml" else ".yaml"))
+    case("base_yml_name[validate]", "file-names", ["validate", "{d}/cfg.yaml"], rc=0,
+         files={"cfg.yaml": scen(base="b.yml"), "b.yml": "base: {scenario}\n"}, timeout=10)
+
+
+def same_verdict_as(other):
+    def check(d, r):
+        veh = "mass: 1.2\ninertia: [0.0131, 0.0131, 0.0234]\ngravity: 9.81\narm_length: 0.215\n"
+        make_files(d, {"cfg2.yaml": scen(f"vehicle: '{other}'\n"), other: veh})
+        r2 = execute([BIN, "validate", os.path.join(d, "cfg2.yaml")], d, timeout=10)
+        return [] if r2.rc == r.rc else [f"vehicle: '{other}' exits {r2.rc}, this one {r.rc}"]
+    return check
+
+
+# ----------------------------------------------------------------------------------------------
+# XFAIL: the cases failing on main at 30edd2d (measured with its Release build), each with the
+# root cause. Remove a case's name here in the commit that fixes it.
+
+xf('config.cpp convert(): recursive alias -> unbounded recursion (SIGSEGV); no cycle check',
+   'alias_self_seq[validate]',
+   'alias_self_seq[dump-config]',
+   'alias_self_seq[run]',
+   'alias_self_map[validate]',
+   'alias_nested[validate]',
+   'alias_in_section[validate]',
+   'alias_in_section[dump-config]',
+   'alias_in_section[run]',
+   'alias_in_vector[validate]',
+   'alias_self_block[validate]',
+   'alias_mutual[validate]',
+   'alias_via_base[validate]',
+   'alias_via_section_file[validate]',
+   'alias_via_set[validate]',
+   'alias_via_set[dump-config]',
+   'alias_via_set[run]',
+   'alias_via_set_bundled[run]',
+   'alias_in_sweep[validate]',
+   'alias_in_sweep_grid[sweep]',
+   'alias_via_sweep_set[sweep]',
+)
+xf('config.cpp convert(): aliases expanded without a node budget (9^9 nodes)',
+   'billion_laughs[validate]',
+   'billion_laughs[dump-config]',
+   'billion_laughs[run]',
+   'billion_laughs_as_base[validate]',
+   'billion_laughs_via_set[validate]',
+   'billion_laughs_in_sweep[validate]',
+)
+xf("no nesting limit with a named message (yaml-cpp 'bad file'; set_path unbounded dotted depth)",
+   'deep_flow_seq_10000[validate]',
+   'deep_flow_seq_100000[validate]',
+   'deep_flow_map[validate]',
+   'deep_block_seq[validate]',
+   'deep_via_set[validate]',
+   'deep_via_set_path[validate]',
+)
+xf('io: read_file_impl/load_sweep read any size (no file size limit)',
+   'huge_comment_8MiB[validate]',
+   'huge_scalar_8MiB[validate]',
+   'huge_base_file[validate]',
+   'file_8MiB[validate]',
+   'file_8MiB[sweep]',
+)
+xf('config.cpp convert(): O(n^2) duplicate-key scan; no key/item count limit',
+   'keys_40000_top[validate]',
+   'keys_40000_nested[validate]',
+   'keys_40000_last_duplicate[validate]',
+   'keys_20000_in_sweep_grid[validate]',
+   'list_2e5_items[validate]',
+)
+xf('sweep.cpp grid_size(): int product overflows; expand()/load_sweep() materialise every point',
+   'grid_20_axes_x2[validate]',
+   'grid_20_axes_x2[plan]',
+   'grid_20_axes_x2[sweep]',
+   'grid_20_axes_x2[dump-config]',
+   'grid_31_axes_x2[validate]',
+   'grid_31_axes_x2[plan]',
+   'grid_31_axes_x2[sweep]',
+   'grid_31_axes_x2[dump-config]',
+   'grid_32_axes_x2[validate]',
+   'grid_32_axes_x2[plan]',
+   'grid_32_axes_x2[sweep]',
+   'grid_32_axes_x2[dump-config]',
+   'grid_40_axes_x2[validate]',
+   'grid_40_axes_x2[plan]',
+   'grid_40_axes_x2[sweep]',
+   'grid_40_axes_x2[dump-config]',
+)
+xf('sweep.cpp expand(): no maximum run count; vectors of 2.6e11 RunSpecs',
+   'runs_2.6e11[validate]',
+   'runs_2.6e11[plan]',
+)
+xf("sweep.cpp parse_int() goes through a double: '1e3' accepted as an integer",
+   'seeds_1e3[validate]',
+)
+xf('sweep.cpp parse_shard(): strtol then cast to int (wraps, SIGFPE on n=2^32), leading space accepted',
+   'shard_0/99999999999[sweep]',
+   'shard_4294967296/4294967297[sweep]',
+   'shard_1/4294967296[sweep]',
+   'shard__sp_0/2[sweep]',
+)
+xf('sweep.cpp shard_from_slurm_env(): bad values -> nullopt -> whole sweep runs unsharded',
+   'slurm_array_id_huge[sweep]',
+   'slurm_array_id_ge_count[sweep]',
+   'slurm_array_count_wraps[sweep]',
+   'slurm_array_id_text[sweep]',
+   'slurm_array_min_above_id[sweep]',
+   'slurm_array_id_empty[sweep]',
+   'slurm_array_count_zero[sweep]',
+   'slurm_array_count_suffix[sweep]',
+)
+xf("cli/sweep.cpp plan(): --tasks <= 0 accepted; CLI11 int overflow not reported as 'error: '",
+   'plan_tasks_0[plan]',
+   'plan_tasks_-1[plan]',
+   'plan_tasks_99999999999[plan]',
+   'plan_tasks_4294967297[plan]',
+)
+xf("apps: -j negative accepted (falls back to all cores); CLI11 overflow message lacks 'error: '",
+   'jobs_-1[sweep]',
+   'jobs_99999999999[sweep]',
+   'jobs_4294967297[sweep]',
+)
+xf('cli/sweep.cpp default_jobs(): bad SLURM_CPUS_PER_TASK silently ignored/overflowing',
+   'slurm_cpus_99999999999[sweep]',
+   'slurm_cpus_-3[sweep]',
+   'slurm_cpus_abc[sweep]',
+)
+xf('sweep.cpp run_sweep(): std::thread ctor throws with joinable threads alive -> std::terminate',
+   'threads_nproc_limited_j64[sweep]',
+   'threads_nproc_limited_j8[sweep]',
+   'threads_address_space_j64[sweep]',
+)
+xf('inputs opened without an S_ISREG check: FIFO blocks in open(), devices read unbounded',
+   'fifo_as_config[validate]',
+   'fifo_as_config[dump-config]',
+   'fifo_as_config[run]',
+   'fifo_as_config[verify]',
+   'fifo_as_config[sweep]',
+   'fifo_as_config[eval-config]',
+   'fifo_as_base[validate]',
+   'fifo_as_section[validate]',
+   'fifo_as_sweep_scenario[validate]',
+   'fifo_as_eval_input[eval-controller]',
+   'fifo_as_merge_origin[merge]',
+   'zero_as_base[validate]',
+   'zero_as_config[validate]',
+   'zero_as_sweep[sweep]',
+   'zero_as_eval_input[eval-controller]',
+   'urandom_as_base[validate]',
+   'urandom_as_config[validate]',
+   'urandom_as_sweep[sweep]',
+   'urandom_as_eval_input[eval-controller]',
+   'symlink_to_devzero_as_base[validate]',
+)
+xf("load_sweep / eval-controller open a directory with ifstream: 'file is empty'",
+   'directory_as_config[sweep]',
+   'directory_as_config[eval-controller]',
+)
+xf('cancel flag not checked in verify, config loading, eval-controller, resume scan, or inside a CVode call',
+   'verify_SIGINT[verify]',
+   'stiff_solver_SIGINT[run]',
+   'sweep_loading_SIGINT[validate]',
+   'eval_big_csv_SIGINT[eval-controller]',
+   'sweep_resume_scan_SIGINT[sweep]',
+   'verify_SIGTERM[verify]',
+   'stiff_solver_SIGTERM[run]',
+   'sweep_loading_SIGTERM[validate]',
+   'eval_big_csv_SIGTERM[eval-controller]',
+   'sweep_resume_scan_SIGTERM[sweep]',
+)
+xf('run.cpp/h5_trace.cpp: the HDF5 build+write ignores the cancel flag; exits 0 after finishing',
+   'h5_write_SIGINT[run]',
+   'h5_write_SIGTERM[run]',
+)
+xf('run.cpp cmd_run(): an interrupted run writes its partial trace over the final name',
+   'interrupted_run_keeps_trace_SIGINT[run]',
+   'interrupted_run_keeps_trace_SIGTERM[run]',
+)
+xf('no work estimate: wind/sensor steps unbounded; output/controller caps not overridable (limits.max_work)',
+   'work_wind_step[validate]',
+   'work_output_rate[validate]',
+   'work_output_rate[run]',
+   'work_controller_rate[validate]',
+   'work_controller_rate[run]',
+   'work_sensor_rate[validate]',
+   'work_override_accepted[validate]',
+   'work_via_set[run]',
+   'work_in_sweep_grid[validate]',
+)
+xf('no check that an output resolves to a file the command read (same inode)',
+   'output_is_config_direct[run]',
+   'output_is_config_dot_slash[run]',
+   'output_is_config_dot_dot[run]',
+   'output_is_config_double_slash[run]',
+   'output_is_config_symlink[run]',
+   'output_is_config_hardlink[run]',
+   'output_is_base[run]',
+   'output_is_section_file[run]',
+   'output_is_bundled_section_copy[run]',
+   'output_path_in_config_is_config[run]',
+   'output_path_via_set_is_config[run]',
+   'eval_output_is_input[eval-controller]',
+   'eval_output_is_config[eval-controller]',
+   'eval_output_is_base[eval-controller]',
+   'verify_json_is_config[verify]',
+)
+xf('cmd_sweep(): a non-empty directory without sweep.origin is adopted and its files replaced',
+   'sweep_output_holds_inputs[sweep]',
+)
+xf('h5_trace.cpp prepare_output()/commit_temp(): rename() replaces FIFOs, devices, symlinks; no lstat check',
+   'output_is_fifo[run]',
+   'eval_output_is_fifo[eval-controller]',
+   'output_is_device[run]',
+   'eval_output_is_device[eval-controller]',
+   'eval_output_is_directory[eval-controller]',
+   'output_is_symlink_to_system_file[run]',
+   'eval_output_is_symlink_to_system_file[eval-controller]',
+   'output_is_dangling_symlink[run]',
+   'eval_output_is_dangling_symlink[eval-controller]',
+   'verify_json_is_fifo[verify]',
+   'sweep_summary_is_fifo[sweep]',
+   'sweep_trace_is_symlink[sweep]',
+   'output_is_dev_null[run]',
+)
+xf("cmd_merge(): -o not checked (other sweep's dir rewritten; file -> filesystem_error exit 1)",
+   'merge_onto_other_sweep[merge]',
+   'merge_onto_file[merge]',
+   'merge_onto_config_dir[merge]',
+)
+xf('verify/eval-controller/merge check outputs only after the work (exit 4) or not at all',
+   'unwritable_parent_is_file[eval-controller]',
+   'unwritable_parent_is_file[verify]',
+   'unwritable_parent_is_file[merge]',
+   'unwritable_in_proc[eval-controller]',
+   'unwritable_in_proc[verify]',
+   'unwritable_in_proc[merge]',
+)
+xf('prepare_output(): create_directories before the temp-name check (ENAMETOOLONG) leaves dirs',
+   'long_name_256[run]',
+   'long_name_256[eval-controller]',
+   'long_name_sweep_dir[sweep]',
+)
+xf('-o "" is treated as \'not given\' (run/sweep use the config\'s path, eval prints to stdout)',
+   'empty_output[run]',
+   'empty_output[eval-controller]',
+   'empty_output[sweep]',
+   'empty_output[merge]',
+   'empty_output[verify]',
+)
+xf('eval_controller.cpp: non-finite inputs accepted; uninitialised/UB values; JSON prints inf/-nan',
+   'eval_t_1e400[json]',
+   'eval_t_1e400[csv]',
+   'eval_t_1e308[json]',
+   'eval_t_1e308[csv]',
+   'eval_p_1e300[json]',
+   'eval_v_1e200[json]',
+   'eval_omega_1e300[json]',
+   'eval_omega_1e300[csv]',
+   'eval_u_1e308[json]',
+   'eval_z_1e300[json]',
+   'eval_delta1_inf[json]',
+   'eval_p_nan[json]',
+   'eval_p_nan[csv]',
+)
+xf('eval_controller.cpp: rotation_from_quat() normalises a zero quaternion silently',
+   'eval_quaternion_zero[eval-controller]',
+   'eval_quaternion_neg_zero[eval-controller]',
+   'eval_quaternion_tiny[eval-controller]',
+)
+xf('sweep.cpp deserialise()/read_run_records(): no checksum, traces not checked, stale .tmp kept',
+   'resume_record_header_only[sweep]',
+   'resume_record_edited_rmse[sweep]',
+   'resume_record_edited_status_t_end[sweep]',
+   'resume_record_dropped_line[sweep]',
+   'resume_record_binary_junk[sweep]',
+   'resume_record_empty[sweep]',
+   'resume_record_of_other_run[sweep]',
+   'resume_deleted_trace[sweep]',
+   'resume_truncated_trace[sweep]',
+   'resume_traces_none_to_all[sweep]',
+   'resume_cleans_stale_tmp[sweep]',
+   'resume_stale_tmp_trace[sweep]',
+)
+xf('merge trusts records the same way resume does (no checksum)',
+   'merge_rejects_edited_record[merge]',
+)
+xf("sweep.cpp load_sweep(): names only checked for '/', space, tab",
+   'scenario_name_newline[validate]',
+   'scenario_name_newline[sweep]',
+   'scenario_name_nul[validate]',
+   'scenario_name_nul[sweep]',
+   'scenario_name_dotdot[validate]',
+   'scenario_name_dotdot[sweep]',
+   'scenario_name_dot[validate]',
+   'scenario_name_dot[sweep]',
+   'scenario_name_cr[validate]',
+   'scenario_name_cr[sweep]',
+   'scenario_name_len_241[validate]',
+   'scenario_name_len_241[sweep]',
+   'scenario_name_len_300[validate]',
+   'scenario_name_len_300[sweep]',
+   'sweep_name_newline[plan]',
+   'sweep_name_nul[plan]',
+   'sweep_name_len_300[plan]',
+)
+xf('cli/sweep.cpp plan(): @OUTPUT@/@SWEEP@ substituted unquoted into the sbatch script',
+   'plan_output_with_space[plan]',
+)
+xf('config.cpp apply_override(): YAML::Load keeps the first document; newlines/CR not rejected',
+   'set_value_newline[validate]',
+   'set_value_newline[sweep]',
+   'set_value_newline_seed[sweep]',
+   'set_value_cr[validate]',
+   'set_value_cr[sweep]',
+   'set_value_doc_marker[validate]',
+   'set_value_doc_marker[sweep]',
+   'set_value_doc_end[validate]',
+   'set_value_doc_end[sweep]',
+   'set_value_nul_free_doc[validate]',
+   'set_value_nul_free_doc[sweep]',
+)
+xf('config.cpp parse_yaml(): YAML::Load silently drops documents after the first',
+   'extra_document_scenario[validate]',
+   'extra_document_scenario_doc_end[validate]',
+   'extra_document_leading_doc[validate]',
+   'extra_document_in_base[validate]',
+   'extra_document_in_section[validate]',
+   'extra_document_in_sweep[validate]',
+)
+xf('metrics: an empty window gives RMSE NaN with status ok; aggregate() counts it failed, md does not',
+   'metrics_window_empty[run]',
+   'metrics_window_empty[sweep]',
+)
+xf('run.cpp classify(): a sweep with only base: and output: is taken for a scenario',
+   'validate_sweep_base_output[validate]',
+   'dump_config_sweep_base_output[dump-config]',
+)
+xf("config.cpp load_tree_impl(): `f.size() > 5` rejects 'v.yml' (5 chars) but not 'vv.yml'",
+   'section_file_name_v.yml[validate]',
+)
+xf("CLI11 parses --seed with base detection ('+1', ' 1', '0x1', '010' octal); config uses strtoull base 10",
+   'seed_spellings[validate,run]',
+)
+
+
+# ----------------------------------------------------------------------------------------------
+
+
+def build_cases():
+    yaml_cases()
+    count_cases()
+    thread_cases()
+    special_file_cases()
+    signal_cases()
+    work_cases()
+    clobber_cases()
+    unwritable_cases()
+    eval_cases()
+    resume_cases()
+    name_cases()
+    misc_cases()
+
+
+def main():
+    global BIN, REPO, SCENARIO
+    args = sys.argv[1:]
+    flt, verbose, jobs = None, False, 8
+    while len(args) > 2:
+        if args[-2] == "-k":
+            flt = args[-1]
+            args = args[:-2]
+        elif args[-2] == "-j":
+            jobs = int(args[-1])
+            args = args[:-2]
+        elif args[-1] == "-v":
+            verbose = True
+            args = args[:-1]
+        else:
+            break
+    if len(args) != 2:
+        print(__doc__.strip().splitlines()[2], file=sys.stderr)
+        return 2
+    BIN = os.path.abspath(args[0])
+    REPO = os.path.abspath(args[1])
+    SCENARIO = os.path.join(REPO, "configs", "paper", "scenario.yaml")
+    REPO_DIGESTS.update(snapshot(os.path.join(REPO, "configs")))
+    build_cases()
+    for c in CASES:
+        c.xfail_reason = XFAIL.get(c.name)
+    unknown = sorted(set(XFAIL) - {c.name for c in CASES} - {"seed_spellings[validate,run]"})
+    todo = [c for c in CASES if not flt or flt in c.name or flt == c.cls]
+    t0 = time.monotonic()
+    results = {}
+
+    def one(c):
+        t = time.monotonic()
+        try:
+            probs, skipped = run_case(c)
+        except Exception as e:  # noqa: BLE001
+            probs, skipped = [f"harness error: {type(e).__name__}: {e}"], None
+        results[c.name] = (probs, skipped, time.monotonic() - t)
+
+    # Seed spellings are one combined case.
+    with ThreadPoolExecutor(max_workers=jobs) as ex:
+        seed_future = ex.submit(seed_verdicts) if not flt or flt in "seed_spellings" else None
+        list(ex.map(one, todo))
+        seed_probs = seed_future.result() if seed_future else None
+    counts = {"pass": 0, "xfail": 0, "fail": 0, "xpass": 0, "skip": 0}
+    by_class = {}
+    seed_case = Case("seed_spellings[validate,run]", "seeds", [])
+    seed_case.xfail_reason = XFAIL.get(seed_case.name)
+    ordered = [(c, results[c.name]) for c in todo]
+    if seed_probs is not None:
+        ordered.append((seed_case, (seed_probs, None, 0.0)))
+    for c, (probs, skipped, took) in ordered:
+        cls = by_class.setdefault(c.cls, {"pass": 0, "xfail": 0, "fail": 0, "xpass": 0, "skip": 0})
+        if skipped:
+            kind, line = "skip", f"SKIP  {c.name}: {skipped}"
+        elif not probs:
+            kind = "xpass" if c.xfail_reason else "pass"
+            line = (f"XPASS {c.name} ({took:.2f} s): passes now; remove its XFAIL entry"
+                    if c.xfail_reason else f"ok    {c.name} ({took:.2f} s)")
+        else:
+            kind = "xfail" if c.xfail_reason else "fail"
+            line = (f"XFAIL {c.name} ({took:.2f} s) [{c.xfail_reason}]" if c.xfail_reason
+                    else f"FAIL  {c.name} ({took:.2f} s)")
+        counts[kind] += 1
+        cls[kind] += 1
+        print(line)
+        if probs and (kind == "fail" or verbose):
+            for p in probs:
+                print(f"      {p}")
+    if snapshot(os.path.join(REPO, "configs")) != REPO_DIGESTS:
+        print("FAIL  CLOBBER: a file under REPO/configs changed during the test")
+        counts["fail"] += 1
+    for n in unknown:
+        print(f"FAIL  XFAIL entry for an unknown case: {n}")
+        counts["fail"] += 1
+    print("# by class: " + "; ".join(
+        f"{k} {v['pass']}/{v['xfail']}/{v['fail'] + v['xpass']}" for k, v in sorted(by_class.items()))
+        + "  (pass/xfail/fail)")
+    print(f"# {len(ordered)} cases in {time.monotonic() - t0:.1f} s")
+    for d in REF.values():
+        shutil.rmtree(d, ignore_errors=True)
+    print(f"{counts['pass']} passed, {counts['xfail']} xfail, {counts['fail'] + counts['xpass']} failed"
+          + (f" ({counts['xpass']} XPASS)" if counts["xpass"] else "")
+          + (f", {counts['skip']} skipped" if counts["skip"] else ""))
+    return 1 if counts["fail"] + counts["xpass"] else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
