@@ -1,11 +1,14 @@
 // Config trees: YAML parsed into nodes that remember their origin, `base:` chains and section
 // files, merging, dotted-path assignment and command-line overrides.
+#include <yaml-cpp/depthguard.h>
+#include <yaml-cpp/eventhandler.h>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <unordered_set>
 
 #include "dobibs/io/config.hpp"
 
@@ -30,13 +33,94 @@ std::string ConfigNode::where() const {
 
 namespace {
 
-ConfigNode convert(const YAML::Node& y, const std::string& file) {
+// Limits on a parsed document (docs/configuration.md, "Limits"): a hostile file must fail in
+// bounded time and memory with a message naming the limit, never expand without end.
+constexpr size_t kMaxNodes = 100000;      // nodes per document after alias expansion
+constexpr size_t kMaxDepth = 64;          // nesting levels of lists and mappings
+constexpr size_t kMaxKeysPerMap = 10000;  // keys in one mapping
+constexpr size_t kMaxPathParts = 64;      // parts of a dotted --set path
+
+std::string mark_text(const std::string& file, const YAML::Mark& m) {
+  if (m.line < 0) return file;
+  return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
+}
+
+/// What convert() has spent on one document, and the nodes on the current recursion path
+/// (an alias that refers to one of its own ancestors is a cycle).
+struct ConvertBudget {
+  size_t nodes = 0;
+  std::vector<YAML::Node> path;
+};
+
+/// A pass over the parser's events before YAML::Load builds the node graph: a mapping with too
+/// many keys or too deep a nesting fails here, after reading only up to the offending key.
+class LimitScan : public YAML::EventHandler {
+ public:
+  explicit LimitScan(std::string file) : file_(std::move(file)) {}
+  void OnDocumentStart(const YAML::Mark&) override {}
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t) override { child(m); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { child(m); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override {
+    child(m);
+  }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    open(m, false);
+  }
+  void OnSequenceEnd() override { levels_.pop_back(); }
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
+    open(m, true);
+  }
+  void OnMapEnd() override { levels_.pop_back(); }
+
+ private:
+  struct Level {
+    bool map;
+    size_t children;
+  };
+  void child(const YAML::Mark& m) {
+    if (levels_.empty()) return;
+    Level& l = levels_.back();
+    if (l.map && ++l.children > 2 * kMaxKeysPerMap)
+      throw ConfigError(mark_text(file_, m) + ": too many keys: more than " +
+                        std::to_string(kMaxKeysPerMap) + " in one mapping (limit)");
+  }
+  void open(const YAML::Mark& m, bool map) {
+    child(m);
+    if (levels_.size() >= kMaxDepth)
+      throw ConfigError(mark_text(file_, m) + ": nesting too deep: more than " +
+                        std::to_string(kMaxDepth) + " levels (limit)");
+    levels_.push_back({map, 0});
+  }
+  std::string file_;
+  std::vector<Level> levels_;
+};
+
+ConfigNode convert(const YAML::Node& y, const std::string& file, ConvertBudget& budget) {
   ConfigNode n;
   n.file = file;
   const auto mark = y.Mark();
   if (mark.line >= 0) {
     n.line = mark.line + 1;
     n.column = mark.column + 1;
+  }
+  if (++budget.nodes > kMaxNodes)
+    throw ConfigError(mark_text(file, mark) + ": too many nodes: more than " +
+                      std::to_string(kMaxNodes) +
+                      " after alias expansion (limit; an alias bomb?)");
+  const bool container =
+      y.Type() == YAML::NodeType::Sequence || y.Type() == YAML::NodeType::Map;
+  if (container) {
+    for (const auto& a : budget.path)
+      if (a.is(y))
+        throw ConfigError(mark_text(file, mark) +
+                          ": an alias refers to a node containing it (recursive alias cycle)");
+    if (budget.path.size() >= kMaxDepth)
+      throw ConfigError(mark_text(file, mark) + ": nesting too deep: more than " +
+                        std::to_string(kMaxDepth) + " levels (limit)");
+    budget.path.push_back(y);
   }
   switch (y.Type()) {
     case YAML::NodeType::Null:
@@ -48,24 +132,22 @@ ConfigNode convert(const YAML::Node& y, const std::string& file) {
       break;
     case YAML::NodeType::Sequence:
       n.kind = ConfigNode::Kind::kSeq;
-      for (const auto& e : y) n.seq.push_back(convert(e, file));
+      for (const auto& e : y) n.seq.push_back(convert(e, file, budget));
       break;
-    case YAML::NodeType::Map:
+    case YAML::NodeType::Map: {
       n.kind = ConfigNode::Kind::kMap;
+      std::unordered_set<std::string> seen;
       for (const auto& kv : y) {
-        const std::string key = kv.first.IsScalar() ? kv.first.Scalar() : std::string("?");
-        if (!kv.first.IsScalar()) {
-          const auto m = kv.first.Mark();
-          throw ConfigError(file + ":" + std::to_string(m.line + 1) +
+        if (!kv.first.IsScalar())
+          throw ConfigError(mark_text(file, kv.first.Mark()) +
                             ": a mapping key must be a plain name");
-        }
-        for (const auto& [k, v] : n.map)
-          if (k == key) {
-            const auto m = kv.first.Mark();
-            throw ConfigError(file + ":" + std::to_string(m.line + 1) + ":" +
-                              std::to_string(m.column + 1) + ": duplicate key '" + key + "'");
-          }
-        ConfigNode value = convert(kv.second, file);
+        const std::string key = kv.first.Scalar();
+        if (!seen.insert(key).second)
+          throw ConfigError(mark_text(file, kv.first.Mark()) + ": duplicate key '" + key + "'");
+        if (seen.size() > kMaxKeysPerMap)
+          throw ConfigError(mark_text(file, kv.first.Mark()) + ": too many keys: more than " +
+                            std::to_string(kMaxKeysPerMap) + " in one mapping (limit)");
+        ConfigNode value = convert(kv.second, file, budget);
         if (value.kind == ConfigNode::Kind::kNull) {
           // yaml-cpp places an empty value at the next token; the key's line is the one to show.
           const auto km = kv.first.Mark();
@@ -75,7 +157,9 @@ ConfigNode convert(const YAML::Node& y, const std::string& file) {
         n.map.emplace_back(key, std::move(value));
       }
       break;
+    }
   }
+  if (container) budget.path.pop_back();
   return n;
 }
 
@@ -183,7 +267,16 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
 
 ConfigNode parse_yaml(const std::string& text, const std::string& file) {
   try {
-    return convert(YAML::Load(text), file);
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    LimitScan scan(file);
+    parser.HandleNextDocument(scan);
+    ConvertBudget budget;
+    return convert(YAML::Load(text), file, budget);
+  } catch (const YAML::DeepRecursion& e) {
+    throw ConfigError(file + ":" + std::to_string(e.mark.line + 1) + ":" +
+                      std::to_string(e.mark.column + 1) + ": nesting too deep: more than " +
+                      std::to_string(kMaxDepth) + " levels (limit)");
   } catch (const YAML::ParserException& e) {
     throw ConfigError(file + ":" + std::to_string(e.mark.line + 1) + ":" +
                       std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
@@ -230,6 +323,9 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
   }
   if (keys.empty() || path.back() == '.')
     throw ConfigError(context + ": empty key in the path '" + path + "'");
+  if (keys.size() > kMaxPathParts)
+    throw ConfigError(context.substr(0, 200) + ": the key path's nesting is too deep: more than " +
+                      std::to_string(kMaxPathParts) + " parts (limit)");
   ConfigNode* n = &root;
   for (size_t i = 0; i < keys.size(); ++i) {
     if (n->kind != ConfigNode::Kind::kMap) {

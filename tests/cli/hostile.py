@@ -534,6 +534,28 @@ def yaml_cases():
     case("set_10000_times[validate]", "yaml-keys",
          ["validate", "{d}/cfg.yaml"] + [a for i in range(10000) for a in ("--set", f"seed={i}")],
          files={"cfg.yaml": scen()}, rc=(0, 2), allow_new=[], timeout=5)
+    # Variants added with the fix: a three-node alias cycle, a wide (not deep) expansion, and the
+    # limits at their edges (64 levels and 10 000 keys accepted, one more refused).
+    case("alias_cycle_three[validate]", "yaml-alias", ["validate", "{d}/bomb.yaml"],
+         files={"bomb.yaml": "a: &a [&b [&c [*a]]]\n"}, err=["bomb.yaml", ALIAS_ERR], timeout=5)
+    case("alias_cycle_in_key_value[validate]", "yaml-alias", ["validate", "{d}/bomb.yaml"],
+         files={"bomb.yaml": scen("wind: &w {mean: [0, 0, 0], gust: {w: *w}}\n")},
+         err=["bomb.yaml", ALIAS_ERR], timeout=5)
+    wide = "big: &b [" + ", ".join(["1"] * 5000) + "]\nuse: [" + ", ".join(["*b"] * 30) + "]\n"
+    case("alias_wide_expansion[validate]", "yaml-bomb", ["validate", "{d}/wide.yaml"],
+         files={"wide.yaml": wide}, err=["wide.yaml", ("alias", "nodes", "expansion")], timeout=3)
+    for depth, ok in ((63, True), (65, False)):
+        case(f"nesting_{depth}[validate]", "yaml-nesting", ["validate", "{d}/n.yaml"],
+             files={"n.yaml": scen("extra: " + "[" * depth + "]" * depth + "\n")},
+             err=["unknown key 'extra'"] if ok else ["n.yaml", ("nest", "depth", "deep")],
+             timeout=5)
+    for nkeys, ok in ((10000, True), (10001, False)):
+        case(f"keys_{nkeys}_in_section[validate]", "yaml-keys", ["validate", "{d}/keys.yaml"],
+             files={"keys.yaml": scen("wind:\n" + "".join(f"  k{i}: {i}\n" for i in range(nkeys)))},
+             err=["keys.yaml", "unknown key 'wind.k0'" if ok else "too many keys"], timeout=5)
+    case("set_path_65_parts[validate]", "yaml-nesting",
+         ["validate", "{d}/cfg.yaml", "--set", ".".join(["wind"] * 65) + "=1"],
+         files={"cfg.yaml": scen()}, err=["--set", ("nest", "deep")], timeout=5)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1385,57 +1407,12 @@ def same_verdict_as(other):
 # XFAIL: the cases failing on main at 30edd2d (measured with its Release build), each with the
 # root cause. Remove a case's name here in the commit that fixes it.
 
-xf('config.cpp convert(): recursive alias -> unbounded recursion (SIGSEGV); no cycle check',
-   'alias_self_seq[validate]',
-   'alias_self_seq[dump-config]',
-   'alias_self_seq[run]',
-   'alias_self_map[validate]',
-   'alias_nested[validate]',
-   'alias_in_section[validate]',
-   'alias_in_section[dump-config]',
-   'alias_in_section[run]',
-   'alias_in_vector[validate]',
-   'alias_self_block[validate]',
-   'alias_mutual[validate]',
-   'alias_via_base[validate]',
-   'alias_via_section_file[validate]',
-   'alias_via_set[validate]',
-   'alias_via_set[dump-config]',
-   'alias_via_set[run]',
-   'alias_via_set_bundled[run]',
-   'alias_in_sweep[validate]',
-   'alias_in_sweep_grid[sweep]',
-   'alias_via_sweep_set[sweep]',
-)
-xf('config.cpp convert(): aliases expanded without a node budget (9^9 nodes)',
-   'billion_laughs[validate]',
-   'billion_laughs[dump-config]',
-   'billion_laughs[run]',
-   'billion_laughs_as_base[validate]',
-   'billion_laughs_via_set[validate]',
-   'billion_laughs_in_sweep[validate]',
-)
-xf("no nesting limit with a named message (yaml-cpp 'bad file'; set_path unbounded dotted depth)",
-   'deep_flow_seq_10000[validate]',
-   'deep_flow_seq_100000[validate]',
-   'deep_flow_map[validate]',
-   'deep_block_seq[validate]',
-   'deep_via_set[validate]',
-   'deep_via_set_path[validate]',
-)
 xf('io: read_file_impl/load_sweep read any size (no file size limit)',
    'huge_comment_8MiB[validate]',
    'huge_scalar_8MiB[validate]',
    'huge_base_file[validate]',
    'file_8MiB[validate]',
    'file_8MiB[sweep]',
-)
-xf('config.cpp convert(): O(n^2) duplicate-key scan; no key/item count limit',
-   'keys_40000_top[validate]',
-   'keys_40000_nested[validate]',
-   'keys_40000_last_duplicate[validate]',
-   'keys_20000_in_sweep_grid[validate]',
-   'list_2e5_items[validate]',
 )
 xf('sweep.cpp grid_size(): int product overflows; expand()/load_sweep() materialise every point',
    'grid_20_axes_x2[validate]',
