@@ -40,6 +40,7 @@ int cmd_eval_controller(const EvalOptions& o) {
   const auto channels = ctrl->log_channels();
   const auto constants = ctrl->constants();
 
+  require_regular_file(o.input);
   std::ifstream in(o.input);
   if (!in) throw ConfigError(o.input + ": cannot be read");
   std::string line;

@@ -35,8 +35,10 @@ void write_origin(const std::string& dir, const SweepOrigin& o) {
 }
 
 std::optional<SweepOrigin> read_origin(const std::string& dir) {
-  std::ifstream in((fs::path(dir) / "sweep.origin").string());
-  if (!in) return std::nullopt;
+  const std::string path = (fs::path(dir) / "sweep.origin").string();
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(path, ec))) return std::nullopt;
+  std::istringstream in(read_text_file(path));
   SweepOrigin o;
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("sweep_file ", 0) == 0) o.file = line.substr(11);

@@ -714,6 +714,18 @@ def special_file_cases():
                       ("sweep", ["sweep", "{d}/big.yaml", "-o", "{d}/o"])):
         case(f"file_8MiB[{sub}]", "special-files", argv, files={"big.yaml": big},
              err=["big.yaml", ("size", "large", "MiB", "bytes")], timeout=5)
+    # Variants added with the fix: a FIFO reached through a symlink, a device as a section file,
+    # the size limit at its edge (1 MiB accepted as far as size goes, one byte more refused).
+    case("fifo_via_symlink_as_config[validate]", "special-files", ["validate", "{d}/cfg.yaml"],
+         setup=chain(mkfifo("p"), symlink("{d}/p", "cfg.yaml")), err=["cfg.yaml", reg], timeout=2)
+    case("devzero_as_section[validate]", "special-files", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen("wind: z.yaml\n")}, setup=symlink("/dev/zero", "z.yaml"),
+         err=["z.yaml", reg], timeout=2)
+    for size, ok in ((1 << 20, True), ((1 << 20) + 1, False)):
+        body = lambda d, size=size: (fmt(scen(), d).encode() + b"#" * size)[:size - 1] + b"\n"
+        case(f"file_size_{size}[validate]", "special-files", ["validate", "{d}/cfg.yaml"],
+             files={"cfg.yaml": body}, rc=0 if ok else 2,
+             err=[] if ok else ["cfg.yaml", ("size", "large", "MiB")], timeout=5)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1407,13 +1419,6 @@ def same_verdict_as(other):
 # XFAIL: the cases failing on main at 30edd2d (measured with its Release build), each with the
 # root cause. Remove a case's name here in the commit that fixes it.
 
-xf('io: read_file_impl/load_sweep read any size (no file size limit)',
-   'huge_comment_8MiB[validate]',
-   'huge_scalar_8MiB[validate]',
-   'huge_base_file[validate]',
-   'file_8MiB[validate]',
-   'file_8MiB[sweep]',
-)
 xf('sweep.cpp grid_size(): int product overflows; expand()/load_sweep() materialise every point',
    'grid_20_axes_x2[validate]',
    'grid_20_axes_x2[plan]',
@@ -1475,32 +1480,6 @@ xf('sweep.cpp run_sweep(): std::thread ctor throws with joinable threads alive -
    'threads_nproc_limited_j64[sweep]',
    'threads_nproc_limited_j8[sweep]',
    'threads_address_space_j64[sweep]',
-)
-xf('inputs opened without an S_ISREG check: FIFO blocks in open(), devices read unbounded',
-   'fifo_as_config[validate]',
-   'fifo_as_config[dump-config]',
-   'fifo_as_config[run]',
-   'fifo_as_config[verify]',
-   'fifo_as_config[sweep]',
-   'fifo_as_config[eval-config]',
-   'fifo_as_base[validate]',
-   'fifo_as_section[validate]',
-   'fifo_as_sweep_scenario[validate]',
-   'fifo_as_eval_input[eval-controller]',
-   'fifo_as_merge_origin[merge]',
-   'zero_as_base[validate]',
-   'zero_as_config[validate]',
-   'zero_as_sweep[sweep]',
-   'zero_as_eval_input[eval-controller]',
-   'urandom_as_base[validate]',
-   'urandom_as_config[validate]',
-   'urandom_as_sweep[sweep]',
-   'urandom_as_eval_input[eval-controller]',
-   'symlink_to_devzero_as_base[validate]',
-)
-xf("load_sweep / eval-controller open a directory with ifstream: 'file is empty'",
-   'directory_as_config[sweep]',
-   'directory_as_config[eval-controller]',
 )
 xf('cancel flag not checked in verify, config loading, eval-controller, resume scan, or inside a CVode call',
    'verify_SIGINT[verify]',

@@ -4,6 +4,8 @@
 // value found and what was expected.
 #pragma once
 
+#include <sys/types.h>
+
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -46,7 +48,13 @@ ConfigNode parse_yaml(const std::string& text, const std::string& file);
 /// Read and parse a file, resolving `base:` chains and section files relative to it.
 ConfigNode load_tree(const std::string& path);
 /// A file's text; ConfigError naming the file when it is missing or unreadable.
+/// Only regular files are read (a FIFO or device fails without blocking), at most 1 MiB.
 std::string read_text_file(const std::string& path);
+/// ConfigError unless path is a readable regular file (opened without blocking); it is noted as
+/// an input like the files read_text_file reads.
+void require_regular_file(const std::string& path);
+/// Whether the file (device, inode) was read as an input by this process (never clobber it).
+bool is_input_file(dev_t dev, ino_t ino);
 /// A section file (e.g. configs/vehicles/anclq2.yaml) as a tree, with its own includes resolved.
 ConfigNode load_tree_section(const std::string& path);
 /// Apply one "a.b.c=value" override (value in YAML syntax) to a tree.

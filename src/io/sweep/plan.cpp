@@ -44,17 +44,14 @@ std::string controller_names() {
 }  // namespace
 
 SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream probe(path);
-  if (!probe) throw ConfigError(path + ": no such file");
-  std::stringstream ss;
-  ss << probe.rdbuf();
-  const ConfigNode root = parse_yaml(ss.str(), path);
+  const std::string text = read_text_file(path);
+  const ConfigNode root = parse_yaml(text, path);
   if (root.kind == ConfigNode::Kind::kNull) throw ConfigError(path + ": file is empty, expected a sweep");
   if (root.kind != ConfigNode::Kind::kMap) throw ConfigError(root.where() + ": expected a mapping");
   SweepSpec s;
   s.file = path;
   s.overrides = overrides;
-  s.text = ss.str();
+  s.text = text;
   const fs::path dir = fs::path(path).parent_path();
   // The same strict reader as a scenario's top level: unknown keys with a "did you mean" hint.
   schema::Locations loc;
