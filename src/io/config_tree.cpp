@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
@@ -319,6 +320,10 @@ ConfigNode parse_yaml(const std::string& text, const std::string& file) {
     YAML::Parser parser(in);
     LimitScan scan(file);
     parser.HandleNextDocument(scan);
+    LimitScan rest(file);
+    if (parser.HandleNextDocument(rest))
+      throw ConfigError(file + ": more than one YAML document ('---' after the first); a file or "
+                        "--set value holds exactly one document");
     ConvertBudget budget;
     return convert(YAML::Load(text), file, budget);
   } catch (const YAML::DeepRecursion& e) {
@@ -422,11 +427,32 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
   }
 }
 
+namespace {
+/// Text with control characters shown as \n, \r, \xNN (for messages).
+std::string escaped(const std::string& text) {
+  std::string out;
+  for (const unsigned char c : text) {
+    if (c == '\n') out += "\\n";
+    else if (c == '\r') out += "\\r";
+    else if (c < 0x20 || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", c);
+      out += buf;
+    } else out += static_cast<char>(c);
+  }
+  return out;
+}
+}  // namespace
+
 void apply_override(ConfigNode& root, const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw ConfigError("--set '" + assignment + "': expected key.path=value");
   const std::string path = assignment.substr(0, eq);
+  for (const char c : assignment)
+    if (c == '\n' || c == '\r' || c == '\0')
+      throw ConfigError("--set " + escaped(path) + ": the assignment contains a newline or line "
+                        "break (control character); a --set value is one line");
   ConfigNode v = parse_yaml(assignment.substr(eq + 1), "--set " + path);
   v.line = 0;
   set_path(root, path, v, "--set '" + assignment + "'");

@@ -1292,6 +1292,19 @@ def name_cases():
          err=["sweep.yaml", "document"], timeout=10)
     case("single_leading_doc_marker_ok[validate]", "set-values", ["validate", "{d}/cfg.yaml"], rc=0,
          files={"cfg.yaml": "---\n" + scen()}, timeout=10)
+    # Variants added with the fix: a CRLF in a --set path, a second document in a --set value on
+    # its own, a document after '...' in a sweep's scenario file, and eval-controller's config.
+    case("set_path_crlf[validate]", "set-values", ["validate", "{d}/cfg.yaml", "--set", "wind.\r\nmean=[0,0,0]"],
+         files={"cfg.yaml": scen()}, err=["--set", ("newline", "line break")], timeout=10)
+    case("set_value_two_flow_docs[validate]", "set-values",
+         ["validate", "{d}/cfg.yaml", "--set", "duration=--- 1\n--- 2"], files={"cfg.yaml": scen()},
+         err=["--set", ("newline", "line break", "document")], timeout=10)
+    case("extra_document_in_sweep_scenario[validate]", "set-values", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": scen() + "...\n--- {duration: 9}\n", "sweep.yaml": sweep_yaml()},
+         err=["cfg.yaml", "document"], timeout=10)
+    case("extra_document_eval_config[eval-controller]", "set-values",
+         ["eval-controller", "{d}/s.csv", "-c", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen() + "---\n", "s.csv": "t\n"}, err=["cfg.yaml", "document"], timeout=10)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1630,27 +1643,6 @@ xf("sweep.cpp load_sweep(): names only checked for '/', space, tab",
 )
 xf('cli/sweep.cpp plan(): @OUTPUT@/@SWEEP@ substituted unquoted into the sbatch script',
    'plan_output_with_space[plan]',
-)
-xf('config.cpp apply_override(): YAML::Load keeps the first document; newlines/CR not rejected',
-   'set_value_newline[validate]',
-   'set_value_newline[sweep]',
-   'set_value_newline_seed[sweep]',
-   'set_value_cr[validate]',
-   'set_value_cr[sweep]',
-   'set_value_doc_marker[validate]',
-   'set_value_doc_marker[sweep]',
-   'set_value_doc_end[validate]',
-   'set_value_doc_end[sweep]',
-   'set_value_nul_free_doc[validate]',
-   'set_value_nul_free_doc[sweep]',
-)
-xf('config.cpp parse_yaml(): YAML::Load silently drops documents after the first',
-   'extra_document_scenario[validate]',
-   'extra_document_scenario_doc_end[validate]',
-   'extra_document_leading_doc[validate]',
-   'extra_document_in_base[validate]',
-   'extra_document_in_section[validate]',
-   'extra_document_in_sweep[validate]',
 )
 xf('metrics: an empty window gives RMSE NaN with status ok; aggregate() counts it failed, md does not',
    'metrics_window_empty[run]',
