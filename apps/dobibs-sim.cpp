@@ -20,6 +20,11 @@ namespace {
 std::atomic<bool> g_cancel{false};
 extern "C" void on_signal(int) { g_cancel.store(true); }
 
+// An output option given as "" is bad input, not "option not given".
+const CLI::Validator kNonEmptyPath(
+    [](std::string& v) { return v.empty() ? std::string("expected a path, got an empty string \"\"") : std::string(); },
+    "PATH");
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -39,7 +44,7 @@ int main(int argc, char** argv) {
   RunOptions run;
   auto* run_cmd = app.add_subcommand("run", "Simulate one scenario and write its HDF5 trace");
   run_cmd->add_option("config", run.config, "Scenario YAML (default: the bundled paper scenario)");
-  run_cmd->add_option("-o,--output", run.output, "Output HDF5 path (overrides output.path)");
+  run_cmd->add_option("-o,--output", run.output, "Output HDF5 path (overrides output.path)")->check(kNonEmptyPath);
   run_cmd->add_option("--seed", run.seed, "Seed (overrides the scenario's seed)");
   run_cmd->add_option("--set", run.overrides, "Override a config key: key.path=value (repeatable)");
   run_cmd->add_flag("--no-trace", run.no_trace, "Do not write the HDF5 trace");
@@ -65,7 +70,7 @@ int main(int argc, char** argv) {
                          "Scenario YAML (default: configs/verify/verify.yaml settings built in)");
   verify_cmd->add_option("--set", verify.overrides, "Override a config key: key.path=value");
   verify_cmd->add_option("--duration", verify.duration, "Simulated seconds per variant");
-  verify_cmd->add_option("--json", verify.json, "Also write the report as JSON to this file");
+  verify_cmd->add_option("--json", verify.json, "Also write the report as JSON to this file")->check(kNonEmptyPath);
 
   // eval-controller
   EvalOptions eval;
@@ -74,7 +79,7 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("input", eval.input, "CSV of states (see --help-format)")->required();
   eval_cmd->add_option("-c,--config", eval.config, "Scenario YAML for the controller parameters");
   eval_cmd->add_option("--set", eval.overrides, "Override a config key: key.path=value");
-  eval_cmd->add_option("-o,--output", eval.output, "Output file (.csv or .json; default: stdout CSV)");
+  eval_cmd->add_option("-o,--output", eval.output, "Output file (.csv or .json; default: stdout CSV)")->check(kNonEmptyPath);
   eval_cmd->add_option("--format", eval.format, "csv or json (default: from the output name)");
 
   // sweep
@@ -82,7 +87,7 @@ int main(int argc, char** argv) {
   auto* sweep_cmd = app.add_subcommand(
       "sweep", "Run controllers x scenarios x grid x seeds in parallel (resumable, shardable)");
   sweep_cmd->add_option("sweep", sweep.config, "Sweep YAML (e.g. configs/paper/table1.yaml)")->required();
-  sweep_cmd->add_option("-o,--output", sweep.output, "Output directory (default: the sweep's `output`)");
+  sweep_cmd->add_option("-o,--output", sweep.output, "Output directory (default: the sweep's `output`)")->check(kNonEmptyPath);
   sweep_cmd->add_option("-j,--jobs", sweep.jobs,
                         "Worker threads (default: SLURM_CPUS_PER_TASK, else all cores)");
   sweep_cmd->add_option("--shard", sweep.shard,
@@ -98,13 +103,14 @@ int main(int argc, char** argv) {
   MergeOptions merge;
   auto* merge_cmd = app.add_subcommand("merge", "Combine shard outputs into the sweep's summary");
   merge_cmd->add_option("dirs", merge.dirs, "Shard output directories")->required();
-  merge_cmd->add_option("-o,--output", merge.output, "Where to write the summary (default: first DIR)");
+  merge_cmd->add_option("-o,--output", merge.output, "Where to write the summary (default: first DIR)")->check(kNonEmptyPath);
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    std::fprintf(stderr, "error: %s\nRun with --help for more information.\n", e.what());
+    return 2;
   }
 
   std::signal(SIGINT, on_signal);

@@ -7,6 +7,7 @@
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/controller.hpp"
+#include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
 
@@ -41,6 +42,7 @@ int cmd_eval_controller(const EvalOptions& o) {
   const auto constants = ctrl->constants();
 
   require_regular_file(o.input);
+  if (!o.output.empty()) check_output_path(o.output);  // before any work, after every input
   std::ifstream in(o.input);
   if (!in) throw ConfigError(o.input + ": cannot be read");
   std::string line;

@@ -107,7 +107,7 @@ int cmd_run(const RunOptions& o, const std::atomic<bool>* cancel) {
   if (trace) {
     try {
       check_output_path(s.output.path);
-    } catch (const OutputError& e) {
+    } catch (const ConfigError& e) {
       throw ConfigError(std::string("output.path: ") + e.what());
     }
   }

@@ -247,6 +247,30 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
   return 0;
 }
 
+namespace {
+/// merge -o: a new path, an empty directory, or a directory of the same sweep; every summary
+/// file it would write must be writable (checked before reading any record).
+void check_merge_output(const std::string& out, const SweepOrigin& origin) {
+  std::error_code ec;
+  const auto st = fs::symlink_status(out, ec);
+  if (fs::exists(st)) {
+    if (!fs::is_directory(st))
+      throw ConfigError("merge -o " + out + ": not a directory (a new path, an empty directory "
+                        "or a directory of the same sweep)");
+    const auto other = read_origin(out);
+    if (other && (other->file != origin.file || other->overrides != origin.overrides))
+      throw ConfigError("merge -o " + out + ": belongs to another sweep (" + other->file + ")");
+    if (!other && !fs::is_empty(out, ec))
+      throw ConfigError("merge -o " + out + ": not empty and not a sweep output directory "
+                        "(no sweep.origin); refusing to write into it");
+  }
+  for (const char* f : {"runs.csv", "summary.csv", "summary.md", "summary.h5"}) {
+    const fs::path p = fs::path(out) / f;
+    check_output_path(p.string());
+  }
+}
+}  // namespace
+
 int cmd_merge(const MergeOptions& o) {
   const auto origin = read_origin(o.dirs.front());
   if (!origin) throw ConfigError(o.dirs.front() + ": not a sweep output directory (no sweep.origin)");
@@ -257,8 +281,9 @@ int cmd_merge(const MergeOptions& o) {
       throw ConfigError(d + ": belongs to another sweep (" + other->file + ")");
   }
   const SweepSpec spec = load_sweep(origin->file, origin->overrides);
-  const auto runs = read_run_records(o.dirs, spec);
   const std::string out = o.output.empty() ? o.dirs.front() : o.output;
+  check_merge_output(out, *origin);
+  const auto runs = read_run_records(o.dirs, spec);
   if (out != o.dirs.front()) {
     fs::create_directories(out);
     write_origin(out, *origin);

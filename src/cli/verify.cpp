@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "dobibs/cli/commands.hpp"
+#include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
 
@@ -30,6 +31,7 @@ int cmd_verify(const VerifyOptions& o) {
       throw ConfigError("--duration: expected a number of seconds in (0, 1e4]");
     s.duration = *o.duration;
   }
+  if (!o.json.empty()) check_output_path(o.json);  // before the work, after every input
   s.metrics.window_start = 0.0;
   s.metrics.window_end.reset();
   std::printf("Closed-loop error system check (Theorem 1, errata): continuous control, ideal "

@@ -1,11 +1,16 @@
 // Atomic output files (see atomic_file.hpp).
 #include "dobibs/io/atomic_file.hpp"
 
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <climits>
 
 #include <atomic>
 #include <cerrno>
 #include <system_error>
+
+#include "dobibs/io/config.hpp"
 
 namespace dobibs {
 
@@ -21,6 +26,25 @@ namespace {
 // processes.
 std::atomic<unsigned long> g_temp_counter{0};
 
+// Bad output paths are bad input (exit 2): nothing was done yet, nothing is touched.
+[[noreturn]] void refuse(const std::string& path, const std::string& reason) {
+  throw ConfigError("cannot write " + path + ": " + reason);
+}
+
+// An existing output is replaced only when it is a regular file that this process did not read
+// as an input: never a symlink (however it was reached), FIFO, device, directory or socket.
+void check_replaceable(const std::string& path, const fs::path& final_path) {
+  struct stat st {};
+  if (::lstat(final_path.c_str(), &st) != 0) return;  // a new path
+  if (S_ISLNK(st.st_mode))
+    refuse(path, "the path is a symbolic link; refusing to replace it (give the file itself)");
+  if (S_ISDIR(st.st_mode)) refuse(path, "the path is a directory");
+  if (!S_ISREG(st.st_mode))
+    refuse(path, "not a regular file (a named pipe, device or socket); refusing to replace it");
+  if (is_input_file(st.st_dev, st.st_ino))
+    refuse(path, "this is a file the command read as input; refusing to overwrite it");
+}
+
 // Paths of one output: the final name, and the directory its temporary siblings go in.
 struct OutputPath {
   fs::path final_path;
@@ -30,13 +54,24 @@ struct OutputPath {
 
 // Validate the path and create missing parent directories.
 OutputPath prepare_output(const std::string& path) {
-  if (path.empty()) output_fail("\"\"", "empty path");
+  if (path.empty()) refuse("\"\"", "empty output path");
   OutputPath out;
   out.final_path = fs::path(path);
   out.name = out.final_path.filename().string();
   if (out.name.empty() || out.name == "." || out.name == "..")
     output_fail(path, "the path does not name a file");
   out.dir = out.final_path.parent_path();
+  // The temporary sibling ".NAME.tmp.PID.N" must fit in NAME_MAX: check before creating any
+  // directory, so that a name that cannot work leaves nothing behind.
+  constexpr std::size_t kTempSuffix = 1 + 5 + 10 + 1 + 20;  // ".", ".tmp.", pid, ".", counter
+  if (out.name.size() + kTempSuffix > NAME_MAX)
+    refuse(path, "file name too long (" + std::to_string(out.name.size()) + " bytes; at most " +
+                     std::to_string(NAME_MAX - kTempSuffix) + ")");
+  for (const auto& part : out.dir)
+    if (part.native().size() > NAME_MAX)
+      refuse(path, "a directory name is too long (" + std::to_string(part.native().size()) +
+                       " bytes; at most " + std::to_string(NAME_MAX) + ")");
+  check_replaceable(path, out.final_path);
 
   std::error_code ec;
   if (!out.dir.empty()) {
@@ -84,6 +119,12 @@ TempFile create_temp(const std::string& path, const OutputPath& out) {
 }
 
 void commit_temp(const std::string& path, const fs::path& temp, const OutputPath& out) {
+  try {
+    check_replaceable(path, out.final_path);  // again: the path may have changed meanwhile
+  } catch (...) {
+    remove_quietly(temp);
+    throw;
+  }
   std::error_code ec;
   fs::rename(temp, out.final_path, ec);
   if (ec) {
@@ -119,10 +160,15 @@ void finish_atomic(const std::string& path, const OutputPath& out, const TempFil
 }  // namespace
 
 void check_output_path(const std::string& path) {
-  const OutputPath out = prepare_output(path);
-  const auto [probe, f] = create_temp(path, out);
-  std::fclose(f);  // nothing was written, so nothing can be lost
-  remove_quietly(probe);
+  // Up front, before any work: an unusable output is bad input (exit 2).
+  try {
+    const OutputPath out = prepare_output(path);
+    const auto [probe, f] = create_temp(path, out);
+    std::fclose(f);  // nothing was written, so nothing can be lost
+    remove_quietly(probe);
+  } catch (const OutputError& e) {
+    throw ConfigError(e.what());
+  }
 }
 
 void write_file_atomic(const std::string& path, const std::string& contents) {

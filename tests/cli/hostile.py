@@ -884,6 +884,18 @@ def clobber_cases():
          files={"in/cfg.yaml": scen(), "in/sweep.yaml": sweep_yaml(), "in/runs.csv": "mine\n",
                 "in/summary.md": "mine\n"}, rc=2, err=[("runs.csv", "summary.md", "not empty", "not a sweep")],
          timeout=10)
+    # Variants added with the fix: the config reached through a symlinked directory, a base file
+    # as the eval-controller JSON through '..', verify --json onto a symlink.
+    case("output_is_config_via_dir_symlink[run]", "clobber",
+         ["run", "{d}/cfg.yaml", "-o", "{d}/alias/cfg.yaml", "-q"], files=cfg,
+         setup=symlink("{d}", "alias"), err=["cfg.yaml", INPUT_ERR], timeout=10)
+    case("eval_output_is_base_dot_dot[eval-controller]", "clobber",
+         ["eval-controller", "{d}/s.csv", "-c", "{d}/cfg.yaml", "-o", "{d}/sub/../b.yaml", "--format", "json"],
+         files={"s.csv": big_csv(2), "cfg.yaml": scen(base="b.yaml"), "b.yaml": "base: {scenario}\n", "sub/k": "x"},
+         err=["b.yaml", INPUT_ERR], timeout=10)
+    case("verify_json_is_symlink[verify]", "clobber", ["verify", "--duration", "0.5", "--json", "{d}/v.json"],
+         files={"victim": "keep\n"}, setup=symlink("{d}/victim", "v.json"), err=["v.json", NOT_REGULAR],
+         timeout=20)
     # Outputs that are not regular files.
     for tag, setup, name in (("fifo", mkfifo("out.h5"), "out.h5"), ("device", mknod("out.h5"), "out.h5"),
                              ("directory", mkdir("out.h5"), "out.h5"),
@@ -1004,6 +1016,7 @@ def unwritable_cases():
         case(f"unwritable_{tag}[sweep]", "unwritable", ["sweep", "{d}/sweep.yaml", "-o", out],
              files={**cfg, "sweep.yaml": sweep_yaml()}, err=[quick], timeout=5)
         case(f"unwritable_{tag}[merge]", "unwritable", ["merge", "{d}/o", "-o", out], setup=copy_ref,
+             files={"afile": "x"},  # the parent must exist as a file (else -o is a new path)
              err=[quick], timeout=10)
     # Too-long names: the final name fits in NAME_MAX (255) but the temporary name does not, or
     # neither does. Missing parent directories must not be created before the check.
@@ -1525,65 +1538,14 @@ xf('no work estimate: wind/sensor steps unbounded; output/controller caps not ov
    'work_via_set[run]',
    'work_in_sweep_grid[validate]',
 )
-xf('no check that an output resolves to a file the command read (same inode)',
-   'output_is_config_direct[run]',
-   'output_is_config_dot_slash[run]',
-   'output_is_config_dot_dot[run]',
-   'output_is_config_double_slash[run]',
-   'output_is_config_symlink[run]',
-   'output_is_config_hardlink[run]',
-   'output_is_base[run]',
-   'output_is_section_file[run]',
-   'output_is_bundled_section_copy[run]',
-   'output_path_in_config_is_config[run]',
-   'output_path_via_set_is_config[run]',
-   'eval_output_is_input[eval-controller]',
-   'eval_output_is_config[eval-controller]',
-   'eval_output_is_base[eval-controller]',
-   'verify_json_is_config[verify]',
-)
 xf('cmd_sweep(): a non-empty directory without sweep.origin is adopted and its files replaced',
    'sweep_output_holds_inputs[sweep]',
 )
 xf('h5_trace.cpp prepare_output()/commit_temp(): rename() replaces FIFOs, devices, symlinks; no lstat check',
-   'output_is_fifo[run]',
-   'eval_output_is_fifo[eval-controller]',
-   'output_is_device[run]',
-   'eval_output_is_device[eval-controller]',
-   'eval_output_is_directory[eval-controller]',
-   'output_is_symlink_to_system_file[run]',
-   'eval_output_is_symlink_to_system_file[eval-controller]',
-   'output_is_dangling_symlink[run]',
-   'eval_output_is_dangling_symlink[eval-controller]',
-   'verify_json_is_fifo[verify]',
    'sweep_summary_is_fifo[sweep]',
    'sweep_trace_is_symlink[sweep]',
-   'output_is_dev_null[run]',
-)
-xf("cmd_merge(): -o not checked (other sweep's dir rewritten; file -> filesystem_error exit 1)",
-   'merge_onto_other_sweep[merge]',
-   'merge_onto_file[merge]',
-   'merge_onto_config_dir[merge]',
-)
-xf('verify/eval-controller/merge check outputs only after the work (exit 4) or not at all',
-   'unwritable_parent_is_file[eval-controller]',
-   'unwritable_parent_is_file[verify]',
-   'unwritable_parent_is_file[merge]',
-   'unwritable_in_proc[eval-controller]',
-   'unwritable_in_proc[verify]',
-   'unwritable_in_proc[merge]',
-)
-xf('prepare_output(): create_directories before the temp-name check (ENAMETOOLONG) leaves dirs',
-   'long_name_256[run]',
-   'long_name_256[eval-controller]',
-   'long_name_sweep_dir[sweep]',
 )
 xf('-o "" is treated as \'not given\' (run/sweep use the config\'s path, eval prints to stdout)',
-   'empty_output[run]',
-   'empty_output[eval-controller]',
-   'empty_output[sweep]',
-   'empty_output[merge]',
-   'empty_output[verify]',
 )
 xf('eval_controller.cpp: non-finite inputs accepted; uninitialised/UB values; JSON prints inf/-nan',
    'eval_t_1e400[json]',
