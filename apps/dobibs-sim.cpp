@@ -89,13 +89,15 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("sweep", sweep.config, "Sweep YAML (e.g. configs/paper/table1.yaml)")->required();
   sweep_cmd->add_option("-o,--output", sweep.output, "Output directory (default: the sweep's `output`)")->check(kNonEmptyPath);
   sweep_cmd->add_option("-j,--jobs", sweep.jobs,
-                        "Worker threads (default: SLURM_CPUS_PER_TASK, else all cores)");
+                        "Worker threads (default: SLURM_CPUS_PER_TASK, else all cores)")
+      ->check(CLI::Range(1, 4096));
   sweep_cmd->add_option("--shard", sweep.shard,
                         "Run only shard K/N (0 <= K < N); default inside a SLURM array task: "
                         "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN / SLURM_ARRAY_TASK_COUNT");
   sweep_cmd->add_flag("--plan", sweep.plan,
                       "Print the run count and a core-hour estimate, write DIR/sweep.sbatch");
-  sweep_cmd->add_option("--tasks", sweep.plan_tasks, "Array size for --plan (default: ~50 runs per task)");
+  sweep_cmd->add_option("--tasks", sweep.plan_tasks, "Array size for --plan (default: ~50 runs per task)")
+      ->check(CLI::Range(1, 1000000));
   sweep_cmd->add_flag("-q,--quiet", sweep.quiet, "No progress bar and no summary table");
   sweep_cmd->add_option("--set", sweep.overrides, "Override a key in every run: key.path=value");
 

@@ -57,10 +57,8 @@ bool show_progress(bool quiet) {
 }
 
 int default_jobs() {
-  if (const char* c = std::getenv("SLURM_CPUS_PER_TASK")) {
-    const long n = std::strtol(c, nullptr, 10);
-    if (n > 0) return static_cast<int>(n);
-  }
+  if (const char* c = std::getenv("SLURM_CPUS_PER_TASK"))
+    return static_cast<int>(parse_count(c, "SLURM_CPUS_PER_TASK", 1, 4096));
   const unsigned n = std::thread::hardware_concurrency();
   return n > 0 ? static_cast<int>(n) : 1;
 }
@@ -189,6 +187,7 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
     shard = *s;
     sharded = shard.n > 1;
   }
+  const int jobs = o.jobs > 0 ? o.jobs : default_jobs();  // a bad SLURM_CPUS_PER_TASK: exit 2 now
   try {
     check_output_path((fs::path(dir) / "sweep.origin").string());
   } catch (const OutputError& e) {
@@ -208,7 +207,7 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
   const auto t0 = std::chrono::steady_clock::now();
   SweepRunOptions ro;
   ro.output_dir = dir;
-  ro.jobs = o.jobs > 0 ? o.jobs : default_jobs();
+  ro.jobs = jobs;
   ro.shard = shard;
   ro.cancel = cancel;
   ro.on_progress = [&](const SweepProgress& p) {

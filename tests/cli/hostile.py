@@ -1445,62 +1445,8 @@ def same_verdict_as(other):
 # XFAIL: the cases failing on main at 30edd2d (measured with its Release build), each with the
 # root cause. Remove a case's name here in the commit that fixes it.
 
-xf('sweep.cpp grid_size(): int product overflows; expand()/load_sweep() materialise every point',
-   'grid_20_axes_x2[validate]',
-   'grid_20_axes_x2[plan]',
-   'grid_20_axes_x2[sweep]',
-   'grid_20_axes_x2[dump-config]',
-   'grid_31_axes_x2[validate]',
-   'grid_31_axes_x2[plan]',
-   'grid_31_axes_x2[sweep]',
-   'grid_31_axes_x2[dump-config]',
-   'grid_32_axes_x2[validate]',
-   'grid_32_axes_x2[plan]',
-   'grid_32_axes_x2[sweep]',
-   'grid_32_axes_x2[dump-config]',
-   'grid_40_axes_x2[validate]',
-   'grid_40_axes_x2[plan]',
-   'grid_40_axes_x2[sweep]',
-   'grid_40_axes_x2[dump-config]',
-)
-xf('sweep.cpp expand(): no maximum run count; vectors of 2.6e11 RunSpecs',
-   'runs_2.6e11[validate]',
-   'runs_2.6e11[plan]',
-)
 xf("sweep.cpp parse_int() goes through a double: '1e3' accepted as an integer",
    'seeds_1e3[validate]',
-)
-xf('sweep.cpp parse_shard(): strtol then cast to int (wraps, SIGFPE on n=2^32), leading space accepted',
-   'shard_0/99999999999[sweep]',
-   'shard_4294967296/4294967297[sweep]',
-   'shard_1/4294967296[sweep]',
-   'shard__sp_0/2[sweep]',
-)
-xf('sweep.cpp shard_from_slurm_env(): bad values -> nullopt -> whole sweep runs unsharded',
-   'slurm_array_id_huge[sweep]',
-   'slurm_array_id_ge_count[sweep]',
-   'slurm_array_count_wraps[sweep]',
-   'slurm_array_id_text[sweep]',
-   'slurm_array_min_above_id[sweep]',
-   'slurm_array_id_empty[sweep]',
-   'slurm_array_count_zero[sweep]',
-   'slurm_array_count_suffix[sweep]',
-)
-xf("cli/sweep.cpp plan(): --tasks <= 0 accepted; CLI11 int overflow not reported as 'error: '",
-   'plan_tasks_0[plan]',
-   'plan_tasks_-1[plan]',
-   'plan_tasks_99999999999[plan]',
-   'plan_tasks_4294967297[plan]',
-)
-xf("apps: -j negative accepted (falls back to all cores); CLI11 overflow message lacks 'error: '",
-   'jobs_-1[sweep]',
-   'jobs_99999999999[sweep]',
-   'jobs_4294967297[sweep]',
-)
-xf('cli/sweep.cpp default_jobs(): bad SLURM_CPUS_PER_TASK silently ignored/overflowing',
-   'slurm_cpus_99999999999[sweep]',
-   'slurm_cpus_-3[sweep]',
-   'slurm_cpus_abc[sweep]',
 )
 xf('sweep.cpp run_sweep(): std::thread ctor throws with joinable threads alive -> std::terminate',
    'threads_nproc_limited_j64[sweep]',

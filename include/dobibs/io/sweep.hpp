@@ -74,7 +74,14 @@ std::vector<RunSpec> expand(const SweepSpec& spec);
 Scenario resolve_run(const SweepSpec& spec, const RunSpec& run);
 /// "scenario=paper wind.sigma=[3, 4, 0]"-style label of a grid point.
 std::string grid_label(const SweepSpec& spec, int grid_index);
+/// Limits on a sweep's size (docs/configuration.md): grid points, and runs in all.
+inline constexpr std::uint64_t kMaxGridPoints = 1000000;
+inline constexpr std::uint64_t kMaxRuns = 10000000;
 int grid_size(const SweepSpec& spec);
+/// A count from the command line or the environment: decimal digits only (no sign, space or
+/// base prefix), in [lo, hi]; ConfigError naming `what` otherwise.
+std::uint64_t parse_count(const std::string& text, const std::string& what, std::uint64_t lo,
+                          std::uint64_t hi);
 
 /// Shard K of N (0-based K): runs whose index is K mod N.
 struct Shard {

@@ -43,6 +43,42 @@ std::string controller_names() {
 
 }  // namespace
 
+namespace {
+/// The grid and run counts in 64 bits, against their stated maxima (docs/configuration.md).
+void check_counts(const SweepSpec& s) {
+  std::uint64_t points = 1;
+  for (const auto& a : s.grid) {
+    points *= a.values.size();  // each factor <= 10 000 keys' worth of values: no overflow
+    if (points > kMaxGridPoints)
+      throw ConfigError(s.file + ": grid: more than " + std::to_string(kMaxGridPoints) +
+                        " grid points (the product of the list lengths; limit)");
+  }
+  const std::uint64_t runs = s.scenarios.size() * points * static_cast<std::uint64_t>(s.seeds) *
+                             s.controllers.size();  // <= 1e4 * 1e6 * 1e6 * 1e2 < 2^64
+  if (runs > kMaxRuns)
+    throw ConfigError(s.file + ": " + std::to_string(runs) + " runs (scenarios x grid points x "
+                      "seeds x controllers): more than " + std::to_string(kMaxRuns) + " (limit)");
+}
+
+}  // namespace
+
+/// A count from the command line or the environment: decimal digits only, in [lo, hi].
+std::uint64_t parse_count(const std::string& text, const std::string& what, std::uint64_t lo,
+                          std::uint64_t hi) {
+  std::uint64_t v = 0;
+  bool ok = !text.empty() && text.size() <= 20;
+  for (const char c : text) {
+    if (c < '0' || c > '9') { ok = false; break; }
+    const std::uint64_t d = static_cast<std::uint64_t>(c - '0');
+    if (v > (hi - d) / 10) { ok = false; break; }  // v * 10 + d > hi
+    v = v * 10 + d;
+  }
+  if (!ok || v < lo || v > hi)
+    throw ConfigError(what + ": expected a decimal integer in [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "], got '" + text + "'");
+  return v;
+}
+
 SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& overrides) {
   const std::string text = read_text_file(path);
   const ConfigNode root = parse_yaml(text, path);
@@ -159,6 +195,7 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     if (p->kind != ConfigNode::Kind::kMap) spec_error(*p, "paper_rmse", "expected a mapping controller: value");
     for (const auto& [k, v] : p->map) s.paper_rmse[k] = node_to_double(v, "paper_rmse." + k);
   }
+  check_counts(s);
   // Resolve every distinct configuration once now, so a bad grid value fails before any run.
   for (int sc = 0; sc < static_cast<int>(s.scenarios.size()); ++sc)
     for (int g = 0; g < grid_size(s); ++g) {
@@ -182,9 +219,12 @@ const std::vector<std::string>& sweep_only_keys() {
 }
 
 int grid_size(const SweepSpec& spec) {
-  int n = 1;
-  for (const auto& a : spec.grid) n *= static_cast<int>(a.values.size());
-  return n;
+  std::uint64_t n = 1;
+  for (const auto& a : spec.grid) {
+    n *= a.values.size();
+    if (n > kMaxGridPoints) throw ConfigError(spec.file + ": grid: too many grid points");
+  }
+  return static_cast<int>(n);
 }
 
 namespace {
@@ -260,23 +300,26 @@ Scenario resolve_run(const SweepSpec& spec, const RunSpec& run) {
 std::optional<Shard> parse_shard(const std::string& text) {
   const auto slash = text.find('/');
   if (slash == std::string::npos) return std::nullopt;
-  char* e1 = nullptr;
-  char* e2 = nullptr;
-  const long k = std::strtol(text.c_str(), &e1, 10);
-  const long n = std::strtol(text.c_str() + slash + 1, &e2, 10);
-  if (e1 != text.c_str() + slash || *e2 != '\0' || n < 1 || k < 0 || k >= n) return std::nullopt;
-  return Shard{static_cast<int>(k), static_cast<int>(n)};
+  try {
+    const auto n = parse_count(text.substr(slash + 1), "--shard N", 1, kMaxRuns);
+    const auto k = parse_count(text.substr(0, slash), "--shard K", 0, n - 1);
+    return Shard{static_cast<int>(k), static_cast<int>(n)};
+  } catch (const ConfigError&) {
+    return std::nullopt;
+  }
 }
 
 std::optional<Shard> shard_from_slurm_env() {
   const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
   const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
-  if (!id || !count) return std::nullopt;
+  if (!id && !count) return std::nullopt;
+  if (!id || !count)
+    throw ConfigError("SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT: expected both or neither");
   const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
-  const long k = std::strtol(id, nullptr, 10) - (min ? std::strtol(min, nullptr, 10) : 0);
-  const long n = std::strtol(count, nullptr, 10);
-  if (n < 1 || k < 0 || k >= n) return std::nullopt;
-  return Shard{static_cast<int>(k), static_cast<int>(n)};
+  const auto n = parse_count(count, "SLURM_ARRAY_TASK_COUNT", 1, kMaxRuns);
+  const auto lo = min ? parse_count(min, "SLURM_ARRAY_TASK_MIN", 0, kMaxRuns) : 0;
+  const auto i = parse_count(id, "SLURM_ARRAY_TASK_ID", lo, lo + n - 1);
+  return Shard{static_cast<int>(i - lo), static_cast<int>(n)};
 }
 
 }  // namespace dobibs
