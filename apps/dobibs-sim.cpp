@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <new>
 
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/core/version.hpp"
@@ -131,6 +132,11 @@ int main(int argc, char** argv) {
   } catch (const OutputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 4;
+  } catch (const std::bad_alloc&) {
+    // A resource limit, not a bug: each worker thread holds one run (and its trace buffer).
+    std::fprintf(stderr, "error: out of memory (address space limit?); with sweep, fewer worker "
+                         "threads (-j) need less\n");
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "internal error: %s\n", e.what());
     return 1;

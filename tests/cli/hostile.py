@@ -1448,11 +1448,6 @@ def same_verdict_as(other):
 xf("sweep.cpp parse_int() goes through a double: '1e3' accepted as an integer",
    'seeds_1e3[validate]',
 )
-xf('sweep.cpp run_sweep(): std::thread ctor throws with joinable threads alive -> std::terminate',
-   'threads_nproc_limited_j64[sweep]',
-   'threads_nproc_limited_j8[sweep]',
-   'threads_address_space_j64[sweep]',
-)
 xf('cancel flag not checked in verify, config loading, eval-controller, resume scan, or inside a CVode call',
    'verify_SIGINT[verify]',
    'stiff_solver_SIGINT[run]',

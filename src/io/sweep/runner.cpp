@@ -1,8 +1,10 @@
 // Running a sweep: the runs of one shard on a pool of worker threads, each run leaving its
 // record (and trace) behind; a run whose record exists is skipped (resume).
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include "dobibs/core/controller.hpp"
@@ -95,7 +97,18 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   };
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1))));
   std::vector<std::thread> pool;
-  for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
+  // A thread that cannot be created (RLIMIT_NPROC, address space) must not end in
+  // std::terminate: carry on with the threads started, or on this thread if none.
+  for (int j = 0; j < jobs; ++j) {
+    try {
+      pool.emplace_back(worker);
+    } catch (const std::system_error& e) {
+      std::fprintf(stderr, "warning: started %zu of %d worker threads (%s); continuing with %zu\n",
+                   pool.size(), jobs, e.what(), std::max<size_t>(pool.size(), 1));
+      break;
+    }
+  }
+  if (pool.empty()) worker();
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
   out.ran = ran.load();
