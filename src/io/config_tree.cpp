@@ -427,9 +427,8 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
   }
 }
 
-namespace {
 /// Text with control characters shown as \n, \r, \xNN (for messages).
-std::string escaped(const std::string& text) {
+std::string escaped_text(const std::string& text) {
   std::string out;
   for (const unsigned char c : text) {
     if (c == '\n') out += "\\n";
@@ -442,7 +441,6 @@ std::string escaped(const std::string& text) {
   }
   return out;
 }
-}  // namespace
 
 void apply_override(ConfigNode& root, const std::string& assignment) {
   const auto eq = assignment.find('=');
@@ -451,7 +449,7 @@ void apply_override(ConfigNode& root, const std::string& assignment) {
   const std::string path = assignment.substr(0, eq);
   for (const char c : assignment)
     if (c == '\n' || c == '\r' || c == '\0')
-      throw ConfigError("--set " + escaped(path) + ": the assignment contains a newline or line "
+      throw ConfigError("--set " + escaped_text(path) + ": the assignment contains a newline or line "
                         "break (control character); a --set value is one line");
   ConfigNode v = parse_yaml(assignment.substr(eq + 1), "--set " + path);
   v.line = 0;

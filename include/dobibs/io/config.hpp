@@ -53,6 +53,8 @@ std::string read_text_file(const std::string& path);
 /// ConfigError unless path is a readable regular file (opened without blocking); it is noted as
 /// an input like the files read_text_file reads.
 void require_regular_file(const std::string& path);
+/// Text with control characters shown as \n, \r, \xNN (for messages).
+std::string escaped_text(const std::string& text);
 /// Whether the file (device, inode) was read as an input by this process (never clobber it).
 bool is_input_file(dev_t dev, ino_t ino);
 /// A section file (e.g. configs/vehicles/anclq2.yaml) as a tree, with its own includes resolved.

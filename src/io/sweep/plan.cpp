@@ -44,6 +44,20 @@ std::string controller_names() {
 }  // namespace
 
 namespace {
+/// Scenario and sweep names become path parts (runs/<name>/...), record lines and the SLURM job
+/// name: [A-Za-z0-9._+-] only, not '.' or '..', at most 240 bytes.
+void check_name(const ConfigNode& n, const std::string& key, const std::string& name) {
+  constexpr size_t kMaxName = 240;
+  const bool chars_ok = std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '+' || c == '-';
+  });
+  if (name.empty() || name.size() > kMaxName || !chars_ok || name == "." || name == "..")
+    spec_error(n, key, "expected a name of 1 to " + std::to_string(kMaxName) +
+                           " characters from A-Z a-z 0-9 . _ + - (not '.' or '..'), got " +
+                           (name.size() > 60 ? "a name of " + std::to_string(name.size()) + " bytes"
+                                             : "'" + escaped_text(name) + "'"));
+}
+
 /// The grid and run counts in 64 bits, against their stated maxima (docs/configuration.md).
 void check_counts(const SweepSpec& s) {
   std::uint64_t points = 1;
@@ -96,7 +110,10 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     for (const auto& k : kSweepKeys) keys.get(k.name);
     keys.finish();
   }
-  if (const auto* n = root.find("name")) s.name = node_to_string(*n, "name");
+  if (const auto* n = root.find("name")) {
+    s.name = node_to_string(*n, "name");
+    check_name(*n, "name", s.name);
+  }
 
   // Scenario trees: a list of {name, file, set}, or one `base` file.
   auto scenario_from = [&](const std::string& name, const ConfigNode& file_node,
@@ -136,8 +153,7 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       const auto* fl = e.find("file");
       if (!nm || !fl) spec_error(e, "scenarios[]", "expected both 'name' and 'file'");
       const std::string name = node_to_string(*nm, "scenarios[].name");
-      if (name.empty() || name.find_first_of("/ \t") != std::string::npos)
-        spec_error(*nm, "scenarios[].name", "expected a name without '/' or spaces");
+      check_name(*nm, "scenarios[].name", name);
       for (const auto& other : s.scenarios)
         if (other.name == name) spec_error(*nm, "scenarios[].name", "duplicate name '" + name + "'");
       s.scenarios.push_back(scenario_from(name, *fl, e.find("set")));
