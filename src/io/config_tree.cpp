@@ -284,7 +284,8 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
     const auto& sections = scenario_sections();
     if (std::find(sections.begin(), sections.end(), k) == sections.end()) continue;
     const std::string& f = v.scalar;
-    const bool yaml_name = f.size() > 5 && (f.ends_with(".yaml") || f.ends_with(".yml"));
+    // A non-empty stem before the suffix: "v.yml" and "v.yaml" are names, ".yml" is not.
+    const bool yaml_name = (f.size() > 5 && f.ends_with(".yaml")) || (f.size() > 4 && f.ends_with(".yml"));
     if (!yaml_name)
       throw ConfigError(v.where() + ": " + k + ": expected a mapping or a file name ending in "
                         ".yaml, got '" + f + "'");

@@ -111,11 +111,21 @@ std::uint64_t node_to_uint64(const ConfigNode& n, const std::string& key) {
 }
 
 long node_to_integer(const ConfigNode& n, const std::string& key, long lo, long hi) {
-  const double v = node_to_double(n, key);
-  if (v != std::floor(v) || v < static_cast<double>(lo) || v > static_cast<double>(hi))
+  // Decimal digits with an optional '-', never through a double ('1e3', '1.0' are not integers).
+  const std::string& t = n.scalar;
+  const bool neg = !t.empty() && t[0] == '-';
+  const size_t first = neg ? 1 : 0;
+  bool ok = n.kind == ConfigNode::Kind::kScalar && t.size() > first && t.size() <= first + 18;
+  long v = 0;
+  for (size_t i = first; ok && i < t.size(); ++i) {
+    if (t[i] < '0' || t[i] > '9') ok = false;
+    else v = v * 10 + (t[i] - '0');  // at most 18 digits: no overflow
+  }
+  if (neg) v = -v;
+  if (!ok || v < lo || v > hi)
     throw ConfigError(n.where() + ": " + key + ": expected an integer in [" + std::to_string(lo) +
                       ", " + std::to_string(hi) + "], got '" + n.scalar + "'");
-  return static_cast<long>(v);
+  return v;
 }
 
 }  // namespace dobibs

@@ -1445,9 +1445,6 @@ def same_verdict_as(other):
 # XFAIL: the cases failing on main at 30edd2d (measured with its Release build), each with the
 # root cause. Remove a case's name here in the commit that fixes it.
 
-xf("sweep.cpp parse_int() goes through a double: '1e3' accepted as an integer",
-   'seeds_1e3[validate]',
-)
 xf('cancel flag not checked in verify, config loading, eval-controller, resume scan, or inside a CVode call',
    'verify_SIGINT[verify]',
    'stiff_solver_SIGINT[run]',
@@ -1535,9 +1532,6 @@ xf('metrics: an empty window gives RMSE NaN with status ok; aggregate() counts i
 xf('run.cpp classify(): a sweep with only base: and output: is taken for a scenario',
    'validate_sweep_base_output[validate]',
    'dump_config_sweep_base_output[dump-config]',
-)
-xf("config.cpp load_tree_impl(): `f.size() > 5` rejects 'v.yml' (5 chars) but not 'vv.yml'",
-   'section_file_name_v.yml[validate]',
 )
 xf("CLI11 parses --seed with base detection ('+1', ' 1', '0x1', '010' octal); config uses strtoull base 10",
    'seed_spellings[validate,run]',
