@@ -30,6 +30,12 @@ FileKind classify(const std::string& path, std::string* section) {
   if (root.kind != ConfigNode::Kind::kMap) return FileKind::kScenario;  // the loader reports it
   for (const auto& k : sweep_only_keys())
     if (root.find(k)) return FileKind::kSweep;
+  // A sweep's `output` is a directory name; a scenario's is a mapping {path, rate, ...} (an
+  // HDF5 file name there is a scenario's mistake, which the loader reports).
+  if (const ConfigNode* out = root.find("output");
+      out && out->kind == ConfigNode::Kind::kScalar && !out->scalar.ends_with(".h5") &&
+      !out->scalar.ends_with(".yaml") && !out->scalar.ends_with(".yml"))
+    return FileKind::kSweep;
   const auto& top = scenario_keys();
   for (const auto& [k, v] : root.map)
     if (k == "base" || std::find(top.begin(), top.end(), k) != top.end()) return FileKind::kScenario;

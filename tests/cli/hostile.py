@@ -1529,10 +1529,6 @@ xf('metrics: an empty window gives RMSE NaN with status ok; aggregate() counts i
    'metrics_window_empty[run]',
    'metrics_window_empty[sweep]',
 )
-xf('run.cpp classify(): a sweep with only base: and output: is taken for a scenario',
-   'validate_sweep_base_output[validate]',
-   'dump_config_sweep_base_output[dump-config]',
-)
 xf("CLI11 parses --seed with base detection ('+1', ' 1', '0x1', '010' octal); config uses strtoull base 10",
    'seed_spellings[validate,run]',
 )
