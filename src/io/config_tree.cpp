@@ -88,6 +88,9 @@ class LimitScan : public YAML::EventHandler {
     size_t children;
   };
   void child(const YAML::Mark& m) {
+    if (++nodes_ > kMaxNodes)
+      throw ConfigError(mark_text(file_, m) + ": too many nodes: more than " +
+                        std::to_string(kMaxNodes) + " in one document (limit)");
     if (levels_.empty()) return;
     Level& l = levels_.back();
     if (l.map && ++l.children > 2 * kMaxKeysPerMap)
@@ -103,6 +106,7 @@ class LimitScan : public YAML::EventHandler {
   }
   std::string file_;
   std::vector<Level> levels_;
+  size_t nodes_ = 0;
 };
 
 ConfigNode convert(const YAML::Node& y, const std::string& file, ConvertBudget& budget) {

@@ -490,7 +490,8 @@ def yaml_cases():
          err=["n.yaml", ("nest", "depth", "deep")], timeout=5)
     case("deep_block_seq[validate]", "yaml-nesting", ["validate", "{d}/n.yaml"],
          files={"n.yaml": "a:\n" + "".join(" " * i + "-\n" for i in range(1, 3000)) + " " * 3000 + "- 1\n"},
-         err=["n.yaml", ("nest", "depth", "deep")], timeout=5)
+         # 4.5 MB of indentation: the 1 MiB file-size limit may be the one hit first.
+         err=["n.yaml", ("nest", "depth", "deep", "too large")], timeout=5)
     case("deep_via_set[validate]", "yaml-nesting",
          ["validate", "{d}/cfg.yaml", "--set", "wind=" + "[" * 20000 + "]" * 20000],
          files={"cfg.yaml": scen()}, err=["--set", ("nest", "depth", "deep")], timeout=5)

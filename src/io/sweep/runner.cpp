@@ -97,19 +97,23 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   };
   const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1))));
   std::vector<std::thread> pool;
+  std::string thread_note;
   // A thread that cannot be created (RLIMIT_NPROC, address space) must not end in
   // std::terminate: carry on with the threads started, or on this thread if none.
   for (int j = 0; j < jobs; ++j) {
     try {
       pool.emplace_back(worker);
     } catch (const std::system_error& e) {
-      std::fprintf(stderr, "warning: started %zu of %d worker threads (%s); continuing with %zu\n",
-                   pool.size(), jobs, e.what(), std::max<size_t>(pool.size(), 1));
+      thread_note = "warning: started " + std::to_string(pool.size()) + " of " +
+                    std::to_string(jobs) + " worker threads (" + e.what() + "); continued with " +
+                    std::to_string(std::max<size_t>(pool.size(), 1)) + "\n";
       break;
     }
   }
   if (pool.empty()) worker();
   for (auto& t : pool) t.join();
+  // After the work, so that an error (reported by the caller) stays the first line on stderr.
+  if (!error && !thread_note.empty()) std::fputs(thread_note.c_str(), stderr);
   if (error) std::rethrow_exception(error);
   out.ran = ran.load();
   out.failed = failed.load();
