@@ -56,6 +56,13 @@ bool show_progress(bool quiet) {
   return isatty(fileno(stderr));
 }
 
+/// One word for a POSIX shell: single-quoted, each ' written as '\''.
+std::string shell_quote(const std::string& word) {
+  std::string q = "'";
+  for (const char c : word) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
 int default_jobs() {
   if (const char* c = std::getenv("SLURM_CPUS_PER_TASK"))
     return static_cast<int>(parse_count(c, "SLURM_CPUS_PER_TASK", 1, 4096));
@@ -119,12 +126,16 @@ int plan(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
   std::string script = ts.str();
   const std::string exe = fs::read_symlink("/proc/self/exe").string();
   std::string sets;
-  for (const auto& x : o.overrides) sets += " --set '" + x + "'";
+  for (const auto& x : o.overrides) sets += " --set " + shell_quote(x);
   script = replace_all(script, "@JOB_NAME@", spec.name);
   script = replace_all(script, "@ARRAY@", "0-" + std::to_string(tasks - 1));
   script = replace_all(script, "@TASKS@", std::to_string(tasks));
   script = replace_all(script, "@TIME_MIN@", std::to_string(limit_min));
   script = replace_all(script, "@CPUS@", std::to_string(cpus));
+  // The exec line takes shell-quoted words (a path may hold spaces, quotes or '$').
+  script = replace_all(script, "@OUTPUT_Q@", shell_quote(fs::absolute(dir).string()));
+  script = replace_all(script, "@SWEEP_Q@", shell_quote(fs::absolute(spec.file).string()));
+  script = replace_all(script, "@DOBIBS_Q@", shell_quote(exe));
   script = replace_all(script, "@OUTPUT@", fs::absolute(dir).string());
   script = replace_all(script, "@SWEEP@", fs::absolute(spec.file).string());
   script = replace_all(script, "@DOBIBS@", exe);

@@ -1523,9 +1523,6 @@ xf('sweep.cpp deserialise()/read_run_records(): no checksum, traces not checked,
 xf('merge trusts records the same way resume does (no checksum)',
    'merge_rejects_edited_record[merge]',
 )
-xf('cli/sweep.cpp plan(): @OUTPUT@/@SWEEP@ substituted unquoted into the sbatch script',
-   'plan_output_with_space[plan]',
-)
 xf('metrics: an empty window gives RMSE NaN with status ok; aggregate() counts it failed, md does not',
    'metrics_window_empty[run]',
    'metrics_window_empty[sweep]',
