@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <new>
 
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/core/version.hpp"
@@ -19,6 +20,11 @@ namespace {
 
 std::atomic<bool> g_cancel{false};
 extern "C" void on_signal(int) { g_cancel.store(true); }
+
+// An output option given as "" is bad input, not "option not given".
+const CLI::Validator kNonEmptyPath(
+    [](std::string& v) { return v.empty() ? std::string("expected a path, got an empty string \"\"") : std::string(); },
+    "PATH");
 
 }  // namespace
 
@@ -39,7 +45,7 @@ int main(int argc, char** argv) {
   RunOptions run;
   auto* run_cmd = app.add_subcommand("run", "Simulate one scenario and write its HDF5 trace");
   run_cmd->add_option("config", run.config, "Scenario YAML (default: the bundled paper scenario)");
-  run_cmd->add_option("-o,--output", run.output, "Output HDF5 path (overrides output.path)");
+  run_cmd->add_option("-o,--output", run.output, "Output HDF5 path (overrides output.path)")->check(kNonEmptyPath);
   run_cmd->add_option("--seed", run.seed, "Seed (overrides the scenario's seed)");
   run_cmd->add_option("--set", run.overrides, "Override a config key: key.path=value (repeatable)");
   run_cmd->add_flag("--no-trace", run.no_trace, "Do not write the HDF5 trace");
@@ -65,7 +71,7 @@ int main(int argc, char** argv) {
                          "Scenario YAML (default: configs/verify/verify.yaml settings built in)");
   verify_cmd->add_option("--set", verify.overrides, "Override a config key: key.path=value");
   verify_cmd->add_option("--duration", verify.duration, "Simulated seconds per variant");
-  verify_cmd->add_option("--json", verify.json, "Also write the report as JSON to this file");
+  verify_cmd->add_option("--json", verify.json, "Also write the report as JSON to this file")->check(kNonEmptyPath);
 
   // eval-controller
   EvalOptions eval;
@@ -84,7 +90,7 @@ int main(int argc, char** argv) {
                      "List the input and output columns (units, meaning) for the configured law and exit");
   eval_cmd->add_option("-c,--config", eval.config, "Scenario YAML for the controller parameters");
   eval_cmd->add_option("--set", eval.overrides, "Override a config key: key.path=value");
-  eval_cmd->add_option("-o,--output", eval.output, "Output file (.csv or .json; default: stdout CSV)");
+  eval_cmd->add_option("-o,--output", eval.output, "Output file (.csv or .json; default: stdout CSV)")->check(kNonEmptyPath);
   eval_cmd->add_option("--format", eval.format, "csv or json (default: from the output name)");
   eval_cmd->footer(
       "Output columns, in order: t, status (ok, non-finite controller input, controller guard "
@@ -100,15 +106,17 @@ int main(int argc, char** argv) {
   auto* sweep_cmd = app.add_subcommand(
       "sweep", "Run controllers x scenarios x grid x seeds in parallel (resumable, shardable)");
   sweep_cmd->add_option("sweep", sweep.config, "Sweep YAML (e.g. configs/paper/table1.yaml)")->required();
-  sweep_cmd->add_option("-o,--output", sweep.output, "Output directory (default: the sweep's `output`)");
+  sweep_cmd->add_option("-o,--output", sweep.output, "Output directory (default: the sweep's `output`)")->check(kNonEmptyPath);
   sweep_cmd->add_option("-j,--jobs", sweep.jobs,
-                        "Worker threads (default: SLURM_CPUS_PER_TASK, else all cores)");
+                        "Worker threads (default: SLURM_CPUS_PER_TASK, else all cores)")
+      ->check(CLI::Range(1, 4096));
   sweep_cmd->add_option("--shard", sweep.shard,
                         "Run only shard K/N (0 <= K < N); default inside a SLURM array task: "
                         "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN / SLURM_ARRAY_TASK_COUNT");
   sweep_cmd->add_flag("--plan", sweep.plan,
                       "Print the run count and a core-hour estimate, write DIR/sweep.sbatch");
-  sweep_cmd->add_option("--tasks", sweep.plan_tasks, "Array size for --plan (default: ~50 runs per task)");
+  sweep_cmd->add_option("--tasks", sweep.plan_tasks, "Array size for --plan (default: ~50 runs per task)")
+      ->check(CLI::Range(1, 1000000));
   sweep_cmd->add_option("--partition", sweep.partition, "--plan: #SBATCH --partition (default: slurm.partition)");
   sweep_cmd->add_option("--account", sweep.account, "--plan: #SBATCH --account (default: slurm.account)");
   sweep_cmd->add_option("--mem", sweep.mem, "--plan: #SBATCH --mem, e.g. 2G (default: slurm.mem)");
@@ -126,13 +134,14 @@ int main(int argc, char** argv) {
   MergeOptions merge;
   auto* merge_cmd = app.add_subcommand("merge", "Combine shard outputs into the sweep's summary");
   merge_cmd->add_option("dirs", merge.dirs, "Shard output directories")->required();
-  merge_cmd->add_option("-o,--output", merge.output, "Where to write the summary (default: first DIR)");
+  merge_cmd->add_option("-o,--output", merge.output, "Where to write the summary (default: first DIR)")->check(kNonEmptyPath);
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    std::fprintf(stderr, "error: %s\nRun with --help for more information.\n", e.what());
+    return 2;
   }
 
   std::signal(SIGINT, on_signal);
@@ -151,6 +160,11 @@ int main(int argc, char** argv) {
   } catch (const OutputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 4;
+  } catch (const std::bad_alloc&) {
+    // A resource limit, not a bug: each worker thread holds one run (and its trace buffer).
+    std::fprintf(stderr, "error: out of memory (address space limit?); with sweep, fewer worker "
+                         "threads (-j) need less\n");
+    return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "internal error: %s\n", e.what());
     return 1;

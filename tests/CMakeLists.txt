@@ -71,3 +71,8 @@ add_test(NAME sitl_riccati COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/
          $<TARGET_FILE:dobibs_tests>)
 add_test(NAME sitl_butterworth COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_butterworth.py
          $<TARGET_FILE:dobibs_tests>)
+# Hostile input and faults (issue 12): resource bombs, special files, signals, clobbering,
+# silent wrong results. Cases failing on today's code are XFAIL (tests/cli/hostile.py, XFAIL).
+add_test(NAME cli_hostile COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli_hostile PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)

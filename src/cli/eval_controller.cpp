@@ -10,6 +10,7 @@
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/controller.hpp"
+#include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
 #include "dobibs/io/trace_reader.hpp"
@@ -146,6 +147,7 @@ int cmd_eval_controller(const EvalOptions& o) {
     throw ConfigError("eval-controller: give either a CSV of states or --trace FILE --times T1,T2,...");
   if (!o.trace.empty() && o.times.empty()) throw ConfigError("--trace: give the times too (--times 20,30.5)");
   if (o.trace.empty() && !o.times.empty()) throw ConfigError("--times: needs --trace FILE");
+  require_regular_file(o.trace.empty() ? o.input : o.trace);
   const StateInput input = o.trace.empty() ? read_csv_states(o.input) : read_trace_input(o.trace, o.times);
   const Scenario s = eval_scenario(o, input);
   const auto ctrl = make_controller(s.controller, s.vehicle);
@@ -153,6 +155,7 @@ int cmd_eval_controller(const EvalOptions& o) {
   const auto channels = ctrl->log_channels();
   const auto constants = ctrl->constants();
 
+  if (!o.output.empty()) check_output_path(o.output);  // before any work, after every input
   const auto& header = input.header;
   const std::string source = input.source;
   std::map<std::string, size_t> col;

@@ -35,8 +35,10 @@ void write_origin(const std::string& dir, const SweepOrigin& o) {
 }
 
 std::optional<SweepOrigin> read_origin(const std::string& dir) {
-  std::ifstream in((fs::path(dir) / "sweep.origin").string());
-  if (!in) return std::nullopt;
+  const std::string path = (fs::path(dir) / "sweep.origin").string();
+  std::error_code ec;
+  if (!fs::exists(fs::symlink_status(path, ec))) return std::nullopt;
+  std::istringstream in(read_text_file(path));
   SweepOrigin o;
   for (std::string line; std::getline(in, line);) {
     if (line.rfind("sweep_file ", 0) == 0) o.file = line.substr(11);
@@ -54,11 +56,16 @@ bool show_progress(bool quiet) {
   return isatty(fileno(stderr));
 }
 
+/// One word for a POSIX shell: single-quoted, each ' written as '\''.
+std::string shell_quote(const std::string& word) {
+  std::string q = "'";
+  for (const char c : word) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
 int default_jobs() {
-  if (const char* c = std::getenv("SLURM_CPUS_PER_TASK")) {
-    const long n = std::strtol(c, nullptr, 10);
-    if (n > 0) return static_cast<int>(n);
-  }
+  if (const char* c = std::getenv("SLURM_CPUS_PER_TASK"))
+    return static_cast<int>(parse_count(c, "SLURM_CPUS_PER_TASK", 1, 4096));
   const unsigned n = std::thread::hardware_concurrency();
   return n > 0 ? static_cast<int>(n) : 1;
 }
@@ -120,7 +127,7 @@ int plan(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
   std::string script = ts.str();
   const std::string exe = fs::read_symlink("/proc/self/exe").string();
   std::string sets;
-  for (const auto& x : o.overrides) sets += " --set '" + x + "'";
+  for (const auto& x : o.overrides) sets += " --set " + shell_quote(x);
   script = replace_all(script, "@JOB_NAME@", spec.name);
   script = replace_all(script, "@ARRAY@", "0-" + std::to_string(tasks - 1));
   script = replace_all(script, "@TASKS@", std::to_string(tasks));
@@ -155,6 +162,10 @@ int plan(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
   script = replace_all(script, "@PREAMBLE@", preamble);
   script = replace_all(script, "@PATHS@", paths);
   script = replace_all(script, "@CPUS@", std::to_string(cpus));
+  // The exec line takes shell-quoted words (a path may hold spaces, quotes or '$').
+  script = replace_all(script, "@OUTPUT_Q@", shell_quote(output_abs));
+  script = replace_all(script, "@SWEEP_Q@", shell_quote(sweep_abs));
+  script = replace_all(script, "@DOBIBS_Q@", shell_quote(exe));
   script = replace_all(script, "@OUTPUT@", output_abs);
   script = replace_all(script, "@SWEEP@", sweep_abs);
   script = replace_all(script, "@DOBIBS@", exe);
@@ -224,6 +235,7 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
     shard = *s;
     sharded = shard.n > 1;
   }
+  const int jobs = o.jobs > 0 ? o.jobs : default_jobs();  // a bad SLURM_CPUS_PER_TASK: exit 2 now
   try {
     check_output_path((fs::path(dir) / "sweep.origin").string());
   } catch (const OutputError& e) {
@@ -243,7 +255,7 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
   const auto t0 = std::chrono::steady_clock::now();
   SweepRunOptions ro;
   ro.output_dir = dir;
-  ro.jobs = o.jobs > 0 ? o.jobs : default_jobs();
+  ro.jobs = jobs;
   ro.shard = shard;
   ro.cancel = cancel;
   ro.on_progress = [&](const SweepProgress& p) {
@@ -282,6 +294,30 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
   return 0;
 }
 
+namespace {
+/// merge -o: a new path, an empty directory, or a directory of the same sweep; every summary
+/// file it would write must be writable (checked before reading any record).
+void check_merge_output(const std::string& out, const SweepOrigin& origin) {
+  std::error_code ec;
+  const auto st = fs::symlink_status(out, ec);
+  if (fs::exists(st)) {
+    if (!fs::is_directory(st))
+      throw ConfigError("merge -o " + out + ": not a directory (a new path, an empty directory "
+                        "or a directory of the same sweep)");
+    const auto other = read_origin(out);
+    if (other && (other->file != origin.file || other->overrides != origin.overrides))
+      throw ConfigError("merge -o " + out + ": belongs to another sweep (" + other->file + ")");
+    if (!other && !fs::is_empty(out, ec))
+      throw ConfigError("merge -o " + out + ": not empty and not a sweep output directory "
+                        "(no sweep.origin); refusing to write into it");
+  }
+  for (const char* f : {"runs.csv", "summary.csv", "summary.md", "summary.h5"}) {
+    const fs::path p = fs::path(out) / f;
+    check_output_path(p.string());
+  }
+}
+}  // namespace
+
 int cmd_merge(const MergeOptions& o) {
   const auto origin = read_origin(o.dirs.front());
   if (!origin) throw ConfigError(o.dirs.front() + ": not a sweep output directory (no sweep.origin)");
@@ -292,8 +328,9 @@ int cmd_merge(const MergeOptions& o) {
       throw ConfigError(d + ": belongs to another sweep (" + other->file + ")");
   }
   const SweepSpec spec = load_sweep(origin->file, origin->overrides);
-  const auto runs = read_run_records(o.dirs, spec);
   const std::string out = o.output.empty() ? o.dirs.front() : o.output;
+  check_merge_output(out, *origin);
+  const auto runs = read_run_records(o.dirs, spec);
   if (out != o.dirs.front()) {
     fs::create_directories(out);
     write_origin(out, *origin);

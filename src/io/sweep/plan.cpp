@@ -43,18 +43,65 @@ std::string controller_names() {
 
 }  // namespace
 
+namespace {
+/// Scenario and sweep names become path parts (runs/<name>/...), record lines and the SLURM job
+/// name: [A-Za-z0-9._+-] only, not '.' or '..', at most 240 bytes.
+void check_name(const ConfigNode& n, const std::string& key, const std::string& name) {
+  constexpr size_t kMaxName = 240;
+  const bool chars_ok = std::all_of(name.begin(), name.end(), [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '+' || c == '-';
+  });
+  if (name.empty() || name.size() > kMaxName || !chars_ok || name == "." || name == "..")
+    spec_error(n, key, "expected a name of 1 to " + std::to_string(kMaxName) +
+                           " characters from A-Z a-z 0-9 . _ + - (not '.' or '..'), got " +
+                           (name.size() > 60 ? "a name of " + std::to_string(name.size()) + " bytes"
+                                             : "'" + escaped_text(name) + "'"));
+}
+
+/// The grid and run counts in 64 bits, against their stated maxima (docs/configuration.md).
+void check_counts(const SweepSpec& s) {
+  std::uint64_t points = 1;
+  for (const auto& a : s.grid) {
+    points *= a.values.size();  // each factor <= 10 000 keys' worth of values: no overflow
+    if (points > kMaxGridPoints)
+      throw ConfigError(s.file + ": grid: more than " + std::to_string(kMaxGridPoints) +
+                        " grid points (the product of the list lengths; limit)");
+  }
+  const std::uint64_t runs = s.scenarios.size() * points * static_cast<std::uint64_t>(s.seeds) *
+                             s.controllers.size();  // <= 1e4 * 1e6 * 1e6 * 1e2 < 2^64
+  if (runs > kMaxRuns)
+    throw ConfigError(s.file + ": " + std::to_string(runs) + " runs (scenarios x grid points x "
+                      "seeds x controllers): more than " + std::to_string(kMaxRuns) + " (limit)");
+}
+
+}  // namespace
+
+/// A count from the command line or the environment: decimal digits only, in [lo, hi].
+std::uint64_t parse_count(const std::string& text, const std::string& what, std::uint64_t lo,
+                          std::uint64_t hi) {
+  std::uint64_t v = 0;
+  bool ok = !text.empty() && text.size() <= 20;
+  for (const char c : text) {
+    if (c < '0' || c > '9') { ok = false; break; }
+    const std::uint64_t d = static_cast<std::uint64_t>(c - '0');
+    if (v > (hi - d) / 10) { ok = false; break; }  // v * 10 + d > hi
+    v = v * 10 + d;
+  }
+  if (!ok || v < lo || v > hi)
+    throw ConfigError(what + ": expected a decimal integer in [" + std::to_string(lo) + ", " +
+                      std::to_string(hi) + "], got '" + text + "'");
+  return v;
+}
+
 SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& overrides) {
-  std::ifstream probe(path);
-  if (!probe) throw ConfigError(path + ": no such file");
-  std::stringstream ss;
-  ss << probe.rdbuf();
-  const ConfigNode root = parse_yaml(ss.str(), path);
+  const std::string text = read_text_file(path);
+  const ConfigNode root = parse_yaml(text, path);
   if (root.kind == ConfigNode::Kind::kNull) throw ConfigError(path + ": file is empty, expected a sweep");
   if (root.kind != ConfigNode::Kind::kMap) throw ConfigError(root.where() + ": expected a mapping");
   SweepSpec s;
   s.file = path;
   s.overrides = overrides;
-  s.text = ss.str();
+  s.text = text;
   const fs::path dir = fs::path(path).parent_path();
   // The same strict reader as a scenario's top level: unknown keys with a "did you mean" hint.
   schema::Locations loc;
@@ -63,7 +110,10 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     for (const auto& k : kSweepKeys) keys.get(k.name);
     keys.finish();
   }
-  if (const auto* n = root.find("name")) s.name = node_to_string(*n, "name");
+  if (const auto* n = root.find("name")) {
+    s.name = node_to_string(*n, "name");
+    check_name(*n, "name", s.name);
+  }
 
   // Scenario trees: a list of {name, file, set}, or one `base` file.
   auto scenario_from = [&](const std::string& name, const ConfigNode& file_node,
@@ -107,8 +157,7 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       const auto* fl = e.find("file");
       if (!nm || !fl) spec_error(e, "scenarios[]", "expected both 'name' and 'file'");
       const std::string name = node_to_string(*nm, "scenarios[].name");
-      if (name.empty() || name.find_first_of("/ \t") != std::string::npos)
-        spec_error(*nm, "scenarios[].name", "expected a name without '/' or spaces");
+      check_name(*nm, "scenarios[].name", name);
       for (const auto& other : s.scenarios)
         if (other.name == name) spec_error(*nm, "scenarios[].name", "duplicate name '" + name + "'");
       s.scenarios.push_back(scenario_from(name, *fl, e.find("set")));
@@ -172,6 +221,7 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     if (p->kind != ConfigNode::Kind::kMap) spec_error(*p, "paper_rmse", "expected a mapping controller: value");
     for (const auto& [k, v] : p->map) s.paper_rmse[k] = node_to_double(v, "paper_rmse." + k);
   }
+  check_counts(s);
   if (const auto* p = root.find("paired")) {
     schema::Reader keys(*p, "paired", loc);
     std::string ref;
@@ -230,9 +280,12 @@ const std::vector<std::string>& sweep_only_keys() {
 }
 
 int grid_size(const SweepSpec& spec) {
-  int n = 1;
-  for (const auto& a : spec.grid) n *= static_cast<int>(a.values.size());
-  return n;
+  std::uint64_t n = 1;
+  for (const auto& a : spec.grid) {
+    n *= a.values.size();
+    if (n > kMaxGridPoints) throw ConfigError(spec.file + ": grid: too many grid points");
+  }
+  return static_cast<int>(n);
 }
 
 namespace {
@@ -311,23 +364,26 @@ Scenario resolve_run(const SweepSpec& spec, const RunSpec& run) {
 std::optional<Shard> parse_shard(const std::string& text) {
   const auto slash = text.find('/');
   if (slash == std::string::npos) return std::nullopt;
-  char* e1 = nullptr;
-  char* e2 = nullptr;
-  const long k = std::strtol(text.c_str(), &e1, 10);
-  const long n = std::strtol(text.c_str() + slash + 1, &e2, 10);
-  if (e1 != text.c_str() + slash || *e2 != '\0' || n < 1 || k < 0 || k >= n) return std::nullopt;
-  return Shard{static_cast<int>(k), static_cast<int>(n)};
+  try {
+    const auto n = parse_count(text.substr(slash + 1), "--shard N", 1, kMaxRuns);
+    const auto k = parse_count(text.substr(0, slash), "--shard K", 0, n - 1);
+    return Shard{static_cast<int>(k), static_cast<int>(n)};
+  } catch (const ConfigError&) {
+    return std::nullopt;
+  }
 }
 
 std::optional<Shard> shard_from_slurm_env() {
   const char* id = std::getenv("SLURM_ARRAY_TASK_ID");
   const char* count = std::getenv("SLURM_ARRAY_TASK_COUNT");
-  if (!id || !count) return std::nullopt;
+  if (!id && !count) return std::nullopt;
+  if (!id || !count)
+    throw ConfigError("SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT: expected both or neither");
   const char* min = std::getenv("SLURM_ARRAY_TASK_MIN");
-  const long k = std::strtol(id, nullptr, 10) - (min ? std::strtol(min, nullptr, 10) : 0);
-  const long n = std::strtol(count, nullptr, 10);
-  if (n < 1 || k < 0 || k >= n) return std::nullopt;
-  return Shard{static_cast<int>(k), static_cast<int>(n)};
+  const auto n = parse_count(count, "SLURM_ARRAY_TASK_COUNT", 1, kMaxRuns);
+  const auto lo = min ? parse_count(min, "SLURM_ARRAY_TASK_MIN", 0, kMaxRuns) : 0;
+  const auto i = parse_count(id, "SLURM_ARRAY_TASK_ID", lo, lo + n - 1);
+  return Shard{static_cast<int>(i - lo), static_cast<int>(n)};
 }
 
 }  // namespace dobibs
