@@ -64,7 +64,9 @@ add_library(dobibs_sitl
   src/sitl/attitude_q.cpp
   src/sitl/output_path.cpp
   src/sitl/timing.cpp
-  src/sitl/pipeline.cpp)
+  src/sitl/pipeline.cpp
+  src/sitl/authors_code.cpp
+  src/sitl/replica.cpp)
 target_link_libraries(dobibs_sitl PUBLIC dobibs_core)
 target_compile_options(dobibs_sitl PRIVATE ${DOBIBS_WARNINGS})
 

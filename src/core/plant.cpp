@@ -54,6 +54,20 @@ Vec4 Plant::rotor_commands(const ActuatorInput& in) const {
 
 void Plant::derivative(std::span<const double> x, const ActuatorInput& in, const Vec3& wind,
                        std::span<double> dx, PlantOutputs* out) const {
+  if (!layout_.rotors) return derivative_impl(x, nullptr, in, wind, dx, out);
+  const Vec4 f_cmd = rotor_commands(in);
+  derivative_impl(x, &f_cmd, in, wind, dx, out);
+}
+
+void Plant::derivative_rotors(std::span<const double> x, const Vec4& f_cmd, const Vec3& wind,
+                              std::span<double> dx, PlantOutputs* out) const {
+  const Vec4 f_sat = f_cmd.cwiseMax(0.0).cwiseMin(actuator_.max_rotor_thrust);
+  derivative_impl(x, &f_sat, ActuatorInput{0.0, Vec3::Zero()}, wind, dx, out);
+}
+
+void Plant::derivative_impl(std::span<const double> x, const Vec4* f_command,
+                            const ActuatorInput& in, const Vec3& wind, std::span<double> dx,
+                            PlantOutputs* out) const {
   using L = PlantLayout;
   const Eigen::Map<const Vec3> v(x.data() + L::kV);
   const Eigen::Map<const Vec3> omega(x.data() + L::kW);
@@ -65,12 +79,14 @@ void Plant::derivative(std::span<const double> x, const ActuatorInput& in, const
   double T;
   Vec3 tau;
   Vec4 f_cmd = Vec4::Zero(), f = Vec4::Zero();
-  if (layout_.rotors) {
-    f_cmd = rotor_commands(in);
+  if (layout_.rotors && f_command) {
+    f_cmd = *f_command;
     f = Eigen::Map<const Vec4>(x.data() + L::kF);
     const Vec4 w = mixer_.wrench(f);
     T = w[0];
     tau = w.tail<3>();
+    // jMAVSim: the reaction torque follows the command, not the lagged thrust.
+    if (actuator_.reaction_from_command) tau.z() = mixer_.matrix().row(3).dot(f_cmd);
     // Rotor lag: f' = (f_cmd - f) / tau_m.
     Eigen::Map<Vec4>(dx.data() + L::kF) = (f_cmd - f) / actuator_.time_constant;
   } else {

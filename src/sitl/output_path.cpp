@@ -19,6 +19,16 @@ MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_do
   return {tau.x(), tau.y(), tau.z(), normalised_thrust(p, u)};
 }
 
+MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_dot,
+                       const Vec3& torque_extra, std::optional<double> thrust_normalised) {
+  const Vec3 tau = (p.inertia.cwiseProduct(omega_dot) + torque_extra)
+                       .cwiseMax(-p.torque_max)
+                       .cwiseMin(p.torque_max);
+  const double n = thrust_normalised ? std::clamp(*thrust_normalised, p.thrust_min, p.thrust_max)
+                                     : normalised_thrust(p, u);
+  return {tau.x(), tau.y(), tau.z(), n};
+}
+
 MixerRotor mixer_rotor_from_angle(double angle_deg, double yaw_scale) {
   const double a = angle_deg * M_PI / 180.0;
   return {std::cos(a + M_PI / 2.0), std::cos(a), yaw_scale};

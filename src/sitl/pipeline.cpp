@@ -21,7 +21,21 @@ SitlPipeline::SitlPipeline(const SitlPipelineParams& params, std::uint64_t seed,
       lpe_sub_(params.lpe_interval),
       ctrl_sub_(params.controller_interval),
       lpe_dt_(params.sim_step),
-      ctrl_dt_(params.controller_interval) {}
+      ctrl_dt_(params.controller_interval),
+      plant_mixer_(params.arm_length, params.max_reaction_torque / params.max_rotor_thrust) {
+  // The 4w mixer's linear part on the plant: unit roll / pitch / yaw input -> rotor commands
+  // -> body torque (diagonal element).
+  const auto& rotors = mixer_.rotors();
+  for (int j = 0; j < 3; ++j) {
+    Vec4 f;
+    for (int i = 0; i < 4; ++i) {
+      const MixerRotor& r = rotors[static_cast<std::size_t>(i)];
+      const double c = j == 0 ? r.roll_scale : j == 1 ? r.pitch_scale : r.yaw_scale;
+      f[kPlantRotorOfMixerOutput[static_cast<std::size_t>(i)]] = params.max_rotor_thrust * c;
+    }
+    unit_torque_[j] = plant_mixer_.wrench(f)[j + 1];
+  }
+}
 
 void SitlPipeline::init(double t0, const SensorTruth& truth) {
   next_step_ = t0;
@@ -62,11 +76,25 @@ void SitlPipeline::simulator_step(double t, const SensorTruth& truth) {
   const ImuMessage imu = sensors_.imu(truth);
   // attitude_estimator_q runs on every sensor_combined message.
   att_.update(params_.sim_step, imu.gyro_B, imu.accel_B, imu.mag_B);
-  if (lpe_sub_.on_publication(t)) lpe_step(t, imu);
+  if (lpe_sub_.on_publication(t)) lpe_step(t, imu, truth);
 }
 
-void SitlPipeline::lpe_step(double t, const ImuMessage& imu) {
+void SitlPipeline::lpe_step(double t, const ImuMessage& imu, const SensorTruth& truth) {
   const double dt = lpe_dt_.tick(t);
+  if (params_.estimator_truth) {
+    gps_pending_.reset();
+    estimate_ = {t, truth.p_N, truth.v_N, truth.R_NB, truth.omega_B};
+  } else {
+    lpe_filter_step(t, dt, imu);
+  }
+  if (ctrl_sub_.on_publication(t)) {
+    const double dt_c = ctrl_dt_.tick(t);
+    control_ = controller_(t, dt_c, estimate_);
+    ++controller_calls_;
+  }
+}
+
+void SitlPipeline::lpe_filter_step(double t, double dt, const ImuMessage& imu) {
   const Mat3 R_hat = att_.rotation();
   const double h = imu.baro_alt - baro_origin_;
   LpeGps gps;
@@ -79,17 +107,29 @@ void SitlPipeline::lpe_step(double t, const ImuMessage& imu) {
   lpe_.update(t, dt, R_hat, imu.accel_B, att_.rates(), &h, gps_ptr);
   att_.set_velocity(t, lpe_.velocity());
   estimate_ = {t, lpe_.position(), lpe_.velocity(), att_.rotation(), att_.rates()};
-  if (ctrl_sub_.on_publication(t)) {
-    const double dt_c = ctrl_dt_.tick(t);
-    control_ = controller_(t, dt_c, estimate_);
-    ++controller_calls_;
-  }
 }
 
 void SitlPipeline::output_tick() {
-  mixer_input_ = output_path(params_.output, control_.u, control_.omega_dot);
-  mixer_outputs_ = mixer_.mix(mixer_input_);
-  rotor_thrusts_ = plant_rotor_thrusts(mixer_outputs_, params_.max_rotor_thrust);
+  using P = SitlPipelineParams;
+  const double f_max = params_.max_rotor_thrust;
+  if (params_.output_stage == P::OutputStage::kIdeal) {
+    // The law's physical command, scaled to the allocation's units, unclamped.
+    const Vec3 tau = control_.torque.value_or(params_.output.inertia.cwiseProduct(control_.omega_dot));
+    const Vec3 n = tau.cwiseQuotient(unit_torque_);
+    mixer_input_ = {n.x(), n.y(), n.z(), control_.u / (4.0 * f_max)};
+  } else {
+    mixer_input_ = output_path(params_.output, control_.u, control_.omega_dot,
+                               control_.torque_extra, control_.thrust_normalised);
+  }
+  if (params_.allocation == P::Allocation::kIdeal) {
+    const Vec3 tau = unit_torque_.cwiseProduct(Vec3(mixer_input_.roll, mixer_input_.pitch, mixer_input_.yaw));
+    const Vec4 f = plant_mixer_.allocate(4.0 * f_max * mixer_input_.thrust, tau);
+    rotor_thrusts_ = f.cwiseMax(0.0).cwiseMin(f_max);
+    mixer_outputs_ = rotor_thrusts_ / f_max;
+  } else {
+    mixer_outputs_ = mixer_.mix(mixer_input_);
+    rotor_thrusts_ = plant_rotor_thrusts(mixer_outputs_, f_max);
+  }
 }
 
 }  // namespace dobibs::sitl

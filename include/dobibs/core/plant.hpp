@@ -56,6 +56,11 @@ class Plant {
   /// Writes the derivative into dx and, when out is non-null, the logged quantities.
   void derivative(std::span<const double> x, const ActuatorInput& in, const Vec3& wind,
                   std::span<double> dx, PlantOutputs* out = nullptr) const;
+  /// The same with per-rotor thrust commands f_cmd [N] (plant rotor order) in place of the x
+  /// allocation of (thrust, torque): the SITL replica's mixer output. Rotor model only; each
+  /// command is saturated to [0, T_max] and the rotor lag applies as usual.
+  void derivative_rotors(std::span<const double> x, const Vec4& f_cmd, const Vec3& wind,
+                         std::span<double> dx, PlantOutputs* out = nullptr) const;
   /// Saturated rotor thrust commands for an actuator input (rotor model).
   Vec4 rotor_commands(const ActuatorInput& in) const;
   /// Disturbance force d_f for velocity v and wind w (eq. (13) and options).
@@ -74,6 +79,11 @@ class Plant {
   static constexpr double kQuatStabilisation = 1.0;
 
  private:
+  /// The body of derivative(): f_cmd are the saturated rotor commands (rotor model) or null
+  /// (ideal actuator: `in` acts directly).
+  void derivative_impl(std::span<const double> x, const Vec4* f_cmd, const ActuatorInput& in,
+                       const Vec3& wind, std::span<double> dx, PlantOutputs* out) const;
+
   VehicleParams vehicle_;
   ActuatorParams actuator_;
   DisturbanceParams disturbance_;

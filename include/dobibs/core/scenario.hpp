@@ -33,6 +33,9 @@ struct ActuatorParams {
   double max_reaction_torque = 0.05;       ///< rotor yaw torque at T_max [N m]
   double thrust_scale = 1.0;               ///< s in actual total thrust = s u + b
   double thrust_bias = 0.0;                ///< b [N]
+  /// Reaction (yaw) torque from the rotor commands before the lag, as jMAVSim computes it
+  /// (default: from the lagged rotor thrusts).
+  bool reaction_from_command = false;
 };
 
 /// External force d_f (paper eq. (13) and options).

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <array>
+#include <optional>
 
 #include "dobibs/core/math.hpp"
 
@@ -40,6 +41,11 @@ double normalised_thrust(const OutputPathParams& p, double u);
 Vec3 normalised_torque(const OutputPathParams& p, const Vec3& omega_dot);
 /// The controller output as the mixer receives it.
 MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_dot);
+/// The same with the authors' code-as-flown outputs: `torque_extra` (normalised) added to
+/// J omega_dot before the torque clamps, and `thrust_normalised` (when set) replacing the thrust
+/// normalisation before its clamp.
+MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_dot,
+                       const Vec3& torque_extra, std::optional<double> thrust_normalised);
 
 /// One rotor of a PX4 mixer geometry: output = roll r + pitch p + yaw y + thrust (+ boost).
 struct MixerRotor {

@@ -9,6 +9,9 @@
 #pragma once
 
 #include <functional>
+#include <optional>
+
+#include "dobibs/core/plant.hpp"
 
 #include "dobibs/sitl/attitude_q.hpp"
 #include "dobibs/sitl/jmavsim_sensors.hpp"
@@ -30,6 +33,21 @@ struct SitlPipelineParams {
   JitterParams output_clock{0.020, 0.0, 0.0, 0.0};  ///< PWM output module (50 Hz default)
   double max_rotor_thrust = 7.75;     ///< N per rotor at command 1 (jMAVSim)
   double hover_thrust = 15.7;         ///< u held until the controller's first output [N]
+  // Ablation switches of the replica (docs/reproduction.md), each off = the authors' pipeline.
+  bool estimator_truth = false;       ///< the controller sees the true state at each LPE loop
+  /// `authors`: normalisation and clamps of the authors' output path; `ideal`: the law's own
+  /// physical (u, tau) reach the allocation unchanged (thrust u/(4 f_max), torques divided by
+  /// the allocation's per-unit torque), no clamps.
+  enum class OutputStage { kAuthors, kIdeal };
+  OutputStage output_stage = OutputStage::kAuthors;
+  /// `px4_quad_wide`: PX4's "4w" mixer with its saturation logic; `ideal`: the normalised
+  /// inputs scaled by the 4w mixer's per-unit torques on this plant (mixer_unit_torque) and
+  /// total thrust 4 f_max, allocated exactly by the plant's x geometry, each rotor clamped to
+  /// [0, f_max].
+  enum class Allocation { kPx4QuadWide, kIdeal };
+  Allocation allocation = Allocation::kPx4QuadWide;
+  double arm_length = 0.165;          ///< plant arm length [m] (for the ideal allocation)
+  double max_reaction_torque = 0.05;  ///< rotor yaw torque at f_max [N m] (ideal allocation)
 };
 
 /// What the controller sees: the estimators' outputs.
@@ -44,8 +62,12 @@ struct SitlEstimate {
 /// The controller's output in the authors' terms: thrust u [N] and the body angular
 /// acceleration omega_dot [rad/s^2] that is sent as J_i omega_dot_i.
 struct SitlControl {
+  SitlControl(double u_ = 15.7, const Vec3& omega_dot_ = Vec3::Zero()) : u(u_), omega_dot(omega_dot_) {}
   double u = 15.7;
   Vec3 omega_dot = Vec3::Zero();
+  std::optional<double> thrust_normalised;  ///< replaces the thrust normalisation (before its clamp)
+  Vec3 torque_extra = Vec3::Zero();         ///< normalised torque added to J omega_dot before clamps
+  std::optional<Vec3> torque;               ///< the law's physical torque [N m] (ideal output stage)
 };
 
 /// The hook: (time, measured dt since its previous call, estimate) -> control.
@@ -72,10 +94,14 @@ class SitlPipeline {
   const LocalPositionEstimator& lpe() const { return lpe_; }
   const AttitudeEstimatorQ& attitude() const { return att_; }
   int controller_calls() const { return controller_calls_; }
+  /// Roll, pitch, yaw torque [N m] the plant receives per unit of normalised input through
+  /// the 4w mixer (its diagonal, without saturation).
+  Vec3 mixer_unit_torque() const { return unit_torque_; }
 
  private:
   void simulator_step(double t, const SensorTruth& truth);
-  void lpe_step(double t, const ImuMessage& imu);
+  void lpe_step(double t, const ImuMessage& imu, const SensorTruth& truth);
+  void lpe_filter_step(double t, double dt, const ImuMessage& imu);
   void output_tick();
 
   SitlPipelineParams params_;
@@ -97,6 +123,8 @@ class SitlPipeline {
   MixerInput mixer_input_;
   Vec4 mixer_outputs_ = Vec4::Zero();
   Vec4 rotor_thrusts_ = Vec4::Zero();
+  Mixer plant_mixer_;
+  Vec3 unit_torque_ = Vec3::Zero();
   int controller_calls_ = 0;
 };
 

@@ -1,0 +1,123 @@
+// "The authors' code as flown" (docs/sitl-code-as-flown.md §4): what mc_dobibs_control did on
+// every loop around the law, as named options wrapped around any backstepping-family
+// Controller. The law itself is untouched; the wrapper decides which state values it sees
+// (integrate-then-use, the 2019 per-loop reset, clamps, the d^ clamp, the z stop, u from the
+// previous loop), and what leaves the loop (the 2019 altitude PID and its /110 + 0.63 map, the
+// 2019 extra torque terms, the authors' yaw law). The states are found by name through
+// Controller::state_names(): "delta1_x/y/z", "z_x/y/z", "u".
+//
+// With every option off (AuthorsCodeParams{}) one call is exactly the simulator's sampled tick
+// (forward Euler on the measured dt, the law sees the stored state, the output is the stored u).
+#pragma once
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "dobibs/core/controller.hpp"
+#include "dobibs/core/trajectory.hpp"
+
+namespace dobibs::sitl {
+
+struct AuthorsCodeParams {
+  /// `none`: the paper's law; `every_loop_after_use` (2019, §1.2): after delta1, u and the
+  /// altitude integral have been updated and used, they (and the extra-torque integrals) are
+  /// zeroed, so delta1 = dt e, u_k = dt u'_k and I = dt x input in every loop; z untouched.
+  /// `before_switch_on` (2020, §2.2) resets delta1 = 0, z = 0, u = u_switch_on before the first
+  /// active loop only — the switch-on state, which is this wrapper's initial state anyway.
+  enum class Reset { kNone, kEveryLoopAfterUse, kBeforeSwitchOn };
+  /// Thrust value inside the law in loop k: `stored` (the state before this loop's update: the
+  /// simulator's semantics and, with integrate_then_use, 2019's u_{k-1}), or `updated` (u_k:
+  /// 2020's "mixed" use — exact for alpha4, delta5, r, omega_dot and the observer; approximate in
+  /// that the law's u' inside beta' and r is re-evaluated at u_k instead of u_{k-1}).
+  enum class ULaw { kStored, kUpdated };
+  /// What becomes the normalised thrust: `law` (the output path's (u - 15.7)/60 + 0.51 on the
+  /// loop's output u) or `pid2019` (§1.5: F = u_k + 4 (8.1 e_z + 4.5 e_v,z + 4.5 I_z),
+  /// n = (F - 15.68)/110 + 0.63, clamped later by the output path).
+  enum class ThrustOutput { kLaw, kPid2019 };
+
+  bool enabled = false;            ///< false: the paper's law, every option below ignored
+  Reset integrator_reset = Reset::kNone;
+  /// BlockIntegral::update returns the new value: delta1_k = delta1_{k-1} + dt e_k and
+  /// u_k = u_{k-1} + dt u'_k are computed before use/output (both histories).
+  bool integrate_then_use = false;
+  ULaw u_in_law = ULaw::kStored;
+  double clamp_delta1 = 0.0;       ///< |delta1_i| after each step [m s]; 0 = none (2020: 2)
+  double clamp_u = 0.0;            ///< |u| after each step [N]; 0 = none (2020: 30)
+  double clamp_z = 0.0;            ///< |z_i| after each step [N]; 0 = none (2020: 12)
+  std::optional<Vec3> dhat_clamp;  ///< |d^_i| before use in the law and in z' [N] (2019: 2, 2, 7)
+  std::optional<Vec3> z_stop;      ///< conditional integration of z: stop outward beyond c [N] (2019: 1.5, 1.5, 6)
+  ThrustOutput thrust_output = ThrustOutput::kLaw;
+  bool torque_extras = false;      ///< §1.7 (2019): D_1, D_2 and the position/yaw PI terms
+  bool authors_yaw = false;        ///< §0 yaw backstepping (k_psi1, k_psi2, psi_d = 0)
+  double k_psi1 = 1.5, k_psi2 = 2.3;
+};
+
+/// What one loop returns (the pipeline's output path turns it into mixer inputs).
+struct AuthorsCodeOutput {
+  double u = 0.0;                          ///< thrust the loop outputs [N] (law thrust)
+  Vec3 omega_dot = Vec3::Zero();           ///< body angular acceleration sent as J omega_dot
+  std::optional<double> thrust_normalised; ///< pid2019: normalised thrust before its clamp
+  Vec3 torque_extra = Vec3::Zero();        ///< normalised, added to J omega_dot before clamps
+  ControlCommand command;                  ///< the law's own physical (u, tau) for ideal paths/logs
+  ControllerStatus status = ControllerStatus::kOk;
+};
+
+/// The 2019 extra torque terms (§1.7) as a function of the loop's inputs and their state.
+struct TorqueExtras2019 {
+  // state
+  Vec3 I = Vec3::Zero();           ///< I_0 (of eb_y), I_1 (of eb_x), I_psi (of psi)
+  Vec3 W_prev = Vec3::Zero();      ///< previous W (integral freeze)
+  Vec3 omega_prev = Vec3::Zero();
+  bool has_prev = false;
+  /// The normalised extra torque of one loop; resets the integrals first when `reset`.
+  Vec3 step(double dt, const Mat3& R, const Vec3& e, const Vec3& e_v, const Vec3& omega,
+            bool reset);
+};
+
+/// The authors' yaw law (§0): omega3' in the ZYX Euler form, with psi_d = 0.
+double authors_yaw_acceleration(const Mat3& R, const Vec3& omega, double omega2_dot,
+                                double k_psi1, double k_psi2);
+
+class AuthorsCodeLaw {
+ public:
+  /// `k_df` and `mass` are the law's observer gain and model mass (for the d^ clamp: d^ = z +
+  /// k_df m v is affine in z, so the clamped d^ is obtained by shifting the z the law sees).
+  AuthorsCodeLaw(std::unique_ptr<Controller> law, std::unique_ptr<Trajectory> reference,
+                 const AuthorsCodeParams& params, double k_df, double mass);
+
+  /// Switch-on: the law's initial state (delta1 = 0, z = 0, u = u0).
+  void init(double t, const Measurement& y);
+  /// One controller loop at time t with measured dt.
+  AuthorsCodeOutput step(double t, double dt, const Measurement& y);
+
+  const ControllerLog& log() const { return log_; }
+  const std::vector<double>& state() const { return x_; }
+  double u_for_next_loop() const { return u_next_; }
+  const Controller& law() const { return *law_; }
+  const Trajectory& reference() const { return *ref_; }
+
+ private:
+  AuthorsCodeOutput paper_step(double t, double dt, const Measurement& y,
+                               const ReferenceSample& ref);
+  AuthorsCodeOutput flown_step(double t, double dt, const Measurement& y,
+                               const ReferenceSample& ref);
+  ControllerStatus eval(double t, const Measurement& y, const ReferenceSample& ref,
+                        const std::vector<double>& x, ControlCommand& cmd, ControllerLog* log);
+  static double clamp_abs(double v, double c) { return c > 0 ? std::clamp(v, -c, c) : v; }
+
+  std::unique_ptr<Controller> law_;
+  std::unique_ptr<Trajectory> ref_;
+  AuthorsCodeParams p_;
+  double k_df_, mass_;
+  std::array<int, 3> i_delta1_{-1, -1, -1}, i_z_{-1, -1, -1};
+  int i_u_ = -1;
+  std::vector<double> x_, x_dot_;
+  double u_next_ = 0.0;   ///< u the law sees in the next loop (2019: u_k; paper: the state)
+  double I_z_ = 0.0;      ///< 2019 altitude-error integral
+  TorqueExtras2019 extras_;
+  ControllerLog log_;
+};
+
+}  // namespace dobibs::sitl

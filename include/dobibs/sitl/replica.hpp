@@ -1,0 +1,64 @@
+// The SITL replica's run-time glue (issue 15): the pipeline of sitl/pipeline.hpp with the
+// law wrapped as its controller hook (sitl/authors_code.hpp), and jMAVSim's one-step latency
+// between the output module and the plant. The simulator makes next_event_time() a solver stop,
+// integrates to it, calls advance(t, truth) and restarts with rotor_commands().
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "dobibs/sitl/authors_code.hpp"
+#include "dobibs/sitl/pipeline.hpp"
+
+namespace dobibs::sitl {
+
+/// Everything the `sitl:` config section resolves to. enabled = false: the simulator runs
+/// the scenario exactly as without the section.
+struct SitlReplicaParams {
+  bool enabled = false;
+  std::string preset;                ///< "2019", "2020" or "" (for outputs)
+  SitlPipelineParams pipeline;
+  AuthorsCodeParams code;
+  /// jMAVSim's step order (sitl-replica.md §1): a command read at step k acts from step k+1.
+  bool one_step_latency = true;
+};
+
+/// The two histories' settings (docs/sitl-code-as-flown.md, shared notes sitl-replica.md).
+SitlReplicaParams sitl_preset_2019();
+SitlReplicaParams sitl_preset_2020();
+
+class SitlReplica {
+ public:
+  /// `law` is the paper's controller (gains as configured), `reference` the trajectory; the
+  /// law's observer gain and model mass are needed for the d^ clamp.
+  SitlReplica(const SitlReplicaParams& params, std::uint64_t seed, std::unique_ptr<Controller> law,
+              std::unique_ptr<Trajectory> reference, double k_df, double mass);
+
+  /// Switch-on at t0 from the truth: estimators at the truth, the law at its initial state,
+  /// the rotors at the hover command.
+  void init(double t0, const SensorTruth& truth);
+  double next_event_time() const { return pipeline_->next_event_time(); }
+  /// Process the pipeline's events at t; then the rotor commands for [t, next) are set.
+  void advance(double t, const SensorTruth& truth);
+  /// Rotor thrust commands [N] the plant integrates from the last advance on.
+  const Vec4& rotor_commands() const { return applied_; }
+
+  const ControlCommand& command() const { return command_; }
+  const ControllerLog& log() const { return law_.log(); }
+  ControllerStatus status() const { return status_; }
+  const SitlPipeline& pipeline() const { return *pipeline_; }
+  const AuthorsCodeLaw& law() const { return law_; }
+
+ private:
+  SitlControl control(double t, double dt, const SitlEstimate& est);
+
+  SitlReplicaParams params_;
+  AuthorsCodeLaw law_;
+  std::unique_ptr<SitlPipeline> pipeline_;
+  double next_step_ = 0.0;
+  Vec4 applied_ = Vec4::Zero(), read_ = Vec4::Zero();
+  ControlCommand command_;
+  ControllerStatus status_ = ControllerStatus::kOk;
+};
+
+}  // namespace dobibs::sitl

@@ -1,0 +1,201 @@
+#include "dobibs/sitl/authors_code.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace dobibs::sitl {
+
+namespace {
+
+// §1.5: the 2019 altitude PID and normalisation constants.
+constexpr double kPidGain = 4.0, kPidP = 8.1, kPidD = 4.5, kPidI = 4.5;
+constexpr double kPid2019Offset = 15.68, kPid2019Gain = 110.0, kPid2019Hover = 0.63;
+// §1.7: the 2019 extra torque terms.
+constexpr double kEbGain = 3.0, kEvGain = 0.5, kEvEb = 0.2;
+constexpr double kD1Gain = 0.008, kD1Max = 0.48, kD2Gain = 0.006, kD2Max = 0.65;
+constexpr double kWFreeze = 0.5, kWMax = 0.7;
+constexpr double kW0Weight = -0.007, kW1Weight = 0.025, kWpsiWeight = 0.02;
+
+double clamp_sym(double v, double c) { return std::clamp(v, -c, c); }
+
+}  // namespace
+
+Vec3 TorqueExtras2019::step(double dt, const Mat3& R, const Vec3& e, const Vec3& e_v,
+                            const Vec3& omega, bool reset) {
+  const Vec3 eb = kEbGain * R.transpose() * e;
+  const Vec3 ev = kEvGain * R.transpose() * e_v + kEvEb * eb;
+  const double psi = euler_zyx(R).z();
+  const Vec3 input(eb.y(), eb.x(), psi);
+  if (reset) I.setZero();
+  for (int j = 0; j < 3; ++j) {
+    // Conditional integration on the previous loop's W.
+    const bool frozen = std::abs(W_prev[j]) > kWFreeze && input[j] * W_prev[j] > 0.0;
+    if (!frozen) I[j] += dt * input[j];
+  }
+  const Vec3 W(I[0] + ev.y(), I[1] + ev.x(), I[2] + psi + omega.z());
+  double D1 = 0.0, D2 = 0.0;
+  if (has_prev && dt > 0.0) {
+    D1 = clamp_sym(kD1Gain * (omega_prev.x() - omega.x()) / dt, kD1Max);
+    D2 = clamp_sym(kD2Gain * (omega_prev.y() - omega.y()) / dt, kD2Max);
+  }
+  W_prev = W;
+  omega_prev = omega;
+  has_prev = true;
+  return {D1 + kW0Weight * clamp_sym(W[0], kWMax), D2 + kW1Weight * clamp_sym(W[1], kWMax),
+          kWpsiWeight * clamp_sym(W[2], kWMax)};
+}
+
+double authors_yaw_acceleration(const Mat3& R, const Vec3& omega, double omega2_dot,
+                                double k_psi1, double k_psi2) {
+  const Vec3 eul = euler_zyx(R);
+  const double phi = eul.x(), theta = eul.y(), psi = eul.z();
+  const double w1 = omega.x(), w2 = omega.y(), w3 = omega.z();
+  const double cf = std::cos(phi), sf = std::sin(phi), ct = std::cos(theta), st = std::sin(theta);
+  const double e_psi = psi;                   // psi_d = 0
+  const double e_psi2 = w3 + k_psi1 * e_psi;  // omega3 - alpha_psi, alpha_psi = -k_psi1 e_psi
+  // Time derivative of the Euler-rate factors with phi' ~ omega1, theta' ~ omega2.
+  const double N = (cf * w1 / ct + sf * st * w2 / (ct * ct)) * w2 +
+                   (-sf * w1 / ct + cf * st * w2 / (ct * ct)) * w3;
+  return (ct / cf) * (-k_psi1 * w3 - e_psi - k_psi2 * e_psi2 - N - (sf / ct) * omega2_dot);
+}
+
+AuthorsCodeLaw::AuthorsCodeLaw(std::unique_ptr<Controller> law,
+                               std::unique_ptr<Trajectory> reference,
+                               const AuthorsCodeParams& params, double k_df, double mass)
+    : law_(std::move(law)), ref_(std::move(reference)), p_(params), k_df_(k_df), mass_(mass) {
+  const auto names = law_->state_names();
+  for (int i = 0; i < static_cast<int>(names.size()); ++i) {
+    const auto& n = names[static_cast<std::size_t>(i)];
+    const char axis = n.empty() ? '?' : n.back();
+    const int a = axis == 'x' ? 0 : axis == 'y' ? 1 : axis == 'z' ? 2 : -1;
+    if (n.rfind("delta1_", 0) == 0 && a >= 0) i_delta1_[static_cast<std::size_t>(a)] = i;
+    else if (n.rfind("z_", 0) == 0 && a >= 0) i_z_[static_cast<std::size_t>(a)] = i;
+    else if (n == "u") i_u_ = i;
+  }
+  if (i_u_ < 0) throw std::invalid_argument("AuthorsCodeLaw: the law has no state named u");
+  x_.assign(static_cast<std::size_t>(law_->state_size()), 0.0);
+  x_dot_.assign(x_.size(), 0.0);
+}
+
+void AuthorsCodeLaw::init(double t, const Measurement& y) {
+  law_->initial_state(t, y, x_);
+  u_next_ = x_[static_cast<std::size_t>(i_u_)];
+  I_z_ = 0.0;
+  extras_ = {};
+  log_ = {};
+}
+
+ControllerStatus AuthorsCodeLaw::eval(double t, const Measurement& y, const ReferenceSample& ref,
+                                      const std::vector<double>& x, ControlCommand& cmd,
+                                      ControllerLog* log) {
+  return law_->evaluate(t, y, ref, x, x_dot_, cmd, log);
+}
+
+AuthorsCodeOutput AuthorsCodeLaw::step(double t, double dt, const Measurement& y) {
+  const ReferenceSample ref = ref_->evaluate(t);
+  return p_.enabled ? flown_step(t, dt, y, ref) : paper_step(t, dt, y, ref);
+}
+
+AuthorsCodeOutput AuthorsCodeLaw::paper_step(double t, double dt, const Measurement& y,
+                                             const ReferenceSample& ref) {
+  // Exactly the simulator's sampled tick: evaluate at the stored state, output it, then one
+  // forward-Euler step over dt and the law's own projection (its clamps, when configured).
+  AuthorsCodeOutput out;
+  out.status = eval(t, y, ref, x_, out.command, &log_);
+  for (std::size_t i = 0; i < x_.size(); ++i) x_[i] += dt * x_dot_[i];
+  law_->project_state(x_);
+  out.u = out.command.thrust;
+  out.omega_dot = log_.omega_dot;
+  u_next_ = x_[static_cast<std::size_t>(i_u_)];
+  return out;
+}
+
+AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurement& y,
+                                             const ReferenceSample& ref) {
+  using P = AuthorsCodeParams;
+  const bool reset = p_.integrator_reset == P::Reset::kEveryLoopAfterUse;
+  const auto iu = static_cast<std::size_t>(i_u_);
+  AuthorsCodeOutput out;
+  std::vector<double> xs = x_;  // integrator values this loop
+
+  // delta1: BlockIntegral::update returns the new value (integrate, then use). Its derivative
+  // e = p - p_d does not depend on the state, so one evaluation gives it.
+  if (p_.integrate_then_use && i_delta1_[0] >= 0) {
+    ControlCommand scratch;
+    eval(t, y, ref, xs, scratch, nullptr);
+    for (int i : i_delta1_) {
+      const auto k = static_cast<std::size_t>(i);
+      xs[k] = clamp_abs(xs[k] + dt * x_dot_[k], p_.clamp_delta1);
+    }
+  }
+  // What the law sees: u from the previous loop, the clamped d^ as a shifted z.
+  std::vector<double> xl = xs;
+  xl[iu] = u_next_;
+  if (p_.dhat_clamp && i_z_[0] >= 0) {
+    for (int j = 0; j < 3; ++j) {
+      const auto k = static_cast<std::size_t>(i_z_[static_cast<std::size_t>(j)]);
+      const double kmv = k_df_ * mass_ * y.v[j];
+      xl[k] = clamp_sym(xs[k] + kmv, (*p_.dhat_clamp)[j]) - kmv;
+    }
+  }
+  out.status = eval(t, y, ref, xl, out.command, &log_);
+  const double u_dot = x_dot_[iu];
+  const double u_k = clamp_abs(xs[iu] + dt * u_dot, p_.clamp_u);
+  if (p_.u_in_law == P::ULaw::kUpdated) {
+    xl[iu] = u_k;
+    out.status = eval(t, y, ref, xl, out.command, &log_);
+  }
+  const double u_out = p_.integrate_then_use ? u_k : u_next_;
+
+  // z: after use, with the conditional stop and the clamp (x_dot_ holds z' of the last eval).
+  std::vector<double> x_new = xs;
+  if (i_z_[0] >= 0) {
+    for (int j = 0; j < 3; ++j) {
+      const auto k = static_cast<std::size_t>(i_z_[static_cast<std::size_t>(j)]);
+      double h = x_dot_[k];
+      if (p_.z_stop) {
+        const double c = (*p_.z_stop)[j];
+        if ((xs[k] > c && h > 0.0) || (xs[k] < -c && h < 0.0)) h = 0.0;
+      }
+      x_new[k] = clamp_abs(xs[k] + dt * h, p_.clamp_z);
+    }
+  }
+  if (!p_.integrate_then_use && i_delta1_[0] >= 0)
+    for (int i : i_delta1_) {
+      const auto k = static_cast<std::size_t>(i);
+      x_new[k] = clamp_abs(xs[k] + dt * x_dot_[k], p_.clamp_delta1);
+    }
+  x_new[iu] = u_k;
+
+  // Outputs.
+  const Vec3 e = y.p - ref.d[0], e_v = y.v - ref.d[1];
+  out.u = u_out;
+  out.omega_dot = log_.omega_dot;
+  if (p_.authors_yaw)
+    out.omega_dot.z() =
+        authors_yaw_acceleration(y.R, y.omega, out.omega_dot.y(), p_.k_psi1, p_.k_psi2);
+  if (p_.thrust_output == P::ThrustOutput::kPid2019) {
+    if (reset) I_z_ = 0.0;
+    I_z_ += dt * e.z();
+    const double F = u_out + kPidGain * (kPidP * e.z() + kPidD * e_v.z() + kPidI * I_z_);
+    out.thrust_normalised = (F - kPid2019Offset) / kPid2019Gain + kPid2019Hover;
+  }
+  if (p_.torque_extras) out.torque_extra = extras_.step(dt, y.R, e, e_v, y.omega, reset);
+  out.command.thrust = u_out;  // the law's own torque (11) stays in out.command.torque
+
+  // The 2019 reset: delta1 and the u integrator are zeroed after use; u_k is what the next
+  // loop's law sees.
+  if (reset) {
+    for (int i : i_delta1_)
+      if (i >= 0) x_new[static_cast<std::size_t>(i)] = 0.0;
+    x_new[iu] = 0.0;
+  }
+  x_ = std::move(x_new);
+  u_next_ = u_k;
+  log_.u = u_out;
+  log_.omega_dot = out.omega_dot;
+  return out;
+}
+
+}  // namespace dobibs::sitl

@@ -1,0 +1,99 @@
+#include "dobibs/sitl/replica.hpp"
+
+#include <cmath>
+
+namespace dobibs::sitl {
+
+namespace {
+constexpr double kTimeEps = 1e-9;  // s
+
+/// What both histories share: mc_att_control's torque clamps, the PWM output module at its
+/// default 50 Hz "every 20-25 ms" (sitl-replica.md §1: uniform 20-25 ms, whole milliseconds),
+/// LPE on a 10 ms and mc_dobibs_control on a 20 ms subscription interval, gpssim's 200 ms hold.
+SitlReplicaParams common_preset() {
+  SitlReplicaParams p;
+  p.enabled = true;
+  p.pipeline.output_clock = {0.0225, 0.005 / std::sqrt(12.0), 0.001, 0.001};
+  p.code.enabled = true;
+  p.code.integrate_then_use = true;  // BlockIntegral::update returns the new value
+  p.code.authors_yaw = true;         // §0 yaw law, k_psi1 = 1.5, k_psi2 = 2.3
+  return p;
+}
+}  // namespace
+
+SitlReplicaParams sitl_preset_2019() {
+  SitlReplicaParams p = common_preset();
+  p.preset = "2019";
+  p.pipeline.sensors = JmavsimSensorParams::history2019();
+  p.pipeline.output.inertia = Vec3(0.005, 0.0045, 0.08);  // §1.6
+  auto& c = p.code;
+  c.integrator_reset = AuthorsCodeParams::Reset::kEveryLoopAfterUse;  // §1.2
+  c.u_in_law = AuthorsCodeParams::ULaw::kStored;                      // u_{k-1}, §1.2
+  c.dhat_clamp = Vec3(2.0, 2.0, 7.0);                                 // §1.3
+  c.z_stop = Vec3(1.5, 1.5, 6.0);                                     // §1.3
+  c.thrust_output = AuthorsCodeParams::ThrustOutput::kPid2019;        // §1.5
+  c.torque_extras = true;                                             // §1.7
+  return p;
+}
+
+SitlReplicaParams sitl_preset_2020() {
+  SitlReplicaParams p = common_preset();
+  p.preset = "2020";
+  p.pipeline.sensors = JmavsimSensorParams::master();
+  p.pipeline.output.inertia = Vec3(0.01, 0.01, 0.05);  // §2.3
+  auto& c = p.code;
+  c.integrator_reset = AuthorsCodeParams::Reset::kBeforeSwitchOn;  // §2.2
+  c.u_in_law = AuthorsCodeParams::ULaw::kUpdated;                  // "mixed", §2.2
+  c.clamp_delta1 = 2.0;                                            // §2.2
+  c.clamp_u = 30.0;
+  c.clamp_z = 12.0;
+  return p;
+}
+
+SitlReplica::SitlReplica(const SitlReplicaParams& params, std::uint64_t seed,
+                         std::unique_ptr<Controller> law, std::unique_ptr<Trajectory> reference,
+                         double k_df, double mass)
+    : params_(params), law_(std::move(law), std::move(reference), params.code, k_df, mass) {
+  pipeline_ = std::make_unique<SitlPipeline>(
+      params_.pipeline, seed,
+      [this](double t, double dt, const SitlEstimate& est) { return control(t, dt, est); });
+}
+
+SitlControl SitlReplica::control(double t, double dt, const SitlEstimate& est) {
+  const Measurement y{est.p, est.v, est.R, est.omega};
+  const AuthorsCodeOutput out = law_.step(t, dt, y);
+  if (out.status != ControllerStatus::kOk && status_ == ControllerStatus::kOk) status_ = out.status;
+  command_ = out.command;
+  SitlControl c(out.u, out.omega_dot);
+  c.thrust_normalised = out.thrust_normalised;
+  c.torque_extra = out.torque_extra;
+  c.torque = out.command.torque;
+  return c;
+}
+
+void SitlReplica::init(double t0, const SensorTruth& truth) {
+  law_.init(t0, Measurement{truth.p_N, truth.v_N, truth.R_NB, truth.omega_B});
+  command_ = {};
+  status_ = ControllerStatus::kOk;
+  pipeline_->init(t0, truth);
+  next_step_ = t0;
+  read_ = applied_ = pipeline_->rotor_thrusts();
+}
+
+void SitlReplica::advance(double t, const SensorTruth& truth) {
+  const bool step = t + kTimeEps >= next_step_;
+  if (step) next_step_ += params_.pipeline.sim_step;
+  pipeline_->advance(t, truth);
+  if (!params_.one_step_latency) {
+    applied_ = pipeline_->rotor_thrusts();
+    return;
+  }
+  // jMAVSim step k: the vehicle integrates with the command read at step k - 1, then stores
+  // the command read now (sitl-replica.md §1). Between steps the plant's command is held.
+  if (step) {
+    applied_ = read_;
+    read_ = pipeline_->rotor_thrusts();
+  }
+}
+
+}  // namespace dobibs::sitl
