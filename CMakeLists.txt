@@ -74,8 +74,9 @@ target_compile_options(dobibs_sitl PRIVATE ${DOBIBS_WARNINGS})
 add_library(dobibs_sim
   src/sim/cvode_solver.cpp
   src/sim/simulator.cpp
+  src/sim/sitl_hook.cpp
   src/sim/verify.cpp)
-target_link_libraries(dobibs_sim PUBLIC dobibs_core PRIVATE SUNDIALS::cvode_shared)
+target_link_libraries(dobibs_sim PUBLIC dobibs_core dobibs_sitl PRIVATE SUNDIALS::cvode_shared)
 target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 
 # I/O: YAML configs and HDF5 outputs.

@@ -10,6 +10,7 @@
 #include "dobibs/core/random.hpp"
 #include "dobibs/core/sensors.hpp"
 #include "dobibs/core/wind.hpp"
+#include "dobibs/sim/sitl_hook.hpp"
 
 namespace dobibs {
 
@@ -54,6 +55,7 @@ class Run {
         traj_(make_trajectory(sc.trajectory)),
         wind_(sc.wind, derive_seed(sc.seed, "wind")),
         sensors_(sc.sensors, derive_seed(sc.seed, "sensors")),
+        sitl_(SitlHook::make(sc)),
         continuous_(sc.controller.mode == ControllerParams::Mode::kContinuous),
         n_plant_(plant_.layout().size()),
         n_ctrl_(ctrl_->state_size()),
@@ -107,6 +109,7 @@ class Run {
   std::unique_ptr<Trajectory> traj_;
   WindProcess wind_;
   SensorSuite sensors_;
+  std::unique_ptr<SitlHook> sitl_;  // the SITL replica's pipeline (issue 15), or null
   bool continuous_;
   int n_plant_, n_ctrl_, n_;
   MetricsAccumulator metrics_;
@@ -132,6 +135,8 @@ int Run::rhs(double t, const double* y, double* ydot, void* self) {
     const Measurement m = r.measure(y);
     // u <= u_min is caught by a root function; a non-finite input makes the step fail.
     if (loop.derivative(t, ys, yd, &m) == ControllerStatus::kNonFiniteInput) return 1;
+  } else if (r.sitl_) {
+    r.plant_.derivative_rotors(ys, r.sitl_->rotor_commands(), r.wind_.current(), yd);
   } else {
     r.plant_.derivative(ys, ActuatorInput{r.held_cmd_.thrust, r.held_cmd_.torque},
                         r.wind_.current(), yd);
@@ -156,6 +161,7 @@ double Run::next_event_time() const {
   double t = sc_.duration;
   for (const auto& s : streams_) t = std::min(t, s.next());
   for (double b : breakpoints_) t = std::min(t, b);
+  if (sitl_) t = std::min(t, sitl_->next_event_time());
   return t;
 }
 
@@ -209,6 +215,17 @@ bool Run::process_events(double t) {
     }
     if (kind == 2 && continuous_ && !sensors_.exact()) held_meas_ = sensors_.read(t, truth(y_.data()));
   }
+  // The SITL replica after the wind step (jMAVSim: wind, then MAVLink I/O, then the vehicle).
+  if (sitl_ && sitl_->next_event_time() <= t + kTimeEps) {
+    std::string reason;
+    if (!sitl_->advance(t, plant_, y_.data(), wind_.current(), &reason)) {
+      fail(RunStatus::kThrustNonPositive, reason, t);
+      return false;
+    }
+    held_cmd_ = sitl_->command();
+    held_log_ = sitl_->log();
+    result_.controller_ticks = sitl_->controller_calls();
+  }
   breakpoints_.erase(std::remove_if(breakpoints_.begin(), breakpoints_.end(),
                                     [&](double b) { return b <= t + kTimeEps; }),
                      breakpoints_.end());
@@ -234,8 +251,12 @@ void Run::record(double t, const double* y) {
   } else {
     s.command = held_cmd_;
     s.log = held_log_;
-    plant_.derivative({y, static_cast<size_t>(n_plant_)}, {s.command.thrust, s.command.torque},
-                      s.wind, scratch_, &s.plant);
+    if (sitl_)
+      plant_.derivative_rotors({y, static_cast<size_t>(n_plant_)}, sitl_->rotor_commands(), s.wind,
+                               scratch_, &s.plant);
+    else
+      plant_.derivative({y, static_cast<size_t>(n_plant_)}, {s.command.thrust, s.command.torque},
+                        s.wind, scratch_, &s.plant);
   }
   s.state = {y, static_cast<size_t>(n_)};
   metrics_.on_sample(s);
@@ -299,13 +320,14 @@ RunResult Run::execute() {
   // Stop-time streams.
   if (wind_.is_stochastic()) streams_.push_back({Stream::Kind::kWind, 1.0 / sc_.wind.step, 0.0, 1, -1});
   for (int c = 0; c < SensorSuite::kChannels; ++c) {
-    if (!sensors_.sampled(c)) continue;
+    if (sitl_ || !sensors_.sampled(c)) continue;  // the replica has its own sensors
     const double rate = 1.0 / sensors_.period(c);
     streams_.push_back({Stream::Kind::kSample, rate, 0.0, 0, c});
     if (continuous_ && sensors_.delay(c) > 0)
       streams_.push_back({Stream::Kind::kVisible, rate, sensors_.delay(c), 0, c});
   }
-  if (!continuous_) streams_.push_back({Stream::Kind::kTick, sc_.controller.rate, 0.0, 0, -1});
+  if (sitl_) sitl_->init(0.0, plant_, y_.data(), wind_.current());
+  else if (!continuous_) streams_.push_back({Stream::Kind::kTick, sc_.controller.rate, 0.0, 0, -1});
   for (double b : traj_->breakpoints())
     if (b > kTimeEps && b < sc_.duration - kTimeEps) breakpoints_.push_back(b);
 

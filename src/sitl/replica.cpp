@@ -1,5 +1,6 @@
 #include "dobibs/sitl/replica.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace dobibs::sitl {
@@ -50,10 +51,32 @@ SitlReplicaParams sitl_preset_2020() {
   return p;
 }
 
+double matched_gps_delay(const SitlPipelineParams& p) {
+  const double step = p.sim_step;
+  // GPS ticks fall on the step grid: the interval rounds up to whole steps; the delay line
+  // releases the newest sample at least gps_delay old, seen at GPS ticks.
+  const double interval = std::ceil(p.sensors.gps_interval / step - 1e-9) * step;
+  const double line = std::ceil(p.sensors.gps_delay / interval - 1e-9) * interval;
+  const double lpe_period = std::max(step, std::ceil(p.lpe_interval / step - 1e-9) * step);
+  return line + p.gps_driver.sleep + 0.5 * interval + 0.5 * lpe_period;
+}
+
+SitlPipelineParams resolved_pipeline(const SitlReplicaParams& params) {
+  SitlPipelineParams p = params.pipeline;
+  if (params.delays == SitlReplicaParams::Delays::kMatched) p.lpe.gps_delay = matched_gps_delay(p);
+  if (params.rates == SitlReplicaParams::Rates::k250Hz) {
+    p.lpe_interval = 0.0;
+    p.controller_interval = 0.0;
+    p.output_clock = {p.sim_step, 0.0, 0.0, 0.0};
+  }
+  return p;
+}
+
 SitlReplica::SitlReplica(const SitlReplicaParams& params, std::uint64_t seed,
                          std::unique_ptr<Controller> law, std::unique_ptr<Trajectory> reference,
                          double k_df, double mass)
     : params_(params), law_(std::move(law), std::move(reference), params.code, k_df, mass) {
+  params_.pipeline = resolved_pipeline(params);
   pipeline_ = std::make_unique<SitlPipeline>(
       params_.pipeline, seed,
       [this](double t, double dt, const SitlEstimate& est) { return control(t, dt, est); });

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "dobibs/core/math.hpp"
+#include "dobibs/sitl/params.hpp"
 
 namespace dobibs {
 
@@ -198,6 +199,7 @@ struct Scenario {
   OutputParams output;
   LimitsParams limits;
   MetricsParams metrics;
+  sitl::SitlReplicaParams sitl;            ///< the SITL replica (issue 15); off by default
   std::uint64_t seed = 1;
 };
 

@@ -17,42 +17,10 @@
 
 #include "dobibs/core/controller.hpp"
 #include "dobibs/core/trajectory.hpp"
+#include "dobibs/sitl/params.hpp"
 
 namespace dobibs::sitl {
 
-struct AuthorsCodeParams {
-  /// `none`: the paper's law; `every_loop_after_use` (2019, §1.2): after delta1, u and the
-  /// altitude integral have been updated and used, they (and the extra-torque integrals) are
-  /// zeroed, so delta1 = dt e, u_k = dt u'_k and I = dt x input in every loop; z untouched.
-  /// `before_switch_on` (2020, §2.2) resets delta1 = 0, z = 0, u = u_switch_on before the first
-  /// active loop only — the switch-on state, which is this wrapper's initial state anyway.
-  enum class Reset { kNone, kEveryLoopAfterUse, kBeforeSwitchOn };
-  /// Thrust value inside the law in loop k: `stored` (the state before this loop's update: the
-  /// simulator's semantics and, with integrate_then_use, 2019's u_{k-1}), or `updated` (u_k:
-  /// 2020's "mixed" use — exact for alpha4, delta5, r, omega_dot and the observer; approximate in
-  /// that the law's u' inside beta' and r is re-evaluated at u_k instead of u_{k-1}).
-  enum class ULaw { kStored, kUpdated };
-  /// What becomes the normalised thrust: `law` (the output path's (u - 15.7)/60 + 0.51 on the
-  /// loop's output u) or `pid2019` (§1.5: F = u_k + 4 (8.1 e_z + 4.5 e_v,z + 4.5 I_z),
-  /// n = (F - 15.68)/110 + 0.63, clamped later by the output path).
-  enum class ThrustOutput { kLaw, kPid2019 };
-
-  bool enabled = false;            ///< false: the paper's law, every option below ignored
-  Reset integrator_reset = Reset::kNone;
-  /// BlockIntegral::update returns the new value: delta1_k = delta1_{k-1} + dt e_k and
-  /// u_k = u_{k-1} + dt u'_k are computed before use/output (both histories).
-  bool integrate_then_use = false;
-  ULaw u_in_law = ULaw::kStored;
-  double clamp_delta1 = 0.0;       ///< |delta1_i| after each step [m s]; 0 = none (2020: 2)
-  double clamp_u = 0.0;            ///< |u| after each step [N]; 0 = none (2020: 30)
-  double clamp_z = 0.0;            ///< |z_i| after each step [N]; 0 = none (2020: 12)
-  std::optional<Vec3> dhat_clamp;  ///< |d^_i| before use in the law and in z' [N] (2019: 2, 2, 7)
-  std::optional<Vec3> z_stop;      ///< conditional integration of z: stop outward beyond c [N] (2019: 1.5, 1.5, 6)
-  ThrustOutput thrust_output = ThrustOutput::kLaw;
-  bool torque_extras = false;      ///< §1.7 (2019): D_1, D_2 and the position/yaw PI terms
-  bool authors_yaw = false;        ///< §0 yaw backstepping (k_psi1, k_psi2, psi_d = 0)
-  double k_psi1 = 1.5, k_psi2 = 2.3;
-};
 
 /// What one loop returns (the pipeline's output path turns it into mixer inputs).
 struct AuthorsCodeOutput {

@@ -17,38 +17,11 @@
 #include "dobibs/sitl/jmavsim_sensors.hpp"
 #include "dobibs/sitl/lpe.hpp"
 #include "dobibs/sitl/output_path.hpp"
+#include "dobibs/sitl/params.hpp"
 #include "dobibs/sitl/timing.hpp"
 
 namespace dobibs::sitl {
 
-struct SitlPipelineParams {
-  JmavsimSensorParams sensors;        ///< jMAVSim sensor settings (master by default)
-  GpsDriverParams gps_driver;         ///< PX4 gpssim hold
-  LpeParams lpe;
-  AttitudeQParams attitude;
-  OutputPathParams output;
-  double sim_step = 0.004;            ///< jMAVSim step: IMU messages and GPS ticks [s]
-  double lpe_interval = 0.010;        ///< LPE's subscription interval on the IMU [s]
-  double controller_interval = 0.020; ///< mc_dobibs_control's interval on LPE's output [s]
-  JitterParams output_clock{0.020, 0.0, 0.0, 0.0};  ///< PWM output module (50 Hz default)
-  double max_rotor_thrust = 7.75;     ///< N per rotor at command 1 (jMAVSim)
-  double hover_thrust = 15.7;         ///< u held until the controller's first output [N]
-  // Ablation switches of the replica (docs/reproduction.md), each off = the authors' pipeline.
-  bool estimator_truth = false;       ///< the controller sees the true state at each LPE loop
-  /// `authors`: normalisation and clamps of the authors' output path; `ideal`: the law's own
-  /// physical (u, tau) reach the allocation unchanged (thrust u/(4 f_max), torques divided by
-  /// the allocation's per-unit torque), no clamps.
-  enum class OutputStage { kAuthors, kIdeal };
-  OutputStage output_stage = OutputStage::kAuthors;
-  /// `px4_quad_wide`: PX4's "4w" mixer with its saturation logic; `ideal`: the normalised
-  /// inputs scaled by the 4w mixer's per-unit torques on this plant (mixer_unit_torque) and
-  /// total thrust 4 f_max, allocated exactly by the plant's x geometry, each rotor clamped to
-  /// [0, f_max].
-  enum class Allocation { kPx4QuadWide, kIdeal };
-  Allocation allocation = Allocation::kPx4QuadWide;
-  double arm_length = 0.165;          ///< plant arm length [m] (for the ideal allocation)
-  double max_reaction_torque = 0.05;  ///< rotor yaw torque at f_max [N m] (ideal allocation)
-};
 
 /// What the controller sees: the estimators' outputs.
 struct SitlEstimate {

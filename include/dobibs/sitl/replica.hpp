@@ -12,16 +12,6 @@
 
 namespace dobibs::sitl {
 
-/// Everything the `sitl:` config section resolves to. enabled = false: the simulator runs
-/// the scenario exactly as without the section.
-struct SitlReplicaParams {
-  bool enabled = false;
-  std::string preset;                ///< "2019", "2020" or "" (for outputs)
-  SitlPipelineParams pipeline;
-  AuthorsCodeParams code;
-  /// jMAVSim's step order (sitl-replica.md §1): a command read at step k acts from step k+1.
-  bool one_step_latency = true;
-};
 
 /// The two histories' settings (docs/sitl-code-as-flown.md, shared notes sitl-replica.md).
 SitlReplicaParams sitl_preset_2019();
