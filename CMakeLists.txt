@@ -27,6 +27,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6.4 REQUIRED)
 find_package(yaml-cpp 0.7 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
 set(HDF5_PREFER_PARALLEL OFF)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED)
@@ -43,9 +44,13 @@ endif()
 configure_file(src/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONLY)
 
 # Core: model, controllers, references, wind, sensors, metrics. Eigen only.
+# Every law in src/core/controllers/ is built (adding one needs no edit here).
+file(GLOB DOBIBS_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/controllers/*.cpp)
 add_library(dobibs_core
   src/core/trajectory.cpp
   src/core/dobibs_controller.cpp
+  src/core/controller_registry.cpp
+  ${DOBIBS_CONTROLLER_SOURCES}
   src/core/plant.cpp
   src/core/wind.cpp
   src/core/sensors.cpp
@@ -57,7 +62,7 @@ target_link_libraries(dobibs_core PUBLIC Eigen3::Eigen)
 target_compile_options(dobibs_core PRIVATE ${DOBIBS_WARNINGS})
 
 # SITL replica components (jMAVSim sensors, LPE, attitude_estimator_q, PX4 mixer, timing).
-# Eigen only, like the core; not wired into the simulator yet.
+# Eigen only, like the core; wired into the simulator by src/sim/sitl_hook.cpp.
 add_library(dobibs_sitl
   src/sitl/jmavsim_sensors.cpp
   src/sitl/lpe.cpp
@@ -70,21 +75,31 @@ add_library(dobibs_sitl
 target_link_libraries(dobibs_sitl PUBLIC dobibs_core)
 target_compile_options(dobibs_sitl PRIVATE ${DOBIBS_WARNINGS})
 
-# Simulation: CVODE.
+# Simulation: CVODE and ARKODE.
 add_library(dobibs_sim
+  src/sim/integrator.cpp
   src/sim/cvode_solver.cpp
+  src/sim/arkode_solver.cpp
   src/sim/simulator.cpp
   src/sim/sitl_hook.cpp
   src/sim/verify.cpp)
-target_link_libraries(dobibs_sim PUBLIC dobibs_core dobibs_sitl PRIVATE SUNDIALS::cvode_shared)
+target_link_libraries(dobibs_sim PUBLIC dobibs_core dobibs_sitl PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared)
 target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 
 # I/O: YAML configs and HDF5 outputs.
 add_library(dobibs_io
-  src/io/config.cpp
+  src/io/config_tree.cpp
+  src/io/schema.cpp
+  src/io/scenario_io.cpp
   src/io/h5_trace.cpp
-  src/io/sweep.cpp)
-target_link_libraries(dobibs_io PUBLIC dobibs_sim PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
+  src/io/atomic_file.cpp
+  src/io/json.cpp
+  src/io/record_schema.cpp
+  src/io/sweep/plan.cpp
+  src/io/sweep/records.cpp
+  src/io/sweep/runner.cpp
+  src/io/sweep/summary.cpp)
+target_link_libraries(dobibs_io PUBLIC dobibs_sim nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(dobibs_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(dobibs_io PRIVATE ${HDF5_C_DEFINITIONS})
 target_compile_options(dobibs_io PRIVATE ${DOBIBS_WARNINGS})

@@ -6,6 +6,8 @@ add_executable(dobibs_tests
   test_plant.cpp
   test_wind.cpp
   test_controller.cpp
+  test_controller_contract.cpp
+  test_se3.cpp
   test_error_dynamics.cpp
   test_config.cpp
   test_simulator.cpp
@@ -16,7 +18,8 @@ add_executable(dobibs_tests
   test_sitl_sensors.cpp
   test_sitl_timing.cpp
   test_sitl_pipeline.cpp
-  test_sitl_authors_code.cpp)
+  test_sitl_authors_code.cpp
+  test_sitl_replica_run.cpp)
 target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})
 target_compile_definitions(dobibs_tests PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -39,6 +42,8 @@ add_test(NAME scripts_table_figures COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_
 add_test(NAME slurm_cluster COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run_slurm_test.sh
          $<TARGET_FILE:dobibs-sim>)
 set_tests_properties(slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE LABELS slurm TIMEOUT 600)
+add_test(NAME cli_controller_channels COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/controller_channels.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_eval_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller.py
          $<TARGET_FILE:dobibs-sim>)
 # Faults: SIGKILL/SIGINT/SIGTERM at many points of a real sweep and run, then resume; a full and

@@ -14,6 +14,7 @@
 #include <variant>
 #include <vector>
 
+#include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/config.hpp"
 
 using namespace dobibs;
@@ -401,6 +402,33 @@ TEST(ConfigOverride, OverridesAreCheckedLikeTheFile) {
                   {"unknown key 'vehicle.colour'"});
   expect_contains(config_error([&] { load_scenario(paper, {"duration=10"}); }),
                   {"metrics.window_start", "expected a time before the end of the run"});
+}
+
+TEST(ConfigCheck, ScenarioBuiltInCodeIsCheckedToo) {
+  Scenario s;  // the bundled defaults pass
+  EXPECT_NO_THROW(check_scenario(s));
+  s.duration = 5.0;  // before the default metrics window start
+  expect_contains(config_error([&] { check_scenario(s); }),
+                  {"metrics.window_start", "expected a time before the end of the run"});
+  Scenario t;
+  t.sensors.position.rate = 0.0;
+  t.sensors.position.noise_std = Vec3::Constant(0.1);
+  expect_contains(config_error([&] { check_scenario(t); }), {"sensors.position.rate"});
+}
+
+TEST(ConfigSchema, SectionsAndVariantsComeFromOneTable) {
+  const auto& sections = scenario_sections();
+  const std::vector<std::string> expected = {"vehicle", "actuator", "disturbance", "wind",
+                                             "sensors", "controller", "trajectory", "initial",
+                                             "integrator", "output", "limits", "metrics", "sitl"};
+  EXPECT_EQ(sections, expected);
+  ASSERT_NE(find_variant_section("trajectory"), nullptr);
+  EXPECT_STREQ(find_variant_section("trajectory")->default_type, "figure8");
+  EXPECT_EQ(find_variant_section("vehicle"), nullptr);
+  // The loader's controller names are the registry's, in its order.
+  ASSERT_EQ(controller_type_names().size(), controller_registry().size());
+  for (size_t i = 0; i < controller_registry().size(); ++i)
+    EXPECT_STREQ(controller_type_names()[i].first, controller_registry()[i].name);
 }
 
 TEST(ConfigOverride, DefaultAndWithOverrides) {

@@ -46,8 +46,8 @@ TEST(AuthorsCode, OffIsTheSampledTick) {
   for (int k = 0; k < 3; ++k) {
     const double t = 0.02 * k, dt = 0.02 + 0.001 * k;
     ControlCommand cmd;
-    ControllerLog log;
-    ref_law->evaluate(t, y, ref.evaluate(t), x, xd, cmd, &log);
+    BacksteppingLog log;
+    ref_law->evaluate_terms(y, ref.evaluate(t), x, xd, cmd, &log);
     const AuthorsCodeOutput out = w.step(t, dt, y);
     EXPECT_EQ(out.u, cmd.thrust);
     EXPECT_EQ(out.omega_dot, log.omega_dot);
@@ -69,15 +69,15 @@ TEST(AuthorsCode, History2019ResetsAfterUse) {
   w.init(0.0, y);
   const double dt1 = 0.02, dt2 = 0.025;
   const AuthorsCodeOutput o1 = w.step(0.0, dt1, y);
-  EXPECT_NEAR((w.log().delta[0] - dt1 * e).norm(), 0.0, 1e-15);
-  EXPECT_DOUBLE_EQ(w.log().u, o1.u);
+  EXPECT_NEAR((w.log_vec3("delta1") - dt1 * e).norm(), 0.0, 1e-15);
+  EXPECT_DOUBLE_EQ(w.log_scalar("u"), o1.u);
   // First loop: the integrator held u0 = 15.7, so u_0 = 15.7 + dt u'.
-  EXPECT_NEAR(o1.u, 15.7 + dt1 * w.log().u_dot, 1e-12);
+  EXPECT_NEAR(o1.u, 15.7 + dt1 * w.log_scalar("u_dot"), 1e-12);
   for (double xi : w.state()) EXPECT_EQ(xi, 0.0);
   EXPECT_DOUBLE_EQ(w.u_for_next_loop(), o1.u);
   const AuthorsCodeOutput o2 = w.step(0.02, dt2, y);
-  EXPECT_NEAR((w.log().delta[0] - dt2 * e).norm(), 0.0, 1e-15);  // not 2 steps' worth
-  EXPECT_NEAR(o2.u, dt2 * w.log().u_dot, 1e-12);                  // from zero
+  EXPECT_NEAR((w.log_vec3("delta1") - dt2 * e).norm(), 0.0, 1e-15);  // not 2 steps' worth
+  EXPECT_NEAR(o2.u, dt2 * w.log_scalar("u_dot"), 1e-12);                  // from zero
 }
 
 // 2019 static hover, IBS: u'_k = 16 (m g - u_{k-1}) at the reference (k1+k2+k3+k4 = 16, m g
@@ -106,7 +106,7 @@ TEST(AuthorsCode, History2019ObserverSaturatesAtItsStop) {
   const double z3 = w.state()[5];
   EXPECT_LT(z3, -6.0);
   EXPECT_GT(z3, -6.0 - 0.02 * 0.5 * 16.0);  // one step of |z'| <= k_df (|d^| + m g)
-  EXPECT_DOUBLE_EQ(w.log().d_hat.z(), z3);   // |z3| < 7: the d^ clamp is not reached
+  EXPECT_DOUBLE_EQ(w.log_vec3("d_hat").z(), z3);   // |z3| < 7: the d^ clamp is not reached
   const double mg = 1.6 * 9.81, a = 16.0 * 0.02;
   EXPECT_NEAR(o.u, a * (mg + z3) / (1.0 + a), 1e-9);
   EXPECT_NEAR(o.u, 2.35, 0.02);  // 0.32 (15.696 - 6) / 1.32 = 2.351 at z3 = -6
@@ -118,9 +118,9 @@ TEST(AuthorsCode, DhatClampIsAppliedBeforeUse) {
   const Measurement y = at(kPd, Vec3(5.0, -1.0, 10.0));  // k m v = (4, -0.8, 8)
   w.init(0.0, y);
   w.step(0.0, 0.02, y);
-  EXPECT_DOUBLE_EQ(w.log().d_hat.x(), 2.0);
-  EXPECT_NEAR(w.log().d_hat.y(), -0.8, 1e-15);
-  EXPECT_DOUBLE_EQ(w.log().d_hat.z(), 7.0);
+  EXPECT_DOUBLE_EQ(w.log_vec3("d_hat").x(), 2.0);
+  EXPECT_NEAR(w.log_vec3("d_hat").y(), -0.8, 1e-15);
+  EXPECT_DOUBLE_EQ(w.log_vec3("d_hat").z(), 7.0);
 }
 
 // §1.5: F = u_k + 4 (8.1 e_z + 4.5 e_v,z + 4.5 I_z) with I_z = dt e_z after the reset, and

@@ -19,7 +19,7 @@ const char* to_string(RunStatus s) {
     case RunStatus::kOk: return "ok";
     case RunStatus::kSolverFailure: return "solver_failure";
     case RunStatus::kNonFinite: return "non_finite";
-    case RunStatus::kThrustNonPositive: return "thrust_nonpositive";
+    case RunStatus::kControllerGuard: return "controller_guard";
     case RunStatus::kTiltLimit: return "tilt_limit";
     case RunStatus::kGround: return "ground";
     case RunStatus::kDiverged: return "diverged";
@@ -60,10 +60,15 @@ class Run {
         n_plant_(plant_.layout().size()),
         n_ctrl_(ctrl_->state_size()),
         n_(n_plant_ + (continuous_ ? n_ctrl_ : 0)),
+        guards_(ctrl_->guards()),
         metrics_(sc.metrics.window_start, sc.metrics.window_end.value_or(sc.duration),
                  sc.actuator.model == ActuatorParams::Model::kRotors ? sc.actuator.max_rotor_thrust
                                                                      : 0.0),
-        solver_(n_, sc.integrator, &Run::rhs, this, 3, &Run::roots, absolute_tolerances()) {}
+        solver_(make_integrator(n_, sc.integrator, &Run::rhs, this,
+                                kPlantRoots + static_cast<int>(guards_.size()), &Run::roots,
+                                absolute_tolerances())) {
+    result_.controller_channels = ctrl_->log_channels();
+  }
 
   RunResult execute();
 
@@ -76,6 +81,12 @@ class Run {
     return a;
   }
   static int roots(double t, const double* y, double* g, void* self);
+  static constexpr int kPlantRoots = 2;  // tilt limit, ground; then the controller's guards
+  std::string guard_reason() const {
+    std::string r;
+    for (const auto& g : guards_) r += (r.empty() ? "" : "; ") + g.name + ": " + g.description;
+    return r.empty() ? "controller law undefined at this state" : r;
+  }
 
   Measurement truth(const double* y) const { return measurement_from_state(y); }
   /// Continuous mode: sampled channels are held from the last stop, exact ones follow y.
@@ -88,6 +99,15 @@ class Run {
     if (sensors_.sampled(SensorSuite::kBodyRate)) m.omega = held_meas_.omega;
     return m;
   }
+  /// p_d and its derivatives at t, evaluated once per distinct t (a stop's tick, state check
+  /// and output sample share one evaluation).
+  const ReferenceSample& reference(double t) {
+    if (t != ref_t_) {
+      ref_ = traj_->evaluate(t);
+      ref_t_ = t;
+    }
+    return ref_;
+  }
   double next_event_time() const;
   bool process_events(double t);
   bool tick(double t);
@@ -99,7 +119,7 @@ class Run {
     result_.t_end = t;
   }
   bool check_state(double t, const double* y);
-  bool handle(CvodeSolver::Outcome o);
+  bool handle(Integrator::Outcome o);
 
   const Scenario& sc_;
   SampleSink* sink_;
@@ -112,8 +132,9 @@ class Run {
   std::unique_ptr<SitlHook> sitl_;  // the SITL replica's pipeline (issue 15), or null
   bool continuous_;
   int n_plant_, n_ctrl_, n_;
+  std::vector<RunGuard> guards_;
   MetricsAccumulator metrics_;
-  CvodeSolver solver_;
+  std::unique_ptr<Integrator> solver_;
   std::vector<Stream> streams_;
   std::vector<double> breakpoints_;
   std::vector<double> y_;                       // full state at stop times
@@ -123,6 +144,8 @@ class Run {
   ControllerLog held_log_;
   Measurement held_meas_;
   std::vector<double> scratch_;
+  ReferenceSample ref_;
+  double ref_t_ = std::numeric_limits<double>::quiet_NaN();
   RunResult result_;
 };
 
@@ -133,7 +156,8 @@ int Run::rhs(double t, const double* y, double* ydot, void* self) {
   if (r.continuous_) {
     const ClosedLoop loop{r.plant_, *r.ctrl_, *r.traj_, r.wind_.current()};
     const Measurement m = r.measure(y);
-    // u <= u_min is caught by a root function; a non-finite input makes the step fail.
+    // Guards (e.g. u <= u_min) are caught by root functions; a non-finite input makes the
+    // step fail.
     if (loop.derivative(t, ys, yd, &m) == ControllerStatus::kNonFiniteInput) return 1;
   } else if (r.sitl_) {
     r.plant_.derivative_rotors(ys, r.sitl_->rotor_commands(), r.wind_.current(), yd);
@@ -153,7 +177,13 @@ int Run::roots(double, const double* y, double* g, void* self) {
   const double b3z = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]) / qn2;  // n3^T R n3
   g[0] = b3z - std::cos(r.sc_.limits.max_tilt);
   g[1] = r.sc_.limits.ground_z ? *r.sc_.limits.ground_z - y[PlantLayout::kP + 2] : 1.0;
-  g[2] = r.continuous_ ? y[r.n_plant_ + r.n_ctrl_ - 1] - r.sc_.controller.min_thrust : 1.0;
+  // The controller's guards act on its states, which are in y only in continuous mode (in
+  // sampled mode they are checked at the tick).
+  const auto ng = r.guards_.size();
+  if (r.continuous_ && ng > 0)
+    r.ctrl_->guard_values({y + r.n_plant_, static_cast<size_t>(r.n_ctrl_)}, {g + kPlantRoots, ng});
+  else
+    std::fill(g + kPlantRoots, g + kPlantRoots + ng, 1.0);
   return 0;
 }
 
@@ -167,7 +197,7 @@ double Run::next_event_time() const {
 
 bool Run::tick(double t) {
   const Measurement m = sensors_.read(t, truth(y_.data()));
-  const ReferenceSample ref = traj_->evaluate(t);
+  const ReferenceSample& ref = reference(t);
   ControlCommand cmd;
   ControllerLog log;
   const auto st = ctrl_->evaluate(t, m, ref, xc_, xc_dot_, cmd, &log);
@@ -176,14 +206,18 @@ bool Run::tick(double t) {
     fail(RunStatus::kNonFinite, "controller input not finite", t);
     return false;
   }
-  if (st == ControllerStatus::kThrustNonPositive) {
-    fail(RunStatus::kThrustNonPositive, "thrust state u <= " +
-                                            std::to_string(sc_.controller.min_thrust) + " N",
-         t);
+  if (st == ControllerStatus::kGuardViolated) {
+    fail(RunStatus::kControllerGuard, guard_reason(), t);
     return false;
   }
   held_cmd_ = cmd;
-  held_log_ = log;
+  held_log_ = std::move(log);
+  if (ctrl_->state_update() == StateUpdate::kNextState) {
+    // A discrete law computed its next state itself (filters, held set-points).
+    xc_ = xc_dot_;
+    ctrl_->project_state(xc_);
+    return true;
+  }
   // Discretisation of the controller's states (docs/model.md): forward Euler as in PX4, or
   // second-order Adams-Bashforth, on the tick period h.
   const double h = 1.0 / sc_.controller.rate;
@@ -217,9 +251,10 @@ bool Run::process_events(double t) {
   }
   // The SITL replica after the wind step (jMAVSim: wind, then MAVLink I/O, then the vehicle).
   if (sitl_ && sitl_->next_event_time() <= t + kTimeEps) {
-    std::string reason;
-    if (!sitl_->advance(t, plant_, y_.data(), wind_.current(), &reason)) {
-      fail(RunStatus::kThrustNonPositive, reason, t);
+    const ControllerStatus st = sitl_->advance(t, plant_, y_.data(), wind_.current());
+    if (st != ControllerStatus::kOk) {
+      if (st == ControllerStatus::kNonFiniteInput) fail(RunStatus::kNonFinite, "controller input not finite", t);
+      else fail(RunStatus::kControllerGuard, guard_reason(), t);
       return false;
     }
     held_cmd_ = sitl_->command();
@@ -241,7 +276,7 @@ void Run::record(double t, const double* y) {
   s.omega = tr.omega;
   s.q = Eigen::Map<const Vec4>(y + PlantLayout::kQ).normalized();
   s.euler = euler_zyx(tr.R);
-  s.ref = traj_->evaluate(t);
+  s.ref = reference(t);
   s.wind = wind_.current();
   scratch_.resize(n_);
   if (continuous_) {
@@ -270,7 +305,7 @@ bool Run::check_state(double t, const double* y) {
       return false;
     }
   }
-  const Vec3 e = Eigen::Map<const Vec3>(y) - traj_->evaluate(t).d[0];
+  const Vec3 e = Eigen::Map<const Vec3>(y) - reference(t).d[0];
   if (e.norm() > sc_.limits.max_position_error) {
     fail(RunStatus::kDiverged, "||p - p_d|| = " + std::to_string(e.norm()) + " m", t);
     return false;
@@ -278,23 +313,22 @@ bool Run::check_state(double t, const double* y) {
   return true;
 }
 
-bool Run::handle(CvodeSolver::Outcome o) {
-  const double t = solver_.time();
+bool Run::handle(Integrator::Outcome o) {
+  const double t = solver_->time();
   switch (o) {
-    case CvodeSolver::Outcome::kReachedTout:
-    case CvodeSolver::Outcome::kReachedStop: return check_state(t, solver_.state().data());
-    case CvodeSolver::Outcome::kRoot: {
-      const auto r = solver_.roots();
+    case Integrator::Outcome::kReachedTout:
+    case Integrator::Outcome::kReachedStop: return check_state(t, solver_->state().data());
+    case Integrator::Outcome::kRoot: {
+      const auto r = solver_->roots();
       if (r[0]) fail(RunStatus::kTiltLimit, "tilt beyond " + std::to_string(sc_.limits.max_tilt) + " rad", t);
       else if (r[1]) fail(RunStatus::kGround, "vehicle below ground", t);
-      else fail(RunStatus::kThrustNonPositive, "thrust state u reached " +
-                                                   std::to_string(sc_.controller.min_thrust) + " N", t);
+      else fail(RunStatus::kControllerGuard, guard_reason(), t);
       return false;
     }
-    case CvodeSolver::Outcome::kFailure: {
-      const auto y = solver_.state();
+    case Integrator::Outcome::kFailure: {
+      const auto y = solver_->state();
       const bool finite = std::all_of(y.begin(), y.end(), [](double v) { return std::isfinite(v); });
-      fail(finite ? RunStatus::kSolverFailure : RunStatus::kNonFinite, solver_.failure_message(), t);
+      fail(finite ? RunStatus::kSolverFailure : RunStatus::kNonFinite, solver_->failure_message(), t);
       return false;
     }
   }
@@ -344,10 +378,10 @@ RunResult Run::execute() {
   double t = 0.0;
   if (!process_events(0.0)) {
     record(0.0, y_.data());
-    result_.stats = solver_.stats();
+    result_.stats = solver_->stats();
     return result_;
   }
-  solver_.reinit(0.0, y_);
+  solver_->reinit(0.0, y_);
   record_due(0.0, y_.data());
   bool alive = true;
   while (alive && t < sc_.duration - kTimeEps) {
@@ -357,16 +391,16 @@ RunResult Run::execute() {
     }
     const double t_next = next_event_time();
     while (alive && out_time(out_k) < t_next - kTimeEps) {
-      alive = handle(solver_.advance(out_time(out_k), t_next));
+      alive = handle(solver_->advance(out_time(out_k), t_next));
       if (alive) {
-        record(out_time(out_k), solver_.state().data());
+        record(out_time(out_k), solver_->state().data());
         ++out_k;
       }
     }
-    if (alive && solver_.time() < t_next - kTimeEps) alive = handle(solver_.advance(t_next, t_next));
+    if (alive && solver_->time() < t_next - kTimeEps) alive = handle(solver_->advance(t_next, t_next));
     if (!alive) break;
     t = t_next;
-    const auto y = solver_.state();
+    const auto y = solver_->state();
     std::copy(y.begin(), y.end(), y_.begin());
     if (t >= sc_.duration - kTimeEps) {
       record_due(t, y_.data());
@@ -375,17 +409,17 @@ RunResult Run::execute() {
     plant_.project(y_);
     if (continuous_) ctrl_->project_state({y_.data() + n_plant_, static_cast<size_t>(n_ctrl_)});
     if (!process_events(t)) break;
-    solver_.reinit(t, y_);
+    solver_->reinit(t, y_);
     record_due(t, y_.data());
   }
   if (result_.status != RunStatus::kOk) {
     // The last sample shows where the run ended.
-    const auto y = solver_.state();
+    const auto y = solver_->state();
     record(result_.t_end, y.data());
   } else {
     result_.t_end = t;
   }
-  result_.stats = solver_.stats();
+  result_.stats = solver_->stats();
   result_.metrics = metrics_.result();
   return result_;
 }

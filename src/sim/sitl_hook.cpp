@@ -42,13 +42,10 @@ void SitlHook::init(double t0, const Plant& plant, const double* y, const Vec3& 
   replica_->init(t0, truth(plant, y, wind));
 }
 
-bool SitlHook::advance(double t, const Plant& plant, const double* y, const Vec3& wind,
-                       std::string* reason) {
+ControllerStatus SitlHook::advance(double t, const Plant& plant, const double* y,
+                                   const Vec3& wind) {
   replica_->advance(t, truth(plant, y, wind));
-  const ControllerStatus st = replica_->status();
-  if (st == ControllerStatus::kOk) return true;
-  if (reason) *reason = to_string(st);
-  return false;
+  return replica_->status();
 }
 
 }  // namespace dobibs

@@ -74,8 +74,35 @@ AuthorsCodeLaw::AuthorsCodeLaw(std::unique_ptr<Controller> law,
     else if (n == "u") i_u_ = i;
   }
   if (i_u_ < 0) throw std::invalid_argument("AuthorsCodeLaw: the law has no state named u");
+  channels_ = law_->log_channels();
+  log_omega_dot_ = channel("omega_dot");
+  log_u_ = channel("u");
+  if (log_omega_dot_ < 0)
+    throw std::invalid_argument("AuthorsCodeLaw: the law logs no omega_dot channel");
   x_.assign(static_cast<std::size_t>(law_->state_size()), 0.0);
   x_dot_.assign(x_.size(), 0.0);
+}
+
+int AuthorsCodeLaw::channel(const std::string& name) const {
+  int off = 0;
+  for (const auto& c : channels_) {
+    if (c.name == name) return off;
+    off += c.size;
+  }
+  return -1;
+}
+
+Vec3 AuthorsCodeLaw::log_vec3(const std::string& name) const {
+  const int o = channel(name);
+  if (o < 0 || static_cast<std::size_t>(o + 3) > log_.size()) return Vec3::Constant(NAN);
+  return {log_[static_cast<std::size_t>(o)], log_[static_cast<std::size_t>(o + 1)],
+          log_[static_cast<std::size_t>(o + 2)]};
+}
+
+double AuthorsCodeLaw::log_scalar(const std::string& name) const {
+  const int o = channel(name);
+  if (o < 0 || static_cast<std::size_t>(o) >= log_.size()) return NAN;
+  return log_[static_cast<std::size_t>(o)];
 }
 
 void AuthorsCodeLaw::init(double t, const Measurement& y) {
@@ -83,7 +110,7 @@ void AuthorsCodeLaw::init(double t, const Measurement& y) {
   u_next_ = x_[static_cast<std::size_t>(i_u_)];
   I_z_ = 0.0;
   extras_ = {};
-  log_ = {};
+  log_.assign(static_cast<std::size_t>(log_size(channels_)), 0.0);
 }
 
 ControllerStatus AuthorsCodeLaw::eval(double t, const Measurement& y, const ReferenceSample& ref,
@@ -106,7 +133,7 @@ AuthorsCodeOutput AuthorsCodeLaw::paper_step(double t, double dt, const Measurem
   for (std::size_t i = 0; i < x_.size(); ++i) x_[i] += dt * x_dot_[i];
   law_->project_state(x_);
   out.u = out.command.thrust;
-  out.omega_dot = log_.omega_dot;
+  out.omega_dot = log_vec3("omega_dot");
   u_next_ = x_[static_cast<std::size_t>(i_u_)];
   return out;
 }
@@ -171,7 +198,7 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
   // Outputs.
   const Vec3 e = y.p - ref.d[0], e_v = y.v - ref.d[1];
   out.u = u_out;
-  out.omega_dot = log_.omega_dot;
+  out.omega_dot = log_vec3("omega_dot");
   if (p_.authors_yaw)
     out.omega_dot.z() =
         authors_yaw_acceleration(y.R, y.omega, out.omega_dot.y(), p_.k_psi1, p_.k_psi2);
@@ -193,8 +220,8 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
   }
   x_ = std::move(x_new);
   u_next_ = u_k;
-  log_.u = u_out;
-  log_.omega_dot = out.omega_dot;
+  if (log_u_ >= 0) log_[static_cast<std::size_t>(log_u_)] = u_out;
+  for (int j = 0; j < 3; ++j) log_[static_cast<std::size_t>(log_omega_dot_ + j)] = out.omega_dot[j];
   return out;
 }
 

@@ -10,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "dobibs/core/controllers/se3_params.hpp"
 #include "dobibs/core/math.hpp"
 #include "dobibs/sitl/params.hpp"
 
@@ -109,8 +110,11 @@ struct ControllerModel {
   std::optional<double> gravity;           ///< default: the plant's
 };
 
+/// The controller section. `type` names a law in the registry (controller_registry.hpp); the
+/// backstepping laws read gains/clamps/yaw/min_thrust, every other law its own sub-section
+/// (controller.se3, ...). mode/rate/discretisation belong to the control loop, not to a law.
 struct ControllerParams {
-  enum class Type { kBS, kDobBS, kIBS, kDobIBS };
+  enum class Type { kBS, kDobBS, kIBS, kDobIBS, kSE3 };
   enum class Mode { kContinuous, kSampled };
   enum class Discretisation { kForwardEuler, kAdamsBashforth2 };
   Type type = Type::kDobIBS;
@@ -123,6 +127,7 @@ struct ControllerParams {
   ControllerModel model;
   std::optional<double> initial_thrust;    ///< u(0) [N]; default: model m g (hover)
   double min_thrust = 1e-3;                ///< u below this ends the run (law divides by u)
+  Se3Params se3;                           ///< type se3
 };
 
 struct Figure8Params {
@@ -156,10 +161,14 @@ struct InitialState {
 };
 
 struct IntegratorParams {
-  enum class Method { kBdf, kAdams };
-  Method method = Method::kAdams;
-  // Defaults from the convergence study (docs/integrator-study.md): trajectory within ~3e-5 m
-  // and RMSE within ~4e-5 relative of a 1e-11 reference on the paper scenario.
+  /// CVODE multistep (BDF, Adams) or ARKODE ERKStep one-step explicit Runge-Kutta pairs:
+  /// Dormand-Prince 5(4) and Bogacki-Shampine 3(2).
+  enum class Method { kBdf, kAdams, kDormandPrince54, kBogackiShampine32 };
+  // Defaults from the convergence study (docs/integrator-study.md), the same for sampled and
+  // continuous control: Dormand-Prince 5(4) keeps the paper scenario's trajectory within ~2e-7 m
+  // (sampled) and ~1.5e-6 m (continuous) of a BDF 1e-11 reference at ~1/3.5 and ~1/2.2 of the
+  // cost of CVODE Adams at the same tolerances.
+  Method method = Method::kDormandPrince54;
   double rtol = 1e-4;
   double atol = 1e-6;                      ///< absolute tolerance of p, v, q, omega, controller states
   double atol_rotor = 1e-4;                ///< absolute tolerance of the rotor thrust states [N]
@@ -203,9 +212,9 @@ struct Scenario {
   std::uint64_t seed = 1;
 };
 
-/// Name used in configs and outputs for a controller type ("bs", "dob_bs", "ibs", "dob_ibs").
+/// Name used in configs and outputs for a controller type ("bs", ..., "se3"); from the registry.
 const char* to_string(ControllerParams::Type t);
-/// Display name ("BS", "DOB-BS", "IBS", "DOB-IBS").
+/// Display name ("BS", "DOB-BS", "IBS", "DOB-IBS", "SE3"); from the registry.
 const char* display_name(ControllerParams::Type t);
 
 }  // namespace dobibs

@@ -22,9 +22,8 @@ class SitlHook {
   /// Switch-on at t0 from the plant state y (with wind w for the acceleration).
   void init(double t0, const Plant& plant, const double* y, const Vec3& wind);
   double next_event_time() const { return replica_->next_event_time(); }
-  /// The pipeline's events at t; false (with a reason) when the law failed.
-  bool advance(double t, const Plant& plant, const double* y, const Vec3& wind,
-               std::string* reason);
+  /// The pipeline's events at t; the law's first non-ok status, if any.
+  ControllerStatus advance(double t, const Plant& plant, const double* y, const Vec3& wind);
   const Vec4& rotor_commands() const { return replica_->rotor_commands(); }
   const ControlCommand& command() const { return replica_->command(); }
   const ControllerLog& log() const { return replica_->log(); }

@@ -13,6 +13,7 @@
 #include <array>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "dobibs/core/controller.hpp"
@@ -60,7 +61,11 @@ class AuthorsCodeLaw {
   /// One controller loop at time t with measured dt.
   AuthorsCodeOutput step(double t, double dt, const Measurement& y);
 
+  /// The law's log channels of the last loop (omega_dot and u as the loop output them).
   const ControllerLog& log() const { return log_; }
+  /// One 3-vector / scalar channel of log() by name (e.g. "delta1", "d_hat", "u_dot").
+  Vec3 log_vec3(const std::string& channel) const;
+  double log_scalar(const std::string& channel) const;
   const std::vector<double>& state() const { return x_; }
   double u_for_next_loop() const { return u_next_; }
   const Controller& law() const { return *law_; }
@@ -74,9 +79,13 @@ class AuthorsCodeLaw {
   ControllerStatus eval(double t, const Measurement& y, const ReferenceSample& ref,
                         const std::vector<double>& x, ControlCommand& cmd, ControllerLog* log);
   static double clamp_abs(double v, double c) { return c > 0 ? std::clamp(v, -c, c) : v; }
+  /// Offset of a log channel of the law (-1 when it has none of that name).
+  int channel(const std::string& name) const;
 
   std::unique_ptr<Controller> law_;
   std::unique_ptr<Trajectory> ref_;
+  std::vector<LogChannel> channels_;
+  int log_omega_dot_ = -1, log_u_ = -1;
   AuthorsCodeParams p_;
   double k_df_, mass_;
   std::array<int, 3> i_delta1_{-1, -1, -1}, i_z_{-1, -1, -1};
