@@ -256,3 +256,23 @@ TEST(SitlReplica, OneStepLatency) {
     }
   }
 }
+
+// The presets' output module in the running pipeline: periods 20-25 ms in whole milliseconds
+// (uniform jitter of std 5 ms / sqrt(12), then stochastic rounding to 1 ms): mean 22.5 ms and
+// variance (5 ms)^2/12 + E[f (1 - f)] (1 ms)^2 = 2.083e-6 + 1.667e-7 s^2 (std 1.5 ms). Over 60 s,
+// n ~ 2667 periods: the mean's standard error is 2.9e-5 s and the std's ~2e-5 s; tolerances 4x.
+TEST(SitlReplica, OutputClockJitterInTheRunningPipeline) {
+  SitlReplicaParams p = sitl_preset_2019();
+  p.pipeline.estimator_truth = true;
+  SitlReplica r(p, 11, law(false, false), hover(), 0.0, 1.6);
+  SensorTruth truth;
+  truth.p_N = kPd;
+  r.init(0.0, truth);
+  for (double t = r.next_event_time(); t < 60.0; t = r.next_event_time()) r.advance(t, truth);
+  const auto& st = r.pipeline().output_periods();
+  ASSERT_GT(st.n, 2500);
+  const double mean = st.sum / st.n;
+  const double var = st.sum_sq / st.n - mean * mean;
+  EXPECT_NEAR(mean, 0.0225, 1.2e-4);
+  EXPECT_NEAR(std::sqrt(var), std::sqrt(25e-6 / 12.0 + 1e-6 / 6.0), 1e-4);
+}

@@ -1,5 +1,7 @@
 #include "dobibs/sitl/pipeline.hpp"
 
+#include <cmath>
+#include <limits>
 #include <utility>
 
 namespace dobibs::sitl {
@@ -49,6 +51,8 @@ void SitlPipeline::init(double t0, const SensorTruth& truth) {
   baro_origin_ = params_.sensors.origin_alt;
   estimate_ = {t0, truth.p_N, truth.v_N, truth.R_NB, truth.omega_B};
   control_ = {params_.hover_thrust, Vec3::Zero()};
+  output_periods_ = {};
+  last_output_tick_ = std::numeric_limits<double>::quiet_NaN();  // the first tick has no period
   output_tick();
 }
 
@@ -62,7 +66,14 @@ void SitlPipeline::advance(double t, const SensorTruth& truth) {
     next_step_ += params_.sim_step;
   }
   if (t + kTimeEps >= output_clock_.next_event_time()) {
-    output_clock_.advance();
+    const double tick = output_clock_.advance();
+    if (std::isfinite(last_output_tick_)) {
+      const double period = tick - last_output_tick_;
+      output_periods_.n += 1;
+      output_periods_.sum += period;
+      output_periods_.sum_sq += period * period;
+    }
+    last_output_tick_ = tick;
     output_tick();
   }
 }

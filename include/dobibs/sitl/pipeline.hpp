@@ -67,6 +67,12 @@ class SitlPipeline {
   const LocalPositionEstimator& lpe() const { return lpe_; }
   const AttitudeEstimatorQ& attitude() const { return att_; }
   int controller_calls() const { return controller_calls_; }
+  /// Output-module periods seen so far: count, sum and sum of squares [s, s^2].
+  struct PeriodStats {
+    long n = 0;
+    double sum = 0.0, sum_sq = 0.0;
+  };
+  const PeriodStats& output_periods() const { return output_periods_; }
   /// Roll, pitch, yaw torque [N m] the plant receives per unit of normalised input through
   /// the 4w mixer (its diagonal, without saturation).
   Vec3 mixer_unit_torque() const { return unit_torque_; }
@@ -99,6 +105,8 @@ class SitlPipeline {
   Mixer plant_mixer_;
   Vec3 unit_torque_ = Vec3::Zero();
   int controller_calls_ = 0;
+  PeriodStats output_periods_;
+  double last_output_tick_ = 0.0;
 };
 
 }  // namespace dobibs::sitl
