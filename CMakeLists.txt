@@ -53,6 +53,8 @@ add_library(dobibs_core
   ${DOBIBS_CONTROLLER_SOURCES}
   src/core/plant.cpp
   src/core/wind.cpp
+  src/core/turbulence.cpp
+  src/core/gust.cpp
   src/core/sensors.cpp
   src/core/metrics.cpp
   src/core/closed_loop.cpp
@@ -91,9 +93,11 @@ add_library(dobibs_io
   src/io/config_tree.cpp
   src/io/schema.cpp
   src/io/scenario_io.cpp
+  src/io/wind_csv.cpp
   src/io/h5_trace.cpp
   src/io/atomic_file.cpp
   src/io/json.cpp
+  src/io/trace_reader.cpp
   src/io/record_schema.cpp
   src/io/sweep/plan.cpp
   src/io/sweep/records.cpp

@@ -5,9 +5,11 @@ add_executable(dobibs_tests
   test_trajectory.cpp
   test_plant.cpp
   test_wind.cpp
+  test_turbulence.cpp
   test_controller.cpp
   test_controller_contract.cpp
   test_se3.cpp
+  test_px4.cpp
   test_error_dynamics.cpp
   test_config.cpp
   test_simulator.cpp
@@ -46,6 +48,9 @@ add_test(NAME cli_controller_channels COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURC
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_eval_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller.py
          $<TARGET_FILE:dobibs-sim>)
+# eval-controller --trace/--times and --columns for every registered law, against the trace.
+add_test(NAME cli_eval_controller_trace COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller_trace.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 # Faults: SIGKILL/SIGINT/SIGTERM at many points of a real sweep and run, then resume; a full and
 # a read-only disk (tmpfs mounts; skipped where mounting is not permitted).
 add_test(NAME cli_kill_resume COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.py

@@ -4,9 +4,12 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <variant>
 
 #include "dobibs/core/controller_registry.hpp"
+#include "dobibs/core/turbulence.hpp"
+#include "dobibs/io/wind_csv.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/sitl/replica.hpp"
 #include "schema.hpp"
@@ -26,7 +29,19 @@ const Names<DisturbanceParams::Model> kDisturbanceModels = {
 const Names<WindParams::Model> kWindModels = {{"none", WindParams::Model::kNone},
                                               {"constant", WindParams::Model::kConstant},
                                               {"ou", WindParams::Model::kOrnsteinUhlenbeck},
-                                              {"jmavsim", WindParams::Model::kJmavsim}};
+                                              {"jmavsim", WindParams::Model::kJmavsim},
+                                              {"dryden", WindParams::Model::kDryden},
+                                              {"von_karman", WindParams::Model::kVonKarman},
+                                              {"gust", WindParams::Model::kGust},
+                                              {"sinusoid", WindParams::Model::kSinusoid},
+                                              {"csv", WindParams::Model::kCsv}};
+const Names<TurbulenceParams::Severity> kSeverities = {
+    {"light", TurbulenceParams::Severity::kLight},
+    {"moderate", TurbulenceParams::Severity::kModerate},
+    {"severe", TurbulenceParams::Severity::kSevere}};
+const Names<GustParams::Shape> kGustShapes = {{"one_minus_cosine", GustParams::Shape::kOneMinusCosine},
+                                              {"step", GustParams::Shape::kStep},
+                                              {"ramp", GustParams::Shape::kRamp}};
 // Controller names come from the registry (the only list of controllers).
 const Names<ControllerParams::Type> kControllerTypes = [] {
   Names<ControllerParams::Type> n;
@@ -189,11 +204,50 @@ template <class V> void visit(V& v, ActuatorParams& p) {
   v("thrust_bias", p.thrust_bias, finite());
   v("reaction_from_command", p.reaction_from_command);
 }
+template <class V> void visit(V& v, AeroParams& p) {
+  v("parasitic_linear", p.parasitic_linear, range(0.0, 100.0));
+  v("parasitic_quadratic", p.parasitic_quadratic, range(0.0, 100.0));
+  v("rotor_drag", p.rotor_drag, range(0.0, 10.0));
+  v("translational_lift", p.translational_lift, range(0.0, 100.0));
+  v("axial_inflow", p.axial_inflow, range(0.0, 10.0));
+}
 template <class V> void visit(V& v, DisturbanceParams& p) {
   v.choice("model", p.model, kDisturbanceModels);
   v("force", p.force, finite());
   v("linear_coefficient", p.linear_coefficient, nonneg());
   v("quadratic_coefficient", p.quadratic_coefficient, nonneg());
+  v.section("aero", p.aero);
+}
+template <class V> void visit(V& v, TurbulenceParams& p) {
+  v.choice("severity", p.severity, kSeverities);
+  v("altitude", p.altitude, range(0.0, 304.8));
+  v("sigma", p.sigma, range(0.0, 100.0));
+  v("scale_length", p.scale_length, range(1e-3, 1e5));
+  v("airspeed", p.airspeed, range(0.1, 1000.0));
+  v("airspeed_floor", p.airspeed_floor, range(0.1, 1000.0));
+}
+template <class V> void visit(V& v, GustParams& p) {
+  v.choice("shape", p.shape, kGustShapes);
+  v("amplitude", p.amplitude, range(-200.0, 200.0));
+  v("onset", p.onset, range(0.0, 1e5));
+  v("duration", p.duration, range(1e-3, 1e5));
+  v("length", p.length, range(1e-3, 1e6));
+  v("period", p.period, range(0.0, 1e5));
+}
+template <class V> void visit(V& v, SinusoidParams& p) {
+  v("amplitude", p.amplitude, range(-200.0, 200.0));
+  v("frequency", p.frequency, range(0.0, 1e4));
+  v("phase", p.phase, finite());
+}
+template <class V> void visit(V& v, WindCsvParams& p) {
+  v("path", p.path);
+  if constexpr (std::is_same_v<V, Reader>) {
+    // A relative path is relative to the config file that names it.
+    const ConfigNode* c = v.node().find("path");
+    if (c && !p.path.empty() && !c->file.empty() && c->file[0] != '<' &&
+        std::filesystem::path(p.path).is_relative())
+      p.path = (std::filesystem::path(c->file).parent_path() / p.path).lexically_normal().string();
+  }
 }
 template <class V> void visit(V& v, WindParams& p) {
   v.choice("model", p.model, kWindModels);
@@ -203,6 +257,12 @@ template <class V> void visit(V& v, WindParams& p) {
   v("step", p.step, range(1e-6, 100.0));
   v("initial", p.initial, finite());
   v("stationary_start", p.stationary_start);
+  v.section("turbulence", p.turbulence);
+  v.section("gust", p.gust);
+  v.section("sinusoid", p.sinusoid);
+  v.section("csv", p.csv);
+  if constexpr (std::is_same_v<V, Reader>)
+    if (p.model == WindParams::Model::kCsv && !p.csv.path.empty()) p.csv.series = load_wind_csv(p.csv.path);
 }
 template <class V> void visit(V& v, SensorChannel& p) {
   v("noise_std", p.noise_std, nonneg());
@@ -249,11 +309,53 @@ template <class V> void visit(V& v, Se3Params& p) {
   v("k_Omega", p.k_Omega, positive());
   v("psi_d", p.psi_d, range(-M_PI, M_PI));
 }
+const Names<Px4Params::VelocityOutput> kPx4VelocityOutputs = {
+    {"acceleration", Px4Params::VelocityOutput::kAcceleration},
+    {"thrust", Px4Params::VelocityOutput::kThrust}};
+template <class V> void visit(V& v, Px4Params& p) {
+  v.choice("velocity_output", p.velocity_output, kPx4VelocityOutputs);
+  v("anti_windup", p.anti_windup);
+  v("desaturate", p.desaturate);
+  for (auto [key, x] : {std::pair{"MPC_XY_P", &p.MPC_XY_P}, {"MPC_Z_P", &p.MPC_Z_P},
+                        {"MPC_XY_VEL_P_ACC", &p.MPC_XY_VEL_P_ACC}, {"MPC_Z_VEL_P_ACC", &p.MPC_Z_VEL_P_ACC},
+                        {"MPC_VELD_LP", &p.MPC_VELD_LP}, {"MPC_XY_VEL_MAX", &p.MPC_XY_VEL_MAX},
+                        {"MPC_Z_VEL_MAX_UP", &p.MPC_Z_VEL_MAX_UP}, {"MPC_Z_VEL_MAX_DN", &p.MPC_Z_VEL_MAX_DN},
+                        {"MC_ROLL_P", &p.MC_ROLL_P}, {"MC_PITCH_P", &p.MC_PITCH_P}, {"MC_YAW_P", &p.MC_YAW_P},
+                        {"MC_ROLLRATE_MAX", &p.MC_ROLLRATE_MAX}, {"MC_PITCHRATE_MAX", &p.MC_PITCHRATE_MAX},
+                        {"MC_YAWRATE_MAX", &p.MC_YAWRATE_MAX}, {"MC_ROLLRATE_K", &p.MC_ROLLRATE_K},
+                        {"MC_PITCHRATE_K", &p.MC_PITCHRATE_K}, {"MC_YAWRATE_K", &p.MC_YAWRATE_K},
+                        {"rotor_thrust_max", &p.rotor_thrust_max}, {"rotor_torque_max", &p.rotor_torque_max}})
+    v(key, *x, positive());
+  for (auto [key, x] : {std::pair{"MPC_XY_VEL_I_ACC", &p.MPC_XY_VEL_I_ACC}, {"MPC_XY_VEL_D_ACC", &p.MPC_XY_VEL_D_ACC},
+                        {"MPC_Z_VEL_I_ACC", &p.MPC_Z_VEL_I_ACC}, {"MPC_Z_VEL_D_ACC", &p.MPC_Z_VEL_D_ACC},
+                        {"MC_ROLLRATE_P", &p.MC_ROLLRATE_P}, {"MC_ROLLRATE_I", &p.MC_ROLLRATE_I},
+                        {"MC_ROLLRATE_D", &p.MC_ROLLRATE_D}, {"MC_ROLLRATE_FF", &p.MC_ROLLRATE_FF},
+                        {"MC_RR_INT_LIM", &p.MC_RR_INT_LIM}, {"MC_PITCHRATE_P", &p.MC_PITCHRATE_P},
+                        {"MC_PITCHRATE_I", &p.MC_PITCHRATE_I}, {"MC_PITCHRATE_D", &p.MC_PITCHRATE_D},
+                        {"MC_PITCHRATE_FF", &p.MC_PITCHRATE_FF}, {"MC_PR_INT_LIM", &p.MC_PR_INT_LIM},
+                        {"MC_YAWRATE_P", &p.MC_YAWRATE_P}, {"MC_YAWRATE_I", &p.MC_YAWRATE_I},
+                        {"MC_YAWRATE_D", &p.MC_YAWRATE_D}, {"MC_YAWRATE_FF", &p.MC_YAWRATE_FF},
+                        {"MC_YR_INT_LIM", &p.MC_YR_INT_LIM}, {"IMU_DGYRO_CUTOFF", &p.IMU_DGYRO_CUTOFF},
+                        {"MC_YAW_TQ_CUTOFF", &p.MC_YAW_TQ_CUTOFF}})
+    v(key, *x, nonneg());
+  v("MPC_TILTMAX_AIR", p.MPC_TILTMAX_AIR, range(0.1, 89.0));
+  v("MPC_THR_MIN", p.MPC_THR_MIN, range(0.0, 1.0));
+  v("MPC_THR_MAX", p.MPC_THR_MAX, range(1e-3, 1.0));
+  v("MPC_THR_HOVER", p.MPC_THR_HOVER, range(1e-3, 1.0));
+  v("MPC_THR_XY_MARG", p.MPC_THR_XY_MARG, range(0.0, 1.0));
+  v("MC_YAW_WEIGHT", p.MC_YAW_WEIGHT, range(0.0, 1.0));
+  v("yaw_sp", p.yaw_sp, range(-M_PI, M_PI));
+}
+template <class V> void visit(V& v, ControllerParams::LoopRates& p) {
+  v("position", p.position, range(1e-3, 1e5));
+  v("attitude", p.attitude, range(1e-3, 1e5));
+}
 template <class V> void visit(V& v, ControllerParams& p) {
   v.choice("type", p.type, kControllerTypes);
   v.choice("mode", p.mode, kModes);
   v("rate", p.rate, range(1e-3, 1e5));
   v.choice("discretisation", p.discretisation, kDiscretisations);
+  v.section("loop_rates", p.loop_rates);
   v.section("gains", p.gains);
   v.section("clamps", p.clamps);
   v.section("yaw", p.yaw);
@@ -261,6 +363,7 @@ template <class V> void visit(V& v, ControllerParams& p) {
   v("initial_thrust", p.initial_thrust, positive());
   v("min_thrust", p.min_thrust, positive());
   v.section("se3", p.se3);
+  v.section("px4", p.px4);
 }
 template <class V> void visit(V& v, Figure8Params& p) {
   v("A", p.A, finite());
@@ -402,6 +505,28 @@ namespace {
   throw ConfigError((known ? it->second + ": " : std::string()) + key + ": " + msg);
 }
 
+void check_wind_models(const WindParams& w, const Locations& loc) {
+  using M = WindParams::Model;
+  if (w.model == M::kCsv && w.csv.path.empty())
+    cross_error(loc, "wind.csv.path", "expected a CSV file name (t,wn,we,wd) for wind.model csv");
+  if (w.initial && w.model != M::kOrnsteinUhlenbeck && w.model != M::kJmavsim)
+    cross_error(loc, "wind.initial", "expected null: an initial wind applies to wind.model ou and jmavsim only");
+  if (w.model == M::kGust && w.gust.period > 0.0 && w.gust.shape != GustParams::Shape::kOneMinusCosine)
+    cross_error(loc, "wind.gust.period", "expected 0: only the one_minus_cosine gust repeats");
+  const double d = w.gust.length ? *w.gust.length / turbulence_airspeed(w.turbulence, w.mean) : w.gust.duration;
+  if (w.model == M::kGust && w.gust.period > 0.0 && w.gust.period < d)
+    cross_error(loc, "wind.gust.period", "expected a period of at least the gust duration (" + format_double(d) + " s)");
+  if (w.model == M::kDryden || w.model == M::kVonKarman) {
+    // The filters' fastest time constant is ~0.1 L / V; the exact discretisation holds for any
+    // step, but a step far beyond L / V samples the gust too coarsely to mean anything.
+    const TurbulenceScales sc = resolve_scales(w.turbulence);
+    const double T = sc.length.minCoeff() / turbulence_airspeed(w.turbulence, w.mean);
+    if (w.step > T)
+      cross_error(loc, "wind.step", "expected a step below the shortest turbulence time scale L/V = " +
+                                        format_double(T) + " s");
+  }
+}
+
 void check_scenario_at(const Scenario& s, const Locations& loc) {
   const double T = s.duration;
   if (s.metrics.window_start >= T)
@@ -430,6 +555,11 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
     if (ch[i]->rate > 0.0 && ch[i]->lowpass_cutoff >= ch[i]->rate / 2.0)
       cross_error(loc, base + ".lowpass_cutoff", "expected a cutoff below half the sample rate");
   }
+  if (s.controller.mode == ControllerParams::Mode::kContinuous &&
+      make_controller(s.controller, s.vehicle)->state_update() == StateUpdate::kNextState)
+    cross_error(loc, "controller.mode",
+                std::string("expected sampled: controller.type ") + to_string(s.controller.type) +
+                    " is a discrete law (it computes its next state per tick), got continuous");
   if (s.limits.ground_z && s.initial.position.z() >= *s.limits.ground_z)
     cross_error(loc, "initial.position",
                 "expected a start above the ground (z < limits.ground_z = " +
@@ -446,6 +576,7 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
                                      "expected controller.mode: sampled");
   if (s.sitl.enabled && s.actuator.model != ActuatorParams::Model::kRotors)
     cross_error(loc, "sitl.enabled", "the SITL replica drives rotors: expected actuator.model: rotors");
+  check_wind_models(s.wind, loc);
   if (s.controller.initial_thrust && s.controller.initial_thrust <= s.controller.min_thrust)
     cross_error(loc, "controller.initial_thrust",
                 "expected a thrust above controller.min_thrust (default: the controller model's "
