@@ -64,14 +64,16 @@ target_link_libraries(dobibs_core PUBLIC Eigen3::Eigen)
 target_compile_options(dobibs_core PRIVATE ${DOBIBS_WARNINGS})
 
 # SITL replica components (jMAVSim sensors, LPE, attitude_estimator_q, PX4 mixer, timing).
-# Eigen only, like the core; not wired into the simulator yet.
+# Eigen only, like the core; wired into the simulator by src/sim/sitl_hook.cpp.
 add_library(dobibs_sitl
   src/sitl/jmavsim_sensors.cpp
   src/sitl/lpe.cpp
   src/sitl/attitude_q.cpp
   src/sitl/output_path.cpp
   src/sitl/timing.cpp
-  src/sitl/pipeline.cpp)
+  src/sitl/pipeline.cpp
+  src/sitl/authors_code.cpp
+  src/sitl/replica.cpp)
 target_link_libraries(dobibs_sitl PUBLIC dobibs_core)
 target_compile_options(dobibs_sitl PRIVATE ${DOBIBS_WARNINGS})
 
@@ -81,8 +83,9 @@ add_library(dobibs_sim
   src/sim/cvode_solver.cpp
   src/sim/arkode_solver.cpp
   src/sim/simulator.cpp
+  src/sim/sitl_hook.cpp
   src/sim/verify.cpp)
-target_link_libraries(dobibs_sim PUBLIC dobibs_core PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared)
+target_link_libraries(dobibs_sim PUBLIC dobibs_core dobibs_sitl PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared)
 target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 
 # I/O: YAML configs and HDF5 outputs.

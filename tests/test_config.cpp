@@ -420,7 +420,7 @@ TEST(ConfigSchema, SectionsAndVariantsComeFromOneTable) {
   const auto& sections = scenario_sections();
   const std::vector<std::string> expected = {"vehicle", "actuator", "disturbance", "wind",
                                              "sensors", "controller", "trajectory", "initial",
-                                             "integrator", "output", "limits", "metrics"};
+                                             "integrator", "output", "limits", "metrics", "sitl"};
   EXPECT_EQ(sections, expected);
   ASSERT_NE(find_variant_section("trajectory"), nullptr);
   EXPECT_STREQ(find_variant_section("trajectory")->default_type, "figure8");

@@ -13,6 +13,7 @@
 #include "dobibs/core/controllers/px4_params.hpp"
 #include "dobibs/core/controllers/se3_params.hpp"
 #include "dobibs/core/math.hpp"
+#include "dobibs/sitl/params.hpp"
 
 namespace dobibs {
 
@@ -35,6 +36,9 @@ struct ActuatorParams {
   double max_reaction_torque = 0.05;       ///< rotor yaw torque at T_max [N m]
   double thrust_scale = 1.0;               ///< s in actual total thrust = s u + b
   double thrust_bias = 0.0;                ///< b [N]
+  /// Reaction (yaw) torque from the rotor commands before the lag, as jMAVSim computes it
+  /// (default: from the lagged rotor thrusts).
+  bool reaction_from_command = false;
 };
 
 /// Optional aerodynamic effects added to d_f (docs/disturbances.md). All zero (off) by default.
@@ -272,6 +276,7 @@ struct Scenario {
   OutputParams output;
   LimitsParams limits;
   MetricsParams metrics;
+  sitl::SitlReplicaParams sitl;            ///< the SITL replica (issue 15); off by default
   std::uint64_t seed = 1;
 };
 

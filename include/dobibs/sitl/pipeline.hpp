@@ -9,28 +9,19 @@
 #pragma once
 
 #include <functional>
+#include <optional>
+
+#include "dobibs/core/plant.hpp"
 
 #include "dobibs/sitl/attitude_q.hpp"
 #include "dobibs/sitl/jmavsim_sensors.hpp"
 #include "dobibs/sitl/lpe.hpp"
 #include "dobibs/sitl/output_path.hpp"
+#include "dobibs/sitl/params.hpp"
 #include "dobibs/sitl/timing.hpp"
 
 namespace dobibs::sitl {
 
-struct SitlPipelineParams {
-  JmavsimSensorParams sensors;        ///< jMAVSim sensor settings (master by default)
-  GpsDriverParams gps_driver;         ///< PX4 gpssim hold
-  LpeParams lpe;
-  AttitudeQParams attitude;
-  OutputPathParams output;
-  double sim_step = 0.004;            ///< jMAVSim step: IMU messages and GPS ticks [s]
-  double lpe_interval = 0.010;        ///< LPE's subscription interval on the IMU [s]
-  double controller_interval = 0.020; ///< mc_dobibs_control's interval on LPE's output [s]
-  JitterParams output_clock{0.020, 0.0, 0.0, 0.0};  ///< PWM output module (50 Hz default)
-  double max_rotor_thrust = 7.75;     ///< N per rotor at command 1 (jMAVSim)
-  double hover_thrust = 15.7;         ///< u held until the controller's first output [N]
-};
 
 /// What the controller sees: the estimators' outputs.
 struct SitlEstimate {
@@ -44,8 +35,12 @@ struct SitlEstimate {
 /// The controller's output in the authors' terms: thrust u [N] and the body angular
 /// acceleration omega_dot [rad/s^2] that is sent as J_i omega_dot_i.
 struct SitlControl {
+  SitlControl(double u_ = 15.7, const Vec3& omega_dot_ = Vec3::Zero()) : u(u_), omega_dot(omega_dot_) {}
   double u = 15.7;
   Vec3 omega_dot = Vec3::Zero();
+  std::optional<double> thrust_normalised;  ///< replaces the thrust normalisation (before its clamp)
+  Vec3 torque_extra = Vec3::Zero();         ///< normalised torque added to J omega_dot before clamps
+  std::optional<Vec3> torque;               ///< the law's physical torque [N m] (ideal output stage)
 };
 
 /// The hook: (time, measured dt since its previous call, estimate) -> control.
@@ -72,10 +67,20 @@ class SitlPipeline {
   const LocalPositionEstimator& lpe() const { return lpe_; }
   const AttitudeEstimatorQ& attitude() const { return att_; }
   int controller_calls() const { return controller_calls_; }
+  /// Output-module periods seen so far: count, sum and sum of squares [s, s^2].
+  struct PeriodStats {
+    long n = 0;
+    double sum = 0.0, sum_sq = 0.0;
+  };
+  const PeriodStats& output_periods() const { return output_periods_; }
+  /// Roll, pitch, yaw torque [N m] the plant receives per unit of normalised input through
+  /// the 4w mixer (its diagonal, without saturation).
+  Vec3 mixer_unit_torque() const { return unit_torque_; }
 
  private:
   void simulator_step(double t, const SensorTruth& truth);
-  void lpe_step(double t, const ImuMessage& imu);
+  void lpe_step(double t, const ImuMessage& imu, const SensorTruth& truth);
+  void lpe_filter_step(double t, double dt, const ImuMessage& imu);
   void output_tick();
 
   SitlPipelineParams params_;
@@ -97,7 +102,11 @@ class SitlPipeline {
   MixerInput mixer_input_;
   Vec4 mixer_outputs_ = Vec4::Zero();
   Vec4 rotor_thrusts_ = Vec4::Zero();
+  Mixer plant_mixer_;
+  Vec3 unit_torque_ = Vec3::Zero();
   int controller_calls_ = 0;
+  PeriodStats output_periods_;
+  double last_output_tick_ = 0.0;
 };
 
 }  // namespace dobibs::sitl
