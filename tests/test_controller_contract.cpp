@@ -104,9 +104,9 @@ TEST_P(ControllerContract, FiniteInputsGiveFiniteOutputsBitForBitRepeatable) {
     EXPECT_TRUE(std::isfinite(c1.thrust) && c1.torque.allFinite());
     for (double d : x1) EXPECT_TRUE(std::isfinite(d));
     for (double d : l1) EXPECT_TRUE(std::isfinite(d));
-    EXPECT_EQ(std::memcmp(x1.data(), x2.data(), x1.size() * sizeof(double)), 0);
+    EXPECT_TRUE(x1.empty() || std::memcmp(x1.data(), x2.data(), x1.size() * sizeof(double)) == 0);
     ASSERT_EQ(l1.size(), l2.size());
-    EXPECT_EQ(std::memcmp(l1.data(), l2.data(), l1.size() * sizeof(double)), 0);
+    EXPECT_TRUE(l1.empty() || std::memcmp(l1.data(), l2.data(), l1.size() * sizeof(double)) == 0);
     EXPECT_EQ(std::memcmp(&c1.thrust, &c2.thrust, sizeof(double)), 0);
     EXPECT_EQ(c1.torque, c2.torque);
   }
