@@ -1,5 +1,5 @@
 # The PX4-style cascade with the v1.5-era defaults the authors' firmware carried
-# (mc_pos_control_main.cpp @ 4ea72f35ed, 2016-11; shared/notes/baselines.md): the velocity PID
+# (mc_pos_control_main.cpp @ 4ea72f35ed, 2016-11; docs/baselines.md): the velocity PID
 # outputs the normalised thrust vector directly (no acceleration stage, no acceleration
 # feed-forward), tilt limit |thr_xy| <= -thr_z tan(tilt), z priority at MPC_THR_MAX, integration
 # stopped on saturated axes; MC_ROLL_P/MC_PITCH_P 6.5 (the value before 2025-06). Every other

@@ -1,5 +1,5 @@
 // An attitude estimator like PX4 v1.5.5's attitude_estimator_q, as the authors' SITL ran it
-// (shared/notes/sitl-replica.md §3): a quaternion complementary filter on gyro, accelerometer
+// (docs/implementation-facts.md §3): a quaternion complementary filter on gyro, accelerometer
 // and magnetometer, behind a 2nd-order Butterworth low-pass on gyro and accelerometer. Facts
 // from that module; the implementation is dobibs' own.
 #pragma once

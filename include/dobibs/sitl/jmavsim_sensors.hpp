@@ -1,4 +1,4 @@
-// jMAVSim's sensor messages as the authors' SITL produced them (shared/notes/sitl-replica.md
+// jMAVSim's sensor messages as the authors' SITL produced them (docs/implementation-facts.md
 // §1, §5; facts read from jMAVSim's SimpleSensors, DelayLine, GlobalPositionProjector and
 // MAVLinkHILSystem in the authors' fork), and the PX4 gpssim driver's hold. Implementation is
 // dobibs' own.

@@ -1,5 +1,5 @@
 // A position estimator like PX4 v1.5.5's local_position_estimator (LPE), as the authors' SITL
-// ran it (shared/notes/sitl-replica.md §2). Facts read from that module; the implementation is
+// ran it (docs/implementation-facts.md §2). Facts read from that module; the implementation is
 // dobibs' own.
 //
 // State x (10): p (N, m), v (N, m/s), accelerometer bias b (B, m/s^2), terrain height t (m).

@@ -1,4 +1,4 @@
-// Multi-rate timing of the SITL replica (shared/notes/sitl-replica.md §1): a periodic task
+// Multi-rate timing of the SITL replica (docs/implementation-facts.md §1): a periodic task
 // whose periods jitter (jMAVSim's wall-clock timer stepping in whole milliseconds; PX4 tasks
 // woken by publications), uORB's subscription-interval semantics, and the measured dt that the
 // controllers' integrators use.

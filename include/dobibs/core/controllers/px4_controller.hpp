@@ -1,5 +1,5 @@
 // A PX4-style multicopter cascade (described from PX4-Autopilot's position, attitude and rate
-// controllers and its control allocator; facts in shared/notes/baselines.md, nothing copied):
+// controllers and its control allocator; facts in docs/baselines.md, nothing copied):
 //   position P -> velocity PID (acceleration out, D on the low-passed derivative of the measured
 //   velocity) -> thrust vector (hover-thrust normalisation, tilt limit, vertical-first saturation
 //   with a horizontal margin, anti-windup) -> attitude set-point from body z and heading ->

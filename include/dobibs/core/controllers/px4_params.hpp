@@ -1,6 +1,6 @@
 // Parameters of the PX4-style cascade, config section controller.px4. Field names are PX4's
 // parameter names; defaults are PX4's current defaults (PX4-Autopilot main @ 02e73e3, 2026-03;
-// shared/notes/baselines.md). Units as PX4's: gains on normalised thrust/torque, angles in deg
+// docs/baselines.md). Units as PX4's: gains on normalised thrust/torque, angles in deg
 // where PX4 uses deg. The loop rates are control-loop settings (controller.loop_rates), not here.
 // A v1.5-era preset (the authors' firmware): configs/baselines/px4_v1_5.yaml.
 #pragma once
