@@ -12,6 +12,7 @@ scenarios:
 seeds: 20
 base_seed: 2020
 traces: {first: 1}
+paired: {reference: dob_ibs}   # paired differences against the paper's DOB-IBS, not the last listed
 output: results/table1-baselines
 paper_rmse:              # Table 1, steady-state RMSE of ||p~|| [m]; the baselines have none
   BS: 0.26645
