@@ -91,8 +91,11 @@ target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 # I/O: YAML configs and HDF5 outputs.
 add_library(dobibs_io
   src/io/config_tree.cpp
+  src/io/yaml_parse.cpp
+  src/io/input_files.cpp
   src/io/schema.cpp
   src/io/scenario_io.cpp
+  src/io/scenario_checks.cpp
   src/io/wind_csv.cpp
   src/io/h5_util.cpp
   src/io/h5_trace.cpp

@@ -1,20 +1,11 @@
-// Config trees: YAML parsed into nodes that remember their origin, `base:` chains and section
-// files, merging, dotted-path assignment and command-line overrides.
-#include <yaml-cpp/depthguard.h>
-#include <yaml-cpp/eventhandler.h>
+// Config trees: nodes that remember their origin, `base:` chains and section files, variant
+// sections, merging, dotted-path assignment and command-line overrides. Parsing YAML within the
+// limits is yaml_parse.cpp; reading input files safely is input_files.cpp.
 #include <yaml-cpp/yaml.h>
 
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <filesystem>
-#include <mutex>
-#include <sstream>
 #include <unordered_set>
 
 #include "dobibs/io/config.hpp"
@@ -40,192 +31,8 @@ std::string ConfigNode::where() const {
 
 namespace {
 
-// Limits on a parsed document (docs/configuration.md, "Limits"): a hostile file must fail in
-// bounded time and memory with a message naming the limit, never expand without end.
-constexpr size_t kMaxNodes = 100000;      // nodes per document after alias expansion
-constexpr size_t kMaxDepth = 64;          // nesting levels of lists and mappings
-constexpr size_t kMaxKeysPerMap = 10000;  // keys in one mapping
+// Limits on a dotted --set path (docs/configuration.md, "Limits"); the document limits are in yaml_parse.cpp.
 constexpr size_t kMaxPathParts = 64;      // parts of a dotted --set path
-
-std::string mark_text(const std::string& file, const YAML::Mark& m) {
-  if (m.line < 0) return file;
-  return file + ":" + std::to_string(m.line + 1) + ":" + std::to_string(m.column + 1);
-}
-
-/// What convert() has spent on one document, and the nodes on the current recursion path
-/// (an alias that refers to one of its own ancestors is a cycle).
-struct ConvertBudget {
-  size_t nodes = 0;
-  std::vector<YAML::Node> path;
-};
-
-/// A pass over the parser's events before YAML::Load builds the node graph: a mapping with too
-/// many keys or too deep a nesting fails here, after reading only up to the offending key.
-class LimitScan : public YAML::EventHandler {
- public:
-  explicit LimitScan(std::string file) : file_(std::move(file)) {}
-  void OnDocumentStart(const YAML::Mark&) override {}
-  void OnDocumentEnd() override {}
-  void OnNull(const YAML::Mark& m, YAML::anchor_t) override { child(m); }
-  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { child(m); }
-  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override {
-    child(m);
-  }
-  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t,
-                       YAML::EmitterStyle::value) override {
-    open(m, false);
-  }
-  void OnSequenceEnd() override { levels_.pop_back(); }
-  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t,
-                  YAML::EmitterStyle::value) override {
-    open(m, true);
-  }
-  void OnMapEnd() override { levels_.pop_back(); }
-
- private:
-  struct Level {
-    bool map;
-    size_t children;
-  };
-  void child(const YAML::Mark& m) {
-    if (++nodes_ > kMaxNodes)
-      throw ConfigError(mark_text(file_, m) + ": too many nodes: more than " +
-                        std::to_string(kMaxNodes) + " in one document (limit)");
-    if (levels_.empty()) return;
-    Level& l = levels_.back();
-    if (l.map && ++l.children > 2 * kMaxKeysPerMap)
-      throw ConfigError(mark_text(file_, m) + ": too many keys: more than " +
-                        std::to_string(kMaxKeysPerMap) + " in one mapping (limit)");
-  }
-  void open(const YAML::Mark& m, bool map) {
-    child(m);
-    if (levels_.size() >= kMaxDepth)
-      throw ConfigError(mark_text(file_, m) + ": nesting too deep: more than " +
-                        std::to_string(kMaxDepth) + " levels (limit)");
-    levels_.push_back({map, 0});
-  }
-  std::string file_;
-  std::vector<Level> levels_;
-  size_t nodes_ = 0;
-};
-
-ConfigNode convert(const YAML::Node& y, const std::string& file, ConvertBudget& budget) {
-  ConfigNode n;
-  n.file = file;
-  const auto mark = y.Mark();
-  if (mark.line >= 0) {
-    n.line = mark.line + 1;
-    n.column = mark.column + 1;
-  }
-  if (++budget.nodes > kMaxNodes)
-    throw ConfigError(mark_text(file, mark) + ": too many nodes: more than " +
-                      std::to_string(kMaxNodes) +
-                      " after alias expansion (limit; an alias bomb?)");
-  const bool container =
-      y.Type() == YAML::NodeType::Sequence || y.Type() == YAML::NodeType::Map;
-  if (container) {
-    for (const auto& a : budget.path)
-      if (a.is(y))
-        throw ConfigError(mark_text(file, mark) +
-                          ": an alias refers to a node containing it (recursive alias cycle)");
-    if (budget.path.size() >= kMaxDepth)
-      throw ConfigError(mark_text(file, mark) + ": nesting too deep: more than " +
-                        std::to_string(kMaxDepth) + " levels (limit)");
-    budget.path.push_back(y);
-  }
-  switch (y.Type()) {
-    case YAML::NodeType::Null:
-    case YAML::NodeType::Undefined: n.kind = ConfigNode::Kind::kNull; break;
-    case YAML::NodeType::Scalar:
-      n.kind = ConfigNode::Kind::kScalar;
-      n.scalar = y.Scalar();
-      // An explicit "null"/"~" is a null; a quoted "null" stays a string.
-      break;
-    case YAML::NodeType::Sequence:
-      n.kind = ConfigNode::Kind::kSeq;
-      for (const auto& e : y) n.seq.push_back(convert(e, file, budget));
-      break;
-    case YAML::NodeType::Map: {
-      n.kind = ConfigNode::Kind::kMap;
-      std::unordered_set<std::string> seen;
-      for (const auto& kv : y) {
-        if (!kv.first.IsScalar())
-          throw ConfigError(mark_text(file, kv.first.Mark()) +
-                            ": a mapping key must be a plain name");
-        const std::string key = kv.first.Scalar();
-        if (!seen.insert(key).second)
-          throw ConfigError(mark_text(file, kv.first.Mark()) + ": duplicate key '" + key + "'");
-        if (seen.size() > kMaxKeysPerMap)
-          throw ConfigError(mark_text(file, kv.first.Mark()) + ": too many keys: more than " +
-                            std::to_string(kMaxKeysPerMap) + " in one mapping (limit)");
-        ConfigNode value = convert(kv.second, file, budget);
-        if (value.kind == ConfigNode::Kind::kNull) {
-          // yaml-cpp places an empty value at the next token; the key's line is the one to show.
-          const auto km = kv.first.Mark();
-          value.line = km.line + 1;
-          value.column = km.column + 1;
-        }
-        n.map.emplace_back(key, std::move(value));
-      }
-      break;
-    }
-  }
-  if (container) budget.path.pop_back();
-  return n;
-}
-
-constexpr std::uintmax_t kMaxConfigBytes = 1 << 20;  // a config, base, section or sweep file
-
-std::mutex g_inputs_mutex;
-std::vector<std::pair<dev_t, ino_t>> g_inputs;  // every file this process read as input
-
-/// An open descriptor of a regular file (never blocks on a FIFO), or ConfigError naming why not.
-int open_regular(const std::string& path, struct stat& st) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-  if (fd < 0) {
-    const int e = errno;
-    if (e == ENOENT) throw ConfigError(path + ": no such file");
-    throw ConfigError(path + ": cannot be read (" + std::strerror(e) + ")");
-  }
-  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    const bool dir = S_ISDIR(st.st_mode);
-    ::close(fd);
-    if (dir) throw ConfigError(path + ": is a directory, expected a YAML file");
-    throw ConfigError(path + ": not a regular file (a named pipe, device or socket cannot be read)");
-  }
-  std::lock_guard<std::mutex> lock(g_inputs_mutex);
-  g_inputs.emplace_back(st.st_dev, st.st_ino);
-  return fd;
-}
-
-std::string read_file_impl(const std::string& path) {
-  struct stat st {};
-  const int fd = open_regular(path, st);
-  if (static_cast<std::uintmax_t>(st.st_size) > kMaxConfigBytes) {
-    ::close(fd);
-    throw ConfigError(path + ": file too large: " + std::to_string(st.st_size) +
-                      " bytes, the limit is 1 MiB (" + std::to_string(kMaxConfigBytes) + " bytes)");
-  }
-  std::string text;
-  char buf[65536];
-  for (;;) {
-    const ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int e = errno;
-      ::close(fd);
-      throw ConfigError(path + ": cannot be read (" + std::strerror(e) + ")");
-    }
-    if (n == 0) break;
-    text.append(buf, static_cast<size_t>(n));
-    if (text.size() > kMaxConfigBytes) {
-      ::close(fd);
-      throw ConfigError(path + ": file too large: more than 1 MiB (the limit)");
-    }
-  }
-  ::close(fd);
-  return text;
-}
 
 }  // namespace
 
@@ -265,7 +72,7 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
     throw ConfigError(path + ": circular include (" + chain + key + ")");
   }
   stack.push_back(key);
-  ConfigNode n = parse_yaml(read_file_impl(path), path);
+  ConfigNode n = parse_yaml(read_text_file(path), path);
   if (n.kind == ConfigNode::Kind::kNull)
     throw ConfigError(path + ": file is empty, expected a YAML mapping");
   if (n.kind != ConfigNode::Kind::kMap)
@@ -318,44 +125,6 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
 }
 
 }  // namespace
-
-ConfigNode parse_yaml(const std::string& text, const std::string& file) {
-  try {
-    std::istringstream in(text);
-    YAML::Parser parser(in);
-    LimitScan scan(file);
-    parser.HandleNextDocument(scan);
-    LimitScan rest(file);
-    if (parser.HandleNextDocument(rest))
-      throw ConfigError(file + ": more than one YAML document ('---' after the first); a file or "
-                        "--set value holds exactly one document");
-    ConvertBudget budget;
-    return convert(YAML::Load(text), file, budget);
-  } catch (const YAML::DeepRecursion& e) {
-    throw ConfigError(file + ":" + std::to_string(e.mark.line + 1) + ":" +
-                      std::to_string(e.mark.column + 1) + ": nesting too deep: more than " +
-                      std::to_string(kMaxDepth) + " levels (limit)");
-  } catch (const YAML::ParserException& e) {
-    throw ConfigError(file + ":" + std::to_string(e.mark.line + 1) + ":" +
-                      std::to_string(e.mark.column + 1) + ": YAML syntax error: " + e.msg);
-  } catch (const YAML::Exception& e) {
-    throw ConfigError(file + ": YAML error: " + e.msg);
-  }
-}
-
-std::string read_text_file(const std::string& path) { return read_file_impl(path); }
-
-void require_regular_file(const std::string& path) {
-  struct stat st {};
-  ::close(open_regular(path, st));
-}
-
-bool is_input_file(dev_t dev, ino_t ino) {
-  std::lock_guard<std::mutex> lock(g_inputs_mutex);
-  for (const auto& [d, i] : g_inputs)
-    if (d == dev && i == ino) return true;
-  return false;
-}
 
 ConfigNode load_tree_section(const std::string& path) { return load_tree(path); }
 

@@ -248,4 +248,8 @@ class Writer {
 };
 
 
+/// The cross-field checks of a scenario whose keys were read at `loc` (scenario_checks.cpp);
+/// throws ConfigError naming the key and where it was read.
+void check_scenario_at(const Scenario& s, const Locations& loc);
+
 }  // namespace dobibs::schema
