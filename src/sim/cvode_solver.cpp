@@ -1,160 +1,117 @@
-#include "dobibs/sim/cvode_solver.hpp"
-
+// SUNDIALS CVODE (Adams or BDF) behind the Integrator interface; RAII, every call checked. A
+// restart re-estimates the first step at order 1.
 #include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
-#include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 #include <sunnonlinsol/sunnonlinsol_newton.h>
 
-#include <vector>
+#include "solvers.hpp"
+#include "sundials_common.hpp"
 
 namespace dobibs {
 
 namespace {
-void check(int flag, const char* call) {
-  if (flag < 0) throw CvodeError(std::string(call) + " failed: " + CVodeGetReturnFlagName(flag), flag);
-}
-template <class T>
-void check_ptr(T* p, const char* call) {
-  if (!p) throw CvodeError(std::string(call) + " returned null", -1);
-}
-}  // namespace
 
-struct CvodeSolver::Impl {
-  SUNContext ctx = nullptr;
-  void* mem = nullptr;
-  N_Vector y = nullptr;
-  N_Vector atol = nullptr;
-  SUNMatrix A = nullptr;
-  SUNLinearSolver LS = nullptr;
-  SUNNonlinearSolver NLS = nullptr;
-  int n = 0;
-  bool newton = false;
-  RhsFn f = nullptr;
-  RootFn g = nullptr;
-  void* user = nullptr;
-  SolverStats done;  // statistics of the segments before the last restart
+std::string flag_name(int flag) { return CVodeGetReturnFlagName(flag); }
+void check(int flag, const char* call) { sundials::check(flag, call, &flag_name); }
+using sundials::check_ptr;
 
-  static int rhs(realtype t, N_Vector y, N_Vector ydot, void* self) {
-    auto* s = static_cast<Impl*>(self);
-    return s->f(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot), s->user);
+class CvodeSolver final : public Integrator {
+ public:
+  explicit CvodeSolver(const IntegratorSetup& setup);
+  ~CvodeSolver() override {
+    if (mem_) CVodeFree(&mem_);
+    if (NLS_) SUNNonlinSolFree(NLS_);
+    if (LS_) SUNLinSolFree(LS_);
+    if (A_) SUNMatDestroy(A_);
   }
-  static int root(realtype t, N_Vector y, realtype* gout, void* self) {
-    auto* s = static_cast<Impl*>(self);
-    return s->g(t, N_VGetArrayPointer(y), gout, s->user);
+
+  void reinit(double t, std::span<const double> y) override {
+    done_.add(segment());
+    done_.restarts += 1;
+    std::copy(y.begin(), y.end(), y_.begin());
+    check(CVodeReInit(mem_, t, s_.y), "CVodeReInit");
+    t_ = t;
   }
+  Outcome advance(double tout, double tstop) override {
+    check(CVodeSetStopTime(mem_, tstop), "CVodeSetStopTime");
+    const int flag = CVode(mem_, tout, s_.y, &t_, CV_NORMAL);
+    return sundials::outcome<CV_SUCCESS, CV_TSTOP_RETURN, CV_ROOT_RETURN>(
+        flag, [&] { check(CVodeGetRootInfo(mem_, roots_.data()), "CVodeGetRootInfo"); },
+        "CVODE", &flag_name, t_, failure_flag_, failure_message_);
+  }
+  SolverStats stats() const override {
+    SolverStats s = done_;
+    s.add(segment());
+    return s;
+  }
+
+ private:
+  /// The counters since the last CVodeReInit (which zeroes them).
   SolverStats segment() const {
     SolverStats s;
-    CVodeGetNumSteps(mem, &s.steps);
-    CVodeGetNumRhsEvals(mem, &s.rhs_evals);
-    CVodeGetNumErrTestFails(mem, &s.error_test_failures);
-    CVodeGetNumNonlinSolvConvFails(mem, &s.nonlinear_convergence_failures);
-    CVodeGetNumNonlinSolvIters(mem, &s.nonlinear_iterations);
-    if (newton) {
+    CVodeGetNumSteps(mem_, &s.steps);
+    CVodeGetNumRhsEvals(mem_, &s.rhs_evals);
+    CVodeGetNumErrTestFails(mem_, &s.error_test_failures);
+    CVodeGetNumNonlinSolvConvFails(mem_, &s.nonlinear_convergence_failures);
+    CVodeGetNumNonlinSolvIters(mem_, &s.nonlinear_iterations);
+    if (A_) {  // Newton with a dense difference-quotient Jacobian
       long nje = 0, nfels = 0;
-      CVodeGetNumJacEvals(mem, &nje);
-      CVodeGetNumLinRhsEvals(mem, &nfels);
+      CVodeGetNumJacEvals(mem_, &nje);
+      CVodeGetNumLinRhsEvals(mem_, &nfels);
       s.jacobian_evals = nje;
       s.rhs_evals += nfels;  // difference-quotient Jacobian evaluations of f
     }
     return s;
   }
-  ~Impl() {
-    if (mem) CVodeFree(&mem);
-    if (NLS) SUNNonlinSolFree(NLS);
-    if (LS) SUNLinSolFree(LS);
-    if (A) SUNMatDestroy(A);
-    if (y) N_VDestroy(y);
-    if (atol) N_VDestroy(atol);
-    if (ctx) SUNContext_Free(&ctx);
-  }
+
+  sundials::Common s_;  // declared first: destroyed after the package memory below
+  void* mem_ = nullptr;
+  SUNMatrix A_ = nullptr;
+  SUNLinearSolver LS_ = nullptr;
+  SUNNonlinearSolver NLS_ = nullptr;
+  SolverStats done_;  // statistics of the segments before the last restart
 };
 
-CvodeSolver::CvodeSolver(int n, const IntegratorParams& p, RhsFn f, void* user, int nroots,
-                         RootFn g, std::span<const double> atol)
-    : impl_(std::make_unique<Impl>()) {
-  auto& s = *impl_;
-  s.n = n;
-  s.f = f;
-  s.g = g;
-  s.user = user;
-  check(SUNContext_Create(nullptr, &s.ctx), "SUNContext_Create");
-  s.y = N_VNew_Serial(n, s.ctx);
-  check_ptr(s.y, "N_VNew_Serial");
-  N_VConst(0.0, s.y);
-  y_ = {N_VGetArrayPointer(s.y), static_cast<size_t>(n)};
+CvodeSolver::CvodeSolver(const IntegratorSetup& setup)
+    : s_(setup.n, setup.f, setup.g, setup.user, &flag_name) {
+  const IntegratorParams& p = setup.params;
+  y_ = s_.state();
   const bool bdf = p.method == IntegratorParams::Method::kBdf;
-  s.mem = CVodeCreate(bdf ? CV_BDF : CV_ADAMS, s.ctx);
-  check_ptr(s.mem, "CVodeCreate");
-  check(CVodeInit(s.mem, &Impl::rhs, 0.0, s.y), "CVodeInit");
-  check(CVodeSetUserData(s.mem, &s), "CVodeSetUserData");
-  if (atol.empty()) {
-    check(CVodeSStolerances(s.mem, p.rtol, p.atol), "CVodeSStolerances");
-  } else {
-    s.atol = N_VNew_Serial(n, s.ctx);
-    check_ptr(s.atol, "N_VNew_Serial");
-    std::copy(atol.begin(), atol.end(), N_VGetArrayPointer(s.atol));
-    check(CVodeSVtolerances(s.mem, p.rtol, s.atol), "CVodeSVtolerances");
-  }
-  check(CVodeSetMaxNumSteps(s.mem, p.max_steps), "CVodeSetMaxNumSteps");
-  if (p.max_step > 0) check(CVodeSetMaxStep(s.mem, p.max_step), "CVodeSetMaxStep");
+  mem_ = CVodeCreate(bdf ? CV_BDF : CV_ADAMS, s_.ctx);
+  check_ptr(mem_, "CVodeCreate");
+  check(CVodeInit(mem_, &sundials::Common::rhs, 0.0, s_.y), "CVodeInit");
+  check(CVodeSetUserData(mem_, &s_), "CVodeSetUserData");
+  if (setup.atol.empty())
+    check(CVodeSStolerances(mem_, p.rtol, p.atol), "CVodeSStolerances");
+  else
+    check(CVodeSVtolerances(mem_, p.rtol, s_.tolerance_vector(setup.atol)), "CVodeSVtolerances");
+  check(CVodeSetMaxNumSteps(mem_, p.max_steps), "CVodeSetMaxNumSteps");
+  if (p.max_step > 0) check(CVodeSetMaxStep(mem_, p.max_step), "CVodeSetMaxStep");
   // BDF with a dense Newton solver for stiff settings; Adams with fixed-point iteration
   // (no Jacobian) for the non-stiff default.
-  s.newton = bdf;
   if (bdf) {
-    s.A = SUNDenseMatrix(n, n, s.ctx);
-    check_ptr(s.A, "SUNDenseMatrix");
-    s.LS = SUNLinSol_Dense(s.y, s.A, s.ctx);
-    check_ptr(s.LS, "SUNLinSol_Dense");
-    check(CVodeSetLinearSolver(s.mem, s.LS, s.A), "CVodeSetLinearSolver");
+    A_ = SUNDenseMatrix(setup.n, setup.n, s_.ctx);
+    check_ptr(A_, "SUNDenseMatrix");
+    LS_ = SUNLinSol_Dense(s_.y, A_, s_.ctx);
+    check_ptr(LS_, "SUNLinSol_Dense");
+    check(CVodeSetLinearSolver(mem_, LS_, A_), "CVodeSetLinearSolver");
   } else {
-    s.NLS = SUNNonlinSol_FixedPoint(s.y, 0, s.ctx);
-    check_ptr(s.NLS, "SUNNonlinSol_FixedPoint");
-    check(CVodeSetNonlinearSolver(s.mem, s.NLS), "CVodeSetNonlinearSolver");
+    NLS_ = SUNNonlinSol_FixedPoint(s_.y, 0, s_.ctx);
+    check_ptr(NLS_, "SUNNonlinSol_FixedPoint");
+    check(CVodeSetNonlinearSolver(mem_, NLS_), "CVodeSetNonlinearSolver");
   }
-  if (nroots > 0) {
-    check(CVodeRootInit(s.mem, nroots, &Impl::root), "CVodeRootInit");
-    roots_.assign(nroots, 0);
-  }
-}
-
-CvodeSolver::~CvodeSolver() = default;
-
-void CvodeSolver::reinit(double t, std::span<const double> y) {
-  auto& s = *impl_;
-  s.done.add(s.segment());
-  s.done.restarts += 1;
-  std::copy(y.begin(), y.end(), N_VGetArrayPointer(s.y));
-  check(CVodeReInit(s.mem, t, s.y), "CVodeReInit");
-  t_ = t;
-}
-
-CvodeSolver::Outcome CvodeSolver::advance(double tout, double tstop) {
-  auto& s = *impl_;
-  check(CVodeSetStopTime(s.mem, tstop), "CVodeSetStopTime");
-  realtype t_reached = t_;
-  const int flag = CVode(s.mem, tout, s.y, &t_reached, CV_NORMAL);
-  t_ = t_reached;
-  switch (flag) {
-    case CV_SUCCESS: return Outcome::kReachedTout;
-    case CV_TSTOP_RETURN: return Outcome::kReachedStop;
-    case CV_ROOT_RETURN:
-      check(CVodeGetRootInfo(s.mem, roots_.data()), "CVodeGetRootInfo");
-      return Outcome::kRoot;
-    default:
-      failure_flag_ = flag;
-      failure_message_ = std::string("CVODE: ") + CVodeGetReturnFlagName(flag) + " at t = " +
-                         std::to_string(t_reached);
-      return Outcome::kFailure;
+  if (setup.nroots > 0) {
+    check(CVodeRootInit(mem_, setup.nroots, &sundials::Common::root), "CVodeRootInit");
+    roots_.assign(setup.nroots, 0);
   }
 }
 
-SolverStats CvodeSolver::stats() const {
-  SolverStats s = impl_->done;
-  s.add(impl_->segment());
-  return s;
+}  // namespace
+
+IntegratorPtr make_cvode_solver(const IntegratorSetup& setup) {
+  return std::make_unique<CvodeSolver>(setup);
 }
 
 }  // namespace dobibs

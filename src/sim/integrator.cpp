@@ -1,7 +1,6 @@
 #include "dobibs/sim/integrator.hpp"
 
-#include "dobibs/sim/arkode_solver.hpp"
-#include "dobibs/sim/cvode_solver.hpp"
+#include "solvers.hpp"
 
 namespace dobibs {
 
@@ -18,13 +17,14 @@ void SolverStats::add(const SolverStats& o) {
 std::unique_ptr<Integrator> make_integrator(int n, const IntegratorParams& p, Integrator::RhsFn f,
                                             void* user, int nroots, Integrator::RootFn g,
                                             std::span<const double> atol) {
+  const IntegratorSetup setup{n, p, f, user, nroots, g, atol};
   switch (p.method) {
     case IntegratorParams::Method::kAdams:
     case IntegratorParams::Method::kBdf:
-      return std::make_unique<CvodeSolver>(n, p, f, user, nroots, g, atol);
+      return make_cvode_solver(setup);
     case IntegratorParams::Method::kDormandPrince54:
     case IntegratorParams::Method::kBogackiShampine32:
-      return std::make_unique<ArkodeErkSolver>(n, p, f, user, nroots, g, atol);
+      return make_erk_solver(setup);
   }
   throw CvodeError("unknown integrator method", -1);
 }

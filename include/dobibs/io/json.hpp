@@ -6,7 +6,7 @@
 #include <string>
 
 #include "dobibs/core/metrics.hpp"
-#include "dobibs/sim/cvode_solver.hpp"
+#include "dobibs/sim/integrator.hpp"
 
 namespace dobibs {
 

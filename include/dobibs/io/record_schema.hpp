@@ -6,7 +6,7 @@
 #include <span>
 
 #include "dobibs/core/metrics.hpp"
-#include "dobibs/sim/cvode_solver.hpp"
+#include "dobibs/sim/integrator.hpp"
 
 namespace dobibs {
 
@@ -31,7 +31,7 @@ using SolverField = Field<SolverStats>;
 
 /// The metrics of one run (core/metrics.hpp), in runs.csv order.
 std::span<const MetricField> metric_fields();
-/// CVODE's counters (sim/cvode_solver.hpp), in runs.csv order; trace names are "solver_<name>".
+/// CVODE's counters (sim/integrator.hpp), in runs.csv order; trace names are "solver_<name>".
 std::span<const SolverField> solver_fields();
 
 struct Aggregate;
