@@ -82,6 +82,7 @@ add_library(dobibs_sim
   src/sim/integrator.cpp
   src/sim/cvode_solver.cpp
   src/sim/arkode_solver.cpp
+  src/sim/fast_nvector.cpp
   src/sim/simulator.cpp
   src/sim/sitl_hook.cpp
   src/sim/verify.cpp)

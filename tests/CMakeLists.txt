@@ -13,6 +13,7 @@ add_executable(dobibs_tests
   test_error_dynamics.cpp
   test_config.cpp
   test_simulator.cpp
+  test_integrators.cpp
   test_sweep.cpp
   test_h5_trace.cpp
   test_sitl_mixer.cpp
@@ -23,7 +24,8 @@ add_executable(dobibs_tests
   test_sitl_pipeline.cpp
   test_sitl_authors_code.cpp
   test_sitl_replica_run.cpp)
-target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main)
+target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main
+                      SUNDIALS::nvecserial_shared)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})
 target_compile_definitions(dobibs_tests PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 gtest_discover_tests(dobibs_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

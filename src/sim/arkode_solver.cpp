@@ -22,6 +22,8 @@ std::string flag_name(int flag) {
 void check(int flag, const char* call) { sundials::check(flag, call, &flag_name); }
 using sundials::check_ptr;
 
+constexpr int kInterpolantDegree = 3;
+
 ARKODE_ERKTableID table(IntegratorParams::Method m) {
   switch (m) {
     case IntegratorParams::Method::kDormandPrince54: return ARKODE_DORMAND_PRINCE_7_4_5;
@@ -89,6 +91,11 @@ ArkodeErkSolver::ArkodeErkSolver(const IntegratorSetup& setup)
   else
     check(ERKStepSVtolerances(mem_, p.rtol, s_.tolerance_vector(setup.atol)),
           "ERKStepSVtolerances");
+  // Cubic Hermite dense output (y and f at both ends of the step): ARKODE's default degree 5
+  // for Dormand-Prince costs extra right-hand-side evaluations at every output sample and at
+  // every stop time (ARKODE interpolates to tstop), and buys nothing here: over a <= 4 ms step
+  // the cubic's O(h^4) error is far below the tolerances (docs/integrator-study.md).
+  check(ERKStepSetInterpolantDegree(mem_, kInterpolantDegree), "ERKStepSetInterpolantDegree");
   check(ERKStepSetMaxNumSteps(mem_, p.max_steps), "ERKStepSetMaxNumSteps");
   if (p.max_step > 0) check(ERKStepSetMaxStep(mem_, p.max_step), "ERKStepSetMaxStep");
   if (setup.nroots > 0) {

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "dobibs/sim/integrator.hpp"
+#include "fast_nvector.hpp"
 
 namespace dobibs::sundials {
 
@@ -45,6 +46,9 @@ struct Common {
     y = N_VNew_Serial(n, ctx);
     check_ptr(y, "N_VNew_Serial");
     N_VConst(0.0, y);
+    // Compiled kernels (fast_nvector.cpp); the integrators' work vectors are clones of y and
+    // inherit them.
+    install_fast_kernels(y);
   }
   Common(const Common&) = delete;
   Common& operator=(const Common&) = delete;
@@ -60,6 +64,7 @@ struct Common {
   N_Vector tolerance_vector(std::span<const double> a) {
     atol = N_VNew_Serial(n, ctx);
     check_ptr(atol, "N_VNew_Serial");
+    install_fast_kernels(atol);
     std::copy(a.begin(), a.end(), N_VGetArrayPointer(atol));
     return atol;
   }
