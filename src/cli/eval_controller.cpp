@@ -2,9 +2,13 @@
 // from a trace at given times) and write every intermediate, so a port of the law to a flight
 // stack can be compared number by number. Works for every registered law through the
 // Controller interface: its state names, declared log channels and constants.
+#include <algorithm>
+#include <array>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -34,6 +38,42 @@ std::string fmt(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
+}
+
+/// One output row: the status, and every other column as a number (t first).
+struct OutRow {
+  std::string status;
+  std::vector<double> values;
+};
+
+/// eval-controller's own status: the law said ok but a value it returned is not finite.
+constexpr const char* kNonFiniteOutput = "non-finite controller output";
+
+/// Smallest accepted quaternion norm. A state written from a unit quaternion with any number of
+/// significant digits has norm 1 to that precision; a norm below 1e-6 is no rotation (all-zero
+/// rows, or garbage) and normalising it would amplify rounding by > 1e6 or pick the identity.
+constexpr double kMinQuatNorm = 1e-6;
+
+/// R_NB from the CSV's q_w..q_z (scalar first, normalised). Bad input: a norm below
+/// kMinQuatNorm (zero, -0, tiny), naming the row. A non-finite component gives a NaN matrix,
+/// which the law reports as non-finite input, as for any other column. The norm is taken after
+/// scaling by the largest component, so 1e300-sized components are a rotation and nothing overflows.
+Mat3 rotation_from_csv_quat(std::array<double, 4> q, const std::string& where) {
+  double big = 0.0;
+  for (double c : q) {
+    if (!std::isfinite(c)) return Mat3::Constant(std::numeric_limits<double>::quiet_NaN());
+    big = std::max(big, std::abs(c));
+  }
+  double norm = 0.0;
+  if (big > 0.0) {
+    for (double& c : q) c /= big;
+    norm = big * std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+  }
+  if (!(norm >= kMinQuatNorm))
+    throw ConfigError(where + ": columns q_w, q_x, q_y, q_z: the quaternion is not a rotation (norm " +
+                      fmt(norm) + ", expected a unit quaternion, scalar first; norms below " +
+                      fmt(kMinQuatNorm) + " are rejected)");
+  return rotation_from_quat(q.data());
 }
 
 /// The input states as text fields: from the CSV file, or from a trace at the given times.
@@ -193,7 +233,7 @@ int cmd_eval_controller(const EvalOptions& o) {
   for (const auto& c : log_columns(channels)) names.push_back(c);
   for (const auto& [name, value] : constants) names.push_back(name);
 
-  std::vector<std::vector<std::string>> rows;
+  std::vector<OutRow> rows;
   for (size_t row = 0; row < input.rows.size(); ++row) {
     const auto& f = input.rows[row];
     const std::string& where = input.where[row];
@@ -202,9 +242,16 @@ int cmd_eval_controller(const EvalOptions& o) {
         throw ConfigError(where + ": expected " + std::to_string(header.size()) + " fields, got " +
                           std::to_string(f.size()));
       char* end = nullptr;
+      errno = 0;
       const double v = std::strtod(f[i].c_str(), &end);
       if (f[i].empty() || *end != '\0')
         throw ConfigError(where + ": column '" + header[i] + "': expected a number, got '" + f[i] + "'");
+      // Overflow (e.g. 1e400) is not the number written: strtod returns +-HUGE_VAL. An explicit
+      // inf or nan is taken as written (the law reports it as non-finite input); underflow to a
+      // subnormal or zero is the nearest double and accepted.
+      if (errno == ERANGE && std::isinf(v))
+        throw ConfigError(where + ": column '" + header[i] + "': '" + f[i] +
+                          "' is out of range of a double (|x| <= 1.7976931348623157e308)");
       return v;
     };
     const double t = num(it);
@@ -214,8 +261,7 @@ int cmd_eval_controller(const EvalOptions& o) {
       m.v[k] = num(iv[k]);
       m.omega[k] = num(iw[k]);
     }
-    const double q[4] = {num(iq[0]), num(iq[1]), num(iq[2]), num(iq[3])};
-    m.R = rotation_from_quat(q);
+    m.R = rotation_from_csv_quat({num(iq[0]), num(iq[1]), num(iq[2]), num(iq[3])}, where);
     ReferenceSample ref = traj->evaluate(t);
     if (have_ref)
       for (int d = 0; d <= 4; ++d)
@@ -225,12 +271,18 @@ int cmd_eval_controller(const EvalOptions& o) {
     ControlCommand cmd;
     ControllerLog log;
     const auto st = ctrl->evaluate(t, m, ref, x, xdot, cmd, &log);
-    std::vector<std::string> r = {fmt(t), to_string(st), fmt(cmd.thrust)};
-    for (int k = 0; k < 3; ++k) r.push_back(fmt(cmd.torque[k]));
-    for (double v : xdot) r.push_back(fmt(v));
+    OutRow r;
+    r.values = {t, cmd.thrust, cmd.torque[0], cmd.torque[1], cmd.torque[2]};
+    r.values.insert(r.values.end(), xdot.begin(), xdot.end());
     log.resize(static_cast<size_t>(log_size(channels)), 0.0);  // a non-ok status may leave it empty
-    for (double v : log) r.push_back(fmt(v));
-    for (const auto& [name, value] : constants) r.push_back(fmt(value));
+    r.values.insert(r.values.end(), log.begin(), log.end());
+    for (const auto& [name, value] : constants) r.values.push_back(value);
+    r.status = to_string(st);
+    // Finite inputs can still overflow inside the law (p = 1e300 squares to inf): such a row is
+    // not a valid evaluation, whatever the law's own status says.
+    if (st == ControllerStatus::kOk &&
+        !std::all_of(r.values.begin(), r.values.end(), [](double v) { return std::isfinite(v); }))
+      r.status = kNonFiniteOutput;
     rows.push_back(std::move(r));
   }
 
@@ -244,18 +296,20 @@ int cmd_eval_controller(const EvalOptions& o) {
     for (size_t i = 0; i < names.size(); ++i) out << (i ? "," : "") << names[i];
     out << "\n";
     for (const auto& r : rows) {
-      for (size_t i = 0; i < r.size(); ++i) out << (i ? "," : "") << r[i];
+      out << fmt(r.values[0]) << "," << r.status;
+      for (size_t i = 1; i < r.values.size(); ++i) out << "," << fmt(r.values[i]);
       out << "\n";
     }
   } else {
     out << "[\n";
     for (size_t n = 0; n < rows.size(); ++n) {
-      out << "  {";
-      for (size_t i = 0; i < names.size(); ++i) {
-        const bool str = names[i] == "status";
-        const std::string v = rows[n][i] == "nan" ? "null" : rows[n][i];
-        out << (i ? ", " : "") << "\"" << names[i] << "\": " << (str ? "\"" + v + "\"" : v);
-      }
+      // JSON has no NaN or infinity: a non-finite value is null (its row's status says why).
+      auto value = [](double v) { return std::isfinite(v) ? fmt(v) : std::string("null"); };
+      const auto& r = rows[n];
+      out << "  {\"" << names[0] << "\": " << value(r.values[0]) << ", \"" << names[1] << "\": \""
+          << r.status << "\"";
+      for (size_t i = 1; i < r.values.size(); ++i)
+        out << ", \"" << names[i + 1] << "\": " << value(r.values[i]);
       out << "}" << (n + 1 < rows.size() ? "," : "") << "\n";
     }
     out << "]\n";

@@ -7,6 +7,7 @@
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
+#include "dobibs/io/json.hpp"
 
 namespace dobibs {
 
@@ -49,25 +50,24 @@ int cmd_verify(const VerifyOptions& o) {
   std::printf("\n%s\n", pass ? "PASS: the error states obey the corrected error system."
                              : "FAIL: see the table above.");
   if (!o.json.empty()) {
-    std::ostringstream j;
-    j.precision(17);
-    j << "[\n";
-    for (size_t i = 0; i < reports.size(); ++i) {
-      const auto& r = reports[i];
-      j << "  {\"variant\": \"" << r.variant << "\", \"status\": \"" << r.status
-        << "\", \"samples\": " << r.samples << ", \"max_rel_residual\": " << r.max_rel_residual
-        << ", \"max_rel_residual_printed\": " << r.max_rel_residual_printed
-        << ", \"max_abs_residual\": " << r.max_abs_residual
-        << ", \"max_abs_residual_printed\": " << r.max_abs_residual_printed
-        << ", \"k_df\": " << r.k_df << ", \"observed_decay_rate\": " << r.observed_decay_rate
-        << ", \"max_decay_error\": " << r.max_decay_error
-        << ", \"max_V5_dot_nominal\": " << r.max_V5_dot_nominal
-        << ", \"max_rel_V5_identity\": " << r.max_rel_V5_identity
-        << ", \"V5_nonincreasing\": " << (r.V5_nonincreasing ? "true" : "false") << "}"
-        << (i + 1 < reports.size() ? "," : "") << "\n";
-    }
-    j << "]\n";
-    write_file_atomic(o.json, j.str());
+    // Through nlohmann-json (io/json.hpp): a NaN (e.g. no decay rate fitted on a short run)
+    // is null, strings are escaped; valid JSON whatever the values.
+    Json j = Json::array();
+    for (const auto& r : reports)
+      j.push_back({{"variant", r.variant},
+                   {"status", r.status},
+                   {"samples", r.samples},
+                   {"max_rel_residual", r.max_rel_residual},
+                   {"max_rel_residual_printed", r.max_rel_residual_printed},
+                   {"max_abs_residual", r.max_abs_residual},
+                   {"max_abs_residual_printed", r.max_abs_residual_printed},
+                   {"k_df", r.k_df},
+                   {"observed_decay_rate", r.observed_decay_rate},
+                   {"max_decay_error", r.max_decay_error},
+                   {"max_V5_dot_nominal", r.max_V5_dot_nominal},
+                   {"max_rel_V5_identity", r.max_rel_V5_identity},
+                   {"V5_nonincreasing", r.V5_nonincreasing}});
+    write_json_file(o.json, j);
   }
   return pass ? 0 : 3;
 }

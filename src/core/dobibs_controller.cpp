@@ -206,7 +206,11 @@ ControllerStatus DobibsController::evaluate(double, const Measurement& y,
                                             ControlCommand& cmd, ControllerLog* log) const {
   BacksteppingLog typed;
   const auto st = evaluate_terms(y, ref, x, x_dot, cmd, log ? &typed : nullptr);
-  if (log) {
+  if (log && st == ControllerStatus::kNonFiniteInput) {
+    // evaluate_terms() returned before computing any term: `typed` is uninitialised. Zeros, as
+    // the other laws log on this status (the contract: a non-kOk status leaves outputs finite).
+    log->assign(static_cast<size_t>(log_size(log_channels())), 0.0);
+  } else if (log) {
     log->clear();
     log->reserve(48);
     put(*log, typed.d_hat);

@@ -1063,7 +1063,20 @@ def eval_csv(**over):
     return ",".join(EVAL_COLS) + "\n" + ",".join(row[c] for c in EVAL_COLS) + "\n"
 
 
-def eval_deterministic(fmt_name):
+def eval_csv_for(law, **over):
+    """eval_csv with the law's own state columns (those of `eval-controller --columns`)."""
+    r = execute([BIN, "eval-controller", "--columns", "--set", f"controller.type={law}"], REPO, timeout=10)
+    m = re.search(r"the law's state \(([^)]*)\)", r.out)
+    names = [n.strip() for n in m.group(1).split(",") if n.strip()] if m else []
+    base = [c for c in EVAL_COLS if c in EVAL_ROW and not c.startswith(("delta1_", "z_")) and c != "u"]
+    row = {c: EVAL_ROW[c] for c in base}
+    row.update({n: "0" for n in names})
+    row.update({k: str(v) for k, v in over.items()})
+    cols = list(row)
+    return ",".join(cols) + "\n" + ",".join(row[c] for c in cols) + "\n"
+
+
+def eval_deterministic(fmt_name, extra=()):
     """Run the same eval twice more; outputs byte-identical, JSON strict, finite-or-flagged."""
     def check(d, r):
         probs = []
@@ -1072,7 +1085,7 @@ def eval_deterministic(fmt_name):
         outs = []
         for i in range(1):
             o = os.path.join(d, f"again{i}.{fmt_name}")
-            rr = execute([BIN, "eval-controller", os.path.join(d, "s.csv"), "-o", o], d, timeout=10)
+            rr = execute([BIN, "eval-controller", os.path.join(d, "s.csv"), "-o", o, *extra], d, timeout=10)
             if rr.rc != r.rc:
                 probs.append(f"second run exit {rr.rc} != {r.rc}")
             with open(o, "rb") as f:
@@ -1128,6 +1141,36 @@ def eval_cases():
              ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
              files={"s.csv": eval_csv(q_w=q[0], q_x=q[1], q_y=q[2], q_z=q[3])},
              err=["s.csv", ("quaternion", "q_w")], timeout=10)
+    # Variants added with the fix: the other laws (their own non-finite paths), a NaN quaternion
+    # component (a value, reported by the law, not a zero rotation), several bad rows at once, a
+    # denormal quaternion (norm < 1e-6: bad input), a huge one (a rotation, scaled first).
+    for law in ("se3", "px4"):
+        for tag, over in (("t_1e308", {"t": "1e308"}), ("p_nan", {"p_x": "nan"}), ("omega_1e300", {"omega_x": "1e300"})):
+            case(f"eval_{law}_{tag}[json]", "silent",
+                 ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json", "--set", f"controller.type={law}"],
+                 files={"s.csv": eval_csv_for(law, **over)}, rc=(0, 2), allow_new=["e.", "again"],
+                 check=eval_deterministic("json", ["--set", f"controller.type={law}"]), timeout=10)
+    case("eval_quaternion_nan_component[json]", "silent", ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+         files={"s.csv": eval_csv(q_x="nan")}, rc=0, allow_new=["e.", "again"],
+         check=lambda d, r: eval_deterministic("json")(d, r) + (
+             [] if strict_json(open(os.path.join(d, "e.json")).read())[0]["status"] != "ok"
+             else ["a NaN quaternion component gave status ok"]), timeout=10)
+    case("eval_quaternion_zero_second_row[eval-controller]", "silent",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+         files={"s.csv": eval_csv() + eval_csv(q_w=0).splitlines()[1] + "\n"},
+         err=["s.csv:3", ("quaternion", "q_w")], timeout=10)
+    case("eval_quaternion_denormal_rejected[eval-controller]", "silent",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+         files={"s.csv": eval_csv(q_w="0", q_x="0", q_y="4.9e-324", q_z="0")},
+         err=["s.csv:2", ("quaternion", "q_w")], timeout=10)
+    case("eval_quaternion_huge_is_rotation[eval-controller]", "silent",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+         files={"s.csv": eval_csv(q_w="1e300", q_x="0", q_y="0", q_z="0")}, rc=0, allow_new=["e.json"],
+         check=lambda d, r: [] if strict_json(open(os.path.join(d, "e.json")).read())[0]["status"] == "ok"
+         else ["(1e300, 0, 0, 0) is the identity rotation: expected status ok"], timeout=10)
+    case("eval_overflow_names_column[eval-controller]", "silent",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.csv"],
+         files={"s.csv": eval_csv(v_y="-1e999")}, err=["s.csv:2", "v_y", "range"], timeout=10)
     case("eval_quaternion_unnormalised_ok[eval-controller]", "silent",
          ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
          files={"s.csv": eval_csv(q_w=2, q_x=0, q_y=0, q_z=0)}, rc=0, allow_new=["e.json"],
@@ -1485,26 +1528,6 @@ xf('h5_trace.cpp prepare_output()/commit_temp(): rename() replaces FIFOs, device
    'sweep_trace_is_symlink[sweep]',
 )
 xf('-o "" is treated as \'not given\' (run/sweep use the config\'s path, eval prints to stdout)',
-)
-xf('eval_controller.cpp: non-finite inputs accepted; uninitialised/UB values; JSON prints inf/-nan',
-   'eval_t_1e400[json]',
-   'eval_t_1e400[csv]',
-   'eval_t_1e308[json]',
-   'eval_t_1e308[csv]',
-   'eval_p_1e300[json]',
-   'eval_v_1e200[json]',
-   'eval_omega_1e300[json]',
-   'eval_omega_1e300[csv]',
-   'eval_u_1e308[json]',
-   'eval_z_1e300[json]',
-   'eval_delta1_inf[json]',
-   'eval_p_nan[json]',
-   'eval_p_nan[csv]',
-)
-xf('eval_controller.cpp: rotation_from_quat() normalises a zero quaternion silently',
-   'eval_quaternion_zero[eval-controller]',
-   'eval_quaternion_neg_zero[eval-controller]',
-   'eval_quaternion_tiny[eval-controller]',
 )
 xf('sweep.cpp deserialise()/read_run_records(): no checksum, traces not checked, stale .tmp kept',
    'resume_record_header_only[sweep]',
