@@ -13,6 +13,7 @@
 #include "dobibs/io/json.hpp"
 #include "dobibs/io/record_schema.hpp"
 #include "dobibs/io/sweep.hpp"
+#include "../src/io/sweep/records.hpp"  // the record format itself (private to src/io)
 
 using namespace dobibs;
 namespace fs = std::filesystem;
@@ -226,6 +227,47 @@ TEST(SweepResume, RecordOfAnotherConfigurationIsNotReused) {
   const auto out = run_sweep(changed, o);
   EXPECT_EQ(out.skipped, 0);
   EXPECT_EQ(out.ran, static_cast<long>(expand(changed).size()));
+}
+
+// The record's checksum (issue 12): every single-byte change and every truncation of a valid
+// record makes it invalid (FNV-1a changes with any single byte: each step is a bijection of the
+// state); read_run_records reports it instead of using it, and resume re-runs it.
+TEST(SweepResume, EveryByteFlipAndTruncationOfARecordIsRejectedAndRerun) {
+  SmallSweep s;
+  const auto spec = load_sweep(s.file.string());
+  SweepRunOptions o;
+  o.output_dir = (s.dir / "out").string();
+  o.jobs = 2;
+  run_sweep(spec, o);
+  const RunSpec run = expand(spec).front();
+  const fs::path rec = fs::path(o.output_dir) / "runs" / (run.id + ".run");
+  const std::string good = read(rec);
+  Scenario sc = resolve_run(spec, run);
+  sc.seed = run.seed;
+  const auto hash = records::config_hash(sc);
+  ASSERT_TRUE(records::deserialise(good, run, hash).record.has_value());
+  EXPECT_FALSE(records::deserialise(good, run, hash ^ 1).record.has_value());
+  for (size_t i = 0; i < good.size(); ++i) {
+    std::string bad = good;
+    bad[i] = static_cast<char>(bad[i] ^ 0x01);
+    const auto p = records::deserialise(bad, run, hash);
+    EXPECT_TRUE(!p.record && !p.problem.empty()) << "byte " << i << " of\n" << good;
+  }
+  for (size_t n = 0; n < good.size(); ++n) {
+    const auto p = records::deserialise(good.substr(0, n), run, hash);
+    EXPECT_TRUE(!p.record && !p.problem.empty()) << "first " << n << " bytes";
+  }
+  // Through the public reader: a damaged record is reported, not used, and run again; the
+  // re-run writes the same record as the first run.
+  { std::ofstream(rec, std::ios::binary) << good.substr(0, good.size() / 2); }
+  std::vector<RejectedRun> rejected;
+  EXPECT_EQ(read_run_records({o.output_dir}, spec, &rejected).count(run.index), 0u);
+  ASSERT_EQ(rejected.size(), 1u);
+  EXPECT_EQ(rejected[0].id, run.id);
+  const auto again = run_sweep(spec, o);
+  EXPECT_EQ(again.rerun, 1);
+  EXPECT_EQ(again.ran, 1);
+  EXPECT_EQ(read(rec), good);
 }
 
 TEST(SweepStatistics, StudentTailsMatchClosedForms) {

@@ -276,13 +276,17 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
 
   std::ostringstream st;
   st << "shard " << shard.k << " of " << shard.n << "\nruns " << out.total << "\nran " << out.ran
-     << "\nskipped " << out.skipped << "\nfailed " << out.failed << "\ncomplete "
+     << "\nskipped " << out.skipped << "\nrerun " << out.rerun << "\nstale_temps_removed "
+     << out.stale_temps << "\nfailed " << out.failed << "\ncomplete "
      << (out.interrupted ? 0 : 1) << "\n";
   write_file_atomic(shard_status_path(dir, shard), st.str());
   if (!o.quiet)
-    std::fprintf(stderr, "sweep %s: %ld runs in shard %d/%d: %ld ran, %ld already done, %ld failed, %.2f s wall (%d threads)\n",
-                 spec.name.c_str(), out.total, shard.k, shard.n, out.ran, out.skipped, out.failed,
+    std::fprintf(stderr, "sweep %s: %ld runs in shard %d/%d: %ld ran (%ld of them re-run: invalid record or trace), %ld already done, %ld failed, %.2f s wall (%d threads)\n",
+                 spec.name.c_str(), out.total, shard.k, shard.n, out.ran, out.rerun, out.skipped, out.failed,
                  wall, ro.jobs);
+  if (out.stale_temps > 0)
+    std::fprintf(stderr, "sweep: removed %ld stale temporary file(s) of interrupted writes\n",
+                 out.stale_temps);
   if (out.interrupted) {
     std::fprintf(stderr, "sweep interrupted: completed runs are kept; re-run the same command to resume\n");
     return 130;
@@ -330,7 +334,11 @@ int cmd_merge(const MergeOptions& o) {
   const SweepSpec spec = load_sweep(origin->file, origin->overrides);
   const std::string out = o.output.empty() ? o.dirs.front() : o.output;
   check_merge_output(out, *origin);
-  const auto runs = read_run_records(o.dirs, spec);
+  std::vector<RejectedRun> rejected;
+  const auto runs = read_run_records(o.dirs, spec, &rejected);
+  for (const auto& x : rejected)
+    std::fprintf(stderr, "merge: %s: invalid record, counted as missing: %s\n", x.id.c_str(),
+                 x.problem.c_str());
   if (out != o.dirs.front()) {
     fs::create_directories(out);
     write_origin(out, *origin);

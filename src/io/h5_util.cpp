@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
 
 #include "dobibs/io/atomic_file.hpp"
+#include "dobibs/io/config.hpp"
 
 namespace dobibs::h5 {
 
@@ -219,6 +221,102 @@ Group create_group(hid_t loc, const std::string& name, const std::string& what) 
   check(H5Pset_obj_track_times(gcpl.get(), 0), what + ": time tracking");
   return Group(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
                "cannot create " + what);
+}
+
+bool exists(hid_t loc, const std::string& name) {
+  // H5Lexists on "a/b" needs "a" to exist: check each prefix.
+  if (name.empty()) return false;
+  std::size_t start = name.front() == '/' ? 1 : 0;
+  std::string prefix = name.substr(0, start);
+  while (start <= name.size()) {
+    const auto slash = name.find('/', start);
+    const std::string part = name.substr(start, slash == std::string::npos ? std::string::npos : slash - start);
+    if (!part.empty()) {
+      prefix += (prefix.empty() || prefix.back() == '/' ? "" : "/") + part;
+      if (H5Lexists(loc, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+    }
+    if (slash == std::string::npos) break;
+    start = slash + 1;
+  }
+  return true;
+}
+
+namespace {
+Attribute open_attribute(hid_t obj, const std::string& name) {
+  if (H5Aexists(obj, name.c_str()) <= 0) fail("no attribute '" + name + "'");
+  return Attribute(H5Aopen(obj, name.c_str(), H5P_DEFAULT), "cannot open attribute '" + name + "'");
+}
+
+template <class T>
+T read_attr_scalar(hid_t obj, const std::string& name, hid_t mem_type) {
+  Attribute a = open_attribute(obj, name);
+  Space space(H5Aget_space(a.get()), "attribute '" + name + "': dataspace");
+  if (H5Sget_simple_extent_npoints(space.get()) != 1) fail("attribute '" + name + "': expected one value");
+  T v{};
+  check(H5Aread(a.get(), mem_type, &v), "cannot read attribute '" + name + "'");
+  return v;
+}
+}  // namespace
+
+std::vector<std::string> read_attr_strings(hid_t obj, const std::string& name) {
+  Attribute a = open_attribute(obj, name);
+  Space space(H5Aget_space(a.get()), "attribute '" + name + "': dataspace");
+  const hssize_t n = H5Sget_simple_extent_npoints(space.get());
+  Datatype file_type(H5Aget_type(a.get()), "attribute '" + name + "': type");
+  if (H5Tget_class(file_type.get()) != H5T_STRING || H5Tis_variable_str(file_type.get()) <= 0)
+    fail("attribute '" + name + "': expected variable-length strings");
+  Datatype t = string_type("attribute " + name);
+  std::vector<char*> buf(static_cast<std::size_t>(std::max<hssize_t>(n, 0)), nullptr);
+  std::vector<std::string> out;
+  if (n > 0) {
+    check(H5Aread(a.get(), t.get(), buf.data()), "cannot read attribute '" + name + "'");
+    for (char* c : buf) out.emplace_back(c ? c : "");
+    H5Dvlen_reclaim(t.get(), space.get(), H5P_DEFAULT, buf.data());
+  }
+  return out;
+}
+
+double read_attr_double(hid_t obj, const std::string& name) {
+  return read_attr_scalar<double>(obj, name, H5T_NATIVE_DOUBLE);
+}
+
+std::uint64_t read_attr_uint64(hid_t obj, const std::string& name) {
+  return read_attr_scalar<std::uint64_t>(obj, name, H5T_NATIVE_UINT64);
+}
+
+Array2 read_series(hid_t loc, const std::string& path) {
+  if (!exists(loc, path)) fail("no dataset " + path);
+  Dataset d(H5Dopen2(loc, path.c_str(), H5P_DEFAULT), "cannot open dataset " + path);
+  Space space(H5Dget_space(d.get()), "dataset " + path + ": dataspace");
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2) fail(path + ": expected a 1- or 2-dimensional dataset");
+  hsize_t dims[2] = {0, 1};
+  check(H5Sget_simple_extent_dims(space.get(), dims, nullptr), "dataset " + path + ": dimensions");
+  Array2 s;
+  s.rows = dims[0];
+  s.columns = rank == 2 ? dims[1] : 1;
+  s.values.resize(s.rows * s.columns);
+  if (!s.values.empty())
+    check(H5Dread(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, s.values.data()),
+          "cannot read dataset " + path);
+  return s;
+}
+
+void read_h5(const std::string& path, const FileReader& content) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) throw ConfigError(path + ": no such file");
+  try {
+    std::lock_guard<std::mutex> lock(g_hdf5_mutex);
+    check(H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr), "cannot silence HDF5 error printing");
+    if (H5Fis_hdf5(path.c_str()) <= 0) fail("not an HDF5 file (or a truncated one)");
+    PropList fapl(H5Pcreate(H5P_FILE_ACCESS), "file access property list");
+    check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_SEMI), "file close degree");
+    File file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()), "cannot open (damaged or truncated?)");
+    content(file.get());
+    file.close("cannot close");
+  } catch (const Hdf5Failure& e) {
+    throw ConfigError(path + ": " + e.what());
+  }
 }
 
 void write_h5_atomic(const std::string& path, const FileContent& content, std::size_t size_hint) {

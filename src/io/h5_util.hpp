@@ -101,4 +101,27 @@ using FileContent = std::function<void(hid_t root)>;
 void write_h5_atomic(const std::string& path, const FileContent& content,
                      std::size_t size_hint = 0);
 
+// Reading (trace_reader.cpp, the sweep's resume check). Call only from read_h5's callback.
+
+/// Whether `name` (a path relative to `loc`) exists as a link.
+bool exists(hid_t loc, const std::string& name);
+/// A string attribute: a scalar gives one string, a 1-D array its elements. Throws naming it
+/// when missing or unreadable.
+std::vector<std::string> read_attr_strings(hid_t obj, const std::string& name);
+double read_attr_double(hid_t obj, const std::string& name);
+std::uint64_t read_attr_uint64(hid_t obj, const std::string& name);
+
+/// A float64 dataset of rank 1 or 2: its values row-major, its rows and columns (1 for rank 1).
+struct Array2 {
+  std::vector<double> values;
+  std::size_t rows = 0, columns = 1;
+};
+Array2 read_series(hid_t loc, const std::string& path);
+
+/// Open the regular file `path` read-only and call `content` with the file id, under the
+/// process-wide HDF5 lock. Throws ConfigError "<path>: <why>" for a missing, non-HDF5,
+/// truncated or unreadable file, and for any failure the callback reports through fail().
+using FileReader = std::function<void(hid_t file)>;
+void read_h5(const std::string& path, const FileReader& content);
+
 }  // namespace dobibs::h5

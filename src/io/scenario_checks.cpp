@@ -1,6 +1,7 @@
 // The cross-field checks of a loaded scenario: what no single key's range can say (windows
 // within the run, sampled channels, discrete laws in sampled mode, the SITL replica's
 // requirements, wind-model consistency). Each error names the key and where it was read.
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -43,6 +44,29 @@ void check_wind_models(const WindParams& w, const Locations& loc) {
   }
 }
 
+/// The metrics are taken over the output samples t_k = k / output.rate (k = 0, 1, ...,
+/// t_k <= duration) that fall in the closed window [a, b] with 1e-9 s slack (MetricsAccumulator,
+/// src/core/metrics.cpp; b defaults to the duration). A window between two samples has none, and
+/// its RMSE would be NaN: say so now, before any run (issue 12).
+void check_metrics_window_has_samples(const Scenario& s, const Locations& loc) {
+  constexpr double kSlack = 1e-9;  // the accumulator's and the simulator's sample-time slack
+  const double rate = s.output.rate;
+  if (!(rate > 0.0) || !std::isfinite(rate)) return;  // the key's own range check reports it
+  const double a = s.metrics.window_start, b = s.metrics.window_end.value_or(s.duration);
+  // The first sample at or after a - slack, computed as the simulator computes sample times.
+  double k = std::max(0.0, std::ceil((a - kSlack) * rate) - 1.0);
+  while (k / rate < a - kSlack) k += 1.0;
+  const double t = k / rate;
+  if (t <= b + kSlack && t <= s.duration + kSlack) return;
+  const bool end_set = s.metrics.window_end.has_value();
+  cross_error(loc, end_set ? "metrics.window_end" : "metrics.window_start",
+              "the metrics window [" + format_double(a) + ", " + format_double(b) +
+                  "] s holds no output sample (output.rate " + format_double(rate) +
+                  " Hz samples every " + format_double(1.0 / rate) + " s; the next after " +
+                  format_double(a) + " s is at " + format_double(t) +
+                  " s): widen the window or raise output.rate");
+}
+
 }  // namespace
 
 void check_scenario_at(const Scenario& s, const Locations& loc) {
@@ -60,6 +84,7 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
     if (*s.metrics.window_end <= s.metrics.window_start)
       cross_error(loc, "metrics.window_end", "expected a time after metrics.window_start");
   }
+  check_metrics_window_has_samples(s, loc);
   const SensorChannel* ch[4] = {&s.sensors.position, &s.sensors.velocity, &s.sensors.attitude,
                                 &s.sensors.body_rate};
   const char* names[4] = {"position", "velocity", "attitude", "body_rate"};

@@ -1282,6 +1282,37 @@ def resume_cases():
          setup=lambda d: (copy_ref(d), open(os.path.join(d, "o/traces/paper/g000/bs/.s000.h5.tmp.999999.3"), "w").write("x")),
          check=resume_check(0, extra=lambda d, r: ["stale trace temp still there"] if os.path.exists(os.path.join(d, "o/traces/paper/g000/bs/.s000.h5.tmp.999999.3")) else []),
          timeout=30)
+    # Variants added with the fix: a record re-signed (valid checksum) but of another code
+    # version, configuration hash or seed (FNV-1a detects damage, not a deliberate forgery:
+    # docs/configuration.md); text after 'end'; another run's trace in place of this one's; a record cut
+    # before its checksum; a trace replaced by a non-HDF5 file; and merge with a deleted trace.
+    def resign(data, **changes):
+        body = data[:data.index(b"checksum ")]
+        for k, v in changes.items():
+            body = re.sub(rb"^" + k.encode() + rb" [^\n]*", k.encode() + b" " + v, body, flags=re.M)
+        h = 0xcbf29ce484222325
+        for byte in body:
+            h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+        return body + b"checksum %016x\nend\n" % h
+    for tag, ch in (("other_code_version", {"code_version": b"0.0.0 (elsewhere)"}),
+                    ("other_config_hash", {"config_hash": b"0123456789abcdef"}),
+                    ("other_seed", {"seed": b"12345"})):
+        case(f"resume_record_{tag}[sweep]", "resume", argv, setup=edit(rec, lambda data, ch=ch: resign(data, **ch)),
+             rc=0, may_change=["o/"], check=resume_check(1), err=[reported], timeout=30)
+    case("resume_record_line_after_end[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(rec, lambda data: data + b"rmse 0\n"), check=resume_check(1), err=[reported], timeout=30)
+    case("resume_trace_of_other_run[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(trace, lambda data: open(os.path.join(reference_sweep(), "o/traces/paper/g000/bs/s001.h5"), "rb").read()),
+         check=resume_check(1), err=[("trace",)], timeout=30)
+    case("resume_trace_not_hdf5[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(trace, lambda data: b"not hdf5\n"), check=resume_check(1), err=[("trace",)], timeout=30)
+    case("resume_record_cut_before_checksum[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(rec, lambda data: data[:data.index(b"checksum ")] + b"end\n"), check=resume_check(1),
+         err=[reported], timeout=30)
+    case("merge_rejects_deleted_trace[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
+         setup=lambda d: (copy_ref(d), os.remove(os.path.join(d, trace))), err=["s000", "trace"], timeout=30)
+    case("merge_rejects_empty_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
+         setup=edit(rec, lambda data: b""), err=["s000", ("missing", "invalid", "empty")], timeout=30)
     # merge must apply the same trust rules as resume.
     case("merge_rejects_edited_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
          setup=edit(rec, edit_rmse), err=["s000", ("missing", "invalid", "checksum")],
@@ -1451,6 +1482,22 @@ def misc_cases():
     case("metrics_window_empty[sweep]", "metrics-window", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
          files={"cfg.yaml": scen(empty_window), "sweep.yaml": sweep_yaml()}, rc=(0, 2, 3), allow_new=["o"],
          check=sweep_consistent, timeout=20)
+    # Variants added with the fix: the window between samples of a slower output rate, given by
+    # --set in a sweep's grid, and the exact edge cases that do hold one sample.
+    case("metrics_window_between_samples_set[validate]", "metrics-window",
+         ["validate", "{d}/cfg.yaml", "--set", "output.rate=10", "--set", "metrics.window_end=0.19"],
+         files={"cfg.yaml": scen("metrics: {window_start: 0.11}\n")}, err=["window", "output.rate"], timeout=10)
+    case("metrics_window_in_grid[validate]", "metrics-window", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": scen("metrics: {window_start: 0.101}\n"),
+                "sweep.yaml": sweep_yaml("grid:\n  metrics.window_end: [0.2, 0.105]\n")},
+         err=["window", "output.rate"], timeout=10)
+    for tag, extra in (("one_sample_at_start", "metrics: {window_start: 0.1, window_end: 0.105}\noutput: {rate: 100}\n"),
+                       ("one_sample_at_end", "metrics: {window_start: 0.195}\noutput: {rate: 100}\n"),
+                       ("one_sample_at_window_end", "metrics: {window_start: 0.101, window_end: 0.11}\noutput: {rate: 100}\n")):
+        case(f"metrics_window_{tag}[run]", "metrics-window", ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5"],
+             files={"cfg.yaml": scen(extra)}, rc=0, allow_new=["out"],
+             check=lambda d, r: [] if "status       ok" in r.out and re.search(r"RMSE \|p~\|\s+[0-9.]+ m over .*\(1 samples\)", r.out)
+             else [f"expected an ok run with a finite RMSE over 1 sample: {r.out[:300]!r}"], timeout=10)
     case("metrics_window_after_duration[validate]", "metrics-window", ["validate", "{d}/cfg.yaml"],
          files={"cfg.yaml": scen("metrics: {window_start: 0.5}\n")}, err=["window"], timeout=10)
 
@@ -1528,27 +1575,6 @@ xf('h5_trace.cpp prepare_output()/commit_temp(): rename() replaces FIFOs, device
    'sweep_trace_is_symlink[sweep]',
 )
 xf('-o "" is treated as \'not given\' (run/sweep use the config\'s path, eval prints to stdout)',
-)
-xf('sweep.cpp deserialise()/read_run_records(): no checksum, traces not checked, stale .tmp kept',
-   'resume_record_header_only[sweep]',
-   'resume_record_edited_rmse[sweep]',
-   'resume_record_edited_status_t_end[sweep]',
-   'resume_record_dropped_line[sweep]',
-   'resume_record_binary_junk[sweep]',
-   'resume_record_empty[sweep]',
-   'resume_record_of_other_run[sweep]',
-   'resume_deleted_trace[sweep]',
-   'resume_truncated_trace[sweep]',
-   'resume_traces_none_to_all[sweep]',
-   'resume_cleans_stale_tmp[sweep]',
-   'resume_stale_tmp_trace[sweep]',
-)
-xf('merge trusts records the same way resume does (no checksum)',
-   'merge_rejects_edited_record[merge]',
-)
-xf('metrics: an empty window gives RMSE NaN with status ok; aggregate() counts it failed, md does not',
-   'metrics_window_empty[run]',
-   'metrics_window_empty[sweep]',
 )
 xf("CLI11 parses --seed with base detection ('+1', ' 1', '0x1', '010' octal); config uses strtoull base 10",
    'seed_spellings[validate,run]',

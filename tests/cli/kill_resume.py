@@ -48,7 +48,7 @@ except ImportError as e:  # the Debian packages python3-h5py / python3-numpy
 FORBIDDEN = ["Traceback", "terminate called", "Aborted", "internal error", "Segmentation fault",
              "core dumped", "AddressSanitizer", "runtime error:", "what():"]
 SIGNAL_TIMEOUT_S = 5.0
-STATUS_RE = re.compile(r"shard 0 of 1\nruns 16\nran \d+\nskipped \d+\nfailed \d+\ncomplete [01]\n\Z")
+STATUS_RE = re.compile(r"shard 0 of 1\nruns 16\nran \d+\nskipped \d+\nrerun \d+\nstale_temps_removed \d+\nfailed \d+\ncomplete [01]\n\Z")
 
 passed = 0
 failed = 0

@@ -123,15 +123,30 @@ struct SweepRunOptions {
 
 struct SweepOutcome {
   long total = 0, ran = 0, skipped = 0, failed = 0;
+  long rerun = 0;        ///< runs whose record (or trace) was present but invalid: run again
+  long stale_temps = 0;  ///< leftover temporary files of this shard's runs, removed
   bool interrupted = false;
 };
 
 /// Run (or resume) the runs of one shard into output_dir; completed runs are skipped.
 SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& opts);
 
-/// Read run records found in the directories (missing ones are absent from the map).
+/// A record file that exists but is not a valid record of its run (or whose trace is not).
+struct RejectedRun {
+  long index = 0;
+  std::string id;
+  std::string problem;  ///< "<record path>: <why>"
+};
+
+/// Read the valid run records found in the directories (the first valid one of each run): the
+/// checksum, the run's identity, configuration hash and code version, and, for a run with a
+/// trace, the trace itself (trace_mismatch). Missing and invalid ones are absent from the map;
+/// the invalid ones (file present) are appended to `rejected` when given.
 std::map<long, RunRecord> read_run_records(const std::vector<std::string>& dirs,
-                                           const SweepSpec& spec);
+                                           const SweepSpec& spec,
+                                           std::vector<RejectedRun>* rejected = nullptr);
+/// Where a run's trace lives inside an output directory.
+std::string trace_path(const std::string& dir, const RunSpec& r);
 
 struct Aggregate {
   std::string scenario, grid, controller;

@@ -1,5 +1,6 @@
 #include "records.hpp"
 
+#include <cerrno>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -9,6 +10,8 @@
 #include <tuple>
 
 #include "dobibs/core/random.hpp"
+#include "dobibs/core/version.hpp"
+#include "dobibs/io/trace_reader.hpp"
 #include "dobibs/io/record_schema.hpp"
 
 namespace dobibs {
@@ -76,12 +79,32 @@ std::uint64_t config_hash(const Scenario& s) {
   return derive_seed(fnv1a(dump_scenario(t)), s.seed);
 }
 
+namespace {
+/// The checksum line's value: FNV-1a 64 (core/random.hpp) of the record's text before it.
+std::string checksum_of(std::string_view body) { return hex(fnv1a(body)); }
+
+/// A number field: the whole text must parse ("nan"/"inf" included: a failed run's metrics).
+bool parse_number(const std::string& t, bool is_count, double& out) {
+  if (t.empty()) return false;
+  char* end = nullptr;
+  errno = 0;
+  if (is_count) {
+    const long v = std::strtol(t.c_str(), &end, 10);
+    out = static_cast<double>(v);
+  } else {
+    out = std::strtod(t.c_str(), &end);
+  }
+  return *end == '\0' && errno != ERANGE;
+}
+}  // namespace
+
 std::string serialise(const RunRecord& r, std::uint64_t config_hash) {
   std::ostringstream o;
   o << "id " << r.spec.id << "\n"
     << "index " << r.spec.index << "\n"
     << "seed " << r.spec.seed << "\n"
     << "config_hash " << hex(config_hash) << "\n"
+    << "code_version " << version_string() << "\n"
     << "status " << r.status << "\n"
     << "reason " << r.reason << "\n";
   for (const auto& f : record_fields()) {
@@ -93,34 +116,53 @@ std::string serialise(const RunRecord& r, std::uint64_t config_hash) {
       o << fmt17(v);
     o << "\n";
   }
-  o << "end\n";
-  return o.str();
+  std::string body = o.str();
+  body += "checksum " + checksum_of(body) + "\nend\n";
+  return body;
 }
 
-std::optional<RunRecord> deserialise(const std::string& text, const RunSpec& spec,
-                                     std::uint64_t config_hash) {
+Parsed deserialise(const std::string& text, const RunSpec& spec, std::uint64_t config_hash) {
+  auto bad = [](std::string why) { return Parsed{std::nullopt, std::move(why)}; };
+  if (text.empty()) return bad("empty file");
+  // The last two lines are "checksum <hex>" and "end"; the checksum covers all before them.
+  const std::string tail_end = "\nend\n";
+  if (text.size() < tail_end.size() || text.compare(text.size() - tail_end.size(), tail_end.size(), tail_end) != 0)
+    return bad("incomplete (no final 'end' line)");
+  const std::string body_and_sum = text.substr(0, text.size() - tail_end.size() + 1);
+  const auto sum_at = body_and_sum.rfind("checksum ");
+  if (sum_at == std::string::npos || (sum_at > 0 && body_and_sum[sum_at - 1] != '\n'))
+    return bad("no checksum line (written by an older version, or damaged)");
+  const std::string body = body_and_sum.substr(0, sum_at);
+  const std::string sum = body_and_sum.substr(sum_at + 9, body_and_sum.size() - sum_at - 10);
+  if (sum != checksum_of(body)) return bad("checksum mismatch (edited or damaged)");
   std::map<std::string, std::string> kv;
-  std::istringstream in(text);
-  bool ended = false;
+  std::istringstream in(body);
   for (std::string line; std::getline(in, line);) {
-    if (line == "end") {
-      ended = true;
-      break;
-    }
     const auto sp = line.find(' ');
-    kv[line.substr(0, sp)] = sp == std::string::npos ? "" : line.substr(sp + 1);
+    if (sp == std::string::npos || !kv.emplace(line.substr(0, sp), line.substr(sp + 1)).second)
+      return bad("malformed line '" + line.substr(0, 60) + "'");
   }
-  if (!ended || kv["id"] != spec.id || kv["config_hash"] != hex(config_hash)) return std::nullopt;
+  auto has = [&](const char* k) { return kv.count(k) != 0; };
+  if (kv["id"] != spec.id) return bad("the record of another run (" + kv["id"].substr(0, 80) + ")");
+  if (kv["index"] != std::to_string(spec.index) || kv["seed"] != std::to_string(spec.seed))
+    return bad("index or seed differ from this sweep's run " + spec.id);
+  if (kv["config_hash"] != hex(config_hash))
+    return bad("made with another configuration (the resolved scenario or seed changed)");
+  if (kv["code_version"] != version_string())
+    return bad("made by another code version (" + kv["code_version"].substr(0, 60) + ", this is " +
+               version_string() + ")");
+  if (!has("status") || !has("reason")) return bad("no status or reason");
   RunRecord r;
   r.spec = spec;
   r.status = kv["status"];
   r.reason = kv["reason"];
   for (const auto& f : record_fields()) {
-    const std::string& t = kv[f.name];
-    f.set(r, f.is_count ? static_cast<double>(std::strtol(t.c_str(), nullptr, 10))
-                        : std::strtod(t.c_str(), nullptr));
+    double v = 0.0;
+    if (!has(f.name) || !parse_number(kv[f.name], f.is_count, v))
+      return bad(std::string("field ") + f.name + " missing or not a number");
+    f.set(r, v);
   }
-  return r;
+  return {r, {}};
 }
 
 const std::vector<RunColumn>& run_columns() {
@@ -162,36 +204,58 @@ const std::vector<RunColumn>& run_columns() {
 
 }  // namespace records
 
+namespace fs = std::filesystem;
+
 namespace {
-std::string read_text(const std::string& path) {
+/// The file's bytes; nullopt when it does not exist (or is not a regular file).
+std::optional<std::string> read_text(const std::string& path) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return std::nullopt;
   std::ifstream in(path, std::ios::binary);
-  if (!in) return {};
+  if (!in) return std::string();
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
 }
 }  // namespace
 
+std::string trace_path(const std::string& dir, const RunSpec& r) {
+  return (fs::path(dir) / "traces" / (r.id + ".h5")).string();
+}
+
 std::map<long, RunRecord> read_run_records(const std::vector<std::string>& dirs,
-                                           const SweepSpec& spec) {
+                                           const SweepSpec& spec, std::vector<RejectedRun>* rejected) {
   std::map<long, RunRecord> out;
   // Resolving is the slow part (a YAML round trip): once per (scenario, grid point, controller).
   std::map<std::tuple<int, int, int>, Scenario> resolved;
   for (const auto& run : expand(spec)) {
+    std::vector<std::string> problems;
     for (const auto& d : dirs) {
-      const std::string text = read_text(records::record_path(d, run));
-      if (text.empty()) continue;
+      const std::string path = records::record_path(d, run);
+      const auto text = read_text(path);
+      if (!text) continue;
       const auto key = std::make_tuple(run.scenario, run.grid, static_cast<int>(run.controller));
       auto it = resolved.find(key);
       if (it == resolved.end()) it = resolved.emplace(key, resolve_run(spec, run)).first;
       Scenario s = it->second;
       s.seed = run.seed;
-      const auto h = records::config_hash(s);
-      if (auto rec = records::deserialise(text, run, h)) {
-        out[run.index] = *rec;
+      auto parsed = records::deserialise(*text, run, records::config_hash(s));
+      if (parsed.record && run.trace) {
+        // The record is written after the trace and vouches for it: check it is still there.
+        const std::string tp = trace_path(d, run);
+        const std::string why = trace_mismatch(
+            tp, {dump_scenario(s), s.seed, parsed.record->status, parsed.record->t_end});
+        if (!why.empty()) parsed = {std::nullopt, "its trace " + tp + ": " + why};
+      }
+      if (parsed.record) {
+        out[run.index] = *parsed.record;
+        problems.clear();
         break;
       }
+      problems.push_back(path + ": " + parsed.problem);
     }
+    if (rejected)
+      for (auto& p : problems) rejected->push_back({run.index, run.id, std::move(p)});
   }
   return out;
 }

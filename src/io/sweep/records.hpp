@@ -20,10 +20,19 @@ std::string record_path(const std::string& dir, const RunSpec& r);
 /// Identity of a run's resolved configuration: the dump without the seed, mixed with the seed.
 std::uint64_t config_hash(const Scenario& s);
 
+/// The record's text: key/value lines, then "checksum <FNV-1a 64 of every line before it>" and
+/// "end". It names what the run's outputs depend on: id, index, seed, the resolved-configuration
+/// hash and the code version (version_string()).
 std::string serialise(const RunRecord& r, std::uint64_t config_hash);
-/// Parse a record; nullopt when the file is incomplete or belongs to another configuration.
-std::optional<RunRecord> deserialise(const std::string& text, const RunSpec& spec,
-                                     std::uint64_t config_hash);
+
+/// A parsed record, or why the text is not a valid record of this run (then `record` is empty).
+struct Parsed {
+  std::optional<RunRecord> record;
+  std::string problem;  ///< e.g. "checksum mismatch (edited or damaged)"; empty when valid
+};
+/// Parse and check a record against the run it should describe: complete, checksum, id, index,
+/// seed, configuration hash and code version all as expected, every field a number.
+Parsed deserialise(const std::string& text, const RunSpec& spec, std::uint64_t config_hash);
 
 /// A column of the runs table.
 struct RunColumn {

@@ -3,14 +3,17 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <system_error>
 #include <thread>
 
 #include "dobibs/core/controller.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/h5_trace.hpp"
+#include "dobibs/io/trace_reader.hpp"
 #include "records.hpp"
 
 namespace dobibs {
@@ -34,19 +37,48 @@ RunRecord execute(const SweepSpec& spec, const RunSpec& run, const std::string& 
   rec.stats = r.stats;
   rec.ticks = r.controller_ticks;
   if (r.status == RunStatus::kInterrupted) return rec;
+  if (rec.status == "ok" && rec.metrics.samples == 0) {
+    // Validation rejects a window between two output samples (scenario_checks.cpp); should a
+    // run still end with none, its NaN RMSE is a failure in every table, not an "ok" run.
+    rec.status = "no_metric_samples";
+    rec.reason = "no output sample fell in the metrics window";
+  }
   if (run.trace) {
     TraceFileInfo info;
     info.config_yaml = dump_scenario(s);
     info.seed = s.seed;
     info.controller = display_name(s.controller.type);
     info.controller_state_names = make_controller(s.controller, s.vehicle)->state_names();
-    write_trace_h5((fs::path(dir) / "traces" / (run.id + ".h5")).string(), info, r,
-                   *trace);
+    write_trace_h5(trace_path(dir, run), info, r, *trace);
   }
   // The record comes last: its presence means the run (and its trace) is complete.
   write_file_atomic(records::record_path(dir, run),
                     records::serialise(rec, records::config_hash(s)));
   return rec;
+}
+
+/// Remove the temporaries (".NAME.tmp.PID.N", io/atomic_file) of these runs' records and traces
+/// left by an interrupted or killed earlier process. Only names of this shard's own runs: another
+/// shard writing into the same directory at the same time keeps its files. Returns the count.
+long remove_stale_temps(const std::string& dir, const std::vector<RunSpec>& runs) {
+  // Per directory, the file names whose temporaries are ours.
+  std::map<fs::path, std::set<std::string>> ours;
+  for (const auto& r : runs)
+    for (const fs::path& p : {fs::path(records::record_path(dir, r)), fs::path(trace_path(dir, r))})
+      ours[p.parent_path()].insert(p.filename().string());
+  long removed = 0;
+  for (const auto& [d, names] : ours) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(d, ec)) {
+      const std::string n = e.path().filename().string();
+      const auto tmp = n.find(".tmp.");
+      if (n.size() < 2 || n[0] != '.' || tmp == std::string::npos) continue;
+      if (!names.count(n.substr(1, tmp - 1))) continue;
+      std::error_code rm;
+      if (e.is_regular_file(rm) && fs::remove(e.path(), rm)) ++removed;
+    }
+  }
+  return removed;
 }
 
 }  // namespace
@@ -59,12 +91,24 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   SweepOutcome out;
   out.total = static_cast<long>(mine.size());
 
-  // Resume: a run whose complete record (for the same resolved configuration) exists is done.
+  // Resume: a run whose valid record (same run, configuration and code version, checksum,
+  // trace) exists is done; an invalid one is reported and run again.
   std::vector<RunSpec> todo;
   {
-    const auto done = read_run_records({o.output_dir}, spec);
-    for (const auto& r : mine)
+    out.stale_temps = remove_stale_temps(o.output_dir, mine);
+    std::vector<RejectedRun> rejected;
+    const auto done = read_run_records({o.output_dir}, spec, &rejected);
+    std::set<long> in_shard;
+    for (const auto& r : mine) {
+      in_shard.insert(r.index);
       if (!done.count(r.index)) todo.push_back(r);
+    }
+    for (const auto& x : rejected) {
+      if (!in_shard.count(x.index)) continue;
+      ++out.rerun;
+      std::fprintf(stderr, "sweep: re-run %s: invalid record or trace: %s\n", x.id.c_str(),
+                   x.problem.c_str());
+    }
     out.skipped = out.total - static_cast<long>(todo.size());
   }
   std::atomic<size_t> next{0};
