@@ -1063,7 +1063,20 @@ def eval_csv(**over):
     return ",".join(EVAL_COLS) + "\n" + ",".join(row[c] for c in EVAL_COLS) + "\n"
 
 
-def eval_deterministic(fmt_name):
+def eval_csv_for(law, **over):
+    """eval_csv with the law's own state columns (those of `eval-controller --columns`)."""
+    r = execute([BIN, "eval-controller", "--columns", "--set", f"controller.type={law}"], REPO, timeout=10)
+    m = re.search(r"the law's state \(([^)]*)\)", r.out)
+    names = [n.strip() for n in m.group(1).split(",") if n.strip()] if m else []
+    base = [c for c in EVAL_COLS if c in EVAL_ROW and not c.startswith(("delta1_", "z_")) and c != "u"]
+    row = {c: EVAL_ROW[c] for c in base}
+    row.update({n: "0" for n in names})
+    row.update({k: str(v) for k, v in over.items()})
+    cols = list(row)
+    return ",".join(cols) + "\n" + ",".join(row[c] for c in cols) + "\n"
+
+
+def eval_deterministic(fmt_name, extra=()):
     """Run the same eval twice more; outputs byte-identical, JSON strict, finite-or-flagged."""
     def check(d, r):
         probs = []
@@ -1072,7 +1085,7 @@ def eval_deterministic(fmt_name):
         outs = []
         for i in range(1):
             o = os.path.join(d, f"again{i}.{fmt_name}")
-            rr = execute([BIN, "eval-controller", os.path.join(d, "s.csv"), "-o", o], d, timeout=10)
+            rr = execute([BIN, "eval-controller", os.path.join(d, "s.csv"), "-o", o, *extra], d, timeout=10)
             if rr.rc != r.rc:
                 probs.append(f"second run exit {rr.rc} != {r.rc}")
             with open(o, "rb") as f:
@@ -1128,6 +1141,36 @@ def eval_cases():
              ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
              files={"s.csv": eval_csv(q_w=q[0], q_x=q[1], q_y=q[2], q_z=q[3])},
              err=["s.csv", ("quaternion", "q_w")], timeout=10)
+    # Variants added with the fix: the other laws (their own non-finite paths), a NaN quaternion
+    # component (a value, reported by the law, not a zero rotation), several bad rows at once, a
+    # denormal quaternion (norm < 1e-6: bad input), a huge one (a rotation, scaled first).
+    for law in ("se3", "px4"):
+        for tag, over in (("t_1e308", {"t": "1e308"}), ("p_nan", {"p_x": "nan"}), ("omega_1e300", {"omega_x": "1e300"})):
+            case(f"eval_{law}_{tag}[json]", "silent",
+                 ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json", "--set", f"controller.type={law}"],
+                 files={"s.csv": eval_csv_for(law, **over)}, rc=(0, 2), allow_new=["e.", "again"],
+                 check=eval_deterministic("json", ["--set", f"controller.type={law}"]), timeout=10)
+    case("eval_quaternion_nan_component[json]", "silent", ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+         files={"s.csv": eval_csv(q_x="nan")}, rc=0, allow_new=["e.", "again"],
+         check=lambda d, r: eval_deterministic("json")(d, r) + (
+             [] if strict_json(open(os.path.join(d, "e.json")).read())[0]["status"] != "ok"
+             else ["a NaN quaternion component gave status ok"]), timeout=10)
+    case("eval_quaternion_zero_second_row[eval-controller]", "silent",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+         files={"s.csv": eval_csv() + eval_csv(q_w=0).splitlines()[1] + "\n"},
+         err=["s.csv:3", ("quaternion", "q_w")], timeout=10)
+    case("eval_quaternion_denormal_rejected[eval-controller]", "silent",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+         files={"s.csv": eval_csv(q_w="0", q_x="0", q_y="4.9e-324", q_z="0")},
+         err=["s.csv:2", ("quaternion", "q_w")], timeout=10)
+    case("eval_quaternion_huge_is_rotation[eval-controller]", "silent",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
+         files={"s.csv": eval_csv(q_w="1e300", q_x="0", q_y="0", q_z="0")}, rc=0, allow_new=["e.json"],
+         check=lambda d, r: [] if strict_json(open(os.path.join(d, "e.json")).read())[0]["status"] == "ok"
+         else ["(1e300, 0, 0, 0) is the identity rotation: expected status ok"], timeout=10)
+    case("eval_overflow_names_column[eval-controller]", "silent",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.csv"],
+         files={"s.csv": eval_csv(v_y="-1e999")}, err=["s.csv:2", "v_y", "range"], timeout=10)
     case("eval_quaternion_unnormalised_ok[eval-controller]", "silent",
          ["eval-controller", "{d}/s.csv", "-o", "{d}/e.json"],
          files={"s.csv": eval_csv(q_w=2, q_x=0, q_y=0, q_z=0)}, rc=0, allow_new=["e.json"],
@@ -1239,6 +1282,37 @@ def resume_cases():
          setup=lambda d: (copy_ref(d), open(os.path.join(d, "o/traces/paper/g000/bs/.s000.h5.tmp.999999.3"), "w").write("x")),
          check=resume_check(0, extra=lambda d, r: ["stale trace temp still there"] if os.path.exists(os.path.join(d, "o/traces/paper/g000/bs/.s000.h5.tmp.999999.3")) else []),
          timeout=30)
+    # Variants added with the fix: a record re-signed (valid checksum) but of another code
+    # version, configuration hash or seed (FNV-1a detects damage, not a deliberate forgery:
+    # docs/configuration.md); text after 'end'; another run's trace in place of this one's; a record cut
+    # before its checksum; a trace replaced by a non-HDF5 file; and merge with a deleted trace.
+    def resign(data, **changes):
+        body = data[:data.index(b"checksum ")]
+        for k, v in changes.items():
+            body = re.sub(rb"^" + k.encode() + rb" [^\n]*", k.encode() + b" " + v, body, flags=re.M)
+        h = 0xcbf29ce484222325
+        for byte in body:
+            h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+        return body + b"checksum %016x\nend\n" % h
+    for tag, ch in (("other_code_version", {"code_version": b"0.0.0 (elsewhere)"}),
+                    ("other_config_hash", {"config_hash": b"0123456789abcdef"}),
+                    ("other_seed", {"seed": b"12345"})):
+        case(f"resume_record_{tag}[sweep]", "resume", argv, setup=edit(rec, lambda data, ch=ch: resign(data, **ch)),
+             rc=0, may_change=["o/"], check=resume_check(1), err=[reported], timeout=30)
+    case("resume_record_line_after_end[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(rec, lambda data: data + b"rmse 0\n"), check=resume_check(1), err=[reported], timeout=30)
+    case("resume_trace_of_other_run[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(trace, lambda data: open(os.path.join(reference_sweep(), "o/traces/paper/g000/bs/s001.h5"), "rb").read()),
+         check=resume_check(1), err=[("trace",)], timeout=30)
+    case("resume_trace_not_hdf5[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(trace, lambda data: b"not hdf5\n"), check=resume_check(1), err=[("trace",)], timeout=30)
+    case("resume_record_cut_before_checksum[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit(rec, lambda data: data[:data.index(b"checksum ")] + b"end\n"), check=resume_check(1),
+         err=[reported], timeout=30)
+    case("merge_rejects_deleted_trace[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
+         setup=lambda d: (copy_ref(d), os.remove(os.path.join(d, trace))), err=["s000", "trace"], timeout=30)
+    case("merge_rejects_empty_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
+         setup=edit(rec, lambda data: b""), err=["s000", ("missing", "invalid", "empty")], timeout=30)
     # merge must apply the same trust rules as resume.
     case("merge_rejects_edited_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
          setup=edit(rec, edit_rmse), err=["s000", ("missing", "invalid", "checksum")],
@@ -1408,6 +1482,22 @@ def misc_cases():
     case("metrics_window_empty[sweep]", "metrics-window", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
          files={"cfg.yaml": scen(empty_window), "sweep.yaml": sweep_yaml()}, rc=(0, 2, 3), allow_new=["o"],
          check=sweep_consistent, timeout=20)
+    # Variants added with the fix: the window between samples of a slower output rate, given by
+    # --set in a sweep's grid, and the exact edge cases that do hold one sample.
+    case("metrics_window_between_samples_set[validate]", "metrics-window",
+         ["validate", "{d}/cfg.yaml", "--set", "output.rate=10", "--set", "metrics.window_end=0.19"],
+         files={"cfg.yaml": scen("metrics: {window_start: 0.11}\n")}, err=["window", "output.rate"], timeout=10)
+    case("metrics_window_in_grid[validate]", "metrics-window", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": scen("metrics: {window_start: 0.101}\n"),
+                "sweep.yaml": sweep_yaml("grid:\n  metrics.window_end: [0.2, 0.105]\n")},
+         err=["window", "output.rate"], timeout=10)
+    for tag, extra in (("one_sample_at_start", "metrics: {window_start: 0.1, window_end: 0.105}\noutput: {rate: 100}\n"),
+                       ("one_sample_at_end", "metrics: {window_start: 0.195}\noutput: {rate: 100}\n"),
+                       ("one_sample_at_window_end", "metrics: {window_start: 0.101, window_end: 0.11}\noutput: {rate: 100}\n")):
+        case(f"metrics_window_{tag}[run]", "metrics-window", ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5"],
+             files={"cfg.yaml": scen(extra)}, rc=0, allow_new=["out"],
+             check=lambda d, r: [] if "status       ok" in r.out and re.search(r"RMSE \|p~\|\s+[0-9.]+ m over .*\(1 samples\)", r.out)
+             else [f"expected an ok run with a finite RMSE over 1 sample: {r.out[:300]!r}"], timeout=10)
     case("metrics_window_after_duration[validate]", "metrics-window", ["validate", "{d}/cfg.yaml"],
          files={"cfg.yaml": scen("metrics: {window_start: 0.5}\n")}, err=["window"], timeout=10)
 
@@ -1485,47 +1575,6 @@ xf('h5_trace.cpp prepare_output()/commit_temp(): rename() replaces FIFOs, device
    'sweep_trace_is_symlink[sweep]',
 )
 xf('-o "" is treated as \'not given\' (run/sweep use the config\'s path, eval prints to stdout)',
-)
-xf('eval_controller.cpp: non-finite inputs accepted; uninitialised/UB values; JSON prints inf/-nan',
-   'eval_t_1e400[json]',
-   'eval_t_1e400[csv]',
-   'eval_t_1e308[json]',
-   'eval_t_1e308[csv]',
-   'eval_p_1e300[json]',
-   'eval_v_1e200[json]',
-   'eval_omega_1e300[json]',
-   'eval_omega_1e300[csv]',
-   'eval_u_1e308[json]',
-   'eval_z_1e300[json]',
-   'eval_delta1_inf[json]',
-   'eval_p_nan[json]',
-   'eval_p_nan[csv]',
-)
-xf('eval_controller.cpp: rotation_from_quat() normalises a zero quaternion silently',
-   'eval_quaternion_zero[eval-controller]',
-   'eval_quaternion_neg_zero[eval-controller]',
-   'eval_quaternion_tiny[eval-controller]',
-)
-xf('sweep.cpp deserialise()/read_run_records(): no checksum, traces not checked, stale .tmp kept',
-   'resume_record_header_only[sweep]',
-   'resume_record_edited_rmse[sweep]',
-   'resume_record_edited_status_t_end[sweep]',
-   'resume_record_dropped_line[sweep]',
-   'resume_record_binary_junk[sweep]',
-   'resume_record_empty[sweep]',
-   'resume_record_of_other_run[sweep]',
-   'resume_deleted_trace[sweep]',
-   'resume_truncated_trace[sweep]',
-   'resume_traces_none_to_all[sweep]',
-   'resume_cleans_stale_tmp[sweep]',
-   'resume_stale_tmp_trace[sweep]',
-)
-xf('merge trusts records the same way resume does (no checksum)',
-   'merge_rejects_edited_record[merge]',
-)
-xf('metrics: an empty window gives RMSE NaN with status ok; aggregate() counts it failed, md does not',
-   'metrics_window_empty[run]',
-   'metrics_window_empty[sweep]',
 )
 xf("CLI11 parses --seed with base detection ('+1', ' 1', '0x1', '010' octal); config uses strtoull base 10",
    'seed_spellings[validate,run]',
