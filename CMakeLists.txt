@@ -58,6 +58,7 @@ add_library(dobibs_core
   src/core/sensors.cpp
   src/core/metrics.cpp
   src/core/closed_loop.cpp
+  src/core/interrupt.cpp
   ${CMAKE_BINARY_DIR}/generated/version.cpp)
 target_include_directories(dobibs_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(dobibs_core PUBLIC Eigen3::Eigen)

@@ -5,21 +5,18 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <new>
 
 #include "dobibs/core/controller_registry.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/cli/commands.hpp"
 
 namespace {
-
-std::atomic<bool> g_cancel{false};
-extern "C" void on_signal(int) { g_cancel.store(true); }
 
 // An output option given as "" is bad input, not "option not given".
 const CLI::Validator kNonEmptyPath(
@@ -144,16 +141,20 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  install_interrupt_handlers();
+  std::atomic<bool>* const cancel = &interrupt_flag();
   try {
-    if (*run_cmd) return cmd_run(run, &g_cancel);
+    if (*run_cmd) return cmd_run(run, cancel);
     if (*validate_cmd) return cmd_validate(validate);
     if (*dump_cmd) return cmd_dump_config(dump);
     if (*verify_cmd) return cmd_verify(verify);
     if (*eval_cmd) return cmd_eval_controller(eval);
-    if (*sweep_cmd) return cmd_sweep(sweep, &g_cancel);
+    if (*sweep_cmd) return cmd_sweep(sweep, cancel);
     if (*merge_cmd) return cmd_merge(merge);
+  } catch (const Interrupted& e) {
+    // SIGINT/SIGTERM: what was half-written is removed, earlier complete outputs are kept.
+    std::fprintf(stderr, "%s; stopped (exit 130)\n", e.what());
+    return 130;
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;

@@ -10,6 +10,7 @@
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/controller.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
@@ -55,6 +56,7 @@ StateInput read_csv_states(const std::string& path) {
   in.header = split_csv(line);
   long lineno = 1;
   while (std::getline(f, line)) {
+    check_interrupt("reading the states (eval-controller)");
     ++lineno;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     in.rows.push_back(split_csv(line));
@@ -195,6 +197,7 @@ int cmd_eval_controller(const EvalOptions& o) {
 
   std::vector<std::vector<std::string>> rows;
   for (size_t row = 0; row < input.rows.size(); ++row) {
+    check_interrupt("evaluating the controller (eval-controller)");
     const auto& f = input.rows[row];
     const std::string& where = input.where[row];
     auto num = [&](size_t i) {
@@ -239,17 +242,20 @@ int cmd_eval_controller(const EvalOptions& o) {
     format = o.output.size() > 5 && o.output.substr(o.output.size() - 5) == ".json" ? "json" : "csv";
   if (format != "csv" && format != "json")
     throw ConfigError("--format: expected csv or json, got '" + format + "'");
+  constexpr const char* kFormatting = "formatting the output (eval-controller)";
   std::ostringstream out;
   if (format == "csv") {
     for (size_t i = 0; i < names.size(); ++i) out << (i ? "," : "") << names[i];
     out << "\n";
     for (const auto& r : rows) {
+      check_interrupt(kFormatting);
       for (size_t i = 0; i < r.size(); ++i) out << (i ? "," : "") << r[i];
       out << "\n";
     }
   } else {
     out << "[\n";
     for (size_t n = 0; n < rows.size(); ++n) {
+      check_interrupt(kFormatting);
       out << "  {";
       for (size_t i = 0; i < names.size(); ++i) {
         const bool str = names[i] == "status";

@@ -123,7 +123,10 @@ int cmd_run(const RunOptions& o, const std::atomic<bool>* cancel) {
   const auto t0 = std::chrono::steady_clock::now();
   const RunResult r = simulate(s, recorder ? &*recorder : nullptr, cancel);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  if (trace) {
+  // An interrupted run writes no trace: an earlier complete file of that name is kept
+  // (README, "Interrupts").
+  const bool interrupted = r.status == RunStatus::kInterrupted;
+  if (trace && !interrupted) {
     TraceFileInfo info;
     info.config_yaml = dump_scenario(s);
     info.seed = s.seed;
@@ -144,9 +147,14 @@ int cmd_run(const RunOptions& o, const std::atomic<bool>* cancel) {
     std::printf("solver       %ld steps, %ld RHS evaluations, %ld error-test failures, "
                 "%ld restarts\n",
                 r.stats.steps, r.stats.rhs_evals, r.stats.error_test_failures, r.stats.restarts);
-    if (trace) std::printf("trace        %s\n", s.output.path.c_str());
+    if (trace && !interrupted) std::printf("trace        %s\n", s.output.path.c_str());
   }
-  if (r.status == RunStatus::kInterrupted) return 130;
+  if (interrupted) {
+    std::fprintf(stderr, "interrupted at t = %.6g s; %s\n", r.t_end,
+                 trace ? ("no trace written (" + s.output.path + " is unchanged)").c_str()
+                       : "stopped");
+    return 130;
+  }
   return r.ok() ? 0 : 3;
 }
 

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "dobibs/cli/commands.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
 
 namespace dobibs {
@@ -106,6 +107,7 @@ int plan(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
   check_scenario(s);
   const auto t0 = std::chrono::steady_clock::now();
   simulate(s);
+  check_interrupt("calibrating the plan");
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double per_run = wall * full / s.duration;
   const double core_hours = per_run * static_cast<double>(runs.size()) / 3600.0;

@@ -4,12 +4,14 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <climits>
 
 #include <atomic>
 #include <cerrno>
 #include <system_error>
 
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/config.hpp"
 
 namespace dobibs {
@@ -145,7 +147,20 @@ void finish_atomic(const std::string& path, const OutputPath& out, const TempFil
     if (failed && err == 0) err = errno != 0 ? errno : EIO;
   };
   errno = 0;
-  note(std::fwrite(data, 1, size, f) != size);
+  // In pieces, so that an interrupt stops a large write (the temporary file is then removed).
+  // A file of one piece is always written whole: a sweep records its state after an interrupt.
+  constexpr std::size_t kPiece = std::size_t{4} << 20;
+  bool interrupted = false;
+  for (std::size_t at = 0; at < size && err == 0; at += kPiece) {
+    if (at > 0 && (interrupted = interrupt_requested())) break;
+    const std::size_t n = std::min(kPiece, size - at);
+    note(std::fwrite(data + at, 1, n, f) != n);
+  }
+  if (interrupted) {
+    std::fclose(f);
+    remove_quietly(temp);
+    check_interrupt(("writing " + path).c_str());
+  }
   note(std::fflush(f) != 0);
   note(std::ferror(f) != 0);
   note(std::fclose(f) != 0);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "dobibs/core/controller.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/record_schema.hpp"
 #include "h5_util.hpp"
@@ -213,8 +214,10 @@ void write_trace_content(hid_t root, const TraceFileInfo& info, const RunResult&
     if (std::string(name) == "controller")
       attr_strings(g.get(), "controller_state_names", info.controller_state_names);
   }
-  for (std::size_t i = 0; i < columns.series.size(); ++i)
+  for (std::size_t i = 0; i < columns.series.size(); ++i) {
+    check_interrupt("building the HDF5 trace");
     write_series(root, columns.series[i], columns.data[i], rows);
+  }
 }
 
 }  // namespace

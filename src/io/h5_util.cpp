@@ -9,6 +9,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
 
 namespace dobibs::h5 {
@@ -228,9 +229,12 @@ void write_h5_atomic(const std::string& path, const FileContent& content, std::s
   try {
     std::lock_guard<std::mutex> lock(g_hdf5_mutex);
     image = build_image(content, size_hint);
+  } catch (const Interrupted&) {
+    throw;  // the content polls the interrupt flag; ~AtomicFile removes the temporary file
   } catch (const std::exception& e) {  // Hdf5Failure, or bad_alloc from the buffers
     file.fail(e.what());
   }
+  check_interrupt("writing an HDF5 file");
   // The disk write needs no lock: every writer has its own temporary file.
   file.commit(image.data.get(), image.size);
 }

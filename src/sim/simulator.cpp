@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "dobibs/core/closed_loop.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/core/random.hpp"
 #include "dobibs/core/sensors.hpp"
 #include "dobibs/core/wind.hpp"
@@ -49,7 +50,7 @@ class Run {
   Run(const Scenario& sc, SampleSink* sink, const std::atomic<bool>* cancel)
       : sc_(sc),
         sink_(sink),
-        cancel_(cancel),
+        cancel_(cancel ? cancel : &interrupt_flag()),
         plant_(sc.vehicle, sc.actuator, sc.disturbance),
         ctrl_(make_controller(sc.controller, sc.vehicle)),
         traj_(make_trajectory(sc.trajectory)),
@@ -118,6 +119,7 @@ class Run {
     result_.reason = std::move(reason);
     result_.t_end = t;
   }
+  bool cancelled() const { return cancel_->load(std::memory_order_relaxed); }
   bool check_state(double t, const double* y);
   bool handle(Integrator::Outcome o);
 
@@ -151,6 +153,9 @@ class Run {
 
 int Run::rhs(double t, const double* y, double* ydot, void* self) {
   auto& r = *static_cast<Run*>(self);
+  // An interrupt stops a long solver call between two evaluations: an unrecoverable RHS
+  // failure makes CVODE/ARKODE return at once; handle() reports it as interrupted.
+  if (r.cancelled()) return -1;
   const std::span<const double> ys(y, static_cast<size_t>(r.n_));
   const std::span<double> yd(ydot, static_cast<size_t>(r.n_));
   if (r.continuous_) {
@@ -326,6 +331,10 @@ bool Run::handle(Integrator::Outcome o) {
       return false;
     }
     case Integrator::Outcome::kFailure: {
+      if (cancelled()) {
+        fail(RunStatus::kInterrupted, "interrupted", t);
+        return false;
+      }
       const auto y = solver_->state();
       const bool finite = std::all_of(y.begin(), y.end(), [](double v) { return std::isfinite(v); });
       fail(finite ? RunStatus::kSolverFailure : RunStatus::kNonFinite, solver_->failure_message(), t);
@@ -385,12 +394,17 @@ RunResult Run::execute() {
   record_due(0.0, y_.data());
   bool alive = true;
   while (alive && t < sc_.duration - kTimeEps) {
-    if (cancel_ && cancel_->load(std::memory_order_relaxed)) {
+    if (cancelled()) {
       fail(RunStatus::kInterrupted, "interrupted", t);
       break;
     }
     const double t_next = next_event_time();
     while (alive && out_time(out_k) < t_next - kTimeEps) {
+      if (cancelled()) {
+        fail(RunStatus::kInterrupted, "interrupted", solver_->time());
+        alive = false;
+        break;
+      }
       alive = handle(solver_->advance(out_time(out_k), t_next));
       if (alive) {
         record(out_time(out_k), solver_->state().data());

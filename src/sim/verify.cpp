@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "dobibs/core/controller_registry.hpp"
+#include "dobibs/core/interrupt.hpp"
 
 namespace dobibs {
 
@@ -107,6 +108,10 @@ Scenario verification_scenario() {
   return s;
 }
 
+namespace {
+constexpr const char* kVerifying = "checking the error system (verify)";
+}  // namespace
+
 std::vector<VerifyReport> verify_error_dynamics(const Scenario& base) {
   std::vector<VerifyReport> reports;
   for (const ControllerEntry& entry : controller_registry()) {
@@ -126,13 +131,15 @@ std::vector<VerifyReport> verify_error_dynamics(const Scenario& base) {
 
     // Disturbed run: residuals and the observer error's decay.
     StateRecorder rec;
-    const RunResult r = simulate(sc, &rec);
+    const RunResult r = simulate(sc, &rec);  // polls the interrupt flag
+    check_interrupt(kVerifying);
     rep.status = to_string(r.status);
     rep.samples = static_cast<long>(rec.t.size());
     Vec3 dt0 = Vec3::Zero();
     double sxx = 0, sxy = 0, sx = 0, sy = 0;
     long nfit = 0;
     for (size_t n = 0; n < rec.t.size(); ++n) {
+      check_interrupt(kVerifying);
       const double t = rec.t[n];
       const auto& y = rec.y[n];
       Eigen::VectorXd x1;
@@ -166,6 +173,7 @@ std::vector<VerifyReport> verify_error_dynamics(const Scenario& base) {
     nominal.disturbance.model = DisturbanceParams::Model::kNone;
     StateRecorder rec0;
     simulate(nominal, &rec0);
+    check_interrupt(kVerifying);
     const Plant plant0(nominal.vehicle, nominal.actuator, nominal.disturbance);
     const ClosedLoop loop0{plant0, ctrl, *traj, Vec3::Zero()};
     const ErrorSystem es0{loop0, ctrl};
@@ -178,6 +186,7 @@ std::vector<VerifyReport> verify_error_dynamics(const Scenario& base) {
     double prev_V5 = 0.0, V5_0 = 0.0, max_abs_V5_dot = 0.0, max_abs_expected = 0.0;
     double max_V5_dot = -INFINITY, max_identity = 0.0;
     for (size_t n = 0; n < rec0.t.size(); ++n) {
+      check_interrupt(kVerifying);
       Eigen::VectorXd x1;
       Vec3 dh;
       es0.coordinates(rec0.t[n], rec0.y[n], x1, dh);

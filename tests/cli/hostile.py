@@ -762,14 +762,65 @@ def signal_cases():
              setup=mkdir("out"), sig=sig, trigger=file_appears(r"^out/\.x\.h5\.tmp\."), rc=130,
              timeout=60, allow_new=["out"], check=no_final("out/x.h5", allow_interrupted=False))
         # An interrupted run must keep the previous complete trace of the same name.
+        # (3000 s: the run must still be going when the signal comes, 1 s in.)
         case(f"interrupted_run_keeps_trace_{sn}[run]", "signals",
              ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5", "-q"],
-             files={"cfg.yaml": "base: {scenario}\nduration: 60\n", "out/x.h5": b"previous complete trace\n"},
+             files={"cfg.yaml": "base: {scenario}\nduration: 3000\n", "out/x.h5": b"previous complete trace\n"},
              sig=sig, trigger=1.0, rc=130, timeout=60, allow_new=["out"],
              check=lambda d, r: [])
         case(f"sweep_resume_scan_{sn}[sweep]", "signals", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
              files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig,
              trigger=1.0, rc=130, timeout=60, allow_new=["o"])
+        # Variants (added with the fix): other long phases and other timings.
+        # The resume scan itself: one grid point, 10^6 seeds (loading is quick; listing the
+        # runs and scanning their records is not), the signal 0.5 s after sweep.origin appears.
+        case(f"sweep_scan_after_origin_{sn}[sweep]", "signals", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(seeds=1000000)}, sig=sig,
+             trigger=after(file_appears(r"^o/sweep\.origin$"), 0.5), rc=130, timeout=60, allow_new=["o"],
+             check=no_final("o/summary.csv", allow_interrupted=False))
+        # dump-config and sweep --plan load the same big sweep.
+        case(f"dump_config_sweep_{sn}[dump-config]", "signals", ["dump-config", "{d}/sweep.yaml"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig, trigger=0.5,
+             rc=130, timeout=60, err=["interrupted"], allow_new=[])
+        case(f"sweep_plan_loading_{sn}[sweep]", "signals", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--plan"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig, trigger=0.5,
+             rc=130, timeout=60, err=["interrupted"], allow_new=[])
+        # The same long solver call in ARKODE (explicit Runge-Kutta), the signal later.
+        rk = stiff.replace("method: adams", "method: dp54")
+        case(f"rk_solver_{sn}[run]", "signals", ["run", "{d}/rk.yaml", "--no-trace", "-q"],
+             files={"rk.yaml": rk}, sig=sig, trigger=1.5, rc=130, timeout=60, allow_new=[])
+        # verify early (first variant) and eval-controller writing CSV to stdout, late.
+        case(f"verify_early_{sn}[verify]", "signals", ["verify", "--duration", "400"], sig=sig,
+             trigger=0.3, rc=130, timeout=60, err=["interrupted"], allow_new=[])
+        case(f"eval_big_csv_stdout_{sn}[eval-controller]", "signals", ["eval-controller", "{d}/s.csv"],
+             files={"s.csv": big_csv(600000)}, sig=sig, trigger=2.0, rc=130, timeout=60, allow_new=[])
+        # An interrupted run keeps an earlier *real* trace (made by a short run) byte for byte.
+        case(f"interrupted_run_keeps_real_trace_{sn}[run]", "signals",
+             ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5", "-q"],
+             files={"cfg.yaml": "base: {scenario}\nduration: 3000\n"},
+             setup=earlier_trace("out/x.h5"), sig=sig, trigger=1.0, rc=130, timeout=60,
+             allow_new=["out"], check=no_final("out/x.h5", allow_interrupted=True))
+
+
+def after(trigger, seconds):
+    """A trigger that holds `seconds` after `trigger` first held."""
+    first = []
+
+    def t(d):
+        if not first and trigger(d):
+            first.append(time.monotonic())
+        return bool(first) and time.monotonic() - first[0] >= seconds
+    return t
+
+
+def earlier_trace(rel):
+    """Setup: a complete trace at `rel`, written by a short run of the paper scenario."""
+    def make(d):
+        r = execute([BIN, "run", SCENARIO, "-o", os.path.join(d, rel), "-q", "--set", "duration=0.2",
+                     "--set", "metrics.window_start=0.1"], d, timeout=30)
+        if r.rc != 0:
+            raise RuntimeError(f"earlier trace: exit {r.rc}: {r.err[:300]}")
+    return make
 
 
 def no_final(rel, allow_interrupted):
@@ -1446,26 +1497,6 @@ def same_verdict_as(other):
 # XFAIL: the cases failing on main at 30edd2d (measured with its Release build), each with the
 # root cause. Remove a case's name here in the commit that fixes it.
 
-xf('cancel flag not checked in verify, config loading, eval-controller, resume scan, or inside a CVode call',
-   'verify_SIGINT[verify]',
-   'stiff_solver_SIGINT[run]',
-   'sweep_loading_SIGINT[validate]',
-   'eval_big_csv_SIGINT[eval-controller]',
-   'sweep_resume_scan_SIGINT[sweep]',
-   'verify_SIGTERM[verify]',
-   'stiff_solver_SIGTERM[run]',
-   'sweep_loading_SIGTERM[validate]',
-   'eval_big_csv_SIGTERM[eval-controller]',
-   'sweep_resume_scan_SIGTERM[sweep]',
-)
-xf('run.cpp/h5_trace.cpp: the HDF5 build+write ignores the cancel flag; exits 0 after finishing',
-   'h5_write_SIGINT[run]',
-   'h5_write_SIGTERM[run]',
-)
-xf('run.cpp cmd_run(): an interrupted run writes its partial trace over the final name',
-   'interrupted_run_keeps_trace_SIGINT[run]',
-   'interrupted_run_keeps_trace_SIGTERM[run]',
-)
 xf('no work estimate: wind/sensor steps unbounded; output/controller caps not overridable (limits.max_work)',
    'work_wind_step[validate]',
    'work_output_rate[validate]',

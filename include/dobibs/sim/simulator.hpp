@@ -36,8 +36,9 @@ struct RunResult {
   bool ok() const { return status == RunStatus::kOk; }
 };
 
-/// Run one scenario. Each output sample goes to `sink` (may be null); `cancel`, when set, is
-/// polled at every stop time.
+/// Run one scenario. Each output sample goes to `sink` (may be null). `cancel` (null: the
+/// process's interrupt flag, core/interrupt.hpp) is polled at every stop time, every output
+/// sample and every right-hand-side evaluation; once set, the run ends with kInterrupted.
 RunResult simulate(const Scenario& scenario, SampleSink* sink = nullptr,
                    const std::atomic<bool>* cancel = nullptr);
 

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/core/random.hpp"
 #include "dobibs/io/sweep.hpp"
 #include "../schema.hpp"
@@ -260,6 +261,7 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
   // Resolve every distinct configuration once now, so a bad grid value fails before any run.
   for (int sc = 0; sc < static_cast<int>(s.scenarios.size()); ++sc)
     for (int g = 0; g < grid_size(s); ++g) {
+      check_interrupt("checking the sweep's grid points");
       RunSpec r;
       r.scenario = sc;
       r.grid = g;
@@ -325,6 +327,7 @@ std::vector<RunSpec> expand(const SweepSpec& spec) {
     for (int g = 0; g < G; ++g)
       for (int k = 0; k < spec.seeds; ++k)
         for (auto c : spec.controllers) {
+          check_interrupt("listing the sweep's runs");
           RunSpec r;
           r.index = index++;
           r.scenario = sc;

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "dobibs/core/controller.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/h5_trace.hpp"
 #include "records.hpp"
@@ -62,11 +63,16 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   // Resume: a run whose complete record (for the same resolved configuration) exists is done.
   std::vector<RunSpec> todo;
   {
+    // The scan only reads (one file per run) and nothing is being written yet: an interrupt
+    // during it ends the process at once.
+    const ExitOnInterrupt scan("scanning the sweep's records (resume)");
     const auto done = read_run_records({o.output_dir}, spec);
     for (const auto& r : mine)
       if (!done.count(r.index)) todo.push_back(r);
     out.skipped = out.total - static_cast<long>(todo.size());
   }
+  // The caller's flag, or the process's (a trace write polls the latter).
+  const auto stopped = [&] { return (o.cancel && o.cancel->load()) || interrupt_requested(); };
   std::atomic<size_t> next{0};
   std::atomic<long> ran{0}, failed{0};
   std::mutex progress_mutex;
@@ -74,7 +80,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   std::mutex error_mutex;
   auto worker = [&] {
     while (true) {
-      if (o.cancel && o.cancel->load()) return;
+      if (stopped()) return;
       {
         std::lock_guard<std::mutex> lk(error_mutex);
         if (error) return;
@@ -90,6 +96,8 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
           std::lock_guard<std::mutex> lk(progress_mutex);
           o.on_progress({out.skipped + ran.load(), out.total, failed.load(), out.skipped});
         }
+      } catch (const Interrupted&) {
+        return;  // during the run's trace write (its temporary file is removed): no record
       } catch (...) {
         std::lock_guard<std::mutex> lk(error_mutex);
         if (!error) error = std::current_exception();
@@ -119,7 +127,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   if (error) std::rethrow_exception(error);
   out.ran = ran.load();
   out.failed = failed.load();
-  out.interrupted = o.cancel && o.cancel->load();
+  out.interrupted = stopped();
   return out;
 }
 
