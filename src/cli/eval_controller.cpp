@@ -14,6 +14,7 @@
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/controller.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
@@ -95,6 +96,7 @@ StateInput read_csv_states(const std::string& path) {
   in.header = split_csv(line);
   long lineno = 1;
   while (std::getline(f, line)) {
+    check_interrupt("reading the states (eval-controller)");
     ++lineno;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
     in.rows.push_back(split_csv(line));
@@ -235,6 +237,7 @@ int cmd_eval_controller(const EvalOptions& o) {
 
   std::vector<OutRow> rows;
   for (size_t row = 0; row < input.rows.size(); ++row) {
+    check_interrupt("evaluating the controller (eval-controller)");
     const auto& f = input.rows[row];
     const std::string& where = input.where[row];
     auto num = [&](size_t i) {
@@ -291,11 +294,13 @@ int cmd_eval_controller(const EvalOptions& o) {
     format = o.output.size() > 5 && o.output.substr(o.output.size() - 5) == ".json" ? "json" : "csv";
   if (format != "csv" && format != "json")
     throw ConfigError("--format: expected csv or json, got '" + format + "'");
+  constexpr const char* kFormatting = "formatting the output (eval-controller)";
   std::ostringstream out;
   if (format == "csv") {
     for (size_t i = 0; i < names.size(); ++i) out << (i ? "," : "") << names[i];
     out << "\n";
     for (const auto& r : rows) {
+      check_interrupt(kFormatting);
       out << fmt(r.values[0]) << "," << r.status;
       for (size_t i = 1; i < r.values.size(); ++i) out << "," << fmt(r.values[i]);
       out << "\n";
@@ -303,6 +308,7 @@ int cmd_eval_controller(const EvalOptions& o) {
   } else {
     out << "[\n";
     for (size_t n = 0; n < rows.size(); ++n) {
+      check_interrupt(kFormatting);
       // JSON has no NaN or infinity: a non-finite value is null (its row's status says why).
       auto value = [](double v) { return std::isfinite(v) ? fmt(v) : std::string("null"); };
       const auto& r = rows[n];

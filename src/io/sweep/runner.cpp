@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "dobibs/core/controller.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/h5_trace.hpp"
 #include "dobibs/io/trace_reader.hpp"
@@ -95,6 +96,9 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   // trace) exists is done; an invalid one is reported and run again.
   std::vector<RunSpec> todo;
   {
+    // The scan only reads (one file per run) and nothing is being written yet: an interrupt
+    // during it ends the process at once.
+    const ExitOnInterrupt scan("scanning the sweep's records (resume)");
     out.stale_temps = remove_stale_temps(o.output_dir, mine);
     std::vector<RejectedRun> rejected;
     const auto done = read_run_records({o.output_dir}, spec, &rejected);
@@ -111,6 +115,8 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
     }
     out.skipped = out.total - static_cast<long>(todo.size());
   }
+  // The caller's flag, or the process's (a trace write polls the latter).
+  const auto stopped = [&] { return (o.cancel && o.cancel->load()) || interrupt_requested(); };
   std::atomic<size_t> next{0};
   std::atomic<long> ran{0}, failed{0};
   std::mutex progress_mutex;
@@ -118,7 +124,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   std::mutex error_mutex;
   auto worker = [&] {
     while (true) {
-      if (o.cancel && o.cancel->load()) return;
+      if (stopped()) return;
       {
         std::lock_guard<std::mutex> lk(error_mutex);
         if (error) return;
@@ -134,6 +140,8 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
           std::lock_guard<std::mutex> lk(progress_mutex);
           o.on_progress({out.skipped + ran.load(), out.total, failed.load(), out.skipped});
         }
+      } catch (const Interrupted&) {
+        return;  // during the run's trace write (its temporary file is removed): no record
       } catch (...) {
         std::lock_guard<std::mutex> lk(error_mutex);
         if (!error) error = std::current_exception();
@@ -163,7 +171,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   if (error) std::rethrow_exception(error);
   out.ran = ran.load();
   out.failed = failed.load();
-  out.interrupted = o.cancel && o.cancel->load();
+  out.interrupted = stopped();
   return out;
 }
 
