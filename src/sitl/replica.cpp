@@ -8,44 +8,56 @@ namespace dobibs::sitl {
 namespace {
 constexpr double kTimeEps = 1e-9;  // s
 
+/// The values in which the two histories differ in the same places (the rest of each history
+/// is its own diff below).
+struct History {
+  const char* name;
+  JmavsimSensorParams sensors;      ///< that history's jMAVSim (sitl-replica.md §5)
+  Vec3 inertia;                     ///< J of tau = J omega_dot (2019 §1.6, 2020 §2.3)
+  AuthorsCodeParams::Reset reset;   ///< 2019 §1.2, 2020 §2.2
+  AuthorsCodeParams::ULaw u_in_law; ///< 2019 u_{k-1} (§1.2), 2020 "mixed" (§2.2)
+};
+
 /// What both histories share: mc_att_control's torque clamps, the PWM output module at its
 /// default 50 Hz "every 20-25 ms" (sitl-replica.md §1: uniform 20-25 ms, whole milliseconds),
-/// LPE on a 10 ms and mc_dobibs_control on a 20 ms subscription interval, gpssim's 200 ms hold.
-SitlReplicaParams common_preset() {
+/// LPE on a 10 ms and mc_dobibs_control on a 20 ms subscription interval, gpssim's 200 ms hold;
+/// then the history's row.
+SitlReplicaParams history_preset(const History& h) {
   SitlReplicaParams p;
   p.enabled = true;
+  p.preset = h.name;
   p.pipeline.output_clock = {0.0225, 0.005 / std::sqrt(12.0), 0.001, 0.001};
+  p.pipeline.sensors = h.sensors;
+  p.pipeline.output.inertia = h.inertia;
   p.code.enabled = true;
   p.code.integrate_then_use = true;  // BlockIntegral::update returns the new value
   p.code.authors_yaw = true;         // §0 yaw law, k_psi1 = 1.5, k_psi2 = 2.3
+  p.code.integrator_reset = h.reset;
+  p.code.u_in_law = h.u_in_law;
   return p;
 }
 }  // namespace
 
 SitlReplicaParams sitl_preset_2019() {
-  SitlReplicaParams p = common_preset();
-  p.preset = "2019";
-  p.pipeline.sensors = JmavsimSensorParams::history2019();
-  p.pipeline.output.inertia = Vec3(0.005, 0.0045, 0.08);  // §1.6
+  using P = AuthorsCodeParams;
+  SitlReplicaParams p = history_preset({"2019", JmavsimSensorParams::history2019(),
+                                        Vec3(0.005, 0.0045, 0.08), P::Reset::kEveryLoopAfterUse,
+                                        P::ULaw::kStored});
   auto& c = p.code;
-  c.integrator_reset = AuthorsCodeParams::Reset::kEveryLoopAfterUse;  // §1.2
-  c.u_in_law = AuthorsCodeParams::ULaw::kStored;                      // u_{k-1}, §1.2
-  c.dhat_clamp = Vec3(2.0, 2.0, 7.0);                                 // §1.3
-  c.z_stop = Vec3(1.5, 1.5, 6.0);                                     // §1.3
-  c.thrust_output = AuthorsCodeParams::ThrustOutput::kPid2019;        // §1.5
-  c.torque_extras = true;                                             // §1.7
+  c.dhat_clamp = Vec3(2.0, 2.0, 7.0);                    // §1.3
+  c.z_stop = Vec3(1.5, 1.5, 6.0);                        // §1.3
+  c.thrust_output = AuthorsCodeParams::ThrustOutput::kPid2019;  // §1.5
+  c.torque_extras = true;                                // §1.7
   return p;
 }
 
 SitlReplicaParams sitl_preset_2020() {
-  SitlReplicaParams p = common_preset();
-  p.preset = "2020";
-  p.pipeline.sensors = JmavsimSensorParams::master();
-  p.pipeline.output.inertia = Vec3(0.01, 0.01, 0.05);  // §2.3
+  using P = AuthorsCodeParams;
+  SitlReplicaParams p = history_preset({"2020", JmavsimSensorParams::master(),
+                                        Vec3(0.01, 0.01, 0.05), P::Reset::kBeforeSwitchOn,
+                                        P::ULaw::kUpdated});
   auto& c = p.code;
-  c.integrator_reset = AuthorsCodeParams::Reset::kBeforeSwitchOn;  // §2.2
-  c.u_in_law = AuthorsCodeParams::ULaw::kUpdated;                  // "mixed", §2.2
-  c.clamp_delta1 = 2.0;                                            // §2.2
+  c.clamp_delta1 = 2.0;  // §2.2
   c.clamp_u = 30.0;
   c.clamp_z = 12.0;
   return p;
