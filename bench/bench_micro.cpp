@@ -12,7 +12,7 @@ using namespace dobibs;
 
 static void BM_ControllerEvaluate(benchmark::State& st) {
   ControllerParams p;
-  p.type = static_cast<ControllerParams::Type>(st.range(0));
+  p.select(static_cast<ControllerParams::Type>(st.range(0)));
   const auto c = make_controller(p, VehicleParams{});
   const Figure8 traj{Figure8Params{}};
   Measurement m{Vec3(0.6, 0.4, -0.9), Vec3(0.1, -0.2, 0.05),

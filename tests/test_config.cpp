@@ -129,7 +129,9 @@ TEST(ConfigFiles, EveryScenarioConfigLoads) {
       ASSERT_TRUE(s.metrics.window_end.has_value());
       EXPECT_LT(s.metrics.window_start, *s.metrics.window_end);
       ASSERT_TRUE(s.controller.model.mass && s.controller.model.inertia &&
-                  s.controller.model.gravity && s.controller.initial_thrust)
+                  s.controller.model.gravity &&
+                  (!std::holds_alternative<BacksteppingParams>(s.controller.law) ||
+                   s.controller.backstepping().initial_thrust))
           << "derived defaults not resolved";
     } catch (const ConfigError& e) {
       ADD_FAILURE() << e.what();
@@ -163,7 +165,7 @@ TEST(ConfigFiles, PaperControllerVariantsDifferOnlyInTypeModeNameAndPath) {
       Scenario ref = default_scenario();
       v.name = ref.name;
       v.output.path = ref.output.path;
-      v.controller.type = ref.controller.type;
+      v.controller.select(ref.controller.type);
       v.controller.mode = ref.controller.mode;
       EXPECT_EQ(dump_scenario(v), dump_scenario(ref));
     }
@@ -275,16 +277,16 @@ TEST_F(ConfigTempDir, BaseChainMergesThreeLevels) {
   EXPECT_EQ(s.vehicle.mass, 2.0);                   // c
   EXPECT_EQ(s.duration, 25.0);                      // b over a
   EXPECT_EQ(s.controller.rate, 500.0);              // b
-  EXPECT_EQ(s.controller.gains.k1, 2.0);            // b over a
-  EXPECT_EQ(s.controller.gains.k2, 3.0);            // a, nested key kept beside b's
-  EXPECT_EQ(s.controller.gains.k3, 4.0);            // paper
+  EXPECT_EQ(s.controller.backstepping().gains.k1, 2.0);            // b over a
+  EXPECT_EQ(s.controller.backstepping().gains.k2, 3.0);            // a, nested key kept beside b's
+  EXPECT_EQ(s.controller.backstepping().gains.k3, 4.0);            // paper
   EXPECT_EQ(s.name, "level-a");                     // a
   EXPECT_EQ(s.metrics.window_start, 10.0);          // a
   EXPECT_EQ(s.vehicle.inertia, Vec3(0.03, 0.03, 0.05));  // paper, via its vehicle file
   EXPECT_EQ(s.controller.type, ControllerParams::Type::kDobIBS);
   // Derived defaults follow the merged plant.
   EXPECT_EQ(s.controller.model.mass.value_or(0.0), 2.0);
-  EXPECT_EQ(s.controller.initial_thrust.value_or(0.0), 2.0 * 9.81);
+  EXPECT_EQ(s.controller.backstepping().initial_thrust.value_or(0.0), 2.0 * 9.81);
   // `base` itself is not a scenario key and is gone from the tree.
   EXPECT_FALSE(load_tree(c).find("base"));
 }
@@ -435,15 +437,15 @@ TEST(ConfigOverride, DefaultAndWithOverrides) {
   const Scenario d = default_scenario({"controller.type=bs", "vehicle.mass=2"});
   EXPECT_EQ(d.controller.type, ControllerParams::Type::kBS);
   EXPECT_EQ(d.controller.model.mass.value_or(0.0), 2.0);
-  EXPECT_EQ(d.controller.initial_thrust.value_or(0.0), 2.0 * 9.81);
+  EXPECT_EQ(d.controller.backstepping().initial_thrust.value_or(0.0), 2.0 * 9.81);
   // with_overrides on a built-in (unresolved) scenario, as `verify` uses it. (On an already
   // resolved scenario the derived defaults, e.g. metrics.window_end, are frozen by the dump.)
   const Scenario w = with_overrides(Scenario{}, {"duration=30", "controller.gains.k_df=1",
                                                  "vehicle.mass=2"});
   EXPECT_EQ(w.duration, 30.0);
   EXPECT_EQ(w.metrics.window_end.value_or(0.0), 30.0);
-  EXPECT_EQ(w.controller.gains.k_df, 1.0);
-  EXPECT_EQ(w.controller.gains.k1, 4.0);
+  EXPECT_EQ(w.controller.backstepping().gains.k_df, 1.0);
+  EXPECT_EQ(w.controller.backstepping().gains.k1, 4.0);
   EXPECT_EQ(w.controller.model.mass.value_or(0.0), 2.0);
   expect_contains(config_error([] { with_overrides(Scenario{}, {"duration=0"}); }),
                   {"duration: expected a number in [0.001, 100000], got '0'"});
@@ -567,4 +569,100 @@ TEST_F(ConfigTempDir, TheSameFileLoadsTwiceWithoutACycle) {
   EXPECT_EQ(s.name, "right");
   EXPECT_EQ(s.duration, 30.0);
   EXPECT_EQ(s.metrics.window_start, 5.0);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The controller's tagged choice (controller.type selects the law's keys)
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+/// The keys of the dumped controller section of a scenario, in order.
+std::vector<std::string> dumped_controller_keys(const Scenario& s) {
+  const ConfigNode t = parse_yaml(dump_scenario(s), "dump");
+  std::vector<std::string> keys;
+  for (const auto& [k, v] : t.find("controller")->map) keys.push_back(k);
+  return keys;
+}
+}  // namespace
+
+TEST(ConfigController, DumpShowsOnlyTheChosenLawAndRoundTripsForEveryLaw) {
+  const std::vector<std::string> loop = {"type", "mode", "rate", "discretisation", "loop_rates", "model"};
+  for (const ControllerEntry& e : controller_registry()) {
+    SCOPED_TRACE(e.name);
+    const Scenario s = default_scenario({std::string("controller.type=") + e.name});
+    EXPECT_EQ(s.controller.type, e.type);
+    EXPECT_EQ(s.controller.law.index(), e.law().index());
+    std::vector<std::string> expected = loop;
+    if (std::holds_alternative<BacksteppingParams>(s.controller.law))
+      expected.insert(expected.end(), {"gains", "clamps", "yaw", "initial_thrust", "min_thrust"});
+    else
+      expected.push_back(e.section);
+    EXPECT_EQ(dumped_controller_keys(s), expected);
+    // dump -> load -> dump is a fixed point, and the loaded scenario is the same law.
+    const std::string once = dump_scenario(s);
+    const Scenario back = scenario_from_tree(parse_yaml(once, "dump"));
+    EXPECT_EQ(back.controller.type, e.type);
+    EXPECT_EQ(dump_scenario(back), once);
+  }
+}
+
+TEST_F(ConfigTempDir, KeysOfAnotherLawAreRefusedNamingTheKeyAndItsLaw) {
+  // One file: the backstepping gains with type se3.
+  const std::string se3 = write("se3.yaml", paper_base() + "controller:\n  type: se3\n  se3: {k_x: [20, 20, 20]}\n");
+  EXPECT_NO_THROW(load_scenario(se3));  // the base's gains are dropped with the type switch
+  expect_contains(config_error([&] { load_scenario(se3, {"controller.gains.k1=3"}); }),
+                  {"controller.gains: a key of the backstepping laws (controller.type bs, dob_bs, ibs, "
+                   "dob_ibs), not of controller.type se3 (the SE(3) law)", "expected one of",
+                   "se3"});
+  const std::string both = write("both.yaml", "controller:\n  type: se3\n  min_thrust: 1\n");
+  expect_contains(config_error([&] { load_scenario(both); }),
+                  {"both.yaml:3:", "controller.min_thrust: a key of the backstepping laws"});
+  // A baseline's section with a backstepping type, and one baseline's with the other's.
+  const std::string px4_in_bs = write("px4bs.yaml", "controller:\n  type: ibs\n  px4: {MPC_XY_P: 1}\n");
+  expect_contains(config_error([&] { load_scenario(px4_in_bs); }),
+                  {"px4bs.yaml:3:", "controller.px4: a key of the PX4-style cascade (controller.type px4), "
+                   "not of controller.type ibs"});
+  const std::string se3_in_px4 = write("se3px4.yaml", "controller:\n  type: px4\n  se3: {k_x: [1, 1, 1]}\n");
+  expect_contains(config_error([&] { load_scenario(se3_in_px4); }),
+                  {"controller.se3: a key of the SE(3) law (controller.type se3)"});
+  // Within the backstepping family every key stays: bs keeps the file's gains.
+  const Scenario bs = load_scenario(kPaper.string(), {"controller.type=bs", "controller.gains.k1=3"});
+  EXPECT_EQ(bs.controller.backstepping().gains.k1, 3.0);
+}
+
+TEST_F(ConfigTempDir, SwitchingTheLawDropsTheOldLawsKeysOnly) {
+  // base: paper (gains, rate 250) -> se3 with its own gain; the loop's rate is inherited, the
+  // base's backstepping keys are gone, and back to dob_ibs the se3 keys are gone.
+  write("a.yaml", paper_base() + "controller: {rate: 500, gains: {k1: 3}}\n");
+  const std::string b = write("b.yaml", "base: a.yaml\ncontroller: {type: se3, se3: {k_v: [7, 7, 7]}}\n");
+  const Scenario s = load_scenario(b);
+  ASSERT_TRUE(std::holds_alternative<Se3Params>(s.controller.law));
+  EXPECT_EQ(s.controller.rate, 500.0);
+  EXPECT_EQ(s.controller.se3().k_v, Vec3::Constant(7.0));
+  EXPECT_EQ(s.controller.se3().k_x, Se3Params{}.k_x);
+  const Scenario back = load_scenario(b, {"controller.type=dob_ibs"});
+  EXPECT_EQ(back.controller.backstepping().gains.k1, 4.0);  // the defaults: a.yaml's k1 was dropped
+  EXPECT_EQ(back.controller.rate, 500.0);
+  // The in-code form: select() keeps the law within a family and resets it across families.
+  ControllerParams p;
+  p.backstepping().gains.k1 = 2.0;
+  p.select(ControllerParams::Type::kBS);
+  EXPECT_EQ(p.backstepping().gains.k1, 2.0);
+  p.select(ControllerParams::Type::kSE3);
+  EXPECT_TRUE(std::holds_alternative<Se3Params>(p.law));
+  ControllerParams wrong;
+  wrong.type = ControllerParams::Type::kPX4;  // law left backstepping: a programming error
+  EXPECT_THROW(make_controller(wrong, VehicleParams{}), std::logic_error);
+}
+
+TEST(ConfigActuator, AllocationKeyAndItsChecks) {
+  EXPECT_EQ(default_scenario().actuator.allocation, ActuatorParams::Allocation::kClip);
+  EXPECT_EQ(default_scenario({"actuator.allocation=thrust_priority"}).actuator.allocation,
+            ActuatorParams::Allocation::kThrustPriority);
+  expect_contains(config_error([] { default_scenario({"actuator.allocation=priority"}); }),
+                  {"actuator.allocation: expected one of clip, thrust_priority, got 'priority'"});
+  expect_contains(config_error([] {
+                    default_scenario({"actuator.allocation=thrust_priority", "actuator.model=ideal"});
+                  }),
+                  {"actuator.allocation: an allocation applies to rotors"});
 }

@@ -26,7 +26,7 @@ const ControllerParams::Type kAllTypes[] = {ControllerParams::Type::kBS,
 /// A few states along a continuous closed loop of the verification scenario (constant d_f).
 StateRecorder closed_loop_states(ControllerParams::Type type, Scenario& sc) {
   sc = verification_scenario();
-  sc.controller.type = type;
+  sc.controller.select(type);
   sc.duration = 3.0;
   sc.output.rate = 2.0;
   sc.metrics.window_start = 0.0;
@@ -94,7 +94,7 @@ TEST(DobibsDerivatives, Alpha3DotMatchesFiniteDifferenceWithTrueDisturbance) {
           << dob.name() << " t = " << t;
       // The printed alpha3' (erratum 1: -m p_d'' in place of -m p_d''') does not fit: sanity that
       // the check can fail, using the wrong c4 from the printed B row 4 (no k3).
-      const Vec3 wrong = log.beta + (dob.c4() - sc.controller.gains.k3) * d_tilde;
+      const Vec3 wrong = log.beta + (dob.c4() - sc.controller.backstepping().gains.k3) * d_tilde;
       EXPECT_GT((fd - wrong).norm(), 1e-3) << dob.name();
     }
   }
@@ -165,7 +165,7 @@ TEST(DobibsDerivatives, BetaDotHatAndAlpha4DotHatMatchFiniteDifferencesWithDhatH
 TEST(DobibsGuard, NonPositiveThrustIsReportedNotDividedBy) {
   for (auto type : kAllTypes) {
     ControllerParams p;
-    p.type = type;
+    p.select(type);
     const auto c = make_controller(p, VehicleParams{});
     Measurement m{Vec3(0, 0, -1), Vec3::Zero(), Mat3::Identity(), Vec3::Zero()};
     std::vector<double> x(c->state_size()), xd(c->state_size()), g(c->guards().size());
@@ -176,7 +176,7 @@ TEST(DobibsGuard, NonPositiveThrustIsReportedNotDividedBy) {
     EXPECT_TRUE(cmd.torque.allFinite());
     ASSERT_EQ(g.size(), 1u);
     c->guard_values(x, g);
-    EXPECT_DOUBLE_EQ(g[0], -1.0 - p.min_thrust);
+    EXPECT_DOUBLE_EQ(g[0], -1.0 - p.backstepping().min_thrust);
     EXPECT_EQ(c->state_names().back(), "u");
     const bool integral = type == ControllerParams::Type::kIBS || type == ControllerParams::Type::kDobIBS;
     const bool observer = type == ControllerParams::Type::kDobBS || type == ControllerParams::Type::kDobIBS;
@@ -188,7 +188,7 @@ TEST(DobibsYaw, RegulationLeavesTheTranslationalLawUnchanged) {
   // omega3' does not enter (9): thrust, u' and omega1', omega2' are identical with and without.
   ControllerParams p;
   const auto a = make_controller(p, VehicleParams{});
-  p.yaw.law = YawParams::Law::kRegulate;
+  p.backstepping().yaw.law = YawParams::Law::kRegulate;
   const auto b = make_controller(p, VehicleParams{});
   Measurement m{Vec3(0.3, -0.2, -1.1), Vec3(0.1, 0.2, 0.0),
                 rotation_from_euler_zyx(Vec3(0.1, -0.05, 0.4)), Vec3(0.1, 0.0, 0.3)};

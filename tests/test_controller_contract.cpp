@@ -23,7 +23,7 @@ class ControllerContract : public ::testing::TestWithParam<ControllerEntry> {
  protected:
   std::unique_ptr<Controller> make() const {
     ControllerParams p;
-    p.type = GetParam().type;
+    p.select(GetParam().type);
     return make_controller(p, VehicleParams{});
   }
   static Measurement hover() {

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 #include <vector>
 
 #include "dobibs/core/plant.hpp"
@@ -620,4 +621,101 @@ TEST(Plant, RotorLagIsFirstOrder) {
     EXPECT_LT((out.rotor_thrust - rotors(x)).norm(), 1e-15);
     EXPECT_LT((out.torque - plant.mixer().wrench(rotors(x)).tail<3>()).norm(), 1e-15);
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// 8. Thrust-priority allocation (actuator.allocation: thrust_priority).
+//
+// Hand-computed cases on a mixer with round numbers: L = sqrt 2 (a = L / sqrt 2 = 1), c = 0.1,
+// f_max = 10. Then f_i = T/4 + (-ry_i tau_x + rx_i tau_y) / 4 + spin_i tau_z / (4 c) with
+// -ry = (-1, 1, 1, -1), rx = (1, -1, 1, -1), spin = (1, 1, -1, -1). Every number below is a
+// short decimal; the bound 1e-12 is M^-1's round-off (cond M ~ 10) on values of ~10.
+
+namespace {
+const Mixer kRound(std::sqrt(2.0), 0.1);
+constexpr double kFmax = 10.0;
+}  // namespace
+
+TEST(ThrustPriority, UnsaturatedIsTheExactAllocation) {
+  // T = 20, tau = (2, 1, 0.4): f = 5 + (-0.5, 0.5, 0.5, -0.5) + (0.25, -0.25, 0.25, -0.25)
+  // + (1, 1, -1, -1) = (5.75, 6.25, 4.75, 4.25), inside [0, 10]: returned bit for bit.
+  const Vec3 tau(2.0, 1.0, 0.4);
+  const Vec4 f = kRound.allocate_thrust_priority(20.0, tau, kFmax);
+  EXPECT_EQ(f, kRound.allocate(20.0, tau));
+  EXPECT_LT((f - Vec4(5.75, 6.25, 4.75, 4.25)).norm(), 1e-12);
+}
+
+TEST(ThrustPriority, YawIsCutFirst) {
+  // T = 20, tau = (2, 1, 2): thrust + roll/pitch give f_rp = (4.75, 5.25, 5.75, 4.25); the yaw
+  // part 2 / 0.4 (1, 1, -1, -1) = (5, 5, -5, -5) overflows. The largest k: rotor 3 reaches 0 at
+  // k = 4.25 / 5 = 0.85 (rotor 1 would reach 10 at 0.95) -> f = (9, 9.5, 1.5, 0): T = 20 and
+  // (tau_x, tau_y) = (2, 1) kept exactly, tau_z = 0.85 x 2 = 1.7.
+  const Vec4 f = kRound.allocate_thrust_priority(20.0, Vec3(2.0, 1.0, 2.0), kFmax);
+  EXPECT_LT((f - Vec4(9.0, 9.5, 1.5, 0.0)).norm(), 1e-12);
+  EXPECT_LT((kRound.wrench(f) - Vec4(20.0, 2.0, 1.0, 1.7)).norm(), 1e-12);
+  // Clipping the same command changes the thrust (20.5 N) and the roll/pitch torque instead.
+  Vec4 clipped = kRound.allocate(20.0, Vec3(2.0, 1.0, 2.0)).cwiseMax(0.0).cwiseMin(kFmax);
+  EXPECT_GT(std::abs(kRound.wrench(clipped)[0] - 20.0), 0.4);
+}
+
+TEST(ThrustPriority, RollPitchScaledWhenTheyAloneDoNotFit) {
+  // T = 20, tau = (24, 0, 1): roll alone gives 5 + (-6, 6, 6, -6) = (-1, 11, 11, -1). Yaw is
+  // dropped and roll scaled by s = 5 / 6 -> f = (0, 10, 10, 0): T = 20, tau_x = 20, tau_z = 0.
+  const Vec4 f = kRound.allocate_thrust_priority(20.0, Vec3(24.0, 0.0, 1.0), kFmax);
+  EXPECT_LT((f - Vec4(0.0, 10.0, 10.0, 0.0)).norm(), 1e-12);
+  EXPECT_LT((kRound.wrench(f) - Vec4(20.0, 20.0, 0.0, 0.0)).norm(), 1e-12);
+  // Pitch and roll together keep their ratio: tau = (24, 12, 0): the rotor with the largest
+  // excursion (rotor 2: 5 + 6 + 3 = 14) bounds s = 5 / 9; tau_x : tau_y stays 2 : 1.
+  const Vec4 g = kRound.allocate_thrust_priority(20.0, Vec3(24.0, 12.0, 0.0), kFmax);
+  const Vec4 w = kRound.wrench(g);
+  EXPECT_NEAR(w[0], 20.0, 1e-12);
+  EXPECT_NEAR(w[1], 24.0 * 5.0 / 9.0, 1e-12);
+  EXPECT_NEAR(w[2], 12.0 * 5.0 / 9.0, 1e-12);
+  EXPECT_NEAR(g[2], 10.0, 1e-12);
+}
+
+TEST(ThrustPriority, ThrustOutsideTheRotorRangeIsClamped) {
+  // T = 50 > 4 f_max: every rotor at 10, torque dropped; T < 0: every rotor at 0.
+  EXPECT_EQ(kRound.allocate_thrust_priority(50.0, Vec3(1.0, 1.0, 1.0), kFmax), Vec4::Constant(10.0));
+  EXPECT_EQ(kRound.allocate_thrust_priority(-1.0, Vec3(1.0, 1.0, 1.0), kFmax), Vec4::Zero());
+}
+
+TEST(ThrustPriority, AlwaysWithinTheRotorRangeAndKeepsTheThrust) {
+  // Random commands on the paper's mixer: every f in [0, T_max]; for T in [0, 4 T_max] the
+  // collective thrust is kept (1e-12 relative: M's round-off), and the torques are the command
+  // scaled by factors in [0, 1] (roll and pitch by the same one).
+  const Mixer mix(0.165, 0.05 / 7.75);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> uT(0.0, 31.0), ut(-2.0, 2.0), uy(-0.3, 0.3);
+  for (int n = 0; n < 2000; ++n) {
+    const double T = uT(rng);
+    Vec3 tau(ut(rng), ut(rng), uy(rng));
+    // Ratios of torques are read off the wrench: keep the commands away from 0.
+    for (int k = 0; k < 3; ++k) tau[k] += std::copysign(k < 2 ? 0.05 : 0.01, tau[k]);
+    const Vec4 f = mix.allocate_thrust_priority(T, tau, 7.75);
+    ASSERT_TRUE((f.array() >= 0.0).all() && (f.array() <= 7.75).all()) << f.transpose();
+    const Vec4 w = mix.wrench(f);
+    ASSERT_NEAR(w[0], T, 1e-12 * 31.0);
+    const double sx = w[1] / tau.x(), sy = w[2] / tau.y(), sz = w[3] / tau.z();
+    ASSERT_NEAR(sx, sy, 1e-9);
+    ASSERT_GE(sx, -1e-9);
+    ASSERT_LE(sx, 1.0 + 1e-9);
+    ASSERT_GE(sz, -1e-9);
+    ASSERT_LE(sz, 1.0 + 1e-9);
+    if (sx < 1.0 - 1e-9) {
+      ASSERT_NEAR(w[3], 0.0, 1e-9);  // roll/pitch cut: yaw was cut first
+    }
+  }
+}
+
+TEST(ThrustPriority, PlantUsesTheConfiguredAllocation) {
+  const VehicleParams veh;
+  ActuatorParams act = rotor_actuators();
+  const ActuatorInput in{veh.mass * veh.gravity, Vec3(0.3, 0.0, 0.2)};  // yaw saturates
+  const Vec4 clip = Plant(veh, act, no_disturbance()).rotor_commands(in);
+  act.allocation = ActuatorParams::Allocation::kThrustPriority;
+  const Plant tp(veh, act, no_disturbance());
+  EXPECT_EQ(tp.rotor_commands(in), tp.mixer().allocate_thrust_priority(in.thrust, in.torque, 7.75));
+  EXPECT_NE(tp.rotor_commands(in), clip);
+  EXPECT_NEAR(tp.mixer().wrench(tp.rotor_commands(in))[0], in.thrust, 1e-12);
 }

@@ -3,6 +3,7 @@
 // tracking without disturbance (sampled) and anti-windup on a saturating step.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -31,7 +32,7 @@ ReferenceSample hover_at(const Vec3& p) { return Hover(HoverParams{p}).evaluate(
 /// Ideal actuators, exact sensors, no disturbance, the cascade at PX4's rates.
 Scenario px4_scenario() {
   Scenario s = verification_scenario();
-  s.controller.type = ControllerParams::Type::kPX4;
+  s.controller.select(ControllerParams::Type::kPX4);
   s.controller.mode = ControllerParams::Mode::kSampled;
   s.controller.rate = 400.0;
   s.disturbance.model = DisturbanceParams::Model::kNone;
@@ -198,8 +199,8 @@ double step_overshoot(const Vec3& target, int axis, bool anti_windup,
   s.actuator.model = ActuatorParams::Model::kRotors;
   s.trajectory = HoverParams{target};
   s.initial.position = Vec3(0.0, 0.0, -1.0);
-  limit(s.controller.px4);
-  s.controller.px4.anti_windup = anti_windup;
+  limit(s.controller.px4());
+  s.controller.px4().anti_windup = anti_windup;
   s.duration = 20.0;
   s.metrics.window_start = 15.0;
   struct Peak final : SampleSink {
@@ -249,5 +250,33 @@ TEST(Px4Config, ContinuousModeIsRejected) {
     FAIL() << "expected a config error";
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("controller.mode"), std::string::npos) << e.what();
+  }
+}
+
+// Every state the cascade holds is one of its log channels, written as the state after the tick,
+// so that eval-controller --trace restores the state at a trace sample (the trace reader maps
+// state "vel_prev_x" to column x of /controller/vel_prev). Compared bit for bit at a tick where
+// every loop runs and every state moves (tilted, moving, off the reference).
+TEST(Px4Log, TheWholeStateIsLogged) {
+  const Px4Controller c = make();
+  const Measurement m{Vec3(0.3, -0.2, -0.8), Vec3(0.4, 0.1, -0.2),
+                      rotation_from_euler_zyx(Vec3(0.1, -0.05, 0.3)), Vec3(0.2, -0.1, 0.05)};
+  std::vector<double> x(static_cast<size_t>(c.state_size())), xn(x.size());
+  c.initial_state(0.0, at(Vec3::Zero()), x);
+  ControlCommand cmd;
+  ControllerLog log;
+  ASSERT_EQ(c.evaluate(0.0, m, hover_at(Vec3(0.0, 0.0, -1.0)), x, xn, cmd, &log), ControllerStatus::kOk);
+  const auto columns = log_columns(c.log_channels());
+  ASSERT_EQ(columns.size(), log.size());
+  const auto names = c.state_names();
+  for (size_t i = 0; i < names.size(); ++i) {
+    const auto it = std::find(columns.begin(), columns.end(), names[i]);
+    ASSERT_NE(it, columns.end()) << names[i] << " is not logged";
+    EXPECT_EQ(log[static_cast<size_t>(it - columns.begin())], xn[i]) << names[i];
+  }
+  // Not a vacuous comparison: the tick moved every state block from its initial value.
+  for (const char* n : {"vel_int_x", "vel_dot_x", "rate_dot_x", "rate_int_x", "yaw_torque"}) {
+    const size_t i = static_cast<size_t>(std::find(names.begin(), names.end(), n) - names.begin());
+    EXPECT_NE(xn[i], x[i]) << n;
   }
 }

@@ -16,7 +16,7 @@ namespace {
 /// The verification scenario (ideal actuators, exact sensors, continuous) without disturbance.
 Scenario se3_scenario() {
   Scenario s = verification_scenario();
-  s.controller.type = ControllerParams::Type::kSE3;
+  s.controller.select(ControllerParams::Type::kSE3);
   s.disturbance.model = DisturbanceParams::Model::kNone;
   return s;
 }

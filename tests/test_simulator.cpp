@@ -14,7 +14,7 @@ namespace {
 
 Scenario hover_with_constant_force(ControllerParams::Type type, Vec3 force) {
   Scenario s = verification_scenario();
-  s.controller.type = type;
+  s.controller.select(type);
   s.trajectory = HoverParams{Vec3(0.0, 0.0, -1.0)};
   s.initial.position = Vec3(0.5, 0.5, -1.0);
   s.disturbance.force = force;
@@ -84,7 +84,7 @@ TEST(Rejection, NoDisturbanceAllVariantsTrackTheFigure8) {
   for (auto t : {ControllerParams::Type::kBS, ControllerParams::Type::kDobBS,
                  ControllerParams::Type::kIBS, ControllerParams::Type::kDobIBS}) {
     Scenario s = verification_scenario();
-    s.controller.type = t;
+    s.controller.select(t);
     s.disturbance.model = DisturbanceParams::Model::kNone;
     s.duration = 40.0;
     s.metrics.window_start = 30.0;
@@ -121,7 +121,7 @@ TEST(Determinism, ControllersShareTheWindRealisation) {
   s.metrics.window_start = 1.0;
   Last a, b;
   simulate(s, &a);
-  s.controller.type = ControllerParams::Type::kBS;
+  s.controller.select(ControllerParams::Type::kBS);
   simulate(s, &b);
   ASSERT_EQ(a.all.size(), b.all.size());
   for (size_t i = 0; i < a.all.size(); ++i) ASSERT_EQ(a.all[i].wind, b.all[i].wind);
@@ -171,7 +171,7 @@ TEST(Failures, ThrustCollapseEndsTheRunWithAStatus) {
   Scenario s = verification_scenario();
   s.controller.mode = ControllerParams::Mode::kSampled;
   s.controller.rate = 50.0;
-  s.controller.gains = BacksteppingGains{40, 40, 40, 40, 40, 0.5};  // unstable when sampled
+  s.controller.backstepping().gains = BacksteppingGains{40, 40, 40, 40, 40, 0.5};  // unstable when sampled
   s.duration = 10.0;
   s.metrics.window_start = 0.0;
   const auto r = simulate(s);

@@ -66,8 +66,8 @@ TEST(SweepExpand, CartesianProductInCanonicalOrder) {
   EXPECT_EQ(runs.back().id, "paper/g001/dob_ibs/s002");
   for (size_t i = 0; i < runs.size(); ++i) EXPECT_EQ(runs[i].index, static_cast<long>(i));
   EXPECT_EQ(grid_label(spec, 1), "controller.gains.k1=4");
-  EXPECT_EQ(resolve_run(spec, runs[2]).controller.gains.k1, 3.0);
-  EXPECT_EQ(resolve_run(spec, runs.back()).controller.gains.k1, 4.0);
+  EXPECT_EQ(resolve_run(spec, runs[2]).controller.backstepping().gains.k1, 3.0);
+  EXPECT_EQ(resolve_run(spec, runs.back()).controller.backstepping().gains.k1, 4.0);
 }
 
 TEST(SweepSeeds, PairedAcrossControllersAndGridNotAcrossSeedIndices) {
@@ -497,4 +497,70 @@ TEST(CoreBoundaries, MetricsAccumulatorRejectsNanWindowAndNegativeThrustLimit) {
   MetricsAccumulator empty(2.0, 1.0, 0.0);  // start after end: nothing collected
   EXPECT_EQ(empty.result().samples, 0);
   EXPECT_TRUE(std::isnan(empty.result().rmse));
+}
+
+// The controller's tagged choice in a sweep: a scenario may set keys of several laws, and each
+// controller of the sweep reads its own (the others' keys are dropped with the type switch);
+// a grid key of another law than a listed controller's is refused when the sweep is loaded.
+TEST(SweepControllers, EachLawReadsItsOwnKeys) {
+  const fs::path dir = fs::temp_directory_path() / ("dobibs_sweep_laws_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const fs::path f = dir / "laws.yaml";
+  std::ofstream(f) << "controllers: [dob_ibs, se3, px4]\n"
+                      "scenarios:\n"
+                      "  - name: paper\n"
+                      "    file: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+                      "    set: {duration: 2, metrics.window_start: 1, controller.gains.k1: 3,\n"
+                      "          controller.se3.k_x: [20, 20, 30], controller.px4.MPC_XY_P: 1.1}\n"
+                      "seeds: 1\n"
+                      "per_controller:\n"
+                      "  se3: {actuator.allocation: thrust_priority, controller.se3.psi_d: 0.5}\n"
+                      "grid:\n"
+                      "  controller.rate: [250, 500]\n";
+  const auto spec = load_sweep(f.string());
+  const auto runs = expand(spec);
+  ASSERT_EQ(runs.size(), 6u);
+  for (const auto& r : runs) {
+    const Scenario s = resolve_run(spec, r);
+    EXPECT_EQ(s.controller.type, r.controller);
+    EXPECT_EQ(s.controller.rate, r.grid == 0 ? 250.0 : 500.0);  // the loop's keys apply to all
+    if (r.controller == ControllerParams::Type::kDobIBS) {
+      EXPECT_EQ(s.controller.backstepping().gains.k1, 3.0);
+    }
+    if (r.controller == ControllerParams::Type::kSE3) {
+      EXPECT_EQ(s.controller.se3().k_x, Vec3(20, 20, 30));
+      EXPECT_EQ(s.controller.se3().psi_d, 0.5);  // per_controller
+    }
+    // per_controller applies to its controller's runs only.
+    EXPECT_EQ(s.actuator.allocation == ActuatorParams::Allocation::kThrustPriority,
+              r.controller == ControllerParams::Type::kSE3);
+    if (r.controller == ControllerParams::Type::kPX4) {
+      EXPECT_EQ(s.controller.px4().MPC_XY_P, 1.1);
+    }
+  }
+  std::ofstream(f) << "controllers: [dob_ibs, se3]\n"
+                      "base: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+                      "grid:\n"
+                      "  controller.gains.k1: [3, 4]\n";
+  try {
+    load_sweep(f.string());
+    ADD_FAILURE() << "a backstepping grid key with se3 listed was accepted";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("controller.gains"), std::string::npos) << m;
+    EXPECT_NE(m.find("backstepping laws"), std::string::npos) << m;
+    EXPECT_NE(m.find("not of controller.type se3"), std::string::npos) << m;
+  }
+  // per_controller names one of the sweep's controllers.
+  std::ofstream(f) << "controllers: [dob_ibs]\n"
+                      "base: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+                      "per_controller: {se3: {actuator.allocation: thrust_priority}}\n";
+  try {
+    load_sweep(f.string());
+    ADD_FAILURE() << "per_controller of an unlisted controller was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("per_controller.se3: expected one of the sweep's controllers"),
+              std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
 }

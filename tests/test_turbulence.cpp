@@ -546,7 +546,7 @@ TEST(Aero, HoverInSteadyCrosswindTiltsAsComputedByHand) {
   for (int i = 3; i < 6; ++i) EXPECT_NEAR(dx[static_cast<size_t>(i)], 0.0, 1e-12) << i;
 
   Scenario sc = verification_scenario();
-  sc.controller.type = ControllerParams::Type::kDobIBS;
+  sc.controller.select(ControllerParams::Type::kDobIBS);
   sc.trajectory = HoverParams{Vec3(0.0, 0.0, -1.0)};
   sc.initial.position = Vec3(0.0, 0.0, -1.0);
   sc.disturbance.model = DisturbanceParams::Model::kNone;

@@ -2,6 +2,8 @@
 #include "dobibs/core/controller_registry.hpp"
 
 #include <cassert>
+#include <stdexcept>
+#include <string>
 
 #include "dobibs/core/controllers/px4_controller.hpp"
 #include "dobibs/core/controllers/se3_controller.hpp"
@@ -15,18 +17,22 @@ std::unique_ptr<Controller> make_backstepping(const ControllerParams& p, const V
   return make_dobibs_controller(p, v);
 }
 
+template <class P> ControllerLaw law() { return P{}; }
+
 using T = ControllerParams::Type;
 const ControllerEntry kRegistry[] = {
-    {"bs", "BS", T::kBS, "", "backstepping (paper, Section 4)", &make_backstepping, true},
-    {"dob_bs", "DOB-BS", T::kDobBS, "", "backstepping with the disturbance observer (2)",
+    {"bs", "BS", T::kBS, "", &law<BacksteppingParams>, "backstepping (paper, Section 4)",
      &make_backstepping, true},
-    {"ibs", "IBS", T::kIBS, "", "integral backstepping", &make_backstepping, true},
-    {"dob_ibs", "DOB-IBS", T::kDobIBS, "",
+    {"dob_bs", "DOB-BS", T::kDobBS, "", &law<BacksteppingParams>,
+     "backstepping with the disturbance observer (2)", &make_backstepping, true},
+    {"ibs", "IBS", T::kIBS, "", &law<BacksteppingParams>, "integral backstepping",
+     &make_backstepping, true},
+    {"dob_ibs", "DOB-IBS", T::kDobIBS, "", &law<BacksteppingParams>,
      "disturbance observer-based integral backstepping (the paper's law)", &make_backstepping, true},
-    {"se3", "SE3", T::kSE3, "se3",
+    {"se3", "SE3", T::kSE3, "se3", &law<Se3Params>,
      "geometric tracking on SE(3), Lee et al. 2010 (baseline, not in the paper)",
      &make_se3_controller},
-    {"px4", "PX4", T::kPX4, "px4",
+    {"px4", "PX4", T::kPX4, "px4", &law<Px4Params>,
      "PX4-style multi-rate cascade, current defaults (baseline, not in the paper)",
      &make_px4_controller},
 };
@@ -42,6 +48,19 @@ const ControllerEntry& controller_entry(ControllerParams::Type t) {
   return kRegistry[0];
 }
 
+std::vector<const ControllerEntry*> controllers_of_law(std::size_t law_index) {
+  std::vector<const ControllerEntry*> out;
+  for (const auto& e : kRegistry)
+    if (e.law().index() == law_index) out.push_back(&e);
+  return out;
+}
+
+void ControllerParams::select(Type t) {
+  type = t;
+  ControllerLaw fresh = controller_entry(t).law();
+  if (fresh.index() != law.index()) law = std::move(fresh);
+}
+
 const ControllerEntry* find_controller(const std::string& name) {
   for (const auto& e : kRegistry)
     if (name == e.name) return &e;
@@ -49,7 +68,11 @@ const ControllerEntry* find_controller(const std::string& name) {
 }
 
 std::unique_ptr<Controller> make_controller(const ControllerParams& p, const VehicleParams& plant) {
-  return controller_entry(p.type).make(p, plant);
+  const ControllerEntry& e = controller_entry(p.type);
+  if (e.law().index() != p.law.index())
+    throw std::logic_error(std::string("make_controller: controller.type ") + e.name +
+                           " with another law family's parameters (use ControllerParams::select)");
+  return e.make(p, plant);
 }
 
 const char* to_string(ControllerParams::Type t) { return controller_entry(t).name; }

@@ -304,12 +304,13 @@ ControllerStatus DobibsController::evaluate_terms(const Measurement& y, const Re
 std::unique_ptr<DobibsController> make_dobibs_controller(const ControllerParams& p,
                                                          const VehicleParams& plant) {
   const DobibsModel model = resolve_model(p, plant);
-  const double u0 = p.initial_thrust.value_or(model.m * model.g);
+  const BacksteppingParams& b = p.backstepping();
+  const double u0 = b.initial_thrust.value_or(model.m * model.g);
   using T = ControllerParams::Type;
   const bool integral = p.type == T::kIBS || p.type == T::kDobIBS;
   const bool observer = p.type == T::kDobBS || p.type == T::kDobIBS;
-  return std::make_unique<DobibsController>(integral, observer, p.gains, model, p.yaw, p.clamps,
-                                            u0, p.min_thrust);
+  return std::make_unique<DobibsController>(integral, observer, b.gains, model, b.yaw, b.clamps,
+                                            u0, b.min_thrust);
 }
 
 }  // namespace dobibs

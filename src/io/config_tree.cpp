@@ -142,6 +142,10 @@ void merge_into(ConfigNode& base, const ConfigNode& over) {
     ConfigNode* b = base.find(k);
     if (!b) {
       base.map.emplace_back(k, v);
+    } else if (k == "controller" && b->kind == ConfigNode::Kind::kMap &&
+               v.kind == ConfigNode::Kind::kMap && v.find("type")) {
+      drop_other_law_keys(*b, *v.find("type"));  // another law: the old law's keys do not apply
+      merge_into(*b, v);
     } else if (is_variant_section(k) && b->kind == ConfigNode::Kind::kMap &&
                v.kind == ConfigNode::Kind::kMap && v.find("type") &&
                variant_type(k, *b) != variant_type(k, v)) {
@@ -180,6 +184,13 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
       c = &n->map.back().second;
     }
     if (i + 1 == keys.size()) {
+      if (i == 1 && keys[0] == "controller" && keys[1] == "type") {
+        drop_other_law_keys(*n, v);
+        c = n->find(keys[i]);  // the erase moved the entries
+      }
+      if (i == 0 && keys[0] == "controller" && c->kind == ConfigNode::Kind::kMap &&
+          v.kind == ConfigNode::Kind::kMap && v.find("type"))
+        drop_other_law_keys(*c, *v.find("type"));
       if (keys[i] == "type" && i > 0 && is_variant_section(keys[i - 1]) &&
           v.kind == ConfigNode::Kind::kScalar && variant_type(keys[i - 1], *n) != v.scalar) {
         // Another alternative of a variant section: the old alternative's keys do not apply.

@@ -94,11 +94,19 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
                                      "expected controller.mode: sampled");
   if (s.sitl.enabled && s.actuator.model != ActuatorParams::Model::kRotors)
     cross_error(loc, "sitl.enabled", "the SITL replica drives rotors: expected actuator.model: rotors");
+  if (s.sitl.enabled && s.actuator.allocation != ActuatorParams::Allocation::kClip)
+    cross_error(loc, "actuator.allocation", "the SITL replica allocates with its own mixer "
+                                            "(sitl.mixer): expected clip");
+  if (s.actuator.model != ActuatorParams::Model::kRotors &&
+      s.actuator.allocation != ActuatorParams::Allocation::kClip)
+    cross_error(loc, "actuator.allocation", "an allocation applies to rotors: expected "
+                                            "actuator.model: rotors (or allocation: clip)");
   check_wind_models(s.wind, loc);
-  if (s.controller.initial_thrust && s.controller.initial_thrust <= s.controller.min_thrust)
+  if (const auto* b = std::get_if<BacksteppingParams>(&s.controller.law);
+      b && b->initial_thrust && b->initial_thrust <= b->min_thrust)
     cross_error(loc, "controller.initial_thrust",
                 "expected a thrust above controller.min_thrust (default: the controller model's "
-                "m g), got " + format_double(*s.controller.initial_thrust));
+                "m g), got " + format_double(*b->initial_thrust));
 }
 
 }  // namespace schema

@@ -2,12 +2,71 @@
 // and dump. The schema is in scenario_schema.hpp, the checks in scenario_checks.cpp.
 #include <yaml-cpp/yaml.h>
 
+#include <array>
+#include <utility>
+#include <variant>
+
 #include "dobibs/io/config.hpp"
 #include "scenario_schema.hpp"
 
 namespace dobibs {
 
 using namespace schema;
+
+namespace schema {
+
+namespace {
+template <class P> std::vector<std::string> keys_of_law() {
+  KeyLister l;
+  P p;
+  visit_law(l, p);
+  return l.keys;
+}
+template <std::size_t... I>
+std::array<std::vector<std::string>, sizeof...(I)> all_law_keys(std::index_sequence<I...>) {
+  return {keys_of_law<std::variant_alternative_t<I, ControllerLaw>>()...};
+}
+}  // namespace
+
+std::vector<std::string> law_keys(std::size_t law_index) {
+  static const auto keys = all_law_keys(std::make_index_sequence<std::variant_size_v<ControllerLaw>>{});
+  return keys.at(law_index);
+}
+
+void wrong_law_key(const ConfigNode& n, const std::string& key, std::size_t key_law,
+                   ControllerParams::Type type) {
+  std::string owners;
+  for (const ControllerEntry* e : controllers_of_law(key_law))
+    owners += (owners.empty() ? "" : ", ") + std::string(e->name);
+  const std::size_t chosen = controller_entry(type).law().index();
+  throw ConfigError(n.where() + ": " + key + ": a key of " + kLawFamilies.at(key_law) +
+                    " (controller.type " + owners + "), not of controller.type " + to_string(type) +
+                    " (" + kLawFamilies.at(chosen) + "): only the chosen law's keys are read; " +
+                    "expected one of the control loop's keys (type, mode, rate, discretisation, " +
+                    "loop_rates, model) or " + join_names(law_keys(chosen)));
+}
+
+}  // namespace schema
+
+void drop_other_law_keys(ConfigNode& controller, const ConfigNode& type) {
+  if (controller.kind != ConfigNode::Kind::kMap || type.kind != ConfigNode::Kind::kScalar) return;
+  const ControllerEntry* to = find_controller(type.scalar);
+  if (!to) return;
+  const ConfigNode* old_type = controller.find("type");
+  const ControllerEntry* from = old_type && old_type->kind == ConfigNode::Kind::kScalar
+                                    ? find_controller(old_type->scalar)
+                                    : &controller_entry(ControllerParams{}.type);
+  if (from && from->law().index() == to->law().index()) return;
+  const std::vector<std::string> keep = law_keys(to->law().index());
+  std::vector<std::string> drop;
+  for (std::size_t f = 0; f < std::variant_size_v<ControllerLaw>; ++f)
+    if (f != to->law().index())
+      for (const auto& k : law_keys(f))
+        if (std::find(keep.begin(), keep.end(), k) == keep.end()) drop.push_back(k);
+  std::erase_if(controller.map, [&](const auto& kv) {
+    return std::find(drop.begin(), drop.end(), kv.first) != drop.end();
+  });
+}
 
 Scenario scenario_from_tree(const ConfigNode& root) {
   Scenario s;
@@ -23,8 +82,8 @@ Scenario scenario_from_tree(const ConfigNode& root) {
   if (!s.controller.model.mass) s.controller.model.mass = s.vehicle.mass;
   if (!s.controller.model.inertia) s.controller.model.inertia = s.vehicle.inertia;
   if (!s.controller.model.gravity) s.controller.model.gravity = s.vehicle.gravity;
-  if (!s.controller.initial_thrust) {
-    s.controller.initial_thrust = *s.controller.model.mass * *s.controller.model.gravity;
+  if (auto* b = std::get_if<BacksteppingParams>(&s.controller.law); b && !b->initial_thrust) {
+    b->initial_thrust = *s.controller.model.mass * *s.controller.model.gravity;
     if (!loc.count("controller.initial_thrust"))
       loc["controller.initial_thrust"] = loc.count("vehicle.gravity") ? loc["vehicle.gravity"] : "";
   }

@@ -20,6 +20,9 @@ namespace dobibs::schema {
 // Enum names used in configs.
 const Names<ActuatorParams::Model> kActuatorModels = {{"ideal", ActuatorParams::Model::kIdeal},
                                                       {"rotors", ActuatorParams::Model::kRotors}};
+const Names<ActuatorParams::Allocation> kAllocations = {
+    {"clip", ActuatorParams::Allocation::kClip},
+    {"thrust_priority", ActuatorParams::Allocation::kThrustPriority}};
 const Names<DisturbanceParams::Model> kDisturbanceModels = {
     {"none", DisturbanceParams::Model::kNone},
     {"constant", DisturbanceParams::Model::kConstant},
@@ -75,6 +78,7 @@ template <class V> void visit(V& v, ActuatorParams& p) {
   v("thrust_scale", p.thrust_scale, range(1e-3, 100.0));
   v("thrust_bias", p.thrust_bias, finite());
   v("reaction_from_command", p.reaction_from_command);
+  v.choice("allocation", p.allocation, kAllocations);
 }
 template <class V> void visit(V& v, AeroParams& p) {
   v("parasitic_linear", p.parasitic_linear, range(0.0, 100.0));
@@ -222,20 +226,57 @@ template <class V> void visit(V& v, ControllerParams::LoopRates& p) {
   v("position", p.position, range(1e-3, 1e5));
   v("attitude", p.attitude, range(1e-3, 1e5));
 }
+// The backstepping family's keys sit flat in controller: (the paper's configs).
+template <class V> void visit(V& v, BacksteppingParams& p) {
+  v.section("gains", p.gains);
+  v.section("clamps", p.clamps);
+  v.section("yaw", p.yaw);
+  v("initial_thrust", p.initial_thrust, positive());
+  v("min_thrust", p.min_thrust, positive());
+}
+// Every other law's keys in its own section (controller.se3, controller.px4), as before the
+// tagged choice, so that configs and sweep keys such as controller.se3.k_x keep their spelling.
+template <class V> void visit_law(V& v, BacksteppingParams& p) { visit(v, p); }
+template <class V> void visit_law(V& v, Se3Params& p) { v.section("se3", p); }
+template <class V> void visit_law(V& v, Px4Params& p) { v.section("px4", p); }
+
+/// A name for each law family (the alternatives of ControllerLaw), for messages and docs.
+const std::array<const char*, std::variant_size_v<ControllerLaw>> kLawFamilies = {
+    "the backstepping laws", "the SE(3) law", "the PX4-style cascade"};
+static_assert(std::is_same_v<std::variant_alternative_t<0, ControllerLaw>, BacksteppingParams> &&
+              std::is_same_v<std::variant_alternative_t<1, ControllerLaw>, Se3Params> &&
+              std::is_same_v<std::variant_alternative_t<2, ControllerLaw>, Px4Params>,
+              "kLawFamilies follows the order of ControllerLaw");
+
+/// The keys under controller: that the law family `law_index` declares.
+std::vector<std::string> law_keys(std::size_t law_index);
+/// ConfigError for a key of another law family than the chosen type's (scenario_io.cpp).
+[[noreturn]] void wrong_law_key(const ConfigNode& n, const std::string& key, std::size_t key_law,
+                                ControllerParams::Type type);
+
 template <class V> void visit(V& v, ControllerParams& p) {
   v.choice("type", p.type, kControllerTypes);
   v.choice("mode", p.mode, kModes);
   v("rate", p.rate, range(1e-3, 1e5));
   v.choice("discretisation", p.discretisation, kDiscretisations);
   v.section("loop_rates", p.loop_rates);
-  v.section("gains", p.gains);
-  v.section("clamps", p.clamps);
-  v.section("yaw", p.yaw);
   v.section("model", p.model);
-  v("initial_thrust", p.initial_thrust, positive());
-  v("min_thrust", p.min_thrust, positive());
-  v.section("se3", p.se3);
-  v.section("px4", p.px4);
+  if constexpr (std::is_same_v<V, Reader>) {
+    // The tagged choice: type picks the alternative (kept when the family stays, from the
+    // family's defaults when it changes), and only that family's keys are accepted.
+    p.select(p.type);
+    const std::size_t chosen = p.law.index();
+    for (const auto& [k, n] : v.node().map)
+      for (std::size_t f = 0; f < std::variant_size_v<ControllerLaw>; ++f) {
+        if (f == chosen) continue;
+        const auto keys = law_keys(f);
+        const auto mine = law_keys(chosen);
+        if (std::find(keys.begin(), keys.end(), k) != keys.end() &&
+            std::find(mine.begin(), mine.end(), k) == mine.end())
+          wrong_law_key(n, v.key_path(k.c_str()), f, p.type);
+      }
+  }
+  std::visit([&](auto& law) { visit_law(v, law); }, p.law);
 }
 template <class V> void visit(V& v, Figure8Params& p) {
   v("A", p.A, finite());

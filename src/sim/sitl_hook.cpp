@@ -17,12 +17,13 @@ SitlHook::SitlHook(const Scenario& sc) : flown_(sc.sitl.code.enabled) {
   ControllerParams cp = sc.controller;
   // The authors' code divides by whatever u it holds (2019: 2-4 N, negative for large upward
   // errors); the torque clamps decide. Only the paper's law stops at u_min.
-  if (flown_) cp.min_thrust = -std::numeric_limits<double>::infinity();
+  BacksteppingParams* bs = std::get_if<BacksteppingParams>(&cp.law);
+  if (flown_ && bs) bs->min_thrust = -std::numeric_limits<double>::infinity();
   auto law = make_controller(cp, sc.vehicle);
   const double mass = sc.controller.model.mass.value_or(sc.vehicle.mass);
   replica_ = std::make_unique<sitl::SitlReplica>(sc.sitl, derive_seed(sc.seed, "sitl"),
                                                  std::move(law), make_trajectory(sc.trajectory),
-                                                 sc.controller.gains.k_df, mass);
+                                                 bs ? bs->gains.k_df : 0.0, mass);
 }
 
 sitl::SensorTruth SitlHook::truth(const Plant& plant, const double* y, const Vec3& wind) const {

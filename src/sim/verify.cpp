@@ -112,7 +112,7 @@ std::vector<VerifyReport> verify_error_dynamics(const Scenario& base) {
   for (const ControllerEntry& entry : controller_registry()) {
     if (!entry.error_system) continue;
     Scenario sc = base;
-    sc.controller.type = entry.type;
+    sc.controller.select(entry.type);
     VerifyReport rep;
     rep.variant = entry.display;
 

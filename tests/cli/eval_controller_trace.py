@@ -89,11 +89,14 @@ def main():
                 r = run([binary, "run", os.path.join(repo, "configs/paper/scenario.yaml"), "-o", trace, "-q"] + sampled)
                 out = os.path.join(tmp, f"{law}.csv")
                 e = run([binary, "eval-controller", "--trace", trace, "--times", ",".join(map(repr, TIMES)), "-o", out])
-                # Known gap: a discrete law's own state (PX4: 25 filter/integrator states) is not
-                # among its declared trace channels, so --trace cannot restore it; it must say so.
-                ok = r.returncode == 0 and (
-                    e.returncode == 0 or (e.returncode == 2 and "no dataset /controller/" in e.stderr))
-                check(ok, f"{law}: discrete law: --trace evaluates it or names the missing state dataset "
+                # Its whole state is among its declared channels (PX4: the 25 filter/integrator
+                # states after each tick), so --trace restores it at every sample.
+                ok = r.returncode == 0 and e.returncode == 0
+                if ok:
+                    with open(out, newline="") as fh:
+                        rows = list(csv.DictReader(fh))
+                    ok = len(rows) == len(TIMES) and all(row["status"] == "ok" for row in rows)
+                check(ok, f"{law}: discrete law: --trace restores its state and evaluates it "
                           f"(exit {e.returncode}: {e.stderr.strip()[:120]})")
                 continue
             if r.returncode != 0:

@@ -6,6 +6,7 @@
 #include <memory>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "dobibs/core/controller.hpp"
 
@@ -16,6 +17,7 @@ struct ControllerEntry {
   const char* display;      ///< outputs and tables, e.g. "DOB-IBS"
   ControllerParams::Type type;
   const char* section;      ///< the law's own config section under controller ("" = top level)
+  ControllerLaw (*law)();   ///< the law family's parameters with their defaults (its alternative)
   const char* description;  ///< one line for --help and docs
   std::unique_ptr<Controller> (*make)(const ControllerParams&, const VehicleParams& plant);
   bool error_system = false;  ///< obeys the paper's error system (checked by `verify`)
@@ -25,6 +27,8 @@ struct ControllerEntry {
 std::span<const ControllerEntry> controller_registry();
 /// The entry of a type (every enumerator is registered; asserts otherwise).
 const ControllerEntry& controller_entry(ControllerParams::Type t);
+/// The entries whose law is the alternative `law_index` of ControllerLaw (one law family).
+std::vector<const ControllerEntry*> controllers_of_law(std::size_t law_index);
 /// The entry spelled `name` in a config, or nullptr.
 const ControllerEntry* find_controller(const std::string& name);
 

@@ -19,6 +19,12 @@ class Mixer {
   Vec4 wrench(const Vec4& f) const { return M_ * f; }
   /// Rotor thrusts that produce (T, tau), before saturation.
   Vec4 allocate(double T, const Vec3& tau) const { return M_inv_ * Vec4(T, tau.x(), tau.y(), tau.z()); }
+  /// Rotor thrusts in [0, f_max] by priority (actuator.allocation: thrust_priority): the exact
+  /// allocation when it fits; otherwise the collective thrust T (clamped to [0, 4 f_max]) is
+  /// kept, then the roll/pitch torque, and the yaw torque is scaled by the largest k in [0, 1]
+  /// that fits; when roll/pitch alone do not fit, yaw is dropped and roll/pitch are scaled by the
+  /// largest s in [0, 1] that fits. f = M^-1 [T, s tau_x, s tau_y, k tau_z].
+  Vec4 allocate_thrust_priority(double T, const Vec3& tau, double f_max) const;
   const Mat4& matrix() const { return M_; }
 
  private:

@@ -39,6 +39,12 @@ struct ActuatorParams {
   /// Reaction (yaw) torque from the rotor commands before the lag, as jMAVSim computes it
   /// (default: from the lagged rotor thrusts).
   bool reaction_from_command = false;
+  /// How the rotor model turns (T, tau) into rotor thrusts in [0, T_max]: `clip` allocates
+  /// exactly and clips each rotor (the paper's model); `thrust_priority` keeps the collective
+  /// thrust and the roll/pitch torque first and gives up yaw torque, then roll/pitch torque, to
+  /// fit (Plant::allocate, docs/baselines.md).
+  enum class Allocation { kClip, kThrustPriority };
+  Allocation allocation = Allocation::kClip;
 };
 
 /// Optional aerodynamic effects added to d_f (docs/disturbances.md). All zero (off) by default.
@@ -171,9 +177,24 @@ struct ControllerModel {
   std::optional<double> gravity;           ///< default: the plant's
 };
 
-/// The controller section. `type` names a law in the registry (controller_registry.hpp); the
-/// backstepping laws read gains/clamps/yaw/min_thrust, every other law its own sub-section
-/// (controller.se3, ...). mode/rate/discretisation belong to the control loop, not to a law.
+/// The backstepping family's parameters (controller.type bs, dob_bs, ibs, dob_ibs): flat under
+/// `controller:` (controller.gains, controller.clamps, ...), as the paper's configs have them.
+struct BacksteppingParams {
+  BacksteppingGains gains;
+  ControllerClamps clamps;
+  YawParams yaw;
+  std::optional<double> initial_thrust;    ///< u(0) [N]; default: model m g (hover)
+  double min_thrust = 1e-3;                ///< u below this ends the run (law divides by u)
+};
+
+/// A law's own parameters: one alternative per law family, chosen by controller.type through the
+/// registry (ControllerEntry::law). Only the chosen family's keys are read or dumped.
+using ControllerLaw = std::variant<BacksteppingParams, Se3Params, Px4Params>;
+
+/// The controller section: `type` names a law in the registry (controller_registry.hpp) and
+/// selects the alternative of `law`; the other fields say how the law is executed (the control
+/// loop: mode, rate, discretisation, per-loop rates) and what it knows of the vehicle (model),
+/// for every law.
 struct ControllerParams {
   enum class Type { kBS, kDobBS, kIBS, kDobIBS, kSE3, kPX4 };
   enum class Mode { kContinuous, kSampled };
@@ -188,14 +209,19 @@ struct ControllerParams {
     double position = 100.0;               ///< position/velocity loop [Hz]
     double attitude = 200.0;               ///< attitude loop [Hz]
   } loop_rates;
-  BacksteppingGains gains;
-  ControllerClamps clamps;
-  YawParams yaw;
   ControllerModel model;
-  std::optional<double> initial_thrust;    ///< u(0) [N]; default: model m g (hover)
-  double min_thrust = 1e-3;                ///< u below this ends the run (law divides by u)
-  Se3Params se3;                           ///< type se3
-  Px4Params px4;                           ///< type px4
+  ControllerLaw law;                       ///< the alternative of type's family
+
+  /// Sets `type`; `law` starts from the new family's defaults when the family changes (kept
+  /// otherwise). Defined with the registry.
+  void select(Type t);
+  /// The law's parameters; std::bad_variant_access when `type` is of another family.
+  BacksteppingParams& backstepping() { return std::get<BacksteppingParams>(law); }
+  const BacksteppingParams& backstepping() const { return std::get<BacksteppingParams>(law); }
+  Se3Params& se3() { return std::get<Se3Params>(law); }
+  const Se3Params& se3() const { return std::get<Se3Params>(law); }
+  Px4Params& px4() { return std::get<Px4Params>(law); }
+  const Px4Params& px4() const { return std::get<Px4Params>(law); }
 };
 
 struct Figure8Params {

@@ -40,6 +40,14 @@ struct SweepSpec {
   std::vector<ControllerParams::Type> controllers;
   std::vector<SweepScenario> scenarios;
   std::vector<GridAxis> grid;
+  /// `per_controller: {se3: {actuator.allocation: thrust_priority}}`: keys set for one listed
+  /// controller's runs only, after its controller.type and before the grid (its law's own keys,
+  /// or a plant option a baseline's row uses).
+  struct ControllerSet {
+    ControllerParams::Type controller;
+    std::vector<std::pair<std::string, ConfigNode>> set;
+  };
+  std::vector<ControllerSet> per_controller;
   int seeds = 1;
   std::uint64_t base_seed = 1;
   enum class Traces { kNone, kAll, kFirst } traces = Traces::kNone;

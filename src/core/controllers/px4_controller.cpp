@@ -116,7 +116,14 @@ std::vector<LogChannel> Px4Controller::log_channels() const {
           {"rate_int", 3, "1", "body-rate integrator (normalised torque)"},
           {"torque_sp", 3, "1", "normalised torque demanded by the rate loop (yaw low-passed)"},
           {"motors", 4, "1", "normalised rotor thrusts after allocation, in [0, 1]"},
-          {"saturation", 3, "1", "allocation saturation per axis: +1 upper, -1 lower, 0 none"}};
+          {"saturation", 3, "1", "allocation saturation per axis: +1 upper, -1 lower, 0 none"},
+          // The rest of the state after the tick (with thr_sp, vel_int, rate_sp, rate_int above:
+          // all of it), so that eval-controller --trace restores the law's state at a sample.
+          {"vel_prev", 3, "m/s", "velocity the last position loop saw (D term)"},
+          {"vel_dot", 3, "m/s^2", "low-passed velocity derivative (MPC_VELD_LP)"},
+          {"rate_prev", 3, "rad/s", "body rate the last tick saw (D term)"},
+          {"rate_dot", 3, "rad/s^2", "low-passed body-rate derivative (IMU_DGYRO_CUTOFF)"},
+          {"yaw_torque", 1, "1", "low-passed normalised yaw torque (MC_YAW_TQ_CUTOFF)"}};
 }
 
 std::vector<std::pair<std::string, double>> Px4Controller::constants() const {
@@ -375,13 +382,16 @@ ControllerStatus Px4Controller::evaluate(double t, const Measurement& y,
     for (int j = 0; j < 3; ++j) *o++ = torque[j];
     for (int j = 0; j < 4; ++j) *o++ = a.motors[j];
     for (int j = 0; j < 3; ++j) *o++ = a.saturation[j];
+    for (int i : {Px4State::kVelPrev, Px4State::kVelDot, Px4State::kRatePrev, Px4State::kRateDot})
+      for (int j = 0; j < 3; ++j) *o++ = x_next[i + j];
+    *o++ = x_next[Px4State::kYawTorque];
   }
   return ControllerStatus::kOk;
 }
 
 std::unique_ptr<Controller> make_px4_controller(const ControllerParams& p,
                                                 const VehicleParams& plant) {
-  return std::make_unique<Px4Controller>(p.px4, resolve_model(p, plant), plant.arm_length, p.rate,
+  return std::make_unique<Px4Controller>(p.px4(), resolve_model(p, plant), plant.arm_length, p.rate,
                                          p.loop_rates.position, p.loop_rates.attitude);
 }
 

@@ -115,7 +115,7 @@ ControllerStatus Se3Controller::evaluate(double, const Measurement& y, const Ref
 
 std::unique_ptr<Controller> make_se3_controller(const ControllerParams& p,
                                                 const VehicleParams& plant) {
-  return std::make_unique<Se3Controller>(p.se3, resolve_model(p, plant));
+  return std::make_unique<Se3Controller>(p.se3(), resolve_model(p, plant));
 }
 
 }  // namespace dobibs

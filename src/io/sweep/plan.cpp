@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "dobibs/core/random.hpp"
+#include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/sweep.hpp"
 #include "../schema.hpp"
 
@@ -33,7 +34,8 @@ struct SweepKey {
 const SweepKey kSweepKeys[] = {{"name", false},     {"base", false},   {"controllers", true},
                                {"scenarios", true}, {"seeds", true},   {"base_seed", true},
                                {"grid", true},      {"traces", true},  {"output", false},
-                               {"paper_rmse", true}, {"paired", true},  {"slurm", true}};
+                               {"paper_rmse", true}, {"paired", true},  {"slurm", true},
+                               {"per_controller", true}};
 
 std::string controller_names() {
   std::string all;
@@ -192,6 +194,25 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
   } else {
     s.controllers = {ControllerParams::Type::kDobIBS};
   }
+  if (const auto* pc = root.find("per_controller")) {
+    if (pc->kind != ConfigNode::Kind::kMap)
+      spec_error(*pc, "per_controller", "expected a mapping controller: {key.path: value}");
+    for (const auto& [name, keys] : pc->map) {
+      const ControllerEntry* e = find_controller(name);
+      if (!e || std::find(s.controllers.begin(), s.controllers.end(), e->type) == s.controllers.end())
+        spec_error(keys, "per_controller." + name, "expected one of the sweep's controllers");
+      if (keys.kind != ConfigNode::Kind::kMap)
+        spec_error(keys, "per_controller." + name, "expected a mapping key.path: value");
+      SweepSpec::ControllerSet cs{e->type, {}};
+      for (const auto& [k, v] : keys.map) {
+        if (reserved(k))
+          spec_error(v, "per_controller." + name + "." + k,
+                     "the sweep sets this key itself (use 'controllers' or 'seeds')");
+        cs.set.emplace_back(k, v);
+      }
+      s.per_controller.push_back(std::move(cs));
+    }
+  }
   if (const auto* n = root.find("seeds")) s.seeds = static_cast<int>(node_to_integer(*n, "seeds", 1, 1000000));
   if (const auto* n = root.find("base_seed")) s.base_seed = node_to_uint64(*n, "base_seed");
   if (const auto* g = root.find("grid")) {
@@ -263,8 +284,10 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       RunSpec r;
       r.scenario = sc;
       r.grid = g;
-      r.controller = s.controllers.front();
-      resolve_run(s, r);
+      for (const auto c : s.controllers) {
+        r.controller = c;
+        resolve_run(s, r);
+      }
     }
   return s;
 }
@@ -346,15 +369,22 @@ std::vector<RunSpec> expand(const SweepSpec& spec) {
 
 Scenario resolve_run(const SweepSpec& spec, const RunSpec& run) {
   ConfigNode tree = spec.scenarios[run.scenario].tree;
-  const auto idx = grid_indices(spec, run.grid);
-  for (size_t a = 0; a < spec.grid.size(); ++a)
-    set_path(tree, spec.grid[a].key, spec.grid[a].values[idx[a]],
-             spec.file + ": grid." + spec.grid[a].key);
+  // The controller first: switching to another law family drops the scenario's keys of the old
+  // law (config.hpp, drop_other_law_keys); a grid key of another law than the run's is then an
+  // error naming the key, not silently dropped.
   ConfigNode type;
   type.kind = ConfigNode::Kind::kScalar;
   type.scalar = to_string(run.controller);
   type.file = spec.file;
   set_path(tree, "controller.type", type, spec.file + ": controllers");
+  for (const auto& cs : spec.per_controller)
+    if (cs.controller == run.controller)
+      for (const auto& [k, v] : cs.set)
+        set_path(tree, k, v, spec.file + ": per_controller." + to_string(run.controller) + "." + k);
+  const auto idx = grid_indices(spec, run.grid);
+  for (size_t a = 0; a < spec.grid.size(); ++a)
+    set_path(tree, spec.grid[a].key, spec.grid[a].values[idx[a]],
+             spec.file + ": grid." + spec.grid[a].key);
   Scenario s = scenario_from_tree(tree);
   s.seed = run.seed;
   s.name = spec.scenarios[run.scenario].name;
