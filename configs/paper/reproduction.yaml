@@ -1,8 +1,17 @@
 # Reproduction study (docs/reproduction.md): the paper's text model, then one effect of the
 # authors' PX4/jMAVSim SITL set-up at a time, then all together. Parameters are the facts in
 # docs/implementation-facts.md. No per-controller tuning: gains 4 and 0.5 throughout.
+# The two baselines (not in the paper; docs/baselines.md) fly the same scenarios on the same
+# paired seeds with their default gains, as in configs/paper/table1-baselines.yaml. A scenario's
+# backstepping-only keys (controller.yaw, controller.clamps) do not apply to them (the type
+# switch drops them, docs/configuration.md); the PX4 cascade is a discrete law and runs sampled
+# at the scenario's rate in text-continuous too.
 name: reproduction
-controllers: [bs, dob_bs, ibs, dob_ibs]
+controllers: [bs, dob_bs, ibs, dob_ibs, se3, px4]
+per_controller:
+  se3: {actuator.allocation: thrust_priority}
+  px4: {controller.mode: sampled}
+paired: {reference: dob_ibs}
 seeds: 10
 base_seed: 2020
 output: results/reproduction

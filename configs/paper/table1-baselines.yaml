@@ -12,6 +12,11 @@ scenarios:
 seeds: 20
 base_seed: 2020
 traces: {first: 1}
+# SE(3) flies through a thrust-priority allocation (collective and roll/pitch first, yaw gives way,
+# as an autopilot's mixer does) instead of the per-rotor clipping the paper's model has; the
+# paper's four and the PX4 cascade (whose own mixer keeps every rotor in range) keep the clipping.
+per_controller:
+  se3: {actuator.allocation: thrust_priority}
 paired: {reference: dob_ibs}   # paired differences against the paper's DOB-IBS, not the last listed
 output: results/table1-baselines
 paper_rmse:              # Table 1, steady-state RMSE of ||p~|| [m]; the baselines have none
