@@ -18,7 +18,8 @@ import h5py
 BACKSTEPPING = {"d_hat", "z", "delta1", "delta2", "delta3", "delta4", "delta5", "alpha1", "alpha2",
                 "alpha3", "alpha4", "beta", "omega_dot", "u", "u_dot", "V5"}
 SE3 = {"e_x", "e_v", "e_R", "e_Omega", "Omega_c", "Omega_c_dot", "f"}
-PX4 = {"thr_sp", "vel_int", "rate_sp", "rate_int", "torque_sp", "motors", "saturation"}
+PX4 = {"thr_sp", "vel_int", "rate_sp", "rate_int", "torque_sp", "motors", "saturation",
+       "vel_prev", "vel_dot", "rate_prev", "rate_dot", "yaw_torque"}  # + the rest of its state
 
 
 def main():
