@@ -638,11 +638,11 @@ constexpr double kFmax = 10.0;
 
 TEST(ThrustPriority, UnsaturatedIsTheExactAllocation) {
   // T = 20, tau = (2, 1, 0.4): f = 5 + (-0.5, 0.5, 0.5, -0.5) + (0.25, -0.25, 0.25, -0.25)
-  // + (1, 1, -1, -1) = (5.75, 6.25, 4.75, 4.25), inside [0, 10]: returned bit for bit.
+  // + (1, 1, -1, -1) = (5.75, 6.25, 4.75, 3.25), inside [0, 10]: returned bit for bit.
   const Vec3 tau(2.0, 1.0, 0.4);
   const Vec4 f = kRound.allocate_thrust_priority(20.0, tau, kFmax);
   EXPECT_EQ(f, kRound.allocate(20.0, tau));
-  EXPECT_LT((f - Vec4(5.75, 6.25, 4.75, 4.25)).norm(), 1e-12);
+  EXPECT_LT((f - Vec4(5.75, 6.25, 4.75, 3.25)).norm(), 1e-12);
 }
 
 TEST(ThrustPriority, YawIsCutFirst) {

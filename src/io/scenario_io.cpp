@@ -52,11 +52,6 @@ void drop_other_law_keys(ConfigNode& controller, const ConfigNode& type) {
   if (controller.kind != ConfigNode::Kind::kMap || type.kind != ConfigNode::Kind::kScalar) return;
   const ControllerEntry* to = find_controller(type.scalar);
   if (!to) return;
-  const ConfigNode* old_type = controller.find("type");
-  const ControllerEntry* from = old_type && old_type->kind == ConfigNode::Kind::kScalar
-                                    ? find_controller(old_type->scalar)
-                                    : &controller_entry(ControllerParams{}.type);
-  if (from && from->law().index() == to->law().index()) return;
   const std::vector<std::string> keep = law_keys(to->law().index());
   std::vector<std::string> drop;
   for (std::size_t f = 0; f < std::variant_size_v<ControllerLaw>; ++f)

@@ -76,10 +76,10 @@ const VariantSection* find_variant_section(const std::string& key);
 /// True for sections whose `type` selects alternatives with different keys (trajectory).
 bool is_variant_section(const std::string& key);
 /// The controller section's `type` is a tagged choice of law (scenario.hpp, ControllerLaw):
-/// when a merge (`base:`, a section file) or an override (`--set controller.type=...`, the
-/// sweep's `controllers:`) changes it to a law of another family, the keys of the old family
-/// are dropped from `controller` (the control loop's keys stay). `type` is the new type's node;
-/// nothing is dropped when it names the family already there or no registered law.
+/// when a merge (`base:`, a section file: the base's section) or an override (`--set
+/// controller.type=...`, the sweep's `controllers:`) sets it, the keys of every other law family
+/// are dropped from `controller` (the control loop's keys and the new family's stay). `type` is
+/// the new type's node; nothing is dropped when it names no registered law.
 void drop_other_law_keys(ConfigNode& controller, const ConfigNode& type);
 /// Deep-merge `over` into `base`; a variant section whose `type` changes is replaced whole.
 void merge_into(ConfigNode& base, const ConfigNode& over);
