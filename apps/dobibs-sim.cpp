@@ -46,7 +46,18 @@ int main(int argc, char** argv) {
   auto* run_cmd = app.add_subcommand("run", "Simulate one scenario and write its HDF5 trace");
   run_cmd->add_option("config", run.config, "Scenario YAML (default: the bundled paper scenario)");
   run_cmd->add_option("-o,--output", run.output, "Output HDF5 path (overrides output.path)")->check(kNonEmptyPath);
-  run_cmd->add_option("--seed", run.seed, "Seed (overrides the scenario's seed)");
+  // The config's `seed:` parser (parse_decimal_uint64), not CLI11's own: CLI11 takes '0x1',
+  // '+1' and '010' (octal) as numbers; the canonical digits are what CLI11 then converts.
+  run_cmd->add_option("--seed", run.seed, "Seed (overrides the scenario's seed; decimal digits)")
+      ->transform(CLI::Validator(
+          [](std::string& v) {
+            const auto s = dobibs::parse_decimal_uint64(v);
+            if (!s) return "expected " + dobibs::decimal_expectation(0, UINT64_MAX) + ", got '" +
+                           dobibs::escaped_text(v) + "'";
+            v = std::to_string(*s);
+            return std::string();
+          },
+          "SEED"));
   run_cmd->add_option("--set", run.overrides, "Override a config key: key.path=value (repeatable)");
   run_cmd->add_flag("--no-trace", run.no_trace, "Do not write the HDF5 trace");
   run_cmd->add_flag("-q,--quiet", run.quiet, "Print nothing but errors");

@@ -7,6 +7,25 @@
 #include <cstdlib>
 
 namespace dobibs {
+
+std::optional<std::uint64_t> parse_decimal_uint64(const std::string& text, std::uint64_t hi) {
+  if (text.empty()) return std::nullopt;
+  std::uint64_t v = 0;
+  for (const char c : text) {
+    if (c < '0' || c > '9') return std::nullopt;
+    const auto d = static_cast<std::uint64_t>(c - '0');
+    if (v > (UINT64_MAX - d) / 10) return std::nullopt;  // v * 10 + d overflows
+    v = v * 10 + d;
+  }
+  if (v > hi) return std::nullopt;
+  return v;
+}
+
+std::string decimal_expectation(std::uint64_t lo, std::uint64_t hi) {
+  if (lo == 0 && hi == UINT64_MAX) return "a non-negative decimal integer below 2^64 (digits only)";
+  return "a decimal integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (digits only)";
+}
+
 namespace schema {
 
 std::string shown(const ConfigNode& n) {
@@ -99,15 +118,11 @@ std::string node_to_string(const ConfigNode& n, const std::string& key) {
 }
 
 std::uint64_t node_to_uint64(const ConfigNode& n, const std::string& key) {
-  // Parsed as an integer (not through a double) so that every uint64 is exact.
-  const std::string& s = n.scalar;
-  char* end = nullptr;
-  errno = 0;
-  const unsigned long long v = std::strtoull(s.c_str(), &end, 10);
-  if (n.kind != ConfigNode::Kind::kScalar || s.empty() || *end != '\0' || errno == ERANGE ||
-      !std::isdigit(static_cast<unsigned char>(s[0])))
-    bad(n, key, "a non-negative integer below 2^64");
-  return v;
+  // Parsed as an integer (not through a double) so that every uint64 is exact; the same parser
+  // as --seed on the command line.
+  const auto v = n.kind == ConfigNode::Kind::kScalar ? parse_decimal_uint64(n.scalar) : std::nullopt;
+  if (!v) bad(n, key, decimal_expectation(0, UINT64_MAX));
+  return *v;
 }
 
 long node_to_integer(const ConfigNode& n, const std::string& key, long lo, long hi) {

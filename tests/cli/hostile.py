@@ -1447,6 +1447,26 @@ def seed_verdicts():
         shutil.rmtree(d, ignore_errors=True)
 
 
+def seed_cases():
+    """Variants added with the fix: the same parser behind --set seed=, a sweep's base_seed and
+    --shard; and '010' is decimal ten on both routes."""
+    for tag, bad in (("plus", "+1"), ("hex", "0x1"), ("exp", "1e3"), ("minus", "-1"),
+                     ("2to64", "18446744073709551616"), ("underscore", "1_000")):
+        case(f"seed_set_{tag}[validate]", "seeds", ["validate", "{d}/cfg.yaml", "--set", f"seed='{bad}'"],
+             files={"cfg.yaml": scen()}, err=["seed", "decimal"], timeout=10)
+        case(f"base_seed_{tag}[validate]", "seeds", ["validate", "{d}/sweep.yaml"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(f"base_seed: '{bad}'\n")},
+             err=["base_seed", "decimal"], timeout=10)
+        case(f"shard_{tag}[sweep]", "seeds", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--shard", f"0/{bad}"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()}, err=["--shard", ("decimal", "K/N")], timeout=10)
+
+    def seed_is_ten(d, r):
+        m = re.search(r"^seed: (\S+)", r.out, re.M)
+        return [] if m and m.group(1).strip("'\"") == "10" else [f"'010' read as {m.group(1) if m else None}, expected 10"]
+    case("seed_010_is_decimal[dump-config]", "seeds", ["dump-config", "{d}/cfg.yaml", "--set", "seed='010'"], rc=0,
+         files={"cfg.yaml": scen()}, check=seed_is_ten, timeout=10)
+
+
 # ----------------------------------------------------------------------------------------------
 # 13. Metrics window, validate = sweep, v.yml, misc
 
@@ -1576,9 +1596,6 @@ xf('h5_trace.cpp prepare_output()/commit_temp(): rename() replaces FIFOs, device
 )
 xf('-o "" is treated as \'not given\' (run/sweep use the config\'s path, eval prints to stdout)',
 )
-xf("CLI11 parses --seed with base detection ('+1', ' 1', '0x1', '010' octal); config uses strtoull base 10",
-   'seed_spellings[validate,run]',
-)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1596,6 +1613,7 @@ def build_cases():
     eval_cases()
     resume_cases()
     name_cases()
+    seed_cases()
     misc_cases()
 
 

@@ -10,6 +10,8 @@
 #include <map>
 #include <memory>
 #include <stdexcept>
+#include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -42,6 +44,14 @@ struct ConfigNode {
   /// "file:line:col" (or "file" when the position is unknown).
   std::string where() const;
 };
+
+/// The one integer parser for seeds and counts (config keys, --seed, --shard, environment):
+/// decimal digits only, at most `hi`. No sign, space, base prefix ('0x1'), exponent, '_' or
+/// fraction; leading zeros are decimal ('010' is 10). nullopt otherwise (also when above hi).
+std::optional<std::uint64_t> parse_decimal_uint64(const std::string& text,
+                                                  std::uint64_t hi = UINT64_MAX);
+/// The wording of its errors: "a non-negative decimal integer below 2^64" (or "in [lo, hi]").
+std::string decimal_expectation(std::uint64_t lo, std::uint64_t hi);
 
 /// Parse YAML text (file is only used in messages). Throws ConfigError on syntax errors.
 ConfigNode parse_yaml(const std::string& text, const std::string& file);

@@ -76,21 +76,14 @@ void check_counts(const SweepSpec& s) {
 
 }  // namespace
 
-/// A count from the command line or the environment: decimal digits only, in [lo, hi].
+/// A count from the command line or the environment: parse_decimal_uint64, in [lo, hi].
 std::uint64_t parse_count(const std::string& text, const std::string& what, std::uint64_t lo,
                           std::uint64_t hi) {
-  std::uint64_t v = 0;
-  bool ok = !text.empty() && text.size() <= 20;
-  for (const char c : text) {
-    if (c < '0' || c > '9') { ok = false; break; }
-    const std::uint64_t d = static_cast<std::uint64_t>(c - '0');
-    if (v > (hi - d) / 10) { ok = false; break; }  // v * 10 + d > hi
-    v = v * 10 + d;
-  }
-  if (!ok || v < lo || v > hi)
-    throw ConfigError(what + ": expected a decimal integer in [" + std::to_string(lo) + ", " +
-                      std::to_string(hi) + "], got '" + text + "'");
-  return v;
+  const auto v = parse_decimal_uint64(text, hi);
+  if (!v || *v < lo)
+    throw ConfigError(what + ": expected " + decimal_expectation(lo, hi) + ", got '" +
+                      escaped_text(text) + "'");
+  return *v;
 }
 
 SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& overrides) {
