@@ -52,7 +52,7 @@ int main(int argc, char** argv) {
       ->transform(CLI::Validator(
           [](std::string& v) {
             const auto s = dobibs::parse_decimal_uint64(v);
-            if (!s) return "expected " + dobibs::decimal_expectation(0, UINT64_MAX) + ", got '" +
+            if (!s) return "expected " + dobibs::decimal_expectation(0, UINT64_MAX) + " (decimal digits only), got '" +
                            dobibs::escaped_text(v) + "'";
             v = std::to_string(*s);
             return std::string();

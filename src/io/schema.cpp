@@ -22,8 +22,8 @@ std::optional<std::uint64_t> parse_decimal_uint64(const std::string& text, std::
 }
 
 std::string decimal_expectation(std::uint64_t lo, std::uint64_t hi) {
-  if (lo == 0 && hi == UINT64_MAX) return "a non-negative decimal integer below 2^64 (digits only)";
-  return "a decimal integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (digits only)";
+  if (lo == 0 && hi == UINT64_MAX) return "a non-negative integer below 2^64";  // decimal digits only
+  return "a decimal integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
 }
 
 namespace schema {

@@ -1453,10 +1453,10 @@ def seed_cases():
     for tag, bad in (("plus", "+1"), ("hex", "0x1"), ("exp", "1e3"), ("minus", "-1"),
                      ("2to64", "18446744073709551616"), ("underscore", "1_000")):
         case(f"seed_set_{tag}[validate]", "seeds", ["validate", "{d}/cfg.yaml", "--set", f"seed='{bad}'"],
-             files={"cfg.yaml": scen()}, err=["seed", "decimal"], timeout=10)
+             files={"cfg.yaml": scen()}, err=["seed", "integer"], timeout=10)
         case(f"base_seed_{tag}[validate]", "seeds", ["validate", "{d}/sweep.yaml"],
              files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(f"base_seed: '{bad}'\n")},
-             err=["base_seed", "decimal"], timeout=10)
+             err=["base_seed", "integer"], timeout=10)
         case(f"shard_{tag}[sweep]", "seeds", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--shard", f"0/{bad}"],
              files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()}, err=["--shard", ("decimal", "K/N")], timeout=10)
 
