@@ -1063,11 +1063,16 @@ def eval_csv(**over):
     return ",".join(EVAL_COLS) + "\n" + ",".join(row[c] for c in EVAL_COLS) + "\n"
 
 
+STATE_NAMES = {}
+
+
 def eval_csv_for(law, **over):
     """eval_csv with the law's own state columns (those of `eval-controller --columns`)."""
-    r = execute([BIN, "eval-controller", "--columns", "--set", f"controller.type={law}"], REPO, timeout=10)
-    m = re.search(r"the law's state \(([^)]*)\)", r.out)
-    names = [n.strip() for n in m.group(1).split(",") if n.strip()] if m else []
+    if law not in STATE_NAMES:
+        r = execute([BIN, "eval-controller", "--columns", "--set", f"controller.type={law}"], REPO, timeout=10)
+        m = re.search(r"the law's state \(([^)]*)\)", r.out)
+        STATE_NAMES[law] = [n.strip() for n in m.group(1).split(",") if n.strip()] if m else []
+    names = STATE_NAMES[law]
     base = [c for c in EVAL_COLS if c in EVAL_ROW and not c.startswith(("delta1_", "z_")) and c != "u"]
     row = {c: EVAL_ROW[c] for c in base}
     row.update({n: "0" for n in names})
@@ -1313,6 +1318,17 @@ def resume_cases():
          setup=lambda d: (copy_ref(d), os.remove(os.path.join(d, trace))), err=["s000", "trace"], timeout=30)
     case("merge_rejects_empty_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
          setup=edit(rec, lambda data: b""), err=["s000", ("missing", "invalid", "empty")], timeout=30)
+    # Shard 0 of 2 (the bs runs) removes its own stale temporaries only: another shard may be
+    # writing into the same directory at the same time.
+    mine_tmp, other_tmp = "o/runs/paper/g000/bs/.s001.run.tmp.999999.0", "o/runs/paper/g000/ibs/.s001.run.tmp.999999.0"
+
+    def shard_temps(d, r):
+        probs = [] if not os.path.exists(os.path.join(d, mine_tmp)) else [f"{mine_tmp} (shard 0's) not removed"]
+        return probs + ([] if os.path.exists(os.path.join(d, other_tmp)) else [f"{other_tmp} (shard 1's) removed"])
+    case("resume_stale_tmp_other_shard_kept[sweep]", "resume", argv + ["--shard", "0/2"], rc=0, may_change=["o/"],
+         setup=lambda d: (copy_ref(d), open(os.path.join(d, mine_tmp), "w").write("x"),
+                          open(os.path.join(d, other_tmp), "w").write("x")),
+         allow_new=["o/shards/"], check=shard_temps, timeout=30)
     # merge must apply the same trust rules as resume.
     case("merge_rejects_edited_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
          setup=edit(rec, edit_rmse), err=["s000", ("missing", "invalid", "checksum")],
