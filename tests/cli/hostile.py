@@ -1114,11 +1114,16 @@ def eval_csv(**over):
     return ",".join(EVAL_COLS) + "\n" + ",".join(row[c] for c in EVAL_COLS) + "\n"
 
 
+STATE_NAMES = {}
+
+
 def eval_csv_for(law, **over):
     """eval_csv with the law's own state columns (those of `eval-controller --columns`)."""
-    r = execute([BIN, "eval-controller", "--columns", "--set", f"controller.type={law}"], REPO, timeout=10)
-    m = re.search(r"the law's state \(([^)]*)\)", r.out)
-    names = [n.strip() for n in m.group(1).split(",") if n.strip()] if m else []
+    if law not in STATE_NAMES:
+        r = execute([BIN, "eval-controller", "--columns", "--set", f"controller.type={law}"], REPO, timeout=10)
+        m = re.search(r"the law's state \(([^)]*)\)", r.out)
+        STATE_NAMES[law] = [n.strip() for n in m.group(1).split(",") if n.strip()] if m else []
+    names = STATE_NAMES[law]
     base = [c for c in EVAL_COLS if c in EVAL_ROW and not c.startswith(("delta1_", "z_")) and c != "u"]
     row = {c: EVAL_ROW[c] for c in base}
     row.update({n: "0" for n in names})
@@ -1364,6 +1369,17 @@ def resume_cases():
          setup=lambda d: (copy_ref(d), os.remove(os.path.join(d, trace))), err=["s000", "trace"], timeout=30)
     case("merge_rejects_empty_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
          setup=edit(rec, lambda data: b""), err=["s000", ("missing", "invalid", "empty")], timeout=30)
+    # Shard 0 of 2 (the bs runs) removes its own stale temporaries only: another shard may be
+    # writing into the same directory at the same time.
+    mine_tmp, other_tmp = "o/runs/paper/g000/bs/.s001.run.tmp.999999.0", "o/runs/paper/g000/ibs/.s001.run.tmp.999999.0"
+
+    def shard_temps(d, r):
+        probs = [] if not os.path.exists(os.path.join(d, mine_tmp)) else [f"{mine_tmp} (shard 0's) not removed"]
+        return probs + ([] if os.path.exists(os.path.join(d, other_tmp)) else [f"{other_tmp} (shard 1's) removed"])
+    case("resume_stale_tmp_other_shard_kept[sweep]", "resume", argv + ["--shard", "0/2"], rc=0, may_change=["o/"],
+         setup=lambda d: (copy_ref(d), open(os.path.join(d, mine_tmp), "w").write("x"),
+                          open(os.path.join(d, other_tmp), "w").write("x")),
+         allow_new=["o/shards/"], check=shard_temps, timeout=30)
     # merge must apply the same trust rules as resume.
     case("merge_rejects_edited_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
          setup=edit(rec, edit_rmse), err=["s000", ("missing", "invalid", "checksum")],
@@ -1498,6 +1514,26 @@ def seed_verdicts():
         shutil.rmtree(d, ignore_errors=True)
 
 
+def seed_cases():
+    """Variants added with the fix: the same parser behind --set seed=, a sweep's base_seed and
+    --shard; and '010' is decimal ten on both routes."""
+    for tag, bad in (("plus", "+1"), ("hex", "0x1"), ("exp", "1e3"), ("minus", "-1"),
+                     ("2to64", "18446744073709551616"), ("underscore", "1_000")):
+        case(f"seed_set_{tag}[validate]", "seeds", ["validate", "{d}/cfg.yaml", "--set", f"seed='{bad}'"],
+             files={"cfg.yaml": scen()}, err=["seed", "integer"], timeout=10)
+        case(f"base_seed_{tag}[validate]", "seeds", ["validate", "{d}/sweep.yaml"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(f"base_seed: '{bad}'\n")},
+             err=["base_seed", "integer"], timeout=10)
+        case(f"shard_{tag}[sweep]", "seeds", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--shard", f"0/{bad}"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()}, err=["--shard", ("decimal", "K/N")], timeout=10)
+
+    def seed_is_ten(d, r):
+        m = re.search(r"^seed: (\S+)", r.out, re.M)
+        return [] if m and m.group(1).strip("'\"") == "10" else [f"'010' read as {m.group(1) if m else None}, expected 10"]
+    case("seed_010_is_decimal[dump-config]", "seeds", ["dump-config", "{d}/cfg.yaml", "--set", "seed='010'"], rc=0,
+         files={"cfg.yaml": scen()}, check=seed_is_ten, timeout=10)
+
+
 # ----------------------------------------------------------------------------------------------
 # 13. Metrics window, validate = sweep, v.yml, misc
 
@@ -1607,9 +1643,6 @@ xf('h5_trace.cpp prepare_output()/commit_temp(): rename() replaces FIFOs, device
 )
 xf('-o "" is treated as \'not given\' (run/sweep use the config\'s path, eval prints to stdout)',
 )
-xf("CLI11 parses --seed with base detection ('+1', ' 1', '0x1', '010' octal); config uses strtoull base 10",
-   'seed_spellings[validate,run]',
-)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1627,6 +1660,7 @@ def build_cases():
     eval_cases()
     resume_cases()
     name_cases()
+    seed_cases()
     misc_cases()
 
 
