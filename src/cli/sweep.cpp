@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -46,6 +47,65 @@ std::optional<SweepOrigin> read_origin(const std::string& dir) {
     if (line.rfind("set ", 0) == 0) o.overrides.push_back(line.substr(4));
   }
   return o;
+}
+
+/// Before anything is written to a sweep's directory: each file the sweep writes there must be
+/// new or replaceable (a regular file that no input is: atomic_file.hpp); anything under runs/,
+/// traces/ and shards/ that is not a directory must be too (a symlink, FIFO or device there is
+/// refused, whichever run it belongs to). Creates nothing.
+void check_sweep_outputs(const std::string& dir) {
+  for (const char* f : {"sweep.sbatch", "runs.csv", "summary.csv", "summary.md", "summary.h5"})
+    check_replaceable_output((fs::path(dir) / f).string());
+  for (const char* sub : {"runs", "traces", "shards", "slurm"}) {
+    const fs::path root = fs::path(dir) / sub;
+    std::error_code ec;
+    const auto st = fs::symlink_status(root, ec);
+    if (!fs::exists(st)) continue;
+    if (!fs::is_directory(st)) {
+      check_replaceable_output(root.string());  // names a symlink, FIFO or device as such
+      throw ConfigError("cannot write " + root.string() + ": expected a directory, found a file");
+    }
+    for (auto it = fs::recursive_directory_iterator(root, ec); !ec && it != fs::recursive_directory_iterator();
+         it.increment(ec)) {
+      check_interrupt("checking the sweep's output directory");
+      if (!fs::is_directory(it->symlink_status(ec))) check_replaceable_output(it->path().string());
+    }
+  }
+}
+
+/// Make `dir` this sweep's: a new path, an empty directory or a directory whose sweep.origin
+/// names the same sweep file and overrides; never a directory holding anything else (its files
+/// would be replaced). Checks every output first, then creates the directory and writes
+/// sweep.origin.
+void claim_directory(const std::string& dir, const SweepOrigin& origin) {
+  check_sweep_outputs(dir);
+  std::error_code ec;
+  std::optional<SweepOrigin> prev;
+  if (fs::is_directory(fs::status(dir, ec))) {
+    prev = read_origin(dir);
+    if (!prev) {
+      // Entries other than another shard's sweep.origin being written (it renames its
+      // temporary file into place before it writes anything else, hence the second look).
+      bool foreign = false;
+      for (const auto& e : fs::directory_iterator(dir, ec))
+        foreign = foreign || e.path().filename().string().rfind(".sweep.origin.tmp.", 0) != 0;
+      if (foreign) prev = read_origin(dir);
+      if (foreign && !prev)
+        throw ConfigError(dir + ": not empty and not a sweep output directory (no sweep.origin); "
+                          "refusing to write into it: choose a new or empty -o directory");
+    }
+    if (prev && (prev->file != origin.file || prev->overrides != origin.overrides))
+      throw ConfigError(dir + ": holds results of another sweep (" + prev->file +
+                        "); choose another -o directory");
+  }
+  try {
+    // Creates the directory and probes it with a temporary file (sweep.origin, once read, is an
+    // input and never replaced).
+    check_output_path((fs::path(dir) / "runs.csv").string());
+  } catch (const OutputError& e) {
+    throw ConfigError(std::string("output directory: ") + e.what());
+  }
+  if (!prev) write_origin(dir, origin);
 }
 
 std::string shard_status_path(const std::string& dir, const Shard& s) {
@@ -94,6 +154,10 @@ std::string replace_all(std::string s, const std::string& from, const std::strin
   for (size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size()))
     s.replace(p, from.size(), to);
   return s;
+}
+
+SweepOrigin sweep_origin(const SweepOptions& o) {
+  return {fs::absolute(o.config).lexically_normal().string(), o.overrides};
 }
 
 int plan(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
@@ -172,6 +236,8 @@ int plan(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
   script = replace_all(script, "@SWEEP@", sweep_abs);
   script = replace_all(script, "@DOBIBS@", exe);
   script = replace_all(script, "@SETS@", sets);
+  // The array tasks run `sweep` into this directory: it is this sweep's from now on.
+  claim_directory(dir, sweep_origin(o));
   // slurmd opens the --output/--error files before the script runs: their directory must exist.
   fs::create_directories(fs::path(dir) / "slurm");
   const std::string path = (fs::path(dir) / "sweep.sbatch").string();
@@ -238,20 +304,8 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
     sharded = shard.n > 1;
   }
   const int jobs = o.jobs > 0 ? o.jobs : default_jobs();  // a bad SLURM_CPUS_PER_TASK: exit 2 now
-  try {
-    check_output_path((fs::path(dir) / "sweep.origin").string());
-  } catch (const OutputError& e) {
-    throw ConfigError(std::string("output directory: ") + e.what());
-  }
-  // A directory holds one sweep: refuse to mix in results of another.
-  const SweepOrigin origin{fs::absolute(o.config).lexically_normal().string(), o.overrides};
-  if (const auto prev = read_origin(dir)) {
-    if (prev->file != origin.file || prev->overrides != origin.overrides)
-      throw ConfigError(dir + ": holds results of another sweep (" + prev->file +
-                        "); choose another -o directory");
-  } else {
-    write_origin(dir, origin);
-  }
+  // A directory holds one sweep: refuse to mix in results of another, or to adopt other files.
+  claim_directory(dir, sweep_origin(o));
 
   const bool bar = show_progress(o.quiet);
   const auto t0 = std::chrono::steady_clock::now();

@@ -186,6 +186,11 @@ void check_output_path(const std::string& path) {
   }
 }
 
+void check_replaceable_output(const std::string& path) {
+  if (path.empty()) refuse("\"\"", "empty output path");
+  check_replaceable(path, fs::path(path));
+}
+
 void write_file_atomic(const std::string& path, const std::string& contents) {
   const OutputPath out = prepare_output(path);
   finish_atomic(path, out, create_temp(path, out), contents.data(), contents.size());

@@ -23,6 +23,11 @@ class OutputError : public std::runtime_error {
 /// writable); throws OutputError naming the path otherwise. Creates missing parent directories.
 void check_output_path(const std::string& path);
 
+/// The rule every writer here applies to an existing output, checked up front and creating
+/// nothing: throws ConfigError naming `path` unless it is a new path or a regular file that the
+/// command did not read (never a symlink, FIFO, device, socket or directory).
+void check_replaceable_output(const std::string& path);
+
 /// Write `contents` to `path` atomically (temporary file in the same directory, then rename).
 void write_file_atomic(const std::string& path, const std::string& contents);
 
