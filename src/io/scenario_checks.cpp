@@ -1,7 +1,9 @@
 // The cross-field checks of a loaded scenario: what no single key's range can say (windows
 // within the run, sampled channels, discrete laws in sampled mode, the SITL replica's
 // requirements, wind-model consistency). Each error names the key and where it was read.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "dobibs/core/controller_registry.hpp"
@@ -43,6 +45,30 @@ void check_wind_models(const WindParams& w, const Locations& loc) {
   }
 }
 
+// limits.max_work: the estimate's sum against the limit; the message names the dominant term's
+// key and how to raise the limit.
+void check_work(const Scenario& s, const Locations& loc) {
+  const auto terms = work_estimate(s);
+  double total = 0.0;
+  const WorkTerm* top = nullptr;
+  for (const auto& t : terms) {
+    total += t.work();
+    if (!top || t.work() > top->work()) top = &t;
+  }
+  if (!(total > s.limits.max_work) || !top) return;
+  // The suggested limit: the estimate rounded up to two significant digits.
+  const double unit = std::pow(10.0, std::floor(std::log10(total)) - 1.0);
+  const double suggest = std::ceil(total / unit) * unit;
+  char buf[512];
+  std::snprintf(buf, sizeof buf,
+                "the run's work estimate is %.3g units, above limits.max_work = %.3g; most of it "
+                "is %.3g %s (%s and duration, %.3g units each). Lower %s or duration, or raise "
+                "the limit: --set limits.max_work=%.2g (docs/configuration.md, Limits on input)",
+                total, s.limits.max_work, top->count, top->events.c_str(), top->key.c_str(),
+                top->weight, top->key.c_str(), suggest);
+  cross_error(loc, top->key, buf);
+}
+
 }  // namespace
 
 void check_scenario_at(const Scenario& s, const Locations& loc) {
@@ -82,10 +108,7 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
     cross_error(loc, "initial.position",
                 "expected a start above the ground (z < limits.ground_z = " +
                     format_double(*s.limits.ground_z) + " in NED)");
-  if (s.controller.mode == ControllerParams::Mode::kSampled && s.controller.rate * T > 1e8)
-    cross_error(loc, "controller.rate", "rate x duration exceeds 1e8 controller ticks");
-  if (s.output.rate * T > 1e7)
-    cross_error(loc, "output.rate", "rate x duration exceeds 1e7 output samples");
+  check_work(s, loc);
   if (s.output.path.empty()) cross_error(loc, "output.path", "expected a file name, got ''");
   if (s.wind.model == WindParams::Model::kJmavsim && s.wind.step >= s.wind.time_constant)
     cross_error(loc, "wind.step", "expected a step below wind.time_constant for the jmavsim recurrence");
@@ -104,5 +127,49 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
 }  // namespace schema
 
 void check_scenario(const Scenario& s) { schema::check_scenario_at(s, schema::Locations{}); }
+
+std::vector<WorkTerm> work_estimate(const Scenario& s) {
+  // Weights: rough costs relative to one wind step (a few random draws), chosen so that the old
+  // fixed budgets (1e8 controller ticks, 1e7 output samples) are the default limit of 1e9: a
+  // tick evaluates the law (~10), an output sample evaluates the loop once more and stores ~100
+  // values (~100); a solver step takes several right-hand-side evaluations (~10).
+  const double T = s.duration;
+  std::vector<WorkTerm> out;
+  const auto add = [&](std::string key, std::string events, double count, double weight) {
+    if (count > 0.0) out.push_back({std::move(key), std::move(events), count, weight});
+  };
+  const bool sitl = s.sitl.enabled;
+  const bool continuous = s.controller.mode == ControllerParams::Mode::kContinuous;
+  using WM = WindParams::Model;
+  if (s.wind.model != WM::kNone && s.wind.model != WM::kConstant)  // WindProcess::is_stochastic
+    add("wind.step", "wind steps", std::floor(T / s.wind.step), 1.0);
+  const SensorChannel* ch[4] = {&s.sensors.position, &s.sensors.velocity, &s.sensors.attitude,
+                                &s.sensors.body_rate};
+  const char* names[4] = {"position", "velocity", "attitude", "body_rate"};
+  for (int i = 0; i < 4 && !sitl; ++i) {
+    if (!(ch[i]->rate > 0.0)) continue;
+    // A delayed channel in continuous mode adds a stream of the instants its samples appear.
+    const double streams = continuous && ch[i]->delay > 0.0 ? 2.0 : 1.0;
+    add(std::string("sensors.") + names[i] + ".rate", std::string(names[i]) + " sensor samples",
+        std::floor(T * ch[i]->rate) * streams, 1.0);
+  }
+  if (!sitl && !continuous)
+    add("controller.rate", "controller ticks", std::floor(T * s.controller.rate), 10.0);
+  add("output.rate", "output samples", std::floor(T * s.output.rate), 100.0);
+  if (s.integrator.max_step > 0.0)
+    add("integrator.max_step", "solver steps (at least duration / max_step)",
+        std::floor(T / s.integrator.max_step), 10.0);
+  if (sitl) {
+    const auto& p = s.sitl.pipeline;
+    add("sitl.sim_step", "replica simulator steps", std::floor(T / p.sim_step), 1.0);
+    add("sitl.lpe_interval", "replica estimator updates",
+        std::floor(T / std::max(p.lpe_interval, p.sim_step)), 10.0);
+    add("sitl.controller_interval", "replica controller calls",
+        std::floor(T / std::max(p.controller_interval, p.sim_step)), 10.0);
+    if (p.output_clock.mean > 0.0)
+      add("sitl.output_clock.mean", "replica output ticks", std::floor(T / p.output_clock.mean), 1.0);
+  }
+  return out;
+}
 
 }  // namespace dobibs

@@ -276,6 +276,7 @@ template <class V> void visit(V& v, LimitsParams& p) {
   v("max_tilt", p.max_tilt, range(1e-3, M_PI));
   v("ground_z", p.ground_z, finite());
   v("max_position_error", p.max_position_error, positive());
+  v("max_work", p.max_work, range(1.0, 1e18));
 }
 template <class V> void visit(V& v, MetricsParams& p) {
   v("window_start", p.window_start, nonneg());

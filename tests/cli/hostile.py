@@ -872,6 +872,30 @@ def work_cases():
     case("work_in_sweep_grid[validate]", "work-limit", ["validate", "{d}/sweep.yaml"],
          files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("grid:\n  duration: [0.2, 100000]\n  wind.step: [1e-6]\n")},
          err=err, timeout=5)
+    # Variants (added with the fix): other work dimensions, the limit lowered, sweeps.
+    for tag, extra, key in (
+            ("solver_max_step", "duration: 1000\nintegrator: {max_step: 1e-7}\n", "integrator.max_step"),
+            ("sensor_delay_continuous", "duration: 100000\ncontroller: {mode: continuous}\n"
+             "sensors: {velocity: {rate: 5000, delay: 0.01}}\n", "sensors.velocity.rate"),
+            ("sitl_sim_step", "duration: 100000\noutput: {rate: 1}\nsitl: {sim_step: 1e-4}\n", "sitl.sim_step")):
+        base = "{repo}/configs/sitl/2020.yaml" if tag.startswith("sitl") else "{scenario}"
+        case(f"work_{tag}[validate]", "work-limit", ["validate", "{d}/w.yaml"],
+             files={"w.yaml": f"base: {base}\n{extra}"}, err=err + [key], timeout=5)
+    # The bundled scenario is well inside the default but not inside a limit lowered to 1e5.
+    case("work_limit_lowered[run]", "work-limit",
+         ["run", "--set", "limits.max_work=1e5", "-o", "{d}/out/x.h5"], err=err + ["output.rate"], timeout=5)
+    case("work_limit_zero[validate]", "work-limit",
+         ["validate", "{d}/w.yaml", "--set", "limits.max_work=0"], files={"w.yaml": scen()},
+         err=["limits.max_work"], timeout=5)
+    case("work_dump_config[dump-config]", "work-limit", ["dump-config", "{d}/w.yaml"],
+         files={"w.yaml": "base: {scenario}\nduration: 300\noutput: {rate: 1e6}\n"}, err=err, timeout=5)
+    # sweep checks every grid point before running any (nothing is created).
+    case("work_in_sweep_grid[sweep]", "work-limit", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("grid:\n  duration: [0.2, 100000]\n  output.rate: [100, 20000]\n")},
+         err=err + ["output.rate"], timeout=5)
+    case("work_sweep_set[sweep]", "work-limit",
+         ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "--set", "wind.step=1e-6", "--set", "duration=100000"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()}, err=err + ["wind.step"], timeout=5)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -991,6 +1015,40 @@ def clobber_cases():
          setup=two_sweeps, err=["cfg.yaml", ("directory", NOT_REGULAR[0])], timeout=20)
     case("merge_onto_config_dir[merge]", "clobber", ["merge", "{d}/a", "-o", "{d}"],
          setup=two_sweeps, err=[("not empty", "not a sweep", "another sweep", "holds")], timeout=20)
+    # Variants (added with the fix): a directory holding one unrelated file, --plan into it,
+    # special files at other paths the sweep writes, symlink chains, a symlinked runs/ tree.
+    sw = {"cfg.yaml": scen(), "sweep.yaml": sweep_yaml()}
+    own = lambda d: open(os.path.join(d, "o", "sweep.origin"), "w").write(  # noqa: E731
+        f"sweep_file {os.path.join(d, 'sweep.yaml')}\n")
+    case("sweep_output_holds_one_file[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=dict(sw, **{"o/notes.txt": "mine\n"}), err=["not empty", "no sweep.origin"], timeout=10)
+    case("sweep_plan_into_foreign_dir[sweep]", "clobber",
+         ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--plan"], files=dict(sw, **{"o/notes.txt": "mine\n"}),
+         err=["not empty", "no sweep.origin"], timeout=20)
+    case("sweep_record_is_symlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=dict(sw, victim="keep me\n"),
+         setup=chain(mkdir("o/runs/paper/g000/bs"), own, symlink("{d}/victim", "o/runs/paper/g000/bs/s001.run")),
+         err=["s001.run", NOT_REGULAR], timeout=20)
+    case("sweep_trace_symlink_chain[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(traces="all"), "victim": "keep me\n"},
+         setup=chain(mkdir("o/traces/paper/g000/ibs"), own, symlink("{d}/victim", "link2"),
+                     symlink("{d}/link2", "link1"), symlink("{d}/link1", "o/traces/paper/g000/ibs/s001.h5")),
+         err=["s001.h5", NOT_REGULAR], timeout=20)
+    case("sweep_runs_dir_is_symlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=dict(sw, **{"elsewhere/keep": "x"}), setup=chain(mkdir("o"), own, symlink("{d}/elsewhere", "o/runs")),
+         err=["runs", NOT_REGULAR], timeout=20)
+    case("sweep_summary_md_dangling[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=sw, setup=chain(mkdir("o"), own, symlink("{d}/nowhere/x", "o/summary.md")),
+         err=["summary.md", NOT_REGULAR], timeout=20)
+    case("sweep_status_is_fifo[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=sw, setup=chain(mkdir("o/shards"), own, mkfifo("o/shards/0-of-1.status")),
+         err=["0-of-1.status", NOT_REGULAR], timeout=20)
+    case("sweep_record_is_config_hardlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=sw, setup=chain(mkdir("o/runs/paper/g000/bs"), own, hardlink("cfg.yaml", "o/runs/paper/g000/bs/s000.run")),
+         err=["s000.run", INPUT_ERR], timeout=20)
+    case("merge_onto_foreign_files[merge]", "clobber", ["merge", "{d}/a", "-o", "{d}/c"],
+         setup=chain(two_sweeps, mkdir("c"), lambda d: open(os.path.join(d, "c", "runs.csv"), "w").write("mine\n")),
+         err=["not empty", "no sweep.origin"], timeout=20)
 
 
 REPO_DIGESTS = {}
@@ -1497,26 +1555,6 @@ def same_verdict_as(other):
 # XFAIL: the cases failing on main at 30edd2d (measured with its Release build), each with the
 # root cause. Remove a case's name here in the commit that fixes it.
 
-xf('no work estimate: wind/sensor steps unbounded; output/controller caps not overridable (limits.max_work)',
-   'work_wind_step[validate]',
-   'work_output_rate[validate]',
-   'work_output_rate[run]',
-   'work_controller_rate[validate]',
-   'work_controller_rate[run]',
-   'work_sensor_rate[validate]',
-   'work_override_accepted[validate]',
-   'work_via_set[run]',
-   'work_in_sweep_grid[validate]',
-)
-xf('cmd_sweep(): a non-empty directory without sweep.origin is adopted and its files replaced',
-   'sweep_output_holds_inputs[sweep]',
-)
-xf('h5_trace.cpp prepare_output()/commit_temp(): rename() replaces FIFOs, devices, symlinks; no lstat check',
-   'sweep_summary_is_fifo[sweep]',
-   'sweep_trace_is_symlink[sweep]',
-)
-xf('-o "" is treated as \'not given\' (run/sweep use the config\'s path, eval prints to stdout)',
-)
 xf('eval_controller.cpp: non-finite inputs accepted; uninitialised/UB values; JSON prints inf/-nan',
    'eval_t_1e400[json]',
    'eval_t_1e400[csv]',

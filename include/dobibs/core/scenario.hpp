@@ -254,6 +254,8 @@ struct LimitsParams {
   double max_tilt = 1.5;                   ///< angle between b3 and n3 that ends a run [rad]
   std::optional<double> ground_z = 0.0;    ///< p_z > ground_z (below ground in NED) ends a run
   double max_position_error = 50.0;        ///< ||p - p_d|| that counts as divergence [m]
+  /// Bound on the run's work estimate (io/config.hpp: work_estimate), checked at validation.
+  double max_work = 1e9;
 };
 
 struct MetricsParams {

@@ -85,6 +85,21 @@ Scenario scenario_from_tree(const ConfigNode& root);
 /// channels, start above the ground, tick and sample budgets, ...) for a Scenario however it
 /// was built (in code, e.g. verify's or a bench's). Throws ConfigError naming the key.
 void check_scenario(const Scenario& s);
+
+/// One term of a run's work estimate: `count` events of one kind (from the keys `key` and
+/// `duration`), each costing `weight` work units (one unit ~ a wind step).
+struct WorkTerm {
+  std::string key;     ///< the config key that sets the count, e.g. "wind.step"
+  std::string events;  ///< "wind steps", "controller ticks", ...
+  double count;
+  double weight;
+  double work() const { return count * weight; }
+};
+/// The work the run of `s` will do, term by term (docs/configuration.md, "Limits on input"):
+/// wind steps, sensor samples, controller ticks, output samples, solver steps forced by
+/// integrator.max_step, the SITL replica's events. check_scenario refuses a sum above
+/// limits.max_work, naming the term that dominates.
+std::vector<WorkTerm> work_estimate(const Scenario& s);
 /// The top-level keys of a scenario file in file order, and those of them that are sections
 /// (which may also be given as a file name). Derived from the schema, not listed by hand.
 const std::vector<std::string>& scenario_keys();
