@@ -568,3 +568,54 @@ TEST_F(ConfigTempDir, TheSameFileLoadsTwiceWithoutACycle) {
   EXPECT_EQ(s.duration, 30.0);
   EXPECT_EQ(s.metrics.window_start, 5.0);
 }
+
+// limits.max_work (docs/configuration.md, "Limits on input"): the estimate's terms counted by
+// hand for a 100 s run, and the check that names the dominant key.
+TEST(WorkLimit, EstimateCountsEachKindOfEvent) {
+  Scenario s = default_scenario();
+  s.duration = 100.0;
+  s.wind.model = WindParams::Model::kOrnsteinUhlenbeck;
+  s.wind.step = 0.01;                        // 10 000 wind steps x 1
+  s.sensors.position.rate = 50.0;            // 5 000 samples x 1
+  s.sensors.velocity.rate = 0.0;
+  s.sensors.velocity.noise_std.setZero();
+  s.sensors.velocity.delay = 0.0;
+  s.sensors.attitude = s.sensors.velocity;
+  s.sensors.body_rate = s.sensors.velocity;
+  s.controller.mode = ControllerParams::Mode::kSampled;
+  s.controller.rate = 250.0;                 // 25 000 ticks x 10
+  s.output.rate = 100.0;                     // 10 000 samples x 100
+  s.integrator.max_step = 0.0;               // no forced solver steps
+  double total = 0.0;
+  for (const auto& t : work_estimate(s)) total += t.work();
+  EXPECT_DOUBLE_EQ(total, 10000.0 + 5000.0 + 250000.0 + 1000000.0);
+  s.integrator.max_step = 0.001;             // + 100 000 steps x 10
+  s.controller.mode = ControllerParams::Mode::kContinuous;  // - the ticks
+  s.sensors.position.delay = 0.04;           // + 5 000 visibility instants
+  total = 0.0;
+  for (const auto& t : work_estimate(s)) total += t.work();
+  EXPECT_DOUBLE_EQ(total, 10000.0 + 10000.0 + 1000000.0 + 1000000.0);
+}
+
+TEST(WorkLimit, CheckNamesTheDominantKeyAndTheOverride) {
+  Scenario s = default_scenario();
+  s.duration = 1000.0;
+  s.output.rate = 1000.0;  // 1e6 samples x 100 = 1e8: dominant
+  s.limits.max_work = 1e7;
+  try {
+    check_scenario(s);
+    ADD_FAILURE() << "a run above limits.max_work was accepted";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_EQ(m.rfind("output.rate: ", 0), 0u) << m;
+    EXPECT_NE(m.find("above limits.max_work = 1e+07"), std::string::npos) << m;
+    EXPECT_NE(m.find("--set limits.max_work="), std::string::npos) << m;
+  }
+  s.limits.max_work = 1e9;
+  EXPECT_NO_THROW(check_scenario(s));
+  // The bundled scenario is well inside the default.
+  double total = 0.0;
+  for (const auto& t : work_estimate(default_scenario())) total += t.work();
+  EXPECT_LT(total, 1e7);
+  EXPECT_GT(total, 1e5);
+}

@@ -2,9 +2,12 @@
 // failure statuses.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstring>
+#include <thread>
 
 #include "dobibs/core/dobibs_controller.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/sim/simulator.hpp"
 #include "dobibs/sim/verify.hpp"
 
@@ -201,4 +204,61 @@ TEST(Sampled, ConvergesToContinuousAsTheRateGrows) {
   EXPECT_LT(d250, 0.1 * rc.metrics.rmse);
   EXPECT_GT(d50, 3.0 * d250);
   EXPECT_GT(d250, 0.0);
+}
+
+// Interrupts (core/interrupt.hpp): the cancel flag ends a run where it is, with status
+// interrupted; without a flag of its own a run polls the process's.
+namespace {
+struct SetFlagAtSample final : SampleSink {
+  std::atomic<bool>* flag;
+  int at, n = 0;
+  SetFlagAtSample(std::atomic<bool>* f, int k) : flag(f), at(k) {}
+  void on_sample(const TraceSample&) override {
+    if (++n == at) flag->store(true);
+  }
+};
+}  // namespace
+
+TEST(Interrupt, FlagSetBetweenOutputSamplesStopsAtTheNextOne) {
+  Scenario s = verification_scenario();  // continuous, exact sensors: one solver call
+  s.duration = 10.0;
+  std::atomic<bool> flag{false};
+  SetFlagAtSample sink(&flag, 5);  // samples at k / 20 Hz: the 5th is t = 0.2 s
+  const RunResult r = simulate(s, &sink, &flag);
+  EXPECT_EQ(r.status, RunStatus::kInterrupted);
+  EXPECT_NEAR(r.t_end, 4.0 / s.output.rate, 1e-12);
+  EXPECT_EQ(sink.n, 6);  // the five, and the last sample that shows where the run ended
+}
+
+TEST(Interrupt, ProcessFlagIsTheDefault) {
+  Scenario s = verification_scenario();
+  interrupt_flag().store(true);
+  const RunResult r = simulate(s);
+  EXPECT_THROW(check_interrupt("testing"), Interrupted);
+  interrupt_flag().store(false);
+  EXPECT_NO_THROW(check_interrupt("testing"));
+  EXPECT_EQ(r.status, RunStatus::kInterrupted);
+  EXPECT_EQ(r.t_end, 0.0);
+}
+
+// Inside one long solver call (no stop and no output sample for 1e5 s): the right-hand side
+// sees the flag. Uninterrupted this run takes minutes; the flag comes from another thread.
+TEST(Interrupt, StopsInsideASolverCall) {
+  Scenario s = verification_scenario();
+  s.duration = 1e5;
+  s.output.rate = 1e-3;  // a sample at t = 0 and then every 1000 s
+  s.integrator.rtol = 1e-13;
+  s.integrator.atol = 1e-14;
+  s.integrator.max_steps = 1000000000;
+  std::atomic<bool> flag{false};
+  std::thread t([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    flag.store(true);
+  });
+  const RunResult r = simulate(s, nullptr, &flag);
+  t.join();
+  EXPECT_EQ(r.status, RunStatus::kInterrupted);
+  // Before the first output sample after t = 0: only the poll in the right-hand side stops a
+  // run there (uninterrupted, 1000 s at these tolerances take many seconds).
+  EXPECT_LT(r.t_end, 1000.0);
 }

@@ -344,7 +344,10 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
     return 130;
   }
   if (sharded) return 0;
-  const auto runs = read_run_records({dir}, spec);
+  const auto runs = [&] {
+    const ExitOnInterrupt scan("reading the sweep's records");  // read-only, workers joined
+    return read_run_records({dir}, spec);
+  }();
   const std::string md = write_summaries(dir, spec, runs);
   if (!o.quiet) std::fputs(md.c_str(), stdout);
   return 0;
@@ -386,7 +389,10 @@ int cmd_merge(const MergeOptions& o) {
   const SweepSpec spec = load_sweep(origin->file, origin->overrides);
   const std::string out = o.output.empty() ? o.dirs.front() : o.output;
   check_merge_output(out, *origin);
-  const auto runs = read_run_records(o.dirs, spec);
+  const auto runs = [&] {
+    const ExitOnInterrupt scan("reading the shards' records");  // nothing written yet
+    return read_run_records(o.dirs, spec);
+  }();
   if (out != o.dirs.front()) {
     fs::create_directories(out);
     write_origin(out, *origin);

@@ -778,6 +778,11 @@ def signal_cases():
              files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(seeds=1000000)}, sig=sig,
              trigger=after(file_appears(r"^o/sweep\.origin$"), 0.5), rc=130, timeout=60, allow_new=["o"],
              check=no_final("o/summary.csv", allow_interrupted=False))
+        # merge scanning 2 x 10^6 expected records (none there) of a directory of that sweep.
+        case(f"merge_scan_{sn}[merge]", "signals", ["merge", "{d}/a"],
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(seeds=1000000),
+                    "a/sweep.origin": "sweep_file {d}/sweep.yaml\n"}, sig=sig, trigger=1.0, rc=130,
+             timeout=60, allow_new=[])
         # dump-config and sweep --plan load the same big sweep.
         case(f"dump_config_sweep_{sn}[dump-config]", "signals", ["dump-config", "{d}/sweep.yaml"],
              files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig, trigger=0.5,
