@@ -27,6 +27,7 @@ const CLI::Validator kNonEmptyPath(
 
 int main(int argc, char** argv) {
   using namespace dobibs;
+  dobibs::install_interrupt_handlers();  // first: a signal during start-up is an interrupt too
   CLI::App app{"dobibs-sim: batch simulator for disturbance observer-based integral backstepping "
                "control of multirotor UAVs (Moeini et al.)"};
   app.set_version_flag("--version", std::string("dobibs-sim ") + version_string());
@@ -141,7 +142,6 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  install_interrupt_handlers();
   std::atomic<bool>* const cancel = &interrupt_flag();
   try {
     if (*run_cmd) return cmd_run(run, cancel);
