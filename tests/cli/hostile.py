@@ -785,10 +785,10 @@ def signal_cases():
              timeout=60, allow_new=[])
         # dump-config and sweep --plan load the same big sweep.
         case(f"dump_config_sweep_{sn}[dump-config]", "signals", ["dump-config", "{d}/sweep.yaml"],
-             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig, trigger=0.5,
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig, trigger=1.0,
              rc=130, timeout=60, err=["interrupted"], allow_new=[])
         case(f"sweep_plan_loading_{sn}[sweep]", "signals", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--plan"],
-             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig, trigger=0.5,
+             files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig, trigger=1.0,
              rc=130, timeout=60, err=["interrupted"], allow_new=[])
         # The same long solver call in ARKODE (explicit Runge-Kutta), the signal later.
         rk = stiff.replace("method: adams", "method: dp54")
@@ -796,7 +796,7 @@ def signal_cases():
              files={"rk.yaml": rk}, sig=sig, trigger=1.5, rc=130, timeout=60, allow_new=[])
         # verify early (first variant) and eval-controller writing CSV to stdout, late.
         case(f"verify_early_{sn}[verify]", "signals", ["verify", "--duration", "400"], sig=sig,
-             trigger=0.6, rc=130, timeout=60, err=["interrupted"], allow_new=[])
+             trigger=0.8, rc=130, timeout=60, err=["interrupted"], allow_new=[])
         case(f"eval_big_csv_stdout_{sn}[eval-controller]", "signals", ["eval-controller", "{d}/s.csv"],
              files={"s.csv": big_csv(600000)}, sig=sig, trigger=2.0, rc=130, timeout=60, allow_new=[])
         # An interrupted run keeps an earlier *real* trace (made by a short run) byte for byte.
