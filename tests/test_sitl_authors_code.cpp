@@ -123,6 +123,82 @@ TEST(AuthorsCode, DhatClampIsAppliedBeforeUse) {
   EXPECT_DOUBLE_EQ(w.log_vec3("d_hat").z(), 7.0);
 }
 
+// observer_gate (§4 table; §1.3): `active_only` (2019) before switch-on: d^ = sat(z) without the
+// k_df m v term and z frozen; after set_active(true): d^ = sat(z + k_df m v) and z integrates.
+// `always` (2020): d^ = z + k_df m v and z integrates in every loop. z_carry_over is z at init.
+TEST(AuthorsCode, ObserverGateAndZCarryOver) {
+  const Vec3 zc(1.0, -0.5, 4.0), v(0.4, -0.2, 0.6);  // k m v = (0.32, -0.16, 0.48)
+  const Measurement y = at(kPd + Vec3(0.1, -0.1, 0.2), v);
+  AuthorsCodeParams p = code2019();
+  ASSERT_EQ(p.observer_gate, AuthorsCodeParams::ObserverGate::kActiveOnly);
+  ASSERT_EQ(sitl_preset_2020().code.observer_gate, AuthorsCodeParams::ObserverGate::kAlways);
+  p.z_carry_over = zc;
+  AuthorsCodeLaw w(law(true, true), hover(), p, 0.5, 1.6);
+  w.init(0.0, y);
+  EXPECT_EQ(Vec3(w.state()[3], w.state()[4], w.state()[5]), zc);
+  w.set_active(false);
+  for (int k = 0; k < 5; ++k) {
+    w.step(0.02 * k, 0.02, y);
+    EXPECT_EQ(Vec3(w.state()[3], w.state()[4], w.state()[5]), zc);  // frozen
+    EXPECT_NEAR((w.log_vec3("d_hat") - zc).norm(), 0.0, 1e-15);     // no k_df m v, |zc| < clamp
+  }
+  w.set_active(true);
+  w.step(0.1, 0.02, y);
+  const Vec3 kmv = 0.5 * 1.6 * v;
+  EXPECT_NEAR((w.log_vec3("d_hat") - (zc + kmv)).norm(), 0.0, 1e-14);
+  EXPECT_GT(std::abs(w.state()[5] - zc.z()), 1e-3);  // z moves once active
+
+  // `always`: the same hover loops integrate z, and d^ carries k_df m v.
+  p.observer_gate = AuthorsCodeParams::ObserverGate::kAlways;
+  AuthorsCodeLaw a(law(true, true), hover(), p, 0.5, 1.6);
+  a.init(0.0, y);
+  a.set_active(false);
+  a.step(0.0, 0.02, y);
+  EXPECT_NEAR((a.log_vec3("d_hat") - (zc + kmv)).norm(), 0.0, 1e-14);
+  EXPECT_GT(std::abs(a.state()[5] - zc.z()), 1e-3);
+
+  // Code-as-flown off: the paper's law starts at z = 0 whatever z_carry_over says.
+  AuthorsCodeParams off;
+  off.z_carry_over = zc;
+  AuthorsCodeLaw o(law(true, true), hover(), off, 0.5, 1.6);
+  o.init(0.0, y);
+  EXPECT_EQ(o.state()[5], 0.0);
+}
+
+// integrator_reset before switch-on (§4 table): 2019's per-loop reset acts in active loops only
+// (in hover delta1 integrates: after n loops it is n dt e); 2020's resets delta1 = 0, z = 0,
+// u = u_switch_on before every non-active loop (after each: delta1 = dt e, u = u0 + dt u').
+TEST(AuthorsCode, IntegratorResetBeforeSwitchOn) {
+  const Vec3 e(0.1, -0.2, 0.05);
+  const Measurement y = at(kPd + e, Vec3(0.1, 0.0, 0.0));
+  AuthorsCodeLaw w19(law(true, true), hover(), code2019(), 0.5, 1.6);
+  w19.init(0.0, y);
+  w19.set_active(false);
+  for (int k = 0; k < 4; ++k) w19.step(0.02 * k, 0.02, y);
+  EXPECT_NEAR((Vec3(w19.state()[0], w19.state()[1], w19.state()[2]) - 4 * 0.02 * e).norm(), 0.0,
+              1e-15);
+  w19.set_active(true);
+  w19.step(0.08, 0.02, y);
+  EXPECT_EQ(Vec3(w19.state()[0], w19.state()[1], w19.state()[2]), Vec3::Zero());  // reset after use
+
+  AuthorsCodeLaw w20(law(true, true, 15.7), hover(), sitl_preset_2020().code, 0.5, 1.6);
+  w20.init(0.0, y);
+  w20.set_active(false);
+  // Every hover loop starts again from the switch-on state: the same as a fresh law's first
+  // (active) loop, which is itself one step from (0, 0, 15.7).
+  for (int k = 0; k < 4; ++k) {
+    const AuthorsCodeOutput o = w20.step(0.02 * k, 0.02, y);
+    AuthorsCodeLaw fresh(law(true, true, 15.7), hover(), sitl_preset_2020().code, 0.5, 1.6);
+    fresh.init(0.0, y);
+    const AuthorsCodeOutput of = fresh.step(0.02 * k, 0.02, y);
+    EXPECT_EQ(w20.state(), fresh.state());
+    EXPECT_EQ(o.u, of.u);
+  }
+  EXPECT_NEAR((Vec3(w20.state()[0], w20.state()[1], w20.state()[2]) - 0.02 * e).norm(), 0.0,
+              1e-15);
+  EXPECT_NE(w20.state()[6], 15.7);
+}
+
 // §1.5: F = u_k + 4 (8.1 e_z + 4.5 e_v,z + 4.5 I_z) with I_z = dt e_z after the reset, and
 // n = (F - 15.68)/110 + 0.63 (the output path clamps it later).
 TEST(AuthorsCode, Pid2019Thrust) {

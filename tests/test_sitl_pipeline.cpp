@@ -1,6 +1,7 @@
 // The composed SITL pipeline (sitl/pipeline.hpp) with trivial controller callbacks.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "dobibs/sitl/pipeline.hpp"
@@ -126,4 +127,54 @@ TEST(SitlPipeline, DeterministicGivenTheSeed) {
   for (std::size_t i = 0; i < fa.size(); ++i) EXPECT_EQ(fa[i], fb[i]);
   EXPECT_EQ(pa.estimate().p, pb.estimate().p);
   EXPECT_NE(pa.estimate().p, pc.estimate().p);
+}
+
+// jMAVSim's step jitter reaches the pipeline: its steps (the IMU messages the whole chain
+// wakes on) keep the 4 ms mean and the configured spread (N = 5000 periods: tolerance 5 x the
+// 1.03 / sqrt(N) relative standard error of test_sitl_timing.cpp), the controller's measured dt
+// follows the jittered wake-ups, and the run stays a function of the seed. Off: the steps are
+// the exact summed 4 ms grid (the counter the pipeline used before the option existed).
+TEST(SitlPipeline, SimulatorStepJitterDrivesTheChain) {
+  SitlPipelineParams params;
+  params.sim_step_jitter = 0.001;
+  for (const double jitter : {0.0, 0.001}) {
+    params.sim_step_jitter = jitter;
+    Recorder rec;
+    SitlPipeline pipe(params, 9, rec.hook());
+    const SensorTruth truth = hover_truth();
+    pipe.init(0.0, truth);
+    std::vector<double> steps{pipe.next_step_time()};
+    for (double t = pipe.next_event_time(); t <= 20.0; t = pipe.next_event_time()) {
+      pipe.advance(t, truth);
+      if (pipe.next_step_time() != steps.back()) steps.push_back(pipe.next_step_time());
+    }
+    const int N = static_cast<int>(steps.size()) - 1;
+    ASSERT_GT(N, 4900);
+    if (jitter == 0.0) {
+      double grid = 0.0;
+      for (double s : steps) {
+        ASSERT_EQ(s, grid);
+        grid += 0.004;
+      }
+      for (std::size_t i = 1; i < rec.dt.size(); ++i) EXPECT_NEAR(rec.dt[i], 0.024, 1e-9);
+      continue;
+    }
+    const double mean = (steps.back() - steps.front()) / N;
+    double var = 0.0;
+    for (int k = 1; k <= N; ++k) var += std::pow(steps[k] - steps[k - 1] - mean, 2) / (N - 1);
+    EXPECT_NEAR(mean, 0.004, FixedRateClock::max_latency(jitter) / N + 1e-15);
+    EXPECT_NEAR(std::sqrt(var), jitter, 5 * 1.03 * jitter / std::sqrt(N));
+    double dt_min = 1.0, dt_max = 0.0;
+    for (std::size_t i = 1; i < rec.dt.size(); ++i) {
+      dt_min = std::min(dt_min, rec.dt[i]);
+      dt_max = std::max(dt_max, rec.dt[i]);
+    }
+    EXPECT_LT(dt_min, 0.024 - 1e-4);  // the controller's dt is the measured, jittered one
+    EXPECT_GT(dt_max, 0.024 + 1e-4);
+    Recorder again;
+    SitlPipeline twin(params, 9, again.hook());
+    run(twin, truth, 20.0);
+    EXPECT_EQ(twin.estimate().p, pipe.estimate().p);
+    EXPECT_EQ(again.dt, rec.dt);
+  }
 }

@@ -76,6 +76,50 @@ TEST(SitlTiming, WholeMillisecondStepsKeepTheMean) {
   EXPECT_GE(periods({0.0012, 0.001, 0.001, 0.001}, 3, 1000).min, 0.001 - 1e-15);
 }
 
+// jMAVSim's fixed-rate step with wake-up latency eps_k ~ U(0, L), L = sqrt(6) spread: the
+// periods T + eps_k - eps_{k-1} have mean T (the sum telescopes: |mean - T| <= L / N exactly),
+// std `spread`, lag-1 correlation -1/2, and the times never drift off the grid (0 <= t_k -
+// k T <= L). Std tolerance: periods d_k are MA(1); Var(d^2) = L^4 (1/15 - 1/36) for the
+// triangular d, the lag-1 covariance of d^2 is at most that, so SE(s) / s <= sqrt(3 Var(d^2)) /
+// (2 E[d^2]) / sqrt(N) = 1.03 / sqrt(N); 5 of them. Correlation: SE ~ 1 / sqrt(N), 5 of them.
+TEST(SitlTiming, FixedRateStepsHaveTheConfiguredMeanAndSpreadAndDoNotDrift) {
+  const double T = 0.004, spread = 0.001, L = FixedRateClock::max_latency(spread);
+  const int N = 100000;
+  FixedRateClock clock(T, spread, 7);
+  std::vector<double> d(N);
+  double t_prev = clock.advance(), grid = 0.0, max_off = 0.0, min_off = 1.0;
+  for (int k = 0; k < N; ++k) {
+    const double t = clock.advance();
+    grid += T;
+    max_off = std::max(max_off, t - grid);
+    min_off = std::min(min_off, t - grid);
+    d[k] = t - t_prev;
+    t_prev = t;
+  }
+  double mean = 0.0;
+  for (double x : d) mean += x / N;
+  double var = 0.0, cov = 0.0;
+  for (int k = 0; k < N; ++k) var += (d[k] - mean) * (d[k] - mean) / (N - 1);
+  for (int k = 1; k < N; ++k) cov += (d[k] - mean) * (d[k - 1] - mean) / (N - 1);
+  EXPECT_NEAR(mean, T, L / N + 1e-15);
+  EXPECT_NEAR(std::sqrt(var), spread, 5 * 1.03 * spread / std::sqrt(N));
+  EXPECT_NEAR(cov / var, -0.5, 5 / std::sqrt(N));
+  EXPECT_GE(min_off, -1e-12);
+  EXPECT_LE(max_off, L + 1e-12);
+  EXPECT_GT(max_off, 0.9 * L);  // the latency does use its range
+}
+
+// Off: exactly the summed grid of a plain step counter, whatever the seed.
+TEST(SitlTiming, FixedRateStepsWithoutJitterAreTheExactGrid) {
+  FixedRateClock a(0.004, 0.0, 1, 0.25), b(0.004, 0.0, 2, 0.25);
+  double next = 0.25;
+  for (int k = 0; k < 20000; ++k) {
+    ASSERT_EQ(a.advance(), next);
+    ASSERT_EQ(b.advance(), next);
+    next += 0.004;
+  }
+}
+
 // orb_set_interval: IMU publications every 4 ms wake a 10 ms subscriber (LPE) every 12 ms;
 // LPE publications every 12 ms wake a 20 ms subscriber (the controller) every 24 ms.
 TEST(SitlTiming, SubscriptionIntervalWakesOnTheFirstPublicationAfterIt) {

@@ -33,6 +33,9 @@ scenarios:
   - name: latency-off              # no jMAVSim one-step latency
     file: 2019.yaml
     set: {sitl.one_step_latency: false}
+  - name: sim-step-jitter          # jMAVSim's fixed-rate 4 ms step with wake-up latency: period std 1 ms
+    file: 2019.yaml                # (a loaded desktop; an idle one ~0.1 ms; sitl/timing.hpp FixedRateClock)
+    set: {sitl.sim_step_jitter: 0.001}
   # The authors' code as flown, one option at a time (off = the paper's handling).
   - name: code-paper-law           # every code-as-flown option off: the paper's law in the pipeline
     file: 2019.yaml

@@ -30,6 +30,9 @@ const Names<AuthorsCodeParams::Reset> kSitlResets = {
     {"before_switch_on", AuthorsCodeParams::Reset::kBeforeSwitchOn}};
 const Names<AuthorsCodeParams::ULaw> kSitlULaws = {{"stored", AuthorsCodeParams::ULaw::kStored},
                                                    {"updated", AuthorsCodeParams::ULaw::kUpdated}};
+const Names<AuthorsCodeParams::ObserverGate> kSitlObserverGates = {
+    {"always", AuthorsCodeParams::ObserverGate::kAlways},
+    {"active_only", AuthorsCodeParams::ObserverGate::kActiveOnly}};
 const Names<AuthorsCodeParams::ThrustOutput> kSitlThrustOutputs = {
     {"law", AuthorsCodeParams::ThrustOutput::kLaw},
     {"pid2019", AuthorsCodeParams::ThrustOutput::kPid2019}};
@@ -92,6 +95,8 @@ template <class V> void visit(V& v, AuthorsCodeParams& p) {
   v("dhat_clamp", p.dhat_clamp, nonneg());
   v("z_stop", p.z_stop, nonneg());
   v.choice("thrust_output", p.thrust_output, kSitlThrustOutputs);
+  v.choice("observer_gate", p.observer_gate, kSitlObserverGates);
+  v("z_carry_over", p.z_carry_over, finite());
   v("torque_extras", p.torque_extras);
   v("authors_yaw", p.authors_yaw);
   v("k_psi1", p.k_psi1, nonneg());
@@ -107,6 +112,7 @@ template <class V> void visit(V& v, SitlReplicaParams& p) {
   v.choice("output_path", p.pipeline.output_stage, kSitlOutputs);
   v("one_step_latency", p.one_step_latency);
   v("sim_step", p.pipeline.sim_step, range(1e-4, 1.0));
+  v("sim_step_jitter", p.pipeline.sim_step_jitter, nonneg());
   v("lpe_interval", p.pipeline.lpe_interval, range(0.0, 1.0));
   v("controller_interval", p.pipeline.controller_interval, range(0.0, 1.0));
   v("gps_driver_sleep", p.pipeline.gps_driver.sleep, range(1e-3, 10.0));
@@ -134,6 +140,14 @@ void read_sitl(Reader& r, SitlReplicaParams& p) {
   Reader sub(*c, "sitl", r.locations());
   visit(sub, p);
   sub.finish();
+  // jMAVSim's fixed-rate steps stay ordered only while the largest latency is below a step.
+  const double jitter_max = p.pipeline.sim_step / std::sqrt(6.0);
+  if (p.pipeline.sim_step_jitter >= jitter_max) {
+    const ConfigNode* n = c->find("sim_step_jitter");
+    if (!n) n = c->find("sim_step");
+    bad(n ? *n : *c, "sitl.sim_step_jitter",
+        "a number below sitl.sim_step / sqrt(6) = " + std::to_string(jitter_max) + " s");
+  }
 }
 
 }  // namespace dobibs::schema

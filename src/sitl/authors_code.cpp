@@ -107,7 +107,11 @@ double AuthorsCodeLaw::log_scalar(const std::string& name) const {
 
 void AuthorsCodeLaw::init(double t, const Measurement& y) {
   law_->initial_state(t, y, x_);
-  u_next_ = x_[static_cast<std::size_t>(i_u_)];
+  if (p_.enabled)
+    for (int j = 0; j < 3; ++j)
+      if (i_z_[static_cast<std::size_t>(j)] >= 0)
+        x_[static_cast<std::size_t>(i_z_[static_cast<std::size_t>(j)])] = p_.z_carry_over[j];
+  u_next_ = u0_ = x_[static_cast<std::size_t>(i_u_)];
   I_z_ = 0.0;
   extras_ = {};
   log_.assign(static_cast<std::size_t>(log_size(channels_)), 0.0);
@@ -141,8 +145,15 @@ AuthorsCodeOutput AuthorsCodeLaw::paper_step(double t, double dt, const Measurem
 AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurement& y,
                                              const ReferenceSample& ref) {
   using P = AuthorsCodeParams;
-  const bool reset = p_.integrator_reset == P::Reset::kEveryLoopAfterUse;
+  // The 2019 reset acts in active loops (§1.2); 2020's before each non-active loop (§2.2).
+  const bool reset = p_.integrator_reset == P::Reset::kEveryLoopAfterUse && active_;
+  const bool gated = p_.observer_gate == P::ObserverGate::kActiveOnly && !active_;
   const auto iu = static_cast<std::size_t>(i_u_);
+  if (p_.integrator_reset == P::Reset::kBeforeSwitchOn && !active_) {
+    for (int i : i_delta1_) if (i >= 0) x_[static_cast<std::size_t>(i)] = 0.0;
+    for (int i : i_z_) if (i >= 0) x_[static_cast<std::size_t>(i)] = 0.0;
+    x_[iu] = u_next_ = u0_;
+  }
   AuthorsCodeOutput out;
   std::vector<double> xs = x_;  // integrator values this loop
 
@@ -156,14 +167,16 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
       xs[k] = clamp_abs(xs[k] + dt * x_dot_[k], p_.clamp_delta1);
     }
   }
-  // What the law sees: u from the previous loop, the clamped d^ as a shifted z.
+  // What the law sees: u from the previous loop, d^ = sat(z + obs k_df m v) as a shifted z
+  // (obs = 0 when gated, §1.3).
   std::vector<double> xl = xs;
   xl[iu] = u_next_;
-  if (p_.dhat_clamp && i_z_[0] >= 0) {
+  if ((p_.dhat_clamp || gated) && i_z_[0] >= 0) {
     for (int j = 0; j < 3; ++j) {
       const auto k = static_cast<std::size_t>(i_z_[static_cast<std::size_t>(j)]);
       const double kmv = k_df_ * mass_ * y.v[j];
-      xl[k] = clamp_sym(xs[k] + kmv, (*p_.dhat_clamp)[j]) - kmv;
+      const double d_hat = xs[k] + (gated ? 0.0 : kmv);
+      xl[k] = (p_.dhat_clamp ? clamp_sym(d_hat, (*p_.dhat_clamp)[j]) : d_hat) - kmv;
     }
   }
   out.status = eval(t, y, ref, xl, out.command, &log_);
@@ -177,7 +190,7 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
 
   // z: after use, with the conditional stop and the clamp (x_dot_ holds z' of the last eval).
   std::vector<double> x_new = xs;
-  if (i_z_[0] >= 0) {
+  if (i_z_[0] >= 0 && !gated) {
     for (int j = 0; j < 3; ++j) {
       const auto k = static_cast<std::size_t>(i_z_[static_cast<std::size_t>(j)]);
       double h = x_dot_[k];

@@ -19,6 +19,7 @@ SitlPipeline::SitlPipeline(const SitlPipelineParams& params, std::uint64_t seed,
       lpe_(params.lpe),
       att_(params.attitude),
       output_clock_(params.output_clock, derive_seed(seed, "sitl_output_clock")),
+      sim_clock_(params.sim_step, params.sim_step_jitter, derive_seed(seed, "sitl_sim_step")),
       seed_(seed),
       lpe_sub_(params.lpe_interval),
       ctrl_sub_(params.controller_interval),
@@ -40,7 +41,9 @@ SitlPipeline::SitlPipeline(const SitlPipelineParams& params, std::uint64_t seed,
 }
 
 void SitlPipeline::init(double t0, const SensorTruth& truth) {
-  next_step_ = t0;
+  sim_clock_ = FixedRateClock(params_.sim_step, params_.sim_step_jitter,
+                              derive_seed(seed_, "sitl_sim_step"), t0);
+  last_step_ = t0 - params_.sim_step;  // the first step's dt is sim_step
   gps_driver_ = GpsDriverHold(params_.gps_driver, t0);
   output_clock_ = JitteredClock(params_.output_clock, derive_seed(seed_, "sitl_output_clock"), t0);
   lpe_.init(t0, truth.p_N, truth.v_N);
@@ -57,13 +60,13 @@ void SitlPipeline::init(double t0, const SensorTruth& truth) {
 }
 
 double SitlPipeline::next_event_time() const {
-  return std::min(next_step_, output_clock_.next_event_time());
+  return std::min(sim_clock_.next_event_time(), output_clock_.next_event_time());
 }
 
 void SitlPipeline::advance(double t, const SensorTruth& truth) {
-  if (t + kTimeEps >= next_step_) {
+  if (t + kTimeEps >= sim_clock_.next_event_time()) {
+    sim_clock_.advance();
     simulator_step(t, truth);
-    next_step_ += params_.sim_step;
   }
   if (t + kTimeEps >= output_clock_.next_event_time()) {
     const double tick = output_clock_.advance();
@@ -85,8 +88,11 @@ void SitlPipeline::simulator_step(double t, const SensorTruth& truth) {
     if (auto published = gps_driver_.wake(t, sensors_.gps())) gps_pending_ = published;
   }
   const ImuMessage imu = sensors_.imu(truth);
-  // attitude_estimator_q runs on every sensor_combined message.
-  att_.update(params_.sim_step, imu.gyro_B, imu.accel_B, imu.mag_B);
+  // attitude_estimator_q runs on every sensor_combined message, with the measured step when
+  // the step jitters (exactly sim_step otherwise).
+  const double dt = params_.sim_step_jitter > 0.0 ? t - last_step_ : params_.sim_step;
+  last_step_ = t;
+  att_.update(dt, imu.gyro_B, imu.accel_B, imu.mag_B);
   if (lpe_sub_.on_publication(t)) lpe_step(t, imu, truth);
 }
 

@@ -16,6 +16,7 @@ struct History {
   Vec3 inertia;                     ///< J of tau = J omega_dot (2019 §1.6, 2020 §2.3)
   AuthorsCodeParams::Reset reset;   ///< 2019 §1.2, 2020 §2.2
   AuthorsCodeParams::ULaw u_in_law; ///< 2019 u_{k-1} (§1.2), 2020 "mixed" (§2.2)
+  AuthorsCodeParams::ObserverGate observer_gate;  ///< 2019 active_only (§1.3), 2020 always (§2.2)
 };
 
 /// What both histories share: mc_att_control's torque clamps, the PWM output module at its
@@ -34,6 +35,7 @@ SitlReplicaParams history_preset(const History& h) {
   p.code.authors_yaw = true;         // §0 yaw law, k_psi1 = 1.5, k_psi2 = 2.3
   p.code.integrator_reset = h.reset;
   p.code.u_in_law = h.u_in_law;
+  p.code.observer_gate = h.observer_gate;
   return p;
 }
 }  // namespace
@@ -42,7 +44,7 @@ SitlReplicaParams sitl_preset_2019() {
   using P = AuthorsCodeParams;
   SitlReplicaParams p = history_preset({"2019", JmavsimSensorParams::history2019(),
                                         Vec3(0.005, 0.0045, 0.08), P::Reset::kEveryLoopAfterUse,
-                                        P::ULaw::kStored});
+                                        P::ULaw::kStored, P::ObserverGate::kActiveOnly});
   auto& c = p.code;
   c.dhat_clamp = Vec3(2.0, 2.0, 7.0);                    // §1.3
   c.z_stop = Vec3(1.5, 1.5, 6.0);                        // §1.3
@@ -55,7 +57,7 @@ SitlReplicaParams sitl_preset_2020() {
   using P = AuthorsCodeParams;
   SitlReplicaParams p = history_preset({"2020", JmavsimSensorParams::master(),
                                         Vec3(0.01, 0.01, 0.05), P::Reset::kBeforeSwitchOn,
-                                        P::ULaw::kUpdated});
+                                        P::ULaw::kUpdated, P::ObserverGate::kAlways});
   auto& c = p.code;
   c.clamp_delta1 = 2.0;  // §2.2
   c.clamp_u = 30.0;
@@ -111,13 +113,11 @@ void SitlReplica::init(double t0, const SensorTruth& truth) {
   command_ = {};
   status_ = ControllerStatus::kOk;
   pipeline_->init(t0, truth);
-  next_step_ = t0;
   read_ = applied_ = pipeline_->rotor_thrusts();
 }
 
 void SitlReplica::advance(double t, const SensorTruth& truth) {
-  const bool step = t + kTimeEps >= next_step_;
-  if (step) next_step_ += params_.pipeline.sim_step;
+  const bool step = t + kTimeEps >= pipeline_->next_step_time();
   pipeline_->advance(t, truth);
   if (!params_.one_step_latency) {
     applied_ = pipeline_->rotor_thrusts();

@@ -25,6 +25,22 @@ double JitteredClock::advance() {
   return t;
 }
 
+FixedRateClock::FixedRateClock(double period, double spread, std::uint64_t seed, double t0)
+    : period_(period),
+      latency_max_(max_latency(spread)),
+      rng_(derive_seed(seed, "fixed_rate_clock")),
+      grid_(t0),
+      next_(t0) {}
+
+double FixedRateClock::max_latency(double spread) { return std::sqrt(6.0) * spread; }
+
+double FixedRateClock::advance() {
+  const double t = next_;
+  grid_ += period_;
+  next_ = latency_max_ > 0.0 ? grid_ + latency_max_ * rng_.uniform() : grid_;
+  return t;
+}
+
 bool IntervalSubscription::on_publication(double t) {
   if (woken_ && t - last_ < interval_) return false;
   last_ = t;

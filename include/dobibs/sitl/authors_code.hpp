@@ -56,8 +56,13 @@ class AuthorsCodeLaw {
   AuthorsCodeLaw(std::unique_ptr<Controller> law, std::unique_ptr<Trajectory> reference,
                  const AuthorsCodeParams& params, double k_df, double mass);
 
-  /// Switch-on: the law's initial state (delta1 = 0, z = 0, u = u0).
+  /// The law's initial state (delta1 = 0, z = z_carry_over, u = u0): switch-on, or the start of
+  /// a hover phase before it (then set_active(false) until switch-on).
   void init(double t, const Measurement& y);
+  /// Active mode (after switch-on; the default) or not (hover before it): selects the loops
+  /// that integrator_reset and observer_gate treat differently (docs/sitl-code-as-flown.md §4).
+  void set_active(bool active) { active_ = active; }
+  bool active() const { return active_; }
   /// One controller loop at time t with measured dt.
   AuthorsCodeOutput step(double t, double dt, const Measurement& y);
 
@@ -92,6 +97,8 @@ class AuthorsCodeLaw {
   int i_u_ = -1;
   std::vector<double> x_, x_dot_;
   double u_next_ = 0.0;   ///< u the law sees in the next loop (2019: u_k; paper: the state)
+  double u0_ = 0.0;       ///< u of the initial state (2020's u_switch_on)
+  bool active_ = true;
   double I_z_ = 0.0;      ///< 2019 altitude-error integral
   TorqueExtras2019 extras_;
   ControllerLog log_;

@@ -23,6 +23,9 @@ struct SitlPipelineParams {
   AttitudeQParams attitude;
   OutputPathParams output;
   double sim_step = 0.004;            ///< jMAVSim step: IMU messages and GPS ticks [s]
+  /// Std of jMAVSim's step period [s] (FixedRateClock: fixed-rate schedule plus a uniform
+  /// wake-up latency); 0 = the exact 4 ms grid. Must be < sim_step / sqrt(6).
+  double sim_step_jitter = 0.0;
   double lpe_interval = 0.010;        ///< LPE's subscription interval on the IMU [s]
   double controller_interval = 0.020; ///< mc_dobibs_control's interval on LPE's output [s]
   JitterParams output_clock{0.020, 0.0, 0.0, 0.0};  ///< PWM output module (50 Hz default)
@@ -61,6 +64,10 @@ struct AuthorsCodeParams {
   /// loop's output u) or `pid2019` (§1.5: F = u_k + 4 (8.1 e_z + 4.5 e_v,z + 4.5 I_z),
   /// n = (F - 15.68)/110 + 0.63, clamped later by the output path).
   enum class ThrustOutput { kLaw, kPid2019 };
+  /// The observer before switch-on (loops with AuthorsCodeLaw::active() false): `always` (2020,
+  /// §2.2: d^ = z + k_df m v and z integrates in every loop) or `active_only` (2019, §1.3: obs = 0
+  /// in hover mode, so d^ = sat(z) and z' = 0: z is frozen until switch-on).
+  enum class ObserverGate { kAlways, kActiveOnly };
 
   bool enabled = false;            ///< false: the paper's law, every option below ignored
   Reset integrator_reset = Reset::kNone;
@@ -74,6 +81,10 @@ struct AuthorsCodeParams {
   std::optional<Vec3> dhat_clamp;  ///< |d^_i| before use in the law and in z' [N] (2019: 2, 2, 7)
   std::optional<Vec3> z_stop;      ///< conditional integration of z: stop outward beyond c [N] (2019: 1.5, 1.5, 6)
   ThrustOutput thrust_output = ThrustOutput::kLaw;
+  ObserverGate observer_gate = ObserverGate::kAlways;
+  /// z at init (§1.3: 2019's z is 0 after boot and carries over from a previous active episode
+  /// unless PX4 restarts; both presets 0) [N].
+  Vec3 z_carry_over = Vec3::Zero();
   bool torque_extras = false;      ///< §1.7 (2019): D_1, D_2 and the position/yaw PI terms
   bool authors_yaw = false;        ///< §0 yaw backstepping (k_psi1, k_psi2, psi_d = 0)
   double k_psi1 = 1.5, k_psi2 = 2.3;

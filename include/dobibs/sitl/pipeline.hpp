@@ -55,6 +55,8 @@ class SitlPipeline {
   void init(double t0, const SensorTruth& truth);
   /// The next time at which something happens (a simulator step or an output tick).
   double next_event_time() const;
+  /// The time of the next jMAVSim step.
+  double next_step_time() const { return sim_clock_.next_event_time(); }
   /// Process every event due at t (t = next_event_time()), reading the truth at t.
   void advance(double t, const SensorTruth& truth);
 
@@ -91,10 +93,11 @@ class SitlPipeline {
   AttitudeEstimatorQ att_;
   Px4MultirotorMixer mixer_;
   JitteredClock output_clock_;
+  FixedRateClock sim_clock_;
   std::uint64_t seed_;
   IntervalSubscription lpe_sub_, ctrl_sub_;
   MeasuredDt lpe_dt_, ctrl_dt_;
-  double next_step_ = 0.0;
+  double last_step_ = 0.0;
   double baro_origin_ = 0.0;
   std::optional<GpsMessage> gps_pending_;  ///< published by gpssim, not yet read by LPE
   SitlEstimate estimate_;

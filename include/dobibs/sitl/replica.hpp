@@ -45,7 +45,6 @@ class SitlReplica {
   SitlReplicaParams params_;
   AuthorsCodeLaw law_;
   std::unique_ptr<SitlPipeline> pipeline_;
-  double next_step_ = 0.0;
   Vec4 applied_ = Vec4::Zero(), read_ = Vec4::Zero();
   ControlCommand command_;
   ControllerStatus status_ = ControllerStatus::kOk;

@@ -38,6 +38,29 @@ class JitteredClock {
   double next_;
 };
 
+/// jMAVSim's simulation step (sitl-replica.md §1): a `scheduleAtFixedRate` task of the
+/// Java executor (Simulator.java of the authors' fork, both histories; not lock-step), so the
+/// k-th step runs at t0 + k T + eps_k with a wake-up latency eps_k >= 0 that does not
+/// accumulate. eps_k ~ U(0, L) i.i.d., L = sqrt(6) `spread`: the periods
+/// T_k = T + eps_k - eps_{k-1} then have mean T (exactly, telescoping) and standard deviation
+/// `spread` (var = 2 L^2 / 12), neighbouring periods correlated -1/2. Requires L < T (times
+/// strictly increasing). spread = 0: t_k = t_{k-1} + T summed exactly as a plain step counter,
+/// and no random draws.
+class FixedRateClock {
+ public:
+  FixedRateClock(double period, double spread, std::uint64_t seed, double t0 = 0.0);
+  double next_event_time() const { return next_; }
+  /// Consume the step at next_event_time(); returns its time and schedules the next one.
+  double advance();
+  /// L = sqrt(6) spread: the largest latency [s].
+  static double max_latency(double spread);
+
+ private:
+  double period_, latency_max_;
+  RandomStream rng_;
+  double grid_, next_;  ///< t0 + k T (summed), and that plus eps_k
+};
+
 /// uORB orb_set_interval semantics: a subscriber with interval I is woken by the first
 /// publication at least I after its previous wake-up (I = 0: every publication).
 class IntervalSubscription {
