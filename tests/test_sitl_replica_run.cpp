@@ -85,3 +85,32 @@ TEST(SitlReplicaRun, ControllerRateInTheLoop) {
   EXPECT_GE(f.controller_ticks, 2499);
   EXPECT_LE(f.controller_ticks, 2501);
 }
+
+// sitl.sim_step_jitter in a full flight: 0 is the preset's flight bit for bit (no draws on the
+// step stream); 1 ms changes the flight, deterministically per seed; a latency that could
+// reorder steps (sigma >= sim_step / sqrt(6)) is a ConfigError naming the key and the bound.
+TEST(SitlReplicaRun, SimStepJitterOption) {
+  const std::vector<std::string> base = {"duration=6", "metrics.window_start=2", "seed=3"};
+  auto with = [&](const std::string& kv) {
+    std::vector<std::string> s = base;
+    if (!kv.empty()) s.push_back(kv);
+    return load_scenario(kDir + "/configs/sitl/2019.yaml", s);
+  };
+  Collect preset, zero, j1, j2;
+  ASSERT_TRUE(run(with(""), &preset).ok());
+  run(with("sitl.sim_step_jitter=0"), &zero);
+  EXPECT_EQ(preset.rows, zero.rows);
+  const RunResult r1 = run(with("sitl.sim_step_jitter=0.001"), &j1);
+  const RunResult r2 = run(with("sitl.sim_step_jitter=0.001"), &j2);
+  ASSERT_TRUE(r1.ok()) << r1.reason;
+  EXPECT_EQ(j1.rows, j2.rows);
+  EXPECT_NE(j1.rows, preset.rows);
+  try {
+    with("sitl.sim_step_jitter=0.002");
+    ADD_FAILURE() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("sitl.sim_step_jitter"), std::string::npos) << m;
+    EXPECT_NE(m.find("sqrt(6)"), std::string::npos) << m;
+  }
+}
