@@ -73,7 +73,8 @@ add_library(dobibs_sitl
   src/sitl/timing.cpp
   src/sitl/pipeline.cpp
   src/sitl/authors_code.cpp
-  src/sitl/replica.cpp)
+  src/sitl/replica.cpp
+  src/sitl/procedure.cpp)
 target_link_libraries(dobibs_sitl PUBLIC dobibs_core)
 target_compile_options(dobibs_sitl PRIVATE ${DOBIBS_WARNINGS})
 

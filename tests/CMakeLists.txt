@@ -22,7 +22,8 @@ add_executable(dobibs_tests
   test_sitl_timing.cpp
   test_sitl_pipeline.cpp
   test_sitl_authors_code.cpp
-  test_sitl_replica_run.cpp)
+  test_sitl_replica_run.cpp
+  test_sitl_procedure.cpp)
 target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})
 target_compile_definitions(dobibs_tests PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

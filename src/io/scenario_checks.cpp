@@ -94,6 +94,15 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
                                      "expected controller.mode: sampled");
   if (s.sitl.enabled && s.actuator.model != ActuatorParams::Model::kRotors)
     cross_error(loc, "sitl.enabled", "the SITL replica drives rotors: expected actuator.model: rotors");
+  if (const auto& pr = s.sitl.procedure; pr.enabled) {
+    if (!s.sitl.enabled)
+      cross_error(loc, "sitl.procedure.enabled",
+                  "the take-off/hover procedure is part of the SITL replica: expected sitl.enabled: true");
+    const double z0 = pr.start ? pr.start->z() : -pr.start_height;
+    if (s.limits.ground_z && !(z0 < *s.limits.ground_z))
+      cross_error(loc, pr.start ? "sitl.procedure.start" : "sitl.procedure.start_height",
+                  "expected a start above the ground (start z < limits.ground_z, NED)");
+  }
   check_wind_models(s.wind, loc);
   if (s.controller.initial_thrust && s.controller.initial_thrust <= s.controller.min_thrust)
     cross_error(loc, "controller.initial_thrust",

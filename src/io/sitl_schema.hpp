@@ -97,6 +97,19 @@ template <class V> void visit(V& v, AuthorsCodeParams& p) {
   v("k_psi1", p.k_psi1, nonneg());
   v("k_psi2", p.k_psi2, nonneg());
 }
+template <class V> void visit(V& v, sitl::ProcedureParams& p) {
+  v("enabled", p.enabled);
+  v("hover_duration", p.hover_duration, range(0.1, 600.0));
+  v("start", p.start, finite());
+  v("start_height", p.start_height, range(0.0, 100.0));
+  v("hover_point", p.hover_point, finite());
+  v("hover_integrates", p.hover_integrates);
+  v("hover_reference", p.hover_reference, finite());
+  v("hover_observer", p.hover_observer);
+  v("hover_u0", p.hover_u0, finite());
+  v("position_rate", p.position_rate, range(1e-3, 1e5));
+  v.section("px4", p.px4);
+}
 template <class V> void visit(V& v, SitlReplicaParams& p) {
   v("enabled", p.enabled);
   v("preset", p.preset);
@@ -117,6 +130,7 @@ template <class V> void visit(V& v, SitlReplicaParams& p) {
   v.section("attitude", p.pipeline.attitude);
   v.section("output", p.pipeline.output);
   v.section("code", p.code);
+  v.section("procedure", p.procedure);
 }
 
 /// `sitl:` — the preset (2019 | 2020) fills every key first; the other keys override it.

@@ -102,9 +102,13 @@ class Run {
   /// p_d and its derivatives at t, evaluated once per distinct t (a stop's tick, state check
   /// and output sample share one evaluation).
   const ReferenceSample& reference(double t) {
-    if (t != ref_t_) {
-      ref_ = traj_->evaluate(t);
+    // The replica's procedure: the hover point before switch-on, then the trajectory shifted
+    // to the first active loop (SitlHook::reference).
+    const bool switched = sitl_ && sitl_->switched_on();
+    if (t != ref_t_ || switched != ref_switched_) {
+      ref_ = sitl_ ? sitl_->reference(t, *traj_) : traj_->evaluate(t);
       ref_t_ = t;
+      ref_switched_ = switched;
     }
     return ref_;
   }
@@ -146,6 +150,7 @@ class Run {
   std::vector<double> scratch_;
   ReferenceSample ref_;
   double ref_t_ = std::numeric_limits<double>::quiet_NaN();
+  bool ref_switched_ = false;
   RunResult result_;
 };
 
@@ -337,9 +342,11 @@ bool Run::handle(Integrator::Outcome o) {
 
 RunResult Run::execute() {
   const auto& ic = sc_.initial;
+  // The replica's procedure starts before switch-on (t0 < 0) from its own start position.
+  const double t0 = sitl_ ? sitl_->start_time() : 0.0;
   y_.assign(n_, 0.0);
   // Hover before switch-on: rotors at the plant's hover thrust m g / 4 each.
-  plant_.make_state(ic.position, ic.velocity, rotation_from_euler_zyx(ic.euler), ic.body_rate,
+  plant_.make_state(sitl_ ? sitl_->start_position(ic.position) : ic.position, ic.velocity, rotation_from_euler_zyx(ic.euler), ic.body_rate,
                     ActuatorInput{}, y_);
   if (plant_.layout().rotors)
     for (int i = 0; i < 4; ++i)
@@ -352,7 +359,7 @@ RunResult Run::execute() {
   held_meas_ = truth(y_.data());
 
   // Stop-time streams.
-  if (wind_.is_stochastic()) streams_.push_back({Stream::Kind::kWind, 1.0 / sc_.wind.step, 0.0, 1, -1});
+  if (wind_.is_stochastic()) streams_.push_back({Stream::Kind::kWind, 1.0 / sc_.wind.step, t0, 1, -1});
   for (int c = 0; c < SensorSuite::kChannels; ++c) {
     if (sitl_ || !sensors_.sampled(c)) continue;  // the replica has its own sensors
     const double rate = 1.0 / sensors_.period(c);
@@ -360,13 +367,13 @@ RunResult Run::execute() {
     if (continuous_ && sensors_.delay(c) > 0)
       streams_.push_back({Stream::Kind::kVisible, rate, sensors_.delay(c), 0, c});
   }
-  if (sitl_) sitl_->init(0.0, plant_, y_.data(), wind_.current());
+  if (sitl_) sitl_->init(t0, plant_, y_.data(), wind_.current());
   else if (!continuous_) streams_.push_back({Stream::Kind::kTick, sc_.controller.rate, 0.0, 0, -1});
   for (double b : traj_->breakpoints())
     if (b > kTimeEps && b < sc_.duration - kTimeEps) breakpoints_.push_back(b);
 
   const double out_rate = sc_.output.rate;
-  long out_k = 0;
+  long out_k = static_cast<long>(std::ceil(t0 * out_rate - 1e-9));  // samples at k / rate
   auto out_time = [&](long k) { return static_cast<double>(k) / out_rate; };
   auto record_due = [&](double t, const double* y) {
     while (out_time(out_k) <= t + kTimeEps && out_time(out_k) <= sc_.duration + kTimeEps) {
@@ -375,14 +382,14 @@ RunResult Run::execute() {
     }
   };
 
-  double t = 0.0;
-  if (!process_events(0.0)) {
-    record(0.0, y_.data());
+  double t = t0;
+  if (!process_events(t0)) {
+    record(t0, y_.data());
     result_.stats = solver_->stats();
     return result_;
   }
-  solver_->reinit(0.0, y_);
-  record_due(0.0, y_.data());
+  solver_->reinit(t0, y_);
+  record_due(t0, y_.data());
   bool alive = true;
   while (alive && t < sc_.duration - kTimeEps) {
     if (cancel_ && cancel_->load(std::memory_order_relaxed)) {

@@ -13,7 +13,26 @@ std::unique_ptr<SitlHook> SitlHook::make(const Scenario& sc) {
   return std::make_unique<SitlHook>(sc);
 }
 
-SitlHook::SitlHook(const Scenario& sc) : flown_(sc.sitl.code.enabled) {
+namespace {
+
+/// PX4's cascade of the procedure: the px4 controller ticked on every simulator step (rate and
+/// attitude loops at 1 / sim_step), the position loop at procedure.position_rate, the model's
+/// mass and g as the law's (the hover thrust m g / (4 T_max) it normalises with).
+std::unique_ptr<Controller> make_hover_cascade(const Scenario& sc) {
+  if (!sc.sitl.procedure.enabled) return nullptr;
+  ControllerParams cp = sc.controller;
+  cp.type = ControllerParams::Type::kPX4;
+  cp.mode = ControllerParams::Mode::kSampled;
+  cp.px4 = sc.sitl.procedure.px4;
+  cp.rate = 1.0 / sitl::resolved_pipeline(sc.sitl).sim_step;
+  cp.loop_rates.position = sc.sitl.procedure.position_rate;
+  cp.loop_rates.attitude = cp.rate;
+  return make_controller(cp, sc.vehicle);
+}
+
+}  // namespace
+
+SitlHook::SitlHook(const Scenario& sc) : flown_(sc.sitl.code.enabled), procedure_(sc.sitl.procedure) {
   ControllerParams cp = sc.controller;
   // The authors' code divides by whatever u it holds (2019: 2-4 N, negative for large upward
   // errors); the torque clamps decide. Only the paper's law stops at u_min.
@@ -22,7 +41,23 @@ SitlHook::SitlHook(const Scenario& sc) : flown_(sc.sitl.code.enabled) {
   const double mass = sc.controller.model.mass.value_or(sc.vehicle.mass);
   replica_ = std::make_unique<sitl::SitlReplica>(sc.sitl, derive_seed(sc.seed, "sitl"),
                                                  std::move(law), make_trajectory(sc.trajectory),
-                                                 sc.controller.gains.k_df, mass);
+                                                 sc.controller.gains.k_df, mass,
+                                                 make_hover_cascade(sc));
+}
+
+double SitlHook::start_time() const { return procedure() ? -procedure_.hover_duration : 0.0; }
+
+Vec3 SitlHook::start_position(const Vec3& scenario_initial) const {
+  if (!procedure()) return scenario_initial;
+  if (procedure_.start) return *procedure_.start;
+  const Vec3& h = procedure_.hover_point;
+  return {h.x(), h.y(), -procedure_.start_height};
+}
+
+ReferenceSample SitlHook::reference(double t, const Trajectory& traj) const {
+  if (!procedure()) return traj.evaluate(t);
+  if (!replica_->switched_on()) return sitl::hold_reference(procedure_.hover_point);
+  return traj.evaluate(t - replica_->switch_on_time());
 }
 
 sitl::SensorTruth SitlHook::truth(const Plant& plant, const double* y, const Vec3& wind) const {

@@ -141,7 +141,9 @@ AuthorsCodeOutput AuthorsCodeLaw::paper_step(double t, double dt, const Measurem
 AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurement& y,
                                              const ReferenceSample& ref) {
   using P = AuthorsCodeParams;
-  const bool reset = p_.integrator_reset == P::Reset::kEveryLoopAfterUse;
+  // Hover mode (hover_step): the 2019 reset belongs to the active mode only.
+  const bool reset = p_.integrator_reset == P::Reset::kEveryLoopAfterUse && !hover_;
+  const bool observer_off = hover_ && !hover_observer_;  // d^ = z, z' = 0
   const auto iu = static_cast<std::size_t>(i_u_);
   AuthorsCodeOutput out;
   std::vector<double> xs = x_;  // integrator values this loop
@@ -159,11 +161,12 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
   // What the law sees: u from the previous loop, the clamped d^ as a shifted z.
   std::vector<double> xl = xs;
   xl[iu] = u_next_;
-  if (p_.dhat_clamp && i_z_[0] >= 0) {
+  if ((p_.dhat_clamp || observer_off) && i_z_[0] >= 0) {
     for (int j = 0; j < 3; ++j) {
       const auto k = static_cast<std::size_t>(i_z_[static_cast<std::size_t>(j)]);
       const double kmv = k_df_ * mass_ * y.v[j];
-      xl[k] = clamp_sym(xs[k] + kmv, (*p_.dhat_clamp)[j]) - kmv;
+      const double dhat = observer_off ? xs[k] : xs[k] + kmv;
+      xl[k] = (p_.dhat_clamp ? clamp_sym(dhat, (*p_.dhat_clamp)[j]) : dhat) - kmv;
     }
   }
   out.status = eval(t, y, ref, xl, out.command, &log_);
@@ -180,7 +183,7 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
   if (i_z_[0] >= 0) {
     for (int j = 0; j < 3; ++j) {
       const auto k = static_cast<std::size_t>(i_z_[static_cast<std::size_t>(j)]);
-      double h = x_dot_[k];
+      double h = observer_off ? 0.0 : x_dot_[k];
       if (p_.z_stop) {
         const double c = (*p_.z_stop)[j];
         if ((xs[k] > c && h > 0.0) || (xs[k] < -c && h < 0.0)) h = 0.0;
@@ -203,10 +206,12 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
     out.omega_dot.z() =
         authors_yaw_acceleration(y.R, y.omega, out.omega_dot.y(), p_.k_psi1, p_.k_psi2);
   if (p_.thrust_output == P::ThrustOutput::kPid2019) {
-    if (reset) I_z_ = 0.0;
+    // Updated and used, then zeroed by the reset (CAF §1.2): after a hover phase the first
+    // active loop still uses the hover accumulation.
     I_z_ += dt * e.z();
     const double F = u_out + kPidGain * (kPidP * e.z() + kPidD * e_v.z() + kPidI * I_z_);
     out.thrust_normalised = (F - kPid2019Offset) / kPid2019Gain + kPid2019Hover;
+    if (reset) I_z_ = 0.0;
   }
   if (p_.torque_extras) out.torque_extra = extras_.step(dt, y.R, e, e_v, y.omega, reset);
   out.command.thrust = u_out;  // the law's own torque (11) stays in out.command.torque

@@ -39,6 +39,11 @@ SitlPipeline::SitlPipeline(const SitlPipelineParams& params, std::uint64_t seed,
   }
 }
 
+void SitlPipeline::set_step_controller(StepController c) {
+  step_controller_ = std::move(c);
+  step_rotors_ = Vec4::Constant(params_.hover_thrust / 4.0);
+}
+
 void SitlPipeline::init(double t0, const SensorTruth& truth) {
   next_step_ = t0;
   gps_driver_ = GpsDriverHold(params_.gps_driver, t0);
@@ -88,6 +93,14 @@ void SitlPipeline::simulator_step(double t, const SensorTruth& truth) {
   // attitude_estimator_q runs on every sensor_combined message.
   att_.update(params_.sim_step, imu.gyro_B, imu.accel_B, imu.mag_B);
   if (lpe_sub_.on_publication(t)) lpe_step(t, imu, truth);
+  if (step_controller_) {
+    SitlEstimate e = estimate_;
+    if (!params_.estimator_truth) {
+      e.R = att_.rotation();
+      e.omega = att_.rates();
+    }
+    step_rotors_ = step_controller_(t, e);
+  }
 }
 
 void SitlPipeline::lpe_step(double t, const ImuMessage& imu, const SensorTruth& truth) {
@@ -123,6 +136,11 @@ void SitlPipeline::lpe_filter_step(double t, double dt, const ImuMessage& imu) {
 void SitlPipeline::output_tick() {
   using P = SitlPipelineParams;
   const double f_max = params_.max_rotor_thrust;
+  if (step_controller_) {
+    rotor_thrusts_ = step_rotors_;
+    mixer_outputs_ = rotor_thrusts_ / f_max;
+    return;
+  }
   if (params_.output_stage == P::OutputStage::kIdeal) {
     // The law's physical command, scaled to the allocation's units, unclamped.
     const Vec3 tau = control_.torque.value_or(params_.output.inertia.cwiseProduct(control_.omega_dot));

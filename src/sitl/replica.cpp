@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace dobibs::sitl {
 
@@ -34,6 +35,11 @@ SitlReplicaParams sitl_preset_2019() {
   c.z_stop = Vec3(1.5, 1.5, 6.0);                                     // §1.3
   c.thrust_output = AuthorsCodeParams::ThrustOutput::kPid2019;        // §1.5
   c.torque_extras = true;                                             // §1.7
+  auto& pr = p.procedure;             // used when procedure.enabled
+  pr.hover_point = Vec3(0.0, 0.0, -1.0);  // mc_pos_control's hold point (CAF §1.9)
+  pr.hover_integrates = true;             // the module runs in hover mode (CAF §0, §1.9)
+  pr.hover_observer = false;              // obs = 0 in hover mode (CAF §1.3)
+  pr.hover_u0 = 10.0;                     // _iop's initial value (CAF §1.2)
   return p;
 }
 
@@ -48,6 +54,10 @@ SitlReplicaParams sitl_preset_2020() {
   c.clamp_delta1 = 2.0;                                            // §2.2
   c.clamp_u = 30.0;
   c.clamp_z = 12.0;
+  auto& pr = p.procedure;             // used when procedure.enabled
+  pr.hover_point = Vec3(0.5, 0.5, -1.0);  // mc_pos_control's hold point (CAF §2.5)
+  pr.hover_integrates = true;             // runs, but resets every hover loop (CAF §2.2)
+  pr.hover_observer = true;               // observer always on (CAF §2.2)
   return p;
 }
 
@@ -74,17 +84,38 @@ SitlPipelineParams resolved_pipeline(const SitlReplicaParams& params) {
 
 SitlReplica::SitlReplica(const SitlReplicaParams& params, std::uint64_t seed,
                          std::unique_ptr<Controller> law, std::unique_ptr<Trajectory> reference,
-                         double k_df, double mass)
+                         double k_df, double mass, std::unique_ptr<Controller> hover_cascade)
     : params_(params), law_(std::move(law), std::move(reference), params.code, k_df, mass) {
   params_.pipeline = resolved_pipeline(params);
   pipeline_ = std::make_unique<SitlPipeline>(
       params_.pipeline, seed,
       [this](double t, double dt, const SitlEstimate& est) { return control(t, dt, est); });
+  const ProcedureParams& pr = params_.procedure;
+  if (pr.enabled) {
+    if (!hover_cascade) throw std::invalid_argument("SitlReplica: the procedure needs a cascade");
+    hover_ = std::make_unique<Px4Hover>(std::move(hover_cascade), pr.hover_point,
+                                        params_.pipeline.max_rotor_thrust,
+                                        params_.pipeline.sim_step);
+    hover_law_ref_ = hold_reference(pr.hover_reference);
+  }
 }
 
 SitlControl SitlReplica::control(double t, double dt, const SitlEstimate& est) {
   const Measurement y{est.p, est.v, est.R, est.omega};
-  const AuthorsCodeOutput out = law_.step(t, dt, y);
+  if (!switched_) {
+    if (t < -kTimeEps) {
+      // Hover mode: PX4's cascade flies; the authors' module runs (or not) and is ignored.
+      if (params_.procedure.hover_integrates)
+        law_.hover_step(t, dt, y, hover_law_ref_, params_.procedure.hover_observer);
+      return {};
+    }
+    // The first active loop (t0 of the authors' reference, CAF §0).
+    switched_ = true;
+    t_switch_ = t;
+    pipeline_->set_step_controller({});
+    if (!params_.procedure.hover_integrates) law_.init(0.0, y);
+  }
+  const AuthorsCodeOutput out = law_.step(t - t_switch_, dt, y);
   if (out.status != ControllerStatus::kOk && status_ == ControllerStatus::kOk) status_ = out.status;
   command_ = out.command;
   SitlControl c(out.u, out.omega_dot);
@@ -95,9 +126,20 @@ SitlControl SitlReplica::control(double t, double dt, const SitlEstimate& est) {
 }
 
 void SitlReplica::init(double t0, const SensorTruth& truth) {
-  law_.init(t0, Measurement{truth.p_N, truth.v_N, truth.R_NB, truth.omega_B});
+  const Measurement y{truth.p_N, truth.v_N, truth.R_NB, truth.omega_B};
+  law_.init(t0, y);
   command_ = {};
   status_ = ControllerStatus::kOk;
+  switched_ = hover_ == nullptr;
+  t_switch_ = 0.0;
+  if (hover_) {
+    // The module starts before arming (CAF §0): its states start here.
+    if (params_.procedure.hover_u0) law_.set_thrust_state(*params_.procedure.hover_u0);
+    hover_->init(y);
+    pipeline_->set_step_controller([this](double, const SitlEstimate& e) {
+      return hover_->step(Measurement{e.p, e.v, e.R, e.omega});
+    });
+  }
   pipeline_->init(t0, truth);
   next_step_ = t0;
   read_ = applied_ = pipeline_->rotor_thrusts();
@@ -107,6 +149,8 @@ void SitlReplica::advance(double t, const SensorTruth& truth) {
   const bool step = t + kTimeEps >= next_step_;
   if (step) next_step_ += params_.pipeline.sim_step;
   pipeline_->advance(t, truth);
+  if (hover_ && hover_->status() != ControllerStatus::kOk && status_ == ControllerStatus::kOk)
+    status_ = hover_->status();
   if (!params_.one_step_latency) {
     applied_ = pipeline_->rotor_thrusts();
     return;

@@ -29,12 +29,24 @@ class SitlHook {
   const ControllerLog& log() const { return replica_->log(); }
   long controller_calls() const { return replica_->pipeline().controller_calls(); }
 
+  /// The procedure (sitl.procedure): the run starts at start_time() = -hover_duration from
+  /// start_position(); before switch-on the trace's reference is PX4's hover point, after it
+  /// the scenario's trajectory at t - switch_on_time() (reference()).
+  bool procedure() const { return replica_->procedure(); }
+  double start_time() const;
+  Vec3 start_position(const Vec3& scenario_initial) const;
+  /// The reference sample of the trace and the metrics at t, given the trajectory.
+  ReferenceSample reference(double t, const Trajectory& traj) const;
+  /// Changes once, at switch-on (a cached reference must be re-evaluated then).
+  bool switched_on() const { return replica_->switched_on(); }
+
  private:
   /// p, v, a_N (the plant derivative at t under the held rotor commands), R_NB, omega_B.
   sitl::SensorTruth truth(const Plant& plant, const double* y, const Vec3& wind) const;
 
   std::unique_ptr<sitl::SitlReplica> replica_;
   bool flown_ = false;
+  sitl::ProcedureParams procedure_;
 };
 
 }  // namespace dobibs

@@ -60,6 +60,15 @@ class AuthorsCodeLaw {
   void init(double t, const Measurement& y);
   /// One controller loop at time t with measured dt.
   AuthorsCodeOutput step(double t, double dt, const Measurement& y);
+  /// One loop in hover mode, before switch-on (docs/sitl-code-as-flown.md §1.9, §2.5), on the
+  /// fixed reference `ref`; the output is ignored by the caller. `every_loop_after_use` (2019):
+  /// nothing is reset, delta1, u and I_z integrate (unclamped as configured); `before_switch_on`
+  /// (2020): delta1, z, u are reset to the switch-on state before the updates. `observer` false:
+  /// d^ = z and z' = 0 (2019's obs = 0). Defined in procedure.cpp.
+  AuthorsCodeOutput hover_step(double t, double dt, const Measurement& y,
+                               const ReferenceSample& ref, bool observer);
+  /// Set the u-state and the u the next loop sees [N] (the module's initial thrust state).
+  void set_thrust_state(double u);
 
   /// The law's log channels of the last loop (omega_dot and u as the loop output them).
   const ControllerLog& log() const { return log_; }
@@ -95,6 +104,8 @@ class AuthorsCodeLaw {
   double I_z_ = 0.0;      ///< 2019 altitude-error integral
   TorqueExtras2019 extras_;
   ControllerLog log_;
+  bool hover_ = false;           ///< inside hover_step: no per-loop reset
+  bool hover_observer_ = true;   ///< inside hover_step: false = d^ = z, z' = 0
 };
 
 }  // namespace dobibs::sitl

@@ -21,6 +21,7 @@
 #include <array>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <optional>
 
 #include "dobibs/core/math.hpp"
@@ -102,7 +103,7 @@ class JmavsimSensors {
   Vec3 walk_ = Vec3::Zero();
   double t_prev_ = 0.0;
   bool has_prev_ = false;
-  double gps_next_ = 0.0;
+  double gps_next_ = -std::numeric_limits<double>::infinity();  ///< first step sends GPS (any t0)
   std::deque<GpsMessage> delay_line_;
   std::optional<GpsMessage> gps_out_;
   bool gps_updated_ = false;

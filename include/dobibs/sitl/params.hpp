@@ -12,6 +12,7 @@
 #include "dobibs/sitl/jmavsim_sensors.hpp"
 #include "dobibs/sitl/lpe.hpp"
 #include "dobibs/sitl/output_path.hpp"
+#include "dobibs/sitl/procedure_params.hpp"
 #include "dobibs/sitl/timing.hpp"
 
 namespace dobibs::sitl {
@@ -95,6 +96,8 @@ struct SitlReplicaParams {
   /// Ablation: `r250` runs LPE, the controller and the output module on every 4 ms step.
   enum class Rates { kAuthors, k250Hz };
   Rates rates = Rates::kAuthors;
+  /// The take-off and hover before switch-on under PX4's cascade (off: start at switch-on).
+  ProcedureParams procedure;
 };
 
 /// Mean age of a GPS fix at LPE: jMAVSim's delay line (on its GPS tick grid), gpssim's hold

@@ -50,6 +50,14 @@ class SitlPipeline {
  public:
   SitlPipeline(const SitlPipelineParams& params, std::uint64_t seed, SitlController controller);
 
+  /// A flight controller of its own ticked on every simulator step after the estimators (and
+  /// the controller hook) on the latest estimate (LPE's p, v; the attitude filter's R, omega),
+  /// returning rotor thrusts [N, plant order] that the output module sends instead of the
+  /// output path's: PX4's cascade before switch-on (sitl/procedure.hpp). Empty = none.
+  using StepController = std::function<Vec4(double t, const SitlEstimate&)>;
+  /// Set before init() (its rotors start at hover_thrust / 4) or clear (switch-on).
+  void set_step_controller(StepController c);
+
   /// Initialise at t0 from the truth (estimators start at the true state, as after PX4's
   /// own take-off and hover) and hold the hover command.
   void init(double t0, const SensorTruth& truth);
@@ -105,6 +113,8 @@ class SitlPipeline {
   Mixer plant_mixer_;
   Vec3 unit_torque_ = Vec3::Zero();
   int controller_calls_ = 0;
+  StepController step_controller_;
+  Vec4 step_rotors_ = Vec4::Zero();
   PeriodStats output_periods_;
   double last_output_tick_ = 0.0;
 };

@@ -9,6 +9,7 @@
 
 #include "dobibs/sitl/authors_code.hpp"
 #include "dobibs/sitl/pipeline.hpp"
+#include "dobibs/sitl/procedure.hpp"
 
 namespace dobibs::sitl {
 
@@ -21,8 +22,11 @@ class SitlReplica {
  public:
   /// `law` is the paper's controller (gains as configured), `reference` the trajectory; the
   /// law's observer gain and model mass are needed for the d^ clamp.
+  /// `hover_cascade`: PX4's cascade for the procedure (params.procedure; required when it is
+  /// enabled, tick rate 1 / sim_step).
   SitlReplica(const SitlReplicaParams& params, std::uint64_t seed, std::unique_ptr<Controller> law,
-              std::unique_ptr<Trajectory> reference, double k_df, double mass);
+              std::unique_ptr<Trajectory> reference, double k_df, double mass,
+              std::unique_ptr<Controller> hover_cascade = nullptr);
 
   /// Switch-on at t0 from the truth: estimators at the truth, the law at its initial state,
   /// the rotors at the hover command.
@@ -39,6 +43,14 @@ class SitlReplica {
   const SitlPipeline& pipeline() const { return *pipeline_; }
   const AuthorsCodeLaw& law() const { return law_; }
 
+  /// The procedure (params.procedure): the run starts at init's t0 < 0 under PX4's cascade;
+  /// switch-on is commanded at t = 0 and happens at the first controller loop at t >= 0
+  /// (switch_on_time()); the law's reference runs on t - switch_on_time() from then on.
+  bool procedure() const { return hover_ != nullptr; }
+  bool switched_on() const { return switched_; }
+  double switch_on_time() const { return t_switch_; }
+  const Px4Hover* hover() const { return hover_.get(); }
+
  private:
   SitlControl control(double t, double dt, const SitlEstimate& est);
 
@@ -49,6 +61,10 @@ class SitlReplica {
   Vec4 applied_ = Vec4::Zero(), read_ = Vec4::Zero();
   ControlCommand command_;
   ControllerStatus status_ = ControllerStatus::kOk;
+  std::unique_ptr<Px4Hover> hover_;  ///< the procedure's cascade, or null
+  ReferenceSample hover_law_ref_;    ///< p_d the law sees in hover mode
+  bool switched_ = true;
+  double t_switch_ = 0.0;
 };
 
 }  // namespace dobibs::sitl

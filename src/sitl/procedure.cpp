@@ -1,0 +1,82 @@
+#include "dobibs/sitl/procedure.hpp"
+
+#include "dobibs/sitl/authors_code.hpp"
+
+#include <stdexcept>
+
+namespace dobibs::sitl {
+
+ReferenceSample hold_reference(const Vec3& p) {
+  ReferenceSample r;
+  for (auto& d : r.d) d.setZero();
+  r.d[0] = p;
+  return r;
+}
+
+Px4Hover::Px4Hover(std::unique_ptr<Controller> cascade, const Vec3& hover_point,
+                   double rotor_thrust_max, double tick_period)
+    : cascade_(std::move(cascade)),
+      ref_(hold_reference(hover_point)),
+      rotor_thrust_max_(rotor_thrust_max),
+      h_(tick_period) {
+  if (cascade_->state_update() != StateUpdate::kNextState)
+    throw std::invalid_argument("Px4Hover: the cascade must be a discrete (next-state) law");
+  int off = 0;
+  for (const auto& c : cascade_->log_channels()) {
+    if (c.name == "motors" && c.size == 4) motors_ = off;
+    off += c.size;
+  }
+  if (motors_ < 0) throw std::invalid_argument("Px4Hover: the cascade logs no 'motors' channel");
+  x_.assign(static_cast<std::size_t>(cascade_->state_size()), 0.0);
+  x_next_ = x_;
+}
+
+void Px4Hover::init(const Measurement& y) {
+  cascade_->initial_state(0.0, y, x_);
+  k_ = 0;
+  status_ = ControllerStatus::kOk;
+}
+
+Vec4 Px4Hover::step(const Measurement& y) {
+  // Tick k at t = k h: the position loop runs on the ticks its divider selects, counted from
+  // the start of the procedure.
+  ControlCommand cmd;
+  const ControllerStatus st =
+      cascade_->evaluate(static_cast<double>(k_) * h_, y, ref_, x_, x_next_, cmd, &log_);
+  ++k_;
+  if (st != ControllerStatus::kOk) {
+    if (status_ == ControllerStatus::kOk) status_ = st;
+    return Vec4::Zero();
+  }
+  x_.swap(x_next_);
+  cascade_->project_state(x_);
+  Vec4 f;
+  for (int i = 0; i < 4; ++i) f[i] = rotor_thrust_max_ * log_[static_cast<std::size_t>(motors_ + i)];
+  return f;
+}
+
+
+// AuthorsCodeLaw's hover mode (declared in authors_code.hpp; here with the rest of the
+// procedure).
+AuthorsCodeOutput AuthorsCodeLaw::hover_step(double t, double dt, const Measurement& y,
+                                             const ReferenceSample& ref, bool observer) {
+  if (p_.enabled && p_.integrator_reset == AuthorsCodeParams::Reset::kBeforeSwitchOn) {
+    // 2020 (CAF §2.2): in every non-active loop delta1 := 0, z := 0, u := u_switch_on before
+    // the updates -- the law's switch-on state.
+    law_->initial_state(t, y, x_);
+    u_next_ = x_[static_cast<std::size_t>(i_u_)];
+  }
+  hover_ = true;
+  hover_observer_ = observer;
+  AuthorsCodeOutput out = p_.enabled ? flown_step(t, dt, y, ref) : paper_step(t, dt, y, ref);
+  hover_ = false;
+  hover_observer_ = true;
+  return out;
+}
+
+void AuthorsCodeLaw::set_thrust_state(double u) {
+  x_[static_cast<std::size_t>(i_u_)] = u;
+  u_next_ = u;
+}
+
+}  // namespace dobibs::sitl
