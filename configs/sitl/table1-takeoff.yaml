@@ -19,3 +19,12 @@ scenarios:
   - name: takeoff-2019-hover8      # the procedure as flown (2019 history)
     file: 2019.yaml
     set: {sitl.procedure.enabled: true, sitl.procedure.hover_duration: 8}
+  - name: takeoff-2019-hover5      # shorter hover: smaller hover-phase accumulations
+    file: 2019.yaml
+    set: {sitl.procedure.enabled: true, sitl.procedure.hover_duration: 5}
+  - name: takeoff-2019-hover10     # longer hover
+    file: 2019.yaml
+    set: {sitl.procedure.enabled: true, sitl.procedure.hover_duration: 10}
+  - name: takeoff-2019-hover8-no-accumulation  # same take-off/hover, law started at switch-on (delta1 = 0, z = 0, u = 15.7)
+    file: 2019.yaml
+    set: {sitl.procedure.enabled: true, sitl.procedure.hover_duration: 8, sitl.procedure.hover_integrates: false}
