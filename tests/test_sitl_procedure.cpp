@@ -103,7 +103,7 @@ TEST(SitlProcedure, History2019HoverAccumulationsByHand) {
 TEST(SitlProcedure, History2020HoverResetsEveryLoop) {
   AuthorsCodeParams p = sitl_preset_2020().code;
   p.u_in_law = AuthorsCodeParams::ULaw::kStored;  // so that the logged u' is the one stepped
-  AuthorsCodeLaw w(law(true, true), hover_traj(), p, 2.0, 1.6);
+  AuthorsCodeLaw w(law(true, true), hover_traj(), p, BacksteppingGains{}.k_df, 1.6);
   const Vec3 e(0.5, 0.5, -0.15);  // PX4 holds (0.5, 0.5, -1)
   const Vec3 v(0.05, -0.02, 0.01);
   const Measurement y{kPd + e, v, Mat3::Identity(), Vec3::Zero()};
@@ -113,8 +113,9 @@ TEST(SitlProcedure, History2020HoverResetsEveryLoop) {
   for (int k = 0; k < 40; ++k) w.hover_step(-1.0 + k * dt, dt, y, ref, /*observer=*/true);
   EXPECT_NEAR((w.log_vec3("delta1") - dt * e).norm(), 0.0, 1e-15);
   EXPECT_NEAR(w.state()[state_index(w, "u")], 15.7 + dt * w.log_scalar("u_dot"), 1e-12);
-  // d^ of the last hover loop = z (= 0 after the reset) + k_df m v.
-  EXPECT_NEAR((w.log_vec3("d_hat") - 2.0 * 1.6 * v).norm(), 0.0, 1e-12);
+  // d^ of the last hover loop = z (= 0 after the reset) + k_df m v (the law's k_df).
+  const double k_df = BacksteppingGains{}.k_df;
+  EXPECT_NEAR((w.log_vec3("d_hat") - k_df * 1.6 * v).norm(), 0.0, 1e-12);
   // ... whereas without the reset (2019 handling) delta1 would hold 40 steps.
   AuthorsCodeParams q = p;
   q.integrator_reset = AuthorsCodeParams::Reset::kNone;
