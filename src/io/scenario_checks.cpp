@@ -148,6 +148,15 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
       s.actuator.allocation != ActuatorParams::Allocation::kClip)
     cross_error(loc, "actuator.allocation", "an allocation applies to rotors: expected "
                                             "actuator.model: rotors (or allocation: clip)");
+  if (const auto& pr = s.sitl.procedure; pr.enabled) {
+    if (!s.sitl.enabled)
+      cross_error(loc, "sitl.procedure.enabled",
+                  "the take-off/hover procedure is part of the SITL replica: expected sitl.enabled: true");
+    const double z0 = pr.start ? pr.start->z() : -pr.start_height;
+    if (s.limits.ground_z && !(z0 < *s.limits.ground_z))
+      cross_error(loc, pr.start ? "sitl.procedure.start" : "sitl.procedure.start_height",
+                  "expected a start above the ground (start z < limits.ground_z, NED)");
+  }
   check_wind_models(s.wind, loc);
   if (const auto* b = std::get_if<BacksteppingParams>(&s.controller.law);
       b && b->initial_thrust && b->initial_thrust <= b->min_thrust)

@@ -216,10 +216,12 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
     out.omega_dot.z() =
         authors_yaw_acceleration(y.R, y.omega, out.omega_dot.y(), p_.k_psi1, p_.k_psi2);
   if (p_.thrust_output == P::ThrustOutput::kPid2019) {
-    if (reset) I_z_ = 0.0;
+    // Updated and used, then zeroed by the reset (CAF §1.2): after a hover phase the first
+    // active loop still uses the hover accumulation.
     I_z_ += dt * e.z();
     const double F = u_out + kPidGain * (kPidP * e.z() + kPidD * e_v.z() + kPidI * I_z_);
     out.thrust_normalised = (F - kPid2019Offset) / kPid2019Gain + kPid2019Hover;
+    if (reset) I_z_ = 0.0;
   }
   if (p_.torque_extras) out.torque_extra = extras_.step(dt, y.R, e, e_v, y.omega, reset);
   out.command.thrust = u_out;  // the law's own torque (11) stays in out.command.torque
