@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
@@ -46,6 +48,32 @@ TEST(TraceBuffer, WritesAFileOfAtLeastTheSampleBytes) {
   // Unfiltered storage: every sample value is in the file (time + >= 40 values per sample).
   EXPECT_GT(std::filesystem::file_size(path), trace.size() * 41 * sizeof(double));
   std::filesystem::remove(path);
+}
+
+TEST(TraceBuffer, GrowsPastTheExpectedSampleCountKeepingEveryRow) {
+  // A buffer sized for a 0.05 s run (7 rows) that receives the 101 samples of a 1 s run must
+  // grow (4 times: 7, 14, 28, 56, 112 rows) and keep every row of every dataset: its file is byte-identical to the one
+  // from a buffer sized right. A lost or misplaced row after a growth changes the bytes.
+  const Scenario s = short_paper_run();
+  Scenario shorter = s;
+  shorter.duration = 0.05;
+  TraceBuffer grown(shorter), sized(s);
+  simulate(s, &grown);
+  const RunResult r = simulate(s, &sized);
+  ASSERT_EQ(grown.size(), 101u);
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto a = dir / "dobibs_test_trace_grown.h5", b = dir / "dobibs_test_trace_sized.h5";
+  write_trace_h5(a.string(), TraceFileInfo{}, r, grown);
+  write_trace_h5(b.string(), TraceFileInfo{}, r, sized);
+  auto bytes = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  const std::string fa = bytes(a), fb = bytes(b);
+  EXPECT_GT(fa.size(), 101 * 41 * sizeof(double));
+  EXPECT_TRUE(fa == fb);
+  std::filesystem::remove(a);
+  std::filesystem::remove(b);
 }
 
 }  // namespace

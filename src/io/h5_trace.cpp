@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <memory>
+#include <new>
 #include <string>
 #include <utility>
 #include <vector>
@@ -41,11 +43,11 @@ struct Series {
 
 std::size_t width(const Series& s) { return static_cast<std::size_t>(std::max(s.cols, 1)); }
 
-void write_series(hid_t loc, const Series& s, const std::vector<double>& data, std::size_t rows) {
+void write_series(hid_t loc, const Series& s, const double* data, std::size_t rows) {
   std::vector<hsize_t> dims{static_cast<hsize_t>(rows)};
   if (s.cols > 0) dims.push_back(static_cast<hsize_t>(s.cols));
-  Dataset ds = write_dataset(loc, s.path, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, dims, data.data(),
-                             kTraceStorage);
+  Dataset ds =
+      write_dataset(loc, s.path, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, dims, data, kTraceStorage);
   attr_string(ds.get(), "units", s.units);
   attr_string(ds.get(), "description", s.description);
 }
@@ -149,27 +151,47 @@ bool same_channels(const std::vector<LogChannel>& a, const std::vector<LogChanne
 struct TraceBuffer::Columns {
   std::vector<LogChannel> channels;
   std::vector<Series> series;
-  std::vector<std::vector<double>> data;  // data[i]: rows x width(series[i]), row-major
+  // All series in one block from alloc_large (few page faults: h5_util.hpp): series i holds
+  // `capacity` rows of width(series[i]) from offset[i], row-major.
+  struct Free {
+    void operator()(double* p) const { std::free(p); }
+  };
+  std::unique_ptr<double[], Free> block;
+  std::vector<std::size_t> offset;
+  std::size_t capacity = 0;
+
+  const double* data(std::size_t i) const { return block.get() + offset[i]; }
+  /// Room for `rows` rows per series, keeping the first `kept` rows of each.
+  void reserve(std::size_t rows, std::size_t kept) {
+    std::vector<std::size_t> at(series.size());
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < series.size(); ++i) {
+      at[i] = total;
+      total += rows * width(series[i]);
+    }
+    std::unique_ptr<double[], Free> b(static_cast<double*>(alloc_large(total * sizeof(double))));
+    if (!b && total > 0) throw std::bad_alloc();
+    for (std::size_t i = 0; i < series.size() && kept > 0; ++i)
+      std::copy_n(data(i), kept * width(series[i]), b.get() + at[i]);
+    block = std::move(b);
+    offset = std::move(at);
+    capacity = rows;
+  }
 };
 
 TraceBuffer::TraceBuffer(const Scenario& s) : columns_(std::make_unique<Columns>()) {
   columns_->channels = make_controller(s.controller, s.vehicle)->log_channels();
   columns_->series = trace_series(s.output.reference_derivatives, columns_->channels);
-  const std::size_t n = expected_samples(s);
-  columns_->data.resize(columns_->series.size());
-  for (std::size_t i = 0; i < columns_->series.size(); ++i)
-    columns_->data[i].reserve(n * width(columns_->series[i]));
+  columns_->reserve(std::max<std::size_t>(expected_samples(s), 1), 0);
 }
 
 TraceBuffer::~TraceBuffer() = default;
 
 void TraceBuffer::on_sample(const TraceSample& s) {
-  for (std::size_t i = 0; i < columns_->series.size(); ++i) {
-    std::vector<double>& d = columns_->data[i];
-    const std::size_t at = d.size();
-    d.resize(at + width(columns_->series[i]));
-    columns_->series[i].get(s, d.data() + at);
-  }
+  Columns& c = *columns_;
+  if (rows_ == c.capacity) c.reserve(2 * c.capacity, rows_);  // more samples than expected
+  for (std::size_t i = 0; i < c.series.size(); ++i)
+    c.series[i].get(s, c.block.get() + c.offset[i] + rows_ * width(c.series[i]));
   ++rows_;
 }
 
@@ -214,7 +236,7 @@ void write_trace_content(hid_t root, const TraceFileInfo& info, const RunResult&
       attr_strings(g.get(), "controller_state_names", info.controller_state_names);
   }
   for (std::size_t i = 0; i < columns.series.size(); ++i)
-    write_series(root, columns.series[i], columns.data[i], rows);
+    write_series(root, columns.series[i], columns.data(i), rows);
 }
 
 }  // namespace
@@ -226,7 +248,7 @@ void write_trace_h5(const std::string& path, const TraceFileInfo& info, const Ru
   if (!same_channels(trace.columns().channels, result.controller_channels))
     output_fail(path, "the trace buffer's controller channels are not the run's");
   std::size_t bytes = kTraceMetadataBytes + info.config_yaml.size();
-  for (const auto& d : trace.columns().data) bytes += d.size() * sizeof(double);
+  for (const auto& se : trace.columns().series) bytes += trace.size() * width(se) * sizeof(double);
   write_h5_atomic(
       path, [&](hid_t root) { write_trace_content(root, info, result, trace.columns(), trace.size()); },
       bytes);

@@ -2,6 +2,8 @@
 // in-memory build of a file that io/atomic_file puts in place.
 #include "h5_util.hpp"
 
+#include <sys/mman.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <cstring>
@@ -69,14 +71,16 @@ struct Image {
   std::size_t size = 0;
 };
 
-// Memory callbacks of the core driver: plain malloc/realloc, except that the buffer freed at
-// file close is kept in *udata (an Image) instead.
-void* image_malloc(size_t size, H5FD_file_image_op_t, void*) { return std::malloc(size); }
+// Memory callbacks of the core driver: alloc_large/realloc, except that the buffer freed at
+// file close is kept in *udata (an Image) instead. (The driver zero-fills the whole image, so
+// its pages are all touched.)
+void* image_malloc(size_t size, H5FD_file_image_op_t, void*) { return alloc_large(size); }
 void* image_memcpy(void* dest, const void* src, size_t size, H5FD_file_image_op_t, void*) {
   return std::memcpy(dest, src, size);
 }
 void* image_realloc(void* ptr, size_t size, H5FD_file_image_op_t, void*) {
-  return std::realloc(ptr, size);
+  // The driver's first write allocates the image through realloc(nullptr, size hint).
+  return ptr ? std::realloc(ptr, size) : alloc_large(size);
 }
 // Property-list copies share the one Image, which outlives them (it lives in build_image).
 void* udata_copy(void* udata) { return udata; }
@@ -219,6 +223,16 @@ Group create_group(hid_t loc, const std::string& name, const std::string& what) 
   check(H5Pset_obj_track_times(gcpl.get(), 0), what + ": time tracking");
   return Group(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
                "cannot create " + what);
+}
+
+void* alloc_large(std::size_t bytes) {
+  constexpr std::size_t kHugePage = std::size_t{2} << 20;
+  if (bytes < kHugePage) return std::malloc(bytes);
+  const std::size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  void* p = std::aligned_alloc(kHugePage, rounded);
+  // Advice only: without transparent huge pages (or with them off) the block works the same.
+  if (p) madvise(p, rounded, MADV_HUGEPAGE);
+  return p;
 }
 
 void write_h5_atomic(const std::string& path, const FileContent& content, std::size_t size_hint) {

@@ -11,6 +11,7 @@
 
 #include <hdf5.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -18,6 +19,13 @@
 #include <vector>
 
 namespace dobibs::h5 {
+
+/// malloc for a large, short-lived buffer (a trace's samples, a file image): from 2 MiB up the
+/// block is 2 MiB-aligned and advised to transparent huge pages, so its first touch costs a few
+/// page faults instead of one per 4 KiB (on the 2-core VM ~20 us each, the larger part of a
+/// traced run's extra cost: docs/integrator-study.md). Release with std::free; nullptr when out
+/// of memory.
+void* alloc_large(std::size_t bytes);
 
 /// Throw (as OutputError at write_h5_atomic's boundary) with the innermost HDF5 message.
 [[noreturn]] void fail(const std::string& what);
