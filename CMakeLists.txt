@@ -83,6 +83,7 @@ add_library(dobibs_sim
   src/sim/cvode_solver.cpp
   src/sim/arkode_solver.cpp
   src/sim/fast_nvector.cpp
+  src/sim/rk4_solver.cpp
   src/sim/simulator.cpp
   src/sim/sitl_hook.cpp
   src/sim/verify.cpp)

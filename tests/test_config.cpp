@@ -568,3 +568,27 @@ TEST_F(ConfigTempDir, TheSameFileLoadsTwiceWithoutACycle) {
   EXPECT_EQ(s.duration, 30.0);
   EXPECT_EQ(s.metrics.window_start, 5.0);
 }
+
+TEST(Rk4Guard, RejectsAStepBeyondTheStabilityLimitOfTheRotorLag) {
+  // RK4 is stable on the negative real axis for h |lambda| <= 2.785; the rotor lag has
+  // lambda = -1 / tau_m. The paper scenario's longest step is its 4 ms stop interval (250 Hz
+  // ticks, wind steps and attitude samples), so the limit tau_m = 4 ms / 2.785 = 1.43627 ms
+  // separates accepted from rejected.
+  auto with = [](std::vector<std::string> extra) {
+    extra.insert(extra.begin(), "integrator.method=rk4");
+    return load_scenario(kPaper.string(), extra);
+  };
+  EXPECT_EQ(with({}).integrator.method, IntegratorParams::Method::kRk4);  // tau_m = 5 ms
+  EXPECT_NO_THROW(with({"actuator.time_constant=0.001437"}));
+  expect_contains(config_error([&] { with({"actuator.time_constant=0.001436"}); }),
+                  {"integrator.max_step", "expected a step of at most 0.0", "rk4",
+                   "2.785 / |lambda|", "rotor lag", "got a longest step of 0.004 s"});
+  // A shorter max_step makes it stable again (limit 2.785 ms at tau_m = 1 ms).
+  EXPECT_NO_THROW(with({"actuator.time_constant=0.001", "integrator.max_step=0.0027"}));
+  expect_contains(config_error([&] {
+                    with({"actuator.time_constant=0.001", "integrator.max_step=0.0028"});
+                  }),
+                  {"integrator.max_step", "0.002785", "got a longest step of 0.0028 s"});
+  // The other methods have error control: no such limit.
+  EXPECT_NO_THROW(load_scenario(kPaper.string(), {"actuator.time_constant=0.001436"}));
+}

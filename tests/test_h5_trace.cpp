@@ -52,8 +52,8 @@ TEST(TraceBuffer, WritesAFileOfAtLeastTheSampleBytes) {
 
 TEST(TraceBuffer, GrowsPastTheExpectedSampleCountKeepingEveryRow) {
   // A buffer sized for a 0.05 s run (7 rows) that receives the 101 samples of a 1 s run must
-  // grow (4 times: 7, 14, 28, 56, 112 rows) and keep every row of every dataset: its file is byte-identical to the one
-  // from a buffer sized right. A lost or misplaced row after a growth changes the bytes.
+  // grow (4 times: 7, 14, 28, 56, 112 rows) and keep every row of every dataset: its file is
+  // byte-identical to the one from a buffer sized right. A lost or misplaced row changes bytes.
   const Scenario s = short_paper_run();
   Scenario shorter = s;
   shorter.duration = 0.05;

@@ -1,13 +1,16 @@
-// The integrators' own machinery: the compiled N_Vector kernels (src/sim/fast_nvector.cpp).
+// The integrators' own machinery: the compiled N_Vector kernels (src/sim/fast_nvector.cpp) and
+// the fixed-step RK4 solver (src/sim/rk4_solver.cpp).
 #include <gtest/gtest.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <vector>
 
 #include "../src/sim/fast_nvector.hpp"
+#include "dobibs/sim/integrator.hpp"
 
 namespace {
 
@@ -120,5 +123,76 @@ TEST_F(Kernels, ElementwiseOpsAndNormsBitIdentical) {
   EXPECT_EQ(std::memcmp(&wr, &wf, sizeof wr), 0) << wr << " " << wf;
   EXPECT_EQ(N_VMaxNorm(ref_[1]), N_VMaxNorm(fast_[1]));
 }
+
+// Classical RK4 (src/sim/rk4_solver.cpp) on the harmonic oscillator y1' = y2, y2' = -y1,
+// y(0) = (1, 0), whose solution is (cos t, -sin t).
+namespace rk4 {
+
+int oscillator(double, const double* y, double* ydot, void*) {
+  ydot[0] = y[1];
+  ydot[1] = -y[0];
+  return 0;
+}
+
+double error_at(double t, std::span<const double> y) {
+  return std::hypot(y[0] - std::cos(t), y[1] + std::sin(t));
+}
+
+/// Integrate to T = 2 in steps of h; tout (if > 0) is taken from the dense output first.
+std::pair<double, double> errors(double h, double tout) {
+  dobibs::IntegratorParams p;
+  p.method = dobibs::IntegratorParams::Method::kRk4;
+  p.max_step = h;
+  auto solver = dobibs::make_integrator(2, p, &oscillator, nullptr);
+  const double y0[2] = {1.0, 0.0};
+  solver->reinit(0.0, y0);
+  EXPECT_EQ(solver->advance(tout, 2.0), dobibs::Integrator::Outcome::kReachedTout);
+  EXPECT_DOUBLE_EQ(solver->time(), tout);
+  const double e_dense = error_at(tout, solver->state());
+  EXPECT_EQ(solver->advance(2.0, 2.0), dobibs::Integrator::Outcome::kReachedStop);
+  EXPECT_EQ(solver->stats().steps, std::lround(2.0 / h));  // fixed steps, none extra for tout
+  return {error_at(2.0, solver->state()), e_dense};
+}
+
+TEST(Rk4, ConvergesAtFourthOrderAtStepsAndInBetween) {
+  // Global error C h^4 (1 + O(h)): halving h divides it by 16 (measured 16.00, 16.00, 16.00 for
+  // h = 0.1 ... 0.0125). The continuous extension at a fixed fraction theta = 0.3 of a step has
+  // local error O(h^4) on top of the global one: also 16 (measured 16.2, 16.1, 16.05). A
+  // third-order method (or a second-order interpolant) would give 8 (or 4).
+  double prev = 0.0, prev_dense = 0.0;
+  for (double h : {0.1, 0.05, 0.025, 0.0125}) {
+    const auto [e, e_dense] = errors(h, 1.0 + 0.3 * h);
+    if (prev > 0.0) {
+      EXPECT_NEAR(prev / e, 16.0, 0.5) << "h = " << h;
+      EXPECT_NEAR(prev_dense / e_dense, 16.0, 1.0) << "h = " << h;
+    }
+    prev = e;
+    prev_dense = e_dense;
+  }
+  EXPECT_LT(prev, 1e-9);  // 4.1e-10 at h = 0.0125
+}
+
+int root_cos(double, const double* y, double* g, void*) {
+  g[0] = y[0];  // cos t: a root at pi / 2
+  return 0;
+}
+
+TEST(Rk4, LocatesARootOnItsDenseOutput) {
+  // The root of y1 = cos t at pi/2 is bisected on the continuous extension: its error is the
+  // interpolant's, ~h^4 / 100 (h = 0.05: measured ~1e-7 in y, so ~1e-7 in t as |y1'| = 1); a root
+  // taken at the end of the step would be off by up to h.
+  dobibs::IntegratorParams p;
+  p.method = dobibs::IntegratorParams::Method::kRk4;
+  p.max_step = 0.05;
+  auto solver = dobibs::make_integrator(2, p, &oscillator, nullptr, 1, &root_cos);
+  const double y0[2] = {1.0, 0.0};
+  solver->reinit(0.0, y0);
+  ASSERT_EQ(solver->advance(3.0, 3.0), dobibs::Integrator::Outcome::kRoot);
+  EXPECT_NEAR(solver->time(), M_PI / 2.0, 1e-6);
+  EXPECT_EQ(solver->roots()[0], -1);  // decreasing through zero
+  EXPECT_NEAR(solver->state()[0], 0.0, 1e-6);
+}
+
+}  // namespace rk4
 
 }  // namespace

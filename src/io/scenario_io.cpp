@@ -60,7 +60,8 @@ const Names<Figure8Params::Phase> kFigure8Phases = {{"integrated", Figure8Params
 const Names<IntegratorParams::Method> kMethods = {{"adams", IntegratorParams::Method::kAdams},
                                                   {"bdf", IntegratorParams::Method::kBdf},
                                                   {"dp54", IntegratorParams::Method::kDormandPrince54},
-                                                  {"bs32", IntegratorParams::Method::kBogackiShampine32}};
+                                                  {"bs32", IntegratorParams::Method::kBogackiShampine32},
+                                                  {"rk4", IntegratorParams::Method::kRk4}};
 
 // The SITL replica (`sitl:`, issue 15): a preset, the ablation switches, then every parameter.
 using sitl::AuthorsCodeParams;
@@ -527,6 +528,57 @@ void check_wind_models(const WindParams& w, const Locations& loc) {
   }
 }
 
+// integrator.method rk4 has no error control, so its step must lie inside RK4's stability
+// interval on the negative real axis, h |lambda| <= 2.785 (the boundary is at 2.7853), for the
+// stiffest decaying mode of the integrated system: the rotor lag, lambda = -1 / tau_m, and in
+// continuous mode the controller's error dynamics, whose rates are bounded by its largest gain.
+// h is the longest step the run can take: integrator.max_step if set, and never more than a
+// stop interval, which is at most a controller tick (sampled), a wind step (wind models that
+// step) or a sensor sample period (the simulator's stop streams, sim/simulator.cpp).
+void check_rk4_step(const Scenario& s, const Locations& loc) {
+  constexpr double kRk4RealStability = 2.785;
+  const bool continuous = s.controller.mode == ControllerParams::Mode::kContinuous;
+  double lambda = 0.0;
+  std::string mode;
+  if (s.actuator.model == ActuatorParams::Model::kRotors) {
+    lambda = 1.0 / s.actuator.time_constant;
+    mode = "the rotor lag 1 / actuator.time_constant";
+  }
+  if (continuous) {
+    const auto& k = s.controller.gains;
+    const double kmax = std::max({k.k1, k.k2, k.k3, k.k4, k.k5, k.k_df});
+    if (kmax > lambda) {
+      lambda = kmax;
+      mode = "the largest controller gain";
+    }
+  }
+  if (lambda <= 0.0) return;
+  double h = s.duration;
+  std::string bound = "the run";
+  auto at_most = [&](double v, const char* what) {
+    if (v > 0.0 && v < h) {
+      h = v;
+      bound = what;
+    }
+  };
+  if (!continuous && !s.sitl.enabled) at_most(1.0 / s.controller.rate, "a controller tick");
+  if (s.wind.model != WindParams::Model::kNone && s.wind.model != WindParams::Model::kConstant)
+    at_most(s.wind.step, "wind.step");
+  if (!s.sitl.enabled)
+    for (const SensorChannel* c : {&s.sensors.position, &s.sensors.velocity, &s.sensors.attitude,
+                                   &s.sensors.body_rate})
+      if (c->rate > 0.0) at_most(1.0 / c->rate, "a sensor sample period");
+  at_most(s.integrator.max_step, "integrator.max_step");
+  const double limit = kRk4RealStability / lambda;
+  if (h > limit)
+    cross_error(loc, "integrator.max_step",
+                "expected a step of at most " + format_double(limit) +
+                    " s for integrator.method rk4 (its stability limit 2.785 / |lambda|, |lambda| = " +
+                    format_double(lambda) + " 1/s from " + mode + "), got a longest step of " +
+                    format_double(h) + " s (" + bound + "); set integrator.max_step <= " +
+                    format_double(limit));
+}
+
 void check_scenario_at(const Scenario& s, const Locations& loc) {
   const double T = s.duration;
   if (s.metrics.window_start >= T)
@@ -577,6 +629,7 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
   if (s.sitl.enabled && s.actuator.model != ActuatorParams::Model::kRotors)
     cross_error(loc, "sitl.enabled", "the SITL replica drives rotors: expected actuator.model: rotors");
   check_wind_models(s.wind, loc);
+  if (s.integrator.method == IntegratorParams::Method::kRk4) check_rk4_step(s, loc);
   if (s.controller.initial_thrust && s.controller.initial_thrust <= s.controller.min_thrust)
     cross_error(loc, "controller.initial_thrust",
                 "expected a thrust above controller.min_thrust (default: the controller model's "

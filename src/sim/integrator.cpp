@@ -25,6 +25,8 @@ std::unique_ptr<Integrator> make_integrator(int n, const IntegratorParams& p, In
     case IntegratorParams::Method::kDormandPrince54:
     case IntegratorParams::Method::kBogackiShampine32:
       return make_erk_solver(setup);
+    case IntegratorParams::Method::kRk4:
+      return make_rk4_solver(setup);
   }
   throw CvodeError("unknown integrator method", -1);
 }

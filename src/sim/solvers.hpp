@@ -23,5 +23,7 @@ struct IntegratorSetup {
 IntegratorPtr make_cvode_solver(const IntegratorSetup& setup);
 /// SUNDIALS ARKODE ERKStep with an embedded explicit Runge-Kutta pair: arkode_solver.cpp.
 IntegratorPtr make_erk_solver(const IntegratorSetup& setup);
+/// Classical fixed-step Runge-Kutta 4 with its order-3 continuous extension: rk4_solver.cpp.
+IntegratorPtr make_rk4_solver(const IntegratorSetup& setup);
 
 }  // namespace dobibs
