@@ -60,6 +60,7 @@ struct Setting {
 };
 
 std::vector<std::string> setting_overrides(const Setting& s) {
+  if (s.rtol == 0) return {std::string("integrator.method=") + s.method};
   char a[64], b[64], c[64];
   std::snprintf(a, sizeof a, "integrator.rtol=%g", s.rtol);
   std::snprintf(b, sizeof b, "integrator.atol=%g", s.atol);
@@ -85,7 +86,8 @@ void study(const char* title, const std::string& file, const std::vector<std::st
       {"dp54", 1e-3, 1e-5, 1e-3},  {"dp54", 1e-4, 1e-6, 1e-4}, {"dp54", 1e-5, 1e-7, 1e-5},
       {"dp54", 1e-6, 1e-8, 1e-6},  {"dp54", 1e-8, 1e-10, 1e-8},
       {"bs32", 1e-3, 1e-5, 1e-3},  {"bs32", 1e-4, 1e-6, 1e-4}, {"bs32", 1e-5, 1e-7, 1e-5},
-      {"bs32", 1e-6, 1e-8, 1e-6}};
+      {"bs32", 1e-6, 1e-8, 1e-6},
+      {"rk4", 0, 0, 0}};  // fixed step (one per stop interval), no tolerances
   // Interleave the repeats: every setting once, then again, so that load changes on the shared
   // machine spread over all rows.
   std::vector<Out> outs(settings.size());
@@ -103,8 +105,10 @@ void study(const char* title, const std::string& file, const std::vector<std::st
     for (size_t k = 0; k < o.p.size() && k < ref.p.size(); ++k) dev = std::max(dev, (o.p[k] - ref.p[k]).norm());
     if (o.p.size() != ref.p.size() || !o.r.ok()) dev = INFINITY;
     const double T = o.r.t_end;
-    std::printf("| %s | %g | %g | %g | %.2e | %.2e | %.3f | %.3f | %.0f | %.0f | %.1f |\n", s.method,
-                s.rtol, s.atol, s.atol_rotor, dev, std::abs(o.r.metrics.rmse - ref.r.metrics.rmse),
+    char tol[96] = "– | – | –";
+    if (s.rtol != 0) std::snprintf(tol, sizeof tol, "%g | %g | %g", s.rtol, s.atol, s.atol_rotor);
+    std::printf("| %s | %s | %.2e | %.2e | %.3f | %.3f | %.0f | %.0f | %.1f |\n", s.method, tol,
+                dev, std::abs(o.r.metrics.rmse - ref.r.metrics.rmse),
                 1e3 * o.cpu / T, 1e3 * o.wall / T, o.r.stats.steps / T, o.r.stats.rhs_evals / T,
                 o.r.stats.error_test_failures / T);
   }
@@ -113,7 +117,7 @@ void study(const char* title, const std::string& file, const std::vector<std::st
 void sweep(const std::string& file, const std::vector<std::string>& base) {
   std::printf("\n### Table 1 sweep (%s), serial, each method at the default tolerances\n\n", file.c_str());
   std::printf("| method | BS | DOB-BS | IBS | DOB-IBS | CPU s (80 runs) |\n|---|---|---|---|---|---|\n");
-  for (const char* m : {"adams", "dp54", "bs32"}) {
+  for (const char* m : {"adams", "dp54", "bs32", "rk4"}) {
     std::vector<std::string> ov = base;
     ov.push_back(std::string("integrator.method=") + m);
     const SweepSpec spec = load_sweep(file, ov);
