@@ -573,8 +573,9 @@ void check_rk4_step(const Scenario& s, const Locations& loc) {
   if (h > limit)
     cross_error(loc, "integrator.max_step",
                 "expected a step of at most " + format_double(limit) +
-                    " s for integrator.method rk4 (its stability limit 2.785 / |lambda|, |lambda| = " +
-                    format_double(lambda) + " 1/s from " + mode + "), got a longest step of " +
+                    " s for integrator.method rk4 (its stability limit 2.785 / |lambda|, "
+                    "|lambda| = " + format_double(lambda) + " 1/s from " + mode +
+                    "), got a longest step of " +
                     format_double(h) + " s (" + bound + "); set integrator.max_step <= " +
                     format_double(limit));
 }

@@ -231,12 +231,12 @@ struct InitialState {
 struct IntegratorParams {
   /// CVODE multistep (BDF, Adams) or ARKODE ERKStep one-step explicit Runge-Kutta pairs:
   /// Dormand-Prince 5(4) and Bogacki-Shampine 3(2); or classical fixed-step RK4 (`rk4`, never
-  /// the default: one step per stop interval, or equal steps of at most max_step; no error
-  /// control, rtol/atol unused; rejected at load beyond its stability limit, docs/integrator-study.md).
+  /// the default: one step per stop interval or equal steps <= max_step; no error control,
+  /// rtol/atol unused; rejected at load beyond its stability limit: docs/integrator-study.md).
   enum class Method { kBdf, kAdams, kDormandPrince54, kBogackiShampine32, kRk4 };
   // Defaults from the convergence study (docs/integrator-study.md), the same for sampled and
   // continuous control: Dormand-Prince 5(4) keeps the paper scenario's trajectory within ~2e-7 m
-  // (sampled) and ~1.5e-6 m (continuous) of a BDF 1e-11 reference at ~1/3.5 and ~1/2.2 of the
+  // (sampled) and ~1.5e-6 m (continuous) of a BDF 1e-11 reference at ~1/3.9 and ~1/2.6 of the
   // cost of CVODE Adams at the same tolerances.
   Method method = Method::kDormandPrince54;
   double rtol = 1e-4;
