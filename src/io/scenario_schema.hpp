@@ -62,7 +62,8 @@ const Names<Figure8Params::Phase> kFigure8Phases = {{"integrated", Figure8Params
 const Names<IntegratorParams::Method> kMethods = {{"adams", IntegratorParams::Method::kAdams},
                                                   {"bdf", IntegratorParams::Method::kBdf},
                                                   {"dp54", IntegratorParams::Method::kDormandPrince54},
-                                                  {"bs32", IntegratorParams::Method::kBogackiShampine32}};
+                                                  {"bs32", IntegratorParams::Method::kBogackiShampine32},
+                                                  {"rk4", IntegratorParams::Method::kRk4}};
 
 template <class V> void visit(V& v, VehicleParams& p) {
   v("mass", p.mass, range(1e-3, 1e4));
