@@ -665,6 +665,7 @@ TEST(ConfigActuator, AllocationKeyAndItsChecks) {
                     default_scenario({"actuator.allocation=thrust_priority", "actuator.model=ideal"});
                   }),
                   {"actuator.allocation: an allocation applies to rotors"});
+}
 
 // limits.max_work (docs/configuration.md, "Limits on input"): the estimate's terms counted by
 // hand for a 100 s run, and the check that names the dominant key.

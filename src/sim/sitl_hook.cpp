@@ -21,9 +21,9 @@ namespace {
 std::unique_ptr<Controller> make_hover_cascade(const Scenario& sc) {
   if (!sc.sitl.procedure.enabled) return nullptr;
   ControllerParams cp = sc.controller;
-  cp.type = ControllerParams::Type::kPX4;
+  cp.select(ControllerParams::Type::kPX4);
   cp.mode = ControllerParams::Mode::kSampled;
-  cp.px4 = sc.sitl.procedure.px4;
+  cp.px4() = sc.sitl.procedure.px4;
   cp.rate = 1.0 / sitl::resolved_pipeline(sc.sitl).sim_step;
   cp.loop_rates.position = sc.sitl.procedure.position_rate;
   cp.loop_rates.attitude = cp.rate;
