@@ -716,6 +716,7 @@ TEST(WorkLimit, CheckNamesTheDominantKeyAndTheOverride) {
   for (const auto& t : work_estimate(default_scenario())) total += t.work();
   EXPECT_LT(total, 1e7);
   EXPECT_GT(total, 1e5);
+}
 
 TEST(Rk4Guard, RejectsAStepBeyondTheStabilityLimitOfTheRotorLag) {
   // RK4 is stable on the negative real axis for h |lambda| <= 2.785; the rotor lag has
