@@ -1,12 +1,19 @@
 # Disturbance study (docs/disturbances.md): the paper's controllers on the Section 4 scenario
 # (figure-8, rotor lag and saturation, 250 Hz sampled control, jMAVSim-like sensors, linear drag
-# c (w - v) with c = 0.03), one disturbance per scenario, 20 seeds. Seeds are paired within a
-# scenario: every controller meets the same wind and noise for a given seed index.
-# To add controllers (e.g. baselines), extend `controllers:`; nothing else changes.
+# c (w - v) with c = 0.03), one disturbance per scenario, 20 seeds. Seeds are paired: every
+# controller, in every scenario, meets the same seed for a given seed index (each scenario draws its
+# own wind model from it), so differences between controllers are paired differences.
+# The paper's four laws (gains 4 / 0.5, no re-tuning) and the two baselines researchers compare
+# against (not in the paper; docs/baselines.md): geometric SE(3) and the PX4-style cascade.
 name: disturbances
-controllers: [bs, dob_bs, ibs, dob_ibs]
+controllers: [bs, dob_bs, ibs, dob_ibs, se3, px4]
 seeds: 20
 base_seed: 2020
+paired: {reference: dob_ibs}   # paired differences against DOB-IBS
+# SE(3) flies through the thrust-priority allocation, as in configs/paper/table1-baselines.yaml
+# (with per-rotor clipping it loses 10 of 20 seeds at the start: docs/baselines.md).
+per_controller:
+  se3: {actuator.allocation: thrust_priority}
 output: results/disturbances
 scenarios:
   # The paper's Ornstein-Uhlenbeck wind: W = (0, -15, 0) m/s, sigma = (6, 8, 0) m/s, tau = 2 s.
