@@ -122,7 +122,10 @@ add_library(dobibs_cli
   src/cli/run.cpp
   src/cli/verify.cpp
   src/cli/eval_controller.cpp
-  src/cli/sweep.cpp)
+  src/cli/sweep.cpp
+  src/cli/sweep_dir.cpp
+  src/cli/sweep_slurm.cpp
+  src/cli/merge.cpp)
 target_link_libraries(dobibs_cli PUBLIC dobibs_io Threads::Threads)
 target_compile_definitions(dobibs_cli PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(dobibs_cli PRIVATE ${DOBIBS_WARNINGS})
