@@ -2,6 +2,7 @@
 // built-in default, dump-config is a fixed point, `base:` chains and section files merge as
 // documented, `--set` overrides, and errors name the file, line, key, expectation and value.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +16,7 @@
 #include <vector>
 
 #include "dobibs/core/controller_registry.hpp"
+#include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
 
 using namespace dobibs;
@@ -740,4 +742,28 @@ TEST(Rk4Guard, RejectsAStepBeyondTheStabilityLimitOfTheRotorLag) {
                   {"integrator.max_step", "0.002785", "got a longest step of 0.0028 s"});
   // The other methods have error control: no such limit.
   EXPECT_NO_THROW(load_scenario(kPaper.string(), {"actuator.time_constant=0.001436"}));
+}
+
+// The never-clobber registry (input_files.cpp) must not take a new file for an input that was
+// read and deleted when the system gives the new file the input's inode (in one long-lived
+// process, e.g. the whole gtest binary under the sanitizers). The input's own file stays refused.
+TEST_F(ConfigTempDir, AnInputsReusedInodeIsNotTakenForTheInput) {
+  const std::string kept = write("kept.yaml", "duration: 1\n");
+  read_text_file(kept);
+  EXPECT_THROW(check_replaceable_output(kept), ConfigError);  // the input itself: refused
+  const std::string gone = write("gone.yaml", "duration: 2\n");
+  read_text_file(gone);
+  struct stat before {};
+  ASSERT_EQ(::stat(gone.c_str(), &before), 0);
+  fs::remove(gone);
+  // Create files until one gets the deleted input's inode (tmpfs and ext4 reuse it at once).
+  std::string reused;
+  for (int i = 0; i < 200 && reused.empty(); ++i) {
+    const std::string p = write("new" + std::to_string(i) + ".yaml", "x: 1\n");
+    struct stat st {};
+    ASSERT_EQ(::stat(p.c_str(), &st), 0);
+    if (st.st_ino == before.st_ino && st.st_dev == before.st_dev) reused = p;
+  }
+  if (reused.empty()) GTEST_SKIP() << "the file system did not reuse the inode in 200 files";
+  EXPECT_NO_THROW(check_replaceable_output(reused)) << reused << " has the deleted input's inode";
 }

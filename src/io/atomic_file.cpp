@@ -43,7 +43,7 @@ void check_replaceable(const std::string& path, const fs::path& final_path) {
   if (S_ISDIR(st.st_mode)) refuse(path, "the path is a directory");
   if (!S_ISREG(st.st_mode))
     refuse(path, "not a regular file (a named pipe, device or socket); refusing to replace it");
-  if (is_input_file(st.st_dev, st.st_ino))
+  if (is_input_file(st))
     refuse(path, "this is a file the command read as input; refusing to overwrite it");
 }
 

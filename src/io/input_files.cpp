@@ -19,7 +19,13 @@ namespace {
 constexpr std::uintmax_t kMaxConfigBytes = 1 << 20;  // a config, base, section or sweep file
 
 std::mutex g_inputs_mutex;
-std::vector<std::pair<dev_t, ino_t>> g_inputs;  // every file this process read as input
+/// A file read as input: its identity and the inode change time when it was read.
+struct InputId {
+  dev_t dev;
+  ino_t ino;
+  struct timespec ctime;
+};
+std::vector<InputId> g_inputs;  // every file this process read as input
 
 /// An open descriptor of a regular file (never blocks on a FIFO), or ConfigError naming why not.
 int open_regular(const std::string& path, struct stat& st) {
@@ -36,7 +42,7 @@ int open_regular(const std::string& path, struct stat& st) {
     throw ConfigError(path + ": not a regular file (a named pipe, device or socket cannot be read)");
   }
   std::lock_guard<std::mutex> lock(g_inputs_mutex);
-  g_inputs.emplace_back(st.st_dev, st.st_ino);
+  g_inputs.push_back({st.st_dev, st.st_ino, st.st_ctim});
   return fd;
 }
 
@@ -78,10 +84,12 @@ void require_regular_file(const std::string& path) {
   ::close(open_regular(path, st));
 }
 
-bool is_input_file(dev_t dev, ino_t ino) {
+bool is_input_file(const struct stat& st) {
   std::lock_guard<std::mutex> lock(g_inputs_mutex);
-  for (const auto& [d, i] : g_inputs)
-    if (d == dev && i == ino) return true;
+  for (const auto& f : g_inputs)
+    if (f.dev == st.st_dev && f.ino == st.st_ino && f.ctime.tv_sec == st.st_ctim.tv_sec &&
+        f.ctime.tv_nsec == st.st_ctim.tv_nsec)
+      return true;
   return false;
 }
 

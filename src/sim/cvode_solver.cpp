@@ -1,5 +1,6 @@
 // SUNDIALS CVODE (Adams or BDF) behind the Integrator interface; RAII, every call checked. A
 // restart re-estimates the first step at order 1.
+#include <cstdlib>
 #include <cvode/cvode.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
@@ -13,7 +14,12 @@ namespace dobibs {
 
 namespace {
 
-std::string flag_name(int flag) { return CVodeGetReturnFlagName(flag); }
+std::string flag_name(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);  // allocated by SUNDIALS: free it (LeakSanitizer)
+  std::string s = name ? name : "?";
+  std::free(name);
+  return s;
+}
 void check(int flag, const char* call) { sundials::check(flag, call, &flag_name); }
 using sundials::check_ptr;
 

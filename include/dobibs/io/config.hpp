@@ -4,13 +4,13 @@
 // value found and what was expected.
 #pragma once
 
+#include <sys/stat.h>
 #include <sys/types.h>
 
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <stdexcept>
-#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
@@ -65,8 +65,10 @@ std::string read_text_file(const std::string& path);
 void require_regular_file(const std::string& path);
 /// Text with control characters shown as \n, \r, \xNN (for messages).
 std::string escaped_text(const std::string& text);
-/// Whether the file (device, inode) was read as an input by this process (never clobber it).
-bool is_input_file(dev_t dev, ino_t ino);
+/// Whether the file `st` describes was read as an input by this process (never clobber it): the
+/// same device and inode, and the same inode change time as when it was read, so that an inode
+/// the system reused for a new file after an input was deleted is not taken for the input.
+bool is_input_file(const struct stat& st);
 /// A section file (e.g. configs/vehicles/anclq2.yaml) as a tree, with its own includes resolved.
 ConfigNode load_tree_section(const std::string& path);
 /// Apply one "a.b.c=value" override (value in YAML syntax) to a tree.
