@@ -157,7 +157,10 @@ TEST(SitlProcedure, CascadeTakesOffAndHolds) {
     EXPECT_LT(max_xy, 0.15) << history;
     EXPECT_LT(max_z, 0.06) << history;
     EXPECT_LT(t_climb, 3.0) << history;
-    (void)r;
+    // The whole hover was flown: the run did not end before switch-on (a loss at t < 0 would
+    // leave the maxima above covering only part of it).
+    EXPECT_TRUE(r.ok()) << history << ": " << r.reason;
+    EXPECT_GE(rows.s.back().t, 0.0) << history;
   }
 }
 
@@ -202,6 +205,8 @@ TEST(SitlProcedure, OffLeavesTheReplicaUnchanged) {
   Rows a, b;
   const RunResult ra = simulate(load_scenario(file, base), &a);
   const RunResult rb = simulate(load_scenario(file, off), &b);
+  ASSERT_TRUE(ra.ok()) << ra.reason;
+  ASSERT_TRUE(rb.ok()) << rb.reason;
   ASSERT_EQ(a.s.size(), b.s.size());
   EXPECT_EQ(ra.metrics.rmse, rb.metrics.rmse);
   for (std::size_t i = 0; i < a.s.size(); ++i) {
@@ -213,5 +218,8 @@ TEST(SitlProcedure, OffLeavesTheReplicaUnchanged) {
   on.push_back("sitl.procedure.enabled=true");
   Rows c;
   const RunResult rc = simulate(load_scenario(file, on), &c);
+  // A failed run's NaN RMSE would differ from anything: require a flown run that differs.
+  ASSERT_TRUE(rc.ok()) << rc.reason;
+  ASSERT_TRUE(std::isfinite(rc.metrics.rmse));
   EXPECT_NE(rc.metrics.rmse, ra.metrics.rmse);
 }

@@ -28,14 +28,17 @@ namespace {
 long report_missing(const SweepSpec& spec, const std::map<long, RunRecord>& runs,
                     const std::vector<std::string>& dirs) {
   const auto all = expand(spec);
-  // Which sharding was used: from the status files (first one found), else 1.
+  // Which sharding was used: the largest N of the status files' "K-of-N.status" names, else 1.
   int n_shards = 0;
   for (const auto& d : dirs) {
     std::error_code ec;
     for (const auto& e : fs::directory_iterator(fs::path(d) / "shards", ec)) {
       const std::string name = e.path().filename().string();
-      const auto of = name.find("-of-");
-      if (of != std::string::npos) n_shards = std::max(n_shards, std::atoi(name.c_str() + of + 4));
+      const auto of = name.find("-of-"), dot = name.rfind(".status");
+      if (of == std::string::npos || dot == std::string::npos || dot < of + 4) continue;
+      // The one integer parser (a name that is not K-of-N.status is not a status file).
+      if (const auto n = parse_decimal_uint64(name.substr(of + 4, dot - of - 4), 1u << 30))
+        n_shards = std::max(n_shards, static_cast<int>(*n));
     }
   }
   if (n_shards < 1) n_shards = 1;

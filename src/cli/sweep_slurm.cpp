@@ -85,10 +85,9 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   std::printf("calibration  %.3f s wall for %.1f simulated s -> %.3f s per run\n", wall, s.duration, per_run);
   std::printf("estimate     %.4f core-hours in all\n", core_hours);
 
-  std::ifstream in(find_template());
-  std::stringstream ts;
-  ts << in.rdbuf();
-  std::string script = ts.str();
+  // The checked reader (regular file, size limit, ConfigError naming it): an unreadable
+  // template must not become an empty sweep.sbatch.
+  std::string script = read_text_file(find_template());
   const std::string exe = fs::read_symlink("/proc/self/exe").string();
   std::string sets;
   for (const auto& x : o.overrides) sets += " --set " + shell_quote(x);

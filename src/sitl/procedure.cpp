@@ -1,17 +1,13 @@
 #include "dobibs/sitl/procedure.hpp"
 
+#include "dobibs/core/trajectory.hpp"
 #include "dobibs/sitl/authors_code.hpp"
 
 #include <stdexcept>
 
 namespace dobibs::sitl {
 
-ReferenceSample hold_reference(const Vec3& p) {
-  ReferenceSample r;
-  for (auto& d : r.d) d.setZero();
-  r.d[0] = p;
-  return r;
-}
+ReferenceSample hold_reference(const Vec3& p) { return Hover(HoverParams{p}).evaluate(0.0); }
 
 Px4Hover::Px4Hover(std::unique_ptr<Controller> cascade, const Vec3& hover_point,
                    double rotor_thrust_max, double tick_period)
