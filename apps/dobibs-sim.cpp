@@ -3,24 +3,25 @@
 // simulation ended with a failure status (recorded in the output), 4 an output could not be
 // written mid-run, 130 interrupted, 1 internal error.
 #include <CLI/CLI.hpp>
-
 #include <chrono>
 #include <cstdio>
 #include <iostream>
 #include <new>
 
+#include "dobibs/cli/commands.hpp"
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/core/version.hpp"
-#include "dobibs/io/config.hpp"
 #include "dobibs/io/atomic_file.hpp"
-#include "dobibs/cli/commands.hpp"
+#include "dobibs/io/config.hpp"
 
 namespace {
 
 // An output option given as "" is bad input, not "option not given".
 const CLI::Validator kNonEmptyPath(
-    [](std::string& v) { return v.empty() ? std::string("expected a path, got an empty string \"\"") : std::string(); },
+    [](std::string& v) {
+      return v.empty() ? std::string("expected a path, got an empty string \"\"") : std::string();
+    },
     "PATH");
 
 }  // namespace
@@ -28,30 +29,35 @@ const CLI::Validator kNonEmptyPath(
 int main(int argc, char** argv) {
   using namespace dobibs;
   dobibs::install_interrupt_handlers();  // first: a signal during start-up is an interrupt too
-  CLI::App app{"dobibs-sim: batch simulator for disturbance observer-based integral backstepping "
-               "control of multirotor UAVs (Moeini et al.)"};
+  CLI::App app{
+      "dobibs-sim: batch simulator for disturbance observer-based integral backstepping "
+      "control of multirotor UAVs (Moeini et al.)"};
   app.set_version_flag("--version", std::string("dobibs-sim ") + version_string());
   app.require_subcommand(1);
   // The controllers come from the registry (controller.type, a sweep's controllers:).
   std::string controllers = "\nControllers (controller.type):";
   for (const auto& e : dobibs::controller_registry())
     controllers += std::string("\n  ") + e.name + "  " + e.description;
-  app.footer("Exit codes: 0 ok, 1 internal error, 2 bad input, 3 simulation failed (recorded), "
-             "4 output write failed, 130 interrupted." + controllers);
+  app.footer(
+      "Exit codes: 0 ok, 1 internal error, 2 bad input, 3 simulation failed (recorded), "
+      "4 output write failed, 130 interrupted." +
+      controllers);
 
   // run
   RunOptions run;
   auto* run_cmd = app.add_subcommand("run", "Simulate one scenario and write its HDF5 trace");
   run_cmd->add_option("config", run.config, "Scenario YAML (default: the bundled paper scenario)");
-  run_cmd->add_option("-o,--output", run.output, "Output HDF5 path (overrides output.path)")->check(kNonEmptyPath);
+  run_cmd->add_option("-o,--output", run.output, "Output HDF5 path (overrides output.path)")
+      ->check(kNonEmptyPath);
   // The config's `seed:` parser (parse_decimal_uint64), not CLI11's own: CLI11 takes '0x1',
   // '+1' and '010' (octal) as numbers; the canonical digits are what CLI11 then converts.
   run_cmd->add_option("--seed", run.seed, "Seed (overrides the scenario's seed; decimal digits)")
       ->transform(CLI::Validator(
           [](std::string& v) {
             const auto s = dobibs::parse_decimal_uint64(v);
-            if (!s) return "expected " + dobibs::decimal_expectation(0, UINT64_MAX) + " (decimal digits only), got '" +
-                           dobibs::escaped_text(v) + "'";
+            if (!s)
+              return "expected " + dobibs::decimal_expectation(0, UINT64_MAX) +
+                     " (decimal digits only), got '" + dobibs::escaped_text(v) + "'";
             v = std::to_string(*s);
             return std::string();
           },
@@ -80,7 +86,8 @@ int main(int argc, char** argv) {
                          "Scenario YAML (default: configs/verify/verify.yaml settings built in)");
   verify_cmd->add_option("--set", verify.overrides, "Override a config key: key.path=value");
   verify_cmd->add_option("--duration", verify.duration, "Simulated seconds per variant");
-  verify_cmd->add_option("--json", verify.json, "Also write the report as JSON to this file")->check(kNonEmptyPath);
+  verify_cmd->add_option("--json", verify.json, "Also write the report as JSON to this file")
+      ->check(kNonEmptyPath);
 
   // eval-controller
   EvalOptions eval;
@@ -94,12 +101,16 @@ int main(int argc, char** argv) {
   eval_cmd->add_option("--trace", eval.trace,
                        "Take the states from this HDF5 trace (the last sample at or before each "
                        "time); the law's parameters are the trace's unless -c is given");
-  eval_cmd->add_option("--times", eval.times, "With --trace: comma-separated times [s], e.g. 20,30.5");
-  eval_cmd->add_flag("--columns", eval.columns,
-                     "List the input and output columns (units, meaning) for the configured law and exit");
+  eval_cmd->add_option("--times", eval.times,
+                       "With --trace: comma-separated times [s], e.g. 20,30.5");
+  eval_cmd->add_flag(
+      "--columns", eval.columns,
+      "List the input and output columns (units, meaning) for the configured law and exit");
   eval_cmd->add_option("-c,--config", eval.config, "Scenario YAML for the controller parameters");
   eval_cmd->add_option("--set", eval.overrides, "Override a config key: key.path=value");
-  eval_cmd->add_option("-o,--output", eval.output, "Output file (.csv or .json; default: stdout CSV)")->check(kNonEmptyPath);
+  eval_cmd
+      ->add_option("-o,--output", eval.output, "Output file (.csv or .json; default: stdout CSV)")
+      ->check(kNonEmptyPath);
   eval_cmd->add_option("--format", eval.format, "csv or json (default: from the output name)");
   eval_cmd->footer(
       "Output columns, in order: t, status (ok, non-finite controller input, controller guard "
@@ -114,25 +125,35 @@ int main(int argc, char** argv) {
   SweepOptions sweep;
   auto* sweep_cmd = app.add_subcommand(
       "sweep", "Run controllers x scenarios x grid x seeds in parallel (resumable, shardable)");
-  sweep_cmd->add_option("sweep", sweep.config, "Sweep YAML (e.g. configs/paper/table1.yaml)")->required();
-  sweep_cmd->add_option("-o,--output", sweep.output, "Output directory (default: the sweep's `output`)")->check(kNonEmptyPath);
-  sweep_cmd->add_option("-j,--jobs", sweep.jobs,
-                        "Worker threads (default: SLURM_CPUS_PER_TASK, else all cores)")
+  sweep_cmd->add_option("sweep", sweep.config, "Sweep YAML (e.g. configs/paper/table1.yaml)")
+      ->required();
+  sweep_cmd
+      ->add_option("-o,--output", sweep.output, "Output directory (default: the sweep's `output`)")
+      ->check(kNonEmptyPath);
+  sweep_cmd
+      ->add_option("-j,--jobs", sweep.jobs,
+                   "Worker threads (default: SLURM_CPUS_PER_TASK, else all cores)")
       ->check(CLI::Range(1, 4096));
   sweep_cmd->add_option("--shard", sweep.shard,
                         "Run only shard K/N (0 <= K < N); default inside a SLURM array task: "
                         "SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN / SLURM_ARRAY_TASK_COUNT");
   sweep_cmd->add_flag("--plan", sweep.plan,
                       "Print the run count and a core-hour estimate, write DIR/sweep.sbatch");
-  sweep_cmd->add_option("--tasks", sweep.plan_tasks, "Array size for --plan (default: ~50 runs per task)")
+  sweep_cmd
+      ->add_option("--tasks", sweep.plan_tasks,
+                   "Array size for --plan (default: ~50 runs per task)")
       ->check(CLI::Range(1, 1000000));
-  sweep_cmd->add_option("--partition", sweep.partition, "--plan: #SBATCH --partition (default: slurm.partition)");
-  sweep_cmd->add_option("--account", sweep.account, "--plan: #SBATCH --account (default: slurm.account)");
+  sweep_cmd->add_option("--partition", sweep.partition,
+                        "--plan: #SBATCH --partition (default: slurm.partition)");
+  sweep_cmd->add_option("--account", sweep.account,
+                        "--plan: #SBATCH --account (default: slurm.account)");
   sweep_cmd->add_option("--mem", sweep.mem, "--plan: #SBATCH --mem, e.g. 2G (default: slurm.mem)");
-  sweep_cmd->add_option("--time", sweep.time,
-                        "--plan: #SBATCH --time, e.g. 02:00:00 (default: slurm.time, else 3x the estimate)");
-  sweep_cmd->add_option("--sbatch", sweep.sbatch,
-                        "--plan: an extra sbatch option, e.g. --qos=short (repeatable; after slurm.sbatch)");
+  sweep_cmd->add_option(
+      "--time", sweep.time,
+      "--plan: #SBATCH --time, e.g. 02:00:00 (default: slurm.time, else 3x the estimate)");
+  sweep_cmd->add_option(
+      "--sbatch", sweep.sbatch,
+      "--plan: an extra sbatch option, e.g. --qos=short (repeatable; after slurm.sbatch)");
   sweep_cmd->add_option("--preamble", sweep.preamble,
                         "--plan: a shell line run before the sweep, e.g. 'module load hdf5' "
                         "(repeatable; after slurm.preamble)");
@@ -143,7 +164,9 @@ int main(int argc, char** argv) {
   MergeOptions merge;
   auto* merge_cmd = app.add_subcommand("merge", "Combine shard outputs into the sweep's summary");
   merge_cmd->add_option("dirs", merge.dirs, "Shard output directories")->required();
-  merge_cmd->add_option("-o,--output", merge.output, "Where to write the summary (default: first DIR)")->check(kNonEmptyPath);
+  merge_cmd
+      ->add_option("-o,--output", merge.output, "Where to write the summary (default: first DIR)")
+      ->check(kNonEmptyPath);
 
   try {
     app.parse(argc, argv);
@@ -174,8 +197,9 @@ int main(int argc, char** argv) {
     return 4;
   } catch (const std::bad_alloc&) {
     // A resource limit, not a bug: each worker thread holds one run (and its trace buffer).
-    std::fprintf(stderr, "error: out of memory (address space limit?); with sweep, fewer worker "
-                         "threads (-j) need less\n");
+    std::fprintf(stderr,
+                 "error: out of memory (address space limit?); with sweep, fewer worker "
+                 "threads (-j) need less\n");
     return 2;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "internal error: %s\n", e.what());

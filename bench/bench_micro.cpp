@@ -57,7 +57,8 @@ static void BM_ClosedLoopDerivative(benchmark::State& st) {
   const Figure8 traj{Figure8Params{}};
   const ClosedLoop loop{plant, *c, traj, Vec3(0, -15, 0)};
   std::vector<double> y(loop.size(), 0.0), yd(y.size());
-  plant.make_state(Vec3(0.5, 0.5, -1), Vec3::Zero(), Mat3::Identity(), Vec3::Zero(), {15.7, Vec3::Zero()}, y);
+  plant.make_state(Vec3(0.5, 0.5, -1), Vec3::Zero(), Mat3::Identity(), Vec3::Zero(),
+                   {15.7, Vec3::Zero()}, y);
   y.back() = 15.7;
   for (auto _ : st) {
     loop.derivative(2.0, y, yd);

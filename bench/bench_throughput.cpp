@@ -20,7 +20,8 @@ void measure(const char* label, const Scenario& s, int repeat) {
   for (int i = 0; i < repeat; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     r = simulate(s);
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    best = std::min(best,
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   const double T = r.t_end;
   std::printf("| %-34s | %-6s | %8.3f | %9.1f | %10.3f | %9.0f | %9.0f | %8.5f |\n", label,
@@ -33,19 +34,23 @@ int main(int argc, char** argv) {
   int repeat = 3;
   std::vector<std::string> sets;
   for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc) repeat = std::atoi(argv[++i]);
-    else if (!std::strcmp(argv[i], "--set") && i + 1 < argc) sets.push_back(argv[++i]);
+    if (!std::strcmp(argv[i], "--repeat") && i + 1 < argc)
+      repeat = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--set") && i + 1 < argc)
+      sets.push_back(argv[++i]);
   }
   std::printf("best of %d, one thread\n\n", repeat);
   std::printf("| %-34s | %-6s | %8s | %9s | %10s | %9s | %9s | %8s |\n", "case", "status",
               "wall [s]", "sim s/s", "ms wall/s", "steps/s", "RHS/s", "RMSE [m]");
-  std::printf("|%s|%s|%s|%s|%s|%s|%s|%s|\n", std::string(36, '-').c_str(), std::string(8, '-').c_str(),
-              std::string(10, '-').c_str(), std::string(11, '-').c_str(), std::string(12, '-').c_str(),
-              std::string(11, '-').c_str(), std::string(11, '-').c_str(), std::string(10, '-').c_str());
+  std::printf(
+      "|%s|%s|%s|%s|%s|%s|%s|%s|\n", std::string(36, '-').c_str(), std::string(8, '-').c_str(),
+      std::string(10, '-').c_str(), std::string(11, '-').c_str(), std::string(12, '-').c_str(),
+      std::string(11, '-').c_str(), std::string(11, '-').c_str(), std::string(10, '-').c_str());
   const Scenario paper = default_scenario(sets);
   measure("paper: DOB-IBS 250 Hz (default)", paper, repeat);
   for (auto [label, extra] : std::vector<std::pair<const char*, std::vector<std::string>>>{
-           {"  tight: rtol 1e-6, atol 1e-8", {"integrator.rtol=1e-6", "integrator.atol=1e-8", "integrator.atol_rotor=1e-8"}},
+           {"  tight: rtol 1e-6, atol 1e-8",
+            {"integrator.rtol=1e-6", "integrator.atol=1e-8", "integrator.atol_rotor=1e-8"}},
            {"  BDF (dense Newton)", {"integrator.method=bdf"}},
            {"  ideal actuators", {"actuator.model=ideal"}},
            {"  50 Hz control", {"controller.rate=50"}},

@@ -8,7 +8,8 @@
 //     default tolerances: mean RMSE per controller and total CPU seconds.
 // CPU time is the thread's own (the machine is shared, so wall time is noisy); with --repeat N
 // every configuration runs N times, interleaved, and the minimum is kept.
-// Usage: dobibs_tolerance_study [--duration S] [--repeat N] [--no-sweep] [--only paper|continuous|sweep]
+// Usage: dobibs_tolerance_study [--duration S] [--repeat N] [--no-sweep] [--only
+// paper|continuous|sweep]
 #include <time.h>
 
 #include <algorithm>
@@ -47,7 +48,8 @@ Out run(const Scenario& s, int repeat) {
     const double c0 = cpu_now();
     o.r = simulate(s, &rec);
     o.cpu = std::min(o.cpu, cpu_now() - c0);
-    o.wall = std::min(o.wall, std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
+    o.wall = std::min(o.wall,
+                      std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
     o.p.clear();
     for (const auto& x : rec.samples) o.p.push_back(x.p);
   }
@@ -78,14 +80,23 @@ void study(const char* title, const std::string& file, const std::vector<std::st
   const Out ref = run(with(setting_overrides({"bdf", 1e-11, 1e-11, 1e-11})), 1);
   std::printf("\n### %s (%s)\n\nreference: BDF rtol = atol = 1e-11, RMSE %.10f m, %ld steps\n\n",
               title, file.c_str(), ref.r.metrics.rmse, ref.r.stats.steps);
-  std::printf("| method | rtol | atol | atol_rotor | max ‖p − p_ref‖ [m] | RMSE − RMSE_ref (abs.) [m] | ms CPU / sim s | ms wall / sim s | steps / sim s | RHS / sim s | err. test fails / sim s |\n");
+  std::printf(
+      "| method | rtol | atol | atol_rotor | max ‖p − p_ref‖ [m] | RMSE − RMSE_ref (abs.) [m] | ms "
+      "CPU / sim s | ms wall / sim s | steps / sim s | RHS / sim s | err. test fails / sim s |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   const std::vector<Setting> settings = {
-      {"adams", 1e-4, 1e-6, 1e-4}, {"adams", 1e-6, 1e-8, 1e-8},
-      {"bdf", 1e-4, 1e-6, 1e-4},   {"bdf", 1e-6, 1e-8, 1e-8},
-      {"dp54", 1e-3, 1e-5, 1e-3},  {"dp54", 1e-4, 1e-6, 1e-4}, {"dp54", 1e-5, 1e-7, 1e-5},
-      {"dp54", 1e-6, 1e-8, 1e-6},  {"dp54", 1e-8, 1e-10, 1e-8},
-      {"bs32", 1e-3, 1e-5, 1e-3},  {"bs32", 1e-4, 1e-6, 1e-4}, {"bs32", 1e-5, 1e-7, 1e-5},
+      {"adams", 1e-4, 1e-6, 1e-4},
+      {"adams", 1e-6, 1e-8, 1e-8},
+      {"bdf", 1e-4, 1e-6, 1e-4},
+      {"bdf", 1e-6, 1e-8, 1e-8},
+      {"dp54", 1e-3, 1e-5, 1e-3},
+      {"dp54", 1e-4, 1e-6, 1e-4},
+      {"dp54", 1e-5, 1e-7, 1e-5},
+      {"dp54", 1e-6, 1e-8, 1e-6},
+      {"dp54", 1e-8, 1e-10, 1e-8},
+      {"bs32", 1e-3, 1e-5, 1e-3},
+      {"bs32", 1e-4, 1e-6, 1e-4},
+      {"bs32", 1e-5, 1e-7, 1e-5},
       {"bs32", 1e-6, 1e-8, 1e-6},
       {"rk4", 0, 0, 0}};  // fixed step (one per stop interval), no tolerances
   // Interleave the repeats: every setting once, then again, so that load changes on the shared
@@ -102,21 +113,24 @@ void study(const char* title, const std::string& file, const std::vector<std::st
     const auto& s = settings[i];
     const auto& o = outs[i];
     double dev = 0;
-    for (size_t k = 0; k < o.p.size() && k < ref.p.size(); ++k) dev = std::max(dev, (o.p[k] - ref.p[k]).norm());
+    for (size_t k = 0; k < o.p.size() && k < ref.p.size(); ++k)
+      dev = std::max(dev, (o.p[k] - ref.p[k]).norm());
     if (o.p.size() != ref.p.size() || !o.r.ok()) dev = INFINITY;
     const double T = o.r.t_end;
     char tol[96] = "– | – | –";
     if (s.rtol != 0) std::snprintf(tol, sizeof tol, "%g | %g | %g", s.rtol, s.atol, s.atol_rotor);
     std::printf("| %s | %s | %.2e | %.2e | %.3f | %.3f | %.0f | %.0f | %.1f |\n", s.method, tol,
-                dev, std::abs(o.r.metrics.rmse - ref.r.metrics.rmse),
-                1e3 * o.cpu / T, 1e3 * o.wall / T, o.r.stats.steps / T, o.r.stats.rhs_evals / T,
+                dev, std::abs(o.r.metrics.rmse - ref.r.metrics.rmse), 1e3 * o.cpu / T,
+                1e3 * o.wall / T, o.r.stats.steps / T, o.r.stats.rhs_evals / T,
                 o.r.stats.error_test_failures / T);
   }
 }
 
 void sweep(const std::string& file, const std::vector<std::string>& base) {
-  std::printf("\n### Table 1 sweep (%s), serial, each method at the default tolerances\n\n", file.c_str());
-  std::printf("| method | BS | DOB-BS | IBS | DOB-IBS | CPU s (80 runs) |\n|---|---|---|---|---|---|\n");
+  std::printf("\n### Table 1 sweep (%s), serial, each method at the default tolerances\n\n",
+              file.c_str());
+  std::printf(
+      "| method | BS | DOB-BS | IBS | DOB-IBS | CPU s (80 runs) |\n|---|---|---|---|---|---|\n");
   for (const char* m : {"adams", "dp54", "bs32", "rk4"}) {
     std::vector<std::string> ov = base;
     ov.push_back(std::string("integrator.method=") + m);
@@ -158,7 +172,8 @@ int main(int argc, char** argv) {
       only = argv[++i];
     }
   }
-  if (only.empty() || only == "paper") study("Paper scenario, sampled DOB-IBS", "configs/paper/dob_ibs.yaml", base, repeat);
+  if (only.empty() || only == "paper")
+    study("Paper scenario, sampled DOB-IBS", "configs/paper/dob_ibs.yaml", base, repeat);
   if (only.empty() || only == "continuous")
     study("Continuous-control DOB-IBS", "configs/paper/dob_ibs_continuous.yaml", base, repeat);
   if (do_sweep) sweep("configs/paper/table1.yaml", {});

@@ -276,14 +276,14 @@ TEST_F(ConfigTempDir, BaseChainMergesThreeLevels) {
         "base: ../a.yaml\nduration: 25\ncontroller:\n  gains: {k1: 2}\n  rate: 500\n");
   const std::string c = write("sub/deeper/c.yaml", "base: ../b.yaml\nvehicle: {mass: 2}\n");
   const Scenario s = load_scenario(c);
-  EXPECT_EQ(s.vehicle.mass, 2.0);                   // c
-  EXPECT_EQ(s.duration, 25.0);                      // b over a
-  EXPECT_EQ(s.controller.rate, 500.0);              // b
-  EXPECT_EQ(s.controller.backstepping().gains.k1, 2.0);            // b over a
-  EXPECT_EQ(s.controller.backstepping().gains.k2, 3.0);            // a, nested key kept beside b's
-  EXPECT_EQ(s.controller.backstepping().gains.k3, 4.0);            // paper
-  EXPECT_EQ(s.name, "level-a");                     // a
-  EXPECT_EQ(s.metrics.window_start, 10.0);          // a
+  EXPECT_EQ(s.vehicle.mass, 2.0);                        // c
+  EXPECT_EQ(s.duration, 25.0);                           // b over a
+  EXPECT_EQ(s.controller.rate, 500.0);                   // b
+  EXPECT_EQ(s.controller.backstepping().gains.k1, 2.0);  // b over a
+  EXPECT_EQ(s.controller.backstepping().gains.k2, 3.0);  // a, nested key kept beside b's
+  EXPECT_EQ(s.controller.backstepping().gains.k3, 4.0);  // paper
+  EXPECT_EQ(s.name, "level-a");                          // a
+  EXPECT_EQ(s.metrics.window_start, 10.0);               // a
   EXPECT_EQ(s.vehicle.inertia, Vec3(0.03, 0.03, 0.05));  // paper, via its vehicle file
   EXPECT_EQ(s.controller.type, ControllerParams::Type::kDobIBS);
   // Derived defaults follow the merged plant.
@@ -304,7 +304,8 @@ TEST_F(ConfigTempDir, BaseListMergesInOrder) {
 }
 
 TEST_F(ConfigTempDir, SectionGivenAsAFileName) {
-  write("parts/heavy.yaml", "mass: 2.5\ninertia: [0.04, 0.05, 0.06]\ngravity: 9.8\narm_length: 0.2\n");
+  write("parts/heavy.yaml",
+        "mass: 2.5\ninertia: [0.04, 0.05, 0.06]\ngravity: 9.8\narm_length: 0.2\n");
   write("parts/gusty.yaml", "model: constant\nmean: [1, 2, 0]\n");
   const std::string f =
       write("f.yaml", paper_base() + "vehicle: parts/heavy.yaml\nwind: parts/gusty.yaml\n");
@@ -320,14 +321,16 @@ TEST_F(ConfigTempDir, SectionGivenAsAFileName) {
 
 TEST_F(ConfigTempDir, TypeChangeReplacesTheTrajectory) {
   write("fig.yaml", paper_base() + "trajectory: {A: 2.5}\n");
-  const std::string same = write("same.yaml", "base: fig.yaml\ntrajectory: {type: figure8, B: 0.5}\n");
-  const std::string circle = write("circle.yaml", "base: fig.yaml\ntrajectory: {type: circle, radius: 2}\n");
+  const std::string same =
+      write("same.yaml", "base: fig.yaml\ntrajectory: {type: figure8, B: 0.5}\n");
+  const std::string circle =
+      write("circle.yaml", "base: fig.yaml\ntrajectory: {type: circle, radius: 2}\n");
   const std::string hover = write("hover.yaml", "base: fig.yaml\ntrajectory:\n  type: hover\n");
 
   const Scenario s1 = load_scenario(same);
   ASSERT_TRUE(std::holds_alternative<Figure8Params>(s1.trajectory));
-  EXPECT_EQ(std::get<Figure8Params>(s1.trajectory).A, 2.5);   // inherited
-  EXPECT_EQ(std::get<Figure8Params>(s1.trajectory).B, 0.5);   // overridden
+  EXPECT_EQ(std::get<Figure8Params>(s1.trajectory).A, 2.5);  // inherited
+  EXPECT_EQ(std::get<Figure8Params>(s1.trajectory).B, 0.5);  // overridden
   EXPECT_EQ(std::get<Figure8Params>(s1.trajectory).period_start, 20.0);
 
   const Scenario s2 = load_scenario(circle);
@@ -378,7 +381,8 @@ TEST(ConfigOverride, MalformedAssignmentsThrow) {
   expect_contains(config_error([&] { apply_override(t, "nokey"); }),
                   {"nokey", "expected key.path=value"});
   expect_contains(config_error([&] { apply_override(t, "a..b=1"); }), {"a..b", "empty key"});
-  expect_contains(config_error([&] { apply_override(t, "name.x=1"); }), {"'name' is not a section"});
+  expect_contains(config_error([&] { apply_override(t, "name.x=1"); }),
+                  {"'name' is not a section"});
 }
 
 // Known loader bug (set_path splits with std::getline, which drops a trailing empty field):
@@ -400,8 +404,9 @@ TEST(ConfigOverride, OverridesAreCheckedLikeTheFile) {
   ASSERT_TRUE(std::holds_alternative<HoverParams>(s.trajectory));
   EXPECT_EQ(std::get<HoverParams>(s.trajectory).position, Vec3(0, 0, -2));
 
-  expect_contains(config_error([&] { load_scenario(paper, {"vehicle.mass=-1"}); }),
-                  {"--set vehicle.mass", "vehicle.mass: expected a number in [0.001, 10000], got '-1'"});
+  expect_contains(
+      config_error([&] { load_scenario(paper, {"vehicle.mass=-1"}); }),
+      {"--set vehicle.mass", "vehicle.mass: expected a number in [0.001, 10000], got '-1'"});
   expect_contains(config_error([&] { load_scenario(paper, {"vehicle.colour=red"}); }),
                   {"unknown key 'vehicle.colour'"});
   expect_contains(config_error([&] { load_scenario(paper, {"duration=10"}); }),
@@ -422,9 +427,9 @@ TEST(ConfigCheck, ScenarioBuiltInCodeIsCheckedToo) {
 
 TEST(ConfigSchema, SectionsAndVariantsComeFromOneTable) {
   const auto& sections = scenario_sections();
-  const std::vector<std::string> expected = {"vehicle", "actuator", "disturbance", "wind",
-                                             "sensors", "controller", "trajectory", "initial",
-                                             "integrator", "output", "limits", "metrics", "sitl"};
+  const std::vector<std::string> expected = {
+      "vehicle", "actuator",   "disturbance", "wind",   "sensors", "controller", "trajectory",
+      "initial", "integrator", "output",      "limits", "metrics", "sitl"};
   EXPECT_EQ(sections, expected);
   ASSERT_NE(find_variant_section("trajectory"), nullptr);
   EXPECT_STREQ(find_variant_section("trajectory")->default_type, "figure8");
@@ -442,8 +447,8 @@ TEST(ConfigOverride, DefaultAndWithOverrides) {
   EXPECT_EQ(d.controller.backstepping().initial_thrust.value_or(0.0), 2.0 * 9.81);
   // with_overrides on a built-in (unresolved) scenario, as `verify` uses it. (On an already
   // resolved scenario the derived defaults, e.g. metrics.window_end, are frozen by the dump.)
-  const Scenario w = with_overrides(Scenario{}, {"duration=30", "controller.gains.k_df=1",
-                                                 "vehicle.mass=2"});
+  const Scenario w =
+      with_overrides(Scenario{}, {"duration=30", "controller.gains.k_df=1", "vehicle.mass=2"});
   EXPECT_EQ(w.duration, 30.0);
   EXPECT_EQ(w.metrics.window_end.value_or(0.0), 30.0);
   EXPECT_EQ(w.controller.backstepping().gains.k_df, 1.0);
@@ -468,13 +473,14 @@ TEST_F(ConfigTempDir, WrongTypeNamesFileLineKeyAndValue) {
 
 TEST_F(ConfigTempDir, VectorLengthNamesTheList) {
   const std::string f = write("short.yaml", paper_base() + "initial: {position: [1, 2]}\n");
-  expect_contains(config_error([&] { load_scenario(f); }),
-                  {"short.yaml:2:", "initial.position", "expected a list of 3 numbers",
-                   "got a list of 2"});
-  const std::string g = write("elem.yaml", paper_base() + "vehicle:\n  inertia: [0.03, 0.03, -1]\n");
-  expect_contains(config_error([&] { load_scenario(g); }),
-                  {"elem.yaml:3:", "vehicle.inertia[2]", "expected a number in [1e-07, 10000]",
-                   "got '-1'"});
+  expect_contains(
+      config_error([&] { load_scenario(f); }),
+      {"short.yaml:2:", "initial.position", "expected a list of 3 numbers", "got a list of 2"});
+  const std::string g =
+      write("elem.yaml", paper_base() + "vehicle:\n  inertia: [0.03, 0.03, -1]\n");
+  expect_contains(
+      config_error([&] { load_scenario(g); }),
+      {"elem.yaml:3:", "vehicle.inertia[2]", "expected a number in [1e-07, 10000]", "got '-1'"});
 }
 
 TEST_F(ConfigTempDir, NonFiniteValuesAreRejected) {
@@ -499,10 +505,11 @@ TEST_F(ConfigTempDir, UnknownKeySuggestsTheNearestKnownKey) {
 
 TEST_F(ConfigTempDir, CrossFieldErrorsPointAtTheOffendingKey) {
   const std::string f =
-      write("window.yaml", paper_base() + "duration: 30\nmetrics:\n  window_start: 10\n  window_end: 31\n");
-  expect_contains(config_error([&] { load_scenario(f); }),
-                  {"window.yaml:5:", "metrics.window_end", "expected a time within the run",
-                   "duration 30"});
+      write("window.yaml",
+            paper_base() + "duration: 30\nmetrics:\n  window_start: 10\n  window_end: 31\n");
+  expect_contains(
+      config_error([&] { load_scenario(f); }),
+      {"window.yaml:5:", "metrics.window_end", "expected a time within the run", "duration 30"});
   const std::string g = write("sensor.yaml", paper_base() + "sensors:\n  velocity: {rate: 0}\n");
   expect_contains(config_error([&] { load_scenario(g); }),
                   {"sensor.yaml:3:", "sensors.velocity.rate", "expected a positive sample rate"});
@@ -521,10 +528,12 @@ TEST_F(ConfigTempDir, ErrorsInheritedFromABaseNameTheBase) {
 }
 
 TEST_F(ConfigTempDir, YamlSyntaxErrorsAndDuplicates) {
-  const std::string f = write("syntax.yaml", paper_base() + "duration: 30\nwind: {mean: [0, 1, 0}\n");
+  const std::string f =
+      write("syntax.yaml", paper_base() + "duration: 30\nwind: {mean: [0, 1, 0}\n");
   expect_contains(config_error([&] { load_scenario(f); }), {"syntax.yaml:3:", "YAML syntax error"});
   const std::string g = write("dup.yaml", paper_base() + "seed: 1\nseed: 2\n");
-  expect_contains(config_error([&] { load_scenario(g); }), {"dup.yaml:3:1: ", "duplicate key 'seed'"});
+  expect_contains(config_error([&] { load_scenario(g); }),
+                  {"dup.yaml:3:1: ", "duplicate key 'seed'"});
   expect_contains(config_error([] { parse_yaml("a: [1, 2\n", "inline.yaml"); }),
                   {"inline.yaml:", "YAML syntax error"});
 }
@@ -549,8 +558,9 @@ TEST_F(ConfigTempDir, FileLevelErrors) {
 
 TEST_F(ConfigTempDir, BadChoicesListTheAlternatives) {
   const std::string f = write("method.yaml", paper_base() + "integrator: {method: rk45}\n");
-  expect_contains(config_error([&] { load_scenario(f); }),
-                  {"method.yaml:2:", "integrator.method", "expected one of adams, bdf", "got 'rk45'"});
+  expect_contains(
+      config_error([&] { load_scenario(f); }),
+      {"method.yaml:2:", "integrator.method", "expected one of adams, bdf", "got 'rk45'"});
   const std::string g = write("traj.yaml", paper_base() + "trajectory: {type: lissajous}\n");
   expect_contains(config_error([&] { load_scenario(g); }),
                   {"traj.yaml:2:", "trajectory.type", "expected one of figure8, hover, circle",
@@ -588,7 +598,8 @@ std::vector<std::string> dumped_controller_keys(const Scenario& s) {
 }  // namespace
 
 TEST(ConfigController, DumpShowsOnlyTheChosenLawAndRoundTripsForEveryLaw) {
-  const std::vector<std::string> loop = {"type", "mode", "rate", "discretisation", "loop_rates", "model"};
+  const std::vector<std::string> loop = {"type",           "mode",       "rate",
+                                         "discretisation", "loop_rates", "model"};
   for (const ControllerEntry& e : controller_registry()) {
     SCOPED_TRACE(e.name);
     const Scenario s = default_scenario({std::string("controller.type=") + e.name});
@@ -610,25 +621,31 @@ TEST(ConfigController, DumpShowsOnlyTheChosenLawAndRoundTripsForEveryLaw) {
 
 TEST_F(ConfigTempDir, KeysOfAnotherLawAreRefusedNamingTheKeyAndItsLaw) {
   // One file: the backstepping gains with type se3.
-  const std::string se3 = write("se3.yaml", paper_base() + "controller:\n  type: se3\n  se3: {k_x: [20, 20, 20]}\n");
+  const std::string se3 =
+      write("se3.yaml", paper_base() + "controller:\n  type: se3\n  se3: {k_x: [20, 20, 20]}\n");
   EXPECT_NO_THROW(load_scenario(se3));  // the base's gains are dropped with the type switch
-  expect_contains(config_error([&] { load_scenario(se3, {"controller.gains.k1=3"}); }),
-                  {"controller.gains: a key of the backstepping laws (controller.type bs, dob_bs, ibs, "
-                   "dob_ibs), not of controller.type se3 (the SE(3) law)", "expected one of",
-                   "se3"});
+  expect_contains(
+      config_error([&] { load_scenario(se3, {"controller.gains.k1=3"}); }),
+      {"controller.gains: a key of the backstepping laws (controller.type bs, dob_bs, ibs, "
+       "dob_ibs), not of controller.type se3 (the SE(3) law)",
+       "expected one of", "se3"});
   const std::string both = write("both.yaml", "controller:\n  type: se3\n  min_thrust: 1\n");
   expect_contains(config_error([&] { load_scenario(both); }),
                   {"both.yaml:3:", "controller.min_thrust: a key of the backstepping laws"});
   // A baseline's section with a backstepping type, and one baseline's with the other's.
-  const std::string px4_in_bs = write("px4bs.yaml", "controller:\n  type: ibs\n  px4: {MPC_XY_P: 1}\n");
+  const std::string px4_in_bs =
+      write("px4bs.yaml", "controller:\n  type: ibs\n  px4: {MPC_XY_P: 1}\n");
   expect_contains(config_error([&] { load_scenario(px4_in_bs); }),
-                  {"px4bs.yaml:3:", "controller.px4: a key of the PX4-style cascade (controller.type px4), "
+                  {"px4bs.yaml:3:",
+                   "controller.px4: a key of the PX4-style cascade (controller.type px4), "
                    "not of controller.type ibs"});
-  const std::string se3_in_px4 = write("se3px4.yaml", "controller:\n  type: px4\n  se3: {k_x: [1, 1, 1]}\n");
+  const std::string se3_in_px4 =
+      write("se3px4.yaml", "controller:\n  type: px4\n  se3: {k_x: [1, 1, 1]}\n");
   expect_contains(config_error([&] { load_scenario(se3_in_px4); }),
                   {"controller.se3: a key of the SE(3) law (controller.type se3)"});
   // Within the backstepping family every key stays: bs keeps the file's gains.
-  const Scenario bs = load_scenario(kPaper.string(), {"controller.type=bs", "controller.gains.k1=3"});
+  const Scenario bs =
+      load_scenario(kPaper.string(), {"controller.type=bs", "controller.gains.k1=3"});
   EXPECT_EQ(bs.controller.backstepping().gains.k1, 3.0);
 }
 
@@ -636,7 +653,8 @@ TEST_F(ConfigTempDir, SwitchingTheLawDropsTheOldLawsKeysOnly) {
   // base: paper (gains, rate 250) -> se3 with its own gain; the loop's rate is inherited, the
   // base's backstepping keys are gone, and back to dob_ibs the se3 keys are gone.
   write("a.yaml", paper_base() + "controller: {rate: 500, gains: {k1: 3}}\n");
-  const std::string b = write("b.yaml", "base: a.yaml\ncontroller: {type: se3, se3: {k_v: [7, 7, 7]}}\n");
+  const std::string b =
+      write("b.yaml", "base: a.yaml\ncontroller: {type: se3, se3: {k_v: [7, 7, 7]}}\n");
   const Scenario s = load_scenario(b);
   ASSERT_TRUE(std::holds_alternative<Se3Params>(s.controller.law));
   EXPECT_EQ(s.controller.rate, 500.0);
@@ -663,10 +681,11 @@ TEST(ConfigActuator, AllocationKeyAndItsChecks) {
             ActuatorParams::Allocation::kThrustPriority);
   expect_contains(config_error([] { default_scenario({"actuator.allocation=priority"}); }),
                   {"actuator.allocation: expected one of clip, thrust_priority, got 'priority'"});
-  expect_contains(config_error([] {
-                    default_scenario({"actuator.allocation=thrust_priority", "actuator.model=ideal"});
-                  }),
-                  {"actuator.allocation: an allocation applies to rotors"});
+  expect_contains(
+      config_error([] {
+        default_scenario({"actuator.allocation=thrust_priority", "actuator.model=ideal"});
+      }),
+      {"actuator.allocation: an allocation applies to rotors"});
 }
 
 // limits.max_work (docs/configuration.md, "Limits on input"): the estimate's terms counted by
@@ -675,23 +694,23 @@ TEST(WorkLimit, EstimateCountsEachKindOfEvent) {
   Scenario s = default_scenario();
   s.duration = 100.0;
   s.wind.model = WindParams::Model::kOrnsteinUhlenbeck;
-  s.wind.step = 0.01;                        // 10 000 wind steps x 1
-  s.sensors.position.rate = 50.0;            // 5 000 samples x 1
+  s.wind.step = 0.01;              // 10 000 wind steps x 1
+  s.sensors.position.rate = 50.0;  // 5 000 samples x 1
   s.sensors.velocity.rate = 0.0;
   s.sensors.velocity.noise_std.setZero();
   s.sensors.velocity.delay = 0.0;
   s.sensors.attitude = s.sensors.velocity;
   s.sensors.body_rate = s.sensors.velocity;
   s.controller.mode = ControllerParams::Mode::kSampled;
-  s.controller.rate = 250.0;                 // 25 000 ticks x 10
-  s.output.rate = 100.0;                     // 10 000 samples x 100
-  s.integrator.max_step = 0.0;               // no forced solver steps
+  s.controller.rate = 250.0;    // 25 000 ticks x 10
+  s.output.rate = 100.0;        // 10 000 samples x 100
+  s.integrator.max_step = 0.0;  // no forced solver steps
   double total = 0.0;
   for (const auto& t : work_estimate(s)) total += t.work();
   EXPECT_DOUBLE_EQ(total, 10000.0 + 5000.0 + 250000.0 + 1000000.0);
-  s.integrator.max_step = 0.001;             // + 100 000 steps x 10
+  s.integrator.max_step = 0.001;                            // + 100 000 steps x 10
   s.controller.mode = ControllerParams::Mode::kContinuous;  // - the ticks
-  s.sensors.position.delay = 0.04;           // + 5 000 visibility instants
+  s.sensors.position.delay = 0.04;                          // + 5 000 visibility instants
   total = 0.0;
   for (const auto& t : work_estimate(s)) total += t.work();
   EXPECT_DOUBLE_EQ(total, 10000.0 + 10000.0 + 1000000.0 + 1000000.0);

@@ -18,10 +18,9 @@ using dobibs::test_support::flow_derivative;
 
 namespace {
 
-const ControllerParams::Type kAllTypes[] = {ControllerParams::Type::kBS,
-                                            ControllerParams::Type::kDobBS,
-                                            ControllerParams::Type::kIBS,
-                                            ControllerParams::Type::kDobIBS};
+const ControllerParams::Type kAllTypes[] = {
+    ControllerParams::Type::kBS, ControllerParams::Type::kDobBS, ControllerParams::Type::kIBS,
+    ControllerParams::Type::kDobIBS};
 
 /// A few states along a continuous closed loop of the verification scenario (constant d_f).
 StateRecorder closed_loop_states(ControllerParams::Type type, Scenario& sc) {
@@ -86,7 +85,9 @@ TEST(DobibsDerivatives, Alpha3DotMatchesFiniteDifferenceWithTrueDisturbance) {
       const auto log = log_at(*ctrl, *traj, t, y, np);
       const Vec3 d_tilde = sc.disturbance.force - log.d_hat;
       const Vec3 fd = flow_derivative(
-          [&](double ts, const std::vector<double>& ys) { return log_at(*ctrl, *traj, ts, ys, np).alpha[2]; },
+          [&](double ts, const std::vector<double>& ys) {
+            return log_at(*ctrl, *traj, ts, ys, np).alpha[2];
+          },
           t, y, f, 1e-4);
       const Vec3 expected = log.beta + dob.c4() * d_tilde;
       // 4th-order stencil, h = 1e-4: truncation ~h^4 |alpha3^(5)| and round-off ~1e-16 |alpha3|/h.
@@ -126,7 +127,8 @@ std::vector<double> hat_field(const DobibsController& c, const Trajectory& traj,
   for (int i = 0; i < c.state_size(); ++i) f[np + i] = xd[i];
   if (c.observer()) {
     // d^ = z + k_df m v held: z' = -k_df m v'.
-    for (int i = 0; i < 3; ++i) f[np + c.z_offset() + i] = -c.gains().k_df * mass * f[PlantLayout::kV + i];
+    for (int i = 0; i < 3; ++i)
+      f[np + c.z_offset() + i] = -c.gains().k_df * mass * f[PlantLayout::kV + i];
   }
   return f;
 }
@@ -145,10 +147,14 @@ TEST(DobibsDerivatives, BetaDotHatAndAlpha4DotHatMatchFiniteDifferencesWithDhatH
       const auto log = log_at(*ctrl, *traj, t, y, np);
       const auto f = hat_field(dob, *traj, t, y, log.d_hat, np);
       const Vec3 fd_beta = flow_derivative(
-          [&](double ts, const std::vector<double>& ys) { return log_at(*ctrl, *traj, ts, ys, np).beta; },
+          [&](double ts, const std::vector<double>& ys) {
+            return log_at(*ctrl, *traj, ts, ys, np).beta;
+          },
           t, y, f, 1e-4);
       const Vec3 fd_alpha4 = flow_derivative(
-          [&](double ts, const std::vector<double>& ys) { return log_at(*ctrl, *traj, ts, ys, np).alpha[3]; },
+          [&](double ts, const std::vector<double>& ys) {
+            return log_at(*ctrl, *traj, ts, ys, np).alpha[3];
+          },
           t, y, f, 1e-4);
       // d^ is held only to first order along the straight line y + s f (z' = -k_df m v' keeps
       // d^ constant exactly, as d^ is linear in z and v), so the stencil's error is truncation
@@ -178,8 +184,10 @@ TEST(DobibsGuard, NonPositiveThrustIsReportedNotDividedBy) {
     c->guard_values(x, g);
     EXPECT_DOUBLE_EQ(g[0], -1.0 - p.backstepping().min_thrust);
     EXPECT_EQ(c->state_names().back(), "u");
-    const bool integral = type == ControllerParams::Type::kIBS || type == ControllerParams::Type::kDobIBS;
-    const bool observer = type == ControllerParams::Type::kDobBS || type == ControllerParams::Type::kDobIBS;
+    const bool integral =
+        type == ControllerParams::Type::kIBS || type == ControllerParams::Type::kDobIBS;
+    const bool observer =
+        type == ControllerParams::Type::kDobBS || type == ControllerParams::Type::kDobIBS;
     EXPECT_EQ(c->state_size(), 1 + 3 * integral + 3 * observer);
   }
 }

@@ -154,5 +154,6 @@ TEST(ControllerRegistry, NamesAreUniqueAndEveryTypeIsRegistered) {
   }
   EXPECT_EQ(find_controller("pid"), nullptr);
   // The paper's four spellings stay valid.
-  for (const char* n : {"bs", "dob_bs", "ibs", "dob_ibs"}) EXPECT_NE(find_controller(n), nullptr) << n;
+  for (const char* n : {"bs", "dob_bs", "ibs", "dob_ibs"})
+    EXPECT_NE(find_controller(n), nullptr) << n;
 }

@@ -19,7 +19,7 @@ namespace {
 // any lost special case (a == b: a (x + y)) shows up as a differing last bit on random data.
 class Kernels : public ::testing::Test {
  protected:
-  static constexpr int kN = 37;  // odd: exercises any vectorised loop's remainder
+  static constexpr int kN = 37;    // odd: exercises any vectorised loop's remainder
   static constexpr int kVecs = 9;  // one more than a block of the linear combination
   void SetUp() override {
     ASSERT_EQ(SUNContext_Create(nullptr, &ctx_), 0);
@@ -39,8 +39,7 @@ class Kernels : public ::testing::Test {
     SUNContext_Free(&ctx_);
   }
   void expect_same(int k, const char* what) {
-    EXPECT_EQ(std::memcmp(NV_DATA_S(ref_[k]), NV_DATA_S(fast_[k]), kN * sizeof(double)), 0)
-        << what;
+    EXPECT_EQ(std::memcmp(NV_DATA_S(ref_[k]), NV_DATA_S(fast_[k]), kN * sizeof(double)), 0) << what;
   }
   SUNContext ctx_ = nullptr;
   std::vector<N_Vector> ref_, fast_;

@@ -88,7 +88,6 @@ Vec4 qmul(const Vec4& a, const Vec4& b) {
           a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]};
 }
 
-
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -102,8 +101,8 @@ TEST(Plant, FreeFallIsExactForRk4) {
     const Plant plant(veh, act, no_disturbance());
     const Vec3 p0(0.3, -0.2, -5.0), v0(1.0, -2.0, -3.0);
     // A tilted, spinning vehicle: with zero thrust its attitude must not affect translation.
-    State x = make(plant, p0, v0, rotation_from_euler_zyx(Vec3(0.3, -0.2, 1.0)),
-                   Vec3(0.5, -0.4, 0.2));
+    State x =
+        make(plant, p0, v0, rotation_from_euler_zyx(Vec3(0.3, -0.2, 1.0)), Vec3(0.5, -0.4, 0.2));
     Rk4 rk(plant);
     const double h = 0.01;
     for (int k = 1; k <= 100; ++k) {
@@ -175,15 +174,17 @@ TEST(Plant, TiltedThrustAcceleratesTowardsTheTilt) {
   const ActuatorInput in{veh.mass * g / std::cos(a), Vec3::Zero()};
   State dx(13);
   // Roll a > 0 (right side down): v' = [0, g tan a, 0] (towards +n2 = east/right).
-  plant.derivative(make(plant, Vec3::Zero(), Vec3::Zero(), rotation_from_euler_zyx(Vec3(a, 0, 0)),
-                        Vec3::Zero()),
-                   in, Vec3::Zero(), dx);
-  EXPECT_LT((Eigen::Map<Vec3>(dx.data() + PlantLayout::kV) - Vec3(0, g * std::tan(a), 0)).norm(), 1e-13);
+  plant.derivative(
+      make(plant, Vec3::Zero(), Vec3::Zero(), rotation_from_euler_zyx(Vec3(a, 0, 0)), Vec3::Zero()),
+      in, Vec3::Zero(), dx);
+  EXPECT_LT((Eigen::Map<Vec3>(dx.data() + PlantLayout::kV) - Vec3(0, g * std::tan(a), 0)).norm(),
+            1e-13);
   // Pitch a > 0 (nose up): v' = [-g tan a, 0, 0] (backwards).
-  plant.derivative(make(plant, Vec3::Zero(), Vec3::Zero(), rotation_from_euler_zyx(Vec3(0, a, 0)),
-                        Vec3::Zero()),
-                   in, Vec3::Zero(), dx);
-  EXPECT_LT((Eigen::Map<Vec3>(dx.data() + PlantLayout::kV) - Vec3(-g * std::tan(a), 0, 0)).norm(), 1e-13);
+  plant.derivative(
+      make(plant, Vec3::Zero(), Vec3::Zero(), rotation_from_euler_zyx(Vec3(0, a, 0)), Vec3::Zero()),
+      in, Vec3::Zero(), dx);
+  EXPECT_LT((Eigen::Map<Vec3>(dx.data() + PlantLayout::kV) - Vec3(-g * std::tan(a), 0, 0)).norm(),
+            1e-13);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -236,7 +237,8 @@ TumbleResult tumble(const Vec3& J, const Vec3& w0, double T, double h,
   VehicleParams veh;
   veh.inertia = J;
   const Plant plant(veh, ideal_actuators(), no_disturbance());
-  State x = make(plant, Vec3::Zero(), Vec3::Zero(), rotation_from_euler_zyx(Vec3(0.1, 0.2, 0.3)), w0);
+  State x =
+      make(plant, Vec3::Zero(), Vec3::Zero(), rotation_from_euler_zyx(Vec3(0.1, 0.2, 0.3)), w0);
   auto energy = [&](const State& s) { return 0.5 * rate(s).dot(J.cwiseProduct(rate(s))); };
   auto momentum = [&](const State& s) -> Vec3 { return rot(s) * J.cwiseProduct(rate(s)); };
   const double E0 = energy(x);
@@ -336,7 +338,7 @@ TEST(Plant, ProjectNormalisesTheQuaternionOnly) {
   State y = x;
   for (int i = 0; i < 4; ++i) y[PlantLayout::kQ + i] *= 1.01;
   plant.project(y);
-  EXPECT_NEAR(quat(y).norm(), 1.0, 1e-15);          // normalize(): one rounding per component
+  EXPECT_NEAR(quat(y).norm(), 1.0, 1e-15);  // normalize(): one rounding per component
   EXPECT_LT((quat(y) - q0).norm(), 1e-15);
   for (size_t i = 0; i < x.size(); ++i)
     if (i < PlantLayout::kQ || i >= PlantLayout::kQ + 4) {
@@ -351,12 +353,13 @@ TEST(Mixer, WrenchOfAllocationIsIdentity) {
   // M has cond ~ 1e3 (reaction coefficient c = 0.05/7.75); the round trip carries
   // ~ cond eps |x| ~ 1e-13 |x|: bound 1e-12 max(1, |x|).
   const Mixer mix(0.165, 0.05 / 7.75);
-  const double cases[][4] = {{15.7, 0, 0, 0}, {0, 0.1, 0, 0},        {0, 0, -0.2, 0},
+  const double cases[][4] = {{15.7, 0, 0, 0}, {0, 0.1, 0, 0},          {0, 0, -0.2, 0},
                              {0, 0, 0, 0.03}, {20.0, 0.3, -0.1, 0.02}, {-3.0, -0.5, 0.7, -0.04}};
   for (const auto& c : cases) {
     const Vec4 w = mix.wrench(mix.allocate(c[0], Vec3(c[1], c[2], c[3])));
     const Vec4 expected(c[0], c[1], c[2], c[3]);
-    EXPECT_LT((w - expected).norm(), 1e-12 * std::max(1.0, expected.norm())) << expected.transpose();
+    EXPECT_LT((w - expected).norm(), 1e-12 * std::max(1.0, expected.norm()))
+        << expected.transpose();
   }
 }
 
@@ -460,8 +463,8 @@ TEST(Plant, DisturbanceModels) {
     const Plant plant(veh, ideal_actuators(), d);
     EXPECT_LT((plant.disturbance(v, w) - expected).norm(), 1e-14 * std::max(1.0, expected.norm()));
     // Through the derivative with zero thrust: v' = g n3 + d_f / m, and the logged d_f.
-    const State x = make(plant, Vec3::Zero(), v, rotation_from_euler_zyx(Vec3(0.2, 0.1, 0.3)),
-                         Vec3::Zero());
+    const State x =
+        make(plant, Vec3::Zero(), v, rotation_from_euler_zyx(Vec3(0.2, 0.1, 0.3)), Vec3::Zero());
     State dx(x.size());
     PlantOutputs out;
     plant.derivative(x, ActuatorInput{}, w, dx, &out);
@@ -569,9 +572,9 @@ TEST(Plant, SimulatorAgreesWithRk4ReplayOfHeldCommands) {
   // bound 1e-8 m. A command applied one tick early or late moves p by ~1e-4 m.
   // The same holds for every integrator method (CVODE's multistep restarts and ARKODE's
   // one-step restarts from the previous step size alike).
-  for (auto m : {IntegratorParams::Method::kAdams, IntegratorParams::Method::kBdf,
-                 IntegratorParams::Method::kDormandPrince54,
-                 IntegratorParams::Method::kBogackiShampine32}) {
+  for (auto m :
+       {IntegratorParams::Method::kAdams, IntegratorParams::Method::kBdf,
+        IntegratorParams::Method::kDormandPrince54, IntegratorParams::Method::kBogackiShampine32}) {
     SCOPED_TRACE(static_cast<int>(m));
     const ReplayErrors tight = replay(replay_scenario(1e-11, m));
     EXPECT_LT(tight.max_p, 1e-8);
@@ -676,7 +679,8 @@ TEST(ThrustPriority, RollPitchScaledWhenTheyAloneDoNotFit) {
 
 TEST(ThrustPriority, ThrustOutsideTheRotorRangeIsClamped) {
   // T = 50 > 4 f_max: every rotor at 10, torque dropped; T < 0: every rotor at 0.
-  EXPECT_EQ(kRound.allocate_thrust_priority(50.0, Vec3(1.0, 1.0, 1.0), kFmax), Vec4::Constant(10.0));
+  EXPECT_EQ(kRound.allocate_thrust_priority(50.0, Vec3(1.0, 1.0, 1.0), kFmax),
+            Vec4::Constant(10.0));
   EXPECT_EQ(kRound.allocate_thrust_priority(-1.0, Vec3(1.0, 1.0, 1.0), kFmax), Vec4::Zero());
 }
 

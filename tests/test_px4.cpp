@@ -186,15 +186,14 @@ TEST(Px4Tracking, Figure8WithoutDisturbanceSampled) {
   ASSERT_TRUE(r.ok()) << r.reason;
   RecordProperty("rmse", std::to_string(r.metrics.rmse));
   RecordProperty("max_error", std::to_string(r.metrics.max_error));
-  EXPECT_LT(r.metrics.rmse, 0.15);   // measured 0.1280 m
+  EXPECT_LT(r.metrics.rmse, 0.15);       // measured 0.1280 m
   EXPECT_LT(r.metrics.max_error, 0.21);  // measured 0.1789 m
 }
 
 namespace {
 /// The largest overshoot [m] past a step target along one axis (0 = north, 2 = down), from
 /// hover at [0, 0, -1] to `target`, with anti-windup on or off; `limit` makes the step saturate.
-double step_overshoot(const Vec3& target, int axis, bool anti_windup,
-                      void (*limit)(Px4Params&)) {
+double step_overshoot(const Vec3& target, int axis, bool anti_windup, void (*limit)(Px4Params&)) {
   Scenario s = px4_scenario();
   s.actuator.model = ActuatorParams::Model::kRotors;
   s.trajectory = HoverParams{target};
@@ -237,10 +236,10 @@ TEST(Px4AntiWindup, SaturatingStepsStayBoundedAndFailWithoutAntiWindup) {
   RecordProperty("climb_overshoot_without", std::to_string(z_without));
   RecordProperty("xy_overshoot_with", std::to_string(x_with));
   RecordProperty("xy_overshoot_without", std::to_string(x_without));
-  EXPECT_LT(z_with, 0.1);      // measured 0.000 m (no overshoot)
-  EXPECT_GT(z_without, 0.1);   // measured 0.360 m
-  EXPECT_LT(x_with, 1.0);      // measured 0.363 m
-  EXPECT_GT(x_without, 1.0);   // measured 3.230 m
+  EXPECT_LT(z_with, 0.1);     // measured 0.000 m (no overshoot)
+  EXPECT_GT(z_without, 0.1);  // measured 0.360 m
+  EXPECT_LT(x_with, 1.0);     // measured 0.363 m
+  EXPECT_GT(x_without, 1.0);  // measured 3.230 m
 }
 
 // The loader rejects a continuous run of a discrete law, naming the key.
@@ -265,7 +264,8 @@ TEST(Px4Log, TheWholeStateIsLogged) {
   c.initial_state(0.0, at(Vec3::Zero()), x);
   ControlCommand cmd;
   ControllerLog log;
-  ASSERT_EQ(c.evaluate(0.0, m, hover_at(Vec3(0.0, 0.0, -1.0)), x, xn, cmd, &log), ControllerStatus::kOk);
+  ASSERT_EQ(c.evaluate(0.0, m, hover_at(Vec3(0.0, 0.0, -1.0)), x, xn, cmd, &log),
+            ControllerStatus::kOk);
   const auto columns = log_columns(c.log_channels());
   ASSERT_EQ(columns.size(), log.size());
   const auto names = c.state_names();

@@ -43,8 +43,9 @@ TEST(Se3Math, UnitVectorDerivativesMatchFiniteDifferences) {
     const double h1 = 1e-4;  // first derivative: truncation ~h1^4 |u^(5)|, round-off ~1e-16/h1
     const Vec3 fd1 =
         (-un(t + 2 * h1) + 8 * un(t + h1) - 8 * un(t - h1) + un(t - 2 * h1)) / (12 * h1);
-    const Vec3 fd2 = (-un(t + 2 * h) + 16 * un(t + h) - 30 * un(t) + 16 * un(t - h) - un(t - 2 * h)) /
-                     (12 * h * h);
+    const Vec3 fd2 =
+        (-un(t + 2 * h) + 16 * un(t + h) - 30 * un(t) + 16 * un(t - h) - un(t - 2 * h)) /
+        (12 * h * h);
     EXPECT_NEAR((u - un(t)).norm(), 0.0, 1e-15);
     EXPECT_LT((ud - fd1).norm(), 1e-9) << t;   // truncation ~h^4 u^(5)
     EXPECT_LT((udd - fd2).norm(), 1e-6) << t;  // truncation ~h^4, round-off ~1e-16/h^2
@@ -76,11 +77,15 @@ TEST(Se3Derivatives, OmegaCAndOmegaCDotMatchFiniteDifferencesOfRc) {
     loop.derivative(t, y, f);
     const Se3Terms k = terms_at(c, *traj, t, y);
     const Mat3 Rc_dot_fd = flow_derivative(
-        [&](double ts, const std::vector<double>& ys) { return Mat3(terms_at(c, *traj, ts, ys).R_c); },
+        [&](double ts, const std::vector<double>& ys) {
+          return Mat3(terms_at(c, *traj, ts, ys).R_c);
+        },
         t, y, f, 1e-4);
     const Vec3 Wc_fd = vee(k.R_c.transpose() * Rc_dot_fd);
     const Vec3 Wc_dot_fd = flow_derivative(
-        [&](double ts, const std::vector<double>& ys) { return Vec3(terms_at(c, *traj, ts, ys).Omega_c); },
+        [&](double ts, const std::vector<double>& ys) {
+          return Vec3(terms_at(c, *traj, ts, ys).Omega_c);
+        },
         t, y, f, 1e-4);
     EXPECT_LT((Wc_fd - k.Omega_c).norm(), 1e-8 * std::max(1.0, k.Omega_c.norm())) << "t = " << t;
     EXPECT_LT((Wc_dot_fd - k.Omega_c_dot).norm(), 1e-7 * std::max(1.0, k.Omega_c_dot.norm()))
@@ -118,7 +123,7 @@ TEST(Se3Tracking, ConvergesFrom170DegreeInitialRotation) {
   s.trajectory = HoverParams{Vec3(0.0, 0.0, -1.0)};
   s.initial.position = Vec3(0.0, 0.0, -1.0);
   s.initial.euler = Vec3(170.0 * M_PI / 180.0, 0.0, 0.0);
-  s.limits.max_tilt = M_PI;     // the attitude passes through large tilts by design
+  s.limits.max_tilt = M_PI;  // the attitude passes through large tilts by design
   s.limits.ground_z.reset();
   s.duration = 15.0;
   s.metrics.window_start = 10.0;

@@ -68,7 +68,8 @@ TEST(Rejection, BacksteppingKeepsTheOffsetOfItsErrorSystemEquilibrium) {
   // Block rows (no integral) of A with B = [0; I; c4 I; k P]; at equilibrium R = R*, P = P*.
   Eigen::Matrix4d A;
   A << -k.k2, 1.0 / m, 0, 0, -1.0 / m, -k.k3, 1, 0, 0, -1, -k.k4, 1, 0, 0, -1, -k.k5;
-  const Vec3 b3 = Quat(last.s.q[0], last.s.q[1], last.s.q[2], last.s.q[3]).toRotationMatrix().col(2);
+  const Vec3 b3 =
+      Quat(last.s.q[0], last.s.q[1], last.s.q[2], last.s.q[3]).toRotationMatrix().col(2);
   const Mat3 P = Mat3::Identity() - b3 * b3.transpose();
   Eigen::Matrix<double, 12, 12> Af = Eigen::Matrix<double, 12, 12>::Zero();
   for (int i = 0; i < 4; ++i)
@@ -174,7 +175,8 @@ TEST(Failures, ThrustCollapseEndsTheRunWithAStatus) {
   Scenario s = verification_scenario();
   s.controller.mode = ControllerParams::Mode::kSampled;
   s.controller.rate = 50.0;
-  s.controller.backstepping().gains = BacksteppingGains{40, 40, 40, 40, 40, 0.5};  // unstable when sampled
+  s.controller.backstepping().gains =
+      BacksteppingGains{40, 40, 40, 40, 40, 0.5};  // unstable when sampled
   s.duration = 10.0;
   s.metrics.window_start = 0.0;
   const auto r = simulate(s);

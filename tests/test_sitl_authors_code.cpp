@@ -77,7 +77,7 @@ TEST(AuthorsCode, History2019ResetsAfterUse) {
   EXPECT_DOUBLE_EQ(w.u_for_next_loop(), o1.u);
   const AuthorsCodeOutput o2 = w.step(0.02, dt2, y);
   EXPECT_NEAR((w.log_vec3("delta1") - dt2 * e).norm(), 0.0, 1e-15);  // not 2 steps' worth
-  EXPECT_NEAR(o2.u, dt2 * w.log_scalar("u_dot"), 1e-12);                  // from zero
+  EXPECT_NEAR(o2.u, dt2 * w.log_scalar("u_dot"), 1e-12);             // from zero
 }
 
 // 2019 static hover, IBS: u'_k = 16 (m g - u_{k-1}) at the reference (k1+k2+k3+k4 = 16, m g
@@ -105,8 +105,8 @@ TEST(AuthorsCode, History2019ObserverSaturatesAtItsStop) {
   for (int k = 0; k < 3000; ++k) o = w.step(0.02 * k, 0.02, y);
   const double z3 = w.state()[5];
   EXPECT_LT(z3, -6.0);
-  EXPECT_GT(z3, -6.0 - 0.02 * 0.5 * 16.0);  // one step of |z'| <= k_df (|d^| + m g)
-  EXPECT_DOUBLE_EQ(w.log_vec3("d_hat").z(), z3);   // |z3| < 7: the d^ clamp is not reached
+  EXPECT_GT(z3, -6.0 - 0.02 * 0.5 * 16.0);        // one step of |z'| <= k_df (|d^| + m g)
+  EXPECT_DOUBLE_EQ(w.log_vec3("d_hat").z(), z3);  // |z3| < 7: the d^ clamp is not reached
   const double mg = 1.6 * 9.81, a = 16.0 * 0.02;
   EXPECT_NEAR(o.u, a * (mg + z3) / (1.0 + a), 1e-9);
   EXPECT_NEAR(o.u, 2.35, 0.02);  // 0.32 (15.696 - 6) / 1.32 = 2.351 at z3 = -6
@@ -194,8 +194,7 @@ TEST(AuthorsCode, IntegratorResetBeforeSwitchOn) {
     EXPECT_EQ(w20.state(), fresh.state());
     EXPECT_EQ(o.u, of.u);
   }
-  EXPECT_NEAR((Vec3(w20.state()[0], w20.state()[1], w20.state()[2]) - 0.02 * e).norm(), 0.0,
-              1e-15);
+  EXPECT_NEAR((Vec3(w20.state()[0], w20.state()[1], w20.state()[2]) - 0.02 * e).norm(), 0.0, 1e-15);
   EXPECT_NE(w20.state()[6], 15.7);
 }
 
@@ -227,7 +226,8 @@ TEST(AuthorsCode, TorqueExtras2019ByHand) {
   // Clamps: D_2 at 0.65, W at 0.7, and the integral freezes while W_prev > 0.5 pushes outward.
   TorqueExtras2019 c;
   c.step(0.02, Mat3::Identity(), Vec3(0, 10, 0), Vec3(0, 2, 0), Vec3::Zero(), false);
-  const Vec3 t2 = c.step(0.02, Mat3::Identity(), Vec3(0, 10, 0), Vec3(0, 2, 0), Vec3(0, -5, 0), false);
+  const Vec3 t2 =
+      c.step(0.02, Mat3::Identity(), Vec3(0, 10, 0), Vec3(0, 2, 0), Vec3(0, -5, 0), false);
   EXPECT_NEAR(t2.y(), 0.65 + 0.025 * std::min(0.7, c.W_prev.y()), 1e-15);
   EXPECT_NEAR(t2.x(), -0.007 * 0.7, 1e-15);
   EXPECT_NEAR(c.I.x(), 0.02 * 30.0, 1e-15);  // second update frozen: W_prev_0 = 3.6 > 0.5
@@ -291,7 +291,8 @@ TEST(SitlReplica, IdealAllocationUsesTheMixersUnitTorques) {
   SensorTruth truth;
   truth.p_N = kPd;
   pipe.init(0.0, truth);
-  for (double t = pipe.next_event_time(); t < 0.2; t = pipe.next_event_time()) pipe.advance(t, truth);
+  for (double t = pipe.next_event_time(); t < 0.2; t = pipe.next_event_time())
+    pipe.advance(t, truth);
   const Mixer m(0.165, 0.05 / 7.75);
   const Vec4 w = m.wrench(pipe.rotor_thrusts());
   const MixerInput& in = pipe.mixer_input();
@@ -299,7 +300,7 @@ TEST(SitlReplica, IdealAllocationUsesTheMixersUnitTorques) {
   EXPECT_NEAR(w[1], pipe.mixer_unit_torque().x() * in.roll, 1e-12);
   EXPECT_NEAR(w[2], pipe.mixer_unit_torque().y() * in.pitch, 1e-12);
   EXPECT_NEAR(w[3], pipe.mixer_unit_torque().z() * in.yaw, 1e-12);
-  EXPECT_DOUBLE_EQ(in.roll, 0.05);   // 0.01 * 5
+  EXPECT_DOUBLE_EQ(in.roll, 0.05);  // 0.01 * 5
   EXPECT_DOUBLE_EQ(in.pitch, -0.03);
 }
 

@@ -29,9 +29,9 @@ void write_matrix(std::ofstream& out, const char* name, const M& m) {
 }
 
 struct SteadyState {
-  LpeMat P_prior;                       ///< covariance just before the GPS correction
-  LpeMat P_prior_previous;              ///< the same one cycle earlier
-  Eigen::Matrix<double, 10, 6> K_gps;   ///< gain of that correction
+  LpeMat P_prior;                      ///< covariance just before the GPS correction
+  LpeMat P_prior_previous;             ///< the same one cycle earlier
+  Eigen::Matrix<double, 10, 6> K_gps;  ///< gain of that correction
 };
 
 /// Iterate the covariance with a fixed schedule: per cycle one prediction over dt, then a GPS
@@ -54,8 +54,8 @@ SteadyState iterate_to_steady_state(const LpeParams& params, double dt, int cycl
   Eigen::Matrix<double, 6, 10> C = Eigen::Matrix<double, 6, 10>::Zero();
   C.block<3, 3>(0, kP).setIdentity();
   C.block<3, 3>(3, kV).setIdentity();
-  ss.K_gps = ss.P_prior * C.transpose() *
-             (C * ss.P_prior * C.transpose() + lpe.gps_noise()).inverse();
+  ss.K_gps =
+      ss.P_prior * C.transpose() * (C * ss.P_prior * C.transpose() + lpe.gps_noise()).inverse();
   return ss;
 }
 
@@ -122,7 +122,7 @@ TEST(SitlLpe, EulerCovarianceStepByHand) {
   EXPECT_NEAR(P(0, 3), 0.18 * dt, 1e-15);                           // A_pv P_vv dt
   EXPECT_NEAR(P(3, 3), 0.18 + (0.012 * 0.012 + 0.01) * dt, 1e-15);  // (R_u + pn_v^2) dt
   EXPECT_NEAR(P(5, 5), 0.18 + (0.02 * 0.02 + 0.01) * dt, 1e-15);
-  EXPECT_NEAR(P(3, 6), -1e-6 * dt, 1e-18);                          // A_vb = -R
+  EXPECT_NEAR(P(3, 6), -1e-6 * dt, 1e-18);  // A_vb = -R
   EXPECT_NEAR(P(6, 6), 1e-6 + 1e-6 * dt, 1e-18);
   EXPECT_NEAR(P(9, 9), 8.0 + 0.011 * 0.011 * dt, 1e-15);
   EXPECT_NEAR(P(0, 6), 0.0, 1e-18);
@@ -158,7 +158,8 @@ TEST(SitlLpe, DelayedCorrectionByHand) {
   EXPECT_NEAR(c.delay_used, 0.3, 1e-12);
   // r = y - x(0.2) = (0.8, 1.6, -2.4, 0.1, 0.2, 0.3); dx = K r added to the current state.
   LpeVec expected = x;
-  expected.head<6>() += (Eigen::Matrix<double, 6, 1>() << 0.4, 0.8, -0.24, 0.05, 0.1, 0.15).finished();
+  expected.head<6>() +=
+      (Eigen::Matrix<double, 6, 1>() << 0.4, 0.8, -0.24, 0.05, 0.1, 0.15).finished();
   EXPECT_LT((lpe.state() - expected).norm(), 1e-12);
   // beta = sum r_i^2 / S_i = 0.32 + 1.28 + 0.576 + 0.08 + 0.32 + 0.72.
   EXPECT_NEAR(c.beta, 3.296, 1e-12);
@@ -196,10 +197,10 @@ TEST(SitlLpe, BiasClampAndRateLock) {
     return lpe.state();
   };
   const LpeVec slow = run(Vec3(0.5, 0.0, 0.0));
-  EXPECT_EQ(slow(kB + 0), 0.1);   // 0.5 / (1 + 0.0625 - 0.25...) * 10 >> 0.1: clamped
+  EXPECT_EQ(slow(kB + 0), 0.1);  // 0.5 / (1 + 0.0625 - 0.25...) * 10 >> 0.1: clamped
   EXPECT_EQ(slow(kB + 1), -0.1);
   EXPECT_GT(std::abs(slow(kB + 2)), 0.0);
-  EXPECT_LT(std::abs(slow(kB + 2)), 0.1);  // small residual: not clamped
+  EXPECT_LT(std::abs(slow(kB + 2)), 0.1);        // small residual: not clamped
   const LpeVec fast = run(Vec3(0.8, 0.7, 0.0));  // |omega| = 1.063 > 1
   EXPECT_EQ(fast.segment<3>(kB), Vec3::Zero());
   EXPECT_EQ(fast.segment<3>(kV), slow.segment<3>(kV));  // velocity corrected all the same
@@ -226,7 +227,7 @@ TEST(SitlLpe, ChiSquareFlagsButApplies) {
   LocalPositionEstimator lpe3;
   lpe3.init(0.0, Vec3::Zero(), Vec3::Zero());
   lpe3.set_covariance(P);
-  EXPECT_TRUE(lpe3.correct_baro(9.4, Vec3::Zero()).chi2_flag);   // 88.36 / 10 = 8.836
+  EXPECT_TRUE(lpe3.correct_baro(9.4, Vec3::Zero()).chi2_flag);  // 88.36 / 10 = 8.836
   EXPECT_NEAR(lpe3.state()(kP + 2), -0.94, 1e-12);
 }
 
@@ -234,8 +235,9 @@ TEST(SitlLpe, ChiSquareFlagsButApplies) {
 // against is exactly as old as the measurement), the IMU exact: from a wrong initial estimate
 // (1.5 m, 0.4 m/s) the estimate converges to the truth. The slowest error mode is the
 // accelerometer bias (tiny P and Q, so a tiny gain): measured 1.0e-5 m left at 30 s, decaying
-// with a time constant of ~100 s, so after 600 s the error is < 1e-6 m. Truth with constant acceleration, so that LPE's RK4 step
-// with the input held over dt is exact and the only error left is the initial one.
+// with a time constant of ~100 s, so after 600 s the error is < 1e-6 m. Truth with constant
+// acceleration, so that LPE's RK4 step with the input held over dt is exact and the only error left
+// is the initial one.
 TEST(SitlLpe, ZeroNoiseMatchedDelayConvergesToTruth) {
   LpeParams p;
   p.gps_delay = 0.29;

@@ -55,14 +55,13 @@ TEST(SitlMixer, UnsaturatedInputsAreTheIdealAllocation) {
     EXPECT_FALSE(st.lower_limit || st.upper_limit || st.yaw_limit);
   }
   // The first case by hand: 0.5 - 0.0927184 + 0.0187303 + 0.02.
-  expect_outputs({0.1, 0.05, 0.02, 0.5}, {0.446011944, 0.566248577, 0.591448715, 0.370819384},
-                 0.0, 1.0);
+  expect_outputs({0.1, 0.05, 0.02, 0.5}, {0.446011944, 0.566248577, 0.591448715, 0.370819384}, 0.0,
+                 1.0);
 }
 
 TEST(SitlMixer, LowSideBoostFits) {
   // T = 0.1, roll 0.15: min = 0.1 - 0.1390776 < 0, boost 0.0390776 <= 0.5 T: shift up.
-  expect_outputs({0.15, 0, 0, 0.1}, {0.0, 0.255649472, 0.278155156, 0.022505684}, 0.039077578,
-                 1.0);
+  expect_outputs({0.15, 0, 0, 0.1}, {0.0, 0.255649472, 0.278155156, 0.022505684}, 0.039077578, 1.0);
 }
 
 TEST(SitlMixer, LowSideBoostLimitedThenScaled) {

@@ -62,11 +62,11 @@ TEST(SitlProcedure, History2019HoverAccumulationsByHand) {
   p.z_stop.reset();
   p.torque_extras = false;
   AuthorsCodeLaw w(law(true, true), hover_traj(), p, 0.5, 1.6);
-  const Vec3 e(0.02, -0.03, -0.15);             // PX4 holds (0, 0, -1): e_z = -0.15
-  const Vec3 v(0.05, -0.02, 0.01);              // nonzero: d^ = z + k_df m v would differ
+  const Vec3 e(0.02, -0.03, -0.15);  // PX4 holds (0, 0, -1): e_z = -0.15
+  const Vec3 v(0.05, -0.02, 0.01);   // nonzero: d^ = z + k_df m v would differ
   const Measurement y{kPd + e, v, Mat3::Identity(), Vec3::Zero()};
   w.init(0.0, y);
-  w.set_thrust_state(10.0);                     // _iop's initial value (CAF §1.2)
+  w.set_thrust_state(10.0);  // _iop's initial value (CAF §1.2)
   const ReferenceSample ref = hold_reference(kPd);
   const int N = 50;
   const double dt = 0.024;
@@ -79,7 +79,8 @@ TEST(SitlProcedure, History2019HoverAccumulationsByHand) {
     EXPECT_NEAR(w.log_vec3("d_hat").norm(), 0.0, 1e-15) << "observer gated in hover mode";
   }
   EXPECT_NEAR((w.log_vec3("delta1") - N * dt * e).norm(), 0.0, 1e-12);
-  for (const char* z : {"z_x", "z_y", "z_z"}) EXPECT_EQ(w.state()[state_index(w, z)], 0.0);  // frozen
+  for (const char* z : {"z_x", "z_y", "z_z"})
+    EXPECT_EQ(w.state()[state_index(w, z)], 0.0);  // frozen
   // First active loop: the hover accumulations, used once.
   const AuthorsCodeOutput a1 = w.step(0.0, dt, y);
   EXPECT_NEAR((w.log_vec3("delta1") - (N + 1) * dt * e).norm(), 0.0, 1e-12);
@@ -110,7 +111,8 @@ TEST(SitlProcedure, History2020HoverResetsEveryLoop) {
   w.init(0.0, y);
   const ReferenceSample ref = hold_reference(kPd);
   const double dt = 0.024;
-  for (int k = 0; k < 40; ++k) w.hover_step(-1.0 + k * dt, dt, y, ref);  // 2020 preset: observer_gate always
+  for (int k = 0; k < 40; ++k)
+    w.hover_step(-1.0 + k * dt, dt, y, ref);  // 2020 preset: observer_gate always
   EXPECT_NEAR((w.log_vec3("delta1") - dt * e).norm(), 0.0, 1e-15);
   EXPECT_NEAR(w.state()[state_index(w, "u")], 15.7 + dt * w.log_scalar("u_dot"), 1e-12);
   // d^ of the last hover loop = z (= 0 after the reset) + k_df m v (the law's k_df).
@@ -135,9 +137,9 @@ TEST(SitlProcedure, History2020HoverResetsEveryLoop) {
 TEST(SitlProcedure, CascadeTakesOffAndHolds) {
   for (const char* history : {"2019", "2020"}) {
     const std::string file = kDir + "/configs/sitl/" + history + ".yaml";
-    const Scenario sc = load_scenario(file, {"duration=0.5", "metrics.window_start=0",
-                                             "sitl.procedure.enabled=true",
-                                             "sitl.procedure.hover_duration=8"});
+    const Scenario sc =
+        load_scenario(file, {"duration=0.5", "metrics.window_start=0",
+                             "sitl.procedure.enabled=true", "sitl.procedure.hover_duration=8"});
     const Vec3 hp = sc.sitl.procedure.hover_point;
     Rows rows;
     const RunResult r = simulate(sc, &rows);
@@ -168,10 +170,10 @@ TEST(SitlProcedure, CascadeTakesOffAndHolds) {
 // loop at t >= 0 (within one controller period, 24 ms), and from then on the trace's reference
 // is the scenario's trajectory at t - t_switch.
 TEST(SitlProcedure, TimeAxisAndReferenceShift) {
-  const Scenario sc = load_scenario(kDir + "/configs/sitl/2019.yaml",
-                                    {"duration=1", "metrics.window_start=0", "output.rate=250",
-                                     "sitl.procedure.enabled=true",
-                                     "sitl.procedure.hover_duration=3"});
+  const Scenario sc =
+      load_scenario(kDir + "/configs/sitl/2019.yaml",
+                    {"duration=1", "metrics.window_start=0", "output.rate=250",
+                     "sitl.procedure.enabled=true", "sitl.procedure.hover_duration=3"});
   Rows rows;
   simulate(sc, &rows);
   const auto traj = make_trajectory(sc.trajectory);

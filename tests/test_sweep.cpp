@@ -8,12 +8,12 @@
 #include <set>
 #include <sstream>
 
+#include "../src/io/sweep/records.hpp"  // the record format itself (private to src/io)
 #include "dobibs/core/sensors.hpp"
 #include "dobibs/core/wind.hpp"
 #include "dobibs/io/json.hpp"
 #include "dobibs/io/record_schema.hpp"
 #include "dobibs/io/sweep.hpp"
-#include "../src/io/sweep/records.hpp"  // the record format itself (private to src/io)
 
 using namespace dobibs;
 namespace fs = std::filesystem;
@@ -32,8 +32,8 @@ struct SmallSweep {
   fs::path dir;
   fs::path file;
   explicit SmallSweep(const std::string& extra = "") {
-    dir = fs::temp_directory_path() / ("dobibs_sweep_test_" + std::to_string(::getpid()) + "_" +
-                                       std::to_string(counter()++));
+    dir = fs::temp_directory_path() /
+          ("dobibs_sweep_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter()++));
     fs::remove_all(dir);
     fs::create_directories(dir);
     file = dir / "sweep.yaml";
@@ -41,7 +41,8 @@ struct SmallSweep {
                            "controllers: [bs, dob_ibs]\n"
                            "scenarios:\n"
                            "  - name: paper\n"
-                           "    file: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+                           "    file: " DOBIBS_SOURCE_DIR
+                           "/configs/paper/scenario.yaml\n"
                            "    set: {duration: 2, metrics.window_start: 1}\n"
                            "seeds: 3\n"
                            "grid:\n"
@@ -90,10 +91,12 @@ std::string two_winds(const std::string& second_extra) {
          "controllers: [dob_ibs]\n"
          "scenarios:\n"
          "  - name: w15\n"
-         "    file: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+         "    file: " DOBIBS_SOURCE_DIR
+         "/configs/paper/scenario.yaml\n"
          "    set: {wind.mean: [0, -15, 0]}\n"
          "  - name: w20\n"
-         "    file: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+         "    file: " DOBIBS_SOURCE_DIR
+         "/configs/paper/scenario.yaml\n"
          "    set: {wind.mean: [0, -20, 0]}\n" +
          second_extra + "seeds: 4\nbase_seed: 7\n";
 }
@@ -117,12 +120,14 @@ TEST(SweepSeeds, PairedAcrossScenariosUnlessAScenarioOptsOut) {
   for (int i = 0; i < 2000; ++i) {
     wa.step();
     wb.step();
-    EXPECT_NEAR((wa.current() - a.wind.mean - (wb.current() - b.wind.mean)).norm(), 0.0, 1e-12) << i;
+    EXPECT_NEAR((wa.current() - a.wind.mean - (wb.current() - b.wind.mean)).norm(), 0.0, 1e-12)
+        << i;
     spread = std::max(spread, (wa.current() - a.wind.mean).norm());
   }
   EXPECT_GT(spread, 1.0);  // the wind did move: the check compared real innovations
   // The sensor noise: the same truth gives the same measurement in both scenarios.
-  SensorSuite sa(a.sensors, derive_seed(a.seed, "sensors")), sb(b.sensors, derive_seed(b.seed, "sensors"));
+  SensorSuite sa(a.sensors, derive_seed(a.seed, "sensors")),
+      sb(b.sensors, derive_seed(b.seed, "sensors"));
   Measurement truth;
   truth.p = Vec3(0.5, 0.5, -1);
   truth.v = Vec3(0.1, 0.2, 0.3);
@@ -150,7 +155,8 @@ TEST(SweepSeeds, PairedAcrossScenariosUnlessAScenarioOptsOut) {
   std::ofstream(own.file) << two_winds("    pair_seeds: false\n");
   const auto r2 = expand(load_sweep(own.file.string()));
   EXPECT_EQ(r2[0].seed, runs[0].seed);
-  EXPECT_EQ(r2[4].seed, derive_seed(derive_seed(std::uint64_t{7}, std::string_view("w20")), std::uint64_t{0}));
+  EXPECT_EQ(r2[4].seed,
+            derive_seed(derive_seed(std::uint64_t{7}, std::string_view("w20")), std::uint64_t{0}));
   EXPECT_NE(r2[4].seed, r2[0].seed);
   SmallSweep salted("");
   std::ofstream(salted.file) << two_winds("    seed_salt: w20\n");
@@ -286,7 +292,8 @@ TEST(SweepStatistics, StudentTailsMatchClosedForms) {
   // regularised incomplete beta computed by mpmath at 30 digits (scipy.stats.t.ppf is only good
   // to ~1e-9 here: 4.302652729911 for dof 2 against the exact 4.302652729749).
   EXPECT_NEAR(t_quantile_975(1), std::tan(M_PI * 0.475), 1e-11);
-  EXPECT_NEAR(t_quantile_975(2), std::sqrt(2 * 0.9025 / (1 - 0.9025)), 1e-12);  // t/sqrt(2+t^2) = 0.95
+  EXPECT_NEAR(t_quantile_975(2), std::sqrt(2 * 0.9025 / (1 - 0.9025)),
+              1e-12);  // t/sqrt(2+t^2) = 0.95
   EXPECT_NEAR(t_quantile_975(19), 2.09302405440830974, 1e-12);
   EXPECT_NEAR(t_quantile_975(60), 2.00029782201426048, 1e-12);
   EXPECT_NEAR(t_quantile_975(1000), 1.96233908082640846, 1e-12);
@@ -332,8 +339,10 @@ TEST(SweepStatistics, MeanStdAndStudentConfidenceInterval) {
   const auto& a = aggs[1];  // g000 dob_ibs: all three seeds
   EXPECT_EQ(a.n, 3);
   EXPECT_NEAR(a.mean, 0.7 / 3, 1e-15);
-  const double sd = std::sqrt(((0.1 - 0.7 / 3) * (0.1 - 0.7 / 3) + (0.2 - 0.7 / 3) * (0.2 - 0.7 / 3) +
-                               (0.4 - 0.7 / 3) * (0.4 - 0.7 / 3)) / 2);
+  const double sd =
+      std::sqrt(((0.1 - 0.7 / 3) * (0.1 - 0.7 / 3) + (0.2 - 0.7 / 3) * (0.2 - 0.7 / 3) +
+                 (0.4 - 0.7 / 3) * (0.4 - 0.7 / 3)) /
+                2);
   EXPECT_NEAR(a.stddev, sd, 1e-15);
   EXPECT_NEAR(a.ci95, std::sqrt(2 * 0.9025 / (1 - 0.9025)) * sd / std::sqrt(3.0), 1e-12);
 }
@@ -349,7 +358,8 @@ TEST(SweepStatistics, PairedDifferencesAgainstReferenceControllerAndGridPoint) {
     rec.spec = r;
     rec.status = "ok";
     const bool bs = r.controller == ControllerParams::Type::kBS;
-    rec.metrics.rmse = (bs ? 0.3 + 0.01 * r.seed_index : 0.1) + 0.5 * r.grid + seed_effect[r.seed_index];
+    rec.metrics.rmse =
+        (bs ? 0.3 + 0.01 * r.seed_index : 0.1) + 0.5 * r.grid + seed_effect[r.seed_index];
     recs[r.index] = rec;
   }
   recs[2].status = "diverged";  // g000 bs s001: its pair with dob_ibs s001 is left out
@@ -358,7 +368,8 @@ TEST(SweepStatistics, PairedDifferencesAgainstReferenceControllerAndGridPoint) {
   // BS - DOB-IBS at g000: seeds 0 and 2 only: differences 0.2 and 0.22.
   EXPECT_EQ(aggs[0].ref_pairs, 2);
   EXPECT_NEAR(aggs[0].ref_diff_mean, 0.21, 1e-15);
-  EXPECT_NEAR(aggs[0].ref_diff_ci95, std::tan(M_PI * 0.475) * (0.02 / std::sqrt(2.0)) / std::sqrt(2.0), 1e-10);
+  EXPECT_NEAR(aggs[0].ref_diff_ci95,
+              std::tan(M_PI * 0.475) * (0.02 / std::sqrt(2.0)) / std::sqrt(2.0), 1e-10);
   // t = 0.21 / 0.01 = 21 on 1 dof: p = 1 - (2/pi) atan 21.
   EXPECT_NEAR(aggs[0].ref_diff_p, 1 - 2 / M_PI * std::atan(21.0), 1e-12);
   // The reference (DOB-IBS, the last listed) is not compared with itself.
@@ -392,11 +403,15 @@ TEST(SweepStatistics, PairedReferencesAreConfigurable) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(message("paired: {reference: ibs}\n")
-                .find("paired.reference: expected one of the sweep's controllers (bs, dob_ibs), got 'ibs'"),
+  EXPECT_NE(
+      message("paired: {reference: ibs}\n")
+          .find(
+              "paired.reference: expected one of the sweep's controllers (bs, dob_ibs), got 'ibs'"),
+      std::string::npos);
+  EXPECT_NE(message("paired: {grid_reference: 2}\n").find("paired.grid_reference"),
             std::string::npos);
-  EXPECT_NE(message("paired: {grid_reference: 2}\n").find("paired.grid_reference"), std::string::npos);
-  EXPECT_NE(message("paired: {refrence: bs}\n").find("unknown key 'paired.refrence'"), std::string::npos);
+  EXPECT_NE(message("paired: {refrence: bs}\n").find("unknown key 'paired.refrence'"),
+            std::string::npos);
 }
 
 TEST(SweepSpecErrors, BadSpecsAreConfigErrors) {
@@ -407,8 +422,10 @@ TEST(SweepSpecErrors, BadSpecsAreConfigErrors) {
   };
   bad("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\ncontrollers: [pid]\n");
   bad("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\nseeds: 0\n");
-  bad("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\ngrid: {wind.sigma: [[1, 2]]}\n");
-  bad("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\ngrid: {controller.gainz.k1: [1]}\n");
+  bad("name: x\nbase: " DOBIBS_SOURCE_DIR
+      "/configs/paper/scenario.yaml\ngrid: {wind.sigma: [[1, 2]]}\n");
+  bad("name: x\nbase: " DOBIBS_SOURCE_DIR
+      "/configs/paper/scenario.yaml\ngrid: {controller.gainz.k1: [1]}\n");
   bad("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\nsedes: 3\n");
   bad("name: x\n");
 }
@@ -449,13 +466,13 @@ TEST(SweepSpecErrors, UnknownKeysGetTheScenarioReadersHint) {
                        "name, file, set, pair_seeds, seed_salt"),
             std::string::npos)
       << entry;
-  const std::string seed = message("name: x\nbase: " DOBIBS_SOURCE_DIR
-                                   "/configs/paper/scenario.yaml\nbase_seed: -1\n");
+  const std::string seed =
+      message("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\nbase_seed: -1\n");
   EXPECT_NE(seed.find("base_seed: expected a non-negative integer below 2^64, got '-1'"),
             std::string::npos)
       << seed;
-  const std::string seeds = message("name: x\nbase: " DOBIBS_SOURCE_DIR
-                                    "/configs/paper/scenario.yaml\nseeds: 2.5\n");
+  const std::string seeds =
+      message("name: x\nbase: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\nseeds: 2.5\n");
   EXPECT_NE(seeds.find("seeds: expected an integer in [1, 1000000], got '2.5'"), std::string::npos)
       << seeds;
 }
@@ -505,7 +522,8 @@ TEST(RecordSchema, RunsCsvHeaderFollowsTheSchema) {
   write_summaries(s.dir.string(), spec, {});
   std::string header = read(s.dir / "runs.csv");
   header = header.substr(0, header.find('\n'));
-  std::string expected = "index,id,scenario,grid,grid_label,controller,seed_index,seed,status,reason,t_end";
+  std::string expected =
+      "index,id,scenario,grid,grid_label,controller,seed_index,seed,status,reason,t_end";
   for (const auto& f : metric_fields()) expected += std::string(",") + f.name;
   for (const auto& f : solver_fields())
     if (f.tabled) expected += std::string(",") + f.name;
@@ -545,13 +563,15 @@ TEST(CoreBoundaries, MetricsAccumulatorRejectsNanWindowAndNegativeThrustLimit) {
 // controller of the sweep reads its own (the others' keys are dropped with the type switch);
 // a grid key of another law than a listed controller's is refused when the sweep is loaded.
 TEST(SweepControllers, EachLawReadsItsOwnKeys) {
-  const fs::path dir = fs::temp_directory_path() / ("dobibs_sweep_laws_" + std::to_string(::getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("dobibs_sweep_laws_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path f = dir / "laws.yaml";
   std::ofstream(f) << "controllers: [dob_ibs, se3, px4]\n"
                       "scenarios:\n"
                       "  - name: paper\n"
-                      "    file: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+                      "    file: " DOBIBS_SOURCE_DIR
+                      "/configs/paper/scenario.yaml\n"
                       "    set: {duration: 2, metrics.window_start: 1, controller.gains.k1: 3,\n"
                       "          controller.se3.k_x: [20, 20, 30], controller.px4.MPC_XY_P: 1.1}\n"
                       "seeds: 1\n"
@@ -581,7 +601,8 @@ TEST(SweepControllers, EachLawReadsItsOwnKeys) {
     }
   }
   std::ofstream(f) << "controllers: [dob_ibs, se3]\n"
-                      "base: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+                      "base: " DOBIBS_SOURCE_DIR
+                      "/configs/paper/scenario.yaml\n"
                       "grid:\n"
                       "  controller.gains.k1: [3, 4]\n";
   try {
@@ -595,14 +616,17 @@ TEST(SweepControllers, EachLawReadsItsOwnKeys) {
   }
   // per_controller names one of the sweep's controllers.
   std::ofstream(f) << "controllers: [dob_ibs]\n"
-                      "base: " DOBIBS_SOURCE_DIR "/configs/paper/scenario.yaml\n"
+                      "base: " DOBIBS_SOURCE_DIR
+                      "/configs/paper/scenario.yaml\n"
                       "per_controller: {se3: {actuator.allocation: thrust_priority}}\n";
   try {
     load_sweep(f.string());
     ADD_FAILURE() << "per_controller of an unlisted controller was accepted";
   } catch (const ConfigError& e) {
-    EXPECT_NE(std::string(e.what()).find("per_controller.se3: expected one of the sweep's controllers"),
-              std::string::npos) << e.what();
+    EXPECT_NE(
+        std::string(e.what()).find("per_controller.se3: expected one of the sweep's controllers"),
+        std::string::npos)
+        << e.what();
   }
   fs::remove_all(dir);
 }

@@ -40,7 +40,11 @@ TEST(Figure8, PhaseIsIntegratedExactly) {
   double theta = 0.0;
   const int n = 200000;
   const double t_end = 12.0, dt = t_end / n;
-  auto T = [&](double t) { return t < p.ramp_duration ? p.period_start + (p.period_end - p.period_start) * t / p.ramp_duration : p.period_end; };
+  auto T = [&](double t) {
+    return t < p.ramp_duration
+               ? p.period_start + (p.period_end - p.period_start) * t / p.ramp_duration
+               : p.period_end;
+  };
   for (int i = 0; i < n; ++i) {
     const double a = i * dt, b = a + dt;
     theta += 0.5 * dt * (2 * M_PI / T(a) + 2 * M_PI / T(b));
@@ -80,8 +84,10 @@ TEST(SinChain, FourthDerivativeOfComposition) {
   // sin(2 theta) with theta = t^2: compare against finite differences of the 3rd derivative.
   auto th = [](double t) { return std::array<double, 5>{t * t, 2 * t, 2, 0, 0}; };
   const double t = 0.7, h = 1e-4;
-  const auto a = sin_chain(2.0, th(t + h)), b = sin_chain(2.0, th(t - h)), c = sin_chain(2.0, th(t));
-  for (int k = 1; k <= 4; ++k) EXPECT_NEAR((a[k - 1] - b[k - 1]) / (2 * h), c[k], 1e-5 * std::max(1.0, std::abs(c[k])));
+  const auto a = sin_chain(2.0, th(t + h)), b = sin_chain(2.0, th(t - h)),
+             c = sin_chain(2.0, th(t));
+  for (int k = 1; k <= 4; ++k)
+    EXPECT_NEAR((a[k - 1] - b[k - 1]) / (2 * h), c[k], 1e-5 * std::max(1.0, std::abs(c[k])));
 }
 
 // The authors' figure-8 (phase: authors): theta = 2 pi_a t / T(t), feed-forward with T frozen.
@@ -98,7 +104,8 @@ TEST(Figure8Authors, PositionIsTheAuthorsFormula) {
     // Feed-forward velocity as the authors wrote it: 2 pi_a A cos(theta) / T.
     EXPECT_NEAR(r.d[1].x(), 2 * 3.14 * 1.5 * std::cos(2 * 3.14 * t / T) / T, 1e-13) << t;
     EXPECT_NEAR(r.d[4].y(), 0.75 * std::pow(4 * 3.14 / T, 4) * std::sin(4 * 3.14 * t / T),
-                1e-10 * std::pow(4 * 3.14 / T, 4)) << t;
+                1e-10 * std::pow(4 * 3.14 / T, 4))
+        << t;
   }
 }
 

@@ -27,7 +27,9 @@ using namespace dobibs;
 namespace {
 
 constexpr TurbulenceForm kForms[2] = {TurbulenceForm::kDryden, TurbulenceForm::kVonKarman};
-const char* form_name(TurbulenceForm f) { return f == TurbulenceForm::kDryden ? "dryden" : "von_karman"; }
+const char* form_name(TurbulenceForm f) {
+  return f == TurbulenceForm::kDryden ? "dryden" : "von_karman";
+}
 
 /// Mean and standard error of the mean of per-segment estimates.
 struct MeanSe {
@@ -97,8 +99,8 @@ TEST(Turbulence, ZigguratNormalsAreStandardNormal) {
 TEST(Turbulence, LowAltitudeScalesFollowMilF8785C) {
   // h = 10 ft (the floor): base = 0.177 + 0.00823 = 0.18523; L_w = 10 ft = 3.048 m,
   // L_u = 10 / 0.18523^1.2 ft = 75.64 ft = 23.05 m; sigma_w = 0.1 W20 with W20 = 15 kt =
-  // 7.7167 m/s -> 0.77167 m/s; sigma_u = 0.77167 / 0.18523^0.4 = 0.77167 / 0.50942 = 1.5148 m/s. Moderate and severe
-  // scale sigma by 2 and 3. Below 10 ft the model is held at 10 ft.
+  // 7.7167 m/s -> 0.77167 m/s; sigma_u = 0.77167 / 0.18523^0.4 = 0.77167 / 0.50942 = 1.5148 m/s.
+  // Moderate and severe scale sigma by 2 and 3. Below 10 ft the model is held at 10 ft.
   const auto s = low_altitude_scales(1.0, TurbulenceParams::Severity::kLight);
   EXPECT_NEAR(s.length[2], 3.048, 1e-12);
   EXPECT_NEAR(s.length[0], 10.0 / std::pow(0.18523, 1.2) * 0.3048, 1e-9);
@@ -154,7 +156,8 @@ TEST(Turbulence, FilterSpectrumIsDrydensExactlyAndApproximatesVonKarman) {
         var += 0.5 * (p + prev_p) * (w - prev_w);
         prev_w = w, prev_p = p;
       }
-      EXPECT_NEAR(var, sigma * sigma, 2e-3 * sigma * sigma) << form_name(form) << (lon ? " u" : " v");
+      EXPECT_NEAR(var, sigma * sigma, 2e-3 * sigma * sigma)
+          << form_name(form) << (lon ? " u" : " v");
       EXPECT_NEAR(f.autocovariance(0.0), sigma * sigma, 1e-12) << form_name(form);
     }
 }
@@ -168,7 +171,8 @@ TEST(Turbulence, DrydenLongitudinalAutocovarianceIsExponential) {
   for (double tau : {0.0, 0.3, 1.0, 2.5, 6.0}) {
     const double x = tau / T;
     EXPECT_NEAR(u.autocovariance(tau), sigma * sigma * std::exp(-x), 1e-11) << tau;
-    EXPECT_NEAR(v.autocovariance(tau), sigma * sigma * (1.0 - x / 2.0) * std::exp(-x), 1e-11) << tau;
+    EXPECT_NEAR(v.autocovariance(tau), sigma * sigma * (1.0 - x / 2.0) * std::exp(-x), 1e-11)
+        << tau;
   }
 }
 
@@ -218,7 +222,8 @@ TEST(Turbulence, StationaryStartDrawsTheStationaryLaw) {
   const Vec3 sd = (s2 / M).cwiseSqrt();
   // N axes: north = v (2.0), east = u (1.0), down = w (0.5).
   const Vec3 expect(2.0, 1.0, 0.5);
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(sd[i], expect[i], 4.0 * expect[i] / std::sqrt(2.0 * M)) << i;
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(sd[i], expect[i], 4.0 * expect[i] / std::sqrt(2.0 * M)) << i;
 }
 
 TEST(Turbulence, SampleAutocorrelationMatchesTheModel) {
@@ -232,10 +237,12 @@ TEST(Turbulence, SampleAutocorrelationMatchesTheModel) {
     for (bool lon : {true, false}) {
       std::vector<std::vector<double>> c(lags.size());
       for (int m = 0; m < M; ++m) {
-        const std::vector<double> x = stationary_segment(form, lon, T, sigma, step, derive_seed(11, static_cast<std::uint64_t>(m)), N);
+        const std::vector<double> x = stationary_segment(
+            form, lon, T, sigma, step, derive_seed(11, static_cast<std::uint64_t>(m)), N);
         for (size_t j = 0; j < lags.size(); ++j) {
           double s = 0;
-          for (int n = 0; n + lags[j] < N; ++n) s += x[static_cast<size_t>(n)] * x[static_cast<size_t>(n + lags[j])];
+          for (int n = 0; n + lags[j] < N; ++n)
+            s += x[static_cast<size_t>(n)] * x[static_cast<size_t>(n + lags[j])];
           c[j].push_back(s / N);
         }
       }
@@ -244,7 +251,8 @@ TEST(Turbulence, SampleAutocorrelationMatchesTheModel) {
         const MeanSe e = mean_se(c[j]);
         const double k = lags[j];
         const double expect = (1.0 - k / N) * f.autocovariance(k * step);
-        EXPECT_NEAR(e.mean, expect, 4.0 * e.se) << form_name(form) << (lon ? " u" : " v") << " lag " << k;
+        EXPECT_NEAR(e.mean, expect, 4.0 * e.se)
+            << form_name(form) << (lon ? " u" : " v") << " lag " << k;
       }
     }
 }
@@ -252,12 +260,12 @@ TEST(Turbulence, SampleAutocorrelationMatchesTheModel) {
 TEST(Turbulence, SamplePsdMatchesTheSpectrumAtTwoSteps) {
   // Periodogram I(f_j) = (Delta / N) |sum_n x_n e^{-2 pi i j n / N}|^2 of M independent
   // stationary segments, averaged over bands of B = 16 Fourier frequencies. Its expectation for a
-  // stationary series is exact: E I(f) = Delta [r_0 + 2 sum_{k<N} (1 - k/N) r_k cos(2 pi f k Delta)]
-  // with r_k = r(k Delta) of the continuous process (the discretisation is exact); the SE is the
-  // spread across segments / sqrt(M) (~1/sqrt(M B) = 1.8 % of the level). Separately, the sampled
-  // process's spectrum S_d(f) = Delta [r_0 + 2 sum_{k>0} r_k cos(2 pi f k Delta)] (40 time scales
-  // of lags: the tail is e^-40) is compared with the analytic spectrum as a two-sided density in
-  // Hz, Phi(2 pi f) pi, at band frequencies <= f_s / 11: they differ by aliasing only,
+  // stationary series is exact: E I(f) = Delta [r_0 + 2 sum_{k<N} (1 - k/N) r_k cos(2 pi f k
+  // Delta)] with r_k = r(k Delta) of the continuous process (the discretisation is exact); the SE
+  // is the spread across segments / sqrt(M) (~1/sqrt(M B) = 1.8 % of the level). Separately, the
+  // sampled process's spectrum S_d(f) = Delta [r_0 + 2 sum_{k>0} r_k cos(2 pi f k Delta)] (40 time
+  // scales of lags: the tail is e^-40) is compared with the analytic spectrum as a two-sided
+  // density in Hz, Phi(2 pi f) pi, at band frequencies <= f_s / 11: they differ by aliasing only,
   // ~2 (f/f_s)^2 zeta(2) <= 2.7 % for the omega^-2 tails: within 5 %. (The finite periodogram's
   // own leakage, 10-12 % on Dryden u's tail at 5 ms, is in the exact expectation above.)
   const double sigma = 1.0, T = 1.0;
@@ -274,7 +282,9 @@ TEST(Turbulence, SamplePsdMatchesTheSpectrumAtTwoSteps) {
         std::vector<std::vector<double>> band(starts.size());
         for (int m = 0; m < M; ++m) {
           const std::vector<double> x = stationary_segment(
-              form, lon, T, sigma, step, derive_seed(static_cast<std::uint64_t>(step * 1e4), static_cast<std::uint64_t>(m)), N);
+              form, lon, T, sigma, step,
+              derive_seed(static_cast<std::uint64_t>(step * 1e4), static_cast<std::uint64_t>(m)),
+              N);
           for (size_t b = 0; b < starts.size(); ++b) {
             double acc = 0;
             for (int j = starts[b]; j < starts[b] + B; ++j) {
@@ -292,19 +302,21 @@ TEST(Turbulence, SamplePsdMatchesTheSpectrumAtTwoSteps) {
             const double fj = j / (N * step);
             double e = r[0], sd = r[0];
             for (int k = 1; k < K; ++k) {
-              const double ck = 2.0 * r[static_cast<size_t>(k)] * std::cos(2 * M_PI * fj * k * step);
+              const double ck =
+                  2.0 * r[static_cast<size_t>(k)] * std::cos(2 * M_PI * fj * k * step);
               if (k < N) e += (1.0 - static_cast<double>(k) / N) * ck;
               sd += ck;
             }
             expect += step * e / B;
             sampled += step * sd / B;
-            analytic += ref.psd(2 * M_PI * fj) * M_PI / B;  // one-sided per rad/s -> two-sided per Hz
+            analytic +=
+                ref.psd(2 * M_PI * fj) * M_PI / B;  // one-sided per rad/s -> two-sided per Hz
           }
           const MeanSe e = mean_se(band[b]);
-          EXPECT_NEAR(e.mean, expect, 4.0 * e.se)
-              << form_name(form) << (lon ? " u" : " v") << " step " << step << " band " << starts[b];
-          EXPECT_NEAR(sampled / analytic, 1.0, 0.05)
-              << form_name(form) << (lon ? " u" : " v") << " step " << step << " band " << starts[b];
+          EXPECT_NEAR(e.mean, expect, 4.0 * e.se) << form_name(form) << (lon ? " u" : " v")
+                                                  << " step " << step << " band " << starts[b];
+          EXPECT_NEAR(sampled / analytic, 1.0, 0.05) << form_name(form) << (lon ? " u" : " v")
+                                                     << " step " << step << " band " << starts[b];
         }
       }
 }
@@ -417,7 +429,8 @@ TEST(Gust, TraceWindIsTheClosedFormAtTheSamplePoints) {
 // CSV wind.
 
 TEST(WindCsv, InterpolatesAndHoldsTheEnds) {
-  const WindSeries s = parse_wind_csv("# measured\nt, wn, we, wd\n0, 1, 2, 3\n2, 3, 2, -1\n\n3,3,0,0\n", "x.csv");
+  const WindSeries s =
+      parse_wind_csv("# measured\nt, wn, we, wd\n0, 1, 2, 3\n2, 3, 2, -1\n\n3,3,0,0\n", "x.csv");
   ASSERT_EQ(s.t.size(), 3u);
   EXPECT_EQ(interpolate(s, -1.0), Vec3(1, 2, 3));
   EXPECT_EQ(interpolate(s, 0.5), Vec3(1.5, 2, 2));
@@ -445,8 +458,9 @@ TEST(WindCsv, StrictErrorsNameFileLineColumnAndExpectation) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(message("t,wn,we\n0,1,2\n"),
-            "w.csv:1:8: wind CSV: expected the header t,wn,we,wd (missing column 'wd'), got 't,wn,we'");
+  EXPECT_EQ(
+      message("t,wn,we\n0,1,2\n"),
+      "w.csv:1:8: wind CSV: expected the header t,wn,we,wd (missing column 'wd'), got 't,wn,we'");
   EXPECT_EQ(message("t,wn,wx,wd\n"),
             "w.csv:1:6: wind CSV: expected column 3 named 'we' (header t,wn,we,wd), got 'wx'");
   EXPECT_EQ(message("t,wn,we,wd\n0,1,2,3\n1,1,2\n"),
@@ -461,7 +475,8 @@ TEST(WindCsv, StrictErrorsNameFileLineColumnAndExpectation) {
   EXPECT_EQ(message("t,wn,we,wd\n0,1,2,3x\n"),
             "w.csv:2:7: wind CSV: expected a finite number in column 'wd', got '3x'");
   EXPECT_EQ(message(""), "w.csv:1:1: wind CSV: expected the header t,wn,we,wd, got an empty file");
-  EXPECT_EQ(message("t,wn,we,wd\n"), "w.csv:2:1: wind CSV: expected at least one data row after the header, got none");
+  EXPECT_EQ(message("t,wn,we,wd\n"),
+            "w.csv:2:1: wind CSV: expected at least one data row after the header, got none");
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -496,7 +511,9 @@ TEST(Aero, ParasiticDragActsPerBodyAxis) {
   iso.parasitic_quadratic = Vec3::Constant(0.01);
   const Vec3 v(1.0, -2.0, 0.5), w(0.0, -15.0, 1.0), rel = w - v;
   const Mat3 R2 = rotation_from_euler_zyx(Vec3(0.3, -0.2, 1.1));
-  EXPECT_LT((aero_plant(iso).aero_force(R2, 15.0, v, w) - (0.03 * rel + 0.01 * rel.norm() * rel)).norm(), 1e-13);
+  EXPECT_LT(
+      (aero_plant(iso).aero_force(R2, 15.0, v, w) - (0.03 * rel + 0.01 * rel.norm() * rel)).norm(),
+      1e-13);
 }
 
 TEST(Aero, RotorDragIsInTheRotorPlaneAndThrustChangesAlongB3) {
@@ -516,7 +533,8 @@ TEST(Aero, RotorDragIsInTheRotorPlaneAndThrustChangesAlongB3) {
   AeroParams lift;
   lift.translational_lift = 0.005;
   lift.axial_inflow = 0.01;
-  const Vec3 Fl = aero_plant(lift).aero_force(Mat3::Identity(), 15.0, Vec3::Zero(), Vec3(6.0, 0.0, 2.0));
+  const Vec3 Fl =
+      aero_plant(lift).aero_force(Mat3::Identity(), 15.0, Vec3::Zero(), Vec3(6.0, 0.0, 2.0));
   EXPECT_NEAR(Fl.x(), 0.0, 1e-15);
   EXPECT_NEAR(Fl.z(), -(0.005 * 36.0 - 0.01 * 15.0 * 2.0), 1e-14);
 }

@@ -109,7 +109,8 @@ TEST(Wind, OuStationaryStdAndMeanDoNotDependOnTheStep) {
       const double sigma = p.sigma[i];
       const double se_std = sigma / std::sqrt(2.0 * n_eff);
       const double se_mean = sigma * std::sqrt((1 + phi) / ((1 - phi) * N));
-      EXPECT_NEAR(std::sqrt(variance(s[i])), sigma, 4.0 * se_std) << "step " << step << " axis " << i;
+      EXPECT_NEAR(std::sqrt(variance(s[i])), sigma, 4.0 * se_std)
+          << "step " << step << " axis " << i;
       EXPECT_NEAR(mean(s[i]), p.mean[i], 4.0 * se_mean) << "step " << step << " axis " << i;
     }
     // sigma_3 = 0 and W_3 = 0: the vertical wind is exactly zero at every step.
@@ -135,13 +136,15 @@ TEST(Wind, OuAutocorrelationIsExponentialWithTimeConstantTau) {
     for (size_t k : {1u, 25u, 50u, 100u, 200u}) {
       const double pk = std::pow(phi, static_cast<double>(k));
       const double var_rk = ((1 + phi * phi) * (1 - pk * pk) / (1 - phi * phi) -
-                             2.0 * static_cast<double>(k) * pk * pk) / N;
+                             2.0 * static_cast<double>(k) * pk * pk) /
+                            N;
       EXPECT_NEAR(autocorrelation(s[i], k), pk, 4.0 * std::sqrt(var_rk))
           << "axis " << i << " lag " << k << " (" << static_cast<double>(k) * step << " s)";
     }
     const double r1 = autocorrelation(s[i], 1);
     const double tau_hat = -step / std::log(r1);
-    const double se_tau = step / (phi * std::log(phi) * std::log(phi)) * std::sqrt((1 - phi * phi) / N);
+    const double se_tau =
+        step / (phi * std::log(phi) * std::log(phi)) * std::sqrt((1 - phi * phi) / N);
     EXPECT_NEAR(tau_hat, p.time_constant, 4.0 * se_tau) << "axis " << i;
   }
 }
@@ -159,7 +162,8 @@ TEST(Wind, OuAxesAreIndependent) {
   const double N = static_cast<double>(n), phi = std::exp(-step / p.time_constant);
   const auto d0 = increments(s[0]), d1 = increments(s[1]);
   EXPECT_NEAR(correlation(d0, d1), 0.0, 4.0 / std::sqrt(N));
-  EXPECT_NEAR(correlation(s[0], s[1]), 0.0, 4.0 * std::sqrt((1 + phi * phi) / ((1 - phi * phi) * N)));
+  EXPECT_NEAR(correlation(s[0], s[1]), 0.0,
+              4.0 * std::sqrt((1 + phi * phi) / ((1 - phi * phi) * N)));
 }
 
 TEST(Wind, JmavsimRecurrenceHasStepDependentStdAndSharedNoise) {
@@ -180,7 +184,8 @@ TEST(Wind, JmavsimRecurrenceHasStepDependentStdAndSharedNoise) {
   EXPECT_NEAR(expected_std[0], 0.38, 0.005);  // the numbers quoted in the notes
   EXPECT_NEAR(expected_std[1], 0.51, 0.005);
   for (int i = 0; i < 2; ++i) {
-    EXPECT_NEAR(std::sqrt(variance(s[i])), expected_std[i], 4.0 * expected_std[i] / std::sqrt(2 * n_eff))
+    EXPECT_NEAR(std::sqrt(variance(s[i])), expected_std[i],
+                4.0 * expected_std[i] / std::sqrt(2 * n_eff))
         << "axis " << i;
     EXPECT_NEAR(mean(s[i]), p.mean[i], 4.0 * expected_std[i] * std::sqrt((1 + a) / ((1 - a) * N)))
         << "axis " << i;
@@ -425,7 +430,8 @@ TEST(Sensors, VectorNoiseHasTheConfiguredStd) {
     for (int i = 0; i < 3; ++i) {
       EXPECT_NEAR(std::sqrt(variance(e[c][i])), sig[c][i], 4.0 * sig[c][i] / std::sqrt(2 * N))
           << "channel " << c << " axis " << i;
-      EXPECT_NEAR(mean(e[c][i]), 0.0, 4.0 * sig[c][i] / std::sqrt(N)) << "channel " << c << " axis " << i;
+      EXPECT_NEAR(mean(e[c][i]), 0.0, 4.0 * sig[c][i] / std::sqrt(N))
+          << "channel " << c << " axis " << i;
     }
     EXPECT_NEAR(correlation(e[c][0], e[c][1]), 0.0, 4.0 / std::sqrt(N)) << "channel " << c;
   }
@@ -493,7 +499,8 @@ TEST(Sensors, AttitudeNoiseIsABodyFrameRotation) {
       for (int i = 0; i < 3; ++i) e[i].push_back(r[i]);
     }
     for (int i = 0; i < 3; ++i)
-      EXPECT_NEAR(std::sqrt(variance(e[i])), sigma[i], 4.0 * sigma[i] / std::sqrt(2 * N)) << "axis " << i;
+      EXPECT_NEAR(std::sqrt(variance(e[i])), sigma[i], 4.0 * sigma[i] / std::sqrt(2 * N))
+          << "axis " << i;
   }
 }
 

@@ -58,7 +58,8 @@ constexpr double kMinQuatNorm = 1e-6;
 /// R_NB from the CSV's q_w..q_z (scalar first, normalised). Bad input: a norm below
 /// kMinQuatNorm (zero, -0, tiny), naming the row. A non-finite component gives a NaN matrix,
 /// which the law reports as non-finite input, as for any other column. The norm is taken after
-/// scaling by the largest component, so 1e300-sized components are a rotation and nothing overflows.
+/// scaling by the largest component, so 1e300-sized components are a rotation and nothing
+/// overflows.
 Mat3 rotation_from_csv_quat(std::array<double, 4> q, const std::string& where) {
   double big = 0.0;
   for (double c : q) {
@@ -71,7 +72,8 @@ Mat3 rotation_from_csv_quat(std::array<double, 4> q, const std::string& where) {
     norm = big * std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
   }
   if (!(norm >= kMinQuatNorm))
-    throw ConfigError(where + ": columns q_w, q_x, q_y, q_z: the quaternion is not a rotation (norm " +
+    throw ConfigError(where +
+                      ": columns q_w, q_x, q_y, q_z: the quaternion is not a rotation (norm " +
                       fmt(norm) + ", expected a unit quaternion, scalar first; norms below " +
                       fmt(kMinQuatNorm) + " are rejected)");
   return rotation_from_quat(q.data());
@@ -79,11 +81,11 @@ Mat3 rotation_from_csv_quat(std::array<double, 4> q, const std::string& where) {
 
 /// The input states as text fields: from the CSV file, or from a trace at the given times.
 struct StateInput {
-  std::string source;                         ///< for messages: the CSV or the trace file
+  std::string source;  ///< for messages: the CSV or the trace file
   std::vector<std::string> header;
   std::vector<std::vector<std::string>> rows;
-  std::vector<std::string> where;             ///< per row: "file:line" or "file at t = T s"
-  std::string config_yaml;                    ///< a trace's own scenario (empty for a CSV)
+  std::vector<std::string> where;  ///< per row: "file:line" or "file at t = T s"
+  std::string config_yaml;         ///< a trace's own scenario (empty for a CSV)
 };
 
 StateInput read_csv_states(const std::string& path) {
@@ -111,7 +113,8 @@ std::vector<double> parse_times(const std::string& text) {
     char* end = nullptr;
     const double v = std::strtod(f.c_str(), &end);
     if (f.empty() || *end != '\0' || !std::isfinite(v))
-      throw ConfigError("--times: expected comma-separated times in seconds, e.g. 20,30.5; got '" + f + "'");
+      throw ConfigError("--times: expected comma-separated times in seconds, e.g. 20,30.5; got '" +
+                        f + "'");
     out.push_back(v);
   }
   if (out.empty()) throw ConfigError("--times: expected at least one time");
@@ -158,13 +161,17 @@ std::string eval_controller_columns(const EvalOptions& o) {
       << "  torque_x..z       N m   torque command tau in B, eq. (11)\n";
   for (const auto& n : ctrl->state_names())
     out << "  xdot_" << n << std::string(n.size() < 12 ? 12 - n.size() : 1, ' ') << "      "
-        << (next ? "next value of the law's state " : "time derivative of the law's state ") << n << "\n";
+        << (next ? "next value of the law's state " : "time derivative of the law's state ") << n
+        << "\n";
   for (const auto& c : ctrl->log_channels()) {
     std::string cols = c.name;
-    if (c.size == 3) cols += "_x.." + std::string("z");
-    else if (c.size > 1) cols += "_0.." + std::to_string(c.size - 1);
+    if (c.size == 3)
+      cols += "_x.." + std::string("z");
+    else if (c.size > 1)
+      cols += "_0.." + std::to_string(c.size - 1);
     out << "  " << cols << std::string(cols.size() < 18 ? 18 - cols.size() : 1, ' ')
-        << (c.unit.empty() ? std::string(6, ' ') : c.unit + std::string(c.unit.size() < 6 ? 6 - c.unit.size() : 1, ' '))
+        << (c.unit.empty() ? std::string(6, ' ')
+                           : c.unit + std::string(c.unit.size() < 6 ? 6 - c.unit.size() : 1, ' '))
         << c.description << "\n";
   }
   for (const auto& [name, value] : ctrl->constants())
@@ -186,11 +193,14 @@ int cmd_eval_controller(const EvalOptions& o) {
     return 0;
   }
   if (o.trace.empty() == o.input.empty())
-    throw ConfigError("eval-controller: give either a CSV of states or --trace FILE --times T1,T2,...");
-  if (!o.trace.empty() && o.times.empty()) throw ConfigError("--trace: give the times too (--times 20,30.5)");
+    throw ConfigError(
+        "eval-controller: give either a CSV of states or --trace FILE --times T1,T2,...");
+  if (!o.trace.empty() && o.times.empty())
+    throw ConfigError("--trace: give the times too (--times 20,30.5)");
   if (o.trace.empty() && !o.times.empty()) throw ConfigError("--times: needs --trace FILE");
   require_regular_file(o.trace.empty() ? o.input : o.trace);
-  const StateInput input = o.trace.empty() ? read_csv_states(o.input) : read_trace_input(o.trace, o.times);
+  const StateInput input =
+      o.trace.empty() ? read_csv_states(o.input) : read_trace_input(o.trace, o.times);
   const Scenario s = eval_scenario(o, input);
   const auto ctrl = make_controller(s.controller, s.vehicle);
   const auto traj = make_trajectory(s.trajectory);
@@ -206,11 +216,13 @@ int cmd_eval_controller(const EvalOptions& o) {
     if (!col.count(name))
       throw ConfigError(source + (o.trace.empty() ? ":1" : "") + ": missing column '" + name +
                         "'; expected t, p_x..p_z, v_x..v_z, q_w..q_z, omega_x..omega_z, the "
-                        "controller state (" + [&] {
+                        "controller state (" +
+                        [&] {
                           std::string s2;
                           for (const auto& n : ctrl->state_names()) s2 += n + " ";
                           return s2;
-                        }() + ") and optionally pd{0..4}_{x,y,z}");
+                        }() +
+                        ") and optionally pd{0..4}_{x,y,z}");
     return col[name];
   };
   const char* ax[3] = {"x", "y", "z"};
@@ -227,7 +239,8 @@ int cmd_eval_controller(const EvalOptions& o) {
   for (int k = 0; k < 4; ++k) iq[k] = need(qn[k]);
   bool have_ref = true;
   for (int d = 0; d <= 4; ++d)
-    for (int k = 0; k < 3; ++k) have_ref = have_ref && col.count("pd" + std::to_string(d) + "_" + ax[k]);
+    for (int k = 0; k < 3; ++k)
+      have_ref = have_ref && col.count("pd" + std::to_string(d) + "_" + ax[k]);
 
   std::vector<std::string> names = {"t", "status", "thrust", "torque_x", "torque_y", "torque_z"};
   for (const auto& n : ctrl->state_names()) names.push_back("xdot_" + n);
@@ -248,7 +261,8 @@ int cmd_eval_controller(const EvalOptions& o) {
       errno = 0;
       const double v = std::strtod(f[i].c_str(), &end);
       if (f[i].empty() || *end != '\0')
-        throw ConfigError(where + ": column '" + header[i] + "': expected a number, got '" + f[i] + "'");
+        throw ConfigError(where + ": column '" + header[i] + "': expected a number, got '" + f[i] +
+                          "'");
       // Overflow (e.g. 1e400) is not the number written: strtod returns +-HUGE_VAL. An explicit
       // inf or nan is taken as written (the law reports it as non-finite input); underflow to a
       // subnormal or zero is the nearest double and accepted.
@@ -291,7 +305,8 @@ int cmd_eval_controller(const EvalOptions& o) {
 
   std::string format = o.format;
   if (format.empty())
-    format = o.output.size() > 5 && o.output.substr(o.output.size() - 5) == ".json" ? "json" : "csv";
+    format =
+        o.output.size() > 5 && o.output.substr(o.output.size() - 5) == ".json" ? "json" : "csv";
   if (format != "csv" && format != "json")
     throw ConfigError("--format: expected csv or json, got '" + format + "'");
   constexpr const char* kFormatting = "formatting the output (eval-controller)";

@@ -1,6 +1,4 @@
 // `dobibs-sim merge`: the shards of one sweep into one set of summaries.
-#include "dobibs/io/sweep.hpp"
-
 #include <unistd.h>
 
 #include <chrono>
@@ -16,6 +14,7 @@
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
+#include "dobibs/io/sweep.hpp"
 #include "sweep_dir.hpp"
 
 namespace dobibs {
@@ -50,12 +49,12 @@ long report_missing(const SweepSpec& spec, const std::map<long, RunRecord>& runs
       ++missing_by_shard[static_cast<int>(r.index % n_shards)];
     }
   for (const auto& [k, m] : missing_by_shard)
-    std::fprintf(stderr, "merge: shard %d of %d is incomplete: %ld of its runs are missing "
+    std::fprintf(stderr,
+                 "merge: shard %d of %d is incomplete: %ld of its runs are missing "
                  "(resubmit it: --shard %d/%d, or sbatch --array=%d)\n",
                  k, n_shards, m, k, n_shards, k);
   return missing;
 }
-
 
 /// merge -o: a new path, an empty directory, or a directory of the same sweep; every summary
 /// file it would write must be writable (checked before reading any record).
@@ -64,13 +63,15 @@ void check_merge_output(const std::string& out, const SweepOrigin& origin) {
   const auto st = fs::symlink_status(out, ec);
   if (fs::exists(st)) {
     if (!fs::is_directory(st))
-      throw ConfigError("merge -o " + out + ": not a directory (a new path, an empty directory "
+      throw ConfigError("merge -o " + out +
+                        ": not a directory (a new path, an empty directory "
                         "or a directory of the same sweep)");
     const auto other = read_origin(out);
     if (other && (other->file != origin.file || other->overrides != origin.overrides))
       throw ConfigError("merge -o " + out + ": belongs to another sweep (" + other->file + ")");
     if (!other && !fs::is_empty(out, ec))
-      throw ConfigError("merge -o " + out + ": not empty and not a sweep output directory "
+      throw ConfigError("merge -o " + out +
+                        ": not empty and not a sweep output directory "
                         "(no sweep.origin); refusing to write into it");
   }
   for (const char* f : {"runs.csv", "summary.csv", "summary.md", "summary.h5"}) {
@@ -82,7 +83,8 @@ void check_merge_output(const std::string& out, const SweepOrigin& origin) {
 
 int cmd_merge(const MergeOptions& o) {
   const auto origin = read_origin(o.dirs.front());
-  if (!origin) throw ConfigError(o.dirs.front() + ": not a sweep output directory (no sweep.origin)");
+  if (!origin)
+    throw ConfigError(o.dirs.front() + ": not a sweep output directory (no sweep.origin)");
   for (const auto& d : o.dirs) {
     const auto other = read_origin(d);
     if (!other) throw ConfigError(d + ": not a sweep output directory (no sweep.origin)");
@@ -109,7 +111,8 @@ int cmd_merge(const MergeOptions& o) {
   std::fputs(md.c_str(), stdout);
   long failed = 0;
   for (const auto& [i, r] : runs) failed += r.status != "ok";
-  std::fprintf(stderr, "merge: %zu runs found, %ld missing, %ld failed\n", runs.size(), missing, failed);
+  std::fprintf(stderr, "merge: %zu runs found, %ld missing, %ld failed\n", runs.size(), missing,
+               failed);
   return missing > 0 ? 3 : 0;
 }
 

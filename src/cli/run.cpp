@@ -1,10 +1,10 @@
 #include <algorithm>
 #include <chrono>
-#include <set>
-#include <tuple>
 #include <cstdio>
 #include <iostream>
 #include <optional>
+#include <set>
+#include <tuple>
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/controller.hpp"
@@ -39,7 +39,8 @@ FileKind classify(const std::string& path, std::string* section) {
     return FileKind::kSweep;
   const auto& top = scenario_keys();
   for (const auto& [k, v] : root.map)
-    if (k == "base" || std::find(top.begin(), top.end(), k) != top.end()) return FileKind::kScenario;
+    if (k == "base" || std::find(top.begin(), top.end(), k) != top.end())
+      return FileKind::kScenario;
   // No scenario key at all: find the section whose keys these are.
   for (const auto& s : scenario_sections()) {
     ConfigNode tree = parse_yaml(default_scenario_yaml(), "<bundled>");
@@ -61,9 +62,11 @@ int cmd_validate(const ConfigOptions& o) {
   const FileKind kind = o.config.empty() ? FileKind::kScenario : classify(o.config, &section);
   if (kind == FileKind::kSweep) {
     const SweepSpec spec = load_sweep(o.config, o.overrides);  // resolves every configuration
-    std::printf("%s: ok (sweep %s: %zu runs = %zu scenarios x %d grid points x %d seeds x %zu "
-                "controllers)\n", o.config.c_str(), spec.name.c_str(), expand(spec).size(),
-                spec.scenarios.size(), grid_size(spec), spec.seeds, spec.controllers.size());
+    std::printf(
+        "%s: ok (sweep %s: %zu runs = %zu scenarios x %d grid points x %d seeds x %zu "
+        "controllers)\n",
+        o.config.c_str(), spec.name.c_str(), expand(spec).size(), spec.scenarios.size(),
+        grid_size(spec), spec.seeds, spec.controllers.size());
     return 0;
   }
   if (kind == FileKind::kSection) {
@@ -98,7 +101,8 @@ int cmd_dump_config(const ConfigOptions& o) {
     ConfigNode tree = parse_yaml(default_scenario_yaml(), "<bundled>");
     set_path(tree, section, load_tree_section(o.config), o.config);
     for (const auto& x : o.overrides) apply_override(tree, x);
-    std::printf("# %s as the '%s' section of the bundled scenario\n", o.config.c_str(), section.c_str());
+    std::printf("# %s as the '%s' section of the bundled scenario\n", o.config.c_str(),
+                section.c_str());
     std::fputs(dump_scenario(scenario_from_tree(tree)).c_str(), stdout);
     return 0;
   }
@@ -144,15 +148,16 @@ int cmd_run(const RunOptions& o, const std::atomic<bool>* cancel) {
     std::printf("RMSE |p~|    %.6f m over [%.3g, %.3g] s (%ld samples), max %.4f m\n",
                 r.metrics.rmse, s.metrics.window_start, s.metrics.window_end.value_or(s.duration),
                 r.metrics.samples, r.metrics.max_error);
-    std::printf("solver       %ld steps, %ld RHS evaluations, %ld error-test failures, "
-                "%ld restarts\n",
-                r.stats.steps, r.stats.rhs_evals, r.stats.error_test_failures, r.stats.restarts);
+    std::printf(
+        "solver       %ld steps, %ld RHS evaluations, %ld error-test failures, "
+        "%ld restarts\n",
+        r.stats.steps, r.stats.rhs_evals, r.stats.error_test_failures, r.stats.restarts);
     if (trace && !interrupted) std::printf("trace        %s\n", s.output.path.c_str());
   }
   if (interrupted) {
-    std::fprintf(stderr, "interrupted at t = %.6g s; %s\n", r.t_end,
-                 trace ? ("no trace written (" + s.output.path + " is unchanged)").c_str()
-                       : "stopped");
+    std::fprintf(
+        stderr, "interrupted at t = %.6g s; %s\n", r.t_end,
+        trace ? ("no trace written (" + s.output.path + " is unchanged)").c_str() : "stopped");
     return 130;
   }
   return r.ok() ? 0 : 3;

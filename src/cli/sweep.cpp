@@ -26,7 +26,9 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string shard_status_path(const std::string& dir, const Shard& s) {
-  return (fs::path(dir) / "shards" / (std::to_string(s.k) + "-of-" + std::to_string(s.n) + ".status")).string();
+  return (fs::path(dir) / "shards" /
+          (std::to_string(s.k) + "-of-" + std::to_string(s.n) + ".status"))
+      .string();
 }
 
 bool show_progress(bool quiet) {
@@ -77,9 +79,9 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
     const double eta = fresh > 0 ? el / fresh * (p.total - p.done) : 0.0;
     const int width = 30;
     const int fill = p.total ? static_cast<int>(width * p.done / p.total) : width;
-    std::fprintf(stderr, "\r[%.*s%*s] %ld/%ld runs, %ld failed, %.1f s elapsed, ETA %.1f s ",
-                 fill, "##############################", width - fill, "", p.done, p.total,
-                 p.failed, el, eta);
+    std::fprintf(stderr, "\r[%.*s%*s] %ld/%ld runs, %ld failed, %.1f s elapsed, ETA %.1f s ", fill,
+                 "##############################", width - fill, "", p.done, p.total, p.failed, el,
+                 eta);
     std::fflush(stderr);
   };
   const SweepOutcome out = run_sweep(spec, ro);
@@ -89,18 +91,21 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
   std::ostringstream st;
   st << "shard " << shard.k << " of " << shard.n << "\nruns " << out.total << "\nran " << out.ran
      << "\nskipped " << out.skipped << "\nrerun " << out.rerun << "\nstale_temps_removed "
-     << out.stale_temps << "\nfailed " << out.failed << "\ncomplete "
-     << (out.interrupted ? 0 : 1) << "\n";
+     << out.stale_temps << "\nfailed " << out.failed << "\ncomplete " << (out.interrupted ? 0 : 1)
+     << "\n";
   write_file_atomic(shard_status_path(dir, shard), st.str());
   if (!o.quiet)
-    std::fprintf(stderr, "sweep %s: %ld runs in shard %d/%d: %ld ran (%ld of them re-run: invalid record or trace), %ld already done, %ld failed, %.2f s wall (%d threads)\n",
-                 spec.name.c_str(), out.total, shard.k, shard.n, out.ran, out.rerun, out.skipped, out.failed,
-                 wall, ro.jobs);
+    std::fprintf(stderr,
+                 "sweep %s: %ld runs in shard %d/%d: %ld ran (%ld of them re-run: invalid record "
+                 "or trace), %ld already done, %ld failed, %.2f s wall (%d threads)\n",
+                 spec.name.c_str(), out.total, shard.k, shard.n, out.ran, out.rerun, out.skipped,
+                 out.failed, wall, ro.jobs);
   if (out.stale_temps > 0)
     std::fprintf(stderr, "sweep: removed %ld stale temporary file(s) of interrupted writes\n",
                  out.stale_temps);
   if (out.interrupted) {
-    std::fprintf(stderr, "sweep interrupted: completed runs are kept; re-run the same command to resume\n");
+    std::fprintf(stderr,
+                 "sweep interrupted: completed runs are kept; re-run the same command to resume\n");
     return 130;
   }
   if (sharded) return 0;

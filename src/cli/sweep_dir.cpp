@@ -1,5 +1,5 @@
 // A sweep's output directory: its origin file, and the checks before a sweep takes it.
-#include "dobibs/io/sweep.hpp"
+#include "sweep_dir.hpp"
 
 #include <unistd.h>
 
@@ -16,7 +16,7 @@
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
-#include "sweep_dir.hpp"
+#include "dobibs/io/sweep.hpp"
 
 namespace dobibs {
 
@@ -60,8 +60,8 @@ void check_sweep_outputs(const std::string& dir) {
       check_replaceable_output(root.string());  // names a symlink, FIFO or device as such
       throw ConfigError("cannot write " + root.string() + ": expected a directory, found a file");
     }
-    for (auto it = fs::recursive_directory_iterator(root, ec); !ec && it != fs::recursive_directory_iterator();
-         it.increment(ec)) {
+    for (auto it = fs::recursive_directory_iterator(root, ec);
+         !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
       check_interrupt("checking the sweep's output directory");
       if (!fs::is_directory(it->symlink_status(ec))) check_replaceable_output(it->path().string());
     }
@@ -88,7 +88,8 @@ void claim_directory(const std::string& dir, const SweepOrigin& origin) {
         foreign = foreign || e.path().filename().string().rfind(".sweep.origin.tmp.", 0) != 0;
       if (foreign) prev = read_origin(dir);
       if (foreign && !prev)
-        throw ConfigError(dir + ": not empty and not a sweep output directory (no sweep.origin); "
+        throw ConfigError(dir +
+                          ": not empty and not a sweep output directory (no sweep.origin); "
                           "refusing to write into it: choose a new or empty -o directory");
     }
     if (prev && (prev->file != origin.file || prev->overrides != origin.overrides))

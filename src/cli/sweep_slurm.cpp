@@ -1,6 +1,4 @@
 // `dobibs-sim sweep --plan`: calibrate one run, size the SLURM array, write its sbatch script.
-#include "dobibs/io/sweep.hpp"
-
 #include <unistd.h>
 
 #include <chrono>
@@ -16,6 +14,7 @@
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
+#include "dobibs/io/sweep.hpp"
 #include "sweep_dir.hpp"
 
 namespace dobibs {
@@ -73,16 +72,20 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double per_run = wall * full / s.duration;
   const double core_hours = per_run * static_cast<double>(runs.size()) / 3600.0;
-  const int tasks = o.plan_tasks > 0 ? o.plan_tasks
-                                     : static_cast<int>(std::clamp<long>(static_cast<long>(runs.size()) / 50, 1, 1000));
+  const int tasks =
+      o.plan_tasks > 0
+          ? o.plan_tasks
+          : static_cast<int>(std::clamp<long>(static_cast<long>(runs.size()) / 50, 1, 1000));
   const int cpus = o.jobs > 0 ? o.jobs : 2;
   // Time limit: the task's share of the work on its cores, times 3 for safety, at least 5 min.
   const double task_seconds = per_run * std::ceil(static_cast<double>(runs.size()) / tasks) / cpus;
   const long limit_min = std::max<long>(5, static_cast<long>(std::ceil(3.0 * task_seconds / 60.0)));
   std::printf("sweep        %s (%s)\n", spec.name.c_str(), spec.file.c_str());
   std::printf("runs         %zu = %zu scenarios x %d grid points x %d seeds x %zu controllers\n",
-              runs.size(), spec.scenarios.size(), grid_size(spec), spec.seeds, spec.controllers.size());
-  std::printf("calibration  %.3f s wall for %.1f simulated s -> %.3f s per run\n", wall, s.duration, per_run);
+              runs.size(), spec.scenarios.size(), grid_size(spec), spec.seeds,
+              spec.controllers.size());
+  std::printf("calibration  %.3f s wall for %.1f simulated s -> %.3f s per run\n", wall, s.duration,
+              per_run);
   std::printf("estimate     %.4f core-hours in all\n", core_hours);
 
   // The checked reader (regular file, size limit, ConfigError naming it): an unreadable
@@ -95,7 +98,9 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   script = replace_all(script, "@ARRAY@", "0-" + std::to_string(tasks - 1));
   script = replace_all(script, "@TASKS@", std::to_string(tasks));
   // The sbatch options: flags over the sweep's `slurm:` section; lists are appended.
-  const auto pick = [](const std::string& flag, const std::string& key) { return flag.empty() ? key : flag; };
+  const auto pick = [](const std::string& flag, const std::string& key) {
+    return flag.empty() ? key : flag;
+  };
   std::vector<std::string> options;
   const auto option = [&](const char* name, const std::string& value) {
     if (!value.empty()) options.push_back(std::string("--") + name + "=" + value);
@@ -106,7 +111,9 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   for (const auto* list : {&spec.slurm.sbatch, &o.sbatch})
     for (const auto& x : *list) {
       if (x.rfind("--", 0) != 0 && x.rfind("-", 0) != 0)
-        throw ConfigError("--sbatch / slurm.sbatch: expected an sbatch option such as --qos=short, got '" + x + "'");
+        throw ConfigError(
+            "--sbatch / slurm.sbatch: expected an sbatch option such as --qos=short, got '" + x +
+            "'");
       if (x.find('\n') != std::string::npos) throw ConfigError("--sbatch: '" + x + "' spans lines");
       options.push_back(x);
     }
@@ -119,7 +126,8 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   // Absolute paths baked into the script: on a cluster they must name the same files there.
   const std::string output_abs = fs::absolute(dir).string();
   const std::string sweep_abs = fs::absolute(spec.file).string();
-  const std::string paths = exe + ", " + sweep_abs + " (and the scenario files it names), " + output_abs;
+  const std::string paths =
+      exe + ", " + sweep_abs + " (and the scenario files it names), " + output_abs;
   script = replace_all(script, "@TIME@", time.empty() ? std::to_string(limit_min) : time);
   script = replace_all(script, "@SBATCH_EXTRA@", extra);
   script = replace_all(script, "@PREAMBLE@", preamble);
@@ -140,7 +148,8 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   const std::string path = (fs::path(dir) / "sweep.sbatch").string();
   write_file_atomic(path, script);
   std::printf("sbatch       %s (array 0-%d, %d cpus per task, time limit %s)\n", path.c_str(),
-              tasks - 1, cpus, time.empty() ? (std::to_string(limit_min) + " min").c_str() : time.c_str());
+              tasks - 1, cpus,
+              time.empty() ? (std::to_string(limit_min) + " min").c_str() : time.c_str());
   for (const auto& x : options) std::printf("             #SBATCH %s\n", x.c_str());
   std::fprintf(stderr,
                "warning: %s names absolute paths that must exist on the cluster's compute nodes "

@@ -36,10 +36,11 @@ int cmd_verify(const VerifyOptions& o) {
   s.metrics.window_start = 0.0;
   s.metrics.window_end.reset();
   check_scenario(s);  // the theorem's setting is built in code: validate it like a file
-  std::printf("Closed-loop error system check (Theorem 1, errata): continuous control, ideal "
-              "actuators, exact sensors,\nd_f = [%g, %g, %g] N, %g s, rtol %g, atol %g, %g samples/s.\n\n",
-              s.disturbance.force.x(), s.disturbance.force.y(), s.disturbance.force.z(), s.duration,
-              s.integrator.rtol, s.integrator.atol, s.output.rate);
+  std::printf(
+      "Closed-loop error system check (Theorem 1, errata): continuous control, ideal "
+      "actuators, exact sensors,\nd_f = [%g, %g, %g] N, %g s, rtol %g, atol %g, %g samples/s.\n\n",
+      s.disturbance.force.x(), s.disturbance.force.y(), s.disturbance.force.z(), s.duration,
+      s.integrator.rtol, s.integrator.atol, s.output.rate);
   const auto reports = verify_error_dynamics(s);
   const std::string table = format_verify_reports(reports);
   std::fputs(table.c_str(), stdout);

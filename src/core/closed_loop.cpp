@@ -20,7 +20,8 @@ ControllerStatus ClosedLoop::derivative(double t, std::span<const double> y,
   const Measurement m = measured ? *measured : measurement_from_state(y.data());
   const ReferenceSample ref = trajectory.evaluate(t);
   ControlCommand cmd;
-  const auto st = controller.evaluate(t, m, ref, y.subspan(np, nc), y_dot.subspan(np, nc), cmd, log);
+  const auto st =
+      controller.evaluate(t, m, ref, y.subspan(np, nc), y_dot.subspan(np, nc), cmd, log);
   plant.derivative(y.first(np), ActuatorInput{cmd.thrust, cmd.torque}, wind, y_dot.first(np),
                    plant_out);
   if (cmd_out) *cmd_out = cmd;

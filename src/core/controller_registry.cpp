@@ -17,7 +17,10 @@ std::unique_ptr<Controller> make_backstepping(const ControllerParams& p, const V
   return make_dobibs_controller(p, v);
 }
 
-template <class P> ControllerLaw law() { return P{}; }
+template <class P>
+ControllerLaw law() {
+  return P{};
+}
 
 using T = ControllerParams::Type;
 const ControllerEntry kRegistry[] = {
@@ -28,7 +31,8 @@ const ControllerEntry kRegistry[] = {
     {"ibs", "IBS", T::kIBS, "", &law<BacksteppingParams>, "integral backstepping",
      &make_backstepping, true},
     {"dob_ibs", "DOB-IBS", T::kDobIBS, "", &law<BacksteppingParams>,
-     "disturbance observer-based integral backstepping (the paper's law)", &make_backstepping, true},
+     "disturbance observer-based integral backstepping (the paper's law)", &make_backstepping,
+     true},
     {"se3", "SE3", T::kSE3, "se3", &law<Se3Params>,
      "geometric tracking on SE(3), Lee et al. 2010 (baseline, not in the paper)",
      &make_se3_controller},
@@ -80,9 +84,12 @@ const char* display_name(ControllerParams::Type t) { return controller_entry(t).
 
 const char* to_string(ControllerStatus s) {
   switch (s) {
-    case ControllerStatus::kOk: return "ok";
-    case ControllerStatus::kNonFiniteInput: return "non-finite controller input";
-    case ControllerStatus::kGuardViolated: return "controller guard violated";
+    case ControllerStatus::kOk:
+      return "ok";
+    case ControllerStatus::kNonFiniteInput:
+      return "non-finite controller input";
+    case ControllerStatus::kGuardViolated:
+      return "controller guard violated";
   }
   return "?";
 }
@@ -105,7 +112,8 @@ std::vector<std::string> log_columns(const std::vector<LogChannel>& channels) {
   std::vector<std::string> out;
   static const char* const kAxes[3] = {"x", "y", "z"};
   for (const auto& c : channels) {
-    if (c.size == 1) out.push_back(c.name);
+    if (c.size == 1)
+      out.push_back(c.name);
     else
       for (int k = 0; k < c.size; ++k)
         out.push_back(c.name + "_" + (c.size == 3 ? kAxes[k] : std::to_string(k)));

@@ -79,8 +79,8 @@ void hat_derivatives(const BacksteppingLaw& L, BacksteppingTerms& t) {
   // Hat derivatives along the model (errata appendix), T' = d/dt (u R n3).
   t.T_dot = t.u_dot * t.b3 + t.u * t.b3_dot;
   const Vec3 delta2_ddot_h = t.a_hat - t.pd[2] + i * k.k1 * t.e_v;
-  const Vec3 h_dot_h = m * i * (1.0 + k.k1 * k.k2) * t.e_v + m * (i * k.k1 + k.k2) * (t.a_hat - t.pd[2]) -
-                       m * t.pd[3];
+  const Vec3 h_dot_h = m * i * (1.0 + k.k1 * k.k2) * t.e_v +
+                       m * (i * k.k1 + k.k2) * (t.a_hat - t.pd[2]) - m * t.pd[3];
   const Vec3 delta3_ddot_h = -t.T_dot + h_dot_h;
   t.beta_dot_h = delta2_ddot_h / m + k.k3 * delta3_ddot_h +
                  m * i * (1.0 + k.k1 * k.k2) * (t.a_hat - t.pd[2]) +
@@ -88,8 +88,8 @@ void hat_derivatives(const BacksteppingLaw& L, BacksteppingTerms& t) {
   const Vec3 delta4_dot_h = t.beta - t.T_dot;
   t.q_dot_h = t.beta_dot_h + t.delta3_dot_h + k.k4 * delta4_dot_h;
   // Eq. (8): alpha4'_hat = -(b3' b3^T + b3 b3'^T) q + P q'_hat.
-  t.alpha4_dot_h = -(t.b3_dot * t.b3.transpose() + t.b3 * t.b3_dot.transpose()) * t.q +
-                   t.P * t.q_dot_h;
+  t.alpha4_dot_h =
+      -(t.b3_dot * t.b3.transpose() + t.b3 * t.b3_dot.transpose()) * t.q + t.P * t.q_dot_h;
 }
 
 void step_5(const BacksteppingLaw& L, BacksteppingTerms& t) {
@@ -140,8 +140,9 @@ std::vector<LogChannel> DobibsController::log_channels() const {
   static const char* const kDeltaText[5] = {"integral of the position error", "p - alpha1",
                                             "m (v - alpha2)", "alpha3 - u b3", "alpha4 - u b3'"};
   for (int k = 0; k < 5; ++k)
-    c.push_back({"delta" + std::to_string(k + 1), 3, kDeltaUnits[k],
-                 "backstepping error delta" + std::to_string(k + 1) + " = " + kDeltaText[k] + ", in N"});
+    c.push_back(
+        {"delta" + std::to_string(k + 1), 3, kDeltaUnits[k],
+         "backstepping error delta" + std::to_string(k + 1) + " = " + kDeltaText[k] + ", in N"});
   static const char* const kAlphaUnits[4] = {"m", "m/s", "N", "N/s"};
   for (int k = 0; k < 4; ++k)
     c.push_back({"alpha" + std::to_string(k + 1), 3, kAlphaUnits[k],
@@ -160,8 +161,8 @@ std::vector<std::pair<std::string, double>> DobibsController::constants() const 
 }
 
 std::vector<RunGuard> DobibsController::guards() const {
-  return {{"thrust_positive", "thrust state u <= " + std::to_string(u_min_) +
-                                  " N (the law divides by u, eq. (10))"}};
+  return {{"thrust_positive",
+           "thrust state u <= " + std::to_string(u_min_) + " N (the law divides by u, eq. (10))"}};
 }
 
 void DobibsController::guard_values(std::span<const double> x, std::span<double> g) const {
@@ -201,9 +202,9 @@ void DobibsController::project_state(std::span<double> x) const {
 }
 
 ControllerStatus DobibsController::evaluate(double, const Measurement& y,
-                                            const ReferenceSample& ref,
-                                            std::span<const double> x, std::span<double> x_dot,
-                                            ControlCommand& cmd, ControllerLog* log) const {
+                                            const ReferenceSample& ref, std::span<const double> x,
+                                            std::span<double> x_dot, ControlCommand& cmd,
+                                            ControllerLog* log) const {
   BacksteppingLog typed;
   const auto st = evaluate_terms(y, ref, x, x_dot, cmd, log ? &typed : nullptr);
   if (log && st == ControllerStatus::kNonFiniteInput) {
@@ -277,7 +278,8 @@ ControllerStatus DobibsController::evaluate_terms(const Measurement& y, const Re
   auto put_dot = [&](int off, const Vec3& d, double bound) {
     for (int j = 0; j < 3; ++j) {
       double dj = d[j];
-      if (clamps_.enabled && ((xs[off + j] >= bound && dj > 0) || (xs[off + j] <= -bound && dj < 0)))
+      if (clamps_.enabled &&
+          ((xs[off + j] >= bound && dj > 0) || (xs[off + j] <= -bound && dj < 0)))
         dj = 0.0;
       x_dot[off + j] = dj;
     }
@@ -313,8 +315,8 @@ std::unique_ptr<DobibsController> make_dobibs_controller(const ControllerParams&
   using T = ControllerParams::Type;
   const bool integral = p.type == T::kIBS || p.type == T::kDobIBS;
   const bool observer = p.type == T::kDobBS || p.type == T::kDobIBS;
-  return std::make_unique<DobibsController>(integral, observer, b.gains, model, b.yaw, b.clamps,
-                                            u0, b.min_thrust);
+  return std::make_unique<DobibsController>(integral, observer, b.gains, model, b.yaw, b.clamps, u0,
+                                            b.min_thrust);
 }
 
 }  // namespace dobibs

@@ -19,8 +19,10 @@ Vec3 gust_velocity(const GustParams& g, double duration, double t) {
       if (g.period > 0.0 && t > g.onset) t0 += g.period * std::floor((t - g.onset) / g.period);
       return g.amplitude * one_minus_cosine(t, t0, duration);
     }
-    case S::kStep: return t >= g.onset ? g.amplitude : Vec3::Zero();
-    case S::kRamp: return g.amplitude * std::clamp((t - g.onset) / duration, 0.0, 1.0);
+    case S::kStep:
+      return t >= g.onset ? g.amplitude : Vec3::Zero();
+    case S::kRamp:
+      return g.amplitude * std::clamp((t - g.onset) / duration, 0.0, 1.0);
   }
   return Vec3::Zero();
 }

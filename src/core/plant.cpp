@@ -1,8 +1,7 @@
 #include "dobibs/core/plant.hpp"
 
-#include <cassert>
-
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 namespace dobibs {
@@ -28,8 +27,10 @@ namespace {
 double largest_fitting_step(const Vec4& base, const Vec4& d, double f_max) {
   double k = 1.0;
   for (int i = 0; i < 4; ++i) {
-    if (d[i] > 0.0) k = std::min(k, (f_max - base[i]) / d[i]);
-    else if (d[i] < 0.0) k = std::min(k, base[i] / -d[i]);
+    if (d[i] > 0.0)
+      k = std::min(k, (f_max - base[i]) / d[i]);
+    else if (d[i] < 0.0)
+      k = std::min(k, base[i] / -d[i]);
   }
   return std::max(k, 0.0);
 }
@@ -40,7 +41,7 @@ Vec4 Mixer::allocate_thrust_priority(double T, const Vec3& tau, double f_max) co
   if ((exact.array() >= 0.0).all() && (exact.array() <= f_max).all()) return exact;
   // The columns of M^-1: the rotor thrusts of one unit of T, tau_x, tau_y, tau_z each.
   const double Tc = std::clamp(T, 0.0, 4.0 * f_max);
-  const Vec4 f0 = M_inv_.col(0) * Tc;                       // within [0, f_max]: T/4 each
+  const Vec4 f0 = M_inv_.col(0) * Tc;  // within [0, f_max]: T/4 each
   const Vec4 rp = M_inv_.col(1) * tau.x() + M_inv_.col(2) * tau.y();
   const Vec4 yaw = M_inv_.col(3) * tau.z();
   Vec4 f;
@@ -49,7 +50,7 @@ Vec4 Mixer::allocate_thrust_priority(double T, const Vec3& tau, double f_max) co
     const Vec4 f_rp = f0 + rp;
     f = f_rp + largest_fitting_step(f_rp, yaw, f_max) * yaw;  // yaw last
   } else {
-    f = f0 + s * rp;                                           // yaw dropped, roll/pitch scaled
+    f = f0 + s * rp;  // yaw dropped, roll/pitch scaled
   }
   return f.cwiseMax(0.0).cwiseMin(f_max);  // rounding only
 }
@@ -67,9 +68,12 @@ Plant::Plant(const VehicleParams& vehicle, const ActuatorParams& actuator,
 Vec3 Plant::disturbance(const Vec3& v, const Vec3& wind) const {
   using M = DisturbanceParams::Model;
   switch (disturbance_.model) {
-    case M::kNone: return Vec3::Zero();
-    case M::kConstant: return disturbance_.force;
-    case M::kLinearDrag: return disturbance_.linear_coefficient * (wind - v);  // eq. (13)
+    case M::kNone:
+      return Vec3::Zero();
+    case M::kConstant:
+      return disturbance_.force;
+    case M::kLinearDrag:
+      return disturbance_.linear_coefficient * (wind - v);  // eq. (13)
     case M::kQuadraticDrag: {
       const Vec3 a = wind - v;
       return disturbance_.quadratic_coefficient * a.norm() * a;
@@ -80,11 +84,12 @@ Vec3 Plant::disturbance(const Vec3& v, const Vec3& wind) const {
 
 Vec3 Plant::aero_force(const Mat3& R, double T, const Vec3& v, const Vec3& wind) const {
   const AeroParams& c = disturbance_.aero;
-  const Vec3 a = wind - v;            // relative air velocity (N)
+  const Vec3 a = wind - v;             // relative air velocity (N)
   const Vec3 a_B = R.transpose() * a;  // ... in B
   const Vec3 b3 = R.col(2);
   // Parasitic drag per body axis: R (c o a_B + k o a_B |a_B|).
-  Vec3 F = R * (c.parasitic_linear.cwiseProduct(a_B) + c.parasitic_quadratic.cwiseProduct(a_B) * a_B.norm());
+  Vec3 F = R * (c.parasitic_linear.cwiseProduct(a_B) +
+                c.parasitic_quadratic.cwiseProduct(a_B) * a_B.norm());
   // Rotor drag (H-force) in the rotor plane, proportional to the thrust.
   const double a_axial = b3.dot(a);
   const Vec3 a_plane = a - a_axial * b3;

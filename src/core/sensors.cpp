@@ -1,7 +1,6 @@
 #include "dobibs/core/sensors.hpp"
 
 #include <cassert>
-
 #include <cmath>
 
 namespace dobibs {
@@ -29,15 +28,23 @@ void SensorSuite::sample(int c, double t, const Measurement& truth) {
   Entry e;
   e.visible_at = t + cp.delay;
   Vec3 n;
-  for (int i = 0; i < 3; ++i) n[i] = cp.noise_std[i] > 0.0 ? cp.noise_std[i] * rng_[c].normal() : 0.0;
+  for (int i = 0; i < 3; ++i)
+    n[i] = cp.noise_std[i] > 0.0 ? cp.noise_std[i] * rng_[c].normal() : 0.0;
   switch (c) {
-    case kPosition: e.a = truth.p + n; break;
-    case kVelocity: e.a = truth.v + n; break;
-    case kBodyRate: e.a = truth.omega + n; break;
+    case kPosition:
+      e.a = truth.p + n;
+      break;
+    case kVelocity:
+      e.a = truth.v + n;
+      break;
+    case kBodyRate:
+      e.a = truth.omega + n;
+      break;
     case kAttitude:
       // Small-angle attitude noise in the body frame: R_meas = R exp(S(n)).
-      e.R = truth.R * Eigen::AngleAxisd(n.norm(), n.norm() > 0 ? Vec3(n.normalized()) : kN3)
-                          .toRotationMatrix();
+      e.R =
+          truth.R *
+          Eigen::AngleAxisd(n.norm(), n.norm() > 0 ? Vec3(n.normalized()) : kN3).toRotationMatrix();
       break;
   }
   if (cp.lowpass_cutoff > 0.0) {
@@ -71,10 +78,18 @@ Measurement SensorSuite::read(double t, const Measurement& truth) const {
     for (const auto& x : h)
       if (x.visible_at <= t + kTimeSlack) e = &x;
     switch (c) {
-      case kPosition: y.p = e->a; break;
-      case kVelocity: y.v = e->a; break;
-      case kAttitude: y.R = e->R; break;
-      case kBodyRate: y.omega = e->a; break;
+      case kPosition:
+        y.p = e->a;
+        break;
+      case kVelocity:
+        y.v = e->a;
+        break;
+      case kAttitude:
+        y.R = e->R;
+        break;
+      case kBodyRate:
+        y.omega = e->a;
+        break;
     }
   }
   return y;

@@ -11,10 +11,7 @@ std::array<double, 5> sin_chain(double k, const std::array<double, 5>& th) {
   const double f1 = k * c, f2 = -k * k * s, f3 = -k * k * k * c, f4 = k * k * k * k * s;
   const double t1 = th[1], t2 = th[2], t3 = th[3], t4 = th[4];
   // Faa di Bruno's formula up to the 4th derivative.
-  return {s,
-          f1 * t1,
-          f2 * t1 * t1 + f1 * t2,
-          f3 * t1 * t1 * t1 + 3.0 * f2 * t1 * t2 + f1 * t3,
+  return {s, f1 * t1, f2 * t1 * t1 + f1 * t2, f3 * t1 * t1 * t1 + 3.0 * f2 * t1 * t2 + f1 * t3,
           f4 * t1 * t1 * t1 * t1 + 6.0 * f3 * t1 * t1 * t2 + 3.0 * f2 * t2 * t2 +
               4.0 * f2 * t1 * t3 + f1 * t4};
 }
@@ -65,8 +62,8 @@ ReferenceSample Figure8::evaluate_authors(double t) const {
   double wk = 1.0, w2k = 1.0;
   for (int k = 0; k < 5; ++k) {
     const double shift = k * M_PI / 2.0;
-    r.d[k] = Vec3(p_.A * wk * std::sin(theta + shift), p_.B * w2k * std::sin(2.0 * theta + shift),
-                  0.0);
+    r.d[k] =
+        Vec3(p_.A * wk * std::sin(theta + shift), p_.B * w2k * std::sin(2.0 * theta + shift), 0.0);
     wk *= w;
     w2k *= 2.0 * w;
   }

@@ -1,18 +1,17 @@
 #include "dobibs/core/turbulence.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <complex>
 #include <stdexcept>
-
-#include <Eigen/Dense>
 #include <unsupported/Eigen/MatrixFunctions>
 
 namespace dobibs {
 
 namespace {
 
-constexpr double kFoot = 0.3048;      // m
+constexpr double kFoot = 0.3048;           // m
 constexpr double kKnot = 1852.0 / 3600.0;  // m/s
 
 using MatX = Eigen::MatrixXd;
@@ -63,7 +62,8 @@ struct Ziggurat {
   Ziggurat() {
     x[0] = kV / std::exp(-0.5 * kR * kR);
     x[1] = kR;
-    for (int i = 1; i < 127; ++i) x[i + 1] = std::sqrt(-2.0 * std::log(kV / x[i] + std::exp(-0.5 * x[i] * x[i])));
+    for (int i = 1; i < 127; ++i)
+      x[i + 1] = std::sqrt(-2.0 * std::log(kV / x[i] + std::exp(-0.5 * x[i] * x[i])));
     x[128] = 0.0;
     for (int i = 0; i < 129; ++i) fx[i] = std::exp(-0.5 * x[i] * x[i]);
   }
@@ -123,8 +123,8 @@ double turbulence_airspeed(const TurbulenceParams& p, const Vec3& mean) {
 
 RationalShape turbulence_shape(TurbulenceForm form, bool longitudinal) {
   if (form == TurbulenceForm::kDryden) {
-    if (longitudinal) return {{1.0}, {1.0, 1.0}};                         // 1 / (1 + Ts)
-    return {{1.0, std::sqrt(3.0)}, {1.0, 2.0, 1.0}};                       // (1 + sqrt3 Ts) / (1 + Ts)^2
+    if (longitudinal) return {{1.0}, {1.0, 1.0}};     // 1 / (1 + Ts)
+    return {{1.0, std::sqrt(3.0)}, {1.0, 2.0, 1.0}};  // (1 + sqrt3 Ts) / (1 + Ts)^2
   }
   if (longitudinal) return {{1.0, 0.25}, {1.0, 1.357, 0.1987}};
   return {{1.0, 2.7478, 0.3398}, {1.0, 2.9958, 1.9754, 0.1539}};

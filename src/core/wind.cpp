@@ -10,8 +10,12 @@ WindProcess::WindProcess(const WindParams& params, std::uint64_t seed)
     : params_(params), rng_(seed), phi_(std::exp(-params.step / params.time_constant)) {
   using M = WindParams::Model;
   switch (params_.model) {
-    case M::kNone: w_.setZero(); break;
-    case M::kConstant: w_ = params_.mean; break;
+    case M::kNone:
+      w_.setZero();
+      break;
+    case M::kConstant:
+      w_ = params_.mean;
+      break;
     case M::kOrnsteinUhlenbeck:
     case M::kJmavsim:
       if (params_.initial) {
@@ -40,9 +44,10 @@ WindProcess::WindProcess(const WindParams& params, std::uint64_t seed)
     case M::kGust:
     case M::kSinusoid:
     case M::kCsv:
-      gust_duration_ = params_.gust.length
-                           ? *params_.gust.length / turbulence_airspeed(params_.turbulence, params_.mean)
-                           : params_.gust.duration;
+      gust_duration_ =
+          params_.gust.length
+              ? *params_.gust.length / turbulence_airspeed(params_.turbulence, params_.mean)
+              : params_.gust.duration;
       w_ = profile(0.0);
       break;
   }
@@ -51,10 +56,14 @@ WindProcess::WindProcess(const WindParams& params, std::uint64_t seed)
 Vec3 WindProcess::profile(double t) const {
   using M = WindParams::Model;
   switch (params_.model) {
-    case M::kGust: return params_.mean + gust_velocity(params_.gust, gust_duration_, t);
-    case M::kSinusoid: return params_.mean + sinusoid_velocity(params_.sinusoid, t);
-    case M::kCsv: return params_.mean + interpolate(params_.csv.series, t);
-    default: return params_.mean;
+    case M::kGust:
+      return params_.mean + gust_velocity(params_.gust, gust_duration_, t);
+    case M::kSinusoid:
+      return params_.mean + sinusoid_velocity(params_.sinusoid, t);
+    case M::kCsv:
+      return params_.mean + interpolate(params_.csv.series, t);
+    default:
+      return params_.mean;
   }
 }
 

@@ -5,10 +5,9 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <climits>
-
 #include <atomic>
 #include <cerrno>
+#include <climits>
 #include <system_error>
 
 #include "dobibs/core/interrupt.hpp"

@@ -3,7 +3,6 @@
 // limits is yaml_parse.cpp; reading input files safely is input_files.cpp.
 #include <yaml-cpp/yaml.h>
 
-
 #include <algorithm>
 #include <filesystem>
 #include <unordered_set>
@@ -31,8 +30,9 @@ std::string ConfigNode::where() const {
 
 namespace {
 
-// Limits on a dotted --set path (docs/configuration.md, "Limits"); the document limits are in yaml_parse.cpp.
-constexpr size_t kMaxPathParts = 64;      // parts of a dotted --set path
+// Limits on a dotted --set path (docs/configuration.md, "Limits"); the document limits are in
+// yaml_parse.cpp.
+constexpr size_t kMaxPathParts = 64;  // parts of a dotted --set path
 
 }  // namespace
 
@@ -55,12 +55,12 @@ namespace {
 /// The alternative a variant section `key` names; a section without `type` is the default one.
 std::string variant_type(const std::string& key, const ConfigNode& section) {
   const ConfigNode* t = section.find("type");
-  return t && t->kind == ConfigNode::Kind::kScalar ? t->scalar : find_variant_section(key)->default_type;
+  return t && t->kind == ConfigNode::Kind::kScalar ? t->scalar
+                                                   : find_variant_section(key)->default_type;
 }
 }  // namespace
 
 namespace {
-
 
 ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& stack) {
   std::error_code ec;
@@ -96,10 +96,13 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
     if (std::find(sections.begin(), sections.end(), k) == sections.end()) continue;
     const std::string& f = v.scalar;
     // A non-empty stem before the suffix: "v.yml" and "v.yaml" are names, ".yml" is not.
-    const bool yaml_name = (f.size() > 5 && f.ends_with(".yaml")) || (f.size() > 4 && f.ends_with(".yml"));
+    const bool yaml_name =
+        (f.size() > 5 && f.ends_with(".yaml")) || (f.size() > 4 && f.ends_with(".yml"));
     if (!yaml_name)
-      throw ConfigError(v.where() + ": " + k + ": expected a mapping or a file name ending in "
-                        ".yaml, got '" + f + "'");
+      throw ConfigError(v.where() + ": " + k +
+                        ": expected a mapping or a file name ending in "
+                        ".yaml, got '" +
+                        f + "'");
     v = load_tree_impl(resolve(v, k), stack);
   }
   // base: one file or a list, merged in order, then this file on top.
@@ -199,11 +202,12 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
                      n->map.end());
         c = n->find("type");
       }
-      const bool other_alternative =
-          is_variant_section(keys[i]) && c->kind == ConfigNode::Kind::kMap &&
-          v.kind == ConfigNode::Kind::kMap && v.find("type") &&
-          variant_type(keys[i], *c) != variant_type(keys[i], v);
-      if (c->kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap && !other_alternative)
+      const bool other_alternative = is_variant_section(keys[i]) &&
+                                     c->kind == ConfigNode::Kind::kMap &&
+                                     v.kind == ConfigNode::Kind::kMap && v.find("type") &&
+                                     variant_type(keys[i], *c) != variant_type(keys[i], v);
+      if (c->kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap &&
+          !other_alternative)
         merge_into(*c, v);
       else
         *c = v;
@@ -216,13 +220,16 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
 std::string escaped_text(const std::string& text) {
   std::string out;
   for (const unsigned char c : text) {
-    if (c == '\n') out += "\\n";
-    else if (c == '\r') out += "\\r";
+    if (c == '\n')
+      out += "\\n";
+    else if (c == '\r')
+      out += "\\r";
     else if (c < 0x20 || c == 0x7f) {
       char buf[8];
       std::snprintf(buf, sizeof buf, "\\x%02x", c);
       out += buf;
-    } else out += static_cast<char>(c);
+    } else
+      out += static_cast<char>(c);
   }
   return out;
 }
@@ -234,7 +241,8 @@ void apply_override(ConfigNode& root, const std::string& assignment) {
   const std::string path = assignment.substr(0, eq);
   for (const char c : assignment)
     if (c == '\n' || c == '\r' || c == '\0')
-      throw ConfigError("--set " + escaped_text(path) + ": the assignment contains a newline or line "
+      throw ConfigError("--set " + escaped_text(path) +
+                        ": the assignment contains a newline or line "
                         "break (control character); a --set value is one line");
   ConfigNode v = parse_yaml(assignment.substr(eq + 1), "--set " + path);
   v.line = 0;
@@ -244,8 +252,10 @@ void apply_override(ConfigNode& root, const std::string& assignment) {
 namespace {
 YAML::Node to_yaml_node(const ConfigNode& c) {
   switch (c.kind) {
-    case ConfigNode::Kind::kNull: return YAML::Node(YAML::NodeType::Null);
-    case ConfigNode::Kind::kScalar: return YAML::Node(c.scalar);
+    case ConfigNode::Kind::kNull:
+      return YAML::Node(YAML::NodeType::Null);
+    case ConfigNode::Kind::kScalar:
+      return YAML::Node(c.scalar);
     case ConfigNode::Kind::kSeq: {
       YAML::Node s(YAML::NodeType::Sequence);
       for (const auto& e : c.seq) s.push_back(to_yaml_node(e));

@@ -127,7 +127,9 @@ std::vector<Series> trace_series(bool reference_derivatives,
     add("/controller/" + c.name, c.size == 1 ? 0 : c.size, c.unit, c.description,
         [offset, n = c.size](const TraceSample& s, double* row) {
           for (int k = 0; k < n; ++k)
-            row[k] = offset + static_cast<std::size_t>(k) < s.log.size() ? s.log[offset + static_cast<std::size_t>(k)] : 0.0;
+            row[k] = offset + static_cast<std::size_t>(k) < s.log.size()
+                         ? s.log[offset + static_cast<std::size_t>(k)]
+                         : 0.0;
         });
     offset += static_cast<std::size_t>(c.size);
   }
@@ -253,7 +255,8 @@ void write_trace_h5(const std::string& path, const TraceFileInfo& info, const Ru
   std::size_t bytes = kTraceMetadataBytes + info.config_yaml.size();
   for (const auto& se : trace.columns().series) bytes += trace.size() * width(se) * sizeof(double);
   write_h5_atomic(
-      path, [&](hid_t root) { write_trace_content(root, info, result, trace.columns(), trace.size()); },
+      path,
+      [&](hid_t root) { write_trace_content(root, info, result, trace.columns(), trace.size()); },
       bytes);
 }
 

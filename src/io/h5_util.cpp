@@ -107,13 +107,14 @@ Image build_image(const FileContent& content, std::size_t size_hint) {
 
   PropList fapl(H5Pcreate(H5P_FILE_ACCESS), "file access property list");
   check(H5Pset_fapl_core(fapl.get(), size_hint > 0 ? size_hint : kCoreIncrement,
-                         /*backing_store=*/0), "core file driver");
+                         /*backing_store=*/0),
+        "core file driver");
   // SEMI: closing the file fails if an object is still open, instead of silently deferring the
   // close; a leaked handle is then a visible error.
   check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_SEMI), "file close degree");
   Image image;
   H5FD_file_image_callbacks_t callbacks{image_malloc, image_memcpy, image_realloc, image_free,
-                                        udata_copy,   udata_free,    &image};
+                                        udata_copy,   udata_free,   &image};
   check(H5Pset_file_image_callbacks(fapl.get(), &callbacks), "file image callbacks");
   // No modification time on the root group either (see write_dataset).
   PropList fcpl(H5Pcreate(H5P_FILE_CREATE), "file creation property list");
@@ -235,7 +236,8 @@ bool exists(hid_t loc, const std::string& name) {
   std::string prefix = name.substr(0, start);
   while (start <= name.size()) {
     const auto slash = name.find('/', start);
-    const std::string part = name.substr(start, slash == std::string::npos ? std::string::npos : slash - start);
+    const std::string part =
+        name.substr(start, slash == std::string::npos ? std::string::npos : slash - start);
     if (!part.empty()) {
       prefix += (prefix.empty() || prefix.back() == '/' ? "" : "/") + part;
       if (H5Lexists(loc, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
@@ -256,7 +258,8 @@ template <class T>
 T read_attr_scalar(hid_t obj, const std::string& name, hid_t mem_type) {
   Attribute a = open_attribute(obj, name);
   Space space(H5Aget_space(a.get()), "attribute '" + name + "': dataspace");
-  if (H5Sget_simple_extent_npoints(space.get()) != 1) fail("attribute '" + name + "': expected one value");
+  if (H5Sget_simple_extent_npoints(space.get()) != 1)
+    fail("attribute '" + name + "': expected one value");
   T v{};
   check(H5Aread(a.get(), mem_type, &v), "cannot read attribute '" + name + "'");
   return v;
@@ -316,7 +319,8 @@ void read_h5(const std::string& path, const FileReader& content) {
     if (H5Fis_hdf5(path.c_str()) <= 0) fail("not an HDF5 file (or a truncated one)");
     PropList fapl(H5Pcreate(H5P_FILE_ACCESS), "file access property list");
     check(H5Pset_fclose_degree(fapl.get(), H5F_CLOSE_SEMI), "file close degree");
-    File file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()), "cannot open (damaged or truncated?)");
+    File file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl.get()),
+              "cannot open (damaged or truncated?)");
     content(file.get());
     file.close("cannot close");
   } catch (const Hdf5Failure& e) {

@@ -39,7 +39,8 @@ int open_regular(const std::string& path, struct stat& st) {
     const bool dir = S_ISDIR(st.st_mode);
     ::close(fd);
     if (dir) throw ConfigError(path + ": is a directory, expected a YAML file");
-    throw ConfigError(path + ": not a regular file (a named pipe, device or socket cannot be read)");
+    throw ConfigError(path +
+                      ": not a regular file (a named pipe, device or socket cannot be read)");
   }
   std::lock_guard<std::mutex> lock(g_inputs_mutex);
   g_inputs.push_back({st.st_dev, st.st_ino, st.st_ctim});

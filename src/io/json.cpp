@@ -9,7 +9,9 @@ namespace dobibs {
 
 std::string json_text(const Json& j) { return j.dump(2) + "\n"; }
 
-void write_json_file(const std::string& path, const Json& j) { write_file_atomic(path, json_text(j)); }
+void write_json_file(const std::string& path, const Json& j) {
+  write_file_atomic(path, json_text(j));
+}
 
 namespace {
 template <class T>

@@ -17,7 +17,8 @@ namespace schema {
 
 namespace {
 
-[[noreturn]] void cross_error(const Locations& loc, const std::string& key, const std::string& msg) {
+[[noreturn]] void cross_error(const Locations& loc, const std::string& key,
+                              const std::string& msg) {
   auto it = loc.find(key);
   const bool known = it != loc.end() && !it->second.empty();
   throw ConfigError((known ? it->second + ": " : std::string()) + key + ": " + msg);
@@ -28,20 +29,25 @@ void check_wind_models(const WindParams& w, const Locations& loc) {
   if (w.model == M::kCsv && w.csv.path.empty())
     cross_error(loc, "wind.csv.path", "expected a CSV file name (t,wn,we,wd) for wind.model csv");
   if (w.initial && w.model != M::kOrnsteinUhlenbeck && w.model != M::kJmavsim)
-    cross_error(loc, "wind.initial", "expected null: an initial wind applies to wind.model ou and jmavsim only");
-  if (w.model == M::kGust && w.gust.period > 0.0 && w.gust.shape != GustParams::Shape::kOneMinusCosine)
+    cross_error(loc, "wind.initial",
+                "expected null: an initial wind applies to wind.model ou and jmavsim only");
+  if (w.model == M::kGust && w.gust.period > 0.0 &&
+      w.gust.shape != GustParams::Shape::kOneMinusCosine)
     cross_error(loc, "wind.gust.period", "expected 0: only the one_minus_cosine gust repeats");
-  const double d = w.gust.length ? *w.gust.length / turbulence_airspeed(w.turbulence, w.mean) : w.gust.duration;
+  const double d =
+      w.gust.length ? *w.gust.length / turbulence_airspeed(w.turbulence, w.mean) : w.gust.duration;
   if (w.model == M::kGust && w.gust.period > 0.0 && w.gust.period < d)
-    cross_error(loc, "wind.gust.period", "expected a period of at least the gust duration (" + format_double(d) + " s)");
+    cross_error(loc, "wind.gust.period",
+                "expected a period of at least the gust duration (" + format_double(d) + " s)");
   if (w.model == M::kDryden || w.model == M::kVonKarman) {
     // The filters' fastest time constant is ~0.1 L / V; the exact discretisation holds for any
     // step, but a step far beyond L / V samples the gust too coarsely to mean anything.
     const TurbulenceScales sc = resolve_scales(w.turbulence);
     const double T = sc.length.minCoeff() / turbulence_airspeed(w.turbulence, w.mean);
     if (w.step > T)
-      cross_error(loc, "wind.step", "expected a step below the shortest turbulence time scale L/V = " +
-                                        format_double(T) + " s");
+      cross_error(loc, "wind.step",
+                  "expected a step below the shortest turbulence time scale L/V = " +
+                      format_double(T) + " s");
   }
 }
 
@@ -131,8 +137,8 @@ void check_rk4_step(const Scenario& s, const Locations& loc) {
   if (s.wind.model != WindParams::Model::kNone && s.wind.model != WindParams::Model::kConstant)
     at_most(s.wind.step, "wind.step");
   if (!s.sitl.enabled)
-    for (const SensorChannel* c : {&s.sensors.position, &s.sensors.velocity, &s.sensors.attitude,
-                                   &s.sensors.body_rate})
+    for (const SensorChannel* c :
+         {&s.sensors.position, &s.sensors.velocity, &s.sensors.attitude, &s.sensors.body_rate})
       if (c->rate > 0.0) at_most(1.0 / c->rate, "a sensor sample period");
   at_most(s.integrator.max_step, "integrator.max_step");
   const double limit = kRk4RealStability / lambda;
@@ -140,10 +146,10 @@ void check_rk4_step(const Scenario& s, const Locations& loc) {
     cross_error(loc, "integrator.max_step",
                 "expected a step of at most " + format_double(limit) +
                     " s for integrator.method rk4 (its stability limit 2.785 / |lambda|, "
-                    "|lambda| = " + format_double(lambda) + " 1/s from " + mode +
-                    "), got a longest step of " +
-                    format_double(h) + " s (" + bound + "); set integrator.max_step <= " +
-                    format_double(limit));
+                    "|lambda| = " +
+                    format_double(lambda) + " 1/s from " + mode + "), got a longest step of " +
+                    format_double(h) + " s (" + bound +
+                    "); set integrator.max_step <= " + format_double(limit));
 }
 
 }  // namespace
@@ -151,10 +157,11 @@ void check_rk4_step(const Scenario& s, const Locations& loc) {
 void check_scenario_at(const Scenario& s, const Locations& loc) {
   const double T = s.duration;
   if (s.metrics.window_start >= T)
-    cross_error(loc, "metrics.window_start",
-                "expected a time before the end of the run (duration " + format_double(T) +
-                    " s), got " + format_double(s.metrics.window_start) +
-                    (loc.count("metrics.window_start") ? "" : " (the default; set metrics.window_start)"));
+    cross_error(
+        loc, "metrics.window_start",
+        "expected a time before the end of the run (duration " + format_double(T) + " s), got " +
+            format_double(s.metrics.window_start) +
+            (loc.count("metrics.window_start") ? "" : " (the default; set metrics.window_start)"));
   if (s.metrics.window_end) {
     if (*s.metrics.window_end > T + 1e-9)
       cross_error(loc, "metrics.window_end",
@@ -169,8 +176,8 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
   const char* names[4] = {"position", "velocity", "attitude", "body_rate"};
   for (int i = 0; i < 4; ++i) {
     const std::string base = std::string("sensors.") + names[i];
-    if (ch[i]->rate == 0.0 && (ch[i]->noise_std.maxCoeff() > 0.0 || ch[i]->delay > 0.0 ||
-                               ch[i]->lowpass_cutoff > 0.0))
+    if (ch[i]->rate == 0.0 &&
+        (ch[i]->noise_std.maxCoeff() > 0.0 || ch[i]->delay > 0.0 || ch[i]->lowpass_cutoff > 0.0))
       cross_error(loc, base + ".rate",
                   "expected a positive sample rate when noise, delay or low-pass is set (white "
                   "noise and delay need a sampled channel), got 0");
@@ -189,23 +196,29 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
   check_work(s, loc);
   if (s.output.path.empty()) cross_error(loc, "output.path", "expected a file name, got ''");
   if (s.wind.model == WindParams::Model::kJmavsim && s.wind.step >= s.wind.time_constant)
-    cross_error(loc, "wind.step", "expected a step below wind.time_constant for the jmavsim recurrence");
+    cross_error(loc, "wind.step",
+                "expected a step below wind.time_constant for the jmavsim recurrence");
   if (s.sitl.enabled && s.controller.mode != ControllerParams::Mode::kSampled)
-    cross_error(loc, "sitl.enabled", "the SITL replica runs the controller in its pipeline: "
-                                     "expected controller.mode: sampled");
+    cross_error(loc, "sitl.enabled",
+                "the SITL replica runs the controller in its pipeline: "
+                "expected controller.mode: sampled");
   if (s.sitl.enabled && s.actuator.model != ActuatorParams::Model::kRotors)
-    cross_error(loc, "sitl.enabled", "the SITL replica drives rotors: expected actuator.model: rotors");
+    cross_error(loc, "sitl.enabled",
+                "the SITL replica drives rotors: expected actuator.model: rotors");
   if (s.sitl.enabled && s.actuator.allocation != ActuatorParams::Allocation::kClip)
-    cross_error(loc, "actuator.allocation", "the SITL replica allocates with its own mixer "
-                                            "(sitl.mixer): expected clip");
+    cross_error(loc, "actuator.allocation",
+                "the SITL replica allocates with its own mixer "
+                "(sitl.mixer): expected clip");
   if (s.actuator.model != ActuatorParams::Model::kRotors &&
       s.actuator.allocation != ActuatorParams::Allocation::kClip)
-    cross_error(loc, "actuator.allocation", "an allocation applies to rotors: expected "
-                                            "actuator.model: rotors (or allocation: clip)");
+    cross_error(loc, "actuator.allocation",
+                "an allocation applies to rotors: expected "
+                "actuator.model: rotors (or allocation: clip)");
   if (const auto& pr = s.sitl.procedure; pr.enabled) {
     if (!s.sitl.enabled)
-      cross_error(loc, "sitl.procedure.enabled",
-                  "the take-off/hover procedure is part of the SITL replica: expected sitl.enabled: true");
+      cross_error(
+          loc, "sitl.procedure.enabled",
+          "the take-off/hover procedure is part of the SITL replica: expected sitl.enabled: true");
     const double z0 = pr.start ? pr.start->z() : -pr.start_height;
     if (s.limits.ground_z && !(z0 < *s.limits.ground_z))
       cross_error(loc, pr.start ? "sitl.procedure.start" : "sitl.procedure.start_height",
@@ -217,7 +230,8 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
       b && b->initial_thrust && b->initial_thrust <= b->min_thrust)
     cross_error(loc, "controller.initial_thrust",
                 "expected a thrust above controller.min_thrust (default: the controller model's "
-                "m g), got " + format_double(*b->initial_thrust));
+                "m g), got " +
+                    format_double(*b->initial_thrust));
 }
 
 }  // namespace schema
@@ -263,7 +277,8 @@ std::vector<WorkTerm> work_estimate(const Scenario& s) {
     add("sitl.controller_interval", "replica controller calls",
         std::floor(T / std::max(p.controller_interval, p.sim_step)), 10.0);
     if (p.output_clock.mean > 0.0)
-      add("sitl.output_clock.mean", "replica output ticks", std::floor(T / p.output_clock.mean), 1.0);
+      add("sitl.output_clock.mean", "replica output ticks", std::floor(T / p.output_clock.mean),
+          1.0);
   }
   return out;
 }

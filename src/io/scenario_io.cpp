@@ -16,7 +16,8 @@ using namespace schema;
 namespace schema {
 
 namespace {
-template <class P> std::vector<std::string> keys_of_law() {
+template <class P>
+std::vector<std::string> keys_of_law() {
   KeyLister l;
   P p;
   visit_law(l, p);
@@ -29,7 +30,8 @@ std::array<std::vector<std::string>, sizeof...(I)> all_law_keys(std::index_seque
 }  // namespace
 
 std::vector<std::string> law_keys(std::size_t law_index) {
-  static const auto keys = all_law_keys(std::make_index_sequence<std::variant_size_v<ControllerLaw>>{});
+  static const auto keys =
+      all_law_keys(std::make_index_sequence<std::variant_size_v<ControllerLaw>>{});
   return keys.at(law_index);
 }
 
@@ -153,6 +155,5 @@ std::string dump_scenario(const Scenario& in) {
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }
-
 
 }  // namespace dobibs

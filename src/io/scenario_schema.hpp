@@ -41,9 +41,10 @@ const Names<TurbulenceParams::Severity> kSeverities = {
     {"light", TurbulenceParams::Severity::kLight},
     {"moderate", TurbulenceParams::Severity::kModerate},
     {"severe", TurbulenceParams::Severity::kSevere}};
-const Names<GustParams::Shape> kGustShapes = {{"one_minus_cosine", GustParams::Shape::kOneMinusCosine},
-                                              {"step", GustParams::Shape::kStep},
-                                              {"ramp", GustParams::Shape::kRamp}};
+const Names<GustParams::Shape> kGustShapes = {
+    {"one_minus_cosine", GustParams::Shape::kOneMinusCosine},
+    {"step", GustParams::Shape::kStep},
+    {"ramp", GustParams::Shape::kRamp}};
 // Controller names come from the registry (the only list of controllers).
 const Names<ControllerParams::Type> kControllerTypes = [] {
   Names<ControllerParams::Type> n;
@@ -57,21 +58,24 @@ const Names<ControllerParams::Discretisation> kDiscretisations = {
     {"adams_bashforth2", ControllerParams::Discretisation::kAdamsBashforth2}};
 const Names<YawParams::Law> kYawLaws = {{"none", YawParams::Law::kNone},
                                         {"regulate", YawParams::Law::kRegulate}};
-const Names<Figure8Params::Phase> kFigure8Phases = {{"integrated", Figure8Params::Phase::kIntegrated},
-                                                    {"authors", Figure8Params::Phase::kAuthors}};
-const Names<IntegratorParams::Method> kMethods = {{"adams", IntegratorParams::Method::kAdams},
-                                                  {"bdf", IntegratorParams::Method::kBdf},
-                                                  {"dp54", IntegratorParams::Method::kDormandPrince54},
-                                                  {"bs32", IntegratorParams::Method::kBogackiShampine32},
-                                                  {"rk4", IntegratorParams::Method::kRk4}};
+const Names<Figure8Params::Phase> kFigure8Phases = {
+    {"integrated", Figure8Params::Phase::kIntegrated}, {"authors", Figure8Params::Phase::kAuthors}};
+const Names<IntegratorParams::Method> kMethods = {
+    {"adams", IntegratorParams::Method::kAdams},
+    {"bdf", IntegratorParams::Method::kBdf},
+    {"dp54", IntegratorParams::Method::kDormandPrince54},
+    {"bs32", IntegratorParams::Method::kBogackiShampine32},
+    {"rk4", IntegratorParams::Method::kRk4}};
 
-template <class V> void visit(V& v, VehicleParams& p) {
+template <class V>
+void visit(V& v, VehicleParams& p) {
   v("mass", p.mass, range(1e-3, 1e4));
   v("inertia", p.inertia, range(1e-7, 1e4));
   v("gravity", p.gravity, range(0.0, 100.0));
   v("arm_length", p.arm_length, range(1e-3, 100.0));
 }
-template <class V> void visit(V& v, ActuatorParams& p) {
+template <class V>
+void visit(V& v, ActuatorParams& p) {
   v.choice("model", p.model, kActuatorModels);
   v("time_constant", p.time_constant, range(1e-5, 10.0));
   v("max_rotor_thrust", p.max_rotor_thrust, positive());
@@ -81,21 +85,24 @@ template <class V> void visit(V& v, ActuatorParams& p) {
   v("reaction_from_command", p.reaction_from_command);
   v.choice("allocation", p.allocation, kAllocations);
 }
-template <class V> void visit(V& v, AeroParams& p) {
+template <class V>
+void visit(V& v, AeroParams& p) {
   v("parasitic_linear", p.parasitic_linear, range(0.0, 100.0));
   v("parasitic_quadratic", p.parasitic_quadratic, range(0.0, 100.0));
   v("rotor_drag", p.rotor_drag, range(0.0, 10.0));
   v("translational_lift", p.translational_lift, range(0.0, 100.0));
   v("axial_inflow", p.axial_inflow, range(0.0, 10.0));
 }
-template <class V> void visit(V& v, DisturbanceParams& p) {
+template <class V>
+void visit(V& v, DisturbanceParams& p) {
   v.choice("model", p.model, kDisturbanceModels);
   v("force", p.force, finite());
   v("linear_coefficient", p.linear_coefficient, nonneg());
   v("quadratic_coefficient", p.quadratic_coefficient, nonneg());
   v.section("aero", p.aero);
 }
-template <class V> void visit(V& v, TurbulenceParams& p) {
+template <class V>
+void visit(V& v, TurbulenceParams& p) {
   v.choice("severity", p.severity, kSeverities);
   v("altitude", p.altitude, range(0.0, 304.8));
   v("sigma", p.sigma, range(0.0, 100.0));
@@ -103,7 +110,8 @@ template <class V> void visit(V& v, TurbulenceParams& p) {
   v("airspeed", p.airspeed, range(0.1, 1000.0));
   v("airspeed_floor", p.airspeed_floor, range(0.1, 1000.0));
 }
-template <class V> void visit(V& v, GustParams& p) {
+template <class V>
+void visit(V& v, GustParams& p) {
   v.choice("shape", p.shape, kGustShapes);
   v("amplitude", p.amplitude, range(-200.0, 200.0));
   v("onset", p.onset, range(0.0, 1e5));
@@ -111,12 +119,14 @@ template <class V> void visit(V& v, GustParams& p) {
   v("length", p.length, range(1e-3, 1e6));
   v("period", p.period, range(0.0, 1e5));
 }
-template <class V> void visit(V& v, SinusoidParams& p) {
+template <class V>
+void visit(V& v, SinusoidParams& p) {
   v("amplitude", p.amplitude, range(-200.0, 200.0));
   v("frequency", p.frequency, range(0.0, 1e4));
   v("phase", p.phase, finite());
 }
-template <class V> void visit(V& v, WindCsvParams& p) {
+template <class V>
+void visit(V& v, WindCsvParams& p) {
   v("path", p.path);
   if constexpr (std::is_same_v<V, Reader>) {
     // A relative path is relative to the config file that names it.
@@ -126,7 +136,8 @@ template <class V> void visit(V& v, WindCsvParams& p) {
       p.path = (std::filesystem::path(c->file).parent_path() / p.path).lexically_normal().string();
   }
 }
-template <class V> void visit(V& v, WindParams& p) {
+template <class V>
+void visit(V& v, WindParams& p) {
   v.choice("model", p.model, kWindModels);
   v("mean", p.mean, finite());
   v("time_constant", p.time_constant, positive());
@@ -139,21 +150,25 @@ template <class V> void visit(V& v, WindParams& p) {
   v.section("sinusoid", p.sinusoid);
   v.section("csv", p.csv);
   if constexpr (std::is_same_v<V, Reader>)
-    if (p.model == WindParams::Model::kCsv && !p.csv.path.empty()) p.csv.series = load_wind_csv(p.csv.path);
+    if (p.model == WindParams::Model::kCsv && !p.csv.path.empty())
+      p.csv.series = load_wind_csv(p.csv.path);
 }
-template <class V> void visit(V& v, SensorChannel& p) {
+template <class V>
+void visit(V& v, SensorChannel& p) {
   v("noise_std", p.noise_std, nonneg());
   v("rate", p.rate, range(0.0, 1e5));
   v("delay", p.delay, range(0.0, 10.0));
   v("lowpass_cutoff", p.lowpass_cutoff, range(0.0, 1e5));
 }
-template <class V> void visit(V& v, SensorParams& p) {
+template <class V>
+void visit(V& v, SensorParams& p) {
   v.section("position", p.position);
   v.section("velocity", p.velocity);
   v.section("attitude", p.attitude);
   v.section("body_rate", p.body_rate);
 }
-template <class V> void visit(V& v, BacksteppingGains& p) {
+template <class V>
+void visit(V& v, BacksteppingGains& p) {
   v("k1", p.k1, positive());
   v("k2", p.k2, positive());
   v("k3", p.k3, positive());
@@ -161,25 +176,29 @@ template <class V> void visit(V& v, BacksteppingGains& p) {
   v("k5", p.k5, positive());
   v("k_df", p.k_df, positive());
 }
-template <class V> void visit(V& v, ControllerClamps& p) {
+template <class V>
+void visit(V& v, ControllerClamps& p) {
   v("enabled", p.enabled);
   v("delta1", p.delta1, positive());
   v("thrust", p.thrust, positive());
   v("z", p.z, positive());
 }
-template <class V> void visit(V& v, YawParams& p) {
+template <class V>
+void visit(V& v, YawParams& p) {
   v.choice("law", p.law, kYawLaws);
   v("k_psi", p.k_psi, positive());
   v("k_r", p.k_r, positive());
   v("psi_d", p.psi_d, range(-M_PI, M_PI));
 }
-template <class V> void visit(V& v, ControllerModel& p) {
+template <class V>
+void visit(V& v, ControllerModel& p) {
   v("mass", p.mass, range(1e-3, 1e4));
   v("inertia", p.inertia, range(1e-7, 1e4));
   v("gravity", p.gravity, range(0.0, 100.0));
 }
 // Per-law sections (controller.<entry.section>): one visit per law's parameter struct.
-template <class V> void visit(V& v, Se3Params& p) {
+template <class V>
+void visit(V& v, Se3Params& p) {
   v("k_x", p.k_x, positive());
   v("k_v", p.k_v, positive());
   v("k_R", p.k_R, positive());
@@ -189,30 +208,51 @@ template <class V> void visit(V& v, Se3Params& p) {
 const Names<Px4Params::VelocityOutput> kPx4VelocityOutputs = {
     {"acceleration", Px4Params::VelocityOutput::kAcceleration},
     {"thrust", Px4Params::VelocityOutput::kThrust}};
-template <class V> void visit(V& v, Px4Params& p) {
+template <class V>
+void visit(V& v, Px4Params& p) {
   v.choice("velocity_output", p.velocity_output, kPx4VelocityOutputs);
   v("anti_windup", p.anti_windup);
   v("desaturate", p.desaturate);
-  for (auto [key, x] : {std::pair{"MPC_XY_P", &p.MPC_XY_P}, {"MPC_Z_P", &p.MPC_Z_P},
-                        {"MPC_XY_VEL_P_ACC", &p.MPC_XY_VEL_P_ACC}, {"MPC_Z_VEL_P_ACC", &p.MPC_Z_VEL_P_ACC},
-                        {"MPC_VELD_LP", &p.MPC_VELD_LP}, {"MPC_XY_VEL_MAX", &p.MPC_XY_VEL_MAX},
-                        {"MPC_Z_VEL_MAX_UP", &p.MPC_Z_VEL_MAX_UP}, {"MPC_Z_VEL_MAX_DN", &p.MPC_Z_VEL_MAX_DN},
-                        {"MC_ROLL_P", &p.MC_ROLL_P}, {"MC_PITCH_P", &p.MC_PITCH_P}, {"MC_YAW_P", &p.MC_YAW_P},
-                        {"MC_ROLLRATE_MAX", &p.MC_ROLLRATE_MAX}, {"MC_PITCHRATE_MAX", &p.MC_PITCHRATE_MAX},
-                        {"MC_YAWRATE_MAX", &p.MC_YAWRATE_MAX}, {"MC_ROLLRATE_K", &p.MC_ROLLRATE_K},
-                        {"MC_PITCHRATE_K", &p.MC_PITCHRATE_K}, {"MC_YAWRATE_K", &p.MC_YAWRATE_K},
-                        {"rotor_thrust_max", &p.rotor_thrust_max}, {"rotor_torque_max", &p.rotor_torque_max}})
+  for (auto [key, x] : {std::pair{"MPC_XY_P", &p.MPC_XY_P},
+                        {"MPC_Z_P", &p.MPC_Z_P},
+                        {"MPC_XY_VEL_P_ACC", &p.MPC_XY_VEL_P_ACC},
+                        {"MPC_Z_VEL_P_ACC", &p.MPC_Z_VEL_P_ACC},
+                        {"MPC_VELD_LP", &p.MPC_VELD_LP},
+                        {"MPC_XY_VEL_MAX", &p.MPC_XY_VEL_MAX},
+                        {"MPC_Z_VEL_MAX_UP", &p.MPC_Z_VEL_MAX_UP},
+                        {"MPC_Z_VEL_MAX_DN", &p.MPC_Z_VEL_MAX_DN},
+                        {"MC_ROLL_P", &p.MC_ROLL_P},
+                        {"MC_PITCH_P", &p.MC_PITCH_P},
+                        {"MC_YAW_P", &p.MC_YAW_P},
+                        {"MC_ROLLRATE_MAX", &p.MC_ROLLRATE_MAX},
+                        {"MC_PITCHRATE_MAX", &p.MC_PITCHRATE_MAX},
+                        {"MC_YAWRATE_MAX", &p.MC_YAWRATE_MAX},
+                        {"MC_ROLLRATE_K", &p.MC_ROLLRATE_K},
+                        {"MC_PITCHRATE_K", &p.MC_PITCHRATE_K},
+                        {"MC_YAWRATE_K", &p.MC_YAWRATE_K},
+                        {"rotor_thrust_max", &p.rotor_thrust_max},
+                        {"rotor_torque_max", &p.rotor_torque_max}})
     v(key, *x, positive());
-  for (auto [key, x] : {std::pair{"MPC_XY_VEL_I_ACC", &p.MPC_XY_VEL_I_ACC}, {"MPC_XY_VEL_D_ACC", &p.MPC_XY_VEL_D_ACC},
-                        {"MPC_Z_VEL_I_ACC", &p.MPC_Z_VEL_I_ACC}, {"MPC_Z_VEL_D_ACC", &p.MPC_Z_VEL_D_ACC},
-                        {"MC_ROLLRATE_P", &p.MC_ROLLRATE_P}, {"MC_ROLLRATE_I", &p.MC_ROLLRATE_I},
-                        {"MC_ROLLRATE_D", &p.MC_ROLLRATE_D}, {"MC_ROLLRATE_FF", &p.MC_ROLLRATE_FF},
-                        {"MC_RR_INT_LIM", &p.MC_RR_INT_LIM}, {"MC_PITCHRATE_P", &p.MC_PITCHRATE_P},
-                        {"MC_PITCHRATE_I", &p.MC_PITCHRATE_I}, {"MC_PITCHRATE_D", &p.MC_PITCHRATE_D},
-                        {"MC_PITCHRATE_FF", &p.MC_PITCHRATE_FF}, {"MC_PR_INT_LIM", &p.MC_PR_INT_LIM},
-                        {"MC_YAWRATE_P", &p.MC_YAWRATE_P}, {"MC_YAWRATE_I", &p.MC_YAWRATE_I},
-                        {"MC_YAWRATE_D", &p.MC_YAWRATE_D}, {"MC_YAWRATE_FF", &p.MC_YAWRATE_FF},
-                        {"MC_YR_INT_LIM", &p.MC_YR_INT_LIM}, {"IMU_DGYRO_CUTOFF", &p.IMU_DGYRO_CUTOFF},
+  for (auto [key, x] : {std::pair{"MPC_XY_VEL_I_ACC", &p.MPC_XY_VEL_I_ACC},
+                        {"MPC_XY_VEL_D_ACC", &p.MPC_XY_VEL_D_ACC},
+                        {"MPC_Z_VEL_I_ACC", &p.MPC_Z_VEL_I_ACC},
+                        {"MPC_Z_VEL_D_ACC", &p.MPC_Z_VEL_D_ACC},
+                        {"MC_ROLLRATE_P", &p.MC_ROLLRATE_P},
+                        {"MC_ROLLRATE_I", &p.MC_ROLLRATE_I},
+                        {"MC_ROLLRATE_D", &p.MC_ROLLRATE_D},
+                        {"MC_ROLLRATE_FF", &p.MC_ROLLRATE_FF},
+                        {"MC_RR_INT_LIM", &p.MC_RR_INT_LIM},
+                        {"MC_PITCHRATE_P", &p.MC_PITCHRATE_P},
+                        {"MC_PITCHRATE_I", &p.MC_PITCHRATE_I},
+                        {"MC_PITCHRATE_D", &p.MC_PITCHRATE_D},
+                        {"MC_PITCHRATE_FF", &p.MC_PITCHRATE_FF},
+                        {"MC_PR_INT_LIM", &p.MC_PR_INT_LIM},
+                        {"MC_YAWRATE_P", &p.MC_YAWRATE_P},
+                        {"MC_YAWRATE_I", &p.MC_YAWRATE_I},
+                        {"MC_YAWRATE_D", &p.MC_YAWRATE_D},
+                        {"MC_YAWRATE_FF", &p.MC_YAWRATE_FF},
+                        {"MC_YR_INT_LIM", &p.MC_YR_INT_LIM},
+                        {"IMU_DGYRO_CUTOFF", &p.IMU_DGYRO_CUTOFF},
                         {"MC_YAW_TQ_CUTOFF", &p.MC_YAW_TQ_CUTOFF}})
     v(key, *x, nonneg());
   v("MPC_TILTMAX_AIR", p.MPC_TILTMAX_AIR, range(0.1, 89.0));
@@ -223,12 +263,14 @@ template <class V> void visit(V& v, Px4Params& p) {
   v("MC_YAW_WEIGHT", p.MC_YAW_WEIGHT, range(0.0, 1.0));
   v("yaw_sp", p.yaw_sp, range(-M_PI, M_PI));
 }
-template <class V> void visit(V& v, ControllerParams::LoopRates& p) {
+template <class V>
+void visit(V& v, ControllerParams::LoopRates& p) {
   v("position", p.position, range(1e-3, 1e5));
   v("attitude", p.attitude, range(1e-3, 1e5));
 }
 // The backstepping family's keys sit flat in controller: (the paper's configs).
-template <class V> void visit(V& v, BacksteppingParams& p) {
+template <class V>
+void visit(V& v, BacksteppingParams& p) {
   v.section("gains", p.gains);
   v.section("clamps", p.clamps);
   v.section("yaw", p.yaw);
@@ -237,16 +279,25 @@ template <class V> void visit(V& v, BacksteppingParams& p) {
 }
 // Every other law's keys in its own section (controller.se3, controller.px4), as before the
 // tagged choice, so that configs and sweep keys such as controller.se3.k_x keep their spelling.
-template <class V> void visit_law(V& v, BacksteppingParams& p) { visit(v, p); }
-template <class V> void visit_law(V& v, Se3Params& p) { v.section("se3", p); }
-template <class V> void visit_law(V& v, Px4Params& p) { v.section("px4", p); }
+template <class V>
+void visit_law(V& v, BacksteppingParams& p) {
+  visit(v, p);
+}
+template <class V>
+void visit_law(V& v, Se3Params& p) {
+  v.section("se3", p);
+}
+template <class V>
+void visit_law(V& v, Px4Params& p) {
+  v.section("px4", p);
+}
 
 /// A name for each law family (the alternatives of ControllerLaw), for messages and docs.
 const std::array<const char*, std::variant_size_v<ControllerLaw>> kLawFamilies = {
     "the backstepping laws", "the SE(3) law", "the PX4-style cascade"};
 static_assert(std::is_same_v<std::variant_alternative_t<0, ControllerLaw>, BacksteppingParams> &&
-              std::is_same_v<std::variant_alternative_t<1, ControllerLaw>, Se3Params> &&
-              std::is_same_v<std::variant_alternative_t<2, ControllerLaw>, Px4Params>,
+                  std::is_same_v<std::variant_alternative_t<1, ControllerLaw>, Se3Params> &&
+                  std::is_same_v<std::variant_alternative_t<2, ControllerLaw>, Px4Params>,
               "kLawFamilies follows the order of ControllerLaw");
 
 /// The keys under controller: that the law family `law_index` declares.
@@ -255,7 +306,8 @@ std::vector<std::string> law_keys(std::size_t law_index);
 [[noreturn]] void wrong_law_key(const ConfigNode& n, const std::string& key, std::size_t key_law,
                                 ControllerParams::Type type);
 
-template <class V> void visit(V& v, ControllerParams& p) {
+template <class V>
+void visit(V& v, ControllerParams& p) {
   v.choice("type", p.type, kControllerTypes);
   v.choice("mode", p.mode, kModes);
   v("rate", p.rate, range(1e-3, 1e5));
@@ -279,7 +331,8 @@ template <class V> void visit(V& v, ControllerParams& p) {
   }
   std::visit([&](auto& law) { visit_law(v, law); }, p.law);
 }
-template <class V> void visit(V& v, Figure8Params& p) {
+template <class V>
+void visit(V& v, Figure8Params& p) {
   v("A", p.A, finite());
   v("B", p.B, finite());
   v("center", p.center, finite());
@@ -289,19 +342,25 @@ template <class V> void visit(V& v, Figure8Params& p) {
   v.choice("phase", p.phase, kFigure8Phases);
   v("authors_pi", p.authors_pi, range(3.0, 3.3));
 }
-template <class V> void visit(V& v, HoverParams& p) { v("position", p.position, finite()); }
-template <class V> void visit(V& v, CircleParams& p) {
+template <class V>
+void visit(V& v, HoverParams& p) {
+  v("position", p.position, finite());
+}
+template <class V>
+void visit(V& v, CircleParams& p) {
   v("radius", p.radius, nonneg());
   v("center", p.center, finite());
   v("period", p.period, range(1e-2, 1e6));
 }
-template <class V> void visit(V& v, InitialState& p) {
+template <class V>
+void visit(V& v, InitialState& p) {
   v("position", p.position, finite());
   v("velocity", p.velocity, finite());
   v("euler", p.euler, range(-M_PI, M_PI));
   v("body_rate", p.body_rate, finite());
 }
-template <class V> void visit(V& v, IntegratorParams& p) {
+template <class V>
+void visit(V& v, IntegratorParams& p) {
   v.choice("method", p.method, kMethods);
   v("rtol", p.rtol, range(1e-14, 1e-1));
   v("atol", p.atol, range(1e-16, 1.0));
@@ -309,18 +368,21 @@ template <class V> void visit(V& v, IntegratorParams& p) {
   v("max_step", p.max_step, nonneg());
   v("max_steps", p.max_steps, range(1, 1e9));
 }
-template <class V> void visit(V& v, OutputParams& p) {
+template <class V>
+void visit(V& v, OutputParams& p) {
   v("rate", p.rate, range(1e-3, 1e6));
   v("path", p.path);
   v("reference_derivatives", p.reference_derivatives);
 }
-template <class V> void visit(V& v, LimitsParams& p) {
+template <class V>
+void visit(V& v, LimitsParams& p) {
   v("max_tilt", p.max_tilt, range(1e-3, M_PI));
   v("ground_z", p.ground_z, finite());
   v("max_position_error", p.max_position_error, positive());
   v("max_work", p.max_work, range(1.0, 1e18));
 }
-template <class V> void visit(V& v, MetricsParams& p) {
+template <class V>
+void visit(V& v, MetricsParams& p) {
   v("window_start", p.window_start, nonneg());
   v("window_end", p.window_end, positive());
 }
@@ -367,17 +429,21 @@ void write_variant(Writer& w, YAML::Emitter& e, const char* key, std::variant<P.
 
 const std::array<const char*, 3> kTrajectoryTypes = {"figure8", "hover", "circle"};
 static_assert(std::is_same_v<std::variant_alternative_t<0, TrajectoryParams>, Figure8Params> &&
-              std::is_same_v<std::variant_alternative_t<1, TrajectoryParams>, HoverParams> &&
-              std::is_same_v<std::variant_alternative_t<2, TrajectoryParams>, CircleParams>,
+                  std::is_same_v<std::variant_alternative_t<1, TrajectoryParams>, HoverParams> &&
+                  std::is_same_v<std::variant_alternative_t<2, TrajectoryParams>, CircleParams>,
               "kTrajectoryTypes follows the order of TrajectoryParams");
 
 /// Lists the keys a visit declares: every top-level key, and which of them are sections.
 struct KeyLister {
   std::vector<std::string> keys, sections;
   template <class T, class... Rest>
-  void operator()(const char* key, T&, Rest&&...) { keys.emplace_back(key); }
+  void operator()(const char* key, T&, Rest&&...) {
+    keys.emplace_back(key);
+  }
   template <class E, class N>
-  void choice(const char* key, E&, const N&) { keys.emplace_back(key); }
+  void choice(const char* key, E&, const N&) {
+    keys.emplace_back(key);
+  }
   template <class S>
   void section(const char* key, S&) {
     keys.emplace_back(key);
@@ -385,7 +451,8 @@ struct KeyLister {
   }
 };
 
-template <class V> void visit_top(V& v, Scenario& s) {
+template <class V>
+void visit_top(V& v, Scenario& s) {
   v("name", s.name);
   v("seed", s.seed);
   v("duration", s.duration, range(1e-3, 1e5));
@@ -396,7 +463,8 @@ template <class V> void visit_top(V& v, Scenario& s) {
   v.section("sensors", s.sensors);
   v.section("controller", s.controller);
 }
-template <class V> void visit_rest(V& v, Scenario& s) {
+template <class V>
+void visit_rest(V& v, Scenario& s) {
   v.section("initial", s.initial);
   v.section("integrator", s.integrator);
   v.section("output", s.output);
@@ -407,6 +475,5 @@ template <class V> void visit_rest(V& v, Scenario& s) {
 void write_sitl(Writer& w, Scenario& s) {
   if (s.sitl.enabled) w.section("sitl", s.sitl);
 }
-
 
 }  // namespace dobibs::schema

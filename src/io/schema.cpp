@@ -22,7 +22,8 @@ std::optional<std::uint64_t> parse_decimal_uint64(const std::string& text, std::
 }
 
 std::string decimal_expectation(std::uint64_t lo, std::uint64_t hi) {
-  if (lo == 0 && hi == UINT64_MAX) return "a non-negative integer below 2^64";  // decimal digits only
+  if (lo == 0 && hi == UINT64_MAX)
+    return "a non-negative integer below 2^64";  // decimal digits only
   return "a decimal integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
 }
 
@@ -30,10 +31,14 @@ namespace schema {
 
 std::string shown(const ConfigNode& n) {
   switch (n.kind) {
-    case ConfigNode::Kind::kNull: return "null";
-    case ConfigNode::Kind::kScalar: return "'" + n.scalar + "'";
-    case ConfigNode::Kind::kSeq: return "a list of " + std::to_string(n.seq.size());
-    case ConfigNode::Kind::kMap: return "a mapping";
+    case ConfigNode::Kind::kNull:
+      return "null";
+    case ConfigNode::Kind::kScalar:
+      return "'" + n.scalar + "'";
+    case ConfigNode::Kind::kSeq:
+      return "a list of " + std::to_string(n.seq.size());
+    case ConfigNode::Kind::kMap:
+      return "a mapping";
   }
   return "?";
 }
@@ -120,7 +125,8 @@ std::string node_to_string(const ConfigNode& n, const std::string& key) {
 std::uint64_t node_to_uint64(const ConfigNode& n, const std::string& key) {
   // Parsed as an integer (not through a double) so that every uint64 is exact; the same parser
   // as --seed on the command line.
-  const auto v = n.kind == ConfigNode::Kind::kScalar ? parse_decimal_uint64(n.scalar) : std::nullopt;
+  const auto v =
+      n.kind == ConfigNode::Kind::kScalar ? parse_decimal_uint64(n.scalar) : std::nullopt;
   if (!v) bad(n, key, decimal_expectation(0, UINT64_MAX));
   return *v;
 }
@@ -133,8 +139,10 @@ long node_to_integer(const ConfigNode& n, const std::string& key, long lo, long 
   bool ok = n.kind == ConfigNode::Kind::kScalar && t.size() > first && t.size() <= first + 18;
   long v = 0;
   for (size_t i = first; ok && i < t.size(); ++i) {
-    if (t[i] < '0' || t[i] > '9') ok = false;
-    else v = v * 10 + (t[i] - '0');  // at most 18 digits: no overflow
+    if (t[i] < '0' || t[i] > '9')
+      ok = false;
+    else
+      v = v * 10 + (t[i] - '0');  // at most 18 digits: no overflow
   }
   if (neg) v = -v;
   if (!ok || v < lo || v > hi)

@@ -36,20 +36,29 @@ struct Check {
   double lo = 0.0, hi = 0.0;
   bool ok(double x) const {
     switch (kind) {
-      case Kind::kFinite: return std::isfinite(x);
-      case Kind::kPositive: return x > 0.0;
-      case Kind::kNonNegative: return x >= 0.0;
-      case Kind::kRange: return x >= lo && x <= hi;
+      case Kind::kFinite:
+        return std::isfinite(x);
+      case Kind::kPositive:
+        return x > 0.0;
+      case Kind::kNonNegative:
+        return x >= 0.0;
+      case Kind::kRange:
+        return x >= lo && x <= hi;
     }
     return false;
   }
   std::string describe() const {
     std::ostringstream o;
     switch (kind) {
-      case Kind::kFinite: return "a finite number";
-      case Kind::kPositive: return "a positive number";
-      case Kind::kNonNegative: return "a non-negative number";
-      case Kind::kRange: o << "a number in [" << lo << ", " << hi << "]"; return o.str();
+      case Kind::kFinite:
+        return "a finite number";
+      case Kind::kPositive:
+        return "a positive number";
+      case Kind::kNonNegative:
+        return "a non-negative number";
+      case Kind::kRange:
+        o << "a number in [" << lo << ", " << hi << "]";
+        return o.str();
     }
     return "?";
   }
@@ -69,7 +78,8 @@ class Reader {
  public:
   Reader(const ConfigNode& n, std::string path, Locations& loc)
       : n_(n), path_(std::move(path)), loc_(loc) {
-    if (n_.kind != ConfigNode::Kind::kMap) bad(n_, path_.empty() ? "top level" : path_, "a mapping");
+    if (n_.kind != ConfigNode::Kind::kMap)
+      bad(n_, path_.empty() ? "top level" : path_, "a mapping");
   }
 
   std::string key_path(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
@@ -101,7 +111,8 @@ class Reader {
     if (const ConfigNode* c = get(key)) out = node_to_string(*c, key_path(key));
   }
   void operator()(const char* key, long& out, Check chk = finite()) {
-    if (const ConfigNode* c = get(key)) out = static_cast<long>(read_integer(*c, key_path(key), chk));
+    if (const ConfigNode* c = get(key))
+      out = static_cast<long>(read_integer(*c, key_path(key), chk));
   }
   void operator()(const char* key, std::uint64_t& out) {
     const ConfigNode* c = get(key);
@@ -179,8 +190,9 @@ class Reader {
     const double v = parse_double(c, &ok);
     if (!ok) bad(c, key, chk.describe());
     if (!std::isfinite(v))
-      bad(c, key, chk.kind == Check::Kind::kFinite ? chk.describe()
-                                                  : "a finite number (" + chk.describe() + ")");
+      bad(c, key,
+          chk.kind == Check::Kind::kFinite ? chk.describe()
+                                           : "a finite number (" + chk.describe() + ")");
     if (!chk.ok(v)) bad(c, key, chk.describe());
     return v;
   }
@@ -218,7 +230,9 @@ class Writer {
   void operator()(const char* key, std::string& v) {
     e_ << YAML::Key << key << YAML::Value << YAML::DoubleQuoted << v;
   }
-  void operator()(const char* key, long& v, Check = finite()) { e_ << YAML::Key << key << YAML::Value << v; }
+  void operator()(const char* key, long& v, Check = finite()) {
+    e_ << YAML::Key << key << YAML::Value << v;
+  }
   void operator()(const char* key, std::uint64_t& v) { e_ << YAML::Key << key << YAML::Value << v; }
   template <class T>
   void operator()(const char* key, std::optional<T>& v, Check c = finite()) {
@@ -246,7 +260,6 @@ class Writer {
  private:
   YAML::Emitter& e_;
 };
-
 
 /// The cross-field checks of a scenario whose keys were read at `loc` (scenario_checks.cpp);
 /// throws ConfigError naming the key and where it was read.

@@ -8,13 +8,13 @@
 
 namespace dobibs::schema {
 
-
 // The SITL replica (`sitl:`, issue 15): a preset, the ablation switches, then every parameter.
 using sitl::AuthorsCodeParams;
 using sitl::SitlPipelineParams;
 using sitl::SitlReplicaParams;
-const Names<SitlReplicaParams::Delays> kSitlDelays = {{"authors", SitlReplicaParams::Delays::kAuthors},
-                                                      {"matched", SitlReplicaParams::Delays::kMatched}};
+const Names<SitlReplicaParams::Delays> kSitlDelays = {
+    {"authors", SitlReplicaParams::Delays::kAuthors},
+    {"matched", SitlReplicaParams::Delays::kMatched}};
 const Names<SitlReplicaParams::Rates> kSitlRates = {{"authors", SitlReplicaParams::Rates::kAuthors},
                                                     {"250hz", SitlReplicaParams::Rates::k250Hz}};
 const Names<bool> kSitlEstimators = {{"lpe", false}, {"truth", true}};
@@ -37,13 +37,15 @@ const Names<AuthorsCodeParams::ThrustOutput> kSitlThrustOutputs = {
     {"law", AuthorsCodeParams::ThrustOutput::kLaw},
     {"pid2019", AuthorsCodeParams::ThrustOutput::kPid2019}};
 
-template <class V> void visit(V& v, sitl::JitterParams& p) {
+template <class V>
+void visit(V& v, sitl::JitterParams& p) {
   v("mean", p.mean, range(1e-4, 10.0));
   v("spread", p.spread, nonneg());
   v("quantum", p.quantum, nonneg());
   v("min_period", p.min_period, nonneg());
 }
-template <class V> void visit(V& v, sitl::JmavsimSensorParams& p) {
+template <class V>
+void visit(V& v, sitl::JmavsimSensorParams& p) {
   v("noise_acc", p.noise_acc, nonneg());
   v("noise_gyo", p.noise_gyo, nonneg());
   v("noise_mag", p.noise_mag, nonneg());
@@ -53,7 +55,8 @@ template <class V> void visit(V& v, sitl::JmavsimSensorParams& p) {
   v("gps_noise_std_dev", p.gps_noise_std_dev, nonneg());
   v("gps_correlation_time", p.gps_correlation_time, range(1.0, 1e9));
 }
-template <class V> void visit(V& v, sitl::LpeParams& p) {
+template <class V>
+void visit(V& v, sitl::LpeParams& p) {
   v("gps_delay", p.gps_delay, range(0.0, 0.5));
   v("x_lp", p.x_lp, positive());
   v("acc_xy", p.acc_xy, positive());
@@ -68,14 +71,16 @@ template <class V> void visit(V& v, sitl::LpeParams& p) {
   v("pn_b", p.pn_b, nonneg());
   v("gravity", p.gravity, range(0.0, 100.0));
 }
-template <class V> void visit(V& v, sitl::AttitudeQParams& p) {
+template <class V>
+void visit(V& v, sitl::AttitudeQParams& p) {
   v("w_acc", p.w_acc, nonneg());
   v("w_mag", p.w_mag, nonneg());
   v("w_gyro_bias", p.w_gyro_bias, nonneg());
   v("bias_max", p.bias_max, nonneg());
   v("lp_cutoff", p.lp_cutoff, positive());
 }
-template <class V> void visit(V& v, sitl::OutputPathParams& p) {
+template <class V>
+void visit(V& v, sitl::OutputPathParams& p) {
   v("hover_thrust", p.hover_thrust, finite());
   v("thrust_gain", p.thrust_gain, positive());
   v("hover_normalised", p.hover_normalised, range(0.0, 1.0));
@@ -84,7 +89,8 @@ template <class V> void visit(V& v, sitl::OutputPathParams& p) {
   v("inertia", p.inertia, positive());
   v("torque_max", p.torque_max, range(0.0, 1.0));
 }
-template <class V> void visit(V& v, AuthorsCodeParams& p) {
+template <class V>
+void visit(V& v, AuthorsCodeParams& p) {
   v("enabled", p.enabled);
   v.choice("integrator_reset", p.integrator_reset, kSitlResets);
   v("integrate_then_use", p.integrate_then_use);
@@ -102,7 +108,8 @@ template <class V> void visit(V& v, AuthorsCodeParams& p) {
   v("k_psi1", p.k_psi1, nonneg());
   v("k_psi2", p.k_psi2, nonneg());
 }
-template <class V> void visit(V& v, sitl::ProcedureParams& p) {
+template <class V>
+void visit(V& v, sitl::ProcedureParams& p) {
   v("enabled", p.enabled);
   v("hover_duration", p.hover_duration, range(0.1, 600.0));
   v("start", p.start, finite());
@@ -114,7 +121,8 @@ template <class V> void visit(V& v, sitl::ProcedureParams& p) {
   v("position_rate", p.position_rate, range(1e-3, 1e5));
   v.section("px4", p.px4);
 }
-template <class V> void visit(V& v, SitlReplicaParams& p) {
+template <class V>
+void visit(V& v, SitlReplicaParams& p) {
   v("enabled", p.enabled);
   v("preset", p.preset);
   v.choice("estimator", p.pipeline.estimator_truth, kSitlEstimators);
@@ -145,9 +153,12 @@ void read_sitl(Reader& r, SitlReplicaParams& p) {
   if (c->kind == ConfigNode::Kind::kMap) {
     if (const ConfigNode* pr = c->find("preset")) {
       const std::string name = node_to_string(*pr, "sitl.preset");
-      if (name == "2019") p = sitl::sitl_preset_2019();
-      else if (name == "2020") p = sitl::sitl_preset_2020();
-      else if (!name.empty()) bad(*pr, "sitl.preset", "one of 2019, 2020");
+      if (name == "2019")
+        p = sitl::sitl_preset_2019();
+      else if (name == "2020")
+        p = sitl::sitl_preset_2020();
+      else if (!name.empty())
+        bad(*pr, "sitl.preset", "one of 2019, 2020");
     }
   }
   Reader sub(*c, "sitl", r.locations());

@@ -22,10 +22,12 @@ std::string fmt(double v) {
 void require_trace_format(hid_t file) {
   if (!h5::exists(file, "/")) h5::fail("no root group");
   const h5::Group root(H5Gopen2(file, "/", H5P_DEFAULT), "cannot open the root group");
-  if (H5Aexists(root.get(), "format") <= 0) h5::fail("no attribute 'format' (not a dobibs-sim trace?)");
+  if (H5Aexists(root.get(), "format") <= 0)
+    h5::fail("no attribute 'format' (not a dobibs-sim trace?)");
   const auto format = h5::read_attr_strings(root.get(), "format");
   if (format.empty() || format[0] != "dobibs-trace")
-    h5::fail("format is '" + (format.empty() ? std::string() : format[0]) + "', expected dobibs-trace");
+    h5::fail("format is '" + (format.empty() ? std::string() : format[0]) +
+             "', expected dobibs-trace");
 }
 
 }  // namespace
@@ -37,7 +39,8 @@ TraceStates read_trace_states(const std::string& path, const std::vector<double>
     const h5::Group root(H5Gopen2(file, "/", H5P_DEFAULT), "cannot open the root group");
     out.config_yaml = h5::read_attr_strings(root.get(), "config_yaml").at(0);
     if (!h5::exists(file, "/controller")) h5::fail("no group /controller");
-    const h5::Group controller(H5Gopen2(file, "/controller", H5P_DEFAULT), "cannot open /controller");
+    const h5::Group controller(H5Gopen2(file, "/controller", H5P_DEFAULT),
+                               "cannot open /controller");
     const auto state_names = h5::read_attr_strings(controller.get(), "controller_state_names");
 
     const h5::Array2 time = h5::read_series(file, "/time");
@@ -49,11 +52,15 @@ TraceStates read_trace_states(const std::string& path, const std::vector<double>
     };
     std::vector<Source> sources;
     const char* ax[3] = {"x", "y", "z"};
-    for (int k = 0; k < 3; ++k) sources.push_back({std::string("p_") + ax[k], "/state/position", size_t(k)});
-    for (int k = 0; k < 3; ++k) sources.push_back({std::string("v_") + ax[k], "/state/velocity", size_t(k)});
+    for (int k = 0; k < 3; ++k)
+      sources.push_back({std::string("p_") + ax[k], "/state/position", size_t(k)});
+    for (int k = 0; k < 3; ++k)
+      sources.push_back({std::string("v_") + ax[k], "/state/velocity", size_t(k)});
     const char* q[4] = {"w", "x", "y", "z"};
-    for (int k = 0; k < 4; ++k) sources.push_back({std::string("q_") + q[k], "/state/quaternion", size_t(k)});
-    for (int k = 0; k < 3; ++k) sources.push_back({std::string("omega_") + ax[k], "/state/body_rate", size_t(k)});
+    for (int k = 0; k < 4; ++k)
+      sources.push_back({std::string("q_") + q[k], "/state/quaternion", size_t(k)});
+    for (int k = 0; k < 3; ++k)
+      sources.push_back({std::string("omega_") + ax[k], "/state/body_rate", size_t(k)});
     // A state name "delta1_x" is column x of /controller/delta1; "u" is the vector /controller/u.
     for (const auto& n : state_names) {
       const auto us = n.rfind('_');
@@ -81,8 +88,10 @@ TraceStates read_trace_states(const std::string& path, const std::vector<double>
         throw ConfigError(path + ": --times: " + fmt(t) + " s is outside the trace's samples [" +
                           fmt(t0) + ", " + fmt(t1) + "] s");
       // The last sample at or before t.
-      const size_t i = static_cast<size_t>(std::upper_bound(time.values.begin(), time.values.end(), t) -
-                                           time.values.begin()) - 1;
+      const size_t i =
+          static_cast<size_t>(std::upper_bound(time.values.begin(), time.values.end(), t) -
+                              time.values.begin()) -
+          1;
       std::vector<double> row = {time.values[i]};
       for (const auto& s : sources) {
         const h5::Array2& d = data.at(s.dataset);

@@ -64,12 +64,15 @@ WindSeries parse_wind_csv(const std::string& text, const std::string& file) {
     if (!header) {
       for (size_t i = 0; i < 4; ++i) {
         if (i >= f.size())
-          throw WindCsvError(file, n, static_cast<int>(line.size()) + 1,
-                             "the header t,wn,we,wd (missing column '" + std::string(kColumns[i]) + "')",
-                             "'" + line + "'");
+          throw WindCsvError(
+              file, n, static_cast<int>(line.size()) + 1,
+              "the header t,wn,we,wd (missing column '" + std::string(kColumns[i]) + "')",
+              "'" + line + "'");
         if (f[i].text != kColumns[i])
-          throw WindCsvError(file, n, f[i].column, "column " + std::to_string(i + 1) + " named '" +
-                             kColumns[i] + "' (header t,wn,we,wd)", "'" + f[i].text + "'");
+          throw WindCsvError(file, n, f[i].column,
+                             "column " + std::to_string(i + 1) + " named '" + kColumns[i] +
+                                 "' (header t,wn,we,wd)",
+                             "'" + f[i].text + "'");
       }
       if (f.size() > 4)
         throw WindCsvError(file, n, f[4].column, "the header t,wn,we,wd and no more columns",
@@ -97,21 +100,24 @@ WindSeries parse_wind_csv(const std::string& text, const std::string& file) {
       std::ostringstream prev;
       prev.precision(17);
       prev << s.t.back();
-      throw WindCsvError(file, n, f[0].column,
-                         "a time t greater than the previous row's " + prev.str() + " (strictly increasing)",
-                         "'" + f[0].text + "'");
+      throw WindCsvError(
+          file, n, f[0].column,
+          "a time t greater than the previous row's " + prev.str() + " (strictly increasing)",
+          "'" + f[0].text + "'");
     }
     s.t.push_back(v[0]);
     s.w.emplace_back(v[1], v[2], v[3]);
   }
   if (!header) throw WindCsvError(file, n + 1, 1, "the header t,wn,we,wd", "an empty file");
-  if (s.t.empty()) throw WindCsvError(file, n + 1, 1, "at least one data row after the header", "none");
+  if (s.t.empty())
+    throw WindCsvError(file, n + 1, 1, "at least one data row after the header", "none");
   return s;
 }
 
 WindSeries load_wind_csv(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
-  if (!f) throw ConfigError(path + ": wind CSV: cannot read the file (expected a CSV file t,wn,we,wd)");
+  if (!f)
+    throw ConfigError(path + ": wind CSV: cannot read the file (expected a CSV file t,wn,we,wd)");
   std::ostringstream ss;
   ss << f.rdbuf();
   return parse_wind_csv(ss.str(), path);

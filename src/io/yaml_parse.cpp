@@ -42,7 +42,8 @@ class LimitScan : public YAML::EventHandler {
   void OnDocumentEnd() override {}
   void OnNull(const YAML::Mark& m, YAML::anchor_t) override { child(m); }
   void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { child(m); }
-  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t, const std::string&) override {
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t,
+                const std::string&) override {
     child(m);
   }
   void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t,
@@ -93,10 +94,8 @@ ConfigNode convert(const YAML::Node& y, const std::string& file, ConvertBudget& 
   }
   if (++budget.nodes > kMaxNodes)
     throw ConfigError(mark_text(file, mark) + ": too many nodes: more than " +
-                      std::to_string(kMaxNodes) +
-                      " after alias expansion (limit; an alias bomb?)");
-  const bool container =
-      y.Type() == YAML::NodeType::Sequence || y.Type() == YAML::NodeType::Map;
+                      std::to_string(kMaxNodes) + " after alias expansion (limit; an alias bomb?)");
+  const bool container = y.Type() == YAML::NodeType::Sequence || y.Type() == YAML::NodeType::Map;
   if (container) {
     for (const auto& a : budget.path)
       if (a.is(y))
@@ -109,7 +108,9 @@ ConfigNode convert(const YAML::Node& y, const std::string& file, ConvertBudget& 
   }
   switch (y.Type()) {
     case YAML::NodeType::Null:
-    case YAML::NodeType::Undefined: n.kind = ConfigNode::Kind::kNull; break;
+    case YAML::NodeType::Undefined:
+      n.kind = ConfigNode::Kind::kNull;
+      break;
     case YAML::NodeType::Scalar:
       n.kind = ConfigNode::Kind::kScalar;
       n.scalar = y.Scalar();
@@ -158,7 +159,8 @@ ConfigNode parse_yaml(const std::string& text, const std::string& file) {
     parser.HandleNextDocument(scan);
     LimitScan rest(file);
     if (parser.HandleNextDocument(rest))
-      throw ConfigError(file + ": more than one YAML document ('---' after the first); a file or "
+      throw ConfigError(file +
+                        ": more than one YAML document ('---' after the first); a file or "
                         "--set value holds exactly one document");
     ConvertBudget budget;
     return convert(YAML::Load(text), file, budget);

@@ -26,9 +26,12 @@ constexpr int kInterpolantDegree = 3;
 
 ARKODE_ERKTableID table(IntegratorParams::Method m) {
   switch (m) {
-    case IntegratorParams::Method::kDormandPrince54: return ARKODE_DORMAND_PRINCE_7_4_5;
-    case IntegratorParams::Method::kBogackiShampine32: return ARKODE_BOGACKI_SHAMPINE_4_2_3;
-    default: throw CvodeError("ARKODE ERKStep: not an explicit Runge-Kutta method", -1);
+    case IntegratorParams::Method::kDormandPrince54:
+      return ARKODE_DORMAND_PRINCE_7_4_5;
+    case IntegratorParams::Method::kBogackiShampine32:
+      return ARKODE_BOGACKI_SHAMPINE_4_2_3;
+    default:
+      throw CvodeError("ARKODE ERKStep: not an explicit Runge-Kutta method", -1);
   }
 }
 

@@ -1,11 +1,12 @@
 // SUNDIALS CVODE (Adams or BDF) behind the Integrator interface; RAII, every call checked. A
 // restart re-estimates the first step at order 1.
-#include <cstdlib>
 #include <cvode/cvode.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 #include <sunnonlinsol/sunnonlinsol_newton.h>
+
+#include <cstdlib>
 
 #include "solvers.hpp"
 #include "sundials_common.hpp"
@@ -44,8 +45,8 @@ class CvodeSolver final : public Integrator {
     check(CVodeSetStopTime(mem_, tstop), "CVodeSetStopTime");
     const int flag = CVode(mem_, tout, s_.y, &t_, CV_NORMAL);
     return sundials::outcome<CV_SUCCESS, CV_TSTOP_RETURN, CV_ROOT_RETURN>(
-        flag, [&] { check(CVodeGetRootInfo(mem_, roots_.data()), "CVodeGetRootInfo"); },
-        "CVODE", &flag_name, t_, failure_flag_, failure_message_);
+        flag, [&] { check(CVodeGetRootInfo(mem_, roots_.data()), "CVodeGetRootInfo"); }, "CVODE",
+        &flag_name, t_, failure_flag_, failure_message_);
   }
   SolverStats stats() const override {
     SolverStats s = done_;

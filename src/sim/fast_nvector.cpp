@@ -129,14 +129,30 @@ void combine(long n, const double* c, const double* const* x, double* z) {
 template <bool kAccumulate>
 void combine(int m, long n, const double* c, const double* const* x, double* z) {
   switch (m) {
-    case 1: combine<1, kAccumulate>(n, c, x, z); break;
-    case 2: combine<2, kAccumulate>(n, c, x, z); break;
-    case 3: combine<3, kAccumulate>(n, c, x, z); break;
-    case 4: combine<4, kAccumulate>(n, c, x, z); break;
-    case 5: combine<5, kAccumulate>(n, c, x, z); break;
-    case 6: combine<6, kAccumulate>(n, c, x, z); break;
-    case 7: combine<7, kAccumulate>(n, c, x, z); break;
-    default: combine<8, kAccumulate>(n, c, x, z); break;
+    case 1:
+      combine<1, kAccumulate>(n, c, x, z);
+      break;
+    case 2:
+      combine<2, kAccumulate>(n, c, x, z);
+      break;
+    case 3:
+      combine<3, kAccumulate>(n, c, x, z);
+      break;
+    case 4:
+      combine<4, kAccumulate>(n, c, x, z);
+      break;
+    case 5:
+      combine<5, kAccumulate>(n, c, x, z);
+      break;
+    case 6:
+      combine<6, kAccumulate>(n, c, x, z);
+      break;
+    case 7:
+      combine<7, kAccumulate>(n, c, x, z);
+      break;
+    default:
+      combine<8, kAccumulate>(n, c, x, z);
+      break;
   }
 }
 
@@ -151,8 +167,10 @@ int linear_combination(int nvec, double* c, N_Vector* X, N_Vector z) {
   for (int i0 = 0; i0 < nvec; i0 += kBlock) {
     const int m = nvec - i0 < kBlock ? nvec - i0 : kBlock;
     for (int k = 0; k < m; ++k) xs[k] = data(X[i0 + k]);
-    if (i0 == 0) combine<false>(m, n, c, xs, zd);
-    else combine<true>(m, n, c + i0, xs, zd);
+    if (i0 == 0)
+      combine<false>(m, n, c, xs, zd);
+    else
+      combine<true>(m, n, c + i0, xs, zd);
   }
   return 0;
 }

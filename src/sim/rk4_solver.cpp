@@ -76,7 +76,7 @@ class Rk4Solver final : public Integrator {
           t_ = tout;
         }
         return seg_k_ == seg_m_ && std::abs(t_ - tstop) <= eps ? Outcome::kReachedStop
-                                                                : Outcome::kReachedTout;
+                                                               : Outcome::kReachedTout;
       }
       if (seg_k_ == seg_m_) {  // at tstop, and tout beyond it: stop there
         std::copy(yn_.begin(), yn_.end(), out_.begin());
@@ -199,11 +199,11 @@ class Rk4Solver final : public Integrator {
   void* user_;
   double max_step_;
   long max_steps_;
-  std::vector<double> out_;     // what state() shows: y at t_ (a step end or dense output)
-  std::vector<double> yn_;      // y at tn_, the end of the last step
-  std::vector<double> y0_;      // y at t0_, the start of the last step
+  std::vector<double> out_;  // what state() shows: y at t_ (a step end or dense output)
+  std::vector<double> yn_;   // y at tn_, the end of the last step
+  std::vector<double> y0_;   // y at t0_, the start of the last step
   std::vector<double> tmp_;
-  std::vector<double> k_[4];    // the last step's stages
+  std::vector<double> k_[4];     // the last step's stages
   std::vector<double> g0_, g1_;  // root functions at the start and end of the step
   double tn_ = 0.0, t0_ = 0.0, h_ = 0.0;
   bool stepped_ = false;

@@ -17,14 +17,22 @@ namespace dobibs {
 
 const char* to_string(RunStatus s) {
   switch (s) {
-    case RunStatus::kOk: return "ok";
-    case RunStatus::kSolverFailure: return "solver_failure";
-    case RunStatus::kNonFinite: return "non_finite";
-    case RunStatus::kControllerGuard: return "controller_guard";
-    case RunStatus::kTiltLimit: return "tilt_limit";
-    case RunStatus::kGround: return "ground";
-    case RunStatus::kDiverged: return "diverged";
-    case RunStatus::kInterrupted: return "interrupted";
+    case RunStatus::kOk:
+      return "ok";
+    case RunStatus::kSolverFailure:
+      return "solver_failure";
+    case RunStatus::kNonFinite:
+      return "non_finite";
+    case RunStatus::kControllerGuard:
+      return "controller_guard";
+    case RunStatus::kTiltLimit:
+      return "tilt_limit";
+    case RunStatus::kGround:
+      return "ground";
+    case RunStatus::kDiverged:
+      return "diverged";
+    case RunStatus::kInterrupted:
+      return "interrupted";
   }
   return "?";
 }
@@ -143,7 +151,7 @@ class Run {
   std::unique_ptr<Integrator> solver_;
   std::vector<Stream> streams_;
   std::vector<double> breakpoints_;
-  std::vector<double> y_;                       // full state at stop times
+  std::vector<double> y_;                          // full state at stop times
   std::vector<double> xc_, xc_dot_, xc_dot_prev_;  // sampled mode controller state
   bool have_prev_ = false;
   ControlCommand held_cmd_;
@@ -231,8 +239,9 @@ bool Run::tick(double t) {
   // Discretisation of the controller's states (docs/model.md): forward Euler as in PX4, or
   // second-order Adams-Bashforth, on the tick period h.
   const double h = 1.0 / sc_.controller.rate;
-  const bool ab2 = sc_.controller.discretisation ==
-                       ControllerParams::Discretisation::kAdamsBashforth2 && have_prev_;
+  const bool ab2 =
+      sc_.controller.discretisation == ControllerParams::Discretisation::kAdamsBashforth2 &&
+      have_prev_;
   for (int i = 0; i < n_ctrl_; ++i)
     xc_[i] += h * (ab2 ? 1.5 * xc_dot_[i] - 0.5 * xc_dot_prev_[i] : xc_dot_[i]);
   xc_dot_prev_ = xc_dot_;
@@ -248,23 +257,31 @@ bool Run::process_events(double t) {
     for (auto& s : streams_) {
       if (static_cast<int>(s.kind) != kind || s.next() > t + kTimeEps) continue;
       switch (s.kind) {
-        case Stream::Kind::kWind: wind_.step(); break;
-        case Stream::Kind::kSample: sensors_.sample(s.channel, t, truth(y_.data())); break;
-        case Stream::Kind::kVisible: break;
+        case Stream::Kind::kWind:
+          wind_.step();
+          break;
+        case Stream::Kind::kSample:
+          sensors_.sample(s.channel, t, truth(y_.data()));
+          break;
+        case Stream::Kind::kVisible:
+          break;
         case Stream::Kind::kTick:
           if (!tick(t)) return false;
           break;
       }
       ++s.k;
     }
-    if (kind == 2 && continuous_ && !sensors_.exact()) held_meas_ = sensors_.read(t, truth(y_.data()));
+    if (kind == 2 && continuous_ && !sensors_.exact())
+      held_meas_ = sensors_.read(t, truth(y_.data()));
   }
   // The SITL replica after the wind step (jMAVSim: wind, then MAVLink I/O, then the vehicle).
   if (sitl_ && sitl_->next_event_time() <= t + kTimeEps) {
     const ControllerStatus st = sitl_->advance(t, plant_, y_.data(), wind_.current());
     if (st != ControllerStatus::kOk) {
-      if (st == ControllerStatus::kNonFiniteInput) fail(RunStatus::kNonFinite, "controller input not finite", t);
-      else fail(RunStatus::kControllerGuard, guard_reason(), t);
+      if (st == ControllerStatus::kNonFiniteInput)
+        fail(RunStatus::kNonFinite, "controller input not finite", t);
+      else
+        fail(RunStatus::kControllerGuard, guard_reason(), t);
       return false;
     }
     held_cmd_ = sitl_->command();
@@ -327,12 +344,17 @@ bool Run::handle(Integrator::Outcome o) {
   const double t = solver_->time();
   switch (o) {
     case Integrator::Outcome::kReachedTout:
-    case Integrator::Outcome::kReachedStop: return check_state(t, solver_->state().data());
+    case Integrator::Outcome::kReachedStop:
+      return check_state(t, solver_->state().data());
     case Integrator::Outcome::kRoot: {
       const auto r = solver_->roots();
-      if (r[0]) fail(RunStatus::kTiltLimit, "tilt beyond " + std::to_string(sc_.limits.max_tilt) + " rad", t);
-      else if (r[1]) fail(RunStatus::kGround, "vehicle below ground", t);
-      else fail(RunStatus::kControllerGuard, guard_reason(), t);
+      if (r[0])
+        fail(RunStatus::kTiltLimit, "tilt beyond " + std::to_string(sc_.limits.max_tilt) + " rad",
+             t);
+      else if (r[1])
+        fail(RunStatus::kGround, "vehicle below ground", t);
+      else
+        fail(RunStatus::kControllerGuard, guard_reason(), t);
       return false;
     }
     case Integrator::Outcome::kFailure: {
@@ -341,8 +363,10 @@ bool Run::handle(Integrator::Outcome o) {
         return false;
       }
       const auto y = solver_->state();
-      const bool finite = std::all_of(y.begin(), y.end(), [](double v) { return std::isfinite(v); });
-      fail(finite ? RunStatus::kSolverFailure : RunStatus::kNonFinite, solver_->failure_message(), t);
+      const bool finite =
+          std::all_of(y.begin(), y.end(), [](double v) { return std::isfinite(v); });
+      fail(finite ? RunStatus::kSolverFailure : RunStatus::kNonFinite, solver_->failure_message(),
+           t);
       return false;
     }
   }
@@ -355,12 +379,12 @@ RunResult Run::execute() {
   const double t0 = sitl_ ? sitl_->start_time() : 0.0;
   y_.assign(n_, 0.0);
   // Hover before switch-on: rotors at the plant's hover thrust m g / 4 each.
-  plant_.make_state(sitl_ ? sitl_->start_position(ic.position) : ic.position, ic.velocity, rotation_from_euler_zyx(ic.euler), ic.body_rate,
-                    ActuatorInput{}, y_);
+  plant_.make_state(sitl_ ? sitl_->start_position(ic.position) : ic.position, ic.velocity,
+                    rotation_from_euler_zyx(ic.euler), ic.body_rate, ActuatorInput{}, y_);
   if (plant_.layout().rotors)
     for (int i = 0; i < 4; ++i)
-      y_[PlantLayout::kF + i] = std::min(sc_.vehicle.mass * sc_.vehicle.gravity / 4.0,
-                                         sc_.actuator.max_rotor_thrust);
+      y_[PlantLayout::kF + i] =
+          std::min(sc_.vehicle.mass * sc_.vehicle.gravity / 4.0, sc_.actuator.max_rotor_thrust);
   xc_.assign(n_ctrl_, 0.0);
   xc_dot_.assign(n_ctrl_, 0.0);
   ctrl_->initial_state(0.0, truth(y_.data()), xc_);
@@ -368,7 +392,8 @@ RunResult Run::execute() {
   held_meas_ = truth(y_.data());
 
   // Stop-time streams.
-  if (wind_.is_stochastic()) streams_.push_back({Stream::Kind::kWind, 1.0 / sc_.wind.step, t0, 1, -1});
+  if (wind_.is_stochastic())
+    streams_.push_back({Stream::Kind::kWind, 1.0 / sc_.wind.step, t0, 1, -1});
   for (int c = 0; c < SensorSuite::kChannels; ++c) {
     if (sitl_ || !sensors_.sampled(c)) continue;  // the replica has its own sensors
     const double rate = 1.0 / sensors_.period(c);
@@ -376,8 +401,10 @@ RunResult Run::execute() {
     if (continuous_ && sensors_.delay(c) > 0)
       streams_.push_back({Stream::Kind::kVisible, rate, sensors_.delay(c), 0, c});
   }
-  if (sitl_) sitl_->init(t0, plant_, y_.data(), wind_.current());
-  else if (!continuous_) streams_.push_back({Stream::Kind::kTick, sc_.controller.rate, 0.0, 0, -1});
+  if (sitl_)
+    sitl_->init(t0, plant_, y_.data(), wind_.current());
+  else if (!continuous_)
+    streams_.push_back({Stream::Kind::kTick, sc_.controller.rate, 0.0, 0, -1});
   for (double b : traj_->breakpoints())
     if (b > kTimeEps && b < sc_.duration - kTimeEps) breakpoints_.push_back(b);
 
@@ -418,7 +445,8 @@ RunResult Run::execute() {
         ++out_k;
       }
     }
-    if (alive && solver_->time() < t_next - kTimeEps) alive = handle(solver_->advance(t_next, t_next));
+    if (alive && solver_->time() < t_next - kTimeEps)
+      alive = handle(solver_->advance(t_next, t_next));
     if (!alive) break;
     t = t_next;
     const auto y = solver_->state();

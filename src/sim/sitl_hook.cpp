@@ -32,7 +32,8 @@ std::unique_ptr<Controller> make_hover_cascade(const Scenario& sc) {
 
 }  // namespace
 
-SitlHook::SitlHook(const Scenario& sc) : flown_(sc.sitl.code.enabled), procedure_(sc.sitl.procedure) {
+SitlHook::SitlHook(const Scenario& sc)
+    : flown_(sc.sitl.code.enabled), procedure_(sc.sitl.procedure) {
   ControllerParams cp = sc.controller;
   // The authors' code divides by whatever u it holds (2019: 2-4 N, negative for large upward
   // errors); the torque clamps decide. Only the paper's law stops at u_min.
@@ -40,10 +41,9 @@ SitlHook::SitlHook(const Scenario& sc) : flown_(sc.sitl.code.enabled), procedure
   if (flown_ && bs) bs->min_thrust = -std::numeric_limits<double>::infinity();
   auto law = make_controller(cp, sc.vehicle);
   const double mass = sc.controller.model.mass.value_or(sc.vehicle.mass);
-  replica_ = std::make_unique<sitl::SitlReplica>(sc.sitl, derive_seed(sc.seed, "sitl"),
-                                                 std::move(law), make_trajectory(sc.trajectory),
-                                                 bs ? bs->gains.k_df : 0.0, mass,
-                                                 make_hover_cascade(sc));
+  replica_ = std::make_unique<sitl::SitlReplica>(
+      sc.sitl, derive_seed(sc.seed, "sitl"), std::move(law), make_trajectory(sc.trajectory),
+      bs ? bs->gains.k_df : 0.0, mass, make_hover_cascade(sc));
 }
 
 double SitlHook::start_time() const { return procedure() ? -procedure_.hover_duration : 0.0; }

@@ -86,9 +86,13 @@ template <int kSuccess, int kStop, int kRoot, class GetRoots>
 Integrator::Outcome outcome(int flag, GetRoots get_roots, const char* package, FlagNameFn name,
                             double t_reached, int& failure_flag, std::string& failure_message) {
   switch (flag) {
-    case kSuccess: return Integrator::Outcome::kReachedTout;
-    case kStop: return Integrator::Outcome::kReachedStop;
-    case kRoot: get_roots(); return Integrator::Outcome::kRoot;
+    case kSuccess:
+      return Integrator::Outcome::kReachedTout;
+    case kStop:
+      return Integrator::Outcome::kReachedStop;
+    case kRoot:
+      get_roots();
+      return Integrator::Outcome::kRoot;
     default:
       failure_flag = flag;
       failure_message =

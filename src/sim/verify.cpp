@@ -41,7 +41,8 @@ Eigen::VectorXd ErrorSystem::x1_dot(double t, std::span<const double> y, double 
   for (double b : loop.trajectory.breakpoints()) straddles = straddles || std::abs(t - b) < 2.0 * h;
   if (straddles)
     return (-25.0 * x1_at(0.0) + 48.0 * x1_at(1.0) - 36.0 * x1_at(2.0) + 16.0 * x1_at(3.0) -
-            3.0 * x1_at(4.0)) / (12.0 * h);
+            3.0 * x1_at(4.0)) /
+           (12.0 * h);
   // Fourth-order central stencil in the flow parameter s of x1(t + s, y + s f).
   return (-x1_at(2.0) + 8.0 * x1_at(1.0) - 8.0 * x1_at(-1.0) + x1_at(-2.0)) / (12.0 * h);
 }
@@ -55,7 +56,7 @@ Eigen::VectorXd ErrorSystem::predicted(double t, std::span<const double> y, cons
   const double m = ctrl.model().m;
   const double i = ctrl.integral(), o = ctrl.observer();
   const int off = ctrl.integral() ? 0 : -1;  // block index shift without delta1
-  auto d = [&](int n) -> Vec3 {            // delta_n, n = 1..5
+  auto d = [&](int n) -> Vec3 {              // delta_n, n = 1..5
     const int b = n - 1 + off;
     return b < 0 ? Vec3::Zero() : Vec3(x1.segment<3>(3 * b));
   };
@@ -72,12 +73,14 @@ Eigen::VectorXd ErrorSystem::predicted(double t, std::span<const double> y, cons
   } else {
     // As printed: row 4 (k_df + k1 + k2), row 5 k R (I - n3 n1^T) R^T with the printed k.
     const double k1 = i * k.k1, kdf = o * k.k_df;
-    const double kp = (1.0 / (m * m) + k.k3 * kdf + k.k3 * k.k2 + m + k1 * kdf + k.k2 * kdf +
-                       m * k.k2 * k1) + 1.0 + k.k4 * (k.k3 + k1 + k.k2 + kdf);
+    const double kp =
+        (1.0 / (m * m) + k.k3 * kdf + k.k3 * k.k2 + m + k1 * kdf + k.k2 * kdf + m * k.k2 * k1) +
+        1.0 + k.k4 * (k.k3 + k1 + k.k2 + kdf);
     row4_coeff_d = (kdf + k1 + k.k2) * dt;
     row5_d = kp * st.R * (Mat3::Identity() - kN3 * kN1.transpose()) * st.R.transpose() * dt;
   }
-  // A (errata): rows of [[-k1,1,0,0,0],[-1,-k2,1/m,0,0],[0,-1/m,-k3,1,0],[0,0,-1,-k4,1],[0,0,0,-1,-k5]].
+  // A (errata): rows of
+  // [[-k1,1,0,0,0],[-1,-k2,1/m,0,0],[0,-1/m,-k3,1,0],[0,0,-1,-k4,1],[0,0,0,-1,-k5]].
   std::vector<Vec3> rows;
   if (ctrl.integral()) rows.push_back(-k.k1 * d(1) + d(2));
   rows.push_back(-i * d(1) - k.k2 * d(2) + d(3) / m);
@@ -205,7 +208,8 @@ std::vector<VerifyReport> verify_error_dynamics(const Scenario& base) {
         // Across a breakpoint of the reference (the end of the period ramp, where p_d'' jumps)
         // the deltas jump: the theorem assumes a smooth p_d. Reported apart.
         bool across = false;
-        for (double b : traj->breakpoints()) across = across || (b > rec0.t[n - 1] && b <= rec0.t[n]);
+        for (double b : traj->breakpoints())
+          across = across || (b > rec0.t[n - 1] && b <= rec0.t[n]);
         if (across)
           rep.V5_jump_at_breakpoints = std::max(rep.V5_jump_at_breakpoints, V5 - prev_V5);
         else
@@ -225,18 +229,21 @@ std::vector<VerifyReport> verify_error_dynamics(const Scenario& base) {
 std::string format_verify_reports(const std::vector<VerifyReport>& reports) {
   std::ostringstream o;
   char buf[512];
-  o << "| variant | status | samples | max rel. residual (corrected) | max rel. residual (printed B) "
-       "| max abs. residual (printed B) | k_df | observed decay rate of d~ | max |d~ - d~0 e^-kt| / |d~0| "
+  o << "| variant | status | samples | max rel. residual (corrected) | max rel. residual (printed "
+       "B) "
+       "| max abs. residual (printed B) | k_df | observed decay rate of d~ | max |d~ - d~0 e^-kt| "
+       "/ |d~0| "
        "| max V5' / max ‖V5'‖ (d_f = 0) | max rel. error of V5' = −Σ k_i ‖δ_i‖² "
        "| V5 non-increasing | V5 jump at the ramp end |\n";
   o << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : reports) {
-    std::snprintf(buf, sizeof buf,
-                  "| %s | %s | %ld | %.2e | %.2e | %.3g | %.3g | %.9f | %.2e | %.2e | %.2e | %s | %.4g |\n",
-                  r.variant.c_str(), r.status.c_str(), r.samples, r.max_rel_residual,
-                  r.max_rel_residual_printed, r.max_abs_residual_printed, r.k_df,
-                  r.observed_decay_rate, r.max_decay_error, r.max_V5_dot_nominal,
-                  r.max_rel_V5_identity, r.V5_nonincreasing ? "yes" : "NO", r.V5_jump_at_breakpoints);
+    std::snprintf(
+        buf, sizeof buf,
+        "| %s | %s | %ld | %.2e | %.2e | %.3g | %.3g | %.9f | %.2e | %.2e | %.2e | %s | %.4g |\n",
+        r.variant.c_str(), r.status.c_str(), r.samples, r.max_rel_residual,
+        r.max_rel_residual_printed, r.max_abs_residual_printed, r.k_df, r.observed_decay_rate,
+        r.max_decay_error, r.max_V5_dot_nominal, r.max_rel_V5_identity,
+        r.V5_nonincreasing ? "yes" : "NO", r.V5_jump_at_breakpoints);
     o << buf;
   }
   return o.str();

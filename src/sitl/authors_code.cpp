@@ -46,8 +46,8 @@ Vec3 TorqueExtras2019::step(double dt, const Mat3& R, const Vec3& e, const Vec3&
           kWpsiWeight * clamp_sym(W[2], kWMax)};
 }
 
-double authors_yaw_acceleration(const Mat3& R, const Vec3& omega, double omega2_dot,
-                                double k_psi1, double k_psi2) {
+double authors_yaw_acceleration(const Mat3& R, const Vec3& omega, double omega2_dot, double k_psi1,
+                                double k_psi2) {
   const Vec3 eul = euler_zyx(R);
   const double phi = eul.x(), theta = eul.y(), psi = eul.z();
   const double w1 = omega.x(), w2 = omega.y(), w3 = omega.z();
@@ -69,9 +69,12 @@ AuthorsCodeLaw::AuthorsCodeLaw(std::unique_ptr<Controller> law,
     const auto& n = names[static_cast<std::size_t>(i)];
     const char axis = n.empty() ? '?' : n.back();
     const int a = axis == 'x' ? 0 : axis == 'y' ? 1 : axis == 'z' ? 2 : -1;
-    if (n.rfind("delta1_", 0) == 0 && a >= 0) i_delta1_[static_cast<std::size_t>(a)] = i;
-    else if (n.rfind("z_", 0) == 0 && a >= 0) i_z_[static_cast<std::size_t>(a)] = i;
-    else if (n == "u") i_u_ = i;
+    if (n.rfind("delta1_", 0) == 0 && a >= 0)
+      i_delta1_[static_cast<std::size_t>(a)] = i;
+    else if (n.rfind("z_", 0) == 0 && a >= 0)
+      i_z_[static_cast<std::size_t>(a)] = i;
+    else if (n == "u")
+      i_u_ = i;
   }
   if (i_u_ < 0) throw std::invalid_argument("AuthorsCodeLaw: the law has no state named u");
   channels_ = law_->log_channels();
@@ -150,8 +153,10 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
   const bool gated = p_.observer_gate == P::ObserverGate::kActiveOnly && !active_;
   const auto iu = static_cast<std::size_t>(i_u_);
   if (p_.integrator_reset == P::Reset::kBeforeSwitchOn && !active_) {
-    for (int i : i_delta1_) if (i >= 0) x_[static_cast<std::size_t>(i)] = 0.0;
-    for (int i : i_z_) if (i >= 0) x_[static_cast<std::size_t>(i)] = 0.0;
+    for (int i : i_delta1_)
+      if (i >= 0) x_[static_cast<std::size_t>(i)] = 0.0;
+    for (int i : i_z_)
+      if (i >= 0) x_[static_cast<std::size_t>(i)] = 0.0;
     x_[iu] = u_next_ = u0_;
   }
   AuthorsCodeOutput out;

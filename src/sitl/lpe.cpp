@@ -74,7 +74,8 @@ void LocalPositionEstimator::limit_correction(LpeVec& dx, const Vec3& omega_B) c
   if (omega_B.norm() > params_.bias_rate_max) dx.segment<3>(kB).setZero();
   for (int i = 0; i < 3; ++i) {
     const double b = x_(kB + i) + dx(kB + i);
-    if (std::abs(b) > params_.bias_max) dx(kB + i) = std::copysign(params_.bias_max, b) - x_(kB + i);
+    if (std::abs(b) > params_.bias_max)
+      dx(kB + i) = std::copysign(params_.bias_max, b) - x_(kB + i);
   }
 }
 
@@ -155,7 +156,7 @@ LpeCorrection LocalPositionEstimator::correct_gps(double t, const LpeGps& gps,
   const Eigen::Matrix<double, 6, 6> S = C * P_ * C.transpose() + gps_noise();
   const Eigen::Matrix<double, 6, 6> S_inv = S.inverse();
   out.beta = r.dot(S_inv * r);
-  out.chi2_flag = out.beta > params_.beta_gps;  // flagged, still applied
+  out.chi2_flag = out.beta > params_.beta_gps;                        // flagged, still applied
   const Eigen::Matrix<double, 10, 6> K = P_ * C.transpose() * S_inv;  // current P
   LpeVec dx = K * r;
   limit_correction(dx, omega_B);

@@ -130,7 +130,8 @@ void SitlPipeline::lpe_filter_step(double t, double dt, const ImuMessage& imu) {
   LpeGps gps;
   const LpeGps* gps_ptr = nullptr;
   if (gps_pending_) {
-    gps = {sensors_.message_position(*gps_pending_), JmavsimSensors::message_velocity(*gps_pending_)};
+    gps = {sensors_.message_position(*gps_pending_),
+           JmavsimSensors::message_velocity(*gps_pending_)};
     gps_ptr = &gps;
     gps_pending_.reset();
   }
@@ -149,7 +150,8 @@ void SitlPipeline::output_tick() {
   }
   if (params_.output_stage == P::OutputStage::kIdeal) {
     // The law's physical command, scaled to the allocation's units, unclamped.
-    const Vec3 tau = control_.torque.value_or(params_.output.inertia.cwiseProduct(control_.omega_dot));
+    const Vec3 tau =
+        control_.torque.value_or(params_.output.inertia.cwiseProduct(control_.omega_dot));
     const Vec3 n = tau.cwiseQuotient(unit_torque_);
     mixer_input_ = {n.x(), n.y(), n.z(), control_.u / (4.0 * f_max)};
   } else {
@@ -157,7 +159,8 @@ void SitlPipeline::output_tick() {
                                control_.torque_extra, control_.thrust_normalised);
   }
   if (params_.allocation == P::Allocation::kIdeal) {
-    const Vec3 tau = unit_torque_.cwiseProduct(Vec3(mixer_input_.roll, mixer_input_.pitch, mixer_input_.yaw));
+    const Vec3 tau =
+        unit_torque_.cwiseProduct(Vec3(mixer_input_.roll, mixer_input_.pitch, mixer_input_.yaw));
     const Vec4 f = plant_mixer_.allocate(4.0 * f_max * mixer_input_.thrust, tau);
     rotor_thrusts_ = f.cwiseMax(0.0).cwiseMin(f_max);
     mixer_outputs_ = rotor_thrusts_ / f_max;

@@ -1,9 +1,9 @@
 #include "dobibs/sitl/procedure.hpp"
 
+#include <stdexcept>
+
 #include "dobibs/core/trajectory.hpp"
 #include "dobibs/sitl/authors_code.hpp"
-
-#include <stdexcept>
 
 namespace dobibs::sitl {
 
@@ -47,10 +47,10 @@ Vec4 Px4Hover::step(const Measurement& y) {
   x_.swap(x_next_);
   cascade_->project_state(x_);
   Vec4 f;
-  for (int i = 0; i < 4; ++i) f[i] = rotor_thrust_max_ * log_[static_cast<std::size_t>(motors_ + i)];
+  for (int i = 0; i < 4; ++i)
+    f[i] = rotor_thrust_max_ * log_[static_cast<std::size_t>(motors_ + i)];
   return f;
 }
-
 
 // AuthorsCodeLaw's hover mode (declared in authors_code.hpp; here with the rest of the
 // procedure): one loop with the module not active, so that integrator_reset and observer_gate

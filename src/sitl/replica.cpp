@@ -13,10 +13,10 @@ constexpr double kTimeEps = 1e-9;  // s
 /// is its own diff below).
 struct History {
   const char* name;
-  JmavsimSensorParams sensors;      ///< that history's jMAVSim (sitl-replica.md §5)
-  Vec3 inertia;                     ///< J of tau = J omega_dot (2019 §1.6, 2020 §2.3)
-  AuthorsCodeParams::Reset reset;   ///< 2019 §1.2, 2020 §2.2
-  AuthorsCodeParams::ULaw u_in_law; ///< 2019 u_{k-1} (§1.2), 2020 "mixed" (§2.2)
+  JmavsimSensorParams sensors;       ///< that history's jMAVSim (sitl-replica.md §5)
+  Vec3 inertia;                      ///< J of tau = J omega_dot (2019 §1.6, 2020 §2.3)
+  AuthorsCodeParams::Reset reset;    ///< 2019 §1.2, 2020 §2.2
+  AuthorsCodeParams::ULaw u_in_law;  ///< 2019 u_{k-1} (§1.2), 2020 "mixed" (§2.2)
   AuthorsCodeParams::ObserverGate observer_gate;  ///< 2019 active_only (§1.3), 2020 always (§2.2)
 };
 
@@ -47,11 +47,11 @@ SitlReplicaParams sitl_preset_2019() {
                                         Vec3(0.005, 0.0045, 0.08), P::Reset::kEveryLoopAfterUse,
                                         P::ULaw::kStored, P::ObserverGate::kActiveOnly});
   auto& c = p.code;
-  c.dhat_clamp = Vec3(2.0, 2.0, 7.0);                                 // §1.3
-  c.z_stop = Vec3(1.5, 1.5, 6.0);                                     // §1.3
-  c.thrust_output = AuthorsCodeParams::ThrustOutput::kPid2019;        // §1.5
-  c.torque_extras = true;                                             // §1.7
-  auto& pr = p.procedure;             // used when procedure.enabled
+  c.dhat_clamp = Vec3(2.0, 2.0, 7.0);                           // §1.3
+  c.z_stop = Vec3(1.5, 1.5, 6.0);                               // §1.3
+  c.thrust_output = AuthorsCodeParams::ThrustOutput::kPid2019;  // §1.5
+  c.torque_extras = true;                                       // §1.7
+  auto& pr = p.procedure;                                       // used when procedure.enabled
   pr.hover_point = Vec3(0.0, 0.0, -1.0);  // mc_pos_control's hold point (CAF §1.9)
   pr.hover_integrates = true;             // the module runs in hover mode (CAF §0, §1.9)
   pr.hover_u0 = 10.0;                     // _iop's initial value (CAF §1.2)
@@ -60,14 +60,14 @@ SitlReplicaParams sitl_preset_2019() {
 
 SitlReplicaParams sitl_preset_2020() {
   using P = AuthorsCodeParams;
-  SitlReplicaParams p = history_preset({"2020", JmavsimSensorParams::master(),
-                                        Vec3(0.01, 0.01, 0.05), P::Reset::kBeforeSwitchOn,
-                                        P::ULaw::kUpdated, P::ObserverGate::kAlways});
+  SitlReplicaParams p =
+      history_preset({"2020", JmavsimSensorParams::master(), Vec3(0.01, 0.01, 0.05),
+                      P::Reset::kBeforeSwitchOn, P::ULaw::kUpdated, P::ObserverGate::kAlways});
   auto& c = p.code;
   c.clamp_delta1 = 2.0;  // §2.2
   c.clamp_u = 30.0;
   c.clamp_z = 12.0;
-  auto& pr = p.procedure;             // used when procedure.enabled
+  auto& pr = p.procedure;                 // used when procedure.enabled
   pr.hover_point = Vec3(0.5, 0.5, -1.0);  // mc_pos_control's hold point (CAF §2.5)
   pr.hover_integrates = true;             // runs, but resets every hover loop (CAF §2.2)
   return p;
@@ -105,9 +105,9 @@ SitlReplica::SitlReplica(const SitlReplicaParams& params, std::uint64_t seed,
   const ProcedureParams& pr = params_.procedure;
   if (pr.enabled) {
     if (!hover_cascade) throw std::invalid_argument("SitlReplica: the procedure needs a cascade");
-    hover_ = std::make_unique<Px4Hover>(std::move(hover_cascade), pr.hover_point,
-                                        params_.pipeline.max_rotor_thrust,
-                                        params_.pipeline.sim_step);
+    hover_ =
+        std::make_unique<Px4Hover>(std::move(hover_cascade), pr.hover_point,
+                                   params_.pipeline.max_rotor_thrust, params_.pipeline.sim_step);
     hover_law_ref_ = hold_reference(pr.hover_reference);
   }
 }
@@ -117,8 +117,7 @@ SitlControl SitlReplica::control(double t, double dt, const SitlEstimate& est) {
   if (!switched_) {
     if (t < -kTimeEps) {
       // Hover mode: PX4's cascade flies; the authors' module runs (or not) and is ignored.
-      if (params_.procedure.hover_integrates)
-        law_.hover_step(t, dt, y, hover_law_ref_);
+      if (params_.procedure.hover_integrates) law_.hover_step(t, dt, y, hover_law_ref_);
       return {};
     }
     // The first active loop (t0 of the authors' reference, CAF §0).

@@ -27,26 +27,26 @@ struct VerifyOptions : ConfigOptions {
 };
 
 struct EvalOptions : ConfigOptions {
-  std::string input;                   ///< CSV of states; or:
-  std::string trace;                   ///< a trace whose states at `times` are evaluated
-  std::string times;                   ///< "20,30.5" [s]
+  std::string input;  ///< CSV of states; or:
+  std::string trace;  ///< a trace whose states at `times` are evaluated
+  std::string times;  ///< "20,30.5" [s]
   std::string output;
   std::string format;
-  bool columns = false;                ///< print the output columns and exit
+  bool columns = false;  ///< print the output columns and exit
 };
 
 struct SweepOptions {
   std::string config;
   std::string output;
-  int jobs = 0;                        ///< 0: SLURM_CPUS_PER_TASK or all cores
-  std::string shard;                   ///< "K/N"; empty: from SLURM_ARRAY_TASK_ID if set
+  int jobs = 0;       ///< 0: SLURM_CPUS_PER_TASK or all cores
+  std::string shard;  ///< "K/N"; empty: from SLURM_ARRAY_TASK_ID if set
   bool plan = false;
-  int plan_tasks = 0;                  ///< array size for --plan (0: about 50 runs per task)
+  int plan_tasks = 0;  ///< array size for --plan (0: about 50 runs per task)
   /// --plan's sbatch options; each overrides the sweep's `slurm:` key of the same name, and
   /// sbatch/preamble lines are appended to the sweep's.
   std::string partition, account, mem, time;
-  std::vector<std::string> sbatch;     ///< extra sbatch options, e.g. --qos=short
-  std::vector<std::string> preamble;   ///< shell lines run before dobibs-sim (module load ...)
+  std::vector<std::string> sbatch;    ///< extra sbatch options, e.g. --qos=short
+  std::vector<std::string> preamble;  ///< shell lines run before dobibs-sim (module load ...)
   bool quiet = false;
   std::vector<std::string> overrides;
 };

@@ -20,10 +20,10 @@ namespace dobibs {
 
 /// What the controller sees: a measurement (or estimate) of the full state.
 struct Measurement {
-  Vec3 p;       ///< position in N [m]
-  Vec3 v;       ///< velocity in N [m/s]
-  Mat3 R;       ///< attitude R_NB
-  Vec3 omega;   ///< body rate in B [rad/s]
+  Vec3 p;      ///< position in N [m]
+  Vec3 v;      ///< velocity in N [m/s]
+  Mat3 R;      ///< attitude R_NB
+  Vec3 omega;  ///< body rate in B [rad/s]
 };
 
 /// Total thrust u [N] along -b3 and body torque tau in B [N m], in the controller's own model.
@@ -34,9 +34,9 @@ struct ControlCommand {
 
 /// A law's model of the vehicle, fully resolved (controller.model, defaulting to the plant's).
 struct RigidBodyModel {
-  double m = 1.6;             ///< mass [kg]
-  Vec3 J{0.03, 0.03, 0.05};   ///< diag inertia [kg m^2]
-  double g = 9.81;            ///< gravity [m/s^2]
+  double m = 1.6;            ///< mass [kg]
+  Vec3 J{0.03, 0.03, 0.05};  ///< diag inertia [kg m^2]
+  double g = 9.81;           ///< gravity [m/s^2]
 };
 /// controller.model resolved against the plant's vehicle.
 RigidBodyModel resolve_model(const ControllerParams& p, const VehicleParams& plant);

@@ -13,8 +13,8 @@
 namespace dobibs {
 
 struct ControllerEntry {
-  const char* name;         ///< config spelling, e.g. "dob_ibs", "se3"
-  const char* display;      ///< outputs and tables, e.g. "DOB-IBS"
+  const char* name;     ///< config spelling, e.g. "dob_ibs", "se3"
+  const char* display;  ///< outputs and tables, e.g. "DOB-IBS"
   ControllerParams::Type type;
   const char* section;      ///< the law's own config section under controller ("" = top level)
   ControllerLaw (*law)();   ///< the law family's parameters with their defaults (its alternative)

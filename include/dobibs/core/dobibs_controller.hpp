@@ -14,17 +14,18 @@ using DobibsModel = RigidBodyModel;
 
 /// Intermediates of the backstepping law, typed (the generic log is these, flattened).
 struct BacksteppingLog {
-  Vec3 d_hat = Vec3::Zero();     ///< disturbance estimate d_f^ [N], eq. (2a)
-  Vec3 z = Vec3::Zero();         ///< observer state z_df [N], eq. (2b)
-  std::array<Vec3, 5> delta{};   ///< delta1 [m s], delta2 [m], delta3 [N s], delta4 [N], delta5 [N/s]
-  std::array<Vec3, 4> alpha{};   ///< alpha1 [m], alpha2 [m/s], alpha3 [N], alpha4 [N/s]
-  Vec3 beta = Vec3::Zero();      ///< beta [N/s], estimate of alpha3'
+  Vec3 d_hat = Vec3::Zero();  ///< disturbance estimate d_f^ [N], eq. (2a)
+  Vec3 z = Vec3::Zero();      ///< observer state z_df [N], eq. (2b)
+  std::array<Vec3, 5>
+      delta{};  ///< delta1 [m s], delta2 [m], delta3 [N s], delta4 [N], delta5 [N/s]
+  std::array<Vec3, 4> alpha{};         ///< alpha1 [m], alpha2 [m/s], alpha3 [N], alpha4 [N/s]
+  Vec3 beta = Vec3::Zero();            ///< beta [N/s], estimate of alpha3'
   Vec3 beta_dot_hat = Vec3::Zero();    ///< beta'_hat [N/s^2] (errata appendix)
   Vec3 alpha4_dot_hat = Vec3::Zero();  ///< alpha4'_hat [N/s^2], eq. (8)
-  Vec3 omega_dot = Vec3::Zero(); ///< assigned body angular acceleration [rad/s^2], eq. (10)
-  double u = 0.0;                ///< thrust state [N]
-  double u_dot = 0.0;            ///< eq. (7) [N/s]
-  double V5 = 0.0;               ///< Lyapunov function 0.5 sum ||delta_i||^2
+  Vec3 omega_dot = Vec3::Zero();       ///< assigned body angular acceleration [rad/s^2], eq. (10)
+  double u = 0.0;                      ///< thrust state [N]
+  double u_dot = 0.0;                  ///< eq. (7) [N/s]
+  double V5 = 0.0;                     ///< Lyapunov function 0.5 sum ||delta_i||^2
 };
 
 /// Everything one evaluation computes, in the paper's symbols. "_h" marks a hat derivative:
@@ -85,8 +86,8 @@ class DobibsController final : public Controller {
   std::vector<std::pair<std::string, double>> constants() const override;
   void initial_state(double t, const Measurement& y, std::span<double> x0) const override;
   ControllerStatus evaluate(double t, const Measurement& y, const ReferenceSample& ref,
-                            std::span<const double> x, std::span<double> x_dot,
-                            ControlCommand& cmd, ControllerLog* log) const override;
+                            std::span<const double> x, std::span<double> x_dot, ControlCommand& cmd,
+                            ControllerLog* log) const override;
   void project_state(std::span<double> x) const override;
   std::vector<RunGuard> guards() const override;
   void guard_values(std::span<const double> x, std::span<double> g) const override;

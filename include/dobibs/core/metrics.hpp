@@ -8,13 +8,18 @@
 namespace dobibs {
 
 struct RunMetrics {
-  double rmse = std::numeric_limits<double>::quiet_NaN();  ///< RMSE of ||p - p_d|| in the window [m]
+  double rmse =
+      std::numeric_limits<double>::quiet_NaN();  ///< RMSE of ||p - p_d|| in the window [m]
   Vec3 rmse_axis = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());  ///< per axis [m]
-  double max_error = std::numeric_limits<double>::quiet_NaN();  ///< max ||p - p_d|| in the window [m]
+  double max_error =
+      std::numeric_limits<double>::quiet_NaN();  ///< max ||p - p_d|| in the window [m]
   double thrust_rms = std::numeric_limits<double>::quiet_NaN();  ///< RMS of u in the window [N]
-  double torque_rms = std::numeric_limits<double>::quiet_NaN();  ///< RMS of ||tau|| in the window [N m]
-  double saturation_fraction = std::numeric_limits<double>::quiet_NaN();  ///< share of window samples with a rotor at 0 or T_max
-  long samples = 0;                                      ///< samples in the window
+  double torque_rms =
+      std::numeric_limits<double>::quiet_NaN();  ///< RMS of ||tau|| in the window [N m]
+  double saturation_fraction =
+      std::numeric_limits<double>::quiet_NaN();  ///< share of window samples with a rotor at 0 or
+                                                 ///< T_max
+  long samples = 0;                              ///< samples in the window
 };
 
 class MetricsAccumulator final : public SampleSink {

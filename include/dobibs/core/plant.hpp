@@ -18,7 +18,9 @@ class Mixer {
   /// Total thrust [N] and body torque [N m] produced by rotor thrusts f.
   Vec4 wrench(const Vec4& f) const { return M_ * f; }
   /// Rotor thrusts that produce (T, tau), before saturation.
-  Vec4 allocate(double T, const Vec3& tau) const { return M_inv_ * Vec4(T, tau.x(), tau.y(), tau.z()); }
+  Vec4 allocate(double T, const Vec3& tau) const {
+    return M_inv_ * Vec4(T, tau.x(), tau.y(), tau.z());
+  }
   /// Rotor thrusts in [0, f_max] by priority (actuator.allocation: thrust_priority): the exact
   /// allocation when it fits; otherwise the collective thrust T (clamped to [0, 4 f_max]) is
   /// kept, then the roll/pitch torque, and the yaw torque is scaled by the largest k in [0, 1]

@@ -19,10 +19,10 @@ namespace dobibs {
 
 /// Rigid-body parameters (paper eq. (1), Section 4: the ANCLQ2 quadrotor).
 struct VehicleParams {
-  double mass = 1.6;                       ///< m [kg]
-  Vec3 inertia{0.03, 0.03, 0.05};          ///< diag(J) [kg m^2]
-  double gravity = 9.81;                   ///< g [m/s^2]
-  double arm_length = 0.165;               ///< L [m], "x" frame
+  double mass = 1.6;               ///< m [kg]
+  Vec3 inertia{0.03, 0.03, 0.05};  ///< diag(J) [kg m^2]
+  double gravity = 9.81;           ///< g [m/s^2]
+  double arm_length = 0.165;       ///< L [m], "x" frame
 };
 
 /// Actuator model: `ideal` (T = s u + b, tau_b = tau exactly; T = u with the default thrust map)
@@ -31,11 +31,11 @@ struct VehicleParams {
 struct ActuatorParams {
   enum class Model { kIdeal, kRotors };
   Model model = Model::kRotors;
-  double time_constant = 0.005;            ///< tau_m [s]
-  double max_rotor_thrust = 7.75;          ///< T_max [N]
-  double max_reaction_torque = 0.05;       ///< rotor yaw torque at T_max [N m]
-  double thrust_scale = 1.0;               ///< s in actual total thrust = s u + b
-  double thrust_bias = 0.0;                ///< b [N]
+  double time_constant = 0.005;       ///< tau_m [s]
+  double max_rotor_thrust = 7.75;     ///< T_max [N]
+  double max_reaction_torque = 0.05;  ///< rotor yaw torque at T_max [N m]
+  double thrust_scale = 1.0;          ///< s in actual total thrust = s u + b
+  double thrust_bias = 0.0;           ///< b [N]
   /// Reaction (yaw) torque from the rotor commands before the lag, as jMAVSim computes it
   /// (default: from the lagged rotor thrusts).
   bool reaction_from_command = false;
@@ -50,11 +50,11 @@ struct ActuatorParams {
 /// Optional aerodynamic effects added to d_f (docs/disturbances.md). All zero (off) by default.
 /// a = w - v is the air velocity relative to the vehicle (N), a_B = R^T a, b3 = R n3.
 struct AeroParams {
-  Vec3 parasitic_linear = Vec3::Zero();    ///< c_i: body-axis drag R (c o a_B) [N s/m]
-  Vec3 parasitic_quadratic = Vec3::Zero(); ///< k_i: body-axis drag R (k o a_B) |a_B| [N s^2/m^2]
-  double rotor_drag = 0.0;                 ///< k_h: H-force k_h T (I - b3 b3^T) a [s/m]
-  double translational_lift = 0.0;         ///< k_tl: thrust gain k_tl |(I - b3 b3^T) a|^2 [N s^2/m^2]
-  double axial_inflow = 0.0;               ///< k_z: thrust change -k_z T (b3 . a) [s/m]
+  Vec3 parasitic_linear = Vec3::Zero();     ///< c_i: body-axis drag R (c o a_B) [N s/m]
+  Vec3 parasitic_quadratic = Vec3::Zero();  ///< k_i: body-axis drag R (k o a_B) |a_B| [N s^2/m^2]
+  double rotor_drag = 0.0;                  ///< k_h: H-force k_h T (I - b3 b3^T) a [s/m]
+  double translational_lift = 0.0;  ///< k_tl: thrust gain k_tl |(I - b3 b3^T) a|^2 [N s^2/m^2]
+  double axial_inflow = 0.0;        ///< k_z: thrust change -k_z T (b3 . a) [s/m]
   bool enabled() const {
     return parasitic_linear != Vec3::Zero() || parasitic_quadratic != Vec3::Zero() ||
            rotor_drag != 0.0 || translational_lift != 0.0 || axial_inflow != 0.0;
@@ -65,75 +65,85 @@ struct AeroParams {
 struct DisturbanceParams {
   enum class Model { kNone, kConstant, kLinearDrag, kQuadraticDrag };
   Model model = Model::kLinearDrag;
-  Vec3 force = Vec3::Zero();               ///< constant d_f [N] (model constant)
-  double linear_coefficient = 0.03;        ///< c in d_f = c (w - v) [N s/m]
-  double quadratic_coefficient = 0.01;     ///< k in d_f = k |w - v| (w - v) [N s^2/m^2]
-  AeroParams aero;                         ///< optional aerodynamic effects (off)
+  Vec3 force = Vec3::Zero();            ///< constant d_f [N] (model constant)
+  double linear_coefficient = 0.03;     ///< c in d_f = c (w - v) [N s/m]
+  double quadratic_coefficient = 0.01;  ///< k in d_f = k |w - v| (w - v) [N s^2/m^2]
+  AeroParams aero;                      ///< optional aerodynamic effects (off)
 };
 
 /// Dryden / von Karman turbulence (MIL-F-8785C low-altitude forms; docs/disturbances.md).
 struct TurbulenceParams {
   enum class Severity { kLight, kModerate, kSevere };
-  Severity severity = Severity::kLight;    ///< sets W20 = 15 / 30 / 45 kt
-  double altitude = 3.048;                 ///< h [m], floored at 10 ft = 3.048 m
-  std::optional<Vec3> sigma;               ///< (sigma_u, sigma_v, sigma_w) [m/s]; default: severity
-  std::optional<Vec3> scale_length;        ///< (L_u, L_v, L_w) [m]; default: from the altitude
-  std::optional<double> airspeed;          ///< V [m/s] that sets the time scale; default below
-  double airspeed_floor = 1.0;             ///< default V = max(|W|, airspeed_floor) [m/s]
+  Severity severity = Severity::kLight;  ///< sets W20 = 15 / 30 / 45 kt
+  double altitude = 3.048;               ///< h [m], floored at 10 ft = 3.048 m
+  std::optional<Vec3> sigma;             ///< (sigma_u, sigma_v, sigma_w) [m/s]; default: severity
+  std::optional<Vec3> scale_length;      ///< (L_u, L_v, L_w) [m]; default: from the altitude
+  std::optional<double> airspeed;        ///< V [m/s] that sets the time scale; default below
+  double airspeed_floor = 1.0;           ///< default V = max(|W|, airspeed_floor) [m/s]
 };
 
 /// Discrete gust added to the mean wind: 1-cosine, step or ramp, optionally repeated.
 struct GustParams {
   enum class Shape { kOneMinusCosine, kStep, kRamp };
   Shape shape = Shape::kOneMinusCosine;
-  Vec3 amplitude{0.0, -5.0, 0.0};          ///< peak gust velocity (direction and size) in N [m/s]
-  double onset = 5.0;                      ///< t_0 [s]
-  double duration = 2.0;                   ///< d [s]: 1-cosine length / ramp rise time
-  std::optional<double> length;            ///< gust length [m]; duration = length / V if set
-  double period = 0.0;                     ///< repeat every period [s] (1-cosine only); 0: once
+  Vec3 amplitude{0.0, -5.0, 0.0};  ///< peak gust velocity (direction and size) in N [m/s]
+  double onset = 5.0;              ///< t_0 [s]
+  double duration = 2.0;           ///< d [s]: 1-cosine length / ramp rise time
+  std::optional<double> length;    ///< gust length [m]; duration = length / V if set
+  double period = 0.0;             ///< repeat every period [s] (1-cosine only); 0: once
 };
 
 /// Sinusoidal wind added to the mean: A sin(2 pi f t + phase) per axis.
 struct SinusoidParams {
-  Vec3 amplitude{0.0, 2.0, 0.0};           ///< A [m/s]
-  double frequency = 0.2;                  ///< f [Hz]
-  Vec3 phase = Vec3::Zero();               ///< [rad]
+  Vec3 amplitude{0.0, 2.0, 0.0};  ///< A [m/s]
+  double frequency = 0.2;         ///< f [Hz]
+  Vec3 phase = Vec3::Zero();      ///< [rad]
 };
 
 /// A measured wind time series (t, w_n, w_e, w_d), linearly interpolated, held at its ends.
 struct WindSeries {
-  std::vector<double> t;                   ///< strictly increasing [s]
-  std::vector<Vec3> w;                     ///< [m/s] in N
+  std::vector<double> t;  ///< strictly increasing [s]
+  std::vector<Vec3> w;    ///< [m/s] in N
 };
 struct WindCsvParams {
-  WindCsvParams() {}  // user-provided: GCC 12 warns (maybe-uninitialized) on value-initialised copies
-  std::string path;                        ///< CSV file with header t,wn,we,wd
-  WindSeries series;                       ///< filled by the loader (io/wind_csv.hpp)
+  WindCsvParams() {
+  }  // user-provided: GCC 12 warns (maybe-uninitialized) on value-initialised copies
+  std::string path;   ///< CSV file with header t,wn,we,wd
+  WindSeries series;  ///< filled by the loader (io/wind_csv.hpp)
 };
 
 /// Wind velocity w in N.
 struct WindParams {
-  enum class Model { kNone, kConstant, kOrnsteinUhlenbeck, kJmavsim, kDryden, kVonKarman, kGust,
-                     kSinusoid, kCsv };
+  enum class Model {
+    kNone,
+    kConstant,
+    kOrnsteinUhlenbeck,
+    kJmavsim,
+    kDryden,
+    kVonKarman,
+    kGust,
+    kSinusoid,
+    kCsv
+  };
   Model model = Model::kOrnsteinUhlenbeck;
-  Vec3 mean{0.0, -15.0, 0.0};              ///< W [m/s] (also the constant wind)
-  double time_constant = 2.0;              ///< tau_w [s]
-  Vec3 sigma{6.0, 8.0, 0.0};               ///< ou: stationary std per axis; jmavsim: noise scale [m/s]
-  double step = 0.004;                     ///< discretisation step of the wind process [s]
-  std::optional<Vec3> initial;             ///< w(0); default: W (OU) or a stationary draw
-  bool stationary_start = false;           ///< draw w(0) from the stationary law
-  TurbulenceParams turbulence;             ///< dryden, von_karman
-  GustParams gust;                         ///< gust
-  SinusoidParams sinusoid;                 ///< sinusoid
-  WindCsvParams csv;                       ///< csv
+  Vec3 mean{0.0, -15.0, 0.0};     ///< W [m/s] (also the constant wind)
+  double time_constant = 2.0;     ///< tau_w [s]
+  Vec3 sigma{6.0, 8.0, 0.0};      ///< ou: stationary std per axis; jmavsim: noise scale [m/s]
+  double step = 0.004;            ///< discretisation step of the wind process [s]
+  std::optional<Vec3> initial;    ///< w(0); default: W (OU) or a stationary draw
+  bool stationary_start = false;  ///< draw w(0) from the stationary law
+  TurbulenceParams turbulence;    ///< dryden, von_karman
+  GustParams gust;                ///< gust
+  SinusoidParams sinusoid;        ///< sinusoid
+  WindCsvParams csv;              ///< csv
 };
 
 /// One sensed quantity: white Gaussian noise, sampling rate (0: continuous, exact) and delay.
 struct SensorChannel {
-  Vec3 noise_std = Vec3::Zero();           ///< per-axis std (units of the quantity; rad for attitude)
-  double rate = 0.0;                       ///< samples per second; 0 = read continuously
-  double delay = 0.0;                      ///< transport delay [s]
-  double lowpass_cutoff = 0.0;             ///< first-order low-pass cutoff [Hz] on samples; 0 = off
+  Vec3 noise_std = Vec3::Zero();  ///< per-axis std (units of the quantity; rad for attitude)
+  double rate = 0.0;              ///< samples per second; 0 = read continuously
+  double delay = 0.0;             ///< transport delay [s]
+  double lowpass_cutoff = 0.0;    ///< first-order low-pass cutoff [Hz] on samples; 0 = off
 };
 
 /// Defaults: jMAVSim's (docs/implementation-facts.md): GPS-like position at 50 Hz
@@ -155,9 +165,9 @@ struct BacksteppingGains {
 /// Integrator clamps as in the authors' PX4 code (off by default).
 struct ControllerClamps {
   bool enabled = false;
-  double delta1 = 2.0;                     ///< |delta1_i| <= [m s]
-  double thrust = 30.0;                    ///< |u| <= [N]
-  double z = 12.0;                         ///< |z_i| <= [N]
+  double delta1 = 2.0;   ///< |delta1_i| <= [m s]
+  double thrust = 30.0;  ///< |u| <= [N]
+  double z = 12.0;       ///< |z_i| <= [N]
 };
 
 /// Yaw handling: the paper's omega3_dot = 0, or a regulation law
@@ -172,9 +182,9 @@ struct YawParams {
 
 /// The controller's own model (may differ from the plant: model mismatch).
 struct ControllerModel {
-  std::optional<double> mass;              ///< default: the plant's
-  std::optional<Vec3> inertia;             ///< default: the plant's
-  std::optional<double> gravity;           ///< default: the plant's
+  std::optional<double> mass;     ///< default: the plant's
+  std::optional<Vec3> inertia;    ///< default: the plant's
+  std::optional<double> gravity;  ///< default: the plant's
 };
 
 /// The backstepping family's parameters (controller.type bs, dob_bs, ibs, dob_ibs): flat under
@@ -183,8 +193,8 @@ struct BacksteppingParams {
   BacksteppingGains gains;
   ControllerClamps clamps;
   YawParams yaw;
-  std::optional<double> initial_thrust;    ///< u(0) [N]; default: model m g (hover)
-  double min_thrust = 1e-3;                ///< u below this ends the run (law divides by u)
+  std::optional<double> initial_thrust;  ///< u(0) [N]; default: model m g (hover)
+  double min_thrust = 1e-3;              ///< u below this ends the run (law divides by u)
 };
 
 /// A law's own parameters: one alternative per law family, chosen by controller.type through the
@@ -201,16 +211,16 @@ struct ControllerParams {
   enum class Discretisation { kForwardEuler, kAdamsBashforth2 };
   Type type = Type::kDobIBS;
   Mode mode = Mode::kSampled;
-  double rate = 250.0;                     ///< ticks per second in sampled mode
+  double rate = 250.0;  ///< ticks per second in sampled mode
   Discretisation discretisation = Discretisation::kForwardEuler;
   /// Sub-loop rates of a multi-rate law (px4: `rate` is its body-rate loop); each loop runs
   /// every round(rate / loop rate) ticks and holds its output in between.
   struct LoopRates {
-    double position = 100.0;               ///< position/velocity loop [Hz]
-    double attitude = 200.0;               ///< attitude loop [Hz]
+    double position = 100.0;  ///< position/velocity loop [Hz]
+    double attitude = 200.0;  ///< attitude loop [Hz]
   } loop_rates;
   ControllerModel model;
-  ControllerLaw law;                       ///< the alternative of type's family
+  ControllerLaw law;  ///< the alternative of type's family
 
   /// Sets `type`; `law` starts from the new family's defaults when the family changes (kept
   /// otherwise). Defined with the registry.
@@ -225,17 +235,17 @@ struct ControllerParams {
 };
 
 struct Figure8Params {
-  double A = 1.5, B = 0.75;                ///< amplitudes [m]
-  Vec3 center{1.0, 0.0, -0.85};            ///< offset [m]
-  double period_start = 20.0;              ///< T(0) [s]
-  double period_end = 12.0;                ///< T after the ramp [s]
-  double ramp_duration = 8.0;              ///< T ramps linearly over [0, ramp_duration] [s]
+  double A = 1.5, B = 0.75;      ///< amplitudes [m]
+  Vec3 center{1.0, 0.0, -0.85};  ///< offset [m]
+  double period_start = 20.0;    ///< T(0) [s]
+  double period_end = 12.0;      ///< T after the ramp [s]
+  double ramp_duration = 8.0;    ///< T ramps linearly over [0, ramp_duration] [s]
   /// How the phase theta is formed: `integrated` (theta' = 2 pi / T(t), exact derivatives) or
   /// `authors` (the authors' PX4 code: theta = 2 pi_a t / T(t) recomputed every call, with the
   /// feed-forward derivatives of sin(2 pi_a t / T) taken as if T were constant).
   enum class Phase { kIntegrated, kAuthors };
   Phase phase = Phase::kIntegrated;
-  double authors_pi = 3.14;                ///< the value of pi in the authors' code (phase: authors)
+  double authors_pi = 3.14;  ///< the value of pi in the authors' code (phase: authors)
 };
 struct HoverParams {
   Vec3 position{0.0, 0.0, -1.0};
@@ -250,7 +260,7 @@ using TrajectoryParams = std::variant<Figure8Params, HoverParams, CircleParams>;
 struct InitialState {
   Vec3 position{0.5, 0.5, -1.0};
   Vec3 velocity = Vec3::Zero();
-  Vec3 euler = Vec3::Zero();               ///< [roll, pitch, yaw] [rad]
+  Vec3 euler = Vec3::Zero();  ///< [roll, pitch, yaw] [rad]
   Vec3 body_rate = Vec3::Zero();
 };
 
@@ -266,29 +276,29 @@ struct IntegratorParams {
   // cost of CVODE Adams at the same tolerances.
   Method method = Method::kDormandPrince54;
   double rtol = 1e-4;
-  double atol = 1e-6;                      ///< absolute tolerance of p, v, q, omega, controller states
-  double atol_rotor = 1e-4;                ///< absolute tolerance of the rotor thrust states [N]
-  double max_step = 0.0;                   ///< 0: unlimited (rk4: one step per stop interval)
-  long max_steps = 100000;                 ///< per stop interval
+  double atol = 1e-6;        ///< absolute tolerance of p, v, q, omega, controller states
+  double atol_rotor = 1e-4;  ///< absolute tolerance of the rotor thrust states [N]
+  double max_step = 0.0;     ///< 0: unlimited (rk4: one step per stop interval)
+  long max_steps = 100000;   ///< per stop interval
 };
 
 struct OutputParams {
-  double rate = 100.0;                     ///< trace samples per second
+  double rate = 100.0;  ///< trace samples per second
   std::string path = "out/run.h5";
-  bool reference_derivatives = false;      ///< also write p_d derivatives 1..4
+  bool reference_derivatives = false;  ///< also write p_d derivatives 1..4
 };
 
 struct LimitsParams {
-  double max_tilt = 1.5;                   ///< angle between b3 and n3 that ends a run [rad]
-  std::optional<double> ground_z = 0.0;    ///< p_z > ground_z (below ground in NED) ends a run
-  double max_position_error = 50.0;        ///< ||p - p_d|| that counts as divergence [m]
+  double max_tilt = 1.5;                 ///< angle between b3 and n3 that ends a run [rad]
+  std::optional<double> ground_z = 0.0;  ///< p_z > ground_z (below ground in NED) ends a run
+  double max_position_error = 50.0;      ///< ||p - p_d|| that counts as divergence [m]
   /// Bound on the run's work estimate (io/config.hpp: work_estimate), checked at validation.
   double max_work = 1e9;
 };
 
 struct MetricsParams {
-  double window_start = 20.0;              ///< steady-state RMSE window [s]
-  std::optional<double> window_end;        ///< default: the end of the run
+  double window_start = 20.0;        ///< steady-state RMSE window [s]
+  std::optional<double> window_end;  ///< default: the end of the run
 };
 
 struct Scenario {
@@ -306,7 +316,7 @@ struct Scenario {
   OutputParams output;
   LimitsParams limits;
   MetricsParams metrics;
-  sitl::SitlReplicaParams sitl;            ///< the SITL replica (issue 15); off by default
+  sitl::SitlReplicaParams sitl;  ///< the SITL replica (issue 15); off by default
   std::uint64_t seed = 1;
 };
 

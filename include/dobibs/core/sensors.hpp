@@ -32,8 +32,8 @@ class SensorSuite {
  private:
   struct Entry {
     double visible_at;
-    Vec3 a;   // vector channels
-    Mat3 R;   // attitude channel
+    Vec3 a;  // vector channels
+    Mat3 R;  // attitude channel
   };
   std::array<SensorChannel, kChannels> params_;
   std::array<RandomStream, kChannels> rng_;

@@ -12,11 +12,11 @@ namespace dobibs {
 struct TraceSample {
   double t = 0.0;
   Vec3 p, v, omega;
-  Vec4 q;                        ///< [w x y z], R_NB
-  Vec3 euler;                    ///< [roll, pitch, yaw] ZYX [rad]
+  Vec4 q;      ///< [w x y z], R_NB
+  Vec3 euler;  ///< [roll, pitch, yaw] ZYX [rad]
   ReferenceSample ref;
-  ControlCommand command;        ///< controller output (u, tau), held in sampled mode
-  PlantOutputs plant;            ///< rotor commands and thrusts, actual wrench, true d_f
+  ControlCommand command;  ///< controller output (u, tau), held in sampled mode
+  PlantOutputs plant;      ///< rotor commands and thrusts, actual wrench, true d_f
   Vec3 wind;
   ControllerLog log;
   std::span<const double> state;  ///< the full integrator state (valid during on_sample only)

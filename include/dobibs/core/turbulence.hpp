@@ -42,7 +42,8 @@ RationalShape turbulence_shape(TurbulenceForm form, bool longitudinal);
 ///   Dryden u: sigma^2 (2L/(pi V)) / (1 + (L omega/V)^2)
 ///   Dryden v,w: sigma^2 (L/(pi V)) (1 + 3 (L omega/V)^2) / (1 + (L omega/V)^2)^2
 ///   von Karman u: sigma^2 (2L/(pi V)) / (1 + (1.339 L omega/V)^2)^(5/6)
-///   von Karman v,w: sigma^2 (L/(pi V)) (1 + 8/3 (1.339 L omega/V)^2) / (1 + (1.339 L omega/V)^2)^(11/6)
+///   von Karman v,w: sigma^2 (L/(pi V)) (1 + 8/3 (1.339 L omega/V)^2) / (1 + (1.339 L
+///   omega/V)^2)^(11/6)
 double turbulence_psd(TurbulenceForm form, bool longitudinal, double sigma, double L, double V,
                       double omega);
 
@@ -87,11 +88,11 @@ class ShapingFilter {
 
  private:
   int n_;
-  double a_[kMax];            // companion coefficients (monic denominator, ascending)
-  double c_[kMax];            // output row
-  double phi_[kMax][kMax];    // e^{A Delta}
-  double sq_[kMax][kMax];     // lower-triangular square root of Q
-  double p_[kMax][kMax];      // P_inf
+  double a_[kMax];          // companion coefficients (monic denominator, ascending)
+  double c_[kMax];          // output row
+  double phi_[kMax][kMax];  // e^{A Delta}
+  double sq_[kMax][kMax];   // lower-triangular square root of Q
+  double p_[kMax][kMax];    // P_inf
   double x_[kMax] = {0.0, 0.0, 0.0};
 };
 
@@ -105,9 +106,7 @@ class Turbulence {
   }
   void draw_stationary(RandomStream& rng);
   /// Turbulent velocity in N [m/s].
-  Vec3 velocity() const {
-    return axes_ * Vec3(f_[0].output(), f_[1].output(), f_[2].output());
-  }
+  Vec3 velocity() const { return axes_ * Vec3(f_[0].output(), f_[1].output(), f_[2].output()); }
   const ShapingFilter& filter(int i) const { return f_[static_cast<size_t>(i)]; }
   const Mat3& axes() const { return axes_; }
 

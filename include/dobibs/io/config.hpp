@@ -10,8 +10,8 @@
 #include <cstdint>
 #include <map>
 #include <memory>
-#include <stdexcept>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -50,7 +50,8 @@ struct ConfigNode {
 /// fraction; leading zeros are decimal ('010' is 10). nullopt otherwise (also when above hi).
 std::optional<std::uint64_t> parse_decimal_uint64(const std::string& text,
                                                   std::uint64_t hi = UINT64_MAX);
-/// The wording of its errors: "a non-negative integer below 2^64" (or "a decimal integer in [lo, hi]").
+/// The wording of its errors: "a non-negative integer below 2^64" (or "a decimal integer in [lo,
+/// hi]").
 std::string decimal_expectation(std::uint64_t lo, std::uint64_t hi);
 
 /// Parse YAML text (file is only used in messages). Throws ConfigError on syntax errors.

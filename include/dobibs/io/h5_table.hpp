@@ -13,8 +13,8 @@ namespace dobibs {
 /// A column of a table written to HDF5: numbers (float64) or strings, with units.
 struct H5Column {
   std::string name;
-  std::string units;              ///< "" for dimensionless or strings
-  std::vector<double> numbers;    ///< used when strings is empty
+  std::string units;            ///< "" for dimensionless or strings
+  std::vector<double> numbers;  ///< used when strings is empty
   std::vector<std::string> strings;
   bool is_string = false;
 };

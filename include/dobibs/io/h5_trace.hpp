@@ -16,9 +16,9 @@
 namespace dobibs {
 
 struct TraceFileInfo {
-  std::string config_yaml;   ///< the fully resolved scenario (dump_scenario)
+  std::string config_yaml;  ///< the fully resolved scenario (dump_scenario)
   std::uint64_t seed = 0;
-  std::string controller;    ///< display name, e.g. "DOB-IBS"
+  std::string controller;  ///< display name, e.g. "DOB-IBS"
   std::vector<std::string> controller_state_names;
 };
 

@@ -14,9 +14,9 @@ namespace dobibs {
 template <class T>
 struct Field {
   enum class Kind { kReal, kCount };
-  const char* name;         ///< key in the run record, column in runs.csv and summary.h5
-  const char* trace_name;   ///< root attribute of a trace; nullptr: not a scalar attribute there
-  const char* unit;         ///< "" for dimensionless
+  const char* name;        ///< key in the run record, column in runs.csv and summary.h5
+  const char* trace_name;  ///< root attribute of a trace; nullptr: not a scalar attribute there
+  const char* unit;        ///< "" for dimensionless
   const char* description;
   Kind kind;
   double (*get)(const T&);

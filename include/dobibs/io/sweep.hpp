@@ -36,7 +36,7 @@ struct GridAxis {
 
 struct SweepSpec {
   std::string name = "sweep";
-  std::string file;                           ///< where the spec came from
+  std::string file;  ///< where the spec came from
   std::vector<ControllerParams::Type> controllers;
   std::vector<SweepScenario> scenarios;
   std::vector<GridAxis> grid;
@@ -51,12 +51,12 @@ struct SweepSpec {
   int seeds = 1;
   std::uint64_t base_seed = 1;
   enum class Traces { kNone, kAll, kFirst } traces = Traces::kNone;
-  int trace_seeds = 0;                        ///< with kFirst: seeds 0..trace_seeds-1 keep traces
+  int trace_seeds = 0;  ///< with kFirst: seeds 0..trace_seeds-1 keep traces
   std::string output = "results/sweep";
-  std::map<std::string, double> paper_rmse;   ///< controller display name -> Table 1 value [m]
+  std::map<std::string, double> paper_rmse;  ///< controller display name -> Table 1 value [m]
   /// Paired differences in the summary (`paired:`): against controller `reference` (index into
   /// controllers) and against grid point `grid_reference`.
-  int paired_reference = -1;                  ///< -1: the last listed controller
+  int paired_reference = -1;  ///< -1: the last listed controller
   int grid_reference = 0;
   /// `slurm:` defaults for --plan (flags override them); empty: not written.
   struct Slurm {
@@ -64,14 +64,14 @@ struct SweepSpec {
     std::vector<std::string> sbatch;            ///< extra "#SBATCH" option lines, e.g. --qos=short
     std::string preamble;                       ///< shell lines before the run (module load ...)
   } slurm;
-  std::vector<std::string> overrides;         ///< applied to every run (--set)
-  std::string text;                           ///< the spec as loaded (for the output dir)
+  std::vector<std::string> overrides;  ///< applied to every run (--set)
+  std::string text;                    ///< the spec as loaded (for the output dir)
 };
 
 /// One point of the sweep.
 struct RunSpec {
-  long index = 0;                 ///< position in the canonical order
-  std::string id;                 ///< e.g. "paper/g000/dob_ibs/s007"
+  long index = 0;  ///< position in the canonical order
+  std::string id;  ///< e.g. "paper/g000/dob_ibs/s007"
   int scenario = 0, grid = 0, seed_index = 0;
   ControllerParams::Type controller{};
   std::uint64_t seed = 0;
@@ -126,7 +126,8 @@ struct SweepRunOptions {
   int jobs = 1;
   Shard shard;
   const std::atomic<bool>* cancel = nullptr;
-  std::function<void(const SweepProgress&)> on_progress;  ///< called from worker threads, serialised
+  std::function<void(const SweepProgress&)>
+      on_progress;  ///< called from worker threads, serialised
 };
 
 struct SweepOutcome {

@@ -10,9 +10,9 @@ namespace dobibs {
 
 /// The state of a run at requested times: at each time, the last output sample at or before it.
 struct TraceStates {
-  std::string config_yaml;                ///< the run's resolved scenario (root attribute)
-  std::vector<std::string> columns;       ///< t, p_x..p_z, v_x..v_z, q_w..q_z, omega_x..omega_z, then
-                                          ///< the controller's state names (delta1_x, ..., u)
+  std::string config_yaml;           ///< the run's resolved scenario (root attribute)
+  std::vector<std::string> columns;  ///< t, p_x..p_z, v_x..v_z, q_w..q_z, omega_x..omega_z, then
+                                     ///< the controller's state names (delta1_x, ..., u)
   std::vector<std::vector<double>> rows;  ///< one per requested time; t is the sample's time
 };
 

@@ -1,5 +1,5 @@
-// One closed-loop run: the plant (and, in continuous mode, the controller's states) under CVODE or ARKODE,
-// with every known discontinuity (controller ticks, wind steps, sensor samples, trajectory
+// One closed-loop run: the plant (and, in continuous mode, the controller's states) under CVODE or
+// ARKODE, with every known discontinuity (controller ticks, wind steps, sensor samples, trajectory
 // breakpoints) a stop time followed by a restart. A run is a pure function of its Scenario.
 #pragma once
 
@@ -15,20 +15,20 @@ namespace dobibs {
 
 enum class RunStatus {
   kOk,
-  kSolverFailure,     ///< CVODE could not continue
-  kNonFinite,         ///< NaN or infinity in the state or the controller
-  kControllerGuard,   ///< a run guard the controller declares tripped (backstepping: u <= u_min)
-  kTiltLimit,         ///< angle between b3 and n3 beyond limits.max_tilt
-  kGround,            ///< vehicle below limits.ground_z
-  kDiverged,          ///< ||p - p_d|| beyond limits.max_position_error
-  kInterrupted,       ///< cancelled from outside (signal)
+  kSolverFailure,    ///< CVODE could not continue
+  kNonFinite,        ///< NaN or infinity in the state or the controller
+  kControllerGuard,  ///< a run guard the controller declares tripped (backstepping: u <= u_min)
+  kTiltLimit,        ///< angle between b3 and n3 beyond limits.max_tilt
+  kGround,           ///< vehicle below limits.ground_z
+  kDiverged,         ///< ||p - p_d|| beyond limits.max_position_error
+  kInterrupted,      ///< cancelled from outside (signal)
 };
 const char* to_string(RunStatus s);
 
 struct RunResult {
   RunStatus status = RunStatus::kOk;
-  std::string reason;     ///< human-readable; empty when ok
-  double t_end = 0.0;     ///< time reached [s]
+  std::string reason;  ///< human-readable; empty when ok
+  double t_end = 0.0;  ///< time reached [s]
   SolverStats stats;
   RunMetrics metrics;
   long controller_ticks = 0;

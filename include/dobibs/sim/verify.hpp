@@ -17,18 +17,18 @@ namespace dobibs {
 
 struct VerifyReport {
   std::string variant;
-  std::string status;                   ///< run status of the disturbed run
+  std::string status;  ///< run status of the disturbed run
   long samples = 0;
-  double max_rel_residual = 0.0;        ///< max_t |x1' - (A x1 + B d~ + E)| / |x1'|
-  double max_rel_residual_printed = 0.0;///< the same with the paper's printed B and k, no E
-  double max_abs_residual = 0.0;        ///< max_t |x1' - (A x1 + B d~ + E)|
+  double max_rel_residual = 0.0;          ///< max_t |x1' - (A x1 + B d~ + E)| / |x1'|
+  double max_rel_residual_printed = 0.0;  ///< the same with the paper's printed B and k, no E
+  double max_abs_residual = 0.0;          ///< max_t |x1' - (A x1 + B d~ + E)|
   double max_abs_residual_printed = 0.0;
-  double k_df = 0.0;                    ///< expected decay rate of d~ (o k_df)
-  double observed_decay_rate = 0.0;     ///< least-squares slope of -ln |d~(t)|
-  double max_decay_error = 0.0;         ///< max_t |d~(t) - d~(0) e^{-o k_df t}| / |d~(0)|
-  double max_V5_dot_nominal = 0.0;      ///< max_t V5' / max_t |V5'| with d_f = 0 (must be <= 0)
-  double max_V5_increase_nominal = 0.0; ///< max_k (V5(t_k+1) - V5(t_k)) / V5(0) with d_f = 0
-  double max_rel_V5_identity = 0.0;     ///< max_t |V5' + sum k_i ||delta_i||^2| / max_t |V5'|
+  double k_df = 0.0;                     ///< expected decay rate of d~ (o k_df)
+  double observed_decay_rate = 0.0;      ///< least-squares slope of -ln |d~(t)|
+  double max_decay_error = 0.0;          ///< max_t |d~(t) - d~(0) e^{-o k_df t}| / |d~(0)|
+  double max_V5_dot_nominal = 0.0;       ///< max_t V5' / max_t |V5'| with d_f = 0 (must be <= 0)
+  double max_V5_increase_nominal = 0.0;  ///< max_k (V5(t_k+1) - V5(t_k)) / V5(0) with d_f = 0
+  double max_rel_V5_identity = 0.0;      ///< max_t |V5' + sum k_i ||delta_i||^2| / max_t |V5'|
   double V5_jump_at_breakpoints = 0.0;  ///< V5 increase across a reference breakpoint (p_d'' jumps)
   bool V5_nonincreasing = false;        ///< between breakpoints
 };

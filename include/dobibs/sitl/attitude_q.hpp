@@ -33,18 +33,18 @@ class Butterworth2 {
 };
 
 struct AttitudeQParams {
-  double w_acc = 0.2;            ///< ATT_W_ACC, accelerometer correction weight [1/s]
-  double w_mag = 0.1;            ///< ATT_W_MAG, magnetometer correction weight [1/s]
-  double w_gyro_bias = 0.1;      ///< ATT_W_GYRO_BIAS, gyro-bias learning weight [1/s]
-  double bias_max = 0.05;        ///< ATT_BIAS_MAX, clamp of each bias component [rad/s]
-  double mag_decl = 0.0;         ///< ATT_MAG_DECL, declination [rad]
-  double mag_fast_rate = 0.873;  ///< "fifty_dps": above it the mag weight is multiplied
-  double mag_gain_max = 10.0;    ///<   by min(|omega| / 0.873, 10)
-  double bias_rate_max = 0.175;  ///< bias learned only while |omega_filtered| < this [rad/s]
-  double dt_max = 0.02;          ///< _dt_max, the integration step is capped here [s]
-  double lp_sample_rate = 250.0; ///< Butterworth design sample rate [Hz]
-  double lp_cutoff = 30.0;       ///< Butterworth cut-off [Hz] on gyro and accelerometer
-  bool acc_comp = true;          ///< ATT_ACC_COMP, subtract the acceleration of the velocity
+  double w_acc = 0.2;             ///< ATT_W_ACC, accelerometer correction weight [1/s]
+  double w_mag = 0.1;             ///< ATT_W_MAG, magnetometer correction weight [1/s]
+  double w_gyro_bias = 0.1;       ///< ATT_W_GYRO_BIAS, gyro-bias learning weight [1/s]
+  double bias_max = 0.05;         ///< ATT_BIAS_MAX, clamp of each bias component [rad/s]
+  double mag_decl = 0.0;          ///< ATT_MAG_DECL, declination [rad]
+  double mag_fast_rate = 0.873;   ///< "fifty_dps": above it the mag weight is multiplied
+  double mag_gain_max = 10.0;     ///<   by min(|omega| / 0.873, 10)
+  double bias_rate_max = 0.175;   ///< bias learned only while |omega_filtered| < this [rad/s]
+  double dt_max = 0.02;           ///< _dt_max, the integration step is capped here [s]
+  double lp_sample_rate = 250.0;  ///< Butterworth design sample rate [Hz]
+  double lp_cutoff = 30.0;        ///< Butterworth cut-off [Hz] on gyro and accelerometer
+  bool acc_comp = true;           ///< ATT_ACC_COMP, subtract the acceleration of the velocity
 };
 
 class AttitudeEstimatorQ {

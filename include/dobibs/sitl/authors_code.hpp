@@ -22,22 +22,21 @@
 
 namespace dobibs::sitl {
 
-
 /// What one loop returns (the pipeline's output path turns it into mixer inputs).
 struct AuthorsCodeOutput {
-  double u = 0.0;                          ///< thrust the loop outputs [N] (law thrust)
-  Vec3 omega_dot = Vec3::Zero();           ///< body angular acceleration sent as J omega_dot
-  std::optional<double> thrust_normalised; ///< pid2019: normalised thrust before its clamp
-  Vec3 torque_extra = Vec3::Zero();        ///< normalised, added to J omega_dot before clamps
-  ControlCommand command;                  ///< the law's own physical (u, tau) for ideal paths/logs
+  double u = 0.0;                           ///< thrust the loop outputs [N] (law thrust)
+  Vec3 omega_dot = Vec3::Zero();            ///< body angular acceleration sent as J omega_dot
+  std::optional<double> thrust_normalised;  ///< pid2019: normalised thrust before its clamp
+  Vec3 torque_extra = Vec3::Zero();         ///< normalised, added to J omega_dot before clamps
+  ControlCommand command;  ///< the law's own physical (u, tau) for ideal paths/logs
   ControllerStatus status = ControllerStatus::kOk;
 };
 
 /// The 2019 extra torque terms (§1.7) as a function of the loop's inputs and their state.
 struct TorqueExtras2019 {
   // state
-  Vec3 I = Vec3::Zero();           ///< I_0 (of eb_y), I_1 (of eb_x), I_psi (of psi)
-  Vec3 W_prev = Vec3::Zero();      ///< previous W (integral freeze)
+  Vec3 I = Vec3::Zero();       ///< I_0 (of eb_y), I_1 (of eb_x), I_psi (of psi)
+  Vec3 W_prev = Vec3::Zero();  ///< previous W (integral freeze)
   Vec3 omega_prev = Vec3::Zero();
   bool has_prev = false;
   /// The normalised extra torque of one loop; resets the integrals first when `reset`.
@@ -46,8 +45,8 @@ struct TorqueExtras2019 {
 };
 
 /// The authors' yaw law (§0): omega3' in the ZYX Euler form, with psi_d = 0.
-double authors_yaw_acceleration(const Mat3& R, const Vec3& omega, double omega2_dot,
-                                double k_psi1, double k_psi2);
+double authors_yaw_acceleration(const Mat3& R, const Vec3& omega, double omega2_dot, double k_psi1,
+                                double k_psi2);
 
 class AuthorsCodeLaw {
  public:
@@ -105,10 +104,10 @@ class AuthorsCodeLaw {
   std::array<int, 3> i_delta1_{-1, -1, -1}, i_z_{-1, -1, -1};
   int i_u_ = -1;
   std::vector<double> x_, x_dot_;
-  double u_next_ = 0.0;   ///< u the law sees in the next loop (2019: u_k; paper: the state)
-  double u0_ = 0.0;       ///< u of the initial state (2020's u_switch_on)
+  double u_next_ = 0.0;  ///< u the law sees in the next loop (2019: u_k; paper: the state)
+  double u0_ = 0.0;      ///< u of the initial state (2020's u_switch_on)
   bool active_ = true;
-  double I_z_ = 0.0;      ///< 2019 altitude-error integral
+  double I_z_ = 0.0;  ///< 2019 altitude-error integral
   TorqueExtras2019 extras_;
   ControllerLog log_;
 };

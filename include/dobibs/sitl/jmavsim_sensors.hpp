@@ -9,8 +9,9 @@
 //   second); the barometer reads the same noisy altitude plus its own noise.
 // - GPS messages when a simulator step reaches the previous message + gps_interval (at 4 ms
 //   steps: 20 ms stays 20 ms, but 50 ms becomes 52 ms), through a delay line examined at GPS
-//   ticks only (the newest sample at least gps_delay old; none before: master 40 ms, 2019 208 ms), latitude/longitude sent as integers of 1e-7 deg and altitude as integer
-//   mm, both truncated toward zero ((long) casts); velocity truncated to whole cm/s.
+//   ticks only (the newest sample at least gps_delay old; none before: master 40 ms, 2019 208 ms),
+//   latitude/longitude sent as integers of 1e-7 deg and altitude as integer mm, both truncated
+//   toward zero ((long) casts); velocity truncated to whole cm/s.
 // - Local tangent plane: dobibs converts N/E metres to latitude/longitude with the
 //   equirectangular small-offset map lat = lat0 + x/R, lon = lon0 + y/(R cos lat0), R = 6371 km,
 //   and back with its exact inverse. jMAVSim and PX4 use the azimuthal equidistant projection;
@@ -30,30 +31,30 @@
 namespace dobibs::sitl {
 
 struct JmavsimSensorParams {
-  double noise_acc = 0.05;     ///< noise_Acc [m/s^2] (master; 2019: 0.05)
-  double noise_gyo = 0.001;    ///< noise_Gyo [rad/s] (master; 2019: 0.01)
-  double noise_mag = 0.001;    ///< noise_Mag [Gauss] (master; 2019: 0.005)
-  double noise_prs = 0.01;     ///< noise_Prs, baro altitude [m] (master; 2019: 0.1)
-  double gps_interval = 0.020; ///< setGPSInterval [s] (master 20 ms; 2019: 50 ms)
-  double gps_delay = 0.030;    ///< setGPSDelay, delay line [s] (master 30 ms; 2019: 200 ms)
-  double gps_noise_std_dev = 10.0;    ///< gpsNoiseStdDev of the random walk
-  double gps_correlation_time = 30.0; ///< gpsCorrelationTime, decay per *step* 1/30
-  double origin_lat = 47.397742;      ///< DEFAULT_ORIGIN_POS latitude [deg]
-  double origin_lon = 8.545594;       ///< DEFAULT_ORIGIN_POS longitude [deg]
-  double origin_alt = 488.0;          ///< DEFAULT_ORIGIN_POS altitude [m]
-  double earth_radius = 6371000.0;    ///< GlobalPositionProjector r_earth [m]
-  Vec3 mag_field_N{0.44831, 0.01664, 0.89372}; ///< DEFAULT_MAG_FIELD (Zurich) [Gauss], N
-  double gravity = 9.80665;           ///< jMAVSim's g [m/s^2]
+  double noise_acc = 0.05;             ///< noise_Acc [m/s^2] (master; 2019: 0.05)
+  double noise_gyo = 0.001;            ///< noise_Gyo [rad/s] (master; 2019: 0.01)
+  double noise_mag = 0.001;            ///< noise_Mag [Gauss] (master; 2019: 0.005)
+  double noise_prs = 0.01;             ///< noise_Prs, baro altitude [m] (master; 2019: 0.1)
+  double gps_interval = 0.020;         ///< setGPSInterval [s] (master 20 ms; 2019: 50 ms)
+  double gps_delay = 0.030;            ///< setGPSDelay, delay line [s] (master 30 ms; 2019: 200 ms)
+  double gps_noise_std_dev = 10.0;     ///< gpsNoiseStdDev of the random walk
+  double gps_correlation_time = 30.0;  ///< gpsCorrelationTime, decay per *step* 1/30
+  double origin_lat = 47.397742;       ///< DEFAULT_ORIGIN_POS latitude [deg]
+  double origin_lon = 8.545594;        ///< DEFAULT_ORIGIN_POS longitude [deg]
+  double origin_alt = 488.0;           ///< DEFAULT_ORIGIN_POS altitude [m]
+  double earth_radius = 6371000.0;     ///< GlobalPositionProjector r_earth [m]
+  Vec3 mag_field_N{0.44831, 0.01664, 0.89372};  ///< DEFAULT_MAG_FIELD (Zurich) [Gauss], N
+  double gravity = 9.80665;                     ///< jMAVSim's g [m/s^2]
 
-  static JmavsimSensorParams master();   ///< ANCL/UAV_DOBIBS 65f39f5 (Aug 2020)
-  static JmavsimSensorParams history2019(); ///< ed6a6b6 (Nov 2019)
+  static JmavsimSensorParams master();       ///< ANCL/UAV_DOBIBS 65f39f5 (Aug 2020)
+  static JmavsimSensorParams history2019();  ///< ed6a6b6 (Nov 2019)
 };
 
 /// The true state a jMAVSim step reads.
 struct SensorTruth {
-  Vec3 p_N = Vec3::Zero();      ///< position [m]
-  Vec3 v_N = Vec3::Zero();      ///< velocity [m/s]
-  Vec3 a_N = Vec3::Zero();      ///< acceleration [m/s^2]
+  Vec3 p_N = Vec3::Zero();  ///< position [m]
+  Vec3 v_N = Vec3::Zero();  ///< velocity [m/s]
+  Vec3 a_N = Vec3::Zero();  ///< acceleration [m/s^2]
   Mat3 R_NB = Mat3::Identity();
   Vec3 omega_B = Vec3::Zero();  ///< body rate [rad/s]
 };
@@ -67,10 +68,10 @@ struct ImuMessage {
 
 /// The HIL_GPS fields as integers, the way they cross MAVLink.
 struct GpsMessage {
-  double time = 0.0;          ///< when jMAVSim sampled it [s]
-  std::int64_t lat_e7 = 0;    ///< latitude [1e-7 deg], truncated
-  std::int64_t lon_e7 = 0;    ///< longitude [1e-7 deg], truncated
-  std::int64_t alt_mm = 0;    ///< altitude [mm], truncated
+  double time = 0.0;                     ///< when jMAVSim sampled it [s]
+  std::int64_t lat_e7 = 0;               ///< latitude [1e-7 deg], truncated
+  std::int64_t lon_e7 = 0;               ///< longitude [1e-7 deg], truncated
+  std::int64_t alt_mm = 0;               ///< altitude [mm], truncated
   std::array<std::int64_t, 3> vel_cm{};  ///< vn, ve, vd [cm/s], truncated
 };
 

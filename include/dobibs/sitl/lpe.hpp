@@ -23,29 +23,29 @@ using LpeVec = Eigen::Matrix<double, 10, 1>;
 using LpeMat = Eigen::Matrix<double, 10, 10>;
 
 struct LpeParams {
-  double acc_xy = 0.012;     ///< LPE_ACC_XY, accelerometer noise xy [m/s^2]
-  double acc_z = 0.02;       ///< LPE_ACC_Z, accelerometer noise z [m/s^2]
-  double bar_z = 3.0;        ///< LPE_BAR_Z, baro noise [m]
-  double gps_delay = 0.29;   ///< LPE_GPS_DELAY, assumed GPS delay [s]
-  double gps_xy = 1.0;       ///< LPE_GPS_XY, GPS horizontal position noise [m]
-  double gps_z = 3.0;        ///< LPE_GPS_Z, GPS vertical position noise [m]
-  double gps_vxy = 0.25;     ///< LPE_GPS_VXY, GPS horizontal velocity noise [m/s]
-  double gps_vz = 0.25;      ///< LPE_GPS_VZ, GPS vertical velocity noise [m/s]
-  double pn_p = 0.1;         ///< LPE_PN_P, position process noise density
-  double pn_v = 0.1;         ///< LPE_PN_V, velocity process noise density
-  double pn_b = 1e-3;        ///< LPE_PN_B, bias process noise density
-  double pn_t = 1e-3;        ///< LPE_PN_T, terrain process noise density
-  double t_max_grade = 1.0;  ///< LPE_T_MAX_GRADE [%], terrain noise grows with |v_xy|
-  double x_lp = 5.0;         ///< LPE_X_LP, output low-pass cut-off [Hz]
-  double gravity = 9.81;     ///< g added to the vertical input (the module's literal)
-  int hist_len = 10;         ///< HIST_LEN, saved states
-  double hist_step = 0.05;   ///< HIST_STEP, minimum time between saves [s]
-  double delay_max = 0.5;    ///< DELAY_MAX, older delayed data is dropped [s]
-  double bias_max = 0.1;     ///< BIAS_MAX, clamp of each bias component [m/s^2]
-  double bias_rate_max = 1.0;///< no bias update when |omega| > this [rad/s]
-  double p_max = 1e6;        ///< P_MAX: a diagonal entry above this stops propagating
-  double beta_gps = 19.6465647819;  ///< BETA_TABLE[6], chi^2 flag threshold of the GPS
-  double beta_baro = 8.82050518214; ///< BETA_TABLE[1], chi^2 flag threshold of the baro
+  double acc_xy = 0.012;             ///< LPE_ACC_XY, accelerometer noise xy [m/s^2]
+  double acc_z = 0.02;               ///< LPE_ACC_Z, accelerometer noise z [m/s^2]
+  double bar_z = 3.0;                ///< LPE_BAR_Z, baro noise [m]
+  double gps_delay = 0.29;           ///< LPE_GPS_DELAY, assumed GPS delay [s]
+  double gps_xy = 1.0;               ///< LPE_GPS_XY, GPS horizontal position noise [m]
+  double gps_z = 3.0;                ///< LPE_GPS_Z, GPS vertical position noise [m]
+  double gps_vxy = 0.25;             ///< LPE_GPS_VXY, GPS horizontal velocity noise [m/s]
+  double gps_vz = 0.25;              ///< LPE_GPS_VZ, GPS vertical velocity noise [m/s]
+  double pn_p = 0.1;                 ///< LPE_PN_P, position process noise density
+  double pn_v = 0.1;                 ///< LPE_PN_V, velocity process noise density
+  double pn_b = 1e-3;                ///< LPE_PN_B, bias process noise density
+  double pn_t = 1e-3;                ///< LPE_PN_T, terrain process noise density
+  double t_max_grade = 1.0;          ///< LPE_T_MAX_GRADE [%], terrain noise grows with |v_xy|
+  double x_lp = 5.0;                 ///< LPE_X_LP, output low-pass cut-off [Hz]
+  double gravity = 9.81;             ///< g added to the vertical input (the module's literal)
+  int hist_len = 10;                 ///< HIST_LEN, saved states
+  double hist_step = 0.05;           ///< HIST_STEP, minimum time between saves [s]
+  double delay_max = 0.5;            ///< DELAY_MAX, older delayed data is dropped [s]
+  double bias_max = 0.1;             ///< BIAS_MAX, clamp of each bias component [m/s^2]
+  double bias_rate_max = 1.0;        ///< no bias update when |omega| > this [rad/s]
+  double p_max = 1e6;                ///< P_MAX: a diagonal entry above this stops propagating
+  double beta_gps = 19.6465647819;   ///< BETA_TABLE[6], chi^2 flag threshold of the GPS
+  double beta_baro = 8.82050518214;  ///< BETA_TABLE[1], chi^2 flag threshold of the baro
   /// Covariance discretisation: Euler as in LPE (default), or P = Phi P Phi^T + Q_c dt with
   /// Phi = I + A dt — not in LPE; it exists so that the gain can be checked against a standard
   /// discrete Riccati equation.
@@ -63,7 +63,7 @@ struct LpeCorrection {
   bool applied = false;
   bool chi2_flag = false;  ///< beta = r^T S^-1 r above the table value (flag only)
   double beta = 0.0;
-  double delay_used = 0.0; ///< age of the state the residual was taken against [s]
+  double delay_used = 0.0;  ///< age of the state the residual was taken against [s]
 };
 
 class LocalPositionEstimator {

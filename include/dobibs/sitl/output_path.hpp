@@ -21,13 +21,13 @@ namespace dobibs::sitl {
 
 /// The authors' normalisation of thrust and torque (mc_dobibs_control, as flown).
 struct OutputPathParams {
-  double hover_thrust = 15.7;        ///< N, u at which the normalised thrust is hover_normalised
-  double thrust_gain = 60.0;         ///< N per unit of normalised thrust
-  double hover_normalised = 0.51;    ///< normalised thrust at u = hover_thrust
-  double thrust_min = 0.25;          ///< normalised thrust clamp, low
-  double thrust_max = 0.70;          ///< normalised thrust clamp, high
-  Vec3 inertia{0.01, 0.01, 0.05};    ///< J used to send J_i omega_dot_i (not the plant's J)
-  Vec3 torque_max{0.21, 0.14, 0.15}; ///< |normalised torque_i| clamp (roll, pitch, yaw)
+  double hover_thrust = 15.7;         ///< N, u at which the normalised thrust is hover_normalised
+  double thrust_gain = 60.0;          ///< N per unit of normalised thrust
+  double hover_normalised = 0.51;     ///< normalised thrust at u = hover_thrust
+  double thrust_min = 0.25;           ///< normalised thrust clamp, low
+  double thrust_max = 0.70;           ///< normalised thrust clamp, high
+  Vec3 inertia{0.01, 0.01, 0.05};     ///< J used to send J_i omega_dot_i (not the plant's J)
+  Vec3 torque_max{0.21, 0.14, 0.15};  ///< |normalised torque_i| clamp (roll, pitch, yaw)
 };
 
 /// The four mixer inputs: roll, pitch, yaw in [-1, 1] and thrust in [0, 1] (actuator_controls).
@@ -64,12 +64,12 @@ inline constexpr std::array<int, 4> kPlantRotorOfMixerOutput{0, 1, 2, 3};
 
 /// What the saturation logic did, for logs and tests.
 struct MixerStatus {
-  bool lower_limit = false;     ///< some rotor < 0 before yaw
-  bool upper_limit = false;     ///< some rotor > 1 before yaw
-  bool yaw_limit = false;       ///< yaw was cut back
-  double boost = 0.0;           ///< collective added (negative: removed)
+  bool lower_limit = false;  ///< some rotor < 0 before yaw
+  bool upper_limit = false;  ///< some rotor > 1 before yaw
+  bool yaw_limit = false;    ///< yaw was cut back
+  double boost = 0.0;        ///< collective added (negative: removed)
   double roll_pitch_scale = 1.0;
-  double thrust_reduction = 0.0; ///< total collective lowered for yaw on the high side
+  double thrust_reduction = 0.0;  ///< total collective lowered for yaw on the high side
 };
 
 /// PX4 v1.5.5 MultirotorMixer::mix semantics (all scales 1, idle 0, no slew limit):

@@ -18,22 +18,22 @@
 namespace dobibs::sitl {
 
 struct SitlPipelineParams {
-  JmavsimSensorParams sensors;        ///< jMAVSim sensor settings (master by default)
-  GpsDriverParams gps_driver;         ///< PX4 gpssim hold
+  JmavsimSensorParams sensors;  ///< jMAVSim sensor settings (master by default)
+  GpsDriverParams gps_driver;   ///< PX4 gpssim hold
   LpeParams lpe;
   AttitudeQParams attitude;
   OutputPathParams output;
-  double sim_step = 0.004;            ///< jMAVSim step: IMU messages and GPS ticks [s]
+  double sim_step = 0.004;  ///< jMAVSim step: IMU messages and GPS ticks [s]
   /// Std of jMAVSim's step period [s] (FixedRateClock: fixed-rate schedule plus a uniform
   /// wake-up latency); 0 = the exact 4 ms grid. Must be < sim_step / sqrt(6).
   double sim_step_jitter = 0.0;
-  double lpe_interval = 0.010;        ///< LPE's subscription interval on the IMU [s]
-  double controller_interval = 0.020; ///< mc_dobibs_control's interval on LPE's output [s]
+  double lpe_interval = 0.010;         ///< LPE's subscription interval on the IMU [s]
+  double controller_interval = 0.020;  ///< mc_dobibs_control's interval on LPE's output [s]
   JitterParams output_clock{0.020, 0.0, 0.0, 0.0};  ///< PWM output module (50 Hz default)
-  double max_rotor_thrust = 7.75;     ///< N per rotor at command 1 (jMAVSim)
-  double hover_thrust = 15.7;         ///< u held until the controller's first output [N]
+  double max_rotor_thrust = 7.75;                   ///< N per rotor at command 1 (jMAVSim)
+  double hover_thrust = 15.7;  ///< u held until the controller's first output [N]
   // Ablation switches of the replica (docs/reproduction.md), each off = the authors' pipeline.
-  bool estimator_truth = false;       ///< the controller sees the true state at each LPE loop
+  bool estimator_truth = false;  ///< the controller sees the true state at each LPE loop
   /// `authors`: normalisation and clamps of the authors' output path; `ideal`: the law's own
   /// physical (u, tau) reach the allocation unchanged (thrust u/(4 f_max), torques divided by
   /// the allocation's per-unit torque), no clamps.
@@ -70,7 +70,7 @@ struct AuthorsCodeParams {
   /// in hover mode, so d^ = sat(z) and z' = 0: z is frozen until switch-on).
   enum class ObserverGate { kAlways, kActiveOnly };
 
-  bool enabled = false;            ///< false: the paper's law, every option below ignored
+  bool enabled = false;  ///< false: the paper's law, every option below ignored
   Reset integrator_reset = Reset::kNone;
   /// BlockIntegral::update returns the new value: delta1_k = delta1_{k-1} + dt e_k and
   /// u_k = u_{k-1} + dt u'_k are computed before use/output (both histories).
@@ -80,14 +80,15 @@ struct AuthorsCodeParams {
   double clamp_u = 0.0;            ///< |u| after each step [N]; 0 = none (2020: 30)
   double clamp_z = 0.0;            ///< |z_i| after each step [N]; 0 = none (2020: 12)
   std::optional<Vec3> dhat_clamp;  ///< |d^_i| before use in the law and in z' [N] (2019: 2, 2, 7)
-  std::optional<Vec3> z_stop;      ///< conditional integration of z: stop outward beyond c [N] (2019: 1.5, 1.5, 6)
+  std::optional<Vec3>
+      z_stop;  ///< conditional integration of z: stop outward beyond c [N] (2019: 1.5, 1.5, 6)
   ThrustOutput thrust_output = ThrustOutput::kLaw;
   ObserverGate observer_gate = ObserverGate::kAlways;
   /// z at init (§1.3: 2019's z is 0 after boot and carries over from a previous active episode
   /// unless PX4 restarts; both presets 0) [N].
   Vec3 z_carry_over = Vec3::Zero();
-  bool torque_extras = false;      ///< §1.7 (2019): D_1, D_2 and the position/yaw PI terms
-  bool authors_yaw = false;        ///< §0 yaw backstepping (k_psi1, k_psi2, psi_d = 0)
+  bool torque_extras = false;  ///< §1.7 (2019): D_1, D_2 and the position/yaw PI terms
+  bool authors_yaw = false;    ///< §0 yaw backstepping (k_psi1, k_psi2, psi_d = 0)
   double k_psi1 = 1.5, k_psi2 = 2.3;
 };
 
@@ -95,7 +96,7 @@ struct AuthorsCodeParams {
 /// the scenario exactly as without the section.
 struct SitlReplicaParams {
   bool enabled = false;
-  std::string preset;                ///< "2019", "2020" or "" (for outputs)
+  std::string preset;  ///< "2019", "2020" or "" (for outputs)
   SitlPipelineParams pipeline;
   AuthorsCodeParams code;
   /// jMAVSim's step order (sitl-replica.md §1): a command read at step k acts from step k+1.

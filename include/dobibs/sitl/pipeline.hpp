@@ -12,7 +12,6 @@
 #include <optional>
 
 #include "dobibs/core/plant.hpp"
-
 #include "dobibs/sitl/attitude_q.hpp"
 #include "dobibs/sitl/jmavsim_sensors.hpp"
 #include "dobibs/sitl/lpe.hpp"
@@ -22,25 +21,26 @@
 
 namespace dobibs::sitl {
 
-
 /// What the controller sees: the estimators' outputs.
 struct SitlEstimate {
   double t = 0.0;
-  Vec3 p = Vec3::Zero();       ///< LPE position, 5 Hz low-passed (N) [m]
-  Vec3 v = Vec3::Zero();       ///< LPE velocity, low-passed (N) [m/s]
-  Mat3 R = Mat3::Identity();   ///< attitude estimate R_NB
-  Vec3 omega = Vec3::Zero();   ///< published rates: filtered gyro + bias (B) [rad/s]
+  Vec3 p = Vec3::Zero();      ///< LPE position, 5 Hz low-passed (N) [m]
+  Vec3 v = Vec3::Zero();      ///< LPE velocity, low-passed (N) [m/s]
+  Mat3 R = Mat3::Identity();  ///< attitude estimate R_NB
+  Vec3 omega = Vec3::Zero();  ///< published rates: filtered gyro + bias (B) [rad/s]
 };
 
 /// The controller's output in the authors' terms: thrust u [N] and the body angular
 /// acceleration omega_dot [rad/s^2] that is sent as J_i omega_dot_i.
 struct SitlControl {
-  SitlControl(double u_ = 15.7, const Vec3& omega_dot_ = Vec3::Zero()) : u(u_), omega_dot(omega_dot_) {}
+  SitlControl(double u_ = 15.7, const Vec3& omega_dot_ = Vec3::Zero())
+      : u(u_), omega_dot(omega_dot_) {}
   double u = 15.7;
   Vec3 omega_dot = Vec3::Zero();
-  std::optional<double> thrust_normalised;  ///< replaces the thrust normalisation (before its clamp)
-  Vec3 torque_extra = Vec3::Zero();         ///< normalised torque added to J omega_dot before clamps
-  std::optional<Vec3> torque;               ///< the law's physical torque [N m] (ideal output stage)
+  std::optional<double>
+      thrust_normalised;             ///< replaces the thrust normalisation (before its clamp)
+  Vec3 torque_extra = Vec3::Zero();  ///< normalised torque added to J omega_dot before clamps
+  std::optional<Vec3> torque;        ///< the law's physical torque [N m] (ideal output stage)
 };
 
 /// The hook: (time, measured dt since its previous call, estimate) -> control.

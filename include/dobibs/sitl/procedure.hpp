@@ -36,7 +36,7 @@ class Px4Hover {
   int motors_ = -1;  ///< offset of the "motors" log channel
   std::vector<double> x_, x_next_;
   ControllerLog log_;
-  long k_ = 0;       ///< tick index since init (the cascade's loop dividers count from it)
+  long k_ = 0;  ///< tick index since init (the cascade's loop dividers count from it)
   double h_;
   ControllerStatus status_ = ControllerStatus::kOk;
 };

@@ -36,13 +36,13 @@ inline Px4Params px4_v1_5_params() {
 }
 
 struct ProcedureParams {
-  bool enabled = false;          ///< false: the run starts at switch-on (today's replica)
+  bool enabled = false;  ///< false: the run starts at switch-on (today's replica)
   /// Time from the start of the run (on the ground) to the switch-on command at t = 0 [s]:
   /// the run starts at t = -hover_duration. Take-off is part of it.
   double hover_duration = 8.0;
   /// Start position (N) [m]; unset: below the hover point, start_height above the ground.
   std::optional<Vec3> start;
-  double start_height = 0.1;     ///< [m] above ground_z = 0 when `start` is unset
+  double start_height = 0.1;         ///< [m] above ground_z = 0 when `start` is unset
   Vec3 hover_point{0.5, 0.5, -1.0};  ///< set-point of PX4's cascade before switch-on (N) [m]
   /// Before switch-on the authors' controller already runs on every loop with p_d =
   /// hover_reference (derivatives 0) and its states evolve as that history's code lets them

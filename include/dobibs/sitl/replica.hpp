@@ -13,7 +13,6 @@
 
 namespace dobibs::sitl {
 
-
 /// The two histories' settings (docs/sitl-code-as-flown.md, shared notes sitl-replica.md).
 SitlReplicaParams sitl_preset_2019();
 SitlReplicaParams sitl_preset_2020();

@@ -16,10 +16,10 @@ namespace dobibs::sitl {
 /// adds variance E[frac (1 - frac)] quantum^2. Every period is at least `min_period` (jMAVSim's
 /// step = max(dt, 1 ms)).
 struct JitterParams {
-  double mean = 0.004;       ///< mean period [s]
-  double spread = 0.0;       ///< std of the continuous jitter [s]
-  double quantum = 0.0;      ///< period grid [s] (0.001: whole milliseconds); 0 = none
-  double min_period = 0.0;   ///< lower bound of a period [s]
+  double mean = 0.004;      ///< mean period [s]
+  double spread = 0.0;      ///< std of the continuous jitter [s]
+  double quantum = 0.0;     ///< period grid [s] (0.001: whole milliseconds); 0 = none
+  double min_period = 0.0;  ///< lower bound of a period [s]
 };
 
 class JitteredClock {

@@ -48,9 +48,12 @@ double desaturation_gain(const Vec4& v, const Vec4& m) {
   for (int i = 0; i < 4; ++i) {
     if (std::abs(v[i]) < 1e-9) continue;
     double k = 0.0;
-    if (m[i] < 0.0) k = -m[i] / v[i];
-    else if (m[i] > 1.0) k = (1.0 - m[i]) / v[i];
-    else continue;
+    if (m[i] < 0.0)
+      k = -m[i] / v[i];
+    else if (m[i] > 1.0)
+      k = (1.0 - m[i]) / v[i];
+    else
+      continue;
     k_min = std::min(k_min, k);
     k_max = std::max(k_max, k);
   }
@@ -102,8 +105,8 @@ Px4Controller::Px4Controller(const Px4Params& p, const RigidBodyModel& model, do
 
 std::vector<std::string> Px4Controller::state_names() const {
   std::vector<std::string> n;
-  for (const char* base : {"vel_int", "vel_prev", "vel_dot", "thr_sp", "rate_sp", "rate_int",
-                           "rate_prev", "rate_dot"})
+  for (const char* base :
+       {"vel_int", "vel_prev", "vel_dot", "thr_sp", "rate_sp", "rate_int", "rate_prev", "rate_dot"})
     for (const char* ax : {"_x", "_y", "_z"}) n.push_back(std::string(base) + ax);
   n.push_back("yaw_torque");
   return n;
@@ -144,8 +147,7 @@ void Px4Controller::initial_state(double, const Measurement& y, std::span<double
 
 void Px4Controller::velocity_to_acceleration_thrust(const Vec3& vel_sp, const Vec3& acc_ff,
                                                     const Measurement& y, const Vec3& vel_dot,
-                                                    const Vec3& vel_int,
-                                                    Px4PositionOut& o) const {
+                                                    const Vec3& vel_int, Px4PositionOut& o) const {
   const double g = model_.g, T_h = hover_, T_min = p_.MPC_THR_MIN, T_max = p_.MPC_THR_MAX;
   const double h_pos = n_pos_ * h_;
   const Vec3 kp(p_.MPC_XY_VEL_P_ACC, p_.MPC_XY_VEL_P_ACC, p_.MPC_Z_VEL_P_ACC);
@@ -155,13 +157,14 @@ void Px4Controller::velocity_to_acceleration_thrust(const Vec3& vel_sp, const Ve
   o.acc_sp = acc_ff + kp.cwiseProduct(e_v) + vel_int - kd.cwiseProduct(vel_dot);
   // Acceleration -> thrust: the tilt from the horizontal acceleration only (decoupled), the
   // collective from the vertical one, normalised by the hover thrust.
-  const Vec3 body_z = limit_tilt(Vec3(-o.acc_sp.x(), -o.acc_sp.y(), g).normalized(),
-                                 p_.MPC_TILTMAX_AIR * kDeg);
+  const Vec3 body_z =
+      limit_tilt(Vec3(-o.acc_sp.x(), -o.acc_sp.y(), g).normalized(), p_.MPC_TILTMAX_AIR * kDeg);
   const double T_z = o.acc_sp.z() * T_h / g - T_h;
   const double collective = std::min(T_z / body_z.z(), -T_min);
   Vec3 thr = body_z * collective;
   // Vertical anti-windup: no integration into a saturated collective.
-  if (p_.anti_windup && ((thr.z() >= -T_min && e_v.z() >= 0.0) || (thr.z() <= -T_max && e_v.z() <= 0.0)))
+  if (p_.anti_windup &&
+      ((thr.z() >= -T_min && e_v.z() >= 0.0) || (thr.z() <= -T_max && e_v.z() <= 0.0)))
     e_v.z() = 0.0;
   // Vertical first, keeping a horizontal margin; then what is left horizontally.
   const double thr_xy_norm = thr.head<2>().norm();
@@ -316,8 +319,7 @@ Vec3 Px4Controller::rate_torque(const Vec3& rate_sp, const Vec3& omega, const Ve
          rate_ff_.cwiseProduct(rate_sp);
 }
 
-Vec3 Px4Controller::next_rate_integral(const Vec3& rate_sp, const Vec3& omega,
-                                       const Vec3& rate_int,
+Vec3 Px4Controller::next_rate_integral(const Vec3& rate_sp, const Vec3& omega, const Vec3& rate_int,
                                        const std::array<int, 3>& saturation) const {
   Vec3 next = rate_int;
   for (int k = 0; k < 3; ++k) {
@@ -328,16 +330,15 @@ Vec3 Px4Controller::next_rate_integral(const Vec3& rate_sp, const Vec3& omega,
     // Less integration at large errors: gain scaled by max(0, 1 - (e / 400 deg/s)^2).
     const double r = e / (400.0 * kDeg);
     const double factor = std::max(0.0, 1.0 - r * r);
-    next[k] = std::clamp(rate_int[k] + factor * rate_i_[k] * e * h_, -rate_int_lim_[k],
-                         rate_int_lim_[k]);
+    next[k] =
+        std::clamp(rate_int[k] + factor * rate_i_[k] * e * h_, -rate_int_lim_[k], rate_int_lim_[k]);
   }
   return next;
 }
 
-ControllerStatus Px4Controller::evaluate(double t, const Measurement& y,
-                                         const ReferenceSample& ref, std::span<const double> x,
-                                         std::span<double> x_next, ControlCommand& cmd,
-                                         ControllerLog* log) const {
+ControllerStatus Px4Controller::evaluate(double t, const Measurement& y, const ReferenceSample& ref,
+                                         std::span<const double> x, std::span<double> x_next,
+                                         ControlCommand& cmd, ControllerLog* log) const {
   std::copy(x.begin(), x.end(), x_next.begin());
   cmd = ControlCommand{};
   if (log) log->assign(static_cast<size_t>(log_size(log_channels())), 0.0);
@@ -356,7 +357,8 @@ ControllerStatus Px4Controller::evaluate(double t, const Measurement& y,
     put3(x_next, Px4State::kThrSp, o.thr_sp);
   }
   const Vec3 thr_sp = get3(x_next, Px4State::kThrSp);
-  if (k % n_att_ == 0) put3(x_next, Px4State::kRateSp, attitude_loop(y.R, attitude_setpoint(thr_sp)));
+  if (k % n_att_ == 0)
+    put3(x_next, Px4State::kRateSp, attitude_loop(y.R, attitude_setpoint(thr_sp)));
   const Vec3 rate_sp = get3(x_next, Px4State::kRateSp);
 
   // Body-rate PID; D on the low-passed derivative of the measured rate.

@@ -10,11 +10,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "../schema.hpp"
+#include "dobibs/core/controller_registry.hpp"
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/core/random.hpp"
-#include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/sweep.hpp"
-#include "../schema.hpp"
 
 namespace dobibs {
 
@@ -32,15 +32,16 @@ struct SweepKey {
   const char* name;
   bool sweep_only;
 };
-const SweepKey kSweepKeys[] = {{"name", false},     {"base", false},   {"controllers", true},
-                               {"scenarios", true}, {"seeds", true},   {"base_seed", true},
-                               {"grid", true},      {"traces", true},  {"output", false},
-                               {"paper_rmse", true}, {"paired", true},  {"slurm", true},
+const SweepKey kSweepKeys[] = {{"name", false},         {"base", false},  {"controllers", true},
+                               {"scenarios", true},     {"seeds", true},  {"base_seed", true},
+                               {"grid", true},          {"traces", true}, {"output", false},
+                               {"paper_rmse", true},    {"paired", true}, {"slurm", true},
                                {"per_controller", true}};
 
 std::string controller_names() {
   std::string all;
-  for (const auto& [n, t] : controller_type_names()) all += (all.empty() ? "" : ", ") + std::string(n);
+  for (const auto& [n, t] : controller_type_names())
+    all += (all.empty() ? "" : ", ") + std::string(n);
   return all;
 }
 
@@ -52,13 +53,15 @@ namespace {
 void check_name(const ConfigNode& n, const std::string& key, const std::string& name) {
   constexpr size_t kMaxName = 240;
   const bool chars_ok = std::all_of(name.begin(), name.end(), [](char c) {
-    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '+' || c == '-';
+    return std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '+' ||
+           c == '-';
   });
   if (name.empty() || name.size() > kMaxName || !chars_ok || name == "." || name == "..")
-    spec_error(n, key, "expected a name of 1 to " + std::to_string(kMaxName) +
-                           " characters from A-Z a-z 0-9 . _ + - (not '.' or '..'), got " +
-                           (name.size() > 60 ? "a name of " + std::to_string(name.size()) + " bytes"
-                                             : "'" + escaped_text(name) + "'"));
+    spec_error(n, key,
+               "expected a name of 1 to " + std::to_string(kMaxName) +
+                   " characters from A-Z a-z 0-9 . _ + - (not '.' or '..'), got " +
+                   (name.size() > 60 ? "a name of " + std::to_string(name.size()) + " bytes"
+                                     : "'" + escaped_text(name) + "'"));
 }
 
 /// The grid and run counts in 64 bits, against their stated maxima (docs/configuration.md).
@@ -73,8 +76,10 @@ void check_counts(const SweepSpec& s) {
   const std::uint64_t runs = s.scenarios.size() * points * static_cast<std::uint64_t>(s.seeds) *
                              s.controllers.size();  // <= 1e4 * 1e6 * 1e6 * 1e2 < 2^64
   if (runs > kMaxRuns)
-    throw ConfigError(s.file + ": " + std::to_string(runs) + " runs (scenarios x grid points x "
-                      "seeds x controllers): more than " + std::to_string(kMaxRuns) + " (limit)");
+    throw ConfigError(s.file + ": " + std::to_string(runs) +
+                      " runs (scenarios x grid points x "
+                      "seeds x controllers): more than " +
+                      std::to_string(kMaxRuns) + " (limit)");
 }
 
 }  // namespace
@@ -92,7 +97,8 @@ std::uint64_t parse_count(const std::string& text, const std::string& what, std:
 SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& overrides) {
   const std::string text = read_text_file(path);
   const ConfigNode root = parse_yaml(text, path);
-  if (root.kind == ConfigNode::Kind::kNull) throw ConfigError(path + ": file is empty, expected a sweep");
+  if (root.kind == ConfigNode::Kind::kNull)
+    throw ConfigError(path + ": file is empty, expected a sweep");
   if (root.kind != ConfigNode::Kind::kMap) throw ConfigError(root.where() + ": expected a mapping");
   SweepSpec s;
   s.file = path;
@@ -126,20 +132,23 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     return sc;
   };
   if (root.find("scenarios") && root.find("base"))
-    spec_error(*root.find("base"), "base", "give either 'base' (one scenario file) or 'scenarios', not both");
+    spec_error(*root.find("base"), "base",
+               "give either 'base' (one scenario file) or 'scenarios', not both");
   // Keys a sweep sets itself: overriding them per run would be silently ignored.
   auto reserved = [](const std::string& key) {
     return key == "controller.type" || key == "seed" || key == "name" || key == "controller";
   };
   for (const auto& o : overrides)
     if (reserved(o.substr(0, o.find('='))))
-      throw ConfigError("--set '" + o + "': the sweep sets this key itself (use the sweep's "
+      throw ConfigError("--set '" + o +
+                        "': the sweep sets this key itself (use the sweep's "
                         "controllers, seeds and scenario names)");
   if (const auto* list = root.find("scenarios")) {
     if (list->kind != ConfigNode::Kind::kSeq || list->seq.empty())
       spec_error(*list, "scenarios", "expected a non-empty list of {name, file, set}");
     for (const auto& e : list->seq) {
-      if (e.kind != ConfigNode::Kind::kMap) spec_error(e, "scenarios[]", "expected {name, file, set}");
+      if (e.kind != ConfigNode::Kind::kMap)
+        spec_error(e, "scenarios[]", "expected {name, file, set}");
       bool pair_seeds = true;
       std::string seed_salt;
       {
@@ -155,7 +164,8 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       const std::string name = node_to_string(*nm, "scenarios[].name");
       check_name(*nm, "scenarios[].name", name);
       for (const auto& other : s.scenarios)
-        if (other.name == name) spec_error(*nm, "scenarios[].name", "duplicate name '" + name + "'");
+        if (other.name == name)
+          spec_error(*nm, "scenarios[].name", "duplicate name '" + name + "'");
       s.scenarios.push_back(scenario_from(name, *fl, e.find("set")));
       if (e.find("pair_seeds") && e.find("seed_salt"))
         spec_error(*e.find("seed_salt"), "scenarios[].seed_salt",
@@ -183,7 +193,9 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
           s.controllers.push_back(t);
           found = true;
         }
-      if (!found) spec_error(e, "controllers[]", "expected one of " + controller_names() + ", got '" + name + "'");
+      if (!found)
+        spec_error(e, "controllers[]",
+                   "expected one of " + controller_names() + ", got '" + name + "'");
     }
   } else {
     s.controllers = {ControllerParams::Type::kDobIBS};
@@ -193,7 +205,8 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       spec_error(*pc, "per_controller", "expected a mapping controller: {key.path: value}");
     for (const auto& [name, keys] : pc->map) {
       const ControllerEntry* e = find_controller(name);
-      if (!e || std::find(s.controllers.begin(), s.controllers.end(), e->type) == s.controllers.end())
+      if (!e ||
+          std::find(s.controllers.begin(), s.controllers.end(), e->type) == s.controllers.end())
         spec_error(keys, "per_controller." + name, "expected one of the sweep's controllers");
       if (keys.kind != ConfigNode::Kind::kMap)
         spec_error(keys, "per_controller." + name, "expected a mapping key.path: value");
@@ -207,10 +220,12 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       s.per_controller.push_back(std::move(cs));
     }
   }
-  if (const auto* n = root.find("seeds")) s.seeds = static_cast<int>(node_to_integer(*n, "seeds", 1, 1000000));
+  if (const auto* n = root.find("seeds"))
+    s.seeds = static_cast<int>(node_to_integer(*n, "seeds", 1, 1000000));
   if (const auto* n = root.find("base_seed")) s.base_seed = node_to_uint64(*n, "base_seed");
   if (const auto* g = root.find("grid")) {
-    if (g->kind != ConfigNode::Kind::kMap) spec_error(*g, "grid", "expected a mapping key.path: [values]");
+    if (g->kind != ConfigNode::Kind::kMap)
+      spec_error(*g, "grid", "expected a mapping key.path: [values]");
     for (const auto& [k, v] : g->map) {
       if (reserved(k))
         spec_error(v, "grid." + k, "the sweep sets this key itself (use 'controllers' or 'seeds')");
@@ -226,14 +241,16 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       s.traces = SweepSpec::Traces::kAll;
     } else if (t->kind == ConfigNode::Kind::kMap && t->find("first") && t->map.size() == 1) {
       s.traces = SweepSpec::Traces::kFirst;
-      s.trace_seeds = static_cast<int>(node_to_integer(*t->find("first"), "traces.first", 1, 1000000));
+      s.trace_seeds =
+          static_cast<int>(node_to_integer(*t->find("first"), "traces.first", 1, 1000000));
     } else {
       spec_error(*t, "traces", "expected none, all or {first: K}");
     }
   }
   if (const auto* o = root.find("output")) s.output = node_to_string(*o, "output");
   if (const auto* p = root.find("paper_rmse")) {
-    if (p->kind != ConfigNode::Kind::kMap) spec_error(*p, "paper_rmse", "expected a mapping controller: value");
+    if (p->kind != ConfigNode::Kind::kMap)
+      spec_error(*p, "paper_rmse", "expected a mapping controller: value");
     for (const auto& [k, v] : p->map) s.paper_rmse[k] = node_to_double(v, "paper_rmse." + k);
   }
   check_counts(s);
@@ -252,7 +269,8 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
           s.paired_reference = static_cast<int>(k);
       if (s.paired_reference < 0) {
         std::string listed;
-        for (auto c : s.controllers) listed += (listed.empty() ? "" : ", ") + std::string(to_string(c));
+        for (auto c : s.controllers)
+          listed += (listed.empty() ? "" : ", ") + std::string(to_string(c));
         spec_error(*p->find("reference"), "paired.reference",
                    "expected one of the sweep's controllers (" + listed + "), got '" + ref + "'");
       }

@@ -11,8 +11,8 @@
 
 #include "dobibs/core/random.hpp"
 #include "dobibs/core/version.hpp"
-#include "dobibs/io/trace_reader.hpp"
 #include "dobibs/io/record_schema.hpp"
+#include "dobibs/io/trace_reader.hpp"
 
 namespace dobibs {
 namespace records {
@@ -60,7 +60,8 @@ const std::vector<RecordField>& record_fields() {
                    [](RunRecord& r, double v) { r.t_end = v; }});
     add_part(out, metric_fields(), &RunRecord::metrics);
     add_part(out, solver_fields(), &RunRecord::stats);
-    out.push_back({"ticks", "", true, [](const RunRecord& r) { return static_cast<double>(r.ticks); },
+    out.push_back({"ticks", "", true,
+                   [](const RunRecord& r) { return static_cast<double>(r.ticks); },
                    [](RunRecord& r, double v) { r.ticks = static_cast<long>(v); }});
     return out;
   }();
@@ -126,7 +127,8 @@ Parsed deserialise(const std::string& text, const RunSpec& spec, std::uint64_t c
   if (text.empty()) return bad("empty file");
   // The last two lines are "checksum <hex>" and "end"; the checksum covers all before them.
   const std::string tail_end = "\nend\n";
-  if (text.size() < tail_end.size() || text.compare(text.size() - tail_end.size(), tail_end.size(), tail_end) != 0)
+  if (text.size() < tail_end.size() ||
+      text.compare(text.size() - tail_end.size(), tail_end.size(), tail_end) != 0)
     return bad("incomplete (no final 'end' line)");
   const std::string body_and_sum = text.substr(0, text.size() - tail_end.size() + 1);
   const auto sum_at = body_and_sum.rfind("checksum ");
@@ -182,7 +184,8 @@ const std::vector<RunColumn>& run_columns() {
         label("scenario", true, [](R r, S s) { return s.scenarios[r.spec.scenario].name; }),
         label("grid", false, [](R r, S) { return std::to_string(r.spec.grid); }),
         label("grid_label", true, [](R r, S s) { return grid_label(s, r.spec.grid); }),
-        label("controller", true, [](R r, S) { return std::string(display_name(r.spec.controller)); }),
+        label("controller", true,
+              [](R r, S) { return std::string(display_name(r.spec.controller)); }),
         label("seed_index", false, [](R r, S) { return std::to_string(r.spec.seed_index); }),
         // A string in summary.h5: a uint64 seed is not exact as a float64.
         label("seed", true, [](R r, S) { return std::to_string(r.spec.seed); }),
@@ -224,7 +227,8 @@ std::string trace_path(const std::string& dir, const RunSpec& r) {
 }
 
 std::map<long, RunRecord> read_run_records(const std::vector<std::string>& dirs,
-                                           const SweepSpec& spec, std::vector<RejectedRun>* rejected) {
+                                           const SweepSpec& spec,
+                                           std::vector<RejectedRun>* rejected) {
   std::map<long, RunRecord> out;
   // Resolving is the slow part (a YAML round trip): once per (scenario, grid point, controller).
   std::map<std::tuple<int, int, int>, Scenario> resolved;

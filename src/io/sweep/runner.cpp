@@ -149,7 +149,8 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
       }
     }
   };
-  const int jobs = std::max(1, std::min<int>(o.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1))));
+  const int jobs =
+      std::max(1, std::min<int>(o.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1))));
   std::vector<std::thread> pool;
   std::string thread_note;
   // A thread that cannot be created (RLIMIT_NPROC, address space) must not end in

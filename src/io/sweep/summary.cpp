@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
-#include <tuple>
 #include <sstream>
+#include <tuple>
 
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/atomic_file.hpp"
@@ -57,8 +57,8 @@ double beta_continued_fraction(double a, double b, double x) {
 double incomplete_beta(double a, double b, double x) {
   if (x <= 0.0) return 0.0;
   if (x >= 1.0) return 1.0;
-  const double log_front = std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) +
-                           b * std::log1p(-x);
+  const double log_front =
+      std::lgamma(a + b) - std::lgamma(a) - std::lgamma(b) + a * std::log(x) + b * std::log1p(-x);
   const double front = std::exp(log_front);
   // Use the symmetry I_x(a, b) = 1 - I_{1-x}(b, a) where the fraction converges slowly.
   if (x < (a + 1.0) / (a + b + 2.0)) return front * beta_continued_fraction(a, b, x) / a;
@@ -171,7 +171,8 @@ std::vector<Aggregate> aggregate(const SweepSpec& spec, const std::map<long, Run
             ++a.failed;
         }
         // Sum in seed order so the result does not depend on which shard ran what.
-        std::sort(ok.begin(), ok.end(), [](auto* x, auto* y) { return x->spec.index < y->spec.index; });
+        std::sort(ok.begin(), ok.end(),
+                  [](auto* x, auto* y) { return x->spec.index < y->spec.index; });
         fill_statistics(a, ok);
         auto& seeds = by_seed[{sc, g, ci}];
         for (auto* r : ok) seeds[r->spec.seed_index] = r->metrics.rmse;
@@ -339,7 +340,8 @@ std::string markdown_summary(const SweepSpec& spec, const std::map<long, RunReco
   md << runs.size() << " of " << expected << " runs complete; RMSE of ||p - p_d|| over each "
      << "run's steady-state window, mean ± 95% confidence half-width (Student t) over seeds.\n\n";
   const bool paper = !spec.paper_rmse.empty();
-  md << "| scenario | grid point | controller | n | failed | RMSE mean [m] | ± 95% CI [m] | std [m] "
+  md << "| scenario | grid point | controller | n | failed | RMSE mean [m] | ± 95% CI [m] | std "
+        "[m] "
      << "| rotor saturation | " << (paper ? "paper Table 1 [m] |" : "") << "\n";
   md << "|---|---|---|---|---|---|---|---|---|" << (paper ? "---|" : "") << "\n";
   for (const auto& a : aggs) {
@@ -363,7 +365,8 @@ std::string markdown_summary(const SweepSpec& spec, const std::map<long, RunReco
   for (const auto& [i, r] : runs)
     if (r.status != "ok") fails.push_back(&r);
   if (!fails.empty()) {
-    md << "\n## Failed runs (" << fails.size() << ")\n\n| run | status | reason | t_end [s] |\n|---|---|---|---|\n";
+    md << "\n## Failed runs (" << fails.size()
+       << ")\n\n| run | status | reason | t_end [s] |\n|---|---|---|---|\n";
     for (auto* r : fails) {
       std::snprintf(buf, sizeof buf, "| %s | %s | %s | %.3f |\n", r->spec.id.c_str(),
                     r->status.c_str(), r->reason.c_str(), r->t_end);

@@ -22,15 +22,15 @@ namespace dobibs {
 
 /// The cascade's state: integrators, filters and the held outputs of the slower loops.
 struct Px4State {
-  static constexpr int kVelInt = 0;     ///< velocity integrator (m/s^2, or thrust in v1.5 mode)
-  static constexpr int kVelPrev = 3;    ///< measured velocity at the last position-loop run
-  static constexpr int kVelDot = 6;     ///< low-passed derivative of the measured velocity
-  static constexpr int kThrSp = 9;      ///< held normalised thrust vector set-point (N frame)
-  static constexpr int kRateSp = 12;    ///< held body-rate set-point [rad/s]
-  static constexpr int kRateInt = 15;   ///< rate integrator (normalised torque)
-  static constexpr int kRatePrev = 18;  ///< body rate at the last tick
-  static constexpr int kRateDot = 21;   ///< low-passed body-rate derivative
-  static constexpr int kYawTorque = 24; ///< low-passed yaw torque
+  static constexpr int kVelInt = 0;      ///< velocity integrator (m/s^2, or thrust in v1.5 mode)
+  static constexpr int kVelPrev = 3;     ///< measured velocity at the last position-loop run
+  static constexpr int kVelDot = 6;      ///< low-passed derivative of the measured velocity
+  static constexpr int kThrSp = 9;       ///< held normalised thrust vector set-point (N frame)
+  static constexpr int kRateSp = 12;     ///< held body-rate set-point [rad/s]
+  static constexpr int kRateInt = 15;    ///< rate integrator (normalised torque)
+  static constexpr int kRatePrev = 18;   ///< body rate at the last tick
+  static constexpr int kRateDot = 21;    ///< low-passed body-rate derivative
+  static constexpr int kYawTorque = 24;  ///< low-passed yaw torque
   static constexpr int kSize = 25;
 };
 
@@ -40,9 +40,9 @@ struct Px4PositionOut {
 };
 /// What the allocation computes from normalised collective thrust and torque.
 struct Px4Allocation {
-  Vec4 motors;            ///< normalised rotor thrusts in [0, 1]
-  double thrust = 0.0;    ///< delivered collective (normalised)
-  Vec3 torque;            ///< delivered normalised torque
+  Vec4 motors;                      ///< normalised rotor thrusts in [0, 1]
+  double thrust = 0.0;              ///< delivered collective (normalised)
+  Vec3 torque;                      ///< delivered normalised torque
   std::array<int, 3> saturation{};  ///< per axis: +1 cannot go higher, -1 lower, 0 free
 };
 
@@ -78,9 +78,9 @@ class Px4Controller final : public Controller {
   int attitude_divider() const { return n_att_; }
 
  private:
-  void velocity_to_acceleration_thrust(const Vec3& vel_sp, const Vec3& acc_ff,
-                                       const Measurement& y, const Vec3& vel_dot,
-                                       const Vec3& vel_int, Px4PositionOut& o) const;
+  void velocity_to_acceleration_thrust(const Vec3& vel_sp, const Vec3& acc_ff, const Measurement& y,
+                                       const Vec3& vel_dot, const Vec3& vel_int,
+                                       Px4PositionOut& o) const;
   void velocity_to_thrust_v15(const Vec3& vel_sp, const Measurement& y, const Vec3& vel_dot,
                               const Vec3& vel_int, Px4PositionOut& o) const;
   /// Body-rate PID; writes the torque and the next integrator given the allocation's saturation.
@@ -91,12 +91,12 @@ class Px4Controller final : public Controller {
 
   Px4Params p_;
   RigidBodyModel model_;
-  double h_;             ///< tick period [s]
-  int n_pos_, n_att_;    ///< ticks per position / attitude run
-  double hover_;         ///< normalised hover thrust
-  Mat4 mix_;             ///< normalised (T, roll, pitch, yaw) -> normalised rotor thrusts
-  Mat4 effect_;          ///< its inverse: rotors -> (T, roll, pitch, yaw)
-  Mat4 mixer_;           ///< rotor thrusts [N] -> (T [N], tau [N m])
+  double h_;           ///< tick period [s]
+  int n_pos_, n_att_;  ///< ticks per position / attitude run
+  double hover_;       ///< normalised hover thrust
+  Mat4 mix_;           ///< normalised (T, roll, pitch, yaw) -> normalised rotor thrusts
+  Mat4 effect_;        ///< its inverse: rotors -> (T, roll, pitch, yaw)
+  Mat4 mixer_;         ///< rotor thrusts [N] -> (T [N], tau [N m])
   Vec3 rate_p_, rate_i_, rate_d_, rate_ff_, rate_int_lim_, rate_max_, att_p_;
 };
 

@@ -31,42 +31,42 @@ struct Px4Params {
   double MPC_Z_VEL_P_ACC = 4.0;
   double MPC_Z_VEL_I_ACC = 2.0;
   double MPC_Z_VEL_D_ACC = 0.0;
-  double MPC_VELD_LP = 5.0;         ///< low-pass of the measured velocity's derivative [Hz]
-  double MPC_XY_VEL_MAX = 12.0;     ///< horizontal speed limit [m/s]
-  double MPC_Z_VEL_MAX_UP = 3.0;    ///< climb rate limit [m/s]
-  double MPC_Z_VEL_MAX_DN = 1.5;    ///< descent rate limit [m/s]
-  double MPC_TILTMAX_AIR = 45.0;    ///< tilt limit [deg]
-  double MPC_THR_MIN = 0.12;        ///< collective thrust limits (normalised)
+  double MPC_VELD_LP = 5.0;       ///< low-pass of the measured velocity's derivative [Hz]
+  double MPC_XY_VEL_MAX = 12.0;   ///< horizontal speed limit [m/s]
+  double MPC_Z_VEL_MAX_UP = 3.0;  ///< climb rate limit [m/s]
+  double MPC_Z_VEL_MAX_DN = 1.5;  ///< descent rate limit [m/s]
+  double MPC_TILTMAX_AIR = 45.0;  ///< tilt limit [deg]
+  double MPC_THR_MIN = 0.12;      ///< collective thrust limits (normalised)
   double MPC_THR_MAX = 1.0;
   /// Hover thrust (normalised). PX4's default 0.5 is replaced on a real vehicle by its hover
   /// thrust estimator (MPC_USE_HTE = 1); unset here means the converged value m g / (4 T_max).
   std::optional<double> MPC_THR_HOVER;
-  double MPC_THR_XY_MARG = 0.3;     ///< horizontal thrust margin kept at full vertical thrust
+  double MPC_THR_XY_MARG = 0.3;  ///< horizontal thrust margin kept at full vertical thrust
 
   // Attitude P (rad/s per rad).
   double MC_ROLL_P = 4.0;
   double MC_PITCH_P = 4.0;
   double MC_YAW_P = 2.8;
   double MC_YAW_WEIGHT = 0.4;
-  double MC_ROLLRATE_MAX = 220.0;   ///< [deg/s]
+  double MC_ROLLRATE_MAX = 220.0;  ///< [deg/s]
   double MC_PITCHRATE_MAX = 220.0;
   double MC_YAWRATE_MAX = 200.0;
-  double yaw_sp = 0.0;              ///< heading set-point [rad] (the references carry no yaw)
+  double yaw_sp = 0.0;  ///< heading set-point [rad] (the references carry no yaw)
 
   // Body-rate PID (normalised torque per rad/s).
   double MC_ROLLRATE_P = 0.15, MC_ROLLRATE_I = 0.2, MC_ROLLRATE_D = 0.003, MC_ROLLRATE_FF = 0.0,
          MC_ROLLRATE_K = 1.0, MC_RR_INT_LIM = 0.3;
-  double MC_PITCHRATE_P = 0.15, MC_PITCHRATE_I = 0.2, MC_PITCHRATE_D = 0.003,
-         MC_PITCHRATE_FF = 0.0, MC_PITCHRATE_K = 1.0, MC_PR_INT_LIM = 0.3;
+  double MC_PITCHRATE_P = 0.15, MC_PITCHRATE_I = 0.2, MC_PITCHRATE_D = 0.003, MC_PITCHRATE_FF = 0.0,
+         MC_PITCHRATE_K = 1.0, MC_PR_INT_LIM = 0.3;
   double MC_YAWRATE_P = 0.2, MC_YAWRATE_I = 0.1, MC_YAWRATE_D = 0.0, MC_YAWRATE_FF = 0.0,
          MC_YAWRATE_K = 1.0, MC_YR_INT_LIM = 0.3;
-  double IMU_DGYRO_CUTOFF = 20.0;   ///< low-pass of the body-rate derivative (D term) [Hz]
-  double MC_YAW_TQ_CUTOFF = 2.0;    ///< low-pass of the yaw torque [Hz]
+  double IMU_DGYRO_CUTOFF = 20.0;  ///< low-pass of the body-rate derivative (D term) [Hz]
+  double MC_YAW_TQ_CUTOFF = 2.0;   ///< low-pass of the yaw torque [Hz]
 
   // This frame's rotors (the normalisation, docs/baselines.md): thrust 1 = all rotors at
   // rotor_thrust_max; roll/pitch 1 = +-1/sqrt(2) of full thrust per rotor; yaw 1 = +-100 %.
-  double rotor_thrust_max = 7.75;   ///< [N]
-  double rotor_torque_max = 0.05;   ///< reaction torque at full thrust [N m]
+  double rotor_thrust_max = 7.75;  ///< [N]
+  double rotor_torque_max = 0.05;  ///< reaction torque at full thrust [N m]
   /// PX4's allocator desaturation (airmode off: lower collective, then roll, pitch, then yaw
   /// mixed alone), so the rotors are never clipped; off: the plain mix, clipped by the plant.
   bool desaturate = true;

@@ -4,7 +4,8 @@
 //   e_x = x - x_d, e_v = v - x_d',  A = -k_x e_x - k_v e_v - m g e3 + m x_d'',  f = -A . (R e3)
 //   b3c = -A/|A|, b2c = (b3c x b1d)/|b3c x b1d|, b1c = b2c x b3c, R_c = [b1c b2c b3c]
 //   e_R = 1/2 (R_c^T R - R^T R_c)^v,  e_Omega = Omega - R^T R_c Omega_c
-//   M = -k_R e_R - k_Omega e_Omega + Omega x J Omega - J (Omega^ R^T R_c Omega_c - R^T R_c Omega_c')
+//   M = -k_R e_R - k_Omega e_Omega + Omega x J Omega - J (Omega^ R^T R_c Omega_c - R^T R_c
+//   Omega_c')
 // Omega_c = (R_c^T R_c')^v and Omega_c' = (R_c^T R_c'' - Omega_c^2)^v are computed exactly from
 // A, A', A'': A' and A'' use the model-predicted acceleration error e_a = g e3 - (f/m) b3 - x_d''
 // (no disturbance term: the law has no estimate of it), b3' = R Omega^ e3 with the measured
@@ -40,8 +41,8 @@ class Se3Controller final : public Controller {
   std::vector<LogChannel> log_channels() const override;
   void initial_state(double, const Measurement&, std::span<double>) const override {}
   ControllerStatus evaluate(double t, const Measurement& y, const ReferenceSample& ref,
-                            std::span<const double> x, std::span<double> x_dot,
-                            ControlCommand& cmd, ControllerLog* log) const override;
+                            std::span<const double> x, std::span<double> x_dot, ControlCommand& cmd,
+                            ControllerLog* log) const override;
 
   /// The whole law at (y, ref); false where R_c is undefined (A = 0 or b3c parallel to b1d).
   bool terms(const Measurement& y, const ReferenceSample& ref, Se3Terms& t) const;
