@@ -1,4 +1,4 @@
-// Cost of one wind step per model (issue 13: a turbulence step within 2x of the OU step).
+// Cost of one wind step per model (a turbulence step should cost within 2x of the OU step).
 //   build/bench/dobibs_bench_wind --benchmark_repetitions=5 --benchmark_report_aggregates_only
 #include <benchmark/benchmark.h>
 

@@ -76,8 +76,11 @@ add_test(NAME sitl_riccati COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/
          $<TARGET_FILE:dobibs_tests>)
 add_test(NAME sitl_butterworth COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_butterworth.py
          $<TARGET_FILE:dobibs_tests>)
-# Hostile input and faults (issue 12): resource bombs, special files, signals, clobbering,
+# Hostile input and faults: resource bombs, special files, signals, clobbering,
 # silent wrong results. Cases failing on today's code are XFAIL (tests/cli/hostile.py, XFAIL).
 add_test(NAME cli_hostile COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/hostile.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli_hostile PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
+# The C++ sources follow .clang-format (skipped unless clang-format 14, the pinned version).
+add_test(NAME format COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_format.sh)
+set_tests_properties(format PROPERTIES SKIP_RETURN_CODE 77)

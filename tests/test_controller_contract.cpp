@@ -129,7 +129,7 @@ TEST_P(ControllerContract, NonFiniteMeasurementIsReported) {
         << "field " << field;
     EXPECT_TRUE(std::isfinite(cmd.thrust) && cmd.torque.allFinite());
     // With a log: the declared size, every value finite (eval-controller printed uninitialised
-    // stack values for DOB-IBS here, issue 12), the same in a log that held other values before.
+    // stack values for DOB-IBS here), the same in a log that held other values before.
     ControllerLog log(500, 12345.0);
     EXPECT_EQ(c->evaluate(0.0, m, Hover(HoverParams{}).evaluate(0.0), x, xu, cmd, &log),
               ControllerStatus::kNonFiniteInput);

@@ -1,4 +1,4 @@
-// Theorem 1 numerically (issue "controllers", errata "closed-loop error system"): in continuous
+// Theorem 1 numerically (errata "closed-loop error system"): in continuous
 // mode with ideal actuators, no noise and d_f = [0, -0.45, -5] N, every variant's error states
 // obey x1' = A x1 + B d~ + E to 1e-6 relative, d~(t) = d~(0) exp(-k_df t) to 1e-9, and V5 is
 // non-increasing when d_f = 0. The paper's printed B fails the same check by O(100).

@@ -1,4 +1,4 @@
-// The authors' procedure before switch-on (sitl/procedure.hpp, issue 15 part A): the 2019 and
+// The authors' procedure before switch-on (sitl/procedure.hpp): the 2019 and
 // 2020 hover-mode state handling against hand computations, PX4's cascade holding the hover
 // point through the replica's estimators, the time axis, and "off" leaving the replica as it was.
 #include <gtest/gtest.h>

@@ -235,7 +235,7 @@ TEST(SweepResume, RecordOfAnotherConfigurationIsNotReused) {
   EXPECT_EQ(out.ran, static_cast<long>(expand(changed).size()));
 }
 
-// The record's checksum (issue 12): every single-byte change and every truncation of a valid
+// The record's checksum: every single-byte change and every truncation of a valid
 // record makes it invalid (FNV-1a changes with any single byte: each step is a bijection of the
 // state); read_run_records reports it instead of using it, and resume re-runs it.
 TEST(SweepResume, EveryByteFlipAndTruncationOfARecordIsRejectedAndRerun) {

@@ -54,7 +54,7 @@ void check_wind_models(const WindParams& w, const Locations& loc) {
 /// The metrics are taken over the output samples t_k = k / output.rate (k = 0, 1, ...,
 /// t_k <= duration) that fall in the closed window [a, b] with 1e-9 s slack (MetricsAccumulator,
 /// src/core/metrics.cpp; b defaults to the duration). A window between two samples has none, and
-/// its RMSE would be NaN: say so now, before any run (issue 12).
+/// its RMSE would be NaN: say so now, before any run.
 void check_metrics_window_has_samples(const Scenario& s, const Locations& loc) {
   constexpr double kSlack = 1e-9;  // the accumulator's and the simulator's sample-time slack
   const double rate = s.output.rate;

@@ -1,4 +1,4 @@
-// The schema of the SITL replica's `sitl:` section (issue 15): the enum names of its ablation
+// The schema of the SITL replica's `sitl:` section: the enum names of its ablation
 // switches, one visit per parameter struct, and the preset-first reader. Private to
 // scenario_io.cpp (included once, after schema.hpp).
 #pragma once
@@ -8,7 +8,7 @@
 
 namespace dobibs::schema {
 
-// The SITL replica (`sitl:`, issue 15): a preset, the ablation switches, then every parameter.
+// The SITL replica (`sitl:`): a preset, the ablation switches, then every parameter.
 using sitl::AuthorsCodeParams;
 using sitl::SitlPipelineParams;
 using sitl::SitlReplicaParams;

@@ -143,7 +143,7 @@ class Run {
   std::unique_ptr<Trajectory> traj_;
   WindProcess wind_;
   SensorSuite sensors_;
-  std::unique_ptr<SitlHook> sitl_;  // the SITL replica's pipeline (issue 15), or null
+  std::unique_ptr<SitlHook> sitl_;  // the SITL replica's pipeline, or null
   bool continuous_;
   int n_plant_, n_ctrl_, n_;
   std::vector<RunGuard> guards_;

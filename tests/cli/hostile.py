@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Hostile input and faults (issue 12): every case must exit cleanly, fast, in bounded memory,
+"""Hostile input and faults: every case must exit cleanly, fast, in bounded memory,
 and leave every file it did not own byte-identical.
 
 usage: hostile.py DOBIBS_SIM_BINARY REPO_ROOT [-k SUBSTRING] [-v] [-j N]

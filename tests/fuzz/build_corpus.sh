@@ -34,7 +34,7 @@ overrides=(
   'controller.gains={k1: &k 4, k2: *k}'
   'trajectory=[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]'
 )
-# Alias and nesting shapes (issue 12), small enough to be mutated into bombs.
+# Alias and nesting shapes, small enough to be mutated into bombs.
 printf 'a: &a [*a]\n' > "$out/alias_self"
 printf 'l0: &l0 [x, x, x]\nl1: &l1 [*l0, *l0, *l0]\nl2: &l2 [*l1, *l1, *l1]\n' > "$out/alias_laughs"
 printf 'sensors:\n  position: &s {noise_std: [0.01, 0.01, 0.01], rate: 50, delay: 0.04}\n  velocity: *s\n' > "$out/alias_reuse"

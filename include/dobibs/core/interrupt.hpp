@@ -1,4 +1,4 @@
-// The process's interrupt request (SIGINT/SIGTERM, issue 12): one flag, set by the signal
+// The process's interrupt request (SIGINT/SIGTERM): one flag, set by the signal
 // handler, polled by one cheap call wherever work can be long (config loading, the solver's
 // right-hand side, verify, eval-controller, the HDF5 build and write). A command that sees it
 // stops, removes what it had half-written and exits 130 (apps/dobibs-sim.cpp).

@@ -1,4 +1,4 @@
-// Per-run performance metrics, accumulated from output samples (issue: sweeps and Table 1).
+// Per-run performance metrics, accumulated from output samples.
 #pragma once
 
 #include <limits>

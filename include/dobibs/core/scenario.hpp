@@ -316,7 +316,7 @@ struct Scenario {
   OutputParams output;
   LimitsParams limits;
   MetricsParams metrics;
-  sitl::SitlReplicaParams sitl;  ///< the SITL replica (issue 15); off by default
+  sitl::SitlReplicaParams sitl;  ///< the SITL replica; off by default
   std::uint64_t seed = 1;
 };
 

@@ -1,4 +1,4 @@
-// The simulator's side of the SITL replica (issue 15): one event source and the per-rotor
+// The simulator's side of the SITL replica: one event source and the per-rotor
 // input. The simulator makes next_event_time() a stop, integrates to it, calls advance() with
 // its state and restarts with rotor_commands() held until the next stop.
 #pragma once

@@ -1,4 +1,4 @@
-// The SITL replica's parameters (issue 15), plain structs: the pipeline (sitl/pipeline.hpp),
+// The SITL replica's parameters, plain structs: the pipeline (sitl/pipeline.hpp),
 // the authors' code as flown (sitl/authors_code.hpp) and the `sitl:` config section that
 // combines them. Only component parameter headers (Eigen-only) are included, so the core
 // Scenario can hold these by value.

@@ -1,4 +1,4 @@
-// The authors' procedure before switch-on (issue 15, part A): PX4's cascade flying the take-off
+// The authors' procedure before switch-on: PX4's cascade flying the take-off
 // and the hover through the replica's estimators (sitl/procedure_params.hpp for the options).
 // The cascade is the project's px4 controller (core/controllers/px4_controller.hpp) ticked on
 // every simulator step; its own allocation gives the rotor thrusts the output module sends

@@ -1,4 +1,4 @@
-// The authors' procedure before switch-on (issue 15, part A; docs/sitl-code-as-flown.md §1.9,
+// The authors' procedure before switch-on (docs/sitl-code-as-flown.md §1.9,
 // §2.5, §4 `hover_point`, `hover_integrates`): the vehicle starts just above the ground, PX4's
 // own position/attitude cascade (here the project's px4 controller with its v1.5-era preset)
 // takes off and holds the history's hover point through the replica's estimators, and the pilot

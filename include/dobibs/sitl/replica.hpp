@@ -1,4 +1,4 @@
-// The SITL replica's run-time glue (issue 15): the pipeline of sitl/pipeline.hpp with the
+// The SITL replica's run-time glue: the pipeline of sitl/pipeline.hpp with the
 // law wrapped as its controller hook (sitl/authors_code.hpp), and jMAVSim's one-step latency
 // between the output module and the plant. The simulator makes next_event_time() a solver stop,
 // integrates to it, calls advance(t, truth) and restarts with rotor_commands().
