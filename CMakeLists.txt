@@ -48,6 +48,7 @@ configure_file(src/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONL
 file(GLOB DOBIBS_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/controllers/*.cpp)
 add_library(dobibs_core
   src/core/trajectory.cpp
+  src/core/channels.cpp
   src/core/dobibs_controller.cpp
   src/core/controller_registry.cpp
   ${DOBIBS_CONTROLLER_SOURCES}
@@ -65,7 +66,7 @@ target_link_libraries(dobibs_core PUBLIC Eigen3::Eigen)
 target_compile_options(dobibs_core PRIVATE ${DOBIBS_WARNINGS})
 
 # SITL replica components (jMAVSim sensors, LPE, attitude_estimator_q, PX4 mixer, timing).
-# Eigen only, like the core; wired into the simulator by src/sim/sitl_hook.cpp.
+# Eigen only, like the core; flown as a control loop by src/sim/sitl_loop.cpp.
 add_library(dobibs_sitl
   src/sitl/jmavsim_sensors.cpp
   src/sitl/lpe.cpp
@@ -87,7 +88,8 @@ add_library(dobibs_sim
   src/sim/fast_nvector.cpp
   src/sim/rk4_solver.cpp
   src/sim/simulator.cpp
-  src/sim/sitl_hook.cpp
+  src/sim/control_loop.cpp
+  src/sim/sitl_loop.cpp
   src/sim/verify.cpp)
 target_link_libraries(dobibs_sim PUBLIC dobibs_core dobibs_sitl PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared)
 target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})

@@ -3,6 +3,7 @@ include(GoogleTest)
 
 add_executable(dobibs_tests
   test_trajectory.cpp
+  test_channels.cpp
   test_plant.cpp
   test_wind.cpp
   test_turbulence.cpp

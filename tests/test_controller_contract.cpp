@@ -44,15 +44,26 @@ TEST_P(ControllerContract, DeclaredStateChannelsAndGuardsAreConsistent) {
     EXPECT_FALSE(k.description.empty()) << k.name;
     EXPECT_TRUE(names.insert(k.name).second) << "duplicate channel " << k.name;
   }
-  EXPECT_EQ(static_cast<int>(log_columns(ch).size()), log_size(ch));
-  // The log holds exactly the declared values.
+  EXPECT_EQ(static_cast<int>(channel_columns(ch).size()), channel_values(ch));
+  EXPECT_EQ(channel_values(ch), c->log_layout().size());
+  // Offsets are consecutive in declaration order, for the state and the log.
+  for (const ChannelLayout* l : {&c->state_layout(), &c->log_layout()}) {
+    int offset = 0;
+    for (const auto& k : l->channels()) {
+      EXPECT_EQ(k.offset, offset) << k.name;
+      offset += k.size;
+    }
+    EXPECT_EQ(offset, l->size());
+  }
+  // An evaluation with a log writes every declared channel, with its declared size.
   std::vector<double> x(c->state_size()), xu(c->state_size());
   c->initial_state(0.0, hover(), x);
   ControlCommand cmd;
-  ControllerLog log;
+  ChannelValues log(c->log_layout());
+  log.begin();
   ASSERT_EQ(c->evaluate(0.0, hover(), Hover(HoverParams{}).evaluate(0.0), x, xu, cmd, &log),
             ControllerStatus::kOk);
-  EXPECT_EQ(static_cast<int>(log.size()), log_size(ch));
+  EXPECT_TRUE(log.complete()) << log.problem();
   // Guards hold at switch-on.
   std::vector<double> g(c->guards().size(), -1.0);
   c->guard_values(x, g);
@@ -97,18 +108,29 @@ TEST_P(ControllerContract, FiniteInputsGiveFiniteOutputsBitForBitRepeatable) {
     for (auto& xi : x) xi += 0.1 * rng.normal();
     const double t = 30.0 * rng.uniform();
     std::vector<double> x1(x.size()), x2(x.size());
-    ControlCommand c1, c2;
-    ControllerLog l1, l2;
+    ControlCommand c1, c2, c3;
+    ChannelValues l1(c->log_layout()), l2(c->log_layout());
+    l1.begin();
+    l2.begin();
+    std::vector<double> x3(x.size());
     ASSERT_EQ(c->evaluate(t, m, traj.evaluate(t), x, x1, c1, &l1), ControllerStatus::kOk);
     ASSERT_EQ(c->evaluate(t, m, traj.evaluate(t), x, x2, c2, &l2), ControllerStatus::kOk);
+    // Without a log: the same command and state update (the log costs nothing it changes).
+    ASSERT_EQ(c->evaluate(t, m, traj.evaluate(t), x, x3, c3, nullptr), ControllerStatus::kOk);
+    EXPECT_TRUE(l1.complete()) << l1.problem();
     EXPECT_TRUE(std::isfinite(c1.thrust) && c1.torque.allFinite());
     for (double d : x1) EXPECT_TRUE(std::isfinite(d));
-    for (double d : l1) EXPECT_TRUE(std::isfinite(d));
+    for (double d : l1.values()) EXPECT_TRUE(std::isfinite(d));
     EXPECT_TRUE(x1.empty() || std::memcmp(x1.data(), x2.data(), x1.size() * sizeof(double)) == 0);
-    ASSERT_EQ(l1.size(), l2.size());
-    EXPECT_TRUE(l1.empty() || std::memcmp(l1.data(), l2.data(), l1.size() * sizeof(double)) == 0);
+    EXPECT_TRUE(x1.empty() || std::memcmp(x1.data(), x3.data(), x1.size() * sizeof(double)) == 0);
+    EXPECT_TRUE(l1.values().empty() || std::memcmp(l1.values().data(), l2.values().data(),
+                                                   l1.values().size() * sizeof(double)) == 0);
     EXPECT_EQ(std::memcmp(&c1.thrust, &c2.thrust, sizeof(double)), 0);
+    EXPECT_EQ(std::memcmp(&c1.thrust, &c3.thrust, sizeof(double)), 0);
     EXPECT_EQ(c1.torque, c2.torque);
+    EXPECT_EQ(c1.torque, c3.torque);
+    EXPECT_EQ(c1.angular_acceleration.has_value(), c3.angular_acceleration.has_value());
+    EXPECT_EQ(c1.rotors.count, c3.rotors.count);
   }
 }
 
@@ -128,13 +150,21 @@ TEST_P(ControllerContract, NonFiniteMeasurementIsReported) {
               ControllerStatus::kNonFiniteInput)
         << "field " << field;
     EXPECT_TRUE(std::isfinite(cmd.thrust) && cmd.torque.allFinite());
-    // With a log: the declared size, every value finite (eval-controller printed uninitialised
-    // stack values for DOB-IBS here), the same in a log that held other values before.
-    ControllerLog log(500, 12345.0);
+    // With a log: every channel written, every value finite (eval-controller printed
+    // uninitialised stack values for DOB-IBS here), also in a log that held other values.
+    ChannelValues log(c->log_layout());
+    std::vector<double> junk(static_cast<std::size_t>(c->log_layout().size()), 12345.0);
+    for (int i = 0; i < c->log_layout().count(); ++i) {
+      const auto& ch = c->log_channels()[static_cast<std::size_t>(i)];
+      log.set(i, std::span<const double>(junk).subspan(static_cast<std::size_t>(ch.offset),
+                                                       static_cast<std::size_t>(ch.size)));
+    }
+    log.begin();
     EXPECT_EQ(c->evaluate(0.0, m, Hover(HoverParams{}).evaluate(0.0), x, xu, cmd, &log),
               ControllerStatus::kNonFiniteInput);
-    EXPECT_EQ(log.size(), static_cast<size_t>(log_size(c->log_channels()))) << "field " << field;
-    for (double v : log) EXPECT_TRUE(std::isfinite(v) && v != 12345.0) << "field " << field;
+    EXPECT_TRUE(log.complete()) << log.problem() << " (field " << field << ")";
+    for (double v : log.values())
+      EXPECT_TRUE(std::isfinite(v) && v != 12345.0) << "field " << field;
   }
 }
 

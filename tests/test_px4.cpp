@@ -263,10 +263,13 @@ TEST(Px4Log, TheWholeStateIsLogged) {
   std::vector<double> x(static_cast<size_t>(c.state_size())), xn(x.size());
   c.initial_state(0.0, at(Vec3::Zero()), x);
   ControlCommand cmd;
-  ControllerLog log;
-  ASSERT_EQ(c.evaluate(0.0, m, hover_at(Vec3(0.0, 0.0, -1.0)), x, xn, cmd, &log),
+  ChannelValues values(c.log_layout());
+  values.begin();
+  ASSERT_EQ(c.evaluate(0.0, m, hover_at(Vec3(0.0, 0.0, -1.0)), x, xn, cmd, &values),
             ControllerStatus::kOk);
-  const auto columns = log_columns(c.log_channels());
+  ASSERT_TRUE(values.complete()) << values.problem();
+  const auto log = values.values();
+  const auto columns = channel_columns(c.log_channels());
   ASSERT_EQ(columns.size(), log.size());
   const auto names = c.state_names();
   for (size_t i = 0; i < names.size(); ++i) {

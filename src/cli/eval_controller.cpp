@@ -204,7 +204,7 @@ int cmd_eval_controller(const EvalOptions& o) {
   const Scenario s = eval_scenario(o, input);
   const auto ctrl = make_controller(s.controller, s.vehicle);
   const auto traj = make_trajectory(s.trajectory);
-  const auto channels = ctrl->log_channels();
+  const auto& channels = ctrl->log_channels();
   const auto constants = ctrl->constants();
 
   if (!o.output.empty()) check_output_path(o.output);  // before any work, after every input
@@ -245,10 +245,11 @@ int cmd_eval_controller(const EvalOptions& o) {
   std::vector<std::string> names = {"t", "status", "thrust", "torque_x", "torque_y", "torque_z"};
   for (const auto& n : ctrl->state_names()) names.push_back("xdot_" + n);
   // The law's declared log channels, then its named constants.
-  for (const auto& c : log_columns(channels)) names.push_back(c);
+  for (const auto& c : channel_columns(channels)) names.push_back(c);
   for (const auto& [name, value] : constants) names.push_back(name);
 
   std::vector<OutRow> rows;
+  ChannelValues log(ctrl->log_layout());
   for (size_t row = 0; row < input.rows.size(); ++row) {
     check_interrupt("evaluating the controller (eval-controller)");
     const auto& f = input.rows[row];
@@ -286,13 +287,13 @@ int cmd_eval_controller(const EvalOptions& o) {
     std::vector<double> x, xdot(ctrl->state_size());
     for (size_t i : idx_state) x.push_back(num(i));
     ControlCommand cmd;
-    ControllerLog log;
+    log.begin();
     const auto st = ctrl->evaluate(t, m, ref, x, xdot, cmd, &log);
+    if (!log.complete()) log_contract_violation(*ctrl, log);
     OutRow r;
     r.values = {t, cmd.thrust, cmd.torque[0], cmd.torque[1], cmd.torque[2]};
     r.values.insert(r.values.end(), xdot.begin(), xdot.end());
-    log.resize(static_cast<size_t>(log_size(channels)), 0.0);  // a non-ok status may leave it empty
-    r.values.insert(r.values.end(), log.begin(), log.end());
+    r.values.insert(r.values.end(), log.values().begin(), log.values().end());
     for (const auto& [name, value] : constants) r.values.push_back(value);
     r.status = to_string(st);
     // Finite inputs can still overflow inside the law (p = 1e300 squares to inf): such a row is

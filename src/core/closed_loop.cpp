@@ -13,7 +13,7 @@ Measurement measurement_from_state(const double* y) {
 
 ControllerStatus ClosedLoop::derivative(double t, std::span<const double> y,
                                         std::span<double> y_dot, const Measurement* measured,
-                                        ControlCommand* cmd_out, ControllerLog* log,
+                                        ControlCommand* cmd_out, ChannelValues* log,
                                         PlantOutputs* plant_out) const {
   const size_t np = static_cast<size_t>(plant.layout().size());
   const size_t nc = static_cast<size_t>(controller.state_size());

@@ -102,23 +102,10 @@ RigidBodyModel resolve_model(const ControllerParams& p, const VehicleParams& pla
   return model;
 }
 
-int log_size(const std::vector<LogChannel>& channels) {
-  int n = 0;
-  for (const auto& c : channels) n += c.size;
-  return n;
-}
-
-std::vector<std::string> log_columns(const std::vector<LogChannel>& channels) {
-  std::vector<std::string> out;
-  static const char* const kAxes[3] = {"x", "y", "z"};
-  for (const auto& c : channels) {
-    if (c.size == 1)
-      out.push_back(c.name);
-    else
-      for (int k = 0; k < c.size; ++k)
-        out.push_back(c.name + "_" + (c.size == 3 ? kAxes[k] : std::to_string(k)));
-  }
-  return out;
+void log_contract_violation(const Controller& law, const ChannelValues& log) {
+  throw std::logic_error("controller '" + law.name() + "' broke its log declaration: it " +
+                         log.problem() + " (every evaluate() with a log writes each declared " +
+                         "channel with its declared size; docs/adding-a-controller.md)");
 }
 
 }  // namespace dobibs

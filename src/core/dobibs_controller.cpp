@@ -1,6 +1,7 @@
 #include "dobibs/core/dobibs_controller.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 
 #include "dobibs/core/controller_registry.hpp"
@@ -12,8 +13,6 @@ namespace {
 bool all_finite(const Measurement& y) {
   return y.p.allFinite() && y.v.allFinite() && y.R.allFinite() && y.omega.allFinite();
 }
-
-void put(ControllerLog& out, const Vec3& v) { out.insert(out.end(), {v.x(), v.y(), v.z()}); }
 
 }  // namespace
 
@@ -116,44 +115,40 @@ DobibsController::DobibsController(bool integral, bool observer, const Backstepp
       clamps_(clamps),
       u0_(initial_thrust),
       u_min_(min_thrust),
-      n_((integral ? 3 : 0) + (observer ? 3 : 0) + 1) {}
-
-std::string DobibsController::name() const {
-  if (iota_) return obs_ ? "DOB-IBS" : "IBS";
-  return obs_ ? "DOB-BS" : "BS";
-}
-
-std::vector<std::string> DobibsController::state_names() const {
-  std::vector<std::string> names;
-  if (iota_) names.insert(names.end(), {"delta1_x", "delta1_y", "delta1_z"});
-  if (obs_) names.insert(names.end(), {"z_x", "z_y", "z_z"});
-  names.push_back("u");
-  return names;
-}
-
-std::vector<LogChannel> DobibsController::log_channels() const {
-  // The same channels for the four variants (zero where a variant has no such term), so their
-  // traces share one layout (docs/hdf5-layout.md).
-  std::vector<LogChannel> c = {{"d_hat", 3, "N", "disturbance estimate d_f^ in N, eq. (2a)"},
-                               {"z", 3, "N", "observer state z_df in N, eq. (2b)"}};
+      n_((integral ? 3 : 0) + (observer ? 3 : 0) + 1) {
+  // State [delta1; z; u] (each part only in the variants that have it).
+  if (iota_) delta1_ = state_.add<3>("delta1", "m s", "integral of the position error p - p_d");
+  if (obs_) z_ = state_.add<3>("z", "N", "observer state z_df, eq. (2b)");
+  u_ = state_.add<1>("u", "N", "thrust state u, eq. (7)");
+  // The same log channels for the four variants (zero where a variant has no such term), so
+  // their traces share one layout (docs/hdf5-layout.md).
+  ids_.d_hat = log_.add<3>("d_hat", "N", "disturbance estimate d_f^ in N, eq. (2a)");
+  ids_.z = log_.add<3>("z", "N", "observer state z_df in N, eq. (2b)");
   static const char* const kDeltaUnits[5] = {"m s", "m", "N s", "N", "N/s"};
   static const char* const kDeltaText[5] = {"integral of the position error", "p - alpha1",
                                             "m (v - alpha2)", "alpha3 - u b3", "alpha4 - u b3'"};
   for (int k = 0; k < 5; ++k)
-    c.push_back(
-        {"delta" + std::to_string(k + 1), 3, kDeltaUnits[k],
-         "backstepping error delta" + std::to_string(k + 1) + " = " + kDeltaText[k] + ", in N"});
+    ids_.delta[static_cast<std::size_t>(k)] = log_.add<3>(
+        "delta" + std::to_string(k + 1), kDeltaUnits[k],
+        "backstepping error delta" + std::to_string(k + 1) + " = " + kDeltaText[k] + ", in N");
   static const char* const kAlphaUnits[4] = {"m", "m/s", "N", "N/s"};
   for (int k = 0; k < 4; ++k)
-    c.push_back({"alpha" + std::to_string(k + 1), 3, kAlphaUnits[k],
-                 "virtual control alpha" + std::to_string(k + 1) + " in N"});
-  c.push_back({"beta", 3, "N/s", "beta, estimate of alpha3' in N"});
-  c.push_back({"omega_dot", 3, "rad/s^2", "assigned angular acceleration in B, eq. (10)"});
-  c.push_back({"u", 1, "N", "thrust state u"});
-  c.push_back({"u_dot", 1, "N/s", "thrust rate u', eq. (7)"});
-  c.push_back({"V5", 1, "mixed",
-               "Lyapunov function 0.5 sum_i ||delta_i||^2 over the SI values of delta1..delta5"});
-  return c;
+    ids_.alpha[static_cast<std::size_t>(k)] =
+        log_.add<3>("alpha" + std::to_string(k + 1), kAlphaUnits[k],
+                    "virtual control alpha" + std::to_string(k + 1) + " in N");
+  ids_.beta = log_.add<3>("beta", "N/s", "beta, estimate of alpha3' in N");
+  ids_.omega_dot =
+      log_.add<3>("omega_dot", "rad/s^2", "assigned angular acceleration in B, eq. (10)");
+  ids_.u = log_.add<1>("u", "N", "thrust state u");
+  ids_.u_dot = log_.add<1>("u_dot", "N/s", "thrust rate u', eq. (7)");
+  ids_.V5 =
+      log_.add<1>("V5", "mixed",
+                  "Lyapunov function 0.5 sum_i ||delta_i||^2 over the SI values of delta1..delta5");
+}
+
+std::string DobibsController::name() const {
+  if (iota_) return obs_ ? "DOB-IBS" : "IBS";
+  return obs_ ? "DOB-BS" : "BS";
 }
 
 std::vector<std::pair<std::string, double>> DobibsController::constants() const {
@@ -204,24 +199,24 @@ void DobibsController::project_state(std::span<double> x) const {
 ControllerStatus DobibsController::evaluate(double, const Measurement& y,
                                             const ReferenceSample& ref, std::span<const double> x,
                                             std::span<double> x_dot, ControlCommand& cmd,
-                                            ControllerLog* log) const {
+                                            ChannelValues* log) const {
   BacksteppingLog typed;
   const auto st = evaluate_terms(y, ref, x, x_dot, cmd, log ? &typed : nullptr);
-  if (log && st == ControllerStatus::kNonFiniteInput) {
-    // evaluate_terms() returned before computing any term: `typed` is uninitialised. Zeros, as
-    // the other laws log on this status (the contract: a non-kOk status leaves outputs finite).
-    log->assign(static_cast<size_t>(log_size(log_channels())), 0.0);
-  } else if (log) {
-    log->clear();
-    log->reserve(48);
-    put(*log, typed.d_hat);
-    put(*log, typed.z);
-    for (const auto& d : typed.delta) put(*log, d);
-    for (const auto& a : typed.alpha) put(*log, a);
-    put(*log, typed.beta);
-    put(*log, typed.omega_dot);
-    log->insert(log->end(), {typed.u, typed.u_dot, typed.V5});
+  if (!log) return st;
+  if (st == ControllerStatus::kNonFiniteInput) {
+    // evaluate_terms() returned before computing any term: zeros, as the contract asks.
+    log->set_all_zero();
+    return st;
   }
+  log->set(ids_.d_hat, typed.d_hat);
+  log->set(ids_.z, typed.z);
+  for (std::size_t k = 0; k < 5; ++k) log->set(ids_.delta[k], typed.delta[k]);
+  for (std::size_t k = 0; k < 4; ++k) log->set(ids_.alpha[k], typed.alpha[k]);
+  log->set(ids_.beta, typed.beta);
+  log->set(ids_.omega_dot, typed.omega_dot);
+  log->set(ids_.u, typed.u);
+  log->set(ids_.u_dot, typed.u_dot);
+  log->set(ids_.V5, typed.V5);
   return st;
 }
 
@@ -245,13 +240,16 @@ ControllerStatus DobibsController::evaluate_terms(const Measurement& y, const Re
   t.pd = ref.d;
   backstepping::frame(t);
 
-  // Controller state, clamped as the authors' integrators were (when enabled).
-  std::array<double, 7> xs{};
-  std::copy(x.begin(), x.end(), xs.begin());
-  project_state(std::span<double>(xs.data(), x.size()));
-  if (iota_) t.delta1 = Vec3(xs[0], xs[1], xs[2]);
-  if (obs_) t.z = Vec3(xs[z_offset()], xs[z_offset() + 1], xs[z_offset() + 2]);
-  t.u = xs[u_offset()];
+  // Controller state, clamped as the authors' integrators were (when enabled). The caller
+  // passes state_size() values (checked in debug builds; never more are read).
+  assert(x.size() == static_cast<std::size_t>(n_) && x_dot.size() == x.size());
+  std::array<double, 7> storage{};
+  const std::span<double> xs(storage.data(), std::min(x.size(), storage.size()));
+  std::copy_n(x.begin(), xs.size(), xs.begin());
+  project_state(xs);
+  if (iota_) t.delta1 = get(xs, delta1_);
+  if (obs_) t.z = get(xs, z_);
+  t.u = get(xs, u_);
   // The law divides by u (10); below u_min it is evaluated at u_min to stay finite and the
   // status tells the caller to end the run.
   const bool thrust_ok = t.u > u_min_;
@@ -273,6 +271,7 @@ ControllerStatus DobibsController::evaluate_terms(const Measurement& y, const Re
   const Vec3 Jw = model_.J.cwiseProduct(t.omega);
   cmd.thrust = t.u;
   cmd.torque = model_.J.cwiseProduct(t.omega_dot) + t.omega.cross(Jw);
+  cmd.angular_acceleration = t.omega_dot;
 
   // State derivative [delta1'; z'; u'], with clamped integrators holding at their bounds.
   auto put_dot = [&](int off, const Vec3& d, double bound) {
@@ -284,7 +283,7 @@ ControllerStatus DobibsController::evaluate_terms(const Measurement& y, const Re
       x_dot[off + j] = dj;
     }
   };
-  if (iota_) put_dot(0, t.delta1_dot, clamps_.delta1);
+  if (iota_) put_dot(delta1_offset(), t.delta1_dot, clamps_.delta1);
   if (obs_) put_dot(z_offset(), t.z_dot, clamps_.z);
   double ud = t.u_dot;
   if (clamps_.enabled && t.u >= clamps_.thrust && ud > 0) ud = 0.0;

@@ -67,8 +67,7 @@ std::function<void(const TraceSample&, double*)> scalar(F f) {
   return [f](const TraceSample& s, double* row) { row[0] = f(s); };
 }
 
-std::vector<Series> trace_series(bool reference_derivatives,
-                                 const std::vector<LogChannel>& channels) {
+std::vector<Series> trace_series(bool reference_derivatives, const std::vector<Channel>& channels) {
   std::vector<Series> out;
   auto add = [&](std::string path, int cols, std::string units, std::string description,
                  std::function<void(const TraceSample&, double*)> get) {
@@ -123,7 +122,7 @@ std::vector<Series> trace_series(bool reference_derivatives,
 
   // The controller's own channels, exactly as the running law declares them.
   std::size_t offset = 0;
-  for (const LogChannel& c : channels) {
+  for (const Channel& c : channels) {
     add("/controller/" + c.name, c.size == 1 ? 0 : c.size, c.unit, c.description,
         [offset, n = c.size](const TraceSample& s, double* row) {
           for (int k = 0; k < n; ++k)
@@ -143,7 +142,7 @@ std::size_t expected_samples(const Scenario& s) {
   return n >= 0 && n < 1e8 ? static_cast<std::size_t>(n) + 2 : 0;
 }
 
-bool same_channels(const std::vector<LogChannel>& a, const std::vector<LogChannel>& b) {
+bool same_channels(const std::vector<Channel>& a, const std::vector<Channel>& b) {
   return std::equal(a.begin(), a.end(), b.begin(), b.end(), [](const auto& x, const auto& y) {
     return x.name == y.name && x.size == y.size;
   });
@@ -152,7 +151,7 @@ bool same_channels(const std::vector<LogChannel>& a, const std::vector<LogChanne
 }  // namespace
 
 struct TraceBuffer::Columns {
-  std::vector<LogChannel> channels;
+  std::vector<Channel> channels;
   std::vector<Series> series;
   // All series in one block from alloc_large (few page faults: h5_util.hpp): series i holds
   // `capacity` rows of width(series[i]) from offset[i], row-major.

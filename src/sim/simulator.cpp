@@ -9,9 +9,9 @@
 #include "dobibs/core/closed_loop.hpp"
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/core/random.hpp"
-#include "dobibs/core/sensors.hpp"
 #include "dobibs/core/wind.hpp"
-#include "dobibs/sim/sitl_hook.hpp"
+#include "dobibs/sim/control_loop.hpp"
+#include "loops.hpp"
 
 namespace dobibs {
 
@@ -39,91 +39,54 @@ const char* to_string(RunStatus s) {
 
 namespace {
 
-// Two event times closer than this are the same instant (all grids are multiples of >= 1e-6 s).
-constexpr double kTimeEps = 1e-9;
+constexpr double kTimeEps = kLoopTimeEps;
 
-/// A periodic stream of stop times: t_k = offset + k / rate.
-struct Stream {
-  enum class Kind { kWind = 0, kSample = 1, kVisible = 2, kTick = 3 };
-  Kind kind;
-  double rate;
-  double offset;
-  long k;
-  int channel;
-  double next() const { return offset + static_cast<double>(k) / rate; }
-};
-
+/// One run: the plant (and the states the control loop adds) integrated between events, with
+/// every discontinuity a solver stop followed by a restart (docs/model.md): the wind's steps,
+/// the reference's breakpoints and the control loop's events. Run knows no execution mode: it
+/// integrates, detects roots, and asks the loop what happens next.
 class Run {
  public:
-  Run(const Scenario& sc, SampleSink* sink, const std::atomic<bool>* cancel)
+  Run(const Scenario& sc, SampleSink* sink, const std::atomic<bool>* cancel,
+      const ControllerFactory& factory)
       : sc_(sc),
         sink_(sink),
         cancel_(cancel ? cancel : &interrupt_flag()),
         plant_(sc.vehicle, sc.actuator, sc.disturbance),
-        ctrl_(make_controller(sc.controller, sc.vehicle)),
-        traj_(make_trajectory(sc.trajectory)),
+        loop_(make_control_loop(sc, plant_,
+                                {.record_log = sink != nullptr && sink->wants_controller_log(),
+                                 .make_controller = factory})),
         wind_(sc.wind, derive_seed(sc.seed, "wind")),
-        sensors_(sc.sensors, derive_seed(sc.seed, "sensors")),
-        sitl_(SitlHook::make(sc)),
-        continuous_(sc.controller.mode == ControllerParams::Mode::kContinuous),
         n_plant_(plant_.layout().size()),
-        n_ctrl_(ctrl_->state_size()),
-        n_(n_plant_ + (continuous_ ? n_ctrl_ : 0)),
-        guards_(ctrl_->guards()),
+        n_(n_plant_ + loop_->integrated_size()),
         metrics_(sc.metrics.window_start, sc.metrics.window_end.value_or(sc.duration),
                  sc.actuator.model == ActuatorParams::Model::kRotors ? sc.actuator.max_rotor_thrust
                                                                      : 0.0),
         solver_(make_integrator(n_, sc.integrator, &Run::rhs, this,
-                                kPlantRoots + static_cast<int>(guards_.size()), &Run::roots,
+                                kPlantRoots + loop_->root_count(), &Run::roots,
                                 absolute_tolerances())) {
-    result_.controller_channels = ctrl_->log_channels();
+    result_.controller_channels = loop_->log_channels();
   }
 
   RunResult execute();
 
  private:
   static int rhs(double t, const double* y, double* ydot, void* self);
+  static int roots(double t, const double* y, double* g, void* self);
+  static constexpr int kPlantRoots = 2;  // tilt limit, ground; then the loop's
   std::vector<double> absolute_tolerances() const {
-    std::vector<double> a(n_, sc_.integrator.atol);
+    std::vector<double> a(static_cast<std::size_t>(n_), sc_.integrator.atol);
     if (plant_.layout().rotors)
       for (int i = 0; i < 4; ++i) a[PlantLayout::kF + i] = sc_.integrator.atol_rotor;
     return a;
   }
-  static int roots(double t, const double* y, double* g, void* self);
-  static constexpr int kPlantRoots = 2;  // tilt limit, ground; then the controller's guards
-  std::string guard_reason() const {
-    std::string r;
-    for (const auto& g : guards_) r += (r.empty() ? "" : "; ") + g.name + ": " + g.description;
-    return r.empty() ? "controller law undefined at this state" : r;
-  }
-
-  Measurement truth(const double* y) const { return measurement_from_state(y); }
-  /// Continuous mode: sampled channels are held from the last stop, exact ones follow y.
-  Measurement measure(const double* y) const {
-    Measurement m = truth(y);
-    if (sensors_.exact()) return m;
-    if (sensors_.sampled(SensorSuite::kPosition)) m.p = held_meas_.p;
-    if (sensors_.sampled(SensorSuite::kVelocity)) m.v = held_meas_.v;
-    if (sensors_.sampled(SensorSuite::kAttitude)) m.R = held_meas_.R;
-    if (sensors_.sampled(SensorSuite::kBodyRate)) m.omega = held_meas_.omega;
-    return m;
-  }
-  /// p_d and its derivatives at t, evaluated once per distinct t (a stop's tick, state check
-  /// and output sample share one evaluation).
-  const ReferenceSample& reference(double t) {
-    // The replica's procedure: the hover point before switch-on, then the trajectory shifted
-    // to the first active loop (SitlHook::reference).
-    const bool switched = sitl_ && sitl_->switched_on();
-    if (t != ref_t_ || switched != ref_switched_) {
-      ref_ = sitl_ ? sitl_->reference(t, *traj_) : traj_->evaluate(t);
-      ref_t_ = t;
-      ref_switched_ = switched;
-    }
-    return ref_;
+  /// The wind's next step (+inf when it is constant in time).
+  double next_wind_time() const {
+    if (!wind_.is_stochastic()) return std::numeric_limits<double>::infinity();
+    return wind_offset_ + static_cast<double>(wind_k_) / (1.0 / wind_.step_size());
   }
   double next_event_time() const;
   bool process_events(double t);
-  bool tick(double t);
   void record(double t, const double* y);
   void fail(RunStatus s, std::string reason, double t) {
     if (result_.status != RunStatus::kOk) return;
@@ -139,28 +102,17 @@ class Run {
   SampleSink* sink_;
   const std::atomic<bool>* cancel_;
   Plant plant_;
-  std::unique_ptr<Controller> ctrl_;
-  std::unique_ptr<Trajectory> traj_;
+  std::unique_ptr<ControlLoop> loop_;
   WindProcess wind_;
-  SensorSuite sensors_;
-  std::unique_ptr<SitlHook> sitl_;  // the SITL replica's pipeline, or null
-  bool continuous_;
-  int n_plant_, n_ctrl_, n_;
-  std::vector<RunGuard> guards_;
+  int n_plant_, n_;
   MetricsAccumulator metrics_;
   std::unique_ptr<Integrator> solver_;
-  std::vector<Stream> streams_;
+  double wind_offset_ = 0.0;  ///< the wind steps at wind_offset_ + k Delta
+  long wind_k_ = 1;
   std::vector<double> breakpoints_;
-  std::vector<double> y_;                          // full state at stop times
-  std::vector<double> xc_, xc_dot_, xc_dot_prev_;  // sampled mode controller state
-  bool have_prev_ = false;
-  ControlCommand held_cmd_;
-  ControllerLog held_log_;
-  Measurement held_meas_;
+  std::vector<double> y_;  // full state at stop times
+  TraceSample sample_;     // reused: its log keeps its storage
   std::vector<double> scratch_;
-  ReferenceSample ref_;
-  double ref_t_ = std::numeric_limits<double>::quiet_NaN();
-  bool ref_switched_ = false;
   RunResult result_;
 };
 
@@ -169,23 +121,13 @@ int Run::rhs(double t, const double* y, double* ydot, void* self) {
   // An interrupt stops a long solver call between two evaluations: an unrecoverable RHS
   // failure makes CVODE/ARKODE return at once; handle() reports it as interrupted.
   if (r.cancelled()) return -1;
-  const std::span<const double> ys(y, static_cast<size_t>(r.n_));
-  const std::span<double> yd(ydot, static_cast<size_t>(r.n_));
-  if (r.continuous_) {
-    const ClosedLoop loop{r.plant_, *r.ctrl_, *r.traj_, r.wind_.current()};
-    const Measurement m = r.measure(y);
-    // Guards (e.g. u <= u_min) are caught by root functions; a non-finite input makes the
-    // step fail.
-    if (loop.derivative(t, ys, yd, &m) == ControllerStatus::kNonFiniteInput) return 1;
-  } else if (r.sitl_) {
-    r.plant_.derivative_rotors(ys, r.sitl_->rotor_commands(), r.wind_.current(), yd);
-  } else {
-    r.plant_.derivative(ys, ActuatorInput{r.held_cmd_.thrust, r.held_cmd_.torque},
-                        r.wind_.current(), yd);
-  }
-  for (int i = 0; i < r.n_; ++i)
-    if (!std::isfinite(ydot[i])) return 1;
-  return 0;
+  const auto n = static_cast<std::size_t>(r.n_);
+  if (!r.loop_->derivative(t, {y, n}, r.wind_.current(), {ydot, n})) return 1;
+  // One pass: x * 0 is 0 for a finite x and NaN otherwise, so the sum is 0 exactly when every
+  // component of y' is finite.
+  double nonfinite = 0.0;
+  for (std::size_t i = 0; i < n; ++i) nonfinite += ydot[i] * 0.0;
+  return nonfinite == 0.0 ? 0 : 1;
 }
 
 int Run::roots(double, const double* y, double* g, void* self) {
@@ -195,98 +137,28 @@ int Run::roots(double, const double* y, double* g, void* self) {
   const double b3z = 1.0 - 2.0 * (q[1] * q[1] + q[2] * q[2]) / qn2;  // n3^T R n3
   g[0] = b3z - std::cos(r.sc_.limits.max_tilt);
   g[1] = r.sc_.limits.ground_z ? *r.sc_.limits.ground_z - y[PlantLayout::kP + 2] : 1.0;
-  // The controller's guards act on its states, which are in y only in continuous mode (in
-  // sampled mode they are checked at the tick).
-  const auto ng = r.guards_.size();
-  if (r.continuous_ && ng > 0)
-    r.ctrl_->guard_values({y + r.n_plant_, static_cast<size_t>(r.n_ctrl_)}, {g + kPlantRoots, ng});
-  else
-    std::fill(g + kPlantRoots, g + kPlantRoots + ng, 1.0);
+  const auto nl = static_cast<std::size_t>(r.loop_->root_count());
+  if (nl > 0) r.loop_->roots({y, static_cast<std::size_t>(r.n_)}, {g + kPlantRoots, nl});
   return 0;
 }
 
 double Run::next_event_time() const {
-  double t = sc_.duration;
-  for (const auto& s : streams_) t = std::min(t, s.next());
+  double t = std::min({sc_.duration, loop_->next_event_time(), next_wind_time()});
   for (double b : breakpoints_) t = std::min(t, b);
-  if (sitl_) t = std::min(t, sitl_->next_event_time());
   return t;
 }
 
-bool Run::tick(double t) {
-  const Measurement m = sensors_.read(t, truth(y_.data()));
-  const ReferenceSample& ref = reference(t);
-  ControlCommand cmd;
-  ControllerLog log;
-  const auto st = ctrl_->evaluate(t, m, ref, xc_, xc_dot_, cmd, &log);
-  ++result_.controller_ticks;
-  if (st == ControllerStatus::kNonFiniteInput) {
-    fail(RunStatus::kNonFinite, "controller input not finite", t);
-    return false;
-  }
-  if (st == ControllerStatus::kGuardViolated) {
-    fail(RunStatus::kControllerGuard, guard_reason(), t);
-    return false;
-  }
-  held_cmd_ = cmd;
-  held_log_ = std::move(log);
-  if (ctrl_->state_update() == StateUpdate::kNextState) {
-    // A discrete law computed its next state itself (filters, held set-points).
-    xc_ = xc_dot_;
-    ctrl_->project_state(xc_);
-    return true;
-  }
-  // Discretisation of the controller's states (docs/model.md): forward Euler as in PX4, or
-  // second-order Adams-Bashforth, on the tick period h.
-  const double h = 1.0 / sc_.controller.rate;
-  const bool ab2 =
-      sc_.controller.discretisation == ControllerParams::Discretisation::kAdamsBashforth2 &&
-      have_prev_;
-  for (int i = 0; i < n_ctrl_; ++i)
-    xc_[i] += h * (ab2 ? 1.5 * xc_dot_[i] - 0.5 * xc_dot_prev_[i] : xc_dot_[i]);
-  xc_dot_prev_ = xc_dot_;
-  have_prev_ = true;
-  ctrl_->project_state(xc_);
-  return true;
-}
-
 bool Run::process_events(double t) {
-  // Order at one instant: the wind steps, sensors sample, delayed samples become visible,
-  // then the controller ticks on what is visible.
-  for (int kind = 0; kind <= 3; ++kind) {
-    for (auto& s : streams_) {
-      if (static_cast<int>(s.kind) != kind || s.next() > t + kTimeEps) continue;
-      switch (s.kind) {
-        case Stream::Kind::kWind:
-          wind_.step();
-          break;
-        case Stream::Kind::kSample:
-          sensors_.sample(s.channel, t, truth(y_.data()));
-          break;
-        case Stream::Kind::kVisible:
-          break;
-        case Stream::Kind::kTick:
-          if (!tick(t)) return false;
-          break;
-      }
-      ++s.k;
-    }
-    if (kind == 2 && continuous_ && !sensors_.exact())
-      held_meas_ = sensors_.read(t, truth(y_.data()));
+  // Order at one instant: the wind steps, then the loop's events (sensor samples, delayed
+  // samples becoming visible, controller ticks, the SITL pipeline's events).
+  if (next_wind_time() <= t + kTimeEps) {
+    wind_.step();
+    ++wind_k_;
   }
-  // The SITL replica after the wind step (jMAVSim: wind, then MAVLink I/O, then the vehicle).
-  if (sitl_ && sitl_->next_event_time() <= t + kTimeEps) {
-    const ControllerStatus st = sitl_->advance(t, plant_, y_.data(), wind_.current());
-    if (st != ControllerStatus::kOk) {
-      if (st == ControllerStatus::kNonFiniteInput)
-        fail(RunStatus::kNonFinite, "controller input not finite", t);
-      else
-        fail(RunStatus::kControllerGuard, guard_reason(), t);
-      return false;
-    }
-    held_cmd_ = sitl_->command();
-    held_log_ = sitl_->log();
-    result_.controller_ticks = sitl_->controller_calls();
+  const LoopOutcome o = loop_->on_events(t, y_, wind_.current());
+  if (!o.ok()) {
+    fail(o.status, o.reason, t);
+    return false;
   }
   breakpoints_.erase(std::remove_if(breakpoints_.begin(), breakpoints_.end(),
                                     [&](double b) { return b <= t + kTimeEps; }),
@@ -295,32 +167,20 @@ bool Run::process_events(double t) {
 }
 
 void Run::record(double t, const double* y) {
-  TraceSample s;
+  TraceSample& s = sample_;
   s.t = t;
-  const Measurement tr = truth(y);
+  const Measurement tr = measurement_from_state(y);
   s.p = tr.p;
   s.v = tr.v;
   s.omega = tr.omega;
   s.q = Eigen::Map<const Vec4>(y + PlantLayout::kQ).normalized();
   s.euler = euler_zyx(tr.R);
-  s.ref = reference(t);
+  s.ref = loop_->reference(t);
   s.wind = wind_.current();
-  scratch_.resize(n_);
-  if (continuous_) {
-    const ClosedLoop loop{plant_, *ctrl_, *traj_, s.wind};
-    const Measurement m = measure(y);
-    loop.derivative(t, {y, static_cast<size_t>(n_)}, scratch_, &m, &s.command, &s.log, &s.plant);
-  } else {
-    s.command = held_cmd_;
-    s.log = held_log_;
-    if (sitl_)
-      plant_.derivative_rotors({y, static_cast<size_t>(n_plant_)}, sitl_->rotor_commands(), s.wind,
-                               scratch_, &s.plant);
-    else
-      plant_.derivative({y, static_cast<size_t>(n_plant_)}, {s.command.thrust, s.command.torque},
-                        s.wind, scratch_, &s.plant);
-  }
   s.state = {y, static_cast<size_t>(n_)};
+  s.command = {};
+  s.plant = {};
+  loop_->sample(t, s.state, s.wind, s);
   metrics_.on_sample(s);
   if (sink_) sink_->on_sample(s);
 }
@@ -332,7 +192,7 @@ bool Run::check_state(double t, const double* y) {
       return false;
     }
   }
-  const Vec3 e = Eigen::Map<const Vec3>(y) - reference(t).d[0];
+  const Vec3 e = Eigen::Map<const Vec3>(y) - loop_->reference(t).d[0];
   if (e.norm() > sc_.limits.max_position_error) {
     fail(RunStatus::kDiverged, "||p - p_d|| = " + std::to_string(e.norm()) + " m", t);
     return false;
@@ -353,8 +213,10 @@ bool Run::handle(Integrator::Outcome o) {
              t);
       else if (r[1])
         fail(RunStatus::kGround, "vehicle below ground", t);
-      else
-        fail(RunStatus::kControllerGuard, guard_reason(), t);
+      else {
+        const LoopOutcome lo = loop_->root_outcome();
+        fail(lo.status, lo.reason, t);
+      }
       return false;
     }
     case Integrator::Outcome::kFailure: {
@@ -375,37 +237,19 @@ bool Run::handle(Integrator::Outcome o) {
 
 RunResult Run::execute() {
   const auto& ic = sc_.initial;
-  // The replica's procedure starts before switch-on (t0 < 0) from its own start position.
-  const double t0 = sitl_ ? sitl_->start_time() : 0.0;
-  y_.assign(n_, 0.0);
-  // Hover before switch-on: rotors at the plant's hover thrust m g / 4 each.
-  plant_.make_state(sitl_ ? sitl_->start_position(ic.position) : ic.position, ic.velocity,
+  // A loop that flies a procedure before switch-on starts at t0 < 0 from its own position.
+  const double t0 = loop_->start_time();
+  y_.assign(static_cast<std::size_t>(n_), 0.0);
+  plant_.make_state(loop_->start_position(ic.position), ic.velocity,
                     rotation_from_euler_zyx(ic.euler), ic.body_rate, ActuatorInput{}, y_);
+  // Hover before switch-on: rotors at the plant's hover thrust m g / 4 each.
   if (plant_.layout().rotors)
     for (int i = 0; i < 4; ++i)
       y_[PlantLayout::kF + i] =
           std::min(sc_.vehicle.mass * sc_.vehicle.gravity / 4.0, sc_.actuator.max_rotor_thrust);
-  xc_.assign(n_ctrl_, 0.0);
-  xc_dot_.assign(n_ctrl_, 0.0);
-  ctrl_->initial_state(0.0, truth(y_.data()), xc_);
-  if (continuous_) std::copy(xc_.begin(), xc_.end(), y_.begin() + n_plant_);
-  held_meas_ = truth(y_.data());
-
-  // Stop-time streams.
-  if (wind_.is_stochastic())
-    streams_.push_back({Stream::Kind::kWind, 1.0 / sc_.wind.step, t0, 1, -1});
-  for (int c = 0; c < SensorSuite::kChannels; ++c) {
-    if (sitl_ || !sensors_.sampled(c)) continue;  // the replica has its own sensors
-    const double rate = 1.0 / sensors_.period(c);
-    streams_.push_back({Stream::Kind::kSample, rate, 0.0, 0, c});
-    if (continuous_ && sensors_.delay(c) > 0)
-      streams_.push_back({Stream::Kind::kVisible, rate, sensors_.delay(c), 0, c});
-  }
-  if (sitl_)
-    sitl_->init(t0, plant_, y_.data(), wind_.current());
-  else if (!continuous_)
-    streams_.push_back({Stream::Kind::kTick, sc_.controller.rate, 0.0, 0, -1});
-  for (double b : traj_->breakpoints())
+  wind_offset_ = t0;
+  loop_->start(t0, y_, wind_.current());
+  for (double b : loop_->breakpoints())
     if (b > kTimeEps && b < sc_.duration - kTimeEps) breakpoints_.push_back(b);
 
   const double out_rate = sc_.output.rate;
@@ -422,6 +266,7 @@ RunResult Run::execute() {
   if (!process_events(t0)) {
     record(t0, y_.data());
     result_.stats = solver_->stats();
+    result_.controller_ticks = loop_->controller_ticks();
     return result_;
   }
   solver_->reinit(t0, y_);
@@ -456,7 +301,7 @@ RunResult Run::execute() {
       break;
     }
     plant_.project(y_);
-    if (continuous_) ctrl_->project_state({y_.data() + n_plant_, static_cast<size_t>(n_ctrl_)});
+    loop_->project(y_);
     if (!process_events(t)) break;
     solver_->reinit(t, y_);
     record_due(t, y_.data());
@@ -470,13 +315,15 @@ RunResult Run::execute() {
   }
   result_.stats = solver_->stats();
   result_.metrics = metrics_.result();
+  result_.controller_ticks = loop_->controller_ticks();
   return result_;
 }
 
 }  // namespace
 
-RunResult simulate(const Scenario& scenario, SampleSink* sink, const std::atomic<bool>* cancel) {
-  Run run(scenario, sink, cancel);
+RunResult simulate(const Scenario& scenario, SampleSink* sink, const std::atomic<bool>* cancel,
+                   const ControllerFactory& factory) {
+  Run run(scenario, sink, cancel, factory);
   return run.execute();
 }
 

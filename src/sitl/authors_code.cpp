@@ -62,50 +62,42 @@ double authors_yaw_acceleration(const Mat3& R, const Vec3& omega, double omega2_
 
 AuthorsCodeLaw::AuthorsCodeLaw(std::unique_ptr<Controller> law,
                                std::unique_ptr<Trajectory> reference,
-                               const AuthorsCodeParams& params, double k_df, double mass)
+                               const AuthorsCodeParams& params, double k_df, double mass,
+                               bool record_log)
     : law_(std::move(law)), ref_(std::move(reference)), p_(params), k_df_(k_df), mass_(mass) {
-  const auto names = law_->state_names();
-  for (int i = 0; i < static_cast<int>(names.size()); ++i) {
-    const auto& n = names[static_cast<std::size_t>(i)];
-    const char axis = n.empty() ? '?' : n.back();
-    const int a = axis == 'x' ? 0 : axis == 'y' ? 1 : axis == 'z' ? 2 : -1;
-    if (n.rfind("delta1_", 0) == 0 && a >= 0)
-      i_delta1_[static_cast<std::size_t>(a)] = i;
-    else if (n.rfind("z_", 0) == 0 && a >= 0)
-      i_z_[static_cast<std::size_t>(a)] = i;
-    else if (n == "u")
-      i_u_ = i;
+  backstepping_ = dynamic_cast<const DobibsController*>(law_.get());
+  if (p_.enabled && !backstepping_)
+    throw std::invalid_argument(
+        "the authors' code as flown (sitl.code) wraps the backstepping "
+        "law; controller '" +
+        law_->name() + "' is another law");
+  if (backstepping_) {
+    for (int j = 0; j < 3; ++j) {
+      const auto k = static_cast<std::size_t>(j);
+      if (backstepping_->delta1_offset() >= 0) i_delta1_[k] = backstepping_->delta1_offset() + j;
+      if (backstepping_->z_offset() >= 0) i_z_[k] = backstepping_->z_offset() + j;
+    }
+    i_u_ = backstepping_->u_offset();
   }
-  if (i_u_ < 0) throw std::invalid_argument("AuthorsCodeLaw: the law has no state named u");
-  channels_ = law_->log_channels();
-  log_omega_dot_ = channel("omega_dot");
-  log_u_ = channel("u");
-  if (log_omega_dot_ < 0)
-    throw std::invalid_argument("AuthorsCodeLaw: the law logs no omega_dot channel");
+  if (record_log) log_.emplace(law_->log_layout());
   x_.assign(static_cast<std::size_t>(law_->state_size()), 0.0);
   x_dot_.assign(x_.size(), 0.0);
 }
 
-int AuthorsCodeLaw::channel(const std::string& name) const {
-  int off = 0;
-  for (const auto& c : channels_) {
-    if (c.name == name) return off;
-    off += c.size;
-  }
-  return -1;
+std::span<const double> AuthorsCodeLaw::log() const {
+  return log_ ? log_->values() : std::span<const double>{};
 }
 
 Vec3 AuthorsCodeLaw::log_vec3(const std::string& name) const {
-  const int o = channel(name);
-  if (o < 0 || static_cast<std::size_t>(o + 3) > log_.size()) return Vec3::Constant(NAN);
-  return {log_[static_cast<std::size_t>(o)], log_[static_cast<std::size_t>(o + 1)],
-          log_[static_cast<std::size_t>(o + 2)]};
+  const Channel* c = law_->log_layout().find(name);
+  if (!log_ || !c || c->size != 3) return Vec3::Constant(NAN);
+  return get(log_->values(), ChannelId<3>{0, c->offset});
 }
 
 double AuthorsCodeLaw::log_scalar(const std::string& name) const {
-  const int o = channel(name);
-  if (o < 0 || static_cast<std::size_t>(o) >= log_.size()) return NAN;
-  return log_[static_cast<std::size_t>(o)];
+  const Channel* c = law_->log_layout().find(name);
+  if (!log_ || !c || c->size != 1) return NAN;
+  return get(log_->values(), ChannelId<1>{0, c->offset});
 }
 
 void AuthorsCodeLaw::init(double t, const Measurement& y) {
@@ -114,16 +106,23 @@ void AuthorsCodeLaw::init(double t, const Measurement& y) {
     for (int j = 0; j < 3; ++j)
       if (i_z_[static_cast<std::size_t>(j)] >= 0)
         x_[static_cast<std::size_t>(i_z_[static_cast<std::size_t>(j)])] = p_.z_carry_over[j];
-  u_next_ = u0_ = x_[static_cast<std::size_t>(i_u_)];
+  u_next_ = u0_ = i_u_ >= 0 ? x_[static_cast<std::size_t>(i_u_)] : 0.0;
   I_z_ = 0.0;
   extras_ = {};
-  log_.assign(static_cast<std::size_t>(log_size(channels_)), 0.0);
+  if (log_) {
+    log_->begin();
+    log_->set_all_zero();
+  }
 }
 
 ControllerStatus AuthorsCodeLaw::eval(double t, const Measurement& y, const ReferenceSample& ref,
                                       const std::vector<double>& x, ControlCommand& cmd,
-                                      ControllerLog* log) {
-  return law_->evaluate(t, y, ref, x, x_dot_, cmd, log);
+                                      bool with_log) {
+  ChannelValues* log = with_log && log_ ? &*log_ : nullptr;
+  if (log) log->begin();
+  const ControllerStatus st = law_->evaluate(t, y, ref, x, x_dot_, cmd, log);
+  if (log && !log->complete()) log_contract_violation(*law_, *log);
+  return st;
 }
 
 AuthorsCodeOutput AuthorsCodeLaw::step(double t, double dt, const Measurement& y) {
@@ -134,14 +133,18 @@ AuthorsCodeOutput AuthorsCodeLaw::step(double t, double dt, const Measurement& y
 AuthorsCodeOutput AuthorsCodeLaw::paper_step(double t, double dt, const Measurement& y,
                                              const ReferenceSample& ref) {
   // Exactly the simulator's sampled tick: evaluate at the stored state, output it, then one
-  // forward-Euler step over dt and the law's own projection (its clamps, when configured).
+  // forward-Euler step over dt (or the discrete law's next state) and the law's own projection
+  // (its clamps, when configured).
   AuthorsCodeOutput out;
-  out.status = eval(t, y, ref, x_, out.command, &log_);
-  for (std::size_t i = 0; i < x_.size(); ++i) x_[i] += dt * x_dot_[i];
+  out.status = eval(t, y, ref, x_, out.command, true);
+  if (law_->state_update() == StateUpdate::kNextState)
+    x_ = x_dot_;
+  else
+    for (std::size_t i = 0; i < x_.size(); ++i) x_[i] += dt * x_dot_[i];
   law_->project_state(x_);
   out.u = out.command.thrust;
-  out.omega_dot = log_vec3("omega_dot");
-  u_next_ = x_[static_cast<std::size_t>(i_u_)];
+  out.omega_dot = out.command.angular_acceleration;
+  if (i_u_ >= 0) u_next_ = x_[static_cast<std::size_t>(i_u_)];
   return out;
 }
 
@@ -166,7 +169,7 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
   // e = p - p_d does not depend on the state, so one evaluation gives it.
   if (p_.integrate_then_use && i_delta1_[0] >= 0) {
     ControlCommand scratch;
-    eval(t, y, ref, xs, scratch, nullptr);
+    eval(t, y, ref, xs, scratch, false);
     for (int i : i_delta1_) {
       const auto k = static_cast<std::size_t>(i);
       xs[k] = clamp_abs(xs[k] + dt * x_dot_[k], p_.clamp_delta1);
@@ -184,12 +187,12 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
       xl[k] = (p_.dhat_clamp ? clamp_sym(d_hat, (*p_.dhat_clamp)[j]) : d_hat) - kmv;
     }
   }
-  out.status = eval(t, y, ref, xl, out.command, &log_);
+  out.status = eval(t, y, ref, xl, out.command, true);
   const double u_dot = x_dot_[iu];
   const double u_k = clamp_abs(xs[iu] + dt * u_dot, p_.clamp_u);
   if (p_.u_in_law == P::ULaw::kUpdated) {
     xl[iu] = u_k;
-    out.status = eval(t, y, ref, xl, out.command, &log_);
+    out.status = eval(t, y, ref, xl, out.command, true);
   }
   const double u_out = p_.integrate_then_use ? u_k : u_next_;
 
@@ -216,10 +219,10 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
   // Outputs.
   const Vec3 e = y.p - ref.d[0], e_v = y.v - ref.d[1];
   out.u = u_out;
-  out.omega_dot = log_vec3("omega_dot");
+  Vec3 omega_dot = out.command.angular_acceleration.value_or(Vec3::Zero());
   if (p_.authors_yaw)
-    out.omega_dot.z() =
-        authors_yaw_acceleration(y.R, y.omega, out.omega_dot.y(), p_.k_psi1, p_.k_psi2);
+    omega_dot.z() = authors_yaw_acceleration(y.R, y.omega, omega_dot.y(), p_.k_psi1, p_.k_psi2);
+  out.omega_dot = omega_dot;
   if (p_.thrust_output == P::ThrustOutput::kPid2019) {
     // Updated and used, then zeroed by the reset (CAF §1.2): after a hover phase the first
     // active loop still uses the hover accumulation.
@@ -240,8 +243,12 @@ AuthorsCodeOutput AuthorsCodeLaw::flown_step(double t, double dt, const Measurem
   }
   x_ = std::move(x_new);
   u_next_ = u_k;
-  if (log_u_ >= 0) log_[static_cast<std::size_t>(log_u_)] = u_out;
-  for (int j = 0; j < 3; ++j) log_[static_cast<std::size_t>(log_omega_dot_ + j)] = out.omega_dot[j];
+  if (log_) {
+    // The log shows u and omega_dot as the loop output them.
+    const auto& ids = backstepping_->log_ids();
+    log_->set(ids.u, u_out);
+    log_->set(ids.omega_dot, omega_dot);
+  }
   return out;
 }
 

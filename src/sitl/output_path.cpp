@@ -21,9 +21,13 @@ MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_do
 
 MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_dot,
                        const Vec3& torque_extra, std::optional<double> thrust_normalised) {
-  const Vec3 tau = (p.inertia.cwiseProduct(omega_dot) + torque_extra)
-                       .cwiseMax(-p.torque_max)
-                       .cwiseMin(p.torque_max);
+  return output_path_torque(p, u, p.inertia.cwiseProduct(omega_dot), torque_extra,
+                            thrust_normalised);
+}
+
+MixerInput output_path_torque(const OutputPathParams& p, double u, const Vec3& J_omega_dot,
+                              const Vec3& torque_extra, std::optional<double> thrust_normalised) {
+  const Vec3 tau = (J_omega_dot + torque_extra).cwiseMax(-p.torque_max).cwiseMin(p.torque_max);
   const double n = thrust_normalised ? std::clamp(*thrust_normalised, p.thrust_min, p.thrust_max)
                                      : normalised_thrust(p, u);
   return {tau.x(), tau.y(), tau.z(), n};

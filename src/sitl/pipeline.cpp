@@ -150,13 +150,16 @@ void SitlPipeline::output_tick() {
   }
   if (params_.output_stage == P::OutputStage::kIdeal) {
     // The law's physical command, scaled to the allocation's units, unclamped.
-    const Vec3 tau =
-        control_.torque.value_or(params_.output.inertia.cwiseProduct(control_.omega_dot));
+    const Vec3 tau = control_.torque.value_or(
+        params_.output.inertia.cwiseProduct(control_.omega_dot.value_or(Vec3::Zero())));
     const Vec3 n = tau.cwiseQuotient(unit_torque_);
     mixer_input_ = {n.x(), n.y(), n.z(), control_.u / (4.0 * f_max)};
   } else {
-    mixer_input_ = output_path(params_.output, control_.u, control_.omega_dot,
-                               control_.torque_extra, control_.thrust_normalised);
+    // J omega_dot, or the torque of a law that commands torque only, as the normalised torque.
+    const Vec3 tau = control_.omega_dot ? params_.output.inertia.cwiseProduct(*control_.omega_dot)
+                                        : control_.torque.value_or(Vec3::Zero());
+    mixer_input_ = output_path_torque(params_.output, control_.u, tau, control_.torque_extra,
+                                      control_.thrust_normalised);
   }
   if (params_.allocation == P::Allocation::kIdeal) {
     const Vec3 tau =

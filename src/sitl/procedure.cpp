@@ -1,6 +1,7 @@
 #include "dobibs/sitl/procedure.hpp"
 
 #include <stdexcept>
+#include <string>
 
 #include "dobibs/core/trajectory.hpp"
 #include "dobibs/sitl/authors_code.hpp"
@@ -17,12 +18,6 @@ Px4Hover::Px4Hover(std::unique_ptr<Controller> cascade, const Vec3& hover_point,
       h_(tick_period) {
   if (cascade_->state_update() != StateUpdate::kNextState)
     throw std::invalid_argument("Px4Hover: the cascade must be a discrete (next-state) law");
-  int off = 0;
-  for (const auto& c : cascade_->log_channels()) {
-    if (c.name == "motors" && c.size == 4) motors_ = off;
-    off += c.size;
-  }
-  if (motors_ < 0) throw std::invalid_argument("Px4Hover: the cascade logs no 'motors' channel");
   x_.assign(static_cast<std::size_t>(cascade_->state_size()), 0.0);
   x_next_ = x_;
 }
@@ -38,17 +33,20 @@ Vec4 Px4Hover::step(const Measurement& y) {
   // the start of the procedure.
   ControlCommand cmd;
   const ControllerStatus st =
-      cascade_->evaluate(static_cast<double>(k_) * h_, y, ref_, x_, x_next_, cmd, &log_);
+      cascade_->evaluate(static_cast<double>(k_) * h_, y, ref_, x_, x_next_, cmd, nullptr);
   ++k_;
   if (st != ControllerStatus::kOk) {
     if (status_ == ControllerStatus::kOk) status_ = st;
     return Vec4::Zero();
   }
+  if (cmd.rotors.count != 4)
+    throw std::logic_error("Px4Hover: the cascade commanded " + std::to_string(cmd.rotors.count) +
+                           " rotor set-points, not the quadrotor's 4");
   x_.swap(x_next_);
   cascade_->project_state(x_);
   Vec4 f;
   for (int i = 0; i < 4; ++i)
-    f[i] = rotor_thrust_max_ * log_[static_cast<std::size_t>(motors_ + i)];
+    f[i] = rotor_thrust_max_ * cmd.rotors.value[static_cast<std::size_t>(i)];
   return f;
 }
 
@@ -65,6 +63,7 @@ AuthorsCodeOutput AuthorsCodeLaw::hover_step(double t, double dt, const Measurem
 }
 
 void AuthorsCodeLaw::set_thrust_state(double u) {
+  if (i_u_ < 0) return;  // a law without the thrust state u starts from its own state
   x_[static_cast<std::size_t>(i_u_)] = u;
   u_next_ = u;
 }

@@ -96,8 +96,10 @@ SitlPipelineParams resolved_pipeline(const SitlReplicaParams& params) {
 
 SitlReplica::SitlReplica(const SitlReplicaParams& params, std::uint64_t seed,
                          std::unique_ptr<Controller> law, std::unique_ptr<Trajectory> reference,
-                         double k_df, double mass, std::unique_ptr<Controller> hover_cascade)
-    : params_(params), law_(std::move(law), std::move(reference), params.code, k_df, mass) {
+                         double k_df, double mass, std::unique_ptr<Controller> hover_cascade,
+                         bool record_log)
+    : params_(params),
+      law_(std::move(law), std::move(reference), params.code, k_df, mass, record_log) {
   params_.pipeline = resolved_pipeline(params);
   pipeline_ = std::make_unique<SitlPipeline>(
       params_.pipeline, seed,

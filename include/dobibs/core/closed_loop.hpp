@@ -25,7 +25,7 @@ struct ClosedLoop {
   /// Optional outputs: the command, the controller's log and the plant's logged quantities.
   ControllerStatus derivative(double t, std::span<const double> y, std::span<double> y_dot,
                               const Measurement* measured = nullptr, ControlCommand* cmd = nullptr,
-                              ControllerLog* log = nullptr,
+                              ChannelValues* log = nullptr,
                               PlantOutputs* plant_out = nullptr) const;
 };
 

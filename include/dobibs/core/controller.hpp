@@ -1,18 +1,23 @@
 // One interface for every position controller. A controller is a const function of
 // (parameters, time, measurement, reference, its own state) that returns a command, the
-// derivative of its state (or, for a discrete law, its next state) and the intermediates worth
-// logging. It owns no mutable state: the simulator integrates (continuous mode) or advances
-// (sampled mode) the state. Everything the simulator, the trace writer and the CLI need to know
-// about a law is declared through this interface (state names, log channels, run guards), so
-// none of them knows a controller's layout. Adding a law: docs/adding-a-controller.md.
+// derivative of its state (or, for a discrete law, its next state) and, when asked, the
+// intermediates worth logging. It owns no mutable state: the control loop integrates
+// (continuous mode) or advances (sampled mode) the state. A law declares its state and its log
+// once, when it is built, as channel layouts (core/channels.hpp): names, sizes, units and offsets
+// come from that one declaration, and the loop checks every log a law writes against it.
+// Adding a law: docs/adding-a-controller.md.
 #pragma once
 
+#include <array>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "dobibs/core/channels.hpp"
 #include "dobibs/core/scenario.hpp"
 #include "dobibs/core/trajectory.hpp"
 
@@ -26,10 +31,23 @@ struct Measurement {
   Vec3 omega;  ///< body rate in B [rad/s]
 };
 
-/// Total thrust u [N] along -b3 and body torque tau in B [N m], in the controller's own model.
+/// Per-rotor set-points of a law that allocates its own rotors (PX4's cascade), normalised to
+/// each rotor's full thrust (0 off, 1 full), in the plant's rotor order.
+struct RotorSetpoints {
+  static constexpr int kMax = 12;
+  int count = 0;  ///< 0: the law leaves the allocation to the actuator model
+  std::array<double, kMax> value{};
+};
+
+/// What a law commands. Every law sets the collective and the torques (what the plant's own
+/// allocation turns into rotor thrusts); the optional fields carry what a downstream stage may
+/// use instead: the angular acceleration a law assigns (the authors' SITL output stage sends
+/// J omega_dot) and the rotor set-points of a law with its own allocation.
 struct ControlCommand {
-  double thrust = 0.0;
-  Vec3 torque = Vec3::Zero();
+  double thrust = 0.0;                       ///< collective u [N] along -b3
+  Vec3 torque = Vec3::Zero();                ///< tau [N m] in B, in the law's own model
+  std::optional<Vec3> angular_acceleration;  ///< omega_dot [rad/s^2] in B, e.g. eq. (10)
+  RotorSetpoints rotors;
 };
 
 /// A law's model of the vehicle, fully resolved (controller.model, defaulting to the plant's).
@@ -41,16 +59,8 @@ struct RigidBodyModel {
 /// controller.model resolved against the plant's vehicle.
 RigidBodyModel resolve_model(const ControllerParams& p, const VehicleParams& plant);
 
-/// One logged intermediate of a law: written to the trace as /controller/<name> (a scalar series
-/// when size is 1, else size columns) and by eval-controller as <name> or <name>_x.._z.
-struct LogChannel {
-  std::string name;
-  int size = 1;
-  std::string unit;
-  std::string description;
-};
-
-/// The values of a law's log channels at one evaluation, concatenated in declaration order.
+/// The values of a law's log channels at one sample, concatenated in declaration order (what a
+/// trace sample holds).
 using ControllerLog = std::vector<double>;
 
 /// A condition a law needs to stay defined (e.g. the backstepping laws divide by u > 0). Its
@@ -76,38 +86,51 @@ class Controller {
  public:
   virtual ~Controller() = default;
   virtual std::string name() const = 0;
-  /// Dimension of the controller's own state.
-  virtual int state_size() const = 0;
-  /// Names of the state components, for outputs ("delta1_x", ..., "u").
-  virtual std::vector<std::string> state_names() const = 0;
-  /// The intermediates this law logs; evaluate() fills exactly these values.
-  virtual std::vector<LogChannel> log_channels() const = 0;
+
+  /// The law's own state (integrators, filters, held outputs), declared when it is built.
+  const ChannelLayout& state_layout() const { return state_; }
+  /// The intermediates the law logs; evaluate() writes every one of them when asked to.
+  const ChannelLayout& log_layout() const { return log_; }
+  int state_size() const { return state_.size(); }
+  /// Names of the state components ("delta1_x", ..., "u"): state_layout().columns().
+  std::vector<std::string> state_names() const { return state_.columns(); }
+  const std::vector<Channel>& log_channels() const { return log_.channels(); }
+
   /// Named constants of the law reported beside its log (eval-controller), e.g. c4.
   virtual std::vector<std::pair<std::string, double>> constants() const { return {}; }
   /// The state at switch-on, given the first measurement.
   virtual void initial_state(double t, const Measurement& y, std::span<double> x0) const = 0;
-  /// Evaluate the law. Writes the command, the state update (x' or x(t + h), per
-  /// state_update(); size state_size()) and, when log is non-null, the log channels' values.
-  /// Never throws; a non-kOk status leaves outputs finite.
+  /// Evaluate the law at state x (x.size() == state_size()). Writes the command, the state
+  /// update (x' or x(t + h), per state_update(); x_update.size() == state_size()) and, when
+  /// log is non-null, every channel of log_layout() (the caller has called log->begin() and
+  /// checks log->complete() afterwards). Never throws; a non-kOk status leaves the outputs
+  /// finite (a law that returns before computing its log writes zeros: set_all_zero()).
   virtual ControllerStatus evaluate(double t, const Measurement& y, const ReferenceSample& ref,
                                     std::span<const double> x, std::span<double> x_update,
-                                    ControlCommand& cmd, ControllerLog* log) const = 0;
+                                    ControlCommand& cmd, ChannelValues* log) const = 0;
   /// Project a state onto the admissible set after a discrete update (integrator clamps).
   virtual void project_state(std::span<double> /*x*/) const {}
   virtual StateUpdate state_update() const { return StateUpdate::kDerivative; }
   /// The law's run guards and their values at state x (g.size() == guards().size(), > 0 ok).
   virtual std::vector<RunGuard> guards() const { return {}; }
   virtual void guard_values(std::span<const double> /*x*/, std::span<double> /*g*/) const {}
+
+ protected:
+  /// Filled by the law's constructor (ChannelLayout::add), fixed afterwards.
+  ChannelLayout state_, log_;
 };
 
-/// Total number of values of a channel list (the size of a ControllerLog).
-int log_size(const std::vector<LogChannel>& channels);
-/// Column names of a channel list: <name> for a scalar, <name>_x/_y/_z for 3-vectors, else
-/// <name>_0 ... (eval-controller's output header).
-std::vector<std::string> log_columns(const std::vector<LogChannel>& channels);
+/// std::logic_error for a law that broke its declaration (a log channel left unwritten or
+/// written with another size): names the law and the channel.
+[[noreturn]] void log_contract_violation(const Controller& law, const ChannelValues& log);
 
 /// The factory: the registry's entry for params.type (controller_registry.hpp).
 std::unique_ptr<Controller> make_controller(const ControllerParams& params,
                                             const VehicleParams& plant_vehicle);
+
+/// A factory of laws in place of the registry's (a law built outside the configuration, e.g.
+/// from Python); it is called once per law a run needs.
+using ControllerFactory =
+    std::function<std::unique_ptr<Controller>(const ControllerParams&, const VehicleParams&)>;
 
 }  // namespace dobibs

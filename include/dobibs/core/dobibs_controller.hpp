@@ -80,14 +80,11 @@ class DobibsController final : public Controller {
                    double initial_thrust, double min_thrust);
 
   std::string name() const override;
-  int state_size() const override { return n_; }
-  std::vector<std::string> state_names() const override;
-  std::vector<LogChannel> log_channels() const override;
   std::vector<std::pair<std::string, double>> constants() const override;
   void initial_state(double t, const Measurement& y, std::span<double> x0) const override;
   ControllerStatus evaluate(double t, const Measurement& y, const ReferenceSample& ref,
                             std::span<const double> x, std::span<double> x_dot, ControlCommand& cmd,
-                            ControllerLog* log) const override;
+                            ChannelValues* log) const override;
   void project_state(std::span<double> x) const override;
   std::vector<RunGuard> guards() const override;
   void guard_values(std::span<const double> x, std::span<double> g) const override;
@@ -107,10 +104,24 @@ class DobibsController final : public Controller {
   const BacksteppingGains& gains() const { return gains_; }
   const DobibsModel& model() const { return model_; }
 
-  // Offsets into the state vector (-1 when absent).
-  int delta1_offset() const { return iota_ ? 0 : -1; }
-  int z_offset() const { return obs_ ? (iota_ ? 3 : 0) : -1; }
-  int u_offset() const { return n_ - 1; }
+  /// The state's channels: delta1 [m s] (with the integral), z [N] (with the observer), u [N].
+  /// An absent channel has offset -1.
+  ChannelId<3> delta1_channel() const { return delta1_; }
+  ChannelId<3> z_channel() const { return z_; }
+  ChannelId<1> u_channel() const { return u_; }
+  int delta1_offset() const { return delta1_.offset; }
+  int z_offset() const { return z_.offset; }
+  int u_offset() const { return u_.offset; }
+
+  /// The log's channels (the same for the four variants; zero where a variant has no such term).
+  struct LogIds {
+    ChannelId<3> d_hat, z;
+    std::array<ChannelId<3>, 5> delta;
+    std::array<ChannelId<3>, 4> alpha;
+    ChannelId<3> beta, omega_dot;
+    ChannelId<1> u, u_dot, V5;
+  };
+  const LogIds& log_ids() const { return ids_; }
 
  private:
   bool iota_, obs_;
@@ -120,6 +131,9 @@ class DobibsController final : public Controller {
   ControllerClamps clamps_;
   double u0_, u_min_;
   int n_;
+  ChannelId<3> delta1_, z_;
+  ChannelId<1> u_;
+  LogIds ids_;
 };
 
 /// The backstepping law of a config (one of the paper's four types), built concretely: for the

@@ -26,6 +26,9 @@ class SampleSink {
  public:
   virtual ~SampleSink() = default;
   virtual void on_sample(const TraceSample& s) = 0;
+  /// Whether the samples must carry the controller's log (TraceSample::log); a law is then
+  /// evaluated with its log at every evaluation, which costs time.
+  virtual bool wants_controller_log() const { return true; }
 };
 
 /// Keeps every sample (for the HDF5 trace).
@@ -45,6 +48,7 @@ class StateRecorder final : public SampleSink {
     t.push_back(s.t);
     y.emplace_back(s.state.begin(), s.state.end());
   }
+  bool wants_controller_log() const override { return false; }
   std::vector<double> t;
   std::vector<std::vector<double>> y;
 };

@@ -32,14 +32,17 @@ struct RunResult {
   SolverStats stats;
   RunMetrics metrics;
   long controller_ticks = 0;
-  std::vector<LogChannel> controller_channels;  ///< what TraceSample::log holds, in order
+  std::vector<Channel> controller_channels;  ///< what TraceSample::log holds, in order
   bool ok() const { return status == RunStatus::kOk; }
 };
 
 /// Run one scenario. Each output sample goes to `sink` (may be null). `cancel` (null: the
 /// process's interrupt flag, core/interrupt.hpp) is polled at every stop time, every output
 /// sample and every right-hand-side evaluation; once set, the run ends with kInterrupted.
+/// `factory`, when set, builds the law in place of the registry (controller.type is then only
+/// a label: the scenario's other controller keys are passed to the factory as they are).
 RunResult simulate(const Scenario& scenario, SampleSink* sink = nullptr,
-                   const std::atomic<bool>* cancel = nullptr);
+                   const std::atomic<bool>* cancel = nullptr,
+                   const ControllerFactory& factory = {});
 
 }  // namespace dobibs

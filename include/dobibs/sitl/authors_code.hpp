@@ -1,22 +1,25 @@
-// "The authors' code as flown" (docs/sitl-code-as-flown.md §4): what mc_dobibs_control did on
-// every loop around the law, as named options wrapped around any backstepping-family
-// Controller. The law itself is untouched; the wrapper decides which state values it sees
-// (integrate-then-use, the 2019 per-loop reset, clamps, the d^ clamp, the z stop, u from the
-// previous loop), and what leaves the loop (the 2019 altitude PID and its /110 + 0.63 map, the
-// 2019 extra torque terms, the authors' yaw law). The states are found by name through
-// Controller::state_names(): "delta1_x/y/z", "z_x/y/z", "u".
+// The controller stage of the SITL replica: one loop of the law on the estimate, at the measured
+// dt. With every option off (AuthorsCodeParams{}) one call is exactly the simulator's sampled
+// tick for any law (forward Euler on the measured dt, or the next state of a discrete law; the
+// law sees the stored state; the output is its command).
 //
-// With every option off (AuthorsCodeParams{}) one call is exactly the simulator's sampled tick
-// (forward Euler on the measured dt, the law sees the stored state, the output is the stored u).
+// "The authors' code as flown" (docs/sitl-code-as-flown.md §4, params.enabled): what
+// mc_dobibs_control did on every loop around the backstepping law, as named options. The law
+// itself is untouched; the wrapper decides which state values it sees (integrate-then-use, the
+// 2019 per-loop reset, clamps, the d^ clamp, the z stop, u from the previous loop), and what
+// leaves the loop (the 2019 altitude PID and its /110 + 0.63 map, the 2019 extra torque terms,
+// the authors' yaw law). It needs the backstepping law (DobibsController), whose state channels
+// delta1, z and u it reads.
 #pragma once
 
 #include <array>
 #include <memory>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
-#include "dobibs/core/controller.hpp"
+#include "dobibs/core/dobibs_controller.hpp"
 #include "dobibs/core/trajectory.hpp"
 #include "dobibs/sitl/params.hpp"
 
@@ -24,8 +27,10 @@ namespace dobibs::sitl {
 
 /// What one loop returns (the pipeline's output path turns it into mixer inputs).
 struct AuthorsCodeOutput {
-  double u = 0.0;                           ///< thrust the loop outputs [N] (law thrust)
-  Vec3 omega_dot = Vec3::Zero();            ///< body angular acceleration sent as J omega_dot
+  double u = 0.0;  ///< thrust the loop outputs [N] (law thrust)
+  /// Body angular acceleration sent as J omega_dot; absent for a law that commands torque only
+  /// (its torque is sent instead).
+  std::optional<Vec3> omega_dot;
   std::optional<double> thrust_normalised;  ///< pid2019: normalised thrust before its clamp
   Vec3 torque_extra = Vec3::Zero();         ///< normalised, added to J omega_dot before clamps
   ControlCommand command;  ///< the law's own physical (u, tau) for ideal paths/logs
@@ -52,8 +57,10 @@ class AuthorsCodeLaw {
  public:
   /// `k_df` and `mass` are the law's observer gain and model mass (for the d^ clamp: d^ = z +
   /// k_df m v is affine in z, so the clamped d^ is obtained by shifting the z the law sees).
+  /// `record_log`: keep the law's log of the last loop (log()); off, the law runs without one.
+  /// std::invalid_argument when params.enabled and the law is not the backstepping law.
   AuthorsCodeLaw(std::unique_ptr<Controller> law, std::unique_ptr<Trajectory> reference,
-                 const AuthorsCodeParams& params, double k_df, double mass);
+                 const AuthorsCodeParams& params, double k_df, double mass, bool record_log = true);
 
   /// The law's initial state (delta1 = 0, z = z_carry_over, u = u0): switch-on, or the start of
   /// a hover phase before it (then set_active(false) until switch-on).
@@ -71,12 +78,15 @@ class AuthorsCodeLaw {
   /// `active_only` (2019's obs = 0): d^ = z and z' = 0. Defined in procedure.cpp.
   AuthorsCodeOutput hover_step(double t, double dt, const Measurement& y,
                                const ReferenceSample& ref);
-  /// Set the u-state and the u the next loop sees [N] (the module's initial thrust state).
+  /// Set the u-state and the u the next loop sees [N] (the module's initial thrust state;
+  /// backstepping law only).
   void set_thrust_state(double u);
 
-  /// The law's log channels of the last loop (omega_dot and u as the loop output them).
-  const ControllerLog& log() const { return log_; }
-  /// One 3-vector / scalar channel of log() by name (e.g. "delta1", "d_hat", "u_dot").
+  /// The law's log of the last loop (u and omega_dot as the loop output them); empty when
+  /// made without record_log.
+  std::span<const double> log() const;
+  /// One 3-vector / scalar channel of log() by name (e.g. "delta1", "d_hat", "u_dot"); NaN
+  /// when the law logs no such channel.
   Vec3 log_vec3(const std::string& channel) const;
   double log_scalar(const std::string& channel) const;
   const std::vector<double>& state() const { return x_; }
@@ -90,15 +100,12 @@ class AuthorsCodeLaw {
   AuthorsCodeOutput flown_step(double t, double dt, const Measurement& y,
                                const ReferenceSample& ref);
   ControllerStatus eval(double t, const Measurement& y, const ReferenceSample& ref,
-                        const std::vector<double>& x, ControlCommand& cmd, ControllerLog* log);
+                        const std::vector<double>& x, ControlCommand& cmd, bool with_log);
   static double clamp_abs(double v, double c) { return c > 0 ? std::clamp(v, -c, c) : v; }
-  /// Offset of a log channel of the law (-1 when it has none of that name).
-  int channel(const std::string& name) const;
 
   std::unique_ptr<Controller> law_;
+  const DobibsController* backstepping_ = nullptr;  ///< law_ when it is the backstepping law
   std::unique_ptr<Trajectory> ref_;
-  std::vector<LogChannel> channels_;
-  int log_omega_dot_ = -1, log_u_ = -1;
   AuthorsCodeParams p_;
   double k_df_, mass_;
   std::array<int, 3> i_delta1_{-1, -1, -1}, i_z_{-1, -1, -1};
@@ -109,7 +116,7 @@ class AuthorsCodeLaw {
   bool active_ = true;
   double I_z_ = 0.0;  ///< 2019 altitude-error integral
   TorqueExtras2019 extras_;
-  ControllerLog log_;
+  std::optional<ChannelValues> log_;
 };
 
 }  // namespace dobibs::sitl

@@ -46,6 +46,10 @@ MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_do
 /// normalisation before its clamp.
 MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_dot,
                        const Vec3& torque_extra, std::optional<double> thrust_normalised);
+/// The same from the normalised torque before the clamps (J omega_dot, or the torque of a law
+/// that commands torque only).
+MixerInput output_path_torque(const OutputPathParams& p, double u, const Vec3& J_omega_dot,
+                              const Vec3& torque_extra, std::optional<double> thrust_normalised);
 
 /// One rotor of a PX4 mixer geometry: output = roll r + pitch p + yaw y + thrust (+ boost).
 struct MixerRotor {

@@ -31,16 +31,17 @@ struct SitlEstimate {
 };
 
 /// The controller's output in the authors' terms: thrust u [N] and the body angular
-/// acceleration omega_dot [rad/s^2] that is sent as J_i omega_dot_i.
+/// acceleration omega_dot [rad/s^2] that is sent as J_i omega_dot_i. A law that commands torque
+/// only leaves omega_dot empty: its torque takes the place of J omega_dot.
 struct SitlControl {
-  SitlControl(double u_ = 15.7, const Vec3& omega_dot_ = Vec3::Zero())
+  SitlControl(double u_ = 15.7, std::optional<Vec3> omega_dot_ = Vec3::Zero())
       : u(u_), omega_dot(omega_dot_) {}
   double u = 15.7;
-  Vec3 omega_dot = Vec3::Zero();
+  std::optional<Vec3> omega_dot = Vec3::Zero();
   std::optional<double>
       thrust_normalised;             ///< replaces the thrust normalisation (before its clamp)
   Vec3 torque_extra = Vec3::Zero();  ///< normalised torque added to J omega_dot before clamps
-  std::optional<Vec3> torque;        ///< the law's physical torque [N m] (ideal output stage)
+  std::optional<Vec3> torque;        ///< the law's physical torque [N m]
 };
 
 /// The hook: (time, measured dt since its previous call, estimate) -> control.

@@ -33,9 +33,7 @@ class Px4Hover {
   std::unique_ptr<Controller> cascade_;
   ReferenceSample ref_;
   double rotor_thrust_max_;
-  int motors_ = -1;  ///< offset of the "motors" log channel
   std::vector<double> x_, x_next_;
-  ControllerLog log_;
   long k_ = 0;  ///< tick index since init (the cascade's loop dividers count from it)
   double h_;
   ControllerStatus status_ = ControllerStatus::kOk;

@@ -23,9 +23,10 @@ class SitlReplica {
   /// law's observer gain and model mass are needed for the d^ clamp.
   /// `hover_cascade`: PX4's cascade for the procedure (params.procedure; required when it is
   /// enabled, tick rate 1 / sim_step).
+  /// `record_log`: keep the law's log of each loop (log()).
   SitlReplica(const SitlReplicaParams& params, std::uint64_t seed, std::unique_ptr<Controller> law,
               std::unique_ptr<Trajectory> reference, double k_df, double mass,
-              std::unique_ptr<Controller> hover_cascade = nullptr);
+              std::unique_ptr<Controller> hover_cascade = nullptr, bool record_log = true);
 
   /// Switch-on at t0 from the truth: estimators at the truth, the law at its initial state,
   /// the rotors at the hover command.
@@ -37,7 +38,7 @@ class SitlReplica {
   const Vec4& rotor_commands() const { return applied_; }
 
   const ControlCommand& command() const { return command_; }
-  const ControllerLog& log() const { return law_.log(); }
+  std::span<const double> log() const { return law_.log(); }
   ControllerStatus status() const { return status_; }
   const SitlPipeline& pipeline() const { return *pipeline_; }
   const AuthorsCodeLaw& law() const { return law_; }

@@ -1,7 +1,9 @@
 #include "dobibs/core/controllers/px4_controller.hpp"
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
+#include <tuple>
 
 #include "dobibs/core/plant.hpp"
 
@@ -101,32 +103,39 @@ Px4Controller::Px4Controller(const Px4Params& p, const RigidBodyModel& model, do
   // The yaw gain is pre-divided by the yaw weight (the yaw error it sees is scaled by it).
   att_p_ = Vec3(p.MC_ROLL_P, p.MC_PITCH_P,
                 p.MC_YAW_WEIGHT > 1e-4 ? p.MC_YAW_P / p.MC_YAW_WEIGHT : p.MC_YAW_P);
-}
-
-std::vector<std::string> Px4Controller::state_names() const {
-  std::vector<std::string> n;
-  for (const char* base :
-       {"vel_int", "vel_prev", "vel_dot", "thr_sp", "rate_sp", "rate_int", "rate_prev", "rate_dot"})
-    for (const char* ax : {"_x", "_y", "_z"}) n.push_back(std::string(base) + ax);
-  n.push_back("yaw_torque");
-  return n;
-}
-
-std::vector<LogChannel> Px4Controller::log_channels() const {
-  return {{"thr_sp", 3, "1", "held normalised thrust vector set-point in N (up is -z)"},
-          {"vel_int", 3, "m/s^2", "velocity integrator (normalised thrust in v1.5 mode)"},
-          {"rate_sp", 3, "rad/s", "held body-rate set-point in B"},
-          {"rate_int", 3, "1", "body-rate integrator (normalised torque)"},
-          {"torque_sp", 3, "1", "normalised torque demanded by the rate loop (yaw low-passed)"},
-          {"motors", 4, "1", "normalised rotor thrusts after allocation, in [0, 1]"},
-          {"saturation", 3, "1", "allocation saturation per axis: +1 upper, -1 lower, 0 none"},
-          // The rest of the state after the tick (with thr_sp, vel_int, rate_sp, rate_int above:
-          // all of it), so that eval-controller --trace restores the law's state at a sample.
-          {"vel_prev", 3, "m/s", "velocity the last position loop saw (D term)"},
-          {"vel_dot", 3, "m/s^2", "low-passed velocity derivative (MPC_VELD_LP)"},
-          {"rate_prev", 3, "rad/s", "body rate the last tick saw (D term)"},
-          {"rate_dot", 3, "rad/s^2", "low-passed body-rate derivative (IMU_DGYRO_CUTOFF)"},
-          {"yaw_torque", 1, "1", "low-passed normalised yaw torque (MC_YAW_TQ_CUTOFF)"}};
+  // The state in the order of Px4State's offsets.
+  for (auto [name, unit, text] :
+       {std::tuple{"vel_int", "m/s^2", "velocity integrator (normalised thrust in v1.5 mode)"},
+        {"vel_prev", "m/s", "velocity the last position loop saw (D term)"},
+        {"vel_dot", "m/s^2", "low-passed velocity derivative (MPC_VELD_LP)"},
+        {"thr_sp", "1", "held normalised thrust vector set-point in N (up is -z)"},
+        {"rate_sp", "rad/s", "held body-rate set-point in B"},
+        {"rate_int", "1", "body-rate integrator (normalised torque)"},
+        {"rate_prev", "rad/s", "body rate the last tick saw (D term)"},
+        {"rate_dot", "rad/s^2", "low-passed body-rate derivative (IMU_DGYRO_CUTOFF)"}})
+    state_.add<3>(name, unit, text);
+  state_.add<1>("yaw_torque", "1", "low-passed normalised yaw torque (MC_YAW_TQ_CUTOFF)");
+  assert(state_.find("rate_dot")->offset == Px4State::kRateDot && state_.size() == Px4State::kSize);
+  ids_.thr_sp =
+      log_.add<3>("thr_sp", "1", "held normalised thrust vector set-point in N (up is -z)");
+  ids_.vel_int =
+      log_.add<3>("vel_int", "m/s^2", "velocity integrator (normalised thrust in v1.5 mode)");
+  ids_.rate_sp = log_.add<3>("rate_sp", "rad/s", "held body-rate set-point in B");
+  ids_.rate_int = log_.add<3>("rate_int", "1", "body-rate integrator (normalised torque)");
+  ids_.torque_sp =
+      log_.add<3>("torque_sp", "1", "normalised torque demanded by the rate loop (yaw low-passed)");
+  ids_.motors = log_.add<4>("motors", "1", "normalised rotor thrusts after allocation, in [0, 1]");
+  ids_.saturation =
+      log_.add<3>("saturation", "1", "allocation saturation per axis: +1 upper, -1 lower, 0 none");
+  // The rest of the state after the tick (with thr_sp, vel_int, rate_sp, rate_int above: all of
+  // it), so that eval-controller --trace restores the law's state at a sample.
+  ids_.vel_prev = log_.add<3>("vel_prev", "m/s", "velocity the last position loop saw (D term)");
+  ids_.vel_dot = log_.add<3>("vel_dot", "m/s^2", "low-passed velocity derivative (MPC_VELD_LP)");
+  ids_.rate_prev = log_.add<3>("rate_prev", "rad/s", "body rate the last tick saw (D term)");
+  ids_.rate_dot =
+      log_.add<3>("rate_dot", "rad/s^2", "low-passed body-rate derivative (IMU_DGYRO_CUTOFF)");
+  ids_.yaw_torque =
+      log_.add<1>("yaw_torque", "1", "low-passed normalised yaw torque (MC_YAW_TQ_CUTOFF)");
 }
 
 std::vector<std::pair<std::string, double>> Px4Controller::constants() const {
@@ -338,15 +347,17 @@ Vec3 Px4Controller::next_rate_integral(const Vec3& rate_sp, const Vec3& omega, c
 
 ControllerStatus Px4Controller::evaluate(double t, const Measurement& y, const ReferenceSample& ref,
                                          std::span<const double> x, std::span<double> x_next,
-                                         ControlCommand& cmd, ControllerLog* log) const {
+                                         ControlCommand& cmd, ChannelValues* log) const {
   std::copy(x.begin(), x.end(), x_next.begin());
   cmd = ControlCommand{};
-  if (log) log->assign(static_cast<size_t>(log_size(log_channels())), 0.0);
   bool finite = y.p.allFinite() && y.v.allFinite() && y.R.allFinite() && y.omega.allFinite() &&
                 std::isfinite(t);
   for (const auto& d : ref.d) finite = finite && d.allFinite();
   for (double xi : x) finite = finite && std::isfinite(xi);
-  if (!finite) return ControllerStatus::kNonFiniteInput;
+  if (!finite) {
+    if (log) log->set_all_zero();
+    return ControllerStatus::kNonFiniteInput;
+  }
 
   const long long k = std::llround(t / h_);
   if (k % n_pos_ == 0) {
@@ -376,17 +387,23 @@ ControllerStatus Px4Controller::evaluate(double t, const Measurement& y, const R
   put3(x_next, Px4State::kRateDot, omega_dot);
   x_next[Px4State::kYawTorque] = torque.z();
   cmd = wrench(a.motors);
+  cmd.rotors.count = 4;
+  for (int j = 0; j < 4; ++j) cmd.rotors.value[static_cast<std::size_t>(j)] = a.motors[j];
 
   if (log) {
-    auto* o = log->data();
-    for (int i : {Px4State::kThrSp, Px4State::kVelInt, Px4State::kRateSp, Px4State::kRateInt})
-      for (int j = 0; j < 3; ++j) *o++ = x_next[i + j];
-    for (int j = 0; j < 3; ++j) *o++ = torque[j];
-    for (int j = 0; j < 4; ++j) *o++ = a.motors[j];
-    for (int j = 0; j < 3; ++j) *o++ = a.saturation[j];
-    for (int i : {Px4State::kVelPrev, Px4State::kVelDot, Px4State::kRatePrev, Px4State::kRateDot})
-      for (int j = 0; j < 3; ++j) *o++ = x_next[i + j];
-    *o++ = x_next[Px4State::kYawTorque];
+    const std::span<const double> xn(x_next);
+    log->set(ids_.thr_sp, get3(xn, Px4State::kThrSp));
+    log->set(ids_.vel_int, get3(xn, Px4State::kVelInt));
+    log->set(ids_.rate_sp, get3(xn, Px4State::kRateSp));
+    log->set(ids_.rate_int, get3(xn, Px4State::kRateInt));
+    log->set(ids_.torque_sp, torque);
+    log->set(ids_.motors, a.motors);
+    log->set(ids_.saturation, Vec3(a.saturation[0], a.saturation[1], a.saturation[2]));
+    log->set(ids_.vel_prev, get3(xn, Px4State::kVelPrev));
+    log->set(ids_.vel_dot, get3(xn, Px4State::kVelDot));
+    log->set(ids_.rate_prev, get3(xn, Px4State::kRatePrev));
+    log->set(ids_.rate_dot, get3(xn, Px4State::kRateDot));
+    log->set(ids_.yaw_torque, x_next[Px4State::kYawTorque]);
   }
   return ControllerStatus::kOk;
 }

@@ -20,16 +20,15 @@ void unit_vector_derivatives(const Vec3& a, const Vec3& a_dot, const Vec3& a_ddo
 Vec3 vee(const Mat3& S) { return Vec3(S(2, 1), S(0, 2), S(1, 0)); }
 
 Se3Controller::Se3Controller(const Se3Params& p, const RigidBodyModel& model)
-    : p_(p), model_(model), b1d_(std::cos(p.psi_d), std::sin(p.psi_d), 0.0) {}
-
-std::vector<LogChannel> Se3Controller::log_channels() const {
-  return {{"e_x", 3, "m", "position error x - x_d in N"},
-          {"e_v", 3, "m/s", "velocity error v - x_d' in N"},
-          {"e_R", 3, "1", "attitude error 1/2 (R_c^T R - R^T R_c)^v"},
-          {"e_Omega", 3, "rad/s", "body-rate error Omega - R^T R_c Omega_c in B"},
-          {"Omega_c", 3, "rad/s", "commanded body rate (R_c^T R_c')^v, exact from jerk"},
-          {"Omega_c_dot", 3, "rad/s^2", "commanded body acceleration, exact from snap"},
-          {"f", 1, "N", "thrust f = -A . R e3 along -b3"}};
+    : p_(p), model_(model), b1d_(std::cos(p.psi_d), std::sin(p.psi_d), 0.0) {
+  e_x_ = log_.add<3>("e_x", "m", "position error x - x_d in N");
+  e_v_ = log_.add<3>("e_v", "m/s", "velocity error v - x_d' in N");
+  e_R_ = log_.add<3>("e_R", "1", "attitude error 1/2 (R_c^T R - R^T R_c)^v");
+  e_Omega_ = log_.add<3>("e_Omega", "rad/s", "body-rate error Omega - R^T R_c Omega_c in B");
+  Omega_c_ = log_.add<3>("Omega_c", "rad/s", "commanded body rate (R_c^T R_c')^v, exact from jerk");
+  Omega_c_dot_ =
+      log_.add<3>("Omega_c_dot", "rad/s^2", "commanded body acceleration, exact from snap");
+  f_ = log_.add<1>("f", "N", "thrust f = -A . R e3 along -b3");
 }
 
 void Se3Controller::translational(const Measurement& y, const ReferenceSample& ref,
@@ -94,21 +93,26 @@ bool Se3Controller::terms(const Measurement& y, const ReferenceSample& ref, Se3T
 
 ControllerStatus Se3Controller::evaluate(double, const Measurement& y, const ReferenceSample& ref,
                                          std::span<const double>, std::span<double>,
-                                         ControlCommand& cmd, ControllerLog* log) const {
+                                         ControlCommand& cmd, ChannelValues* log) const {
   cmd = ControlCommand{};
   bool finite = y.p.allFinite() && y.v.allFinite() && y.R.allFinite() && y.omega.allFinite();
   for (const auto& d : ref.d) finite = finite && d.allFinite();
-  if (log) log->assign(static_cast<size_t>(log_size(log_channels())), 0.0);
-  if (!finite) return ControllerStatus::kNonFiniteInput;
   Se3Terms t;
-  if (!terms(y, ref, t)) return ControllerStatus::kGuardViolated;
+  const bool defined = finite && terms(y, ref, t);
+  if (!defined) {
+    if (log) log->set_all_zero();
+    return finite ? ControllerStatus::kGuardViolated : ControllerStatus::kNonFiniteInput;
+  }
   cmd.thrust = t.f;
   cmd.torque = t.M;
   if (log) {
-    auto* o = log->data();
-    for (const Vec3* v : {&t.e_x, &t.e_v, &t.e_R, &t.e_Omega, &t.Omega_c, &t.Omega_c_dot})
-      for (int k = 0; k < 3; ++k) *o++ = (*v)[k];
-    *o = t.f;
+    log->set(e_x_, t.e_x);
+    log->set(e_v_, t.e_v);
+    log->set(e_R_, t.e_R);
+    log->set(e_Omega_, t.e_Omega);
+    log->set(Omega_c_, t.Omega_c);
+    log->set(Omega_c_dot_, t.Omega_c_dot);
+    log->set(f_, t.f);
   }
   return ControllerStatus::kOk;
 }

@@ -52,14 +52,12 @@ class Px4Controller final : public Controller {
                 double tick_rate, double position_rate, double attitude_rate);
 
   std::string name() const override { return "PX4"; }
-  int state_size() const override { return Px4State::kSize; }
-  std::vector<std::string> state_names() const override;
-  std::vector<LogChannel> log_channels() const override;
   std::vector<std::pair<std::string, double>> constants() const override;
   void initial_state(double t, const Measurement& y, std::span<double> x0) const override;
+  /// Also sets the command's rotor set-points (the allocation's normalised rotor thrusts).
   ControllerStatus evaluate(double t, const Measurement& y, const ReferenceSample& ref,
                             std::span<const double> x, std::span<double> x_next,
-                            ControlCommand& cmd, ControllerLog* log) const override;
+                            ControlCommand& cmd, ChannelValues* log) const override;
   StateUpdate state_update() const override { return StateUpdate::kNextState; }
 
   /// One position/velocity-loop run (period h_pos) from the state x.
@@ -98,6 +96,12 @@ class Px4Controller final : public Controller {
   Mat4 effect_;        ///< its inverse: rotors -> (T, roll, pitch, yaw)
   Mat4 mixer_;         ///< rotor thrusts [N] -> (T [N], tau [N m])
   Vec3 rate_p_, rate_i_, rate_d_, rate_ff_, rate_int_lim_, rate_max_, att_p_;
+  struct LogIds {
+    ChannelId<3> thr_sp, vel_int, rate_sp, rate_int, torque_sp;
+    ChannelId<4> motors;
+    ChannelId<3> saturation, vel_prev, vel_dot, rate_prev, rate_dot;
+    ChannelId<1> yaw_torque;
+  } ids_;
 };
 
 std::unique_ptr<Controller> make_px4_controller(const ControllerParams& p,

@@ -36,13 +36,10 @@ class Se3Controller final : public Controller {
   Se3Controller(const Se3Params& p, const RigidBodyModel& model);
 
   std::string name() const override { return "SE3"; }
-  int state_size() const override { return 0; }
-  std::vector<std::string> state_names() const override { return {}; }
-  std::vector<LogChannel> log_channels() const override;
   void initial_state(double, const Measurement&, std::span<double>) const override {}
   ControllerStatus evaluate(double t, const Measurement& y, const ReferenceSample& ref,
                             std::span<const double> x, std::span<double> x_dot, ControlCommand& cmd,
-                            ControllerLog* log) const override;
+                            ChannelValues* log) const override;
 
   /// The whole law at (y, ref); false where R_c is undefined (A = 0 or b3c parallel to b1d).
   bool terms(const Measurement& y, const ReferenceSample& ref, Se3Terms& t) const;
@@ -58,6 +55,8 @@ class Se3Controller final : public Controller {
   Se3Params p_;
   RigidBodyModel model_;
   Vec3 b1d_;
+  ChannelId<3> e_x_, e_v_, e_R_, e_Omega_, Omega_c_, Omega_c_dot_;
+  ChannelId<1> f_;
 };
 
 std::unique_ptr<Controller> make_se3_controller(const ControllerParams& p,
