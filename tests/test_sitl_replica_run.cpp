@@ -117,3 +117,26 @@ TEST(SitlReplicaRun, SimStepJitterOption) {
     EXPECT_NE(m.find("sqrt(6)"), std::string::npos) << m;
   }
 }
+
+// The authors' code as flown wraps a backstepping law: another law with sitl.code on is a
+// ConfigError naming controller.type and the way out; with sitl.code off the replica's pipeline
+// flies it (SE(3): torque-only, its torque replaces J·ω̇ at the output stage).
+TEST(SitlReplicaRun, AuthorsCodeNeedsABacksteppingLaw) {
+  const std::vector<std::string> base = {"duration=4", "metrics.window_start=1",
+                                         "controller.type=se3"};
+  try {
+    load_scenario(kDir + "/configs/sitl/2019.yaml", base);
+    ADD_FAILURE() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("controller.type"), std::string::npos) << m;
+    EXPECT_NE(m.find("sitl.code.enabled: false"), std::string::npos) << m;
+  }
+  auto off = base;
+  off.push_back("sitl.code.enabled=false");
+  const Scenario sc = load_scenario(kDir + "/configs/sitl/2019.yaml", off);
+  Collect c;
+  const RunResult r = run(sc, &c);
+  EXPECT_TRUE(r.ok()) << r.reason;
+  EXPECT_LT(r.metrics.rmse, 0.5);
+}

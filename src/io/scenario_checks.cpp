@@ -202,6 +202,13 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
     cross_error(loc, "sitl.enabled",
                 "the SITL replica runs the controller in its pipeline: "
                 "expected controller.mode: sampled");
+  if (s.sitl.enabled && s.sitl.code.enabled &&
+      !std::holds_alternative<BacksteppingParams>(s.controller.law))
+    cross_error(loc, "controller.type",
+                "the authors' code as flown (sitl.code, on in the 2019/2020 presets) wraps the "
+                "backstepping law: expected controller.type bs, dob_bs, ibs or dob_ibs, or "
+                "sitl.code.enabled: false to fly " +
+                    std::string(to_string(s.controller.type)) + " in the replica's pipeline");
   if (s.sitl.enabled && s.actuator.model != ActuatorParams::Model::kRotors)
     cross_error(loc, "sitl.enabled",
                 "the SITL replica drives rotors: expected actuator.model: rotors");
