@@ -14,14 +14,14 @@ Measurement measurement_from_state(const double* y) {
 ControllerStatus ClosedLoop::derivative(double t, std::span<const double> y,
                                         std::span<double> y_dot, const Measurement* measured,
                                         ControlCommand* cmd_out, ChannelValues* log,
-                                        PlantOutputs* plant_out) const {
+                                        PlantOutputs* plant_out,
+                                        const ReferenceSample* reference) const {
   const size_t np = static_cast<size_t>(plant.layout().size());
   const size_t nc = static_cast<size_t>(controller.state_size());
   const Measurement m = measured ? *measured : measurement_from_state(y.data());
-  const ReferenceSample ref = trajectory.evaluate(t);
   ControlCommand cmd;
-  const auto st =
-      controller.evaluate(t, m, ref, y.subspan(np, nc), y_dot.subspan(np, nc), cmd, log);
+  const auto st = controller.evaluate(t, m, reference ? *reference : trajectory.evaluate(t),
+                                      y.subspan(np, nc), y_dot.subspan(np, nc), cmd, log);
   plant.derivative(y.first(np), ActuatorInput{cmd.thrust, cmd.torque}, wind, y_dot.first(np),
                    plant_out);
   if (cmd_out) *cmd_out = cmd;

@@ -102,9 +102,13 @@ class SensedLoop : public ControlLoop {
   /// Handles the due streams of one kind at t; false when a tick ended the run.
   template <class OnTick>
   bool process(Stream::Kind kind, double t, const double* y, OnTick&& on_tick) {
+    std::optional<Measurement> truth;  // the true state, read once for every channel sampled
     for (auto& s : streams_) {
       if (s.kind != kind || s.next() > t + kLoopTimeEps) continue;
-      if (kind == Stream::Kind::kSample) sensors_.sample(s.channel, t, measurement_from_state(y));
+      if (kind == Stream::Kind::kSample) {
+        if (!truth) truth = measurement_from_state(y);
+        sensors_.sample(s.channel, t, *truth);
+      }
       if (kind == Stream::Kind::kTick && !on_tick()) return false;
       ++s.k;
     }
@@ -142,8 +146,10 @@ class SampledLoop final : public SensedLoop {
       : SensedLoop(sc, plant, options),
         h_(1.0 / sc.controller.rate),
         ab2_(sc.controller.discretisation == ControllerParams::Discretisation::kAdamsBashforth2),
-        rate_(sc.controller.rate) {
+        rate_(sc.controller.rate),
+        rotors_(plant.layout().rotors) {
     if (log_) tick_log_.emplace(ctrl_->log_layout());
+    if (rotors_) held_rotors_ = plant_.rotor_commands({});
   }
 
   void start(double, std::span<double> y, const Vec3&) override {
@@ -166,7 +172,7 @@ class SampledLoop final : public SensedLoop {
 
   bool derivative(double, std::span<const double> y, const Vec3& wind,
                   std::span<double> y_dot) override {
-    plant_.derivative(y, ActuatorInput{held_cmd_.thrust, held_cmd_.torque}, wind, y_dot);
+    plant_derivative(y, wind, y_dot, nullptr);
     return true;
   }
 
@@ -174,12 +180,21 @@ class SampledLoop final : public SensedLoop {
     s.command = held_cmd_;
     copy_log(log_, s);
     scratch_.resize(y.size());
-    plant_.derivative(y, {held_cmd_.thrust, held_cmd_.torque}, wind, scratch_, &s.plant);
+    plant_derivative(y, wind, scratch_, &s.plant);
   }
 
   long controller_ticks() const override { return ticks_; }
 
  private:
+  /// The plant under the held command: its rotor commands with the rotor model.
+  void plant_derivative(std::span<const double> y, const Vec3& wind, std::span<double> y_dot,
+                        PlantOutputs* out) const {
+    if (rotors_)
+      plant_.derivative_rotors(y, held_rotors_, wind, y_dot, out);
+    else
+      plant_.derivative(y, {held_cmd_.thrust, held_cmd_.torque}, wind, y_dot, out);
+  }
+
   LoopOutcome tick(double t, const double* y) {
     const Measurement m = sensors_.read(t, measurement_from_state(y));
     const ReferenceSample& ref = reference(t);
@@ -192,6 +207,8 @@ class SampledLoop final : public SensedLoop {
     // A failed tick leaves the held command and log as they were (the last sample shows them).
     if (st != ControllerStatus::kOk) return controller_outcome(st, guards_);
     held_cmd_ = cmd;
+    // The rotors' share of the held command, allocated once per tick (not per RHS call).
+    if (rotors_) held_rotors_ = plant_.rotor_commands({cmd.thrust, cmd.torque});
     if (log) std::swap(*log_, *tick_log_);
     if (ctrl_->state_update() == StateUpdate::kNextState) {
       // A discrete law computed its next state itself (filters, held set-points).
@@ -215,7 +232,9 @@ class SampledLoop final : public SensedLoop {
   double rate_;
   std::vector<double> xc_, xc_dot_, xc_dot_prev_;
   bool have_prev_ = false;
+  bool rotors_;
   ControlCommand held_cmd_;
+  Vec4 held_rotors_ = Vec4::Zero();
   std::optional<ChannelValues> tick_log_;  ///< the tick's log, the held one once it succeeds
   std::vector<double> scratch_;
   long ticks_ = 0;
@@ -253,8 +272,10 @@ class ContinuousLoop final : public SensedLoop {
     const ClosedLoop loop{plant_, *ctrl_, *traj_, wind};
     const Measurement m = measure(y.data());
     // Guards (e.g. u <= u_min) are caught by root functions; a non-finite input makes the
-    // step fail.
-    return loop.derivative(t, y, y_dot, &m) != ControllerStatus::kNonFiniteInput;
+    // step fail. The reference is shared by the calls at one t (a Runge-Kutta pair's last
+    // stages, the first stage after a restart, the sample recorded there).
+    return loop.derivative(t, y, y_dot, &m, nullptr, nullptr, nullptr, &reference(t)) !=
+           ControllerStatus::kNonFiniteInput;
   }
 
   int root_count() const override { return static_cast<int>(guards_.size()); }
@@ -271,7 +292,7 @@ class ContinuousLoop final : public SensedLoop {
     scratch_.resize(y.size());
     ChannelValues* log = log_ ? &*log_ : nullptr;
     if (log) log->begin();
-    loop.derivative(t, y, scratch_, &m, &s.command, log, &s.plant);
+    loop.derivative(t, y, scratch_, &m, &s.command, log, &s.plant, &reference(t));
     if (log) check_log(*log);
     copy_log(log_, s);
   }

@@ -21,12 +21,13 @@ struct ClosedLoop {
   Vec3 wind = Vec3::Zero();
 
   int size() const { return plant.layout().size() + controller.state_size(); }
-  /// y' = f(t, y). `measured`, when given, replaces the truth as the controller's input.
+  /// y' = f(t, y). `measured`, when given, replaces the truth as the controller's input, and
+  /// `reference` the trajectory's sample at t (a caller that evaluated it already).
   /// Optional outputs: the command, the controller's log and the plant's logged quantities.
   ControllerStatus derivative(double t, std::span<const double> y, std::span<double> y_dot,
                               const Measurement* measured = nullptr, ControlCommand* cmd = nullptr,
-                              ChannelValues* log = nullptr,
-                              PlantOutputs* plant_out = nullptr) const;
+                              ChannelValues* log = nullptr, PlantOutputs* plant_out = nullptr,
+                              const ReferenceSample* reference = nullptr) const;
 };
 
 }  // namespace dobibs
