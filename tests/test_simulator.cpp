@@ -3,11 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <thread>
 
 #include "dobibs/core/dobibs_controller.hpp"
 #include "dobibs/core/interrupt.hpp"
+#include "dobibs/core/random.hpp"
+#include "dobibs/core/wind.hpp"
+#include "dobibs/io/config.hpp"
 #include "dobibs/sim/simulator.hpp"
 #include "dobibs/sim/verify.hpp"
 
@@ -263,4 +267,23 @@ TEST(Interrupt, StopsInsideASolverCall) {
   // Before the first output sample after t = 0: only the poll in the right-hand side stops a
   // run there (uninterrupted, 1000 s at these tolerances take many seconds).
   EXPECT_LT(r.t_end, 1000.0);
+}
+
+// The trace's wind at a sample time t is the wind process after floor(t / Delta) steps, at
+// every sample and in every loop, including the last sample at t = duration (a step due at the
+// end of the run is taken before it is recorded).
+TEST(SimulatorWind, EverySampleShowsTheWindOfItsTimeUpToTheEnd) {
+  for (const char* sets : {"controller.mode=sampled", "controller.mode=continuous"}) {
+    Scenario s = default_scenario({"duration=1.2", sets, "metrics.window_start=0"});
+    TraceRecorder rec;
+    ASSERT_TRUE(simulate(s, &rec).ok());
+    ASSERT_NEAR(rec.samples.back().t, s.duration, 1e-12);
+    WindProcess w(s.wind, derive_seed(s.seed, "wind"));
+    long k = 0;
+    for (const auto& smp : rec.samples) {
+      const long due = static_cast<long>(std::floor(smp.t / w.step_size() + 1e-6));
+      for (; k < due; ++k) w.step();
+      EXPECT_EQ(smp.wind, w.current()) << sets << " at t = " << smp.t;
+    }
+  }
 }

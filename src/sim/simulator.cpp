@@ -85,6 +85,12 @@ class Run {
     if (!wind_.is_stochastic()) return std::numeric_limits<double>::infinity();
     return wind_offset_ + static_cast<double>(wind_k_) / (1.0 / wind_.step_size());
   }
+  /// The wind's step due at t, if any.
+  void step_wind(double t) {
+    if (next_wind_time() > t + kTimeEps) return;
+    wind_.step();
+    ++wind_k_;
+  }
   double next_event_time() const;
   bool process_events(double t);
   void record(double t, const double* y);
@@ -123,11 +129,14 @@ int Run::rhs(double t, const double* y, double* ydot, void* self) {
   if (r.cancelled()) return -1;
   const auto n = static_cast<std::size_t>(r.n_);
   if (!r.loop_->derivative(t, {y, n}, r.wind_.current(), {ydot, n})) return 1;
-  // One pass: x * 0 is 0 for a finite x and NaN otherwise, so the sum is 0 exactly when every
-  // component of y' is finite.
-  double nonfinite = 0.0;
-  for (std::size_t i = 0; i < n; ++i) nonfinite += ydot[i] * 0.0;
-  return nonfinite == 0.0 ? 0 : 1;
+  // One pass: x * 0 is 0 for a finite x and NaN otherwise, so the sums are 0 exactly when
+  // every component of y' is finite (four independent sums, so the pass is not one long chain).
+  double a[4] = {0.0, 0.0, 0.0, 0.0};
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4)
+    for (std::size_t k = 0; k < 4; ++k) a[k] += ydot[i + k] * 0.0;
+  for (; i < n; ++i) a[0] += ydot[i] * 0.0;
+  return a[0] + a[1] + a[2] + a[3] == 0.0 ? 0 : 1;
 }
 
 int Run::roots(double, const double* y, double* g, void* self) {
@@ -151,10 +160,7 @@ double Run::next_event_time() const {
 bool Run::process_events(double t) {
   // Order at one instant: the wind steps, then the loop's events (sensor samples, delayed
   // samples becoming visible, controller ticks, the SITL pipeline's events).
-  if (next_wind_time() <= t + kTimeEps) {
-    wind_.step();
-    ++wind_k_;
-  }
+  step_wind(t);
   const LoopOutcome o = loop_->on_events(t, y_, wind_.current());
   if (!o.ok()) {
     fail(o.status, o.reason, t);
@@ -297,6 +303,9 @@ RunResult Run::execute() {
     const auto y = solver_->state();
     std::copy(y.begin(), y.end(), y_.begin());
     if (t >= sc_.duration - kTimeEps) {
+      // The last sample shows the wind of t = duration too (a step due now is taken; the
+      // loop's events at the end would act on nothing that follows).
+      step_wind(t);
       record_due(t, y_.data());
       break;
     }
