@@ -94,6 +94,13 @@ add_library(dobibs_sim
 target_link_libraries(dobibs_sim PUBLIC dobibs_core dobibs_sitl PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared)
 target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 
+# Controller plug-ins: the loader (dlopen) and the law over the C ABI (include/dobibs/plugin.h).
+add_library(dobibs_plugin
+  src/plugin/loader.cpp
+  src/plugin/plugin_controller.cpp)
+target_link_libraries(dobibs_plugin PUBLIC dobibs_core PRIVATE ${CMAKE_DL_LIBS})
+target_compile_options(dobibs_plugin PRIVATE ${DOBIBS_WARNINGS})
+
 # I/O: YAML configs and HDF5 outputs.
 add_library(dobibs_io
   src/io/config_tree.cpp
@@ -102,6 +109,7 @@ add_library(dobibs_io
   src/io/schema.cpp
   src/io/scenario_io.cpp
   src/io/scenario_checks.cpp
+  src/io/plugin_schema.cpp
   src/io/wind_csv.cpp
   src/io/h5_util.cpp
   src/io/h5_trace.cpp
@@ -114,7 +122,7 @@ add_library(dobibs_io
   src/io/sweep/records.cpp
   src/io/sweep/runner.cpp
   src/io/sweep/summary.cpp)
-target_link_libraries(dobibs_io PUBLIC dobibs_sim nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
+target_link_libraries(dobibs_io PUBLIC dobibs_sim dobibs_plugin nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(dobibs_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(dobibs_io PRIVATE ${HDF5_C_DEFINITIONS})
 target_compile_options(dobibs_io PRIVATE ${DOBIBS_WARNINGS})
@@ -127,7 +135,8 @@ add_library(dobibs_cli
   src/cli/sweep.cpp
   src/cli/sweep_dir.cpp
   src/cli/sweep_slurm.cpp
-  src/cli/merge.cpp)
+  src/cli/merge.cpp
+  src/cli/check_controller.cpp)
 target_link_libraries(dobibs_cli PUBLIC dobibs_io Threads::Threads)
 target_compile_definitions(dobibs_cli PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(dobibs_cli PRIVATE ${DOBIBS_WARNINGS})
@@ -135,9 +144,33 @@ target_compile_options(dobibs_cli PRIVATE ${DOBIBS_WARNINGS})
 add_executable(dobibs-sim apps/dobibs-sim.cpp)
 target_link_libraries(dobibs-sim PRIVATE dobibs_cli CLI11::CLI11)
 target_compile_options(dobibs-sim PRIVATE ${DOBIBS_WARNINGS})
-install(TARGETS dobibs-sim RUNTIME DESTINATION bin)
+include(GNUInstallDirs)
+install(TARGETS dobibs-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY configs/ DESTINATION share/dobibs-sim/configs)
 install(FILES scripts/slurm/sweep.sbatch.in DESTINATION share/dobibs-sim/slurm)
+
+# The plug-in SDK: the C ABI header as the interface target dobibs::plugin, and the CMake
+# package find_package(dobibs) (cmake/dobibsConfig.cmake.in; docs/plugins.md).
+file(STRINGS include/dobibs/plugin.h _abi REGEX "^#define DOBIBS_PLUGIN_ABI_VERSION ")
+string(REGEX REPLACE ".* ([0-9]+)u$" "\\1" DOBIBS_PLUGIN_ABI_VERSION "${_abi}")
+add_library(dobibs_plugin_sdk INTERFACE)
+add_library(dobibs::plugin ALIAS dobibs_plugin_sdk)
+target_include_directories(dobibs_plugin_sdk INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(dobibs_plugin_sdk PROPERTIES EXPORT_NAME plugin)
+install(TARGETS dobibs_plugin_sdk EXPORT dobibsTargets)
+install(FILES include/dobibs/plugin.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dobibs)
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dobibs-sim/examples)
+set(DOBIBS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dobibs)
+install(EXPORT dobibsTargets NAMESPACE dobibs:: DESTINATION ${DOBIBS_CMAKE_DIR})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/dobibsConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/dobibsConfig.cmake INSTALL_DESTINATION ${DOBIBS_CMAKE_DIR}
+  PATH_VARS CMAKE_INSTALL_BINDIR)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/dobibsConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/dobibsConfig.cmake ${CMAKE_BINARY_DIR}/dobibsConfigVersion.cmake
+  DESTINATION ${DOBIBS_CMAKE_DIR})
 
 if(DOBIBS_BUILD_TESTS)
   enable_testing()

@@ -20,7 +20,7 @@ FORMAT_VERSION = 1
 
 RUN_STATUSES = {
     "ok", "solver_failure", "non_finite", "controller_guard", "tilt_limit", "ground",
-    "diverged", "interrupted",
+    "diverged", "interrupted", "controller_error",
 }
 
 STRING_ATTRS = ["format", "code_version", "config_yaml", "controller", "status", "reason"]

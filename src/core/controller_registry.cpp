@@ -5,6 +5,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "dobibs/core/controller_plugin.hpp"
 #include "dobibs/core/controllers/px4_controller.hpp"
 #include "dobibs/core/controllers/se3_controller.hpp"
 #include "dobibs/core/dobibs_controller.hpp"
@@ -15,6 +16,16 @@ namespace {
 
 std::unique_ptr<Controller> make_backstepping(const ControllerParams& p, const VehicleParams& v) {
   return make_dobibs_controller(p, v);
+}
+
+// The plug-in's law from the library the loader opened (src/plugin/).
+std::unique_ptr<Controller> make_plugin(const ControllerParams& p, const VehicleParams& v) {
+  if (!p.plugin().loaded)
+    throw std::logic_error(
+        "make_controller: controller.type plugin without a loaded library (" +
+        (p.plugin().library.empty() ? std::string("none named") : p.plugin().library) +
+        "; scenarios from the config loader have it)");
+  return p.plugin().loaded->make(p, v);
 }
 
 template <class P>
@@ -39,6 +50,9 @@ const ControllerEntry kRegistry[] = {
     {"px4", "PX4", T::kPX4, "px4", &law<Px4Params>,
      "PX4-style multi-rate cascade, current defaults (baseline, not in the paper)",
      &make_px4_controller},
+    {"plugin", "plugin", T::kPlugin, "plugin", &law<PluginParams>,
+     "a law loaded from a shared library (controller.plugin.library; docs/plugins.md)",
+     &make_plugin},
 };
 
 }  // namespace
@@ -90,6 +104,8 @@ const char* to_string(ControllerStatus s) {
       return "non-finite controller input";
     case ControllerStatus::kGuardViolated:
       return "controller guard violated";
+    case ControllerStatus::kLawError:
+      return "controller error";
   }
   return "?";
 }

@@ -184,6 +184,14 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
     if (ch[i]->rate > 0.0 && ch[i]->lowpass_cutoff >= ch[i]->rate / 2.0)
       cross_error(loc, base + ".lowpass_cutoff", "expected a cutoff below half the sample rate");
   }
+  if (std::holds_alternative<PluginParams>(s.controller.law)) {
+    // The plug-in's own verdict on its parameters and model (its create), at load time.
+    try {
+      make_controller(s.controller, s.vehicle);
+    } catch (const std::exception& e) {
+      cross_error(loc, "controller.plugin.params", e.what());
+    }
+  }
   if (s.controller.mode == ControllerParams::Mode::kContinuous &&
       make_controller(s.controller, s.vehicle)->state_update() == StateUpdate::kNextState)
     cross_error(loc, "controller.mode",

@@ -12,6 +12,7 @@
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/wind_csv.hpp"
+#include "plugin_schema.hpp"
 #include "schema.hpp"
 #include "sitl_schema.hpp"
 
@@ -263,6 +264,31 @@ void visit(V& v, Px4Params& p) {
   v("MC_YAW_WEIGHT", p.MC_YAW_WEIGHT, range(0.0, 1.0));
   v("yaw_sp", p.yaw_sp, range(-M_PI, M_PI));
 }
+// A plug-in's keys (controller.plugin): its library and the parameters its schema declares;
+// reading loads the library and checks the parameters against it (plugin_schema.cpp).
+template <class V>
+void visit(V& v, std::vector<PluginParamValue>& params) {
+  for (auto& q : params) {
+    if (q.kind == PluginParamValue::Kind::kBoolean) {
+      bool b = q.value != 0.0;
+      v(q.name.c_str(), b);
+    } else if (q.kind == PluginParamValue::Kind::kInteger) {
+      long n = static_cast<long>(q.value);
+      v(q.name.c_str(), n);
+    } else {
+      v(q.name.c_str(), q.value);
+    }
+  }
+}
+template <class V>
+void visit(V& v, PluginParams& p) {
+  if constexpr (std::is_same_v<V, Reader>) {
+    read_plugin(v, p);
+  } else {
+    v("library", p.library);
+    v.section("params", p.params);
+  }
+}
 template <class V>
 void visit(V& v, ControllerParams::LoopRates& p) {
   v("position", p.position, range(1e-3, 1e5));
@@ -291,13 +317,19 @@ template <class V>
 void visit_law(V& v, Px4Params& p) {
   v.section("px4", p);
 }
+template <class V>
+void visit_law(V& v, PluginParams& p) {
+  v.section("plugin", p);
+  if constexpr (std::is_same_v<V, Reader>) require_plugin_library(v, p);
+}
 
 /// A name for each law family (the alternatives of ControllerLaw), for messages and docs.
 const std::array<const char*, std::variant_size_v<ControllerLaw>> kLawFamilies = {
-    "the backstepping laws", "the SE(3) law", "the PX4-style cascade"};
+    "the backstepping laws", "the SE(3) law", "the PX4-style cascade", "a plug-in"};
 static_assert(std::is_same_v<std::variant_alternative_t<0, ControllerLaw>, BacksteppingParams> &&
                   std::is_same_v<std::variant_alternative_t<1, ControllerLaw>, Se3Params> &&
-                  std::is_same_v<std::variant_alternative_t<2, ControllerLaw>, Px4Params>,
+                  std::is_same_v<std::variant_alternative_t<2, ControllerLaw>, Px4Params> &&
+                  std::is_same_v<std::variant_alternative_t<3, ControllerLaw>, PluginParams>,
               "kLawFamilies follows the order of ControllerLaw");
 
 /// The keys under controller: that the law family `law_index` declares.

@@ -20,9 +20,13 @@ std::string guard_reason(const std::vector<RunGuard>& guards) {
   return r.empty() ? "controller law undefined at this state" : r;
 }
 
-LoopOutcome controller_outcome(ControllerStatus st, const std::vector<RunGuard>& guards) {
+LoopOutcome controller_outcome(ControllerStatus st, const std::vector<RunGuard>& guards,
+                               const Controller* law) {
   if (st == ControllerStatus::kNonFiniteInput)
     return {RunStatus::kNonFinite, "controller input not finite"};
+  if (st == ControllerStatus::kLawError)
+    return {RunStatus::kControllerError,
+            law ? "controller '" + law->name() + "': " + law->error_message() : "controller error"};
   return {RunStatus::kControllerGuard, guard_reason(guards)};
 }
 
@@ -205,7 +209,7 @@ class SampledLoop final : public SensedLoop {
     ++ticks_;
     if (log) check_log(*log);
     // A failed tick leaves the held command and log as they were (the last sample shows them).
-    if (st != ControllerStatus::kOk) return controller_outcome(st, guards_);
+    if (st != ControllerStatus::kOk) return controller_outcome(st, guards_, ctrl_.get());
     held_cmd_ = cmd;
     // The rotors' share of the held command, allocated once per tick (not per RHS call).
     if (rotors_) held_rotors_ = plant_.rotor_commands({cmd.thrust, cmd.torque});
@@ -274,9 +278,13 @@ class ContinuousLoop final : public SensedLoop {
     // Guards (e.g. u <= u_min) are caught by root functions; a non-finite input makes the
     // step fail. The reference is shared by the calls at one t (a Runge-Kutta pair's last
     // stages, the first stage after a restart, the sample recorded there).
-    return loop.derivative(t, y, y_dot, &m, nullptr, nullptr, nullptr, &reference(t)) !=
-           ControllerStatus::kNonFiniteInput;
+    const ControllerStatus st =
+        loop.derivative(t, y, y_dot, &m, nullptr, nullptr, nullptr, &reference(t));
+    if (st == ControllerStatus::kLawError && failure_.ok())
+      failure_ = controller_outcome(st, guards_, ctrl_.get());
+    return st != ControllerStatus::kNonFiniteInput && st != ControllerStatus::kLawError;
   }
+  LoopOutcome failure() const override { return failure_; }
 
   int root_count() const override { return static_cast<int>(guards_.size()); }
   void roots(std::span<const double> y, std::span<double> g) const override {
@@ -300,6 +308,8 @@ class ContinuousLoop final : public SensedLoop {
   long controller_ticks() const override { return 0; }
 
  private:
+  LoopOutcome failure_;  ///< the law's first error (it ends the run)
+
   /// Sampled channels are held from the last stop, exact ones follow y.
   Measurement measure(const double* y) const {
     Measurement m = measurement_from_state(y);

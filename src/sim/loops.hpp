@@ -26,8 +26,9 @@ std::unique_ptr<Controller> build_law(const LoopOptions& options, const Scenario
                                       const ControllerParams* params = nullptr);
 /// Why a law's guard ended the run: its guards' names and descriptions.
 std::string guard_reason(const std::vector<RunGuard>& guards);
-/// The outcome of a controller status other than kOk.
-LoopOutcome controller_outcome(ControllerStatus st, const std::vector<RunGuard>& guards);
+/// The outcome of a controller status other than kOk (`law` says why it failed: kLawError).
+LoopOutcome controller_outcome(ControllerStatus st, const std::vector<RunGuard>& guards,
+                               const Controller* law = nullptr);
 
 /// Two event times closer than this are the same instant (all grids are multiples of >= 1e-6 s).
 constexpr double kLoopTimeEps = 1e-9;

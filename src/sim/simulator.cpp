@@ -33,6 +33,8 @@ const char* to_string(RunStatus s) {
       return "diverged";
     case RunStatus::kInterrupted:
       return "interrupted";
+    case RunStatus::kControllerError:
+      return "controller_error";
   }
   return "?";
 }
@@ -128,7 +130,8 @@ int Run::rhs(double t, const double* y, double* ydot, void* self) {
   // failure makes CVODE/ARKODE return at once; handle() reports it as interrupted.
   if (r.cancelled()) return -1;
   const auto n = static_cast<std::size_t>(r.n_);
-  if (!r.loop_->derivative(t, {y, n}, r.wind_.current(), {ydot, n})) return 1;
+  if (!r.loop_->derivative(t, {y, n}, r.wind_.current(), {ydot, n}))
+    return r.loop_->failure().ok() ? 1 : -1;
   // One pass: x * 0 is 0 for a finite x and NaN otherwise, so the sums are 0 exactly when
   // every component of y' is finite (four independent sums, so the pass is not one long chain).
   double a[4] = {0.0, 0.0, 0.0, 0.0};
@@ -228,6 +231,10 @@ bool Run::handle(Integrator::Outcome o) {
     case Integrator::Outcome::kFailure: {
       if (cancelled()) {
         fail(RunStatus::kInterrupted, "interrupted", t);
+        return false;
+      }
+      if (const LoopOutcome lf = loop_->failure(); !lf.ok()) {
+        fail(lf.status, lf.reason, t);
         return false;
       }
       const auto y = solver_->state();

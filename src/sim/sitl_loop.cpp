@@ -40,6 +40,7 @@ class SitlLoop final : public ControlLoop {
     BacksteppingParams* bs = std::get_if<BacksteppingParams>(&cp.law);
     if (sc.sitl.code.enabled && bs) bs->min_thrust = -std::numeric_limits<double>::infinity();
     auto law = build_law(options, sc, &cp);
+    law_ = law.get();
     guards_ = law->guards();
     channels_ = law->log_channels();
     const double mass = sc.controller.model.mass.value_or(sc.vehicle.mass);
@@ -66,7 +67,7 @@ class SitlLoop final : public ControlLoop {
     if (replica_->next_event_time() > t + kLoopTimeEps) return {};
     replica_->advance(t, truth(y.data(), wind));
     if (replica_->status() != ControllerStatus::kOk)
-      return controller_outcome(replica_->status(), guards_);
+      return controller_outcome(replica_->status(), guards_, law_);
     held_cmd_ = replica_->command();
     const auto log = replica_->log();
     held_log_.assign(log.begin(), log.end());
@@ -128,6 +129,7 @@ class SitlLoop final : public ControlLoop {
   sitl::ProcedureParams procedure_;
   std::unique_ptr<sitl::SitlReplica> replica_;
   std::vector<RunGuard> guards_;
+  const Controller* law_ = nullptr;  ///< the law inside the replica (why it failed)
   std::vector<Channel> channels_;
   ControlCommand held_cmd_;
   ControllerLog held_log_;

@@ -79,7 +79,9 @@ struct RunGuard {
 ///    loops); such a law only runs sampled, at the tick period it was built with.
 enum class StateUpdate { kDerivative, kNextState };
 
-enum class ControllerStatus { kOk, kNonFiniteInput, kGuardViolated };
+/// kLawError: the law itself failed (a plug-in returned an error or numbers the host refuses);
+/// Controller::error_message() says why, and the run ends with status controller_error.
+enum class ControllerStatus { kOk, kNonFiniteInput, kGuardViolated, kLawError };
 const char* to_string(ControllerStatus s);
 
 class Controller {
@@ -114,6 +116,8 @@ class Controller {
   /// The law's run guards and their values at state x (g.size() == guards().size(), > 0 ok).
   virtual std::vector<RunGuard> guards() const { return {}; }
   virtual void guard_values(std::span<const double> /*x*/, std::span<double> /*g*/) const {}
+  /// Why the last evaluate() returned kLawError ("" for a law that never does).
+  virtual std::string error_message() const { return {}; }
 
  protected:
   /// Filled by the law's constructor (ChannelLayout::add), fixed afterwards.

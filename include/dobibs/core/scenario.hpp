@@ -10,6 +10,7 @@
 #include <variant>
 #include <vector>
 
+#include "dobibs/core/controllers/plugin_params.hpp"
 #include "dobibs/core/controllers/px4_params.hpp"
 #include "dobibs/core/controllers/se3_params.hpp"
 #include "dobibs/core/math.hpp"
@@ -199,14 +200,14 @@ struct BacksteppingParams {
 
 /// A law's own parameters: one alternative per law family, chosen by controller.type through the
 /// registry (ControllerEntry::law). Only the chosen family's keys are read or dumped.
-using ControllerLaw = std::variant<BacksteppingParams, Se3Params, Px4Params>;
+using ControllerLaw = std::variant<BacksteppingParams, Se3Params, Px4Params, PluginParams>;
 
 /// The controller section: `type` names a law in the registry (controller_registry.hpp) and
 /// selects the alternative of `law`; the other fields say how the law is executed (the control
 /// loop: mode, rate, discretisation, per-loop rates) and what it knows of the vehicle (model),
 /// for every law.
 struct ControllerParams {
-  enum class Type { kBS, kDobBS, kIBS, kDobIBS, kSE3, kPX4 };
+  enum class Type { kBS, kDobBS, kIBS, kDobIBS, kSE3, kPX4, kPlugin };
   enum class Mode { kContinuous, kSampled };
   enum class Discretisation { kForwardEuler, kAdamsBashforth2 };
   Type type = Type::kDobIBS;
@@ -232,6 +233,8 @@ struct ControllerParams {
   const Se3Params& se3() const { return std::get<Se3Params>(law); }
   Px4Params& px4() { return std::get<Px4Params>(law); }
   const Px4Params& px4() const { return std::get<Px4Params>(law); }
+  PluginParams& plugin() { return std::get<PluginParams>(law); }
+  const PluginParams& plugin() const { return std::get<PluginParams>(law); }
 };
 
 struct Figure8Params {

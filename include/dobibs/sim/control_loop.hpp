@@ -53,6 +53,9 @@ class ControlLoop {
   /// (the solver step fails).
   virtual bool derivative(double t, std::span<const double> y, const Vec3& wind,
                           std::span<double> y_dot) = 0;
+  /// Why derivative() returned false when the run cannot go on (the law failed: a retry with
+  /// a smaller step would not help); ok when it was a recoverable failure.
+  virtual LoopOutcome failure() const { return {}; }
 
   /// Root functions the loop adds (> 0 while the run may go on) and what ends the run when
   /// one reaches zero.

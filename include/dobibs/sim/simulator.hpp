@@ -22,6 +22,7 @@ enum class RunStatus {
   kGround,           ///< vehicle below limits.ground_z
   kDiverged,         ///< ||p - p_d|| beyond limits.max_position_error
   kInterrupted,      ///< cancelled from outside (signal)
+  kControllerError,  ///< the law failed (a plug-in's error or an output the host refuses)
 };
 const char* to_string(RunStatus s);
 
