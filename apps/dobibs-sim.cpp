@@ -160,6 +160,21 @@ int main(int argc, char** argv) {
   sweep_cmd->add_flag("-q,--quiet", sweep.quiet, "No progress bar and no summary table");
   sweep_cmd->add_option("--set", sweep.overrides, "Override a key in every run: key.path=value");
 
+  // check-controller
+  CheckControllerOptions check;
+  auto* check_cmd = app.add_subcommand(
+      "check-controller",
+      "Run the controller contract on a plug-in (docs/plugins.md): load, declaration, "
+      "determinism, reset, reference, hover, sizes, non-finite inputs, threads, smoke flight");
+  check_cmd->add_option("library", check.library, "The plug-in's shared library")->required();
+  check_cmd->add_option("--params", check.params,
+                        "controller.plugin.params as YAML, e.g. '{k_p: 5, k_d: 3}'");
+  check_cmd->add_option("-c,--config", check.config,
+                        "Scenario of the smoke flight (default: the bundled paper scenario)");
+  check_cmd->add_option("--set", check.overrides, "Override a config key: key.path=value");
+  check_cmd->add_option("--duration", check.duration, "Smoke flight duration [s]")
+      ->check(CLI::PositiveNumber);
+
   // merge
   MergeOptions merge;
   auto* merge_cmd = app.add_subcommand("merge", "Combine shard outputs into the sweep's summary");
@@ -185,6 +200,7 @@ int main(int argc, char** argv) {
     if (*eval_cmd) return cmd_eval_controller(eval);
     if (*sweep_cmd) return cmd_sweep(sweep, cancel);
     if (*merge_cmd) return cmd_merge(merge);
+    if (*check_cmd) return cmd_check_controller(check);
   } catch (const Interrupted& e) {
     // SIGINT/SIGTERM: what was half-written is removed, earlier complete outputs are kept.
     std::fprintf(stderr, "%s; stopped (exit 130)\n", e.what());

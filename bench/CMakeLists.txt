@@ -12,3 +12,9 @@ target_link_libraries(dobibs_bench_wind PRIVATE dobibs_core benchmark::benchmark
 add_executable(dobibs_bench_loops bench_loops.cpp)
 target_link_libraries(dobibs_bench_loops PRIVATE dobibs_cli benchmark::benchmark_main)
 target_compile_definitions(dobibs_bench_loops PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# The plug-in boundary's cost: the example PD law loaded as a plug-in against the same source
+# built in (dobibs_bench_plugin tests/plugins/libplugin_pd.so [rounds]).
+add_executable(dobibs_bench_plugin bench_plugin.cpp ${CMAKE_SOURCE_DIR}/examples/plugins/pd/pd.c)
+set_source_files_properties(${CMAKE_SOURCE_DIR}/examples/plugins/pd/pd.c PROPERTIES
+  COMPILE_DEFINITIONS "dobibs_plugin_entry=pd_builtin_entry")
+target_link_libraries(dobibs_bench_plugin PRIVATE dobibs_cli m)

@@ -25,7 +25,8 @@ add_executable(dobibs_tests
   test_sitl_pipeline.cpp
   test_sitl_authors_code.cpp
   test_sitl_replica_run.cpp
-  test_sitl_procedure.cpp)
+  test_sitl_procedure.cpp
+  test_plugin.cpp)
 target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main
                       SUNDIALS::nvecserial_shared)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})
@@ -85,3 +86,49 @@ set_tests_properties(cli_hostile PROPERTIES TIMEOUT 400 RUN_SERIAL TRUE)
 # The C++ sources follow .clang-format (skipped unless clang-format 14, the pinned version).
 add_test(NAME format COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/check_format.sh)
 set_tests_properties(format PROPERTIES SKIP_RETURN_CODE 77)
+
+# Controller plug-ins built in the tree: the example PD law, and the same law with one fault
+# injected per library (tests/plugins/faulty.c), for the host's checks at the ABI boundary.
+add_library(plugin_pd MODULE ${CMAKE_SOURCE_DIR}/examples/plugins/pd/pd.c)
+target_link_libraries(plugin_pd PRIVATE dobibs::plugin m)
+target_link_options(plugin_pd PRIVATE -Wl,--no-undefined)
+set_target_properties(plugin_pd PROPERTIES C_VISIBILITY_PRESET hidden
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+add_dependencies(dobibs_tests plugin_pd)
+set(DOBIBS_TEST_PLUGINS crash step_error nan shared_state hover_bias nan_input_ok
+    refuse_version abi log_short log_overflow bad_table nosym)
+foreach(fault IN LISTS DOBIBS_TEST_PLUGINS)
+  add_library(plugin_${fault} MODULE plugins/faulty.c)
+  string(TOUPPER ${fault} FAULT)
+  set(entry dobibs_plugin_entry)
+  if(fault STREQUAL "nosym")
+    set(entry dobibs_plugin_entry_v0)
+  endif()
+  target_compile_definitions(plugin_${fault} PRIVATE FAULT_${FAULT} ENTRY_NAME=${entry})
+  target_include_directories(plugin_${fault} PRIVATE ${CMAKE_SOURCE_DIR}/examples/plugins/pd)
+  target_link_libraries(plugin_${fault} PRIVATE dobibs::plugin m)
+  target_link_options(plugin_${fault} PRIVATE -Wl,--no-undefined)
+  set_target_properties(plugin_${fault} PROPERTIES C_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+  add_dependencies(dobibs_tests plugin_${fault})
+endforeach()
+# The SE(3) law flown through the ABI (the built-in law's own source behind the C table).
+add_library(plugin_se3 MODULE plugins/se3_plugin.cpp ${CMAKE_SOURCE_DIR}/src/core/controllers/se3_controller.cpp
+            ${CMAKE_SOURCE_DIR}/src/core/channels.cpp)
+target_include_directories(plugin_se3 PRIVATE ${CMAKE_SOURCE_DIR}/include)
+target_link_libraries(plugin_se3 PRIVATE Eigen3::Eigen)
+target_link_options(plugin_se3 PRIVATE -Wl,--no-undefined -Wl,-Bsymbolic)
+set_target_properties(plugin_se3 PROPERTIES CXX_VISIBILITY_PRESET hidden
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+add_dependencies(dobibs_tests plugin_se3)
+target_compile_definitions(dobibs_tests PRIVATE
+  DOBIBS_TEST_PLUGIN_DIR="${CMAKE_CURRENT_BINARY_DIR}/plugins")
+# check-controller passes on the example plug-in and fails, naming the check, on each fault.
+add_test(NAME cli_check_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_controller.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+set_tests_properties(cli_check_controller PROPERTIES TIMEOUT 600)
+# docs/plugins.md as a new user runs it: install to a scratch prefix, build the example out of
+# tree against the installed package, check it, fly it, sweep it beside DOB-IBS (paired seeds).
+add_test(NAME plugins_doc COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/plugins_doc.py
+         ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR})
+set_tests_properties(plugins_doc PROPERTIES TIMEOUT 900)

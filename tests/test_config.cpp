@@ -602,7 +602,11 @@ TEST(ConfigController, DumpShowsOnlyTheChosenLawAndRoundTripsForEveryLaw) {
                                          "discretisation", "loop_rates", "model"};
   for (const ControllerEntry& e : controller_registry()) {
     SCOPED_TRACE(e.name);
-    const Scenario s = default_scenario({std::string("controller.type=") + e.name});
+    std::vector<std::string> set = {std::string("controller.type=") + e.name};
+    if (e.type == ControllerParams::Type::kPlugin)  // a plug-in needs its library
+      set.push_back("controller.plugin.library=" + std::string(DOBIBS_TEST_PLUGIN_DIR) +
+                    "/libplugin_pd.so");
+    const Scenario s = default_scenario(set);
     EXPECT_EQ(s.controller.type, e.type);
     EXPECT_EQ(s.controller.law.index(), e.law().index());
     std::vector<std::string> expected = loop;

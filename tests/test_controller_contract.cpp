@@ -9,6 +9,7 @@
 
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/core/random.hpp"
+#include "dobibs/io/config.hpp"
 
 using namespace dobibs;
 
@@ -24,6 +25,12 @@ class ControllerContract : public ::testing::TestWithParam<ControllerEntry> {
   std::unique_ptr<Controller> make() const {
     ControllerParams p;
     p.select(GetParam().type);
+    // The plug-in entry flies the example PD law built in the tree (tests/CMakeLists.txt).
+    if (GetParam().type == ControllerParams::Type::kPlugin)
+      p = default_scenario({"controller.type=plugin",
+                            "controller.plugin.library=" + std::string(DOBIBS_TEST_PLUGIN_DIR) +
+                                "/libplugin_pd.so"})
+              .controller;
     return make_controller(p, VehicleParams{});
   }
   static Measurement hover() {

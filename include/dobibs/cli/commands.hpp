@@ -35,6 +35,14 @@ struct EvalOptions : ConfigOptions {
   bool columns = false;  ///< print the output columns and exit
 };
 
+/// check-controller: the controller contract run on a plug-in (its smoke flight flies the
+/// scenario `config`, default the bundled paper scenario, with the plug-in as its law).
+struct CheckControllerOptions : ConfigOptions {
+  std::string library;             ///< the plug-in's shared library
+  std::string params;              ///< controller.plugin.params as YAML, e.g. "{k_p: 5}"
+  std::optional<double> duration;  ///< of the smoke flight [s]
+};
+
 struct SweepOptions {
   std::string config;
   std::string output;
@@ -63,6 +71,8 @@ int cmd_validate(const ConfigOptions& o);
 int cmd_dump_config(const ConfigOptions& o);
 int cmd_verify(const VerifyOptions& o);
 int cmd_eval_controller(const EvalOptions& o);
+/// Exit 0 when every check passes, 1 when one fails (the report says which and why).
+int cmd_check_controller(const CheckControllerOptions& o);
 /// The --columns listing of eval-controller for the configured law (also in its --help).
 std::string eval_controller_columns(const EvalOptions& o);
 
