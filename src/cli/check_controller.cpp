@@ -378,7 +378,7 @@ int cmd_check_controller(const CheckControllerOptions& o) {
   } catch (const ConfigError& e) {
     std::printf("FAIL  load          %s\n", e.what());
     std::printf("result: FAIL (the library cannot be flown)\n");
-    return 1;
+    return 3;
   }
   if (c.s.metrics.window_start >= c.s.duration) c.s.metrics.window_start = 0.0;
   if (!c.s.metrics.window_end || *c.s.metrics.window_end > c.s.duration)
@@ -419,7 +419,7 @@ int cmd_check_controller(const CheckControllerOptions& o) {
   }
   if (failed) {
     std::printf("result: FAIL (%d of %zu checks)\n", failed, std::size(checks) + 2);
-    return 1;
+    return 3;
   }
   std::printf("result: PASS (%zu checks)\n", std::size(checks) + 2);
   return 0;

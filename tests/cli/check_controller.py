@@ -41,17 +41,17 @@ def main():
         print(f"FAIL the example plug-in: exit {code}")
         failures += 1
     code, out = check(binary, os.path.join(plugins, "libplugin_pd.so"), "--params", "{k_R: 0}")
-    if code != 1 or "k_R and k_omega must be positive" not in out:
+    if code != 3 or "k_R and k_omega must be positive" not in out:
         print(f"FAIL parameters the plug-in refuses: exit {code}\n{out}")
         failures += 1
     code, out = check(binary, os.path.join(plugins, "libplugin_pd.so"), "--params", "{k_pp: 1}")
-    if code != 1 or "did you mean 'k_p'" not in out:
+    if code != 3 or "did you mean 'k_p'" not in out:
         print(f"FAIL an unknown parameter: exit {code}\n{out}")
         failures += 1
     for name, (failing, why) in BROKEN.items():
         code, out = check(binary, os.path.join(plugins, f"libplugin_{name}.so"))
         lines = [l for l in out.splitlines() if l.startswith(f"FAIL  {failing}")]
-        ok = code == 1 and lines and why in lines[0] and "result: FAIL" in out
+        ok = code == 3 and lines and why in lines[0] and "result: FAIL" in out
         print(f"{'ok  ' if ok else 'FAIL'} {name}: {lines[0] if lines else out.strip()[-300:]}")
         failures += 0 if ok else 1
     print(f"{failures} failure(s)")

@@ -71,7 +71,7 @@ int cmd_validate(const ConfigOptions& o);
 int cmd_dump_config(const ConfigOptions& o);
 int cmd_verify(const VerifyOptions& o);
 int cmd_eval_controller(const EvalOptions& o);
-/// Exit 0 when every check passes, 1 when one fails (the report says which and why).
+/// Exit 0 when every check passes, 3 when one fails (the report says which and why).
 int cmd_check_controller(const CheckControllerOptions& o);
 /// The --columns listing of eval-controller for the configured law (also in its --help).
 std::string eval_controller_columns(const EvalOptions& o);
