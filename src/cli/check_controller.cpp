@@ -119,6 +119,12 @@ struct Context {
 
 using Check = std::function<std::string(const Context&)>;
 
+std::string schema_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.10g", v);
+  return buf;
+}
+
 std::string check_determinism(const Context& c) {
   const auto pts = sequence(c.s, 400, c.h, 1.0);
   const auto a = c.make(), b = c.make();
@@ -367,7 +373,11 @@ int cmd_check_controller(const CheckControllerOptions& o) {
   overrides.push_back("controller.plugin.library=\"" +
                       fs::absolute(o.library).lexically_normal().string() + "\"");
   if (!o.params.empty()) overrides.push_back("controller.plugin.params=" + o.params);
-  if (o.duration) overrides.push_back("duration=" + std::to_string(*o.duration));
+  if (o.duration) {
+    // The RMSE window: the second half of a shortened flight.
+    overrides.push_back("duration=" + std::to_string(*o.duration));
+    overrides.push_back("metrics.window_start=" + std::to_string(0.5 * *o.duration));
+  }
   std::printf("check-controller %s\n", o.library.c_str());
   Context c;
   try {
@@ -380,15 +390,12 @@ int cmd_check_controller(const CheckControllerOptions& o) {
     std::printf("result: FAIL (the library cannot be flown)\n");
     return 3;
   }
-  if (c.s.metrics.window_start >= c.s.duration) c.s.metrics.window_start = 0.0;
-  if (!c.s.metrics.window_end || *c.s.metrics.window_end > c.s.duration)
-    c.s.metrics.window_end = c.s.duration;
   c.lib = std::dynamic_pointer_cast<const plugin::LoadedPlugin>(c.s.controller.plugin().loaded);
   c.h = c.s.controller.mode == ControllerParams::Mode::kSampled ? 1.0 / c.s.controller.rate : 0.004;
   const dobibs_plugin& t = c.lib->table();
   std::string params;
   for (const auto& v : c.s.controller.plugin().params)
-    params += (params.empty() ? "" : ", ") + v.name + " = " + std::to_string(v.value);
+    params += (params.empty() ? "" : ", ") + v.name + " = " + schema_number(v.value);
   std::printf("PASS  load          '%s' (%s), ABI version %u, %s state update; parameters: %s\n",
               t.name, t.description ? t.description : "", t.abi_version,
               t.state_update == DOBIBS_STATE_NEXT ? "next-state" : "derivative",

@@ -64,6 +64,12 @@ static int pd_reset(void* instance, const dobibs_input* in, double* x0, int32_t 
   return DOBIBS_OK;
 }
 
+static int all_finite(const double* a, int n) {
+  for (int i = 0; i < n; ++i)
+    if (!isfinite(a[i])) return 0;
+  return 1;
+}
+
 static void cross(const double a[3], const double b[3], double c[3]) {
   c[0] = a[1] * b[2] - a[2] * b[1];
   c[1] = a[2] * b[0] - a[0] * b[2];
@@ -77,10 +83,9 @@ static int pd_step(void* instance, const dobibs_input* in, dobibs_output* out, c
   double norm;
   int i, j, k;
   /* The host never passes non-finite numbers; a law should still refuse them. */
-  for (i = 0; i < 3; ++i)
-    if (!isfinite(in->p[i]) || !isfinite(in->v[i]) || !isfinite(in->omega[i]) ||
-        !isfinite(in->x[i]))
-      return fail(error, size, "non-finite input");
+  if (!all_finite(in->p, 3) || !all_finite(in->v, 3) || !all_finite(in->R, 9) ||
+      !all_finite(in->omega, 3) || !all_finite(in->ref[0], 15) || !all_finite(in->x, 3))
+    return fail(error, size, "non-finite input");
   for (i = 0; i < 3; ++i) {
     e_p[i] = in->p[i] - in->ref[0][i];
     a[i] = pd->k[FEEDFORWARD] * in->ref[2][i] - pd->k[K_P] * e_p[i] -
