@@ -15,6 +15,7 @@
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/plugin.h"
+#include "dobibs/plugin/host.hpp"
 #include "dobibs/sim/simulator.hpp"
 
 extern "C" const dobibs_plugin* pd_builtin_entry(uint32_t host_abi_version);
@@ -57,18 +58,7 @@ class BuiltinPd final : public Controller {
   ControllerStatus evaluate(double t, const Measurement& y, const ReferenceSample& ref,
                             std::span<const double> x, std::span<double> xu, ControlCommand& cmd,
                             ChannelValues* log) const override {
-    dobibs_input in{};
-    in.t = t;
-    for (int i = 0; i < 3; ++i) {
-      in.p[i] = y.p[i];
-      in.v[i] = y.v[i];
-      in.omega[i] = y.omega[i];
-      for (int j = 0; j < 3; ++j) in.R[3 * i + j] = y.R(i, j);
-      for (int k = 0; k < 5; ++k) in.ref[k][i] = ref.d[static_cast<std::size_t>(k)][i];
-    }
-    in.x = x.data();
-    in.x_size = static_cast<int32_t>(x.size());
-    in.h = h_;
+    const dobibs_input in = plugin::abi_input(t, y, &ref, x, h_);
     dobibs_output out{};
     out.x_update = xu.data();
     out.x_size = static_cast<int32_t>(xu.size());

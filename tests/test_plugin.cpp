@@ -181,8 +181,9 @@ TEST(PluginFlight, FaultsAtTheBoundaryAreRecordedStatuses) {
       EXPECT_EQ(r.status, RunStatus::kControllerError) << to_string(r.status) << " " << r.reason;
       EXPECT_NE(r.reason.find("controller 'PD': "), std::string::npos) << r.reason;
       EXPECT_NE(r.reason.find(c.reason), std::string::npos) << r.reason;
-      if (std::strcmp(c.lib, "step_error") == 0 || std::strcmp(c.lib, "nan") == 0)
+      if (std::strcmp(c.lib, "step_error") == 0 || std::strcmp(c.lib, "nan") == 0) {
         EXPECT_NEAR(r.t_end, 1.0, 0.01);
+      }
     }
 }
 

@@ -20,7 +20,9 @@ void read_plugin(Reader& r, PluginParams& p) {
   if (lib && !p.library.empty() && !lib->file.empty() && lib->file[0] != '<' &&
       std::filesystem::path(p.library).is_relative())
     p.library =
-        (std::filesystem::path(lib->file).parent_path() / p.library).lexically_normal().string();
+        std::filesystem::absolute(std::filesystem::path(lib->file).parent_path() / p.library)
+            .lexically_normal()
+            .string();
   const ConfigNode* given = r.get("params");
   if (p.library.empty()) {
     if (lib) bad(*lib, r.key_path("library"), "the path of the plug-in's shared library");

@@ -184,22 +184,7 @@ class PluginController final : public Controller {
   }
   dobibs_input input(double t, const Measurement& y, const ReferenceSample* ref,
                      std::span<const double> x) const {
-    dobibs_input in{};
-    in.struct_size = sizeof in;
-    in.t = t;
-    for (int i = 0; i < 3; ++i) {
-      in.p[i] = y.p[i];
-      in.v[i] = y.v[i];
-      in.omega[i] = y.omega[i];
-      for (int j = 0; j < 3; ++j) in.R[3 * i + j] = y.R(i, j);
-    }
-    if (ref)
-      for (int k = 0; k < 5; ++k)
-        for (int i = 0; i < 3; ++i) in.ref[k][i] = ref->d[static_cast<std::size_t>(k)][i];
-    in.x = x.empty() ? nullptr : x.data();
-    in.x_size = static_cast<int32_t>(x.size());
-    in.h = h_;
-    return in;
+    return abi_input(t, y, ref, x, h_);
   }
 
   std::shared_ptr<const LoadedPlugin> lib_;
@@ -214,6 +199,26 @@ class PluginController final : public Controller {
 };
 
 }  // namespace
+
+dobibs_input abi_input(double t, const Measurement& y, const ReferenceSample* ref,
+                       std::span<const double> x, double h) {
+  dobibs_input in{};
+  in.struct_size = sizeof in;
+  in.t = t;
+  for (int i = 0; i < 3; ++i) {
+    in.p[i] = y.p[i];
+    in.v[i] = y.v[i];
+    in.omega[i] = y.omega[i];
+    for (int j = 0; j < 3; ++j) in.R[3 * i + j] = y.R(i, j);
+  }
+  if (ref)
+    for (int k = 0; k < 5; ++k)
+      for (int i = 0; i < 3; ++i) in.ref[k][i] = ref->d[static_cast<std::size_t>(k)][i];
+  in.x = x.empty() ? nullptr : x.data();
+  in.x_size = static_cast<int32_t>(x.size());
+  in.h = h;
+  return in;
+}
 
 std::unique_ptr<Controller> LoadedPlugin::make(const ControllerParams& params,
                                                const VehicleParams& plant) const {

@@ -273,6 +273,8 @@ class ContinuousLoop final : public SensedLoop {
 
   bool derivative(double t, std::span<const double> y, const Vec3& wind,
                   std::span<double> y_dot) override {
+    // A law that failed (at a sample's evaluation with its log, say) ends the run here.
+    if (!failure_.ok()) return false;
     const ClosedLoop loop{plant_, *ctrl_, *traj_, wind};
     const Measurement m = measure(y.data());
     // Guards (e.g. u <= u_min) are caught by root functions; a non-finite input makes the
@@ -300,8 +302,12 @@ class ContinuousLoop final : public SensedLoop {
     scratch_.resize(y.size());
     ChannelValues* log = log_ ? &*log_ : nullptr;
     if (log) log->begin();
-    loop.derivative(t, y, scratch_, &m, &s.command, log, &s.plant, &reference(t));
-    if (log) check_log(*log);
+    const ControllerStatus st =
+        loop.derivative(t, y, scratch_, &m, &s.command, log, &s.plant, &reference(t));
+    if (st == ControllerStatus::kLawError && failure_.ok())
+      failure_ = controller_outcome(st, guards_, ctrl_.get());
+    else if (log)
+      check_log(*log);
     copy_log(log_, s);
   }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -61,6 +62,11 @@ class LoadedPlugin final : public ControllerPlugin,
 /// loaded until the process exits (a plug-in's static data may outlive its instances).
 /// PluginError for every way the file can fail to be a plug-in of this ABI version.
 std::shared_ptr<const LoadedPlugin> load(const std::string& path);
+
+/// The ABI's input of one evaluation: the measurement (R_NB row-major), the reference (null:
+/// zeros, at reset), the law's state x (empty: NULL) and the sample period h [s].
+dobibs_input abi_input(double t, const Measurement& y, const ReferenceSample* ref,
+                       std::span<const double> x, double h);
 
 /// The size of the error buffer passed to every plug-in function.
 inline constexpr std::size_t kErrorSize = 512;
