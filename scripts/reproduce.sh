@@ -28,8 +28,9 @@ Environment:
   BUILD_DIR    the CMake build directory holding dobibs-sim (default: build; a relative path
                is taken relative to the checkout, as scripts/setup.sh does)
 
-Without --no-setup it first runs scripts/setup.sh, which installs missing Debian packages
-(as root or with sudo) and builds into BUILD_DIR.
+Without --no-setup it first runs scripts/setup.sh --target dobibs-sim, which installs missing
+Debian packages (as root or with sudo) and builds the CLI into BUILD_DIR; the tests and
+benchmarks are built by scripts/test.sh (or scripts/setup.sh) into the same directory.
 
 Exit status: that of the sweep (0 ok, 2 bad input, 3 runs that failed, ...), or 2 for a
 bad option or an unusable output directory.
@@ -71,7 +72,9 @@ case "$out" in /*) ;; *) out="$PWD/$out" ;; esac
 build_dir=${BUILD_DIR:-build}
 case "$build_dir" in /*) ;; *) build_dir="$repo/$build_dir" ;; esac
 if [ "$setup" -eq 1 ]; then
-  BUILD_DIR="$build_dir" "$repo/scripts/setup.sh"
+  # Only the CLI: the table and figures need nothing else. scripts/test.sh builds the tests and
+  # benchmarks later into the same build directory (same configuration, nothing rebuilt).
+  BUILD_DIR="$build_dir" "$repo/scripts/setup.sh" --target dobibs-sim
 elif [ ! -x "$build_dir/dobibs-sim" ]; then
   echo "reproduce.sh: error: --no-setup, but there is no $build_dir/dobibs-sim" \
        "(build first, run without --no-setup, or set BUILD_DIR)" >&2

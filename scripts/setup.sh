@@ -1,8 +1,17 @@
 #!/usr/bin/env bash
 # Install what is missing (Debian 12 / Ubuntu packages) and build dobibs-sim into build/.
-# Usage: scripts/setup.sh [extra cmake args]   (as root, or with sudo available)
+# Usage: scripts/setup.sh [--target NAME]... [extra cmake args]   (as root, or with sudo available)
+#   --target NAME  build only NAME and what it needs (repeatable); default: every target (the CLI,
+#                  the tests, the benchmarks). The configuration is the same either way, so a later
+#                  call without --target builds the rest in the same build directory.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+targets=()
+while [ $# -gt 0 ] && [ "$1" = --target ]; do
+  [ $# -ge 2 ] || { echo "setup.sh: error: --target needs a target name" >&2; exit 2; }
+  targets+=(--target "$2"); shift 2
+done
 
 PACKAGES=(build-essential cmake pkg-config git
           libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev libhdf5-dev hdf5-tools
@@ -24,4 +33,4 @@ fi
 
 BUILD_DIR=${BUILD_DIR:-build}
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >&2
-cmake --build "$BUILD_DIR" -j "$(nproc)" >&2
+cmake --build "$BUILD_DIR" -j "$(nproc)" "${targets[@]}" >&2
