@@ -16,6 +16,10 @@ layout `dobibs-trace`, docs/hdf5-layout.md) and writes, each as PNG and PDF, int
   fig8_dobibs_inputs                 DOB-IBS: thrust u, torques tau, per-rotor thrusts
 
 Frames: N is north-east-down. Fig. 3 is a map view: east (y) to the right, north (x) up.
+Time: t = 0 is the start of the run, or the switch-on command when the run flies the take-off and
+hover first (sitl.procedure: the trace starts at t < 0); that part is shaded "before switch-on".
+Fig. 6 names the true d_f by the run's own disturbance model (disturbance.model and
+disturbance.aero of the trace's stored config).
 
 Exit status: 0 on success, 2 on bad input (missing directory or traces, unknown scenario,
 grid point or seed, no DOB-IBS trace for figures 5-8).
@@ -52,6 +56,47 @@ def error(tr):
 def status_note(tr):
     st = tr.attrs.get("status", "ok")
     return "" if st == "ok" else f" [{st} at t = {tr.attrs.get('t_end', float('nan')):.2f} s]"
+
+
+def time_axis(ax, t_first, t_end, label=True):
+    """x from the first sample to t_end; a take-off before switch-on (t < 0) is shaded."""
+    if t_first < 0:
+        ax.axvspan(t_first, 0, color="#f3dcb4", alpha=0.55, lw=0, zorder=0,
+                   label="before switch-on" if label else None)
+        ax.axvline(0, color="0.35", lw=0.7, ls="-.", zorder=1)
+    ax.set_xlim(min(t_first, 0.0), t_end)
+
+
+def disturbance_label(tr):
+    """The run's true d_f as its stored config defines it (disturbance.model and the non-zero
+    disturbance.aero terms), for a title: e.g. "$d_f$ = $c\\,(w - v)$, c = 0.03 N s/m"; just
+    "$d_f$" when the config cannot be read (no PyYAML)."""
+    model = tr.config_value("disturbance.model")
+    if not isinstance(model, str):
+        return "$d_f$"
+
+    def coefficient(symbol, key, unit):
+        v = tr.config_value(f"disturbance.{key}")
+        return f", {symbol} = {v:g} {unit}" if dobibs.is_number(v) else ""
+
+    forms = {
+        "linear_drag": r"$c\,(w - v)$" + coefficient("c", "linear_coefficient", "N s/m"),
+        "quadratic_drag": r"$k\,\Vert w - v\Vert\,(w - v)$"
+                          + coefficient("k", "quadratic_coefficient", "N s²/m²"),
+        "constant": "a constant force",
+        "none": None,
+    }
+    parts = [forms.get(model, model)]
+    aero = tr.config_value("disturbance.aero")
+    aero = aero if isinstance(aero, dict) else {}
+    for name, keys in (("parasitic drag", ("parasitic_linear", "parasitic_quadratic")),
+                       ("rotor drag", ("rotor_drag",)), ("translational lift", ("translational_lift",)),
+                       ("axial inflow", ("axial_inflow",))):
+        values = [aero.get(k, 0) for k in keys]
+        if any(any(x != 0 for x in v) if isinstance(v, list) else v != 0 for v in values):
+            parts.append(name)
+    parts = [x for x in parts if x]
+    return "$d_f$ = " + (" + ".join(parts) if parts else "0")
 
 
 def mark_window(ax, t0, t_end, label=True):
@@ -124,6 +169,9 @@ class Figures:
     def t_end(self, tr):
         return float(tr["time"][-1])
 
+    def t_first(self, tr):
+        return float(tr["time"][0]) if len(tr["time"]) else 0.0
+
     # Fig. 3 --------------------------------------------------------------------------------
     def fig3(self):
         plt = self.plt
@@ -141,6 +189,10 @@ class Figures:
             ax.plot(p[:, 1], p[:, 0], color=dh.controller_color(name, i), lw=0.9,
                     label="actual $p$ (colour: controller)", zorder=2)
             ax.plot(p[0, 1], p[0, 0], "o", ms=4, color="k", mfc="none", label="start", zorder=4)
+            on = np.flatnonzero(tr["time"] >= 0)
+            if self.t_first(tr) < 0 and on.size:
+                ax.plot(p[on[0], 1], p[on[0], 0], "x", ms=5, color="k", label="switch-on (t = 0)",
+                        zorder=4)
             rmse = tr.attrs.get("rmse")
             ax.set_title(f"{name}" + (f"\nRMSE {rmse:.3f} m" if dh.is_number(rmse) else "")
                          + status_note(tr), fontsize=9)
@@ -168,13 +220,14 @@ class Figures:
         plt = self.plt
         fig, ax = plt.subplots(figsize=(7.5, 3.8))
         t_end = max(self.t_end(tr) for tr in self.traces.values())
+        t_first = min(self.t_first(tr) for tr in self.traces.values())
         mark_window(ax, self.window_start, t_end)
         for i, (name, tr) in enumerate(self.traces.items()):
             e = np.linalg.norm(error(tr), axis=1)
             rmse = tr.attrs.get("rmse")
             lbl = name + (f" (RMSE {rmse:.3f} m)" if dh.is_number(rmse) else "") + status_note(tr)
             ax.plot(tr["time"], e, color=dh.controller_color(name, i), lw=0.9, label=lbl)
-        ax.set_xlim(0, t_end)
+        time_axis(ax, t_first, t_end)
         ax.set_ylim(bottom=0)
         ax.set_xlabel("time t [s]")
         ax.set_ylabel(r"tracking error $\Vert\tilde p\Vert = \Vert p - p_d\Vert$ [m]")
@@ -194,7 +247,7 @@ class Figures:
             ax.plot(t, e[:, k], color=AXIS_COLORS[k], lw=0.9,
                     label=rf"$\tilde p_{k + 1}$ = {AXES[k].split()[0]} error {AXES[k].split()[1]}")
         ax.axhline(0, color="k", lw=0.6)
-        ax.set_xlim(0, self.t_end(tr))
+        time_axis(ax, self.t_first(tr), self.t_end(tr))
         ax.set_xlabel("time t [s]")
         ax.set_ylabel(r"position error $\tilde p = p - p_d$ [m]")
         headroom(ax, 0.15)
@@ -211,6 +264,7 @@ class Figures:
         t, dh_, df = tr["time"], tr["controller/d_hat"], tr["environment/disturbance"]
         for k, ax in enumerate(axs):
             mark_window(ax, self.window_start, self.t_end(tr), label=False)
+            time_axis(ax, self.t_first(tr), self.t_end(tr), label=k == 0)
             ax.plot(t, df[:, k], "--", color="0.45", lw=0.7, label=f"true $d_{{f{k + 1}}}$")
             ax.plot(t, dh_[:, k], color=AXIS_COLORS[k], lw=1.2,
                     label=rf"estimate $\hat d_{{f{k + 1}}}$")
@@ -222,10 +276,10 @@ class Figures:
             ax.set_ylabel(f"$d_{{f{k + 1}}}$, {AXES[k]} [N]")
             headroom(ax, 0.45)
             ax.legend(loc="upper right", ncol=3, fontsize=7)
-        axs[-1].set_xlim(0, self.t_end(tr))
         axs[-1].set_xlabel("time t [s]")
         fig.suptitle(f"Fig. 6 — {FOCUS} disturbance force estimate $\\hat d_f$ and true "
-                     f"$d_f = c\\,(w - v)$ (frame N){status_note(tr)}\n{self.where}", fontsize=10)
+                     f"{disturbance_label(tr)} (frame N){status_note(tr)}\n{self.where}",
+                     fontsize=10)
         fig.tight_layout()
         self.save(fig, "fig6_dobibs_disturbance_estimate")
 
@@ -238,7 +292,7 @@ class Figures:
         for k, (nm, sym) in enumerate((("roll", r"\phi"), ("pitch", r"\theta"), ("yaw", r"\psi"))):
             ax.plot(t, eul[:, k], color=AXIS_COLORS[k], lw=0.9, label=f"{nm} ${sym}$")
         ax.axhline(0, color="k", lw=0.6)
-        ax.set_xlim(0, self.t_end(tr))
+        time_axis(ax, self.t_first(tr), self.t_end(tr))
         ax.set_xlabel("time t [s]")
         ax.set_ylabel("Euler angle (ZYX) [deg]")
         headroom(ax, 0.12)
@@ -261,6 +315,7 @@ class Figures:
 
         ax = axs[0]
         mark_window(ax, self.window_start, te)
+        time_axis(ax, self.t_first(tr), te)
         ax.plot(t, tr["command/thrust"], color="k", lw=0.8, label="commanded thrust $u$")
         if mass and g:
             ax.axhline(mass * g, color="0.45", ls=":", lw=0.9, label=f"hover $mg$ = {mass * g:.2f} N")
@@ -274,6 +329,7 @@ class Figures:
 
         ax = axs[1]
         mark_window(ax, self.window_start, te, label=False)
+        time_axis(ax, self.t_first(tr), te, label=False)
         tau = tr["command/torque"]
         tau_s = smooth(tau, t, sw)
         tt, lo_b, hi_b = envelope(t, tau, sw)
@@ -297,6 +353,7 @@ class Figures:
 
         ax = axs[2]
         mark_window(ax, self.window_start, te, label=False)
+        time_axis(ax, self.t_first(tr), te, label=False)
         rot = tr["actuators/rotor_thrust"]
         rot_s = smooth(rot, t, sw)
         names = ("0 front-right", "1 rear-left", "2 front-left", "3 rear-right")
@@ -310,7 +367,6 @@ class Figures:
             ax.axhline(0, color="k", ls="--", lw=0.7)
         ax.set_ylabel("actual rotor thrust [N]")
         legend_right(ax, fontsize=7)
-        ax.set_xlim(0, te)
         ax.set_xlabel("time t [s]")
         fig.suptitle(f"Fig. 8 — {FOCUS} control inputs: commanded thrust and torques, actual rotor "
                      f"thrusts{status_note(tr)}\n{self.where}", fontsize=10)

@@ -41,6 +41,22 @@ traces: {{first: 1}}
 grid:
   wind.sigma: [[3, 4, 0], [6, 8, 0]]
 """
+# A take-off before switch-on (the SITL procedure: the trace starts at t = -2 s) with jMAVSim's
+# quadratic drag, and the paper scenario with rotor aerodynamics instead of its drag.
+TAKEOFF_YAML = """\
+name: takeoff
+controllers: [dob_ibs]
+scenarios:
+  - name: takeoff
+    file: {sitl}
+    set: {{duration: 3, metrics.window_start: 1, sitl.procedure.enabled: true, sitl.procedure.hover_duration: 2}}
+  - name: aero
+    file: {scenario}
+    set: {{duration: 3, metrics.window_start: 1, disturbance.model: none, disturbance.aero.rotor_drag: 0.005,
+           disturbance.aero.parasitic_quadratic: [0.01, 0.01, 0.02]}}
+seeds: 1
+traces: all
+"""
 KDF_YAML = """\
 name: kdf
 controllers: [dob_bs, dob_ibs]
@@ -204,8 +220,38 @@ def sweep_spec(name, template):
     """Write WORK/NAME.yaml from a sweep template; returns (output directory, sweep file)."""
     spec = os.path.join(WORK, name + ".yaml")
     with open(spec, "w", encoding="utf-8") as fh:
-        fh.write(template.format(scenario=os.path.join(REPO, "configs", "paper", "scenario.yaml")))
+        fh.write(template.format(scenario=os.path.join(REPO, "configs", "paper", "scenario.yaml"),
+                                 sitl=os.path.join(REPO, "configs", "sitl", "2019.yaml")))
     return os.path.join(WORK, name), spec
+
+
+def figures_module():
+    """scripts/figures.py imported as a module."""
+    spec = importlib.util.spec_from_file_location("figures", os.path.join(REPO, "scripts", "figures.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def drawn_figures(sweep_dir, scenario):
+    """{name: matplotlib figure} of figures 4 and 6 as figures.py draws them for one scenario,
+    with the first trace's time axis."""
+    fm = figures_module()
+    import dobibs  # noqa: PLC0415 - on the path once figures.py is imported
+    sw = dobibs.load_sweep(sweep_dir)
+    paths = sw.trace_paths(scenario, 0, 0)
+    traces = {name: dobibs.load_trace(p) for name, p in paths.items()}
+    plt = fm.dh.pyplot()
+    figs = fm.Figures(plt, traces, os.path.join(WORK, "unused"), "test", 1.0)
+    kept = {}
+    figs.save = lambda fig, name: kept.__setitem__(name, fig)
+    figs.fig4()
+    figs.fig6(traces["DOB-IBS"])
+    return kept, next(iter(traces.values()))["time"]
+
+
+def span_labels(fig):
+    return [p.get_label() for ax in fig.axes for p in ax.patches]
 
 
 def run_all():
@@ -306,6 +352,38 @@ def run_all():
         expect_exit(r, 0, "figures.py --grid 1")
         for f in FIGURES:
             check_png(os.path.join(out, f + ".png"))
+
+    @check("figures.py: a run from t = 0 is drawn from 0, Fig. 6 names the paper's drag c (w - v)")
+    def _():
+        kept, t = drawn_figures(sweep, "paper")
+        for name in ("fig4_error_norm", "fig6_dobibs_disturbance_estimate"):
+            x0 = kept[name].axes[0].get_xlim()[0]
+            assert t[0] == 0 and x0 == 0, f"{name}: x from {x0}, trace from {t[0]}"
+            assert "before switch-on" not in span_labels(kept[name]), f"{name}: take-off shaded"
+        title = kept["fig6_dobibs_disturbance_estimate"]._suptitle.get_text()
+        assert r"$c\,(w - v)$, c = 0.03 N s/m" in title, title
+
+    takeoff, takeoff_spec = sweep_spec("takeoff", TAKEOFF_YAML)
+
+    @check("figures.py: the take-off (t < 0) is shown and shaded, Fig. 6 names the run's drag")
+    def _():
+        r = run([BINARY, "sweep", takeoff_spec, "-o", takeoff, "-j", "2", "-q"])
+        expect_exit(r, 0, "dobibs-sim sweep (take-off)")
+        r = script("figures.py", takeoff, "--scenario", "takeoff", "-o", os.path.join(WORK, "figs_tk"))
+        expect_exit(r, 0, "figures.py --scenario takeoff")
+        for f in FIGURES:
+            check_png(os.path.join(WORK, "figs_tk", f + ".png"))
+        kept, t = drawn_figures(takeoff, "takeoff")
+        assert abs(t[0] + 2.0) < 1e-9, f"the take-off trace starts at {t[0]}, expected -2"
+        for name in ("fig4_error_norm", "fig6_dobibs_disturbance_estimate"):
+            x0 = kept[name].axes[0].get_xlim()[0]
+            assert x0 == t[0], f"{name}: x from {x0}, the trace from {t[0]}"
+            assert "before switch-on" in span_labels(kept[name]), f"{name}: {span_labels(kept[name])}"
+        title = kept["fig6_dobibs_disturbance_estimate"]._suptitle.get_text()
+        assert r"$k\,\Vert w - v\Vert\,(w - v)$, k = 0.01" in title and "c\\," not in title, title
+        kept, _ = drawn_figures(takeoff, "aero")
+        title = kept["fig6_dobibs_disturbance_estimate"]._suptitle.get_text()
+        assert "$d_f$ = parasitic drag + rotor drag (frame N)" in title, title
 
     grid_out = os.path.join(WORK, "grid", "sigma")
 
