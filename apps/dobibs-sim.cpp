@@ -3,6 +3,7 @@
 // simulation ended with a failure status (recorded in the output), 4 an output could not be
 // written mid-run, 130 interrupted, 1 internal error.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -34,14 +35,27 @@ int main(int argc, char** argv) {
       "control of multirotor UAVs (Moeini et al.)"};
   app.set_version_flag("--version", std::string("dobibs-sim ") + version_string());
   app.require_subcommand(1);
-  // The controllers come from the registry (controller.type, a sweep's controllers:).
-  std::string controllers = "\nControllers (controller.type):";
-  for (const auto& e : dobibs::controller_registry())
-    controllers += std::string("\n  ") + e.name + "  " + e.description;
-  app.footer(
+  // The controllers come from the registry, as a table aligned on the longest name. They are
+  // listed where a controller is chosen: the overview, run, sweep and eval-controller; verify
+  // names the laws it checks.
+  const std::string exit_codes =
       "Exit codes: 0 ok, 1 internal error, 2 bad input, 3 simulation failed (recorded), "
-      "4 output write failed, 130 interrupted." +
-      controllers);
+      "4 output write failed, 130 interrupted.";
+  std::size_t name_width = 0;
+  for (const auto& e : dobibs::controller_registry())
+    name_width = std::max(name_width, std::string(e.name).size());
+  const auto controller_table = [&](const std::string& heading) {
+    std::string out = "\n" + heading;
+    for (const auto& e : dobibs::controller_registry()) {
+      const std::string name = e.name;
+      out += "\n  " + name + std::string(name_width - name.size() + 2, ' ') + e.description;
+    }
+    return out;
+  };
+  std::string verified;
+  for (const auto& e : dobibs::controller_registry())
+    if (e.error_system) verified += (verified.empty() ? "" : ", ") + std::string(e.name);
+  app.footer(exit_codes);  // copied into each subcommand as it is added
 
   // run
   RunOptions run;
@@ -65,6 +79,7 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--set", run.overrides, "Override a config key: key.path=value (repeatable)");
   run_cmd->add_flag("--no-trace", run.no_trace, "Do not write the HDF5 trace");
   run_cmd->add_flag("-q,--quiet", run.quiet, "Print nothing but errors");
+  run_cmd->footer(exit_codes + controller_table("Controllers (the scenario's controller.type):"));
 
   // validate
   ConfigOptions validate;
@@ -88,6 +103,8 @@ int main(int argc, char** argv) {
   verify_cmd->add_option("--duration", verify.duration, "Simulated seconds per variant");
   verify_cmd->add_option("--json", verify.json, "Also write the report as JSON to this file")
       ->check(kNonEmptyPath);
+  verify_cmd->footer(exit_codes +
+                     "\nChecks the laws that obey the paper's error system: " + verified + ".");
 
   // eval-controller
   EvalOptions eval;
@@ -119,7 +136,8 @@ int main(int argc, char** argv) {
       "sampled-only law), the law's declared log channels (e.g. DOB-IBS: d_hat, z, delta1..5, "
       "alpha1..4, beta, omega_dot, u, u_dot, ...) and its constants (DOB-IBS: c4, c_beta, k of "
       "the closed-loop error system). `eval-controller --columns [-c FILE]` lists every column "
-      "of the configured law with its unit and meaning.");
+      "of the configured law with its unit and meaning.\n" +
+      exit_codes + controller_table("Controllers (the scenario's controller.type):"));
 
   // sweep
   SweepOptions sweep;
@@ -159,6 +177,7 @@ int main(int argc, char** argv) {
                         "(repeatable; after slurm.preamble)");
   sweep_cmd->add_flag("-q,--quiet", sweep.quiet, "No progress bar and no summary table");
   sweep_cmd->add_option("--set", sweep.overrides, "Override a key in every run: key.path=value");
+  sweep_cmd->footer(exit_codes + controller_table("Controllers (the sweep's controllers: list):"));
 
   // merge
   MergeOptions merge;
@@ -167,6 +186,10 @@ int main(int argc, char** argv) {
   merge_cmd
       ->add_option("-o,--output", merge.output, "Where to write the summary (default: first DIR)")
       ->check(kNonEmptyPath);
+
+  // The overview's own footer adds the controllers (validate, dump-config and merge keep only
+  // the exit codes).
+  app.footer(exit_codes + controller_table("Controllers (controller.type):"));
 
   try {
     app.parse(argc, argv);

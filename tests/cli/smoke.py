@@ -111,6 +111,33 @@ def run_all():
         for s in ("--output", "--seed", "--set", "--no-trace"):
             assert s in out, f"run --help lacks {s!r}"
 
+    def controller_table(text):
+        """[(name, column of its description)] under the "Controllers (...):" heading, or []."""
+        m = re.search(r"^Controllers \(.*\):\n((?:  \S.*\n?)+)", text, re.M)
+        rows = m.group(1).splitlines() if m else []
+        return [(r.split()[0], len(r) - len(r[2 + len(r.split()[0]):].lstrip())) for r in rows]
+
+    @check("--help lists the controllers, aligned, where one is chosen (run, sweep, eval-controller)")
+    def _():
+        tables = {}
+        for cmd in ([], ["run"], ["sweep"], ["eval-controller"]):
+            code, out, err = sim(*cmd, "--help")
+            expect_exit(code, out, err, 0, " ".join(cmd + ["--help"]))
+            tables[" ".join(cmd) or "dobibs-sim"] = rows = controller_table(out)
+            names = [n for n, _ in rows]
+            assert {"bs", "dob_bs", "ibs", "dob_ibs", "se3", "px4"} <= set(names), (cmd, names)
+            assert len({col for _, col in rows}) == 1, f"{cmd}: descriptions not aligned: {rows}"
+        first = list(tables.values())[0]
+        assert all(t == first for t in tables.values()), tables
+
+    @check("--help of validate, dump-config, merge, verify: exit codes, no controller table")
+    def _():
+        for cmd in ("validate", "dump-config", "merge", "verify"):
+            code, out, err = sim(cmd, "--help")
+            expect_exit(code, out, err, 0, f"{cmd} --help")
+            assert "Exit codes: 0 ok" in out and "Controllers (" not in out, f"{cmd} --help: {out!r}"
+        assert "error system: bs, dob_bs, ibs, dob_ibs." in out, f"verify --help: {out!r}"
+
     scenarios, sweeps = paper_yaml()
 
     @check(f"configs/paper holds scenarios ({len(scenarios)}) and sweep files ({len(sweeps)})")
