@@ -70,6 +70,10 @@ add_test(NAME python_package COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cl
 add_test(NAME guide COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/guide.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 set_tests_properties(guide PROPERTIES TIMEOUT 900)
+# Every ```console block of README.md and docs/*.md marked <!-- tested -->: the commands print
+# what the page shows (the error messages of docs/configuration.md); the docs' controller lists.
+add_test(NAME docs_console COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/doc_console.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 # SITL replica: the estimator's steady-state gain against scipy's discrete Riccati solution,
 # the Butterworth design against scipy.signal.butter.
 add_test(NAME sitl_riccati COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_riccati.py
