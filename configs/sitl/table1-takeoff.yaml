@@ -28,7 +28,7 @@ scenarios:
   - name: takeoff-2019-hover8-no-accumulation  # same take-off/hover, law started at switch-on (delta1 = 0, z = 0, u = 15.7)
     file: 2019.yaml
     set: {sitl.procedure.enabled: true, sitl.procedure.hover_duration: 8, sitl.procedure.hover_integrates: false}
-  # The observer run in hover mode as well (2020's handling, CAF §2.2) instead of 2019's obs = 0
+  # The observer run in hover mode as well (2020's handling, docs/sitl-code-as-flown.md §2.2) instead of 2019's obs = 0
   # before switch-on (sitl.code.observer_gate: active_only in the 2019 preset).
   - name: takeoff-2019-hover8-observer-always
     file: 2019.yaml
