@@ -10,6 +10,7 @@ Needs only numpy and h5py (Debian: python3-numpy, python3-h5py).
 
 import argparse
 import math
+import re
 import sys
 
 import h5py
@@ -324,13 +325,25 @@ class Checker:
 
         self.check_consistency(data)
 
+    def expected_start(self):
+        """The earliest allowed first sample: 0, or -sitl.procedure.hover_duration when the
+        stored config flies the take-off and hover before switch-on (the run starts then)."""
+        cfg = self.attrs.get("config_yaml") or ""
+        block = re.search(r"^sitl:\n(?:  .*\n|\n)*?  procedure:\n((?:    .*\n?)*)", cfg, re.M)
+        if not block or not re.search(r"^    enabled: true$", block.group(1), re.M):
+            return 0.0
+        hover = re.search(r"^    hover_duration: ([-+0-9.eE]+)$", block.group(1), re.M)
+        return -float(hover.group(1)) if hover else 0.0
+
     def check_consistency(self, data):
         t = data.get("/time")
         if t is None or t.size == 0:
             return
         finite_t = t[np.isfinite(t)]
-        if finite_t.size and finite_t[0] < 0:
-            self.error(f"/time starts at {finite_t[0]} < 0")
+        start = self.expected_start()
+        if finite_t.size and finite_t[0] < start - 1e-9 * max(1.0, abs(start)):
+            self.error(f"/time starts at {finite_t[0]}, before {start:g}"
+                       + (" (-sitl.procedure.hover_duration)" if start else ""))
         if finite_t.size > 1 and np.any(np.diff(finite_t) < 0):
             i = int(np.flatnonzero(np.diff(finite_t) < 0)[0])
             self.error(f"/time decreases at row {i + 1} ({finite_t[i]} -> {finite_t[i + 1]})")

@@ -385,6 +385,23 @@ def run_all():
         title = kept["fig6_dobibs_disturbance_estimate"]._suptitle.get_text()
         assert "$d_f$ = parasitic drag + rotor drag (frame N)" in title, title
 
+    @check("check_trace.py: a take-off trace may start at -hover_duration, no earlier; others at 0")
+    def _():
+        import h5py  # noqa: PLC0415
+        tk = os.path.join(takeoff, "traces", "takeoff", "g000", "dob_ibs", "s000.h5")
+        r = script("check_trace.py", tk)
+        expect_exit(r, 0, "check_trace.py on the take-off trace")
+        for src, shift, name in ((tk, -0.5, "takeoff_early.h5"),
+                                 (os.path.join(sweep, "traces", "paper", "g000", "bs", "s000.h5"), -0.5,
+                                  "paper_negative.h5")):
+            bad = os.path.join(WORK, name)
+            shutil.copy(src, bad)
+            with h5py.File(bad, "r+") as f:
+                f["time"][0] = f["time"][0] + shift
+            r = script("check_trace.py", bad)
+            expect_exit(r, 1, f"check_trace.py on {name}")
+            assert "/time starts at" in r[1], r[1]
+
     grid_out = os.path.join(WORK, "grid", "sigma")
 
     @check("grid_plot.py --key wind.sigma writes PNG and PDF (norm and --component 1)")
