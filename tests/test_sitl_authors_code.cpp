@@ -277,8 +277,9 @@ TEST(PlantRotorInput, MatchesAllocatedInputAndSaturates) {
   EXPECT_NEAR(out.torque.z(), c * (7.0 + 7.0 - 1.0 - 1.0), 1e-15);
 }
 
-// The ideal allocation: the 4w mixer's per-unit torques on this plant (sitl-replica.md §4:
-// roll ~3.08, pitch ~1.82, yaw ~0.20 N m), allocated exactly by the plant's x geometry.
+// The ideal allocation: the 4w mixer's per-unit torques on this plant
+// (docs/implementation-facts.md, "The mixer": roll ~3.08, pitch ~1.82, yaw ~0.20 N m), allocated
+// exactly by the plant's x geometry.
 TEST(SitlReplica, IdealAllocationUsesTheMixersUnitTorques) {
   SitlPipelineParams pp;
   pp.allocation = SitlPipelineParams::Allocation::kIdeal;

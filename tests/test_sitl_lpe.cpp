@@ -271,8 +271,9 @@ TEST(SitlLpe, ZeroNoiseMatchedDelayConvergesToTruth) {
 }
 
 // The schedule the authors' SITL had: LPE every 12 ms (baro every loop), GPS on every 17th loop
-// (~4.9 Hz). The steady GPS gains are the small ones of sitl-replica.md §2 [I]: position 0.063
-// on the position residual, velocity 0.16 on the velocity residual (measured 0.0638, 0.1640).
+// (~4.9 Hz). The steady GPS gains are the small ones of docs/implementation-facts.md (LPE,
+// inferred): position 0.063 on the position residual, velocity 0.16 on the velocity residual
+// (measured 0.0638, 0.1640).
 TEST(SitlLpe, SteadyGainsOnTheSitlScheduleAreTheNotesValues) {
   LpeParams p;
   LocalPositionEstimator lpe(p);

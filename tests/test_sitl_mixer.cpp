@@ -1,6 +1,6 @@
 // The authors' output path and PX4's multirotor mixer ("4w") on the plant's rotors.
-// Expected outputs below were computed by hand from the algorithm of sitl-replica.md §4 (and the
-// five boost cases of PX4 v1.5.5 mixer_multirotor.cpp) with the "4w" scales
+// Expected outputs below were computed by hand from the algorithm of docs/implementation-facts.md,
+// "The mixer" (and the five boost cases of PX4 v1.5.5 mixer_multirotor.cpp) with the "4w" scales
 //   roll  (-0.927184, 0.777146, 0.927184, -0.777146), pitch (0.374607, -0.629320, 0.374607,
 //   -0.629320), yaw (+1, +1, -1, -1)
 // and are independent of the implementation.
@@ -129,7 +129,8 @@ TEST(SitlOutputPath, NormalisationAndClamps) {
 
 // The "4w" mixer on the plant's X-45 deg rotors (plant.hpp Mixer: arm 0.165 m, 7.75 N and
 // 0.05 N m per rotor at full command): the wrench per unit of each mixer input, from the
-// plant's own allocation matrix, against sitl-replica.md §4 [I].
+// plant's own allocation matrix, against the inferred values of docs/implementation-facts.md,
+// "The mixer".
 TEST(SitlOutputPath, FourWOnThePlantRotorsGivesTheNotesNumbers) {
   const double f_max = 7.75;
   const dobibs::Mixer plant(0.165, 0.05 / f_max);
@@ -149,7 +150,7 @@ TEST(SitlOutputPath, FourWOnThePlantRotorsGivesTheNotesNumbers) {
   EXPECT_NEAR(yaw[3], 0.2, 1e-9);
   EXPECT_NEAR(pitch[0], -3.94806386, 1e-6);  // pitch changes the collective (T = sum f)
   EXPECT_NEAR(roll[3], -0.01500379, 1e-7);   // roll leaks into yaw
-  // The notes' rounded values.
+  // The rounded values docs/implementation-facts.md quotes.
   EXPECT_NEAR(roll[1], 3.08, 0.005);
   EXPECT_NEAR(pitch[2], 1.82, 0.005);
   EXPECT_NEAR(yaw[3], 0.20, 0.005);
@@ -165,7 +166,8 @@ TEST(SitlOutputPath, FourWOnThePlantRotorsGivesTheNotesNumbers) {
   for (int i = 0; i < 4; ++i) EXPECT_EQ(kPlantRotorOfMixerOutput[i], i);
 }
 
-// The clamp at pitch +-0.14 moves the collective by 0.55 N (sitl-replica.md §4).
+// The clamp at pitch +-0.14 moves the collective by 0.55 N (docs/implementation-facts.md, "The
+// mixer").
 TEST(SitlOutputPath, PitchClampCollectiveShift) {
   const double f_max = 7.75;
   const dobibs::Mixer plant(0.165, 0.05 / f_max);

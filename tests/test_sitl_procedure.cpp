@@ -19,7 +19,7 @@ using namespace dobibs::sitl;
 namespace {
 
 const std::string kDir = DOBIBS_SOURCE_DIR;
-const Vec3 kPd(0.0, 0.0, -0.85);  // the law's hover-mode p_d (CAF §0)
+const Vec3 kPd(0.0, 0.0, -0.85);  // the law's hover-mode p_d (docs/sitl-code-as-flown.md §0)
 
 std::unique_ptr<DobibsController> law(bool integral, bool observer) {
   DobibsModel model;  // m 1.6, g 9.81
@@ -52,10 +52,10 @@ std::size_t state_index(const AuthorsCodeLaw& w, const std::string& name) {
 
 }  // namespace
 
-// 2019 (CAF §1.9): N hover loops at a constant e = p - p_d integrate delta1 = N dt e and
-// I_z = N dt e_z unclamped with z frozen (d^ = z = 0 although v != 0); the first active loop
-// uses them once (delta1 = (N + 1) dt e, u_law = the hover u); from the second loop on the
-// per-loop reset applies (delta1 = dt e, u_k = dt u'_k from zero).
+// 2019 (docs/sitl-code-as-flown.md §1.9): N hover loops at a constant e = p - p_d integrate delta1
+// = N dt e and I_z = N dt e_z unclamped with z frozen (d^ = z = 0 although v != 0); the first
+// active loop uses them once (delta1 = (N + 1) dt e, u_law = the hover u); from the second loop on
+// the per-loop reset applies (delta1 = dt e, u_k = dt u'_k from zero).
 TEST(SitlProcedure, History2019HoverAccumulationsByHand) {
   AuthorsCodeParams p = sitl_preset_2019().code;
   p.dhat_clamp.reset();
@@ -66,7 +66,7 @@ TEST(SitlProcedure, History2019HoverAccumulationsByHand) {
   const Vec3 v(0.05, -0.02, 0.01);   // nonzero: d^ = z + k_df m v would differ
   const Measurement y{kPd + e, v, Mat3::Identity(), Vec3::Zero()};
   w.init(0.0, y);
-  w.set_thrust_state(10.0);  // _iop's initial value (CAF §1.2)
+  w.set_thrust_state(10.0);  // _iop's initial value (sitl-code-as-flown.md §1.2)
   const ReferenceSample ref = hold_reference(kPd);
   const int N = 50;
   const double dt = 0.024;
@@ -85,7 +85,7 @@ TEST(SitlProcedure, History2019HoverAccumulationsByHand) {
   const AuthorsCodeOutput a1 = w.step(0.0, dt, y);
   EXPECT_NEAR((w.log_vec3("delta1") - (N + 1) * dt * e).norm(), 0.0, 1e-12);
   EXPECT_NEAR(a1.u, u + dt * w.log_scalar("u_dot"), 1e-9);
-  // Thrust PID (CAF §1.5) with I_z = (N + 1) dt e_z.
+  // Thrust PID (sitl-code-as-flown.md §1.5) with I_z = (N + 1) dt e_z.
   const double Iz = (N + 1) * dt * e.z();
   const double F = a1.u + 4.0 * (8.1 * e.z() + 4.5 * v.z() + 4.5 * Iz);
   ASSERT_TRUE(a1.thrust_normalised.has_value());
@@ -98,9 +98,9 @@ TEST(SitlProcedure, History2019HoverAccumulationsByHand) {
   EXPECT_NEAR(*a2.thrust_normalised, (F2 - 15.68) / 110.0 + 0.63, 1e-12);
 }
 
-// 2020 (CAF §2.2, §2.5): every hover loop resets delta1 = 0, z = 0, u = 15.7 before the
-// updates, so after any number of hover loops the state is one Euler step from the switch-on
-// state: delta1 = dt e, u = 15.7 + dt u', z = dt z' (observer on: d^ = z + k_df m v).
+// 2020 (docs/sitl-code-as-flown.md §2.2, §2.5): every hover loop resets delta1 = 0, z = 0, u = 15.7
+// before the updates, so after any number of hover loops the state is one Euler step from the
+// switch-on state: delta1 = dt e, u = 15.7 + dt u', z = dt z' (observer on: d^ = z + k_df m v).
 TEST(SitlProcedure, History2020HoverResetsEveryLoop) {
   AuthorsCodeParams p = sitl_preset_2020().code;
   p.u_in_law = AuthorsCodeParams::ULaw::kStored;  // so that the logged u' is the one stepped

@@ -181,7 +181,7 @@ TEST(Wind, JmavsimRecurrenceHasStepDependentStdAndSharedNoise) {
   const double dt = p.step, a = 1.0 - dt / p.time_constant, N = static_cast<double>(n);
   const double n_eff = N * (1 - a * a) / (1 + a * a);
   const Vec3 expected_std = p.sigma * dt / std::sqrt(1 - a * a);
-  EXPECT_NEAR(expected_std[0], 0.38, 0.005);  // the numbers quoted in the notes
+  EXPECT_NEAR(expected_std[0], 0.38, 0.005);  // as docs/implementation-facts.md quotes
   EXPECT_NEAR(expected_std[1], 0.51, 0.005);
   for (int i = 0; i < 2; ++i) {
     EXPECT_NEAR(std::sqrt(variance(s[i])), expected_std[i],

@@ -1,5 +1,5 @@
-# The paper's scenario with DOB-IBS in continuous time: its states integrated by CVODE with the
-# plant (the loop Theorem 1 is about).
+# The paper's scenario with DOB-IBS in continuous time: its states integrated with the
+# plant by the ODE solver (the loop Theorem 1 is about).
 base: scenario.yaml
 name: paper-dob_ibs-continuous
 controller:

@@ -21,7 +21,7 @@ struct Field {
   Kind kind;
   double (*get)(const T&);
   void (*set)(T&, double);
-  /// In the run record and runs.csv. The CVODE internals that are not (nonlinear iterations,
+  /// In the run record and runs.csv. The solver internals that are not (nonlinear iterations,
   /// Jacobian evaluations) reach only the trace: runs.csv is a published column layout.
   bool tabled = true;
 };
@@ -31,7 +31,8 @@ using SolverField = Field<SolverStats>;
 
 /// The metrics of one run (core/metrics.hpp), in runs.csv order.
 std::span<const MetricField> metric_fields();
-/// CVODE's counters (sim/integrator.hpp), in runs.csv order; trace names are "solver_<name>".
+/// The integrator's counters (sim/integrator.hpp), in runs.csv order; trace names are
+/// "solver_<name>".
 std::span<const SolverField> solver_fields();
 
 struct Aggregate;

@@ -1,6 +1,7 @@
-// One closed-loop run: the plant (and, in continuous mode, the controller's states) under CVODE or
-// ARKODE, with every known discontinuity (controller ticks, wind steps, sensor samples, trajectory
-// breakpoints) a stop time followed by a restart. A run is a pure function of its Scenario.
+// One closed-loop run: the plant (and, in continuous mode, the controller's states) under the
+// integrator (ARKODE dp54 by default, CVODE, or RK4), with every known discontinuity (controller
+// ticks, wind steps, sensor samples, trajectory breakpoints) a stop time followed by a restart. A
+// run is a pure function of its Scenario.
 #pragma once
 
 #include <atomic>
@@ -15,7 +16,7 @@ namespace dobibs {
 
 enum class RunStatus {
   kOk,
-  kSolverFailure,    ///< CVODE could not continue
+  kSolverFailure,    ///< the integrator could not continue
   kNonFinite,        ///< NaN or infinity in the state or the controller
   kControllerGuard,  ///< a run guard the controller declares tripped (backstepping: u <= u_min)
   kTiltLimit,        ///< angle between b3 and n3 beyond limits.max_tilt

@@ -1,5 +1,5 @@
-// The authors' output path of the SITL replica (docs/implementation-facts.md §4 and
-// reference-implementation.md): the controller's (u, J omega_dot) are normalised and clamped as
+// The authors' output path of the SITL replica (docs/implementation-facts.md, "The controller as
+// flown" and "The mixer"): the controller's (u, J omega_dot) are normalised and clamped as
 // mc_dobibs_control did, then PX4's multirotor mixer (v1.5.5, geometry "4w" = quad wide) turns
 // them into four normalised rotor commands c_i in [0, 1] with its saturation rules.
 //

@@ -99,7 +99,8 @@ struct SitlReplicaParams {
   std::string preset;  ///< "2019", "2020" or "" (for outputs)
   SitlPipelineParams pipeline;
   AuthorsCodeParams code;
-  /// jMAVSim's step order (sitl-replica.md §1): a command read at step k acts from step k+1.
+  /// jMAVSim's step order (docs/implementation-facts.md, "The vehicle and the simulator"): a
+  /// command read at step k acts from step k+1.
   bool one_step_latency = true;
   /// Ablation: `matched` sets LPE's assumed GPS delay to the mean age of the GPS samples it
   /// receives (matched_gps_delay) instead of LPE_GPS_DELAY.
@@ -115,7 +116,8 @@ struct SitlReplicaParams {
 /// Mean age of a GPS fix at LPE: jMAVSim's delay line (on its GPS tick grid), gpssim's hold
 /// (published one sleep after it was read, read at a uniformly distributed age within one GPS
 /// interval) and half an LPE period of waiting: 2019 0.208 + 0.2 + 0.026 + 0.006 = 0.44 s,
-/// master 0.04 + 0.2 + 0.01 + 0.006 = 0.256 s (sitl-replica.md §1: 0.41-0.48 s, 0.245-0.28 s).
+/// master 0.04 + 0.2 + 0.01 + 0.006 = 0.256 s (docs/implementation-facts.md, "GPS path":
+/// 0.41-0.48 s, 0.25-0.28 s).
 double matched_gps_delay(const SitlPipelineParams& p);
 /// The pipeline the replica runs: `params.pipeline` with the ablation switches applied.
 SitlPipelineParams resolved_pipeline(const SitlReplicaParams& params);

@@ -49,9 +49,10 @@ struct ProcedureParams {
   /// (2019: delta1, u, I_z integrate unclamped, z frozen; 2020: reset every loop); its output is
   /// ignored. false: the law starts at switch-on from delta1 = 0, z = 0, u = u0 (today's).
   bool hover_integrates = false;
-  Vec3 hover_reference{0.0, 0.0, -0.85};  ///< p_d the controller sees in hover mode (CAF §0)
+  Vec3 hover_reference{0.0, 0.0, -0.85};  ///< p_d the law sees in hover (sitl-code-as-flown.md §0)
   // Whether the observer runs in hover mode is sitl.code.observer_gate (2019: active_only).
-  /// u-state when the module starts (2019: _iop's initial 10 N, CAF §1.2); unset: the law's u0.
+  /// u-state when the module starts (2019: _iop's initial 10 N, sitl-code-as-flown.md §1.2); unset:
+  /// the law's u0.
   std::optional<double> hover_u0;
   /// PX4's cascade: every simulator step (rate and attitude loops at 1 / sim_step, as
   /// mc_att_control on every attitude estimate), position loop at position_rate.

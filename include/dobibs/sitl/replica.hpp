@@ -13,7 +13,7 @@
 
 namespace dobibs::sitl {
 
-/// The two histories' settings (docs/sitl-code-as-flown.md, shared notes sitl-replica.md).
+/// The two histories' settings (docs/sitl-code-as-flown.md, docs/implementation-facts.md).
 SitlReplicaParams sitl_preset_2019();
 SitlReplicaParams sitl_preset_2020();
 

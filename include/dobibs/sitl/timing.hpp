@@ -38,10 +38,10 @@ class JitteredClock {
   double next_;
 };
 
-/// jMAVSim's simulation step (sitl-replica.md §1): a `scheduleAtFixedRate` task of the
-/// Java executor (Simulator.java of the authors' fork, both histories; not lock-step), so the
-/// k-th step runs at t0 + k T + eps_k with a wake-up latency eps_k >= 0 that does not
-/// accumulate. eps_k ~ U(0, L) i.i.d., L = sqrt(6) `spread`: the periods
+/// jMAVSim's simulation step (docs/implementation-facts.md, "The vehicle and the simulator"): a
+/// `scheduleAtFixedRate` task of the Java executor (Simulator.java of the authors' fork, both
+/// histories; not lock-step), so the k-th step runs at t0 + k T + eps_k with a wake-up latency
+/// eps_k >= 0 that does not accumulate. eps_k ~ U(0, L) i.i.d., L = sqrt(6) `spread`: the periods
 /// T_k = T + eps_k - eps_{k-1} then have mean T (exactly, telescoping) and standard deviation
 /// `spread` (var = 2 L^2 / 12), neighbouring periods correlated -1/2. Requires L < T (times
 /// strictly increasing). spread = 0: t_k = t_{k-1} + T summed exactly as a plain step counter,
