@@ -45,7 +45,8 @@ const Names<GustParams::Shape> kGustShapes = {
     {"one_minus_cosine", GustParams::Shape::kOneMinusCosine},
     {"step", GustParams::Shape::kStep},
     {"ramp", GustParams::Shape::kRamp}};
-// Controller names come from the registry (the only list of controllers).
+// Controller names come from the registry (core/controller_registry.cpp), as --help's and a
+// sweep's do; the docs' lists are checked against it (tests/cli/doc_console.py).
 const Names<ControllerParams::Type> kControllerTypes = [] {
   Names<ControllerParams::Type> n;
   for (const auto& e : controller_registry()) n.emplace_back(e.name, e.type);
