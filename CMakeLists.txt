@@ -125,6 +125,7 @@ add_library(dobibs_cli
   src/cli/sweep.cpp
   src/cli/sweep_dir.cpp
   src/cli/sweep_slurm.cpp
+  src/cli/slurm_script.cpp
   src/cli/merge.cpp)
 target_link_libraries(dobibs_cli PUBLIC dobibs_io Threads::Threads)
 target_compile_definitions(dobibs_cli PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -135,7 +136,8 @@ target_link_libraries(dobibs-sim PRIVATE dobibs_cli CLI11::CLI11)
 target_compile_options(dobibs-sim PRIVATE ${DOBIBS_WARNINGS})
 install(TARGETS dobibs-sim RUNTIME DESTINATION bin)
 install(DIRECTORY configs/ DESTINATION share/dobibs-sim/configs)
-install(FILES scripts/slurm/sweep.sbatch.in DESTINATION share/dobibs-sim/slurm)
+install(FILES scripts/slurm/sweep.sbatch.in scripts/slurm/merge.sbatch.in scripts/slurm/submit.sh.in
+        DESTINATION share/dobibs-sim/slurm)
 
 if(DOBIBS_BUILD_TESTS)
   enable_testing()

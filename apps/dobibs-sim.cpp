@@ -141,8 +141,25 @@ int main(int argc, char** argv) {
                       "Print the run count and a core-hour estimate, write DIR/sweep.sbatch");
   sweep_cmd
       ->add_option("--tasks", sweep.plan_tasks,
-                   "Array size for --plan (default: ~50 runs per task)")
+                   "Array tasks for --plan (default: sized by --task-time)")
       ->check(CLI::Range(1, 1000000));
+  sweep_cmd->add_option("--task-time", sweep.task_time,
+                        "--plan: target task length, SLURM syntax (default 30 minutes)");
+  sweep_cmd
+      ->add_option("--max-array", sweep.max_array,
+                   "--plan: at most this many tasks per array job, below the cluster's "
+                   "MaxArraySize (default 1000)")
+      ->check(CLI::Range(1, 1000000));
+  sweep_cmd
+      ->add_option("--calibrate", sweep.calibration_runs,
+                   "--plan: runs to calibrate the estimate on (default 24)")
+      ->check(CLI::Range(1, 10000));
+  sweep_cmd->add_option("--merge-time", sweep.merge_time,
+                        "--plan: the merge job's time limit (default: the tasks', at least 1 h)");
+  sweep_cmd->add_option("--container", sweep.container,
+                        "--plan: run every task in this Apptainer image (dobibs.sif)");
+  sweep_cmd->add_option("--bind", sweep.bind,
+                        "--plan --container: another directory the tasks read (repeatable)");
   sweep_cmd->add_option("--partition", sweep.partition,
                         "--plan: #SBATCH --partition (default: slurm.partition)");
   sweep_cmd->add_option("--account", sweep.account,
@@ -150,13 +167,16 @@ int main(int argc, char** argv) {
   sweep_cmd->add_option("--mem", sweep.mem, "--plan: #SBATCH --mem, e.g. 2G (default: slurm.mem)");
   sweep_cmd->add_option(
       "--time", sweep.time,
-      "--plan: #SBATCH --time, e.g. 02:00:00 (default: slurm.time, else 3x the estimate)");
+      "--plan: #SBATCH --time, e.g. 02:00:00 (default: slurm.time, else 2x the estimate)");
   sweep_cmd->add_option(
       "--sbatch", sweep.sbatch,
       "--plan: an extra sbatch option, e.g. --qos=short (repeatable; after slurm.sbatch)");
   sweep_cmd->add_option("--preamble", sweep.preamble,
                         "--plan: a shell line run before the sweep, e.g. 'module load hdf5' "
                         "(repeatable; after slurm.preamble)");
+  sweep_cmd->add_option("--preamble-file", sweep.preamble_file,
+                        "--plan: a file of shell lines run before the sweep (module set-up; "
+                        "repeatable; before --preamble)");
   sweep_cmd->add_flag("-q,--quiet", sweep.quiet, "No progress bar and no summary table");
   sweep_cmd->add_option("--set", sweep.overrides, "Override a key in every run: key.path=value");
 

@@ -41,12 +41,19 @@ struct SweepOptions {
   int jobs = 0;       ///< 0: SLURM_CPUS_PER_TASK or all cores
   std::string shard;  ///< "K/N"; empty: from SLURM_ARRAY_TASK_ID if set
   bool plan = false;
-  int plan_tasks = 0;  ///< array size for --plan (0: about 50 runs per task)
+  int plan_tasks = 0;             ///< array tasks for --plan (0: sized by task_time)
+  std::string task_time = "30";   ///< --plan: target task length, SLURM time syntax
+  int max_array = 1000;           ///< --plan: at most this many tasks per array job
+  int calibration_runs = 24;      ///< --plan: runs sampled to calibrate the estimate
+  std::string merge_time;         ///< --plan: the merge job's time limit (empty: from the tasks')
+  std::string container;          ///< --plan: run each task in this Apptainer image
+  std::vector<std::string> bind;  ///< --plan --container: more directories to bind
   /// --plan's sbatch options; each overrides the sweep's `slurm:` key of the same name, and
   /// sbatch/preamble lines are appended to the sweep's.
   std::string partition, account, mem, time;
-  std::vector<std::string> sbatch;    ///< extra sbatch options, e.g. --qos=short
-  std::vector<std::string> preamble;  ///< shell lines run before dobibs-sim (module load ...)
+  std::vector<std::string> sbatch;         ///< extra sbatch options, e.g. --qos=short
+  std::vector<std::string> preamble;       ///< shell lines run before dobibs-sim (module load ...)
+  std::vector<std::string> preamble_file;  ///< files of such lines
   bool quiet = false;
   std::vector<std::string> overrides;
 };
