@@ -16,6 +16,7 @@
 #include <numeric>
 #include <set>
 #include <sstream>
+#include <thread>
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/interrupt.hpp"
@@ -87,6 +88,7 @@ struct Calibration {
   long stride = 1;              ///< the sample shards are k of `stride`
   double startup = 0.0;         ///< CPU of a task before its shard starts [s]
   double empty_shard = 0.0;     ///< CPU of a shard with no run (listing, resume scan) [s]
+  double merge = 0.0;           ///< CPU of merging the whole sweep, extrapolated [s]
   double seconds = 0.0;         ///< CPU the calibration took [s]
   double mean = 0.0, sd = NAN, lo = 0.0, hi = 0.0;
 };
@@ -97,11 +99,13 @@ std::uint64_t count_runs(const SweepSpec& spec) {
          static_cast<std::uint64_t>(spec.controllers.size());
 }
 
-/// Run `samples` runs of the sweep in shards k of M (a stride through the canonical order, M
-/// coprime to seeds x controllers so that each shard meets every controller and many seeds),
-/// each shard into a directory of its own; stop early (after two shards) past `budget` seconds.
+/// Sample shards of the sweep: shards k of a stride M through the canonical order (M coprime to
+/// seeds x controllers, so each shard meets every controller and many seeds), run as the array
+/// tasks run them (run_sweep, `jobs` threads). At least `samples` runs and about 2 s of CPU in
+/// six shards, where the sweep has them; at most about a minute. Then a merge of what they
+/// wrote, extrapolated to the whole sweep.
 Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long total, int samples,
-                      double startup, const std::atomic<bool>* cancel) {
+                      int jobs, double startup) {
   Calibration c;
   c.startup = startup;
   ScratchDir scratch;
@@ -110,44 +114,75 @@ Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long tot
     claim_directory(d, origin);
     SweepRunOptions ro;
     ro.output_dir = d;
-    ro.jobs = 1;
+    ro.jobs = jobs;
     ro.shard = shard;
-    ro.cancel = cancel;
     const double t0 = process_cpu_seconds();
     const SweepOutcome out = run_sweep(spec, ro);
     const double cpu = process_cpu_seconds() - t0;
     if (out.interrupted) check_interrupt("calibrating the plan");
     return std::make_pair(cpu, out.total);
   };
+  const long period = static_cast<long>(spec.seeds) * static_cast<long>(spec.controllers.size());
+  const auto stride_for = [&](long per_shard) {
+    long m = std::max<long>(1, total / std::max<long>(1, per_shard));
+    while (m < total && std::gcd(m, period) != 1) ++m;
+    return m;
+  };
   const double t_start = process_cpu_seconds();
   // A shard with no run: what every task pays besides its runs (kMaxRuns + 1 still fits).
   c.empty_shard = run_shard("empty", {static_cast<int>(total), static_cast<int>(total + 1)}).first;
-
-  samples = static_cast<int>(std::min<long>(samples, total));
-  const int shards = std::min(samples, 6);
-  const long per_shard = (samples + shards - 1) / shards;
-  long m = std::max<long>(1, total / per_shard);
-  const long period = static_cast<long>(spec.seeds) * static_cast<long>(spec.controllers.size());
-  while (m < total && std::gcd(m, period) != 1) ++m;
+  const auto record = [&](double cpu, long n) {
+    if (n <= 0) return;
+    c.per_run.push_back(std::max(0.0, cpu - c.empty_shard) / static_cast<double>(n));
+    c.runs.push_back(n);
+  };
+  // A first shard of samples/6 runs gives the cost of a run; the other five are sized so that
+  // all six take about 2 s of CPU (short runs: more of them) and no more than a minute.
+  const int shards = static_cast<int>(std::min<long>(6, total));
+  const long first_size = std::max<long>(1, samples / shards);
+  const long m0 = stride_for(first_size);
+  const auto [cpu0, n0] = run_shard("first", {static_cast<int>(m0 / 2), static_cast<int>(m0)});
+  record(cpu0, n0);
+  const double c0 = c.per_run.empty() ? 0.0 : c.per_run.front();
+  long per_shard = first_size;
+  if (c0 > 0.0) per_shard = std::max(per_shard, static_cast<long>(2.0 / (shards * c0)));
+  if (c0 > 0.0) per_shard = std::min(per_shard, std::max<long>(1, static_cast<long>(10.0 / c0)));
+  per_shard = std::min(per_shard, std::max<long>(1, total / shards));
+  const long m = stride_for(per_shard);
   c.stride = m;
-  const double budget = 60.0;
-  for (int j = 0; j < shards && j < m; ++j) {
+  const std::string main_dir = "shards";
+  for (int j = 1; j < shards && j < m; ++j) {
     const long k = static_cast<long>((j + 0.5) * static_cast<double>(m) / shards);
-    const auto [cpu, n] = run_shard(std::string("s").append(std::to_string(j)),
-                                    {static_cast<int>(k), static_cast<int>(m)});
-    if (n > 0) {
-      c.per_run.push_back(std::max(0.0, cpu - c.empty_shard) / static_cast<double>(n));
-      c.runs.push_back(n);
-    }
-    if (j >= 1 && process_cpu_seconds() - t_start > budget) break;
+    const auto [cpu, n] = run_shard(main_dir, {static_cast<int>(k), static_cast<int>(m)});
+    record(cpu, n);
+    if (j >= 2 && process_cpu_seconds() - t_start > 60.0) break;
+  }
+  // The merge: reading every record of the sweep (here: the sampled ones, the others missing)
+  // and writing the summaries, extrapolated from the records found to the whole sweep.
+  {
+    const std::string d = (fs::path(scratch.path()) / main_dir).string();
+    const double t0 = process_cpu_seconds();
+    const auto records = read_run_records({d}, spec);
+    write_summaries(d, spec, records);
+    const double cpu = process_cpu_seconds() - t0;
+    const double n = static_cast<double>(std::max<size_t>(1, records.size()));
+    c.merge = c.startup + c.empty_shard +
+              std::max(0.0, cpu - c.empty_shard) * static_cast<double>(total) / n;
   }
   c.seconds = process_cpu_seconds() - t_start;
   const auto& v = c.per_run;
   const double k = static_cast<double>(v.size());
-  c.mean = std::accumulate(v.begin(), v.end(), 0.0) / k;
+  // The mean over runs (shards weighted by their run counts), the spread between shards.
+  double runs = 0.0, sum = 0.0;
+  for (size_t i = 0; i < v.size(); ++i) {
+    runs += static_cast<double>(c.runs[i]);
+    sum += v[i] * static_cast<double>(c.runs[i]);
+  }
+  c.mean = sum / runs;
   if (v.size() > 1) {
+    const double plain = std::accumulate(v.begin(), v.end(), 0.0) / k;
     double ss = 0.0;
-    for (const double x : v) ss += (x - c.mean) * (x - c.mean);
+    for (const double x : v) ss += (x - plain) * (x - plain);
     c.sd = std::sqrt(ss / (k - 1.0));
   }
   c.lo = *std::min_element(v.begin(), v.end());
@@ -306,8 +341,10 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   const std::uint64_t total_u = count_runs(spec);
   const long total = static_cast<long>(total_u);
   const int cpus = o.jobs > 0 ? o.jobs : 2;
-  const Calibration cal =
-      calibrate(spec, sweep_origin(o), total, o.calibration_runs, startup, nullptr);
+  const Calibration cal = calibrate(
+      spec, sweep_origin(o), total, o.calibration_runs,
+      std::max(1, std::min<int>(cpus, static_cast<int>(std::thread::hardware_concurrency()))),
+      startup);
   const double task_fixed = cal.startup + cal.empty_shard;
   const double c = cal.mean;
   const double c_hi = std::max(cal.hi, std::isfinite(cal.sd) ? c + 2.0 * cal.sd : cal.hi);
@@ -333,20 +370,22 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   const long runs_per_task = (total + tasks - 1) / tasks;
   const long max_array = o.max_array;
   const long chunks = (tasks + max_array - 1) / max_array;
-  const double task_mean = task_seconds(runs_per_task, c);
-  const double task_upper = task_seconds(runs_per_task, c_hi);
+  const double lone_merge = tasks == 1 ? cal.merge : 0.0;
+  const double task_mean = task_seconds(runs_per_task, c) + lone_merge;
+  const double task_upper = task_seconds(runs_per_task, c_hi) + lone_merge;
   const double limit_auto = std::max(600.0, 2.0 * task_upper);
   const std::string time_written = time_text.empty() ? slurm::format_time(limit_auto) : time_text;
   const std::string merge_written =
-      merge_time != 0 ? o.merge_time
-                      : slurm::format_time(std::max(
-                            3600.0, time_limit > 0 ? static_cast<double>(time_limit) : limit_auto));
+      merge_time != 0 ? o.merge_time : slurm::format_time(std::max(3600.0, 3.0 * cal.merge));
   if (time_limit > 0 && task_upper > static_cast<double>(time_limit))
     std::fprintf(stderr,
                  "warning: --time %s is below the estimated task length (up to %.0f s); tasks "
                  "may be killed at the limit (resubmitting them resumes)\n",
                  time_text.c_str(), task_upper);
-  const double cpu_total = static_cast<double>(total) * c + static_cast<double>(tasks) * task_fixed;
+  // The tasks (a lone unsharded task also writes the summaries), then the merge job.
+  const double cpu_tasks = static_cast<double>(total) * c +
+                           static_cast<double>(tasks) * task_fixed + (tasks == 1 ? cal.merge : 0.0);
+  const double cpu_total = cpu_tasks + cal.merge;
   const double half = cal.per_run.size() > 1
                           ? t_quantile_975(static_cast<long>(cal.per_run.size()) - 1) * cal.sd /
                                 std::sqrt(static_cast<double>(cal.per_run.size()))
@@ -495,6 +534,8 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   else
     std::printf("estimate     %.4g core-hours of CPU, %.4g core-hours allocated\n",
                 cpu_total / 3600.0, tasks * cpus * task_mean / 3600.0);
+  std::printf("merge        ~%s CPU (extrapolated from the calibration's records)\n",
+              span(cal.merge).c_str());
   std::printf("time limit   %s per task (%s), %s for the merge job\n", time_written.c_str(),
               time_text.empty() ? "twice the upper estimate, at least 10 min" : "given",
               merge_written.c_str());
