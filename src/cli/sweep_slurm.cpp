@@ -150,25 +150,28 @@ Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long tot
   per_shard = std::min(per_shard, std::max<long>(1, total / shards));
   const long m = stride_for(per_shard);
   c.stride = m;
-  const std::string main_dir = "shards";
+  // Each shard in a directory of its own: a shard's resume scan then finds no other's records.
   for (int j = 1; j < shards && j < m; ++j) {
     const long k = static_cast<long>((j + 0.5) * static_cast<double>(m) / shards);
-    const auto [cpu, n] = run_shard(main_dir, {static_cast<int>(k), static_cast<int>(m)});
+    const auto [cpu, n] = run_shard(std::string("s").append(std::to_string(j)),
+                                    {static_cast<int>(k), static_cast<int>(m)});
     record(cpu, n);
     if (j >= 2 && process_cpu_seconds() - t_start > 60.0) break;
   }
-  // The merge: reading every record of the sweep (here: the sampled ones, the others missing)
-  // and writing the summaries, extrapolated from the records found to the whole sweep.
-  {
-    const std::string d = (fs::path(scratch.path()) / main_dir).string();
+  // The merge: reading every record of the sweep and writing the summaries. Measured on the
+  // directory without records (what a merge pays whatever it finds) and on one shard's (the
+  // cost per record found), extrapolated to every run of the sweep.
+  const auto merge_cpu = [&](const std::string& name) {
+    const std::string d = (fs::path(scratch.path()) / name).string();
     const double t0 = process_cpu_seconds();
     const auto records = read_run_records({d}, spec);
     write_summaries(d, spec, records);
-    const double cpu = process_cpu_seconds() - t0;
-    const double n = static_cast<double>(std::max<size_t>(1, records.size()));
-    c.merge = c.startup + c.empty_shard +
-              std::max(0.0, cpu - c.empty_shard) * static_cast<double>(total) / n;
-  }
+    return std::make_pair(process_cpu_seconds() - t0, static_cast<double>(records.size()));
+  };
+  const double merge_fixed = merge_cpu("empty").first;
+  const auto [merge_some, found] = merge_cpu(c.runs.size() > 1 ? "s1" : "first");
+  const double per_record = found > 0 ? std::max(0.0, merge_some - merge_fixed) / found : 0.0;
+  c.merge = c.startup + merge_fixed + per_record * static_cast<double>(total);
   c.seconds = process_cpu_seconds() - t_start;
   const auto& v = c.per_run;
   const double k = static_cast<double>(v.size());
