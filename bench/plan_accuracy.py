@@ -4,8 +4,8 @@
 For each size (1e3, 1e4, 1e5 runs by default) a grid sweep of the paper's scenario -- four
 controllers x run durations {1, 3} s x observer gains k_df x seeds, so runs differ in cost by
 3x and more -- is planned (`sweep --plan -j 2`), then run exactly as the plan's array tasks
-would run it: `sweep --shard k/T -j 2 -q` for every k of the plan's T tasks, one after the
-other, each as a child process whose CPU time (user + system, from wait4) is summed. The
+would run it: `sweep --shard k/T -j J -q` for every k of the plan's T tasks (J = --jobs,
+default 1; the plan's tasks have 2 CPUs, on a cluster each their own), one after the other, each as a child process whose CPU time (user + system, from wait4) is summed. The
 merge is timed apart (it is its own job). The plan is repeated (--plans, default 3) to show
 the spread of the estimate itself.
 
@@ -92,6 +92,9 @@ def main():
     ap.add_argument("--sizes", default="1e3,1e4,1e5")
     ap.add_argument("--plans", type=int, default=3)
     ap.add_argument("--json")
+    ap.add_argument("--jobs", default="1",
+                    help="threads of each task (default 1: on a machine whose cores are shared, more "
+                         "threads than free cores inflate the CPU time; a cluster task has its own)")
     ap.add_argument("--keep", action="store_true", help="keep the scratch directory")
     a = ap.parse_args()
     binary = os.path.realpath(a.binary)
@@ -112,7 +115,7 @@ def main():
             c0, t0 = children_cpu(), time.monotonic()
             for k in range(p["tasks"]):
                 rc, _, err, _ = run_child([binary, "sweep", sweep, "-o", out_dir, "--shard", f"{k}/{p['tasks']}",
-                                           "-j", "2", "-q"])
+                                           "-j", a.jobs, "-q"])
                 if rc != 0:
                     sys.exit(f"task {k} failed ({rc}): {err}")
             cpu, wall = children_cpu() - c0, time.monotonic() - t0

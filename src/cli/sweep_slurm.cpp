@@ -16,7 +16,6 @@
 #include <numeric>
 #include <set>
 #include <sstream>
-#include <thread>
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/interrupt.hpp"
@@ -101,11 +100,13 @@ std::uint64_t count_runs(const SweepSpec& spec) {
 
 /// Sample shards of the sweep: shards k of a stride M through the canonical order (M coprime to
 /// seeds x controllers, so each shard meets every controller and many seeds), run as the array
-/// tasks run them (run_sweep, `jobs` threads). At least `samples` runs and about 2 s of CPU in
+/// tasks run them (run_sweep) on one thread: a task's threads have cores of their own, where
+/// the CPU per run does not depend on their number (on a login node shared with other users,
+/// more threads would measure the contention). At least `samples` runs and about 2 s of CPU in
 /// six shards, where the sweep has them; at most about a minute. Then a merge of what they
 /// wrote, extrapolated to the whole sweep.
 Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long total, int samples,
-                      int jobs, double startup) {
+                      double startup) {
   Calibration c;
   c.startup = startup;
   ScratchDir scratch;
@@ -114,7 +115,7 @@ Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long tot
     claim_directory(d, origin);
     SweepRunOptions ro;
     ro.output_dir = d;
-    ro.jobs = jobs;
+    ro.jobs = 1;
     ro.shard = shard;
     const double t0 = process_cpu_seconds();
     const SweepOutcome out = run_sweep(spec, ro);
@@ -344,10 +345,7 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   const std::uint64_t total_u = count_runs(spec);
   const long total = static_cast<long>(total_u);
   const int cpus = o.jobs > 0 ? o.jobs : 2;
-  const Calibration cal = calibrate(
-      spec, sweep_origin(o), total, o.calibration_runs,
-      std::max(1, std::min<int>(cpus, static_cast<int>(std::thread::hardware_concurrency()))),
-      startup);
+  const Calibration cal = calibrate(spec, sweep_origin(o), total, o.calibration_runs, startup);
   const double task_fixed = cal.startup + cal.empty_shard;
   const double c = cal.mean;
   const double c_hi = std::max(cal.hi, std::isfinite(cal.sd) ? c + 2.0 * cal.sd : cal.hi);
