@@ -52,6 +52,12 @@ set_tests_properties(slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRU
 add_test(NAME slurm_plan_scripts COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/slurm/plan_scripts.py
          $<TARGET_FILE:dobibs-sim>)
 set_tests_properties(slurm_plan_scripts PROPERTIES TIMEOUT 300)
+# The container recipe on a debootstrap'ed Debian 12 (runtime packages only, uid 1000), the
+# installed build, a sharded sweep and the --container scripts in it; skipped unless the root
+# file system is cached (scripts/container/rootfs_test.sh makes it, ~2 min).
+add_test(NAME container_rootfs COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/container/rootfs_test.sh
+         --if-cached ${CMAKE_BINARY_DIR})
+set_tests_properties(container_rootfs PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 add_test(NAME cli_controller_channels COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/controller_channels.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_eval_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller.py
