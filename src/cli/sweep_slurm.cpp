@@ -160,19 +160,25 @@ Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long tot
     if (j >= 2 && process_cpu_seconds() - t_start > 60.0) break;
   }
   // The merge: reading every record of the sweep and writing the summaries. Measured on the
-  // directory without records (what a merge pays whatever it finds) and on one shard's (the
-  // cost per record found), extrapolated to every run of the sweep.
-  const auto merge_cpu = [&](const std::string& name) {
-    const std::string d = (fs::path(scratch.path()) / name).string();
+  // sample shards' directories (the cost per record found) and on as many record-free ones
+  // (what a merge pays whatever it finds), extrapolated to every run of the sweep.
+  std::vector<std::string> sample_dirs, empty_dirs;
+  sample_dirs.push_back((fs::path(scratch.path()) / "first").string());
+  for (size_t j = 1; j < c.runs.size(); ++j)
+    sample_dirs.push_back((fs::path(scratch.path()) / ("s" + std::to_string(j))).string());
+  empty_dirs.assign(sample_dirs.size(), (fs::path(scratch.path()) / "empty").string());
+  const std::string summaries = (fs::path(scratch.path()) / "empty").string();
+  const auto merge_cpu = [&](const std::vector<std::string>& dirs) {
     const double t0 = process_cpu_seconds();
-    const auto records = read_run_records({d}, spec);
-    write_summaries(d, spec, records);
+    const auto records = read_run_records(dirs, spec);
+    write_summaries(summaries, spec, records);
     return std::make_pair(process_cpu_seconds() - t0, static_cast<double>(records.size()));
   };
-  const double merge_fixed = merge_cpu("empty").first;
-  const auto [merge_some, found] = merge_cpu(c.runs.size() > 1 ? "s1" : "first");
+  const double merge_fixed = merge_cpu(empty_dirs).first;
+  const auto [merge_some, found] = merge_cpu(sample_dirs);
   const double per_record = found > 0 ? std::max(0.0, merge_some - merge_fixed) / found : 0.0;
-  c.merge = c.startup + merge_fixed + per_record * static_cast<double>(total);
+  const double fixed_one = merge_fixed / static_cast<double>(empty_dirs.size());
+  c.merge = c.startup + fixed_one + per_record * static_cast<double>(total);
   c.seconds = process_cpu_seconds() - t_start;
   const auto& v = c.per_run;
   const double k = static_cast<double>(v.size());
