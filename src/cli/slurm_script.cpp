@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
+#include <string_view>
 #include <vector>
 
 #include "dobibs/io/config.hpp"
@@ -90,6 +91,11 @@ std::string shell_quote(const std::string& word) {
 }
 
 std::string sbatch_quote(const std::string& value) {
+  bool plain = !value.empty();
+  for (const char c : value)
+    plain = plain && (std::isalnum(static_cast<unsigned char>(c)) ||
+                      std::string_view("_.,:+=@/%-").find(c) != std::string_view::npos);
+  if (plain) return value;
   std::string q = "\"";
   for (const char c : value) {
     if (c == '"' || c == '\\') q += '\\';

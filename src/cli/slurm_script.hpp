@@ -14,7 +14,8 @@ std::string shown(const std::string& value);
 /// One word for a POSIX shell: single-quoted, each ' written as '\''.
 std::string shell_quote(const std::string& word);
 /// A value on an #SBATCH line. sbatch splits those lines like a shell (whitespace separates,
-/// an unquoted # starts a comment, double quotes group): double-quoted, with " and \ escaped.
+/// an unquoted # starts a comment, double quotes group): as it is when it holds only letters,
+/// digits and _ . , : + = @ / % -, else double-quoted with " and \ escaped.
 std::string sbatch_quote(const std::string& value);
 /// A path inside an #SBATCH --output/--error filename pattern, before the pattern's own part:
 /// % doubled (SLURM would expand %A, %j, ... in it), then sbatch_quote'd by the caller.
