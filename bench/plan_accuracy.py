@@ -96,6 +96,8 @@ def main():
                     help="threads of each task (default 1: on a machine whose cores are shared, more "
                          "threads than free cores inflate the CPU time; a cluster task has its own)")
     ap.add_argument("--keep", action="store_true", help="keep the scratch directory")
+    ap.add_argument("--measured", help="a --json FILE of an earlier run: plan again (--plans times) and "
+                                       "compare with its measured core-hours instead of running the sweeps")
     a = ap.parse_args()
     binary = os.path.realpath(a.binary)
     repo = os.path.realpath(os.path.join(os.path.dirname(__file__), ".."))
@@ -110,6 +112,23 @@ def main():
                 f.write(sweep_yaml(repo, gains, seeds))
             plans = [plan(binary, sweep, os.path.join(work, f"plan{runs}_{i}")) for i in range(a.plans)]
             p = plans[0]
+            if a.measured:
+                old = [r for r in json.load(open(a.measured)) if r["runs"] == runs]
+                if not old:
+                    sys.exit(f"{a.measured} has no measurement of {runs} runs")
+                m = old[0]
+                if any(q["tasks"] != m["tasks"] for q in plans):
+                    sys.exit(f"{runs} runs: the plans' task counts {[q['tasks'] for q in plans]} differ from "
+                             f"the measured sweep's {m['tasks']}")
+                est = [q["core_hours"] for q in plans]
+                r = dict(m, estimate_core_hours=est, estimate_interval=p["interval"],
+                         plan_per_run_ms=[q["per_run_ms"] for q in plans],
+                         ratio=[e / m["measured_core_hours"] for e in est])
+                results.append(r)
+                print(f"{runs:>7} runs, {p['tasks']} task(s): estimates {', '.join(f'{e:.4g}' for e in est)} core-h; "
+                      f"measured earlier {m['measured_core_hours']:.4g} core-h; ratio {min(r['ratio']):.3f} to "
+                      f"{max(r['ratio']):.3f}", flush=True)
+                continue
             out_dir = os.path.join(work, f"run{runs}")
             shutil.rmtree(out_dir, ignore_errors=True)
             c0, t0 = children_cpu(), time.monotonic()

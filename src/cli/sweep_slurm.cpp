@@ -89,7 +89,8 @@ struct Calibration {
   double empty_shard = 0.0;     ///< CPU of a shard with no run (listing, resume scan) [s]
   double merge = 0.0;           ///< CPU of merging the whole sweep, extrapolated [s]
   double seconds = 0.0;         ///< CPU the calibration took [s]
-  double mean = 0.0, sd = NAN, lo = 0.0, hi = 0.0;
+  double mean = 0.0;            ///< the median of per_run [s]
+  double sd = NAN, lo = 0.0, hi = 0.0;
 };
 
 std::uint64_t count_runs(const SweepSpec& spec) {
@@ -102,7 +103,7 @@ std::uint64_t count_runs(const SweepSpec& spec) {
 /// seeds x controllers, so each shard meets every controller and many seeds), run as the array
 /// tasks run them (run_sweep) on one thread: a task's threads have cores of their own, where
 /// the CPU per run does not depend on their number (on a login node shared with other users,
-/// more threads would measure the contention). At least `samples` runs and about 2 s of CPU in
+/// more threads would measure the contention). At least `samples` runs and about 3 s of CPU in
 /// six shards, where the sweep has them; at most about a minute. Then a merge of what they
 /// wrote, extrapolated to the whole sweep.
 Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long total, int samples,
@@ -138,7 +139,7 @@ Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long tot
     c.runs.push_back(n);
   };
   // A first shard of samples/6 runs gives the cost of a run; the other five are sized so that
-  // all six take about 2 s of CPU (short runs: more of them) and no more than a minute.
+  // all six take about 3 s of CPU (short runs: more of them) and no more than a minute.
   const int shards = static_cast<int>(std::min<long>(6, total));
   const long first_size = std::max<long>(1, samples / shards);
   const long m0 = stride_for(first_size);
@@ -146,7 +147,7 @@ Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long tot
   record(cpu0, n0);
   const double c0 = c.per_run.empty() ? 0.0 : c.per_run.front();
   long per_shard = first_size;
-  if (c0 > 0.0) per_shard = std::max(per_shard, static_cast<long>(2.0 / (shards * c0)));
+  if (c0 > 0.0) per_shard = std::max(per_shard, static_cast<long>(3.0 / (shards * c0)));
   if (c0 > 0.0) per_shard = std::min(per_shard, std::max<long>(1, static_cast<long>(10.0 / c0)));
   per_shard = std::min(per_shard, std::max<long>(1, total / shards));
   const long m = stride_for(per_shard);
@@ -182,13 +183,13 @@ Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long tot
   c.seconds = process_cpu_seconds() - t_start;
   const auto& v = c.per_run;
   const double k = static_cast<double>(v.size());
-  // The mean over runs (shards weighted by their run counts), the spread between shards.
-  double runs = 0.0, sum = 0.0;
-  for (size_t i = 0; i < v.size(); ++i) {
-    runs += static_cast<double>(c.runs[i]);
-    sum += v[i] * static_cast<double>(c.runs[i]);
-  }
-  c.mean = sum / runs;
+  // Each shard is a sample of the whole sweep, so the shards differ by chance and by what else
+  // ran on the machine meanwhile (CPU time grows when other processes share the caches): the
+  // median of the shards' costs per run resists a burst of load; the spread is reported.
+  std::vector<double> sorted = v;
+  std::sort(sorted.begin(), sorted.end());
+  const size_t mid = sorted.size() / 2;
+  c.mean = sorted.size() % 2 ? sorted[mid] : 0.5 * (sorted[mid - 1] + sorted[mid]);
   if (v.size() > 1) {
     const double plain = std::accumulate(v.begin(), v.end(), 0.0) / k;
     double ss = 0.0;
@@ -335,15 +336,20 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
       throw ConfigError("--container: expected an image path or URI, got '" + slurm::shown(image) +
                         "'");
     }
-    bind_dirs.push_back(output_abs);
-    for (const auto& d : input_directories(spec)) bind_dirs.push_back(d + ":" + d + ":ro");
+    // Read-only inputs first, the output directory last: a later bind is mounted over an
+    // earlier one, so an output directory inside an input's directory stays writable.
+    const auto inside = [](const std::string& d, const std::string& root) {
+      return d == root || (d.rfind(root, 0) == 0 && (root == "/" || d[root.size()] == '/'));
+    };
+    for (const auto& d : input_directories(spec)) {
+      slurm::check_path(d, "a sweep input's directory", true);
+      if (!inside(d, output_abs)) bind_dirs.push_back(d + ":" + d + ":ro");
+    }
     for (const auto& b : o.bind) {
       slurm::check_path(b, "--bind", true);
-      const std::string abs = fs::absolute(b).lexically_normal().string();
-      bind_dirs.push_back(abs);
+      bind_dirs.push_back(fs::absolute(b).lexically_normal().string());
     }
-    for (const auto& d : input_directories(spec))
-      slurm::check_path(d, "a sweep input's directory", true);
+    bind_dirs.push_back(output_abs);
     for (const auto& b : bind_dirs) binds += (binds.empty() ? "" : ",") + b;
   }
 
@@ -516,7 +522,7 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   for (const long n : cal.runs) sampled += n;
   std::printf(
       "calibration  %ld runs in %zu shards of the sweep (stride %ld), %.2f s CPU: %s CPU "
-      "per run",
+      "per run (median of the shards)",
       sampled, cal.runs.size(), cal.stride, cal.seconds, ms(c).c_str());
   if (cal.per_run.size() > 1)
     std::printf(" (sd %s between the shards, %.0f %%; range %s to %s)\n", ms(cal.sd).c_str(),
