@@ -390,6 +390,11 @@ int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& 
   const std::string time_written = time_text.empty() ? slurm::format_time(limit_auto) : time_text;
   const std::string merge_written =
       merge_time != 0 ? o.merge_time : slurm::format_time(std::max(3600.0, 3.0 * cal.merge));
+  if (o.plan_tasks > 0 && tasks > 1 && task_mean < 60.0)
+    std::fprintf(stderr,
+                 "warning: --tasks %ld makes tasks of ~%.1f s each; schedulers throttle floods of "
+                 "short jobs: without --tasks they are sized by --task-time (%s)\n",
+                 tasks, task_mean, slurm::format_time(static_cast<double>(task_time)).c_str());
   if (time_limit > 0 && task_upper > static_cast<double>(time_limit))
     std::fprintf(stderr,
                  "warning: --time %s is below the estimated task length (up to %.0f s); tasks "
