@@ -316,6 +316,8 @@ def main():
         ("plain", [], "o", "sweep.yaml", "", {}, False, "plan-test"),
         ("output_dir_hostile", [], hostile_dir, "sweep.yaml", "", {}, False, "plan-test"),
         ("output_dir_long", [], "d" * 200, "sweep.yaml", "", {}, False, "plan-test"),
+        ("output_dir_placeholders", ["--set", "duration=0.5"], "@SETS@ @EXEC@ @OUTPUT_Q@", "sweep.yaml", "", {},
+         False, "plan-test"),
         ("sweep_path_hostile", [], "o", "sw $(touch canary) `x` 'q\" %j é.yaml", "", {}, False, "plan-test"),
         ("sweep_name_odd", [], "o", "sweep.yaml", "", {}, False, "n+1.x-y_z"),
         ("site_values", ["--partition", "short,long", "--account", "proj-1.x+y", "--mem", "2GB", "--time",
