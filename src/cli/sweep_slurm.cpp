@@ -89,6 +89,7 @@ struct Calibration {
   double empty_shard = 0.0;     ///< CPU of a shard with no run (listing, resume scan) [s]
   double merge = 0.0;           ///< CPU of merging the whole sweep, extrapolated [s]
   double seconds = 0.0;         ///< CPU the calibration took [s]
+  std::string first_dir;        ///< the scratch directory of the first sample shard
   double mean = 0.0;            ///< the median of per_run [s]
   double sd = NAN, lo = 0.0, hi = 0.0;
 };
@@ -138,17 +139,34 @@ Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long tot
     c.per_run.push_back(std::max(0.0, cpu - c.empty_shard) / static_cast<double>(n));
     c.runs.push_back(n);
   };
-  // A first shard of samples/6 runs gives the cost of a run; the other five are sized so that
-  // all six take about 3 s of CPU (short runs: more of them) and no more than a minute.
+  // A first shard gives the cost of a run. Each shard also pays the listing and resume scan of
+  // the whole sweep (empty_shard), so the first is grown until its runs cost several times
+  // that; the other five are then sized so that their runs cost at least five times the scan
+  // and all six about 3 s of CPU (short runs: more of them), within about a minute.
   const int shards = static_cast<int>(std::min<long>(6, total));
-  const long first_size = std::max<long>(1, samples / shards);
-  const long m0 = stride_for(first_size);
-  const auto [cpu0, n0] = run_shard("first", {static_cast<int>(m0 / 2), static_cast<int>(m0)});
-  record(cpu0, n0);
-  const double c0 = c.per_run.empty() ? 0.0 : c.per_run.front();
+  long first_size = std::max<long>(1, samples / shards);
+  double c0 = 0.0;
+  for (int attempt = 0;; ++attempt) {
+    const long m0 = stride_for(first_size);
+    const auto [cpu0, n0] = run_shard(std::string("first").append(std::to_string(attempt)),
+                                      {static_cast<int>(m0 / 2), static_cast<int>(m0)});
+    const double runs_cpu = cpu0 - c.empty_shard;
+    const bool enough = runs_cpu > 4.0 * c.empty_shard || n0 >= total / shards ||
+                        process_cpu_seconds() - t_start > 20.0;
+    if (enough && n0 > 0) {
+      record(cpu0, n0);
+      c0 = c.per_run.front();
+      c.first_dir = std::string("first").append(std::to_string(attempt));
+      break;
+    }
+    first_size = std::min<long>(total, 4 * std::max<long>(first_size, n0));
+  }
   long per_shard = first_size;
-  if (c0 > 0.0) per_shard = std::max(per_shard, static_cast<long>(3.0 / (shards * c0)));
-  if (c0 > 0.0) per_shard = std::min(per_shard, std::max<long>(1, static_cast<long>(10.0 / c0)));
+  if (c0 > 0.0) {
+    per_shard = std::max(per_shard, static_cast<long>(3.0 / (shards * c0)));
+    per_shard = std::max(per_shard, static_cast<long>(5.0 * c.empty_shard / c0));
+    per_shard = std::min(per_shard, std::max<long>(1, static_cast<long>(10.0 / c0)));
+  }
   per_shard = std::min(per_shard, std::max<long>(1, total / shards));
   const long m = stride_for(per_shard);
   c.stride = m;
@@ -164,7 +182,7 @@ Calibration calibrate(const SweepSpec& spec, const SweepOrigin& origin, long tot
   // sample shards' directories (the cost per record found) and on as many record-free ones
   // (what a merge pays whatever it finds), extrapolated to every run of the sweep.
   std::vector<std::string> sample_dirs, empty_dirs;
-  sample_dirs.push_back((fs::path(scratch.path()) / "first").string());
+  sample_dirs.push_back((fs::path(scratch.path()) / c.first_dir).string());
   for (size_t j = 1; j < c.runs.size(); ++j)
     sample_dirs.push_back((fs::path(scratch.path()) / ("s" + std::to_string(j))).string());
   empty_dirs.assign(sample_dirs.size(), (fs::path(scratch.path()) / "empty").string());
