@@ -44,13 +44,16 @@ endif()
 configure_file(src/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONLY)
 
 # Core: model, controllers, references, wind, sensors, metrics. Eigen only.
-# Every law in src/core/controllers/ is built (adding one needs no edit here).
+# Every law in src/core/controllers/ and wind model in src/core/wind/ is built (adding one
+# needs no edit here).
 file(GLOB DOBIBS_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/controllers/*.cpp)
+file(GLOB DOBIBS_WIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/wind/*.cpp)
 add_library(dobibs_core
   src/core/trajectory.cpp
   src/core/dobibs_controller.cpp
   src/core/controller_registry.cpp
   ${DOBIBS_CONTROLLER_SOURCES}
+  ${DOBIBS_WIND_SOURCES}
   src/core/plant.cpp
   src/core/wind.cpp
   src/core/turbulence.cpp

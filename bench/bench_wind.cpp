@@ -8,7 +8,7 @@ using namespace dobibs;
 
 static void wind_step(benchmark::State& st, WindParams::Model model) {
   WindParams p;
-  p.model = model;
+  p.select(model);
   WindProcess w(p, 1);
   for (auto _ : st) {
     w.step();

@@ -16,8 +16,11 @@
 #include <vector>
 
 #include "dobibs/core/controller_registry.hpp"
+#include "dobibs/core/wind.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
+#include "dobibs/io/sweep.hpp"
+#include "dobibs/sim/simulator.hpp"
 
 using namespace dobibs;
 namespace fs = std::filesystem;
@@ -316,7 +319,9 @@ TEST_F(ConfigTempDir, SectionGivenAsAFileName) {
   EXPECT_EQ(s.vehicle.arm_length, 0.2);
   EXPECT_EQ(s.wind.model, WindParams::Model::kConstant);
   EXPECT_EQ(s.wind.mean, Vec3(1, 2, 0));
-  EXPECT_EQ(s.wind.sigma, Vec3(6, 8, 0));  // the paper's, merged under the file's keys
+  // constant is another model than the paper's ou: its keys (sigma, time_constant) are dropped.
+  EXPECT_TRUE(std::holds_alternative<SteadyWind>(s.wind.params));
+  EXPECT_EQ(s.wind.step, 0.004);  // a common key: the paper's, merged under the file's keys
 }
 
 TEST_F(ConfigTempDir, TypeChangeReplacesTheTrajectory) {
@@ -431,9 +436,9 @@ TEST(ConfigSchema, SectionsAndVariantsComeFromOneTable) {
       "vehicle", "actuator",   "disturbance", "wind",   "sensors", "controller", "trajectory",
       "initial", "integrator", "output",      "limits", "metrics", "sitl"};
   EXPECT_EQ(sections, expected);
-  ASSERT_NE(find_variant_section("trajectory"), nullptr);
-  EXPECT_STREQ(find_variant_section("trajectory")->default_type, "figure8");
-  EXPECT_EQ(find_variant_section("vehicle"), nullptr);
+  ASSERT_NE(find_choice_section("trajectory"), nullptr);
+  EXPECT_EQ(find_choice_section("trajectory")->default_tag, "figure8");
+  EXPECT_EQ(find_choice_section("vehicle"), nullptr);
   // The loader's controller names are the registry's, in its order.
   ASSERT_EQ(controller_type_names().size(), controller_registry().size());
   for (size_t i = 0; i < controller_registry().size(); ++i)
@@ -693,7 +698,7 @@ TEST(ConfigActuator, AllocationKeyAndItsChecks) {
 TEST(WorkLimit, EstimateCountsEachKindOfEvent) {
   Scenario s = default_scenario();
   s.duration = 100.0;
-  s.wind.model = WindParams::Model::kOrnsteinUhlenbeck;
+  s.wind.select(WindParams::Model::kOrnsteinUhlenbeck);
   s.wind.step = 0.01;              // 10 000 wind steps x 1
   s.sensors.position.rate = 50.0;  // 5 000 samples x 1
   s.sensors.velocity.rate = 0.0;
@@ -785,4 +790,304 @@ TEST_F(ConfigTempDir, AnInputsReusedInodeIsNotTakenForTheInput) {
   }
   if (reused.empty()) GTEST_SKIP() << "the file system did not reuse the inode in 200 files";
   EXPECT_NO_THROW(check_replaceable_output(reused)) << reused << " has the deleted input's inode";
+}
+
+// ---------------------------------------------------------------------------------------------
+// "One of N" sections: one rule for every section whose tag selects a variant alternative
+// (config.hpp, ChoiceSection)
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+/// The node at a dotted path of the dump of `s`, as one-line YAML; "" when absent.
+std::string dumped(const Scenario& s, const std::string& dotted) {
+  const ConfigNode t = parse_yaml(dump_scenario(s), "dump");
+  const ConfigNode* n = &t;
+  std::stringstream parts(dotted);
+  for (std::string k; n && std::getline(parts, k, '.');) n = n->find(k);
+  return n ? emit_node_flow(*n) : "";
+}
+
+/// One choice section, a base that sets a key of its alternative and a common key, a tag of
+/// another alternative with a key of its own, and another tag of the base's alternative.
+struct ChoiceCase {
+  const char* section;
+  const char* tag;
+  const char* base;     // the section's mapping in the base file
+  const char* old_key;  // a key of the base's alternative, and its value there
+  const char* old_value;
+  const char* common_key;  // a common key set by the base (or nullptr), and its value
+  const char* common_value;
+  const char* other_tag;  // selects another alternative, whose key new_key = new_value
+  const char* new_key;
+  const char* new_value;
+  const char* same_tag;  // selects the base's alternative
+  std::string key(const char* k) const { return std::string(section) + "." + k; }
+  std::string set(const char* k, const char* v) const { return key(k) + "=" + v; }
+};
+
+const ChoiceCase kChoiceCases[] = {
+    {"controller", "type", "{rate: 500, gains: {k1: 3}}", "gains.k1", "3", "rate", "500", "se3",
+     "se3.k_v", "[7, 7, 7]", "bs"},
+    {"wind", "model", "{model: ou, mean: [0, -3, 0], sigma: [1, 2, 0]}", "sigma", "[1, 2, 0]",
+     "mean", "[0, -3, 0]", "dryden", "turbulence.severity", "moderate", "jmavsim"},
+    {"disturbance", "model",
+     "{model: linear_drag, linear_coefficient: 0.05, aero: {rotor_drag: 0.01}}",
+     "linear_coefficient", "0.05", "aero.rotor_drag", "0.01", "quadratic_drag",
+     "quadratic_coefficient", "0.02", "linear_drag"},
+    {"trajectory", "type", "{type: figure8, A: 2.5}", "A", "2.5", nullptr, nullptr, "circle",
+     "radius", "2", "figure8"},
+};
+
+/// The other alternative is in force: the old key is gone (loading would refuse it otherwise),
+/// the common key is the base's, the new alternative starts from its defaults.
+void expect_switched(const Scenario& s, const ChoiceCase& c) {
+  EXPECT_EQ(dumped(s, c.key(c.tag)), c.other_tag);
+  EXPECT_EQ(dumped(s, c.key(c.old_key)), "");
+  if (c.common_key) {
+    EXPECT_EQ(dumped(s, c.key(c.common_key)), c.common_value);
+  }
+}
+/// The same alternative under another tag: every key of the base is kept.
+void expect_kept(const Scenario& s, const ChoiceCase& c) {
+  EXPECT_EQ(dumped(s, c.key(c.tag)), c.same_tag);
+  EXPECT_EQ(dumped(s, c.key(c.old_key)), c.old_value);
+  if (c.common_key) {
+    EXPECT_EQ(dumped(s, c.key(c.common_key)), c.common_value);
+  }
+}
+
+}  // namespace
+
+TEST(ConfigChoice, TheChoiceSectionsComeFromTheSchema) {
+  std::vector<std::string> paths;
+  for (const auto& c : choice_sections()) paths.push_back(c.path);
+  EXPECT_EQ(paths, (std::vector<std::string>{"disturbance", "wind", "controller", "trajectory"}));
+  const ChoiceSection* w = find_choice_section("wind");
+  ASSERT_TRUE(w);
+  EXPECT_EQ(w->tag, "model");
+  EXPECT_EQ(w->default_tag, "ou");
+  EXPECT_EQ(w->common, (std::vector<std::string>{"model", "mean", "step"}));
+  EXPECT_EQ(w->alternative("ou"), w->alternative("jmavsim"));
+  EXPECT_EQ(w->alternative("dryden"), w->alternative("von_karman"));
+  EXPECT_NE(w->alternative("ou"), w->alternative("dryden"));
+  EXPECT_EQ(w->alternative("none"), w->alternative("constant"));
+  EXPECT_FALSE(w->alternative("kaimal"));
+  EXPECT_EQ(w->alternative_keys.at(*w->alternative("gust")), std::vector<std::string>{"gust"});
+  EXPECT_EQ(
+      find_choice_section("controller")->common,
+      (std::vector<std::string>{"type", "mode", "rate", "discretisation", "loop_rates", "model"}));
+  EXPECT_EQ(find_choice_section("disturbance")->common,
+            (std::vector<std::string>{"model", "aero"}));
+  EXPECT_EQ(find_choice_section("trajectory")->common, std::vector<std::string>{"type"});
+}
+
+TEST_F(ConfigTempDir, EveryRouteDropsTheOldAlternativesKeysByTheSameRule) {
+  for (const ChoiceCase& c : kChoiceCases) {
+    SCOPED_TRACE(c.section);
+    const std::string name = c.section;
+    const std::string base = write(name + "_base.yaml", paper_base() + name + ": " + c.base + "\n");
+    const Scenario b = load_scenario(base);  // the base itself: its alternative with both keys
+    EXPECT_EQ(dumped(b, c.key(c.old_key)), c.old_value);
+    const std::string other_map = name + ": {" + c.tag + ": " + c.other_tag + "}";
+    const std::string same_map = name + ": {" + c.tag + ": " + c.same_tag + "}";
+
+    // base: a file on top of the base with another tag, or another tag of the same alternative.
+    expect_switched(load_scenario(write(name + "_other.yaml", "base: " + base + "\n" + other_map)),
+                    c);
+    expect_kept(load_scenario(write(name + "_same.yaml", "base: " + base + "\n" + same_map)), c);
+
+    // --set of the tag, also after a key of the new alternative in the same batch (a batch's
+    // tags are applied first), of the section's mapping, and of a tag of the same alternative.
+    const Scenario s1 =
+        load_scenario(base, {c.set(c.new_key, c.new_value), c.set(c.tag, c.other_tag)});
+    expect_switched(s1, c);
+    EXPECT_EQ(dumped(s1, c.key(c.new_key)), c.new_value);
+    expect_switched(load_scenario(base, {name + "={" + c.tag + ": " + c.other_tag + "}"}), c);
+    expect_kept(load_scenario(base, {c.set(c.tag, c.same_tag)}), c);
+    // A key of the old alternative with the new tag in the same batch: refused by name.
+    const std::string old_first =
+        std::string(c.old_key).substr(0, std::string(c.old_key).find('.'));
+    expect_contains(
+        config_error([&] {
+          load_scenario(base, {c.set(c.tag, c.other_tag), c.set(c.old_key, c.old_value)});
+        }),
+        {"--set " + c.key(c.old_key) + ": " + c.key(old_first.c_str()) + ": a key of ",
+         "not of " + c.key(c.tag) + " " + c.other_tag,
+         "only the chosen alternative's keys are read; expected one of: "});
+
+    // A sweep: the scenario's set:, a grid axis of the tag, per_controller of the tag (and
+    // controllers: for the controller section, whose tag a sweep sets itself).
+    const bool ctl = name == "controller";
+    const std::string sweep = write(
+        name + "_sweep.yaml",
+        "controllers: " +
+            (ctl ? "[dob_ibs, " + std::string(c.other_tag) + ", " + c.same_tag + "]"
+                 : std::string("[dob_ibs, bs]")) +
+            "\nscenarios:\n  - {name: a, file: " + base + "}\n  - {name: b, file: " + base +
+            ", set: {" + c.key(c.tag) + ": " + c.other_tag + "}}\n" +
+            (ctl ? std::string()
+                 : "grid: {" + c.key(c.tag) + ": [" + c.other_tag + ", " + c.same_tag +
+                       "]}\nper_controller: {bs: {" + c.key(c.tag) + ": " + c.other_tag + "}}\n"));
+    const SweepSpec spec = load_sweep(sweep);
+    for (const auto& r : expand(spec)) {
+      SCOPED_TRACE(r.id);
+      const Scenario s = resolve_run(spec, r);
+      const std::string tag = dumped(s, c.key(c.tag));
+      // Scenario a with no switch on the way keeps the base's keys; anything that went through
+      // another alternative starts from the defaults.
+      const bool straight = r.scenario == 0 && (ctl || r.controller != ControllerParams::Type::kBS);
+      if (tag == c.other_tag) {
+        expect_switched(s, c);
+      } else if (straight) {
+        EXPECT_EQ(dumped(s, c.key(c.old_key)), c.old_value);
+      } else {
+        EXPECT_NE(dumped(s, c.key(c.old_key)), c.old_value);  // dropped on the way: a default
+        EXPECT_NE(dumped(s, c.key(c.old_key)), "");
+      }
+      if (c.common_key) {
+        EXPECT_EQ(dumped(s, c.key(c.common_key)), c.common_value);
+      }
+    }
+  }
+}
+
+TEST(ConfigChoice, TheRuleOnTrees) {
+  // The one function: a tag drops the keys its alternative does not declare and, when it
+  // switches alternatives, the old alternative's; common keys, keys of the new alternative set
+  // before its tag and keys of no alternative (the loader reports them) stay. An unknown tag
+  // (which the loader reports) keeps everything.
+  const ChoiceSection& w = *find_choice_section("wind");
+  const ConfigNode tree = parse_yaml(
+      "{model: ou, mean: [1, 2, 3], sigma: [1, 1, 0], stationary_start: true, turbulence: {}, "
+      "gust: {}, typo: 1}",
+      "t");
+  auto keys_after = [&](const char* tag) {
+    ConfigNode t = tree;
+    ConfigNode v = parse_yaml(tag, "tag");
+    drop_old_alternative(t, w, v);
+    std::vector<std::string> k;
+    for (const auto& [key, n] : t.map) k.push_back(key);
+    return k;
+  };
+  // stationary_start is a key of both ou and dryden: the old alternative's, so dropped.
+  EXPECT_EQ(keys_after("dryden"),
+            (std::vector<std::string>{"model", "mean", "turbulence", "typo"}));
+  EXPECT_EQ(keys_after("gust"), (std::vector<std::string>{"model", "mean", "gust", "typo"}));
+  EXPECT_EQ(keys_after("jmavsim"),
+            (std::vector<std::string>{"model", "mean", "sigma", "stationary_start", "typo"}));
+  EXPECT_EQ(keys_after("constant"), (std::vector<std::string>{"model", "mean", "typo"}));
+  EXPECT_EQ(keys_after("kaimal"),
+            (std::vector<std::string>{"model", "mean", "sigma", "stationary_start", "turbulence",
+                                      "gust", "typo"}));
+  // A section without its tag is its default alternative (ou).
+  ConfigNode untagged = parse_yaml("{sigma: [1, 1, 0]}", "t");
+  drop_old_alternative(untagged, w, parse_yaml("jmavsim", "tag"));
+  EXPECT_TRUE(untagged.find("sigma"));
+  drop_old_alternative(untagged, w, parse_yaml("gust", "tag"));
+  EXPECT_FALSE(untagged.find("sigma"));
+  // merge_into and set_path go through it at any depth of the tree.
+  ConfigNode root = parse_yaml("wind: {model: ou, sigma: [1, 1, 0]}\n", "base");
+  merge_into(root, parse_yaml("wind: {model: gust, gust: {onset: 3}}\n", "over"));
+  EXPECT_FALSE(root.find("wind")->find("sigma"));
+  EXPECT_EQ(root.find("wind")->find("gust")->find("onset")->scalar, "3");
+  set_path(root, "wind.model", parse_yaml("sinusoid", "v"), "test");
+  EXPECT_FALSE(root.find("wind")->find("gust"));
+  set_path(root, "wind", parse_yaml("{model: csv, csv: {path: x.csv}}", "v"), "test");
+  EXPECT_EQ(root.find("wind")->find("csv")->find("path")->scalar, "x.csv");
+}
+
+TEST_F(ConfigTempDir, DumpsShowOnlyTheChosenAlternativeAndRoundTripForEveryOne) {
+  const std::string csv = write("w.csv", "t,wn,we,wd\n0,1,2,3\n10,0,0,0\n");
+  for (const ChoiceSection& c : choice_sections()) {
+    for (const auto& [tag, alternative] : c.options) {
+      SCOPED_TRACE(c.path + "." + c.tag + " " + tag);
+      std::vector<std::string> set = {c.path + "." + c.tag + "=" + tag};
+      if (tag == "csv") set.push_back("wind.csv.path=" + csv);
+      const Scenario s = default_scenario(set);
+      const std::string once = dump_scenario(s);
+      const ConfigNode t = parse_yaml(once, "dump");
+      std::vector<std::string> keys;
+      for (const auto& [k, v] : t.find(c.path)->map) keys.push_back(k);
+      std::vector<std::string> expected = c.common;
+      for (const auto& k : c.alternative_keys.at(alternative)) expected.push_back(k);
+      EXPECT_EQ(keys, expected);
+      // dump -> load -> dump is a fixed point, with the same tag.
+      const Scenario back = scenario_from_tree(parse_yaml(once, "dump"));
+      EXPECT_EQ(dumped(back, c.path + "." + c.tag), tag);
+      EXPECT_EQ(dump_scenario(back), once);
+    }
+  }
+}
+
+TEST_F(ConfigTempDir, AnotherAlternativesKeyIsRefusedNamingItsOwners) {
+  // wind.sigma with a constant wind (accepted and ignored before the choice was one rule).
+  const std::string f =
+      write("sigma.yaml", "wind:\n  model: constant\n  mean: [0, -5, 0]\n  sigma: [1, 1, 0]\n");
+  expect_contains(config_error([&] { load_scenario(f); }),
+                  {"sigma.yaml:4:10: wind.sigma: a key of wind.model ou, jmavsim, not of "
+                   "wind.model constant: only the chosen alternative's keys are read; expected "
+                   "one of: model, mean, step"});
+  // A key two alternatives share names both owners' tags.
+  const std::string g = write("start.yaml", "wind: {model: gust, stationary_start: true}\n");
+  expect_contains(config_error([&] { load_scenario(g); }),
+                  {"start.yaml:1:39: wind.stationary_start: a key of wind.model ou, jmavsim, "
+                   "dryden, von_karman, not of wind.model gust",
+                   "expected one of: model, mean, step, gust"});
+  // The gust's airspeed is its own (wind.gust.airspeed), not the turbulence section's.
+  const std::string h = write("air.yaml", "wind: {model: gust, turbulence: {airspeed: 5}}\n");
+  expect_contains(config_error([&] { load_scenario(h); }),
+                  {"air.yaml:1:33: wind.turbulence: a key of wind.model dryden, von_karman"});
+  const std::string d =
+      write("force.yaml", "disturbance: {model: linear_drag, force: [1, 0, 0]}\n");
+  expect_contains(config_error([&] { load_scenario(d); }),
+                  {"force.yaml:1:42: disturbance.force: a key of disturbance.model constant, not "
+                   "of disturbance.model linear_drag",
+                   "expected one of: model, aero, linear_coefficient"});
+  const std::string t = write("traj.yaml", "trajectory: {type: hover, radius: 2}\n");
+  expect_contains(config_error([&] { load_scenario(t); }),
+                  {"traj.yaml:1:35: trajectory.radius: a key of trajectory.type circle, not of "
+                   "trajectory.type hover",
+                   "expected one of: type, position"});
+  // A key of no alternative stays an unknown key, with the hint.
+  const std::string u = write("u.yaml", "wind: {model: ou, sigmaa: [1, 1, 0]}\n");
+  expect_contains(config_error([&] { load_scenario(u); }),
+                  {"unknown key 'wind.sigmaa' (did you mean 'sigma'?)"});
+}
+
+TEST(ConfigChoice, InCodeTheTagAndItsAlternativeMustAgree) {
+  WindParams p;
+  p.select(WindParams::Model::kJmavsim);
+  p.ou().sigma = Vec3(1.0, 2.0, 0.0);
+  p.select(WindParams::Model::kOrnsteinUhlenbeck);  // the same alternative: kept
+  EXPECT_EQ(p.ou().sigma, Vec3(1.0, 2.0, 0.0));
+  p.select(WindParams::Model::kGust);  // another: its defaults
+  EXPECT_EQ(p.gust().onset, GustParams{}.onset);
+  WindParams wrong;
+  wrong.model = WindParams::Model::kDryden;  // params left ou: a programming error
+  EXPECT_THROW(WindProcess(wrong, 1), std::logic_error);
+  Scenario s;
+  s.wind = wrong;
+  EXPECT_THROW(dump_scenario(s), std::logic_error);
+}
+
+TEST(ConfigFiles, EveryScenarioRunsTheSameFromItsDump) {
+  // A dump loads back to a scenario that flies the same, bit for bit (2 s of each config).
+  struct Last final : SampleSink {
+    std::vector<double> y;
+    void on_sample(const TraceSample& x) override {
+      y = {x.t, x.p.x(), x.p.y(), x.p.z(), x.v.x(), x.v.y(), x.v.z(), x.wind.x(), x.wind.y()};
+    }
+  };
+  for (const auto& f : scenario_configs()) {
+    if (f.parent_path().filename() == "vehicles") continue;
+    SCOPED_TRACE(f.string());
+    const Scenario s = load_scenario(f.string(), {"duration=2", "metrics.window_start=1"});
+    const Scenario back = scenario_from_tree(parse_yaml(dump_scenario(s), "dump"));
+    Last a, b;
+    const RunResult ra = simulate(s, &a), rb = simulate(back, &b);
+    EXPECT_EQ(ra.status, rb.status);
+    ASSERT_FALSE(a.y.empty());
+    EXPECT_EQ(a.y, b.y);
+  }
 }

@@ -83,7 +83,7 @@ TEST(DobibsDerivatives, Alpha3DotMatchesFiniteDifferenceWithTrueDisturbance) {
       std::vector<double> f(y.size());
       loop.derivative(t, y, f);
       const auto log = log_at(*ctrl, *traj, t, y, np);
-      const Vec3 d_tilde = sc.disturbance.force - log.d_hat;
+      const Vec3 d_tilde = std::get<ConstantForce>(sc.disturbance.model).force - log.d_hat;
       const Vec3 fd = flow_derivative(
           [&](double ts, const std::vector<double>& ys) {
             return log_at(*ctrl, *traj, ts, ys, np).alpha[2];
@@ -119,8 +119,7 @@ std::vector<double> hat_field(const DobibsController& c, const Trajectory& traj,
   ActuatorParams a;
   a.model = ActuatorParams::Model::kIdeal;
   DisturbanceParams d;
-  d.model = DisturbanceParams::Model::kConstant;
-  d.force = d_hat_held;
+  d.model = ConstantForce{d_hat_held};
   const Plant model(v, a, d);
   model.derivative(std::span<const double>(y.data(), np), {cmd.thrust, cmd.torque}, Vec3::Zero(),
                    std::span<double>(f.data(), np));

@@ -62,7 +62,7 @@ ActuatorParams rotor_actuators() {
 }
 DisturbanceParams no_disturbance() {
   DisturbanceParams d;
-  d.model = DisturbanceParams::Model::kNone;
+  d.model = NoDisturbance{};
   return d;
 }
 
@@ -473,17 +473,14 @@ TEST(Plant, DisturbanceModels) {
     EXPECT_LT((out.d_f - expected).norm(), 1e-14 * std::max(1.0, expected.norm()));
   };
   DisturbanceParams d;
-  d.model = DisturbanceParams::Model::kNone;
+  d.model = NoDisturbance{};
   check(d, Vec3::Zero());
-  d.model = DisturbanceParams::Model::kLinearDrag;
-  d.linear_coefficient = 0.03;
+  d.model = LinearDrag{0.03};
   check(d, 0.03 * a);  // eq. (13): c (w - v)
-  d.model = DisturbanceParams::Model::kQuadraticDrag;
-  d.quadratic_coefficient = 0.01;
+  d.model = QuadraticDrag{0.01};
   check(d, 0.01 * a.norm() * a);
-  d.model = DisturbanceParams::Model::kConstant;
-  d.force = Vec3(0.4, -0.3, 0.2);
-  check(d, d.force);
+  d.model = ConstantForce{Vec3(0.4, -0.3, 0.2)};
+  check(d, Vec3(0.4, -0.3, 0.2));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -508,8 +505,8 @@ class CaptureSink final : public SampleSink {
 Scenario replay_scenario(double rtol, IntegratorParams::Method method) {
   Scenario sc;
   sc.actuator.model = ActuatorParams::Model::kIdeal;
-  sc.disturbance.model = DisturbanceParams::Model::kNone;
-  sc.wind.model = WindParams::Model::kNone;
+  sc.disturbance.model = NoDisturbance{};
+  sc.wind.select(WindParams::Model::kNone);
   sc.sensors = SensorParams{SensorChannel{}, SensorChannel{}, SensorChannel{}, SensorChannel{}};
   sc.limits.ground_z.reset();
   sc.controller.mode = ControllerParams::Mode::kSampled;

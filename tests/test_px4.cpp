@@ -35,7 +35,7 @@ Scenario px4_scenario() {
   s.controller.select(ControllerParams::Type::kPX4);
   s.controller.mode = ControllerParams::Mode::kSampled;
   s.controller.rate = 400.0;
-  s.disturbance.model = DisturbanceParams::Model::kNone;
+  s.disturbance.model = NoDisturbance{};
   return s;
 }
 

@@ -17,7 +17,7 @@ namespace {
 Scenario se3_scenario() {
   Scenario s = verification_scenario();
   s.controller.select(ControllerParams::Type::kSE3);
-  s.disturbance.model = DisturbanceParams::Model::kNone;
+  s.disturbance.model = NoDisturbance{};
   return s;
 }
 

@@ -20,7 +20,7 @@ Scenario hover_with_constant_force(ControllerParams::Type type, Vec3 force) {
   s.controller.select(type);
   s.trajectory = HoverParams{Vec3(0.0, 0.0, -1.0)};
   s.initial.position = Vec3(0.5, 0.5, -1.0);
-  s.disturbance.force = force;
+  s.disturbance.model = ConstantForce{force};
   s.integrator.rtol = 1e-10;
   s.integrator.atol = 1e-10;
   s.duration = 40.0;
@@ -89,7 +89,7 @@ TEST(Rejection, NoDisturbanceAllVariantsTrackTheFigure8) {
                  ControllerParams::Type::kIBS, ControllerParams::Type::kDobIBS}) {
     Scenario s = verification_scenario();
     s.controller.select(t);
-    s.disturbance.model = DisturbanceParams::Model::kNone;
+    s.disturbance.model = NoDisturbance{};
     s.duration = 40.0;
     s.metrics.window_start = 30.0;
     s.integrator.rtol = 1e-10;

@@ -209,9 +209,9 @@ TEST(Turbulence, StationaryStartDrawsTheStationaryLaw) {
   // WindProcess (wind axes rotate u onto the mean wind's direction: W = (0, -15, 0) puts u on
   // -n2, v on n3 x u = +n1, w on n3).
   WindParams p;
-  p.model = WindParams::Model::kDryden;
-  p.stationary_start = true;
-  p.turbulence.sigma = Vec3(1.0, 2.0, 0.5);
+  p.select(WindParams::Model::kDryden);
+  p.turbulence().stationary_start = true;
+  p.turbulence().turbulence.sigma = Vec3(1.0, 2.0, 0.5);
   const int M = 20000;
   Vec3 s2 = Vec3::Zero();
   for (int m = 0; m < M; ++m) {
@@ -324,8 +324,8 @@ TEST(Turbulence, SamplePsdMatchesTheSpectrumAtTwoSteps) {
 TEST(Turbulence, SameSeedSameSequence) {
   for (auto model : {WindParams::Model::kDryden, WindParams::Model::kVonKarman}) {
     WindParams p;
-    p.model = model;
-    p.stationary_start = true;
+    p.select(model);
+    p.turbulence().stationary_start = true;
     WindProcess a(p, 5), b(p, 5), c(p, 6);
     EXPECT_TRUE(a.is_stochastic());
     int differ = 0;
@@ -345,12 +345,12 @@ TEST(Gust, OneMinusCosineEqualsTheClosedFormAtTheStepTimes) {
   // W + A (1 - cos(2 pi (t - t0) / d)) / 2 on [t0, t0 + d], repeated every P; W elsewhere.
   // Round-off of k Delta and of the cosine: 1e-12.
   WindParams p;
-  p.model = WindParams::Model::kGust;
+  p.select(WindParams::Model::kGust);
   p.step = 0.01;
-  p.gust.amplitude = Vec3(1.0, -4.0, 0.5);
-  p.gust.onset = 1.0;
-  p.gust.duration = 2.0;
-  p.gust.period = 5.0;
+  p.gust().amplitude = Vec3(1.0, -4.0, 0.5);
+  p.gust().onset = 1.0;
+  p.gust().duration = 2.0;
+  p.gust().period = 5.0;
   WindProcess w(p, 1);
   EXPECT_TRUE(w.is_stochastic());
   double peak = 0;
@@ -358,15 +358,15 @@ TEST(Gust, OneMinusCosineEqualsTheClosedFormAtTheStepTimes) {
     const double t = k * 0.01;
     double x = std::fmod(t - 1.0, 5.0);
     const double frac = (t < 1.0 || x > 2.0) ? 0.0 : 0.5 * (1.0 - std::cos(M_PI * x));
-    const Vec3 expect = p.mean + frac * p.gust.amplitude;
+    const Vec3 expect = p.mean + frac * p.gust().amplitude;
     ASSERT_LT((w.current() - expect).norm(), 1e-12) << "t = " << t;
     peak = std::max(peak, -(w.current()[1] - p.mean[1]));
     w.step();
   }
   EXPECT_NEAR(peak, 4.0, 1e-12);  // reached at t0 + d/2 = 2, 7, 12 s (on the grid)
   // Length instead of duration: d = length / V, V = |W| = 15 m/s.
-  p.gust.length = 30.0;
-  p.gust.period = 0.0;
+  p.gust().length = 30.0;
+  p.gust().period = 0.0;
   WindProcess g(p, 1);
   while (g.time() < 1.999) g.step();
   EXPECT_NEAR(g.current()[1] - p.mean[1], -4.0 * 0.5 * (1 - std::cos(2 * M_PI * 1.0 / 2.0)), 1e-12);
@@ -402,12 +402,12 @@ TEST(Gust, TraceWindIsTheClosedFormAtTheSamplePoints) {
   s.initial.position = Vec3(0.0, 0.0, -1.0);
   s.duration = 4.0;
   s.metrics.window_start = 1.0;
-  s.wind.model = WindParams::Model::kGust;
+  s.wind.select(WindParams::Model::kGust);
   s.wind.mean = Vec3(0.0, -3.0, 0.0);
   s.wind.step = 0.01;
-  s.wind.gust.amplitude = Vec3(0.0, -2.0, 0.0);
-  s.wind.gust.onset = 1.0;
-  s.wind.gust.duration = 1.5;
+  s.wind.gust().amplitude = Vec3(0.0, -2.0, 0.0);
+  s.wind.gust().onset = 1.0;
+  s.wind.gust().duration = 1.5;
   s.output.rate = 100.0;
   struct Sink final : SampleSink {
     std::vector<std::pair<double, Vec3>> w;
@@ -439,10 +439,10 @@ TEST(WindCsv, InterpolatesAndHoldsTheEnds) {
   EXPECT_EQ(interpolate(s, 9.0), Vec3(3, 0, 0));
   // Through WindProcess: W + series(k Delta).
   WindParams p;
-  p.model = WindParams::Model::kCsv;
+  p.select(WindParams::Model::kCsv);
   p.mean = Vec3(0.0, 10.0, 0.0);
   p.step = 0.25;
-  p.csv.series = s;
+  p.csv().series = s;
   WindProcess w(p, 1);
   EXPECT_EQ(w.current(), Vec3(1, 12, 3));
   w.step(), w.step();
@@ -485,7 +485,7 @@ TEST(WindCsv, StrictErrorsNameFileLineColumnAndExpectation) {
 namespace {
 Plant aero_plant(const AeroParams& a) {
   DisturbanceParams d;
-  d.model = DisturbanceParams::Model::kNone;
+  d.model = NoDisturbance{};
   d.aero = a;
   ActuatorParams act;
   act.model = ActuatorParams::Model::kIdeal;
@@ -567,9 +567,9 @@ TEST(Aero, HoverInSteadyCrosswindTiltsAsComputedByHand) {
   sc.controller.select(ControllerParams::Type::kDobIBS);
   sc.trajectory = HoverParams{Vec3(0.0, 0.0, -1.0)};
   sc.initial.position = Vec3(0.0, 0.0, -1.0);
-  sc.disturbance.model = DisturbanceParams::Model::kNone;
+  sc.disturbance.model = NoDisturbance{};
   sc.disturbance.aero = a;
-  sc.wind.model = WindParams::Model::kConstant;
+  sc.wind.select(WindParams::Model::kConstant);
   sc.wind.mean = Vec3(0.0, w, 0.0);
   sc.vehicle.mass = m;
   sc.vehicle.gravity = g;

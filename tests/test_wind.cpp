@@ -1,5 +1,5 @@
 // The wind process (exact Ornstein-Uhlenbeck discretisation and jMAVSim's recurrence), the
-// random streams, and (at the end of this file) the sensor suite.
+// random streams, the sensor suite, and (at the end of this file) the wind models' processes.
 //
 // Statistical tolerances. Every statistical check compares an estimate with its exact value
 // under the model and allows 4 standard errors (SE), with the SE derived for the estimator at
@@ -22,10 +22,10 @@ namespace {
 
 WindParams ou_params(double step) {
   WindParams p;
-  p.model = WindParams::Model::kOrnsteinUhlenbeck;
+  p.select(WindParams::Model::kOrnsteinUhlenbeck);
   p.mean = Vec3(0.0, -15.0, 0.0);
-  p.sigma = Vec3(6.0, 8.0, 0.0);
-  p.time_constant = 2.0;
+  p.ou().sigma = Vec3(6.0, 8.0, 0.0);
+  p.ou().time_constant = 2.0;
   p.step = step;
   return p;
 }
@@ -98,15 +98,15 @@ TEST(Wind, OuStationaryStdAndMeanDoNotDependOnTheStep) {
   // jMAVSim's dt-scaled noise would give std 0.38 m/s instead of 6 (hundreds of SE).
   for (double step : {0.002, 0.02, 0.2}) {
     WindParams p = ou_params(step);
-    p.stationary_start = true;
+    p.ou().stationary_start = true;
     WindProcess w(p, 42);
     const long n = std::lround(4000.0 / step);
     const auto s = run(w, n);
-    const double phi = std::exp(-step / p.time_constant);
+    const double phi = std::exp(-step / p.ou().time_constant);
     const double N = static_cast<double>(n);
     const double n_eff = N * (1 - phi * phi) / (1 + phi * phi);
     for (int i = 0; i < 2; ++i) {
-      const double sigma = p.sigma[i];
+      const double sigma = p.ou().sigma[i];
       const double se_std = sigma / std::sqrt(2.0 * n_eff);
       const double se_mean = sigma * std::sqrt((1 + phi) / ((1 - phi) * N));
       EXPECT_NEAR(std::sqrt(variance(s[i])), sigma, 4.0 * se_std)
@@ -127,11 +127,11 @@ TEST(Wind, OuAutocorrelationIsExponentialWithTimeConstantTau) {
   // SE(tau) = Delta / (phi ln(phi)^2) SE(r_1) ~ 0.03 s.
   const double step = 0.02;
   WindParams p = ou_params(step);
-  p.stationary_start = true;
+  p.ou().stationary_start = true;
   WindProcess w(p, 7);
   const long n = 1000000;
   const auto s = run(w, n);
-  const double phi = std::exp(-step / p.time_constant), N = static_cast<double>(n);
+  const double phi = std::exp(-step / p.ou().time_constant), N = static_cast<double>(n);
   for (int i = 0; i < 2; ++i) {
     for (size_t k : {1u, 25u, 50u, 100u, 200u}) {
       const double pk = std::pow(phi, static_cast<double>(k));
@@ -145,7 +145,7 @@ TEST(Wind, OuAutocorrelationIsExponentialWithTimeConstantTau) {
     const double tau_hat = -step / std::log(r1);
     const double se_tau =
         step / (phi * std::log(phi) * std::log(phi)) * std::sqrt((1 - phi * phi) / N);
-    EXPECT_NEAR(tau_hat, p.time_constant, 4.0 * se_tau) << "axis " << i;
+    EXPECT_NEAR(tau_hat, p.ou().time_constant, 4.0 * se_tau) << "axis " << i;
   }
 }
 
@@ -155,11 +155,11 @@ TEST(Wind, OuAxesAreIndependent) {
   // levels, two independent AR(1) series, has var ~ (1 + phi^2) / ((1 - phi^2) N).
   const double step = 0.02;
   WindParams p = ou_params(step);
-  p.stationary_start = true;
+  p.ou().stationary_start = true;
   WindProcess w(p, 11);
   const long n = 1000000;
   const auto s = run(w, n);
-  const double N = static_cast<double>(n), phi = std::exp(-step / p.time_constant);
+  const double N = static_cast<double>(n), phi = std::exp(-step / p.ou().time_constant);
   const auto d0 = increments(s[0]), d1 = increments(s[1]);
   EXPECT_NEAR(correlation(d0, d1), 0.0, 4.0 / std::sqrt(N));
   EXPECT_NEAR(correlation(s[0], s[1]), 0.0,
@@ -173,14 +173,14 @@ TEST(Wind, JmavsimRecurrenceHasStepDependentStdAndSharedNoise) {
   // coefficient a: N_eff = N (1 - a^2)/(1 + a^2) ~ 2000 for N = 1e6 (SE(std) ~ 1.6 %). A burn-in
   // of 1e4 steps (40 s = 20 tau) leaves a start-up transient of a^{2e4} ~ e^{-20}.
   WindParams p = ou_params(0.004);
-  p.model = WindParams::Model::kJmavsim;
+  p.select(WindParams::Model::kJmavsim);
   WindProcess w(p, 3);
   run(w, 10000);
   const long n = 1000000;
   const auto s = run(w, n);
-  const double dt = p.step, a = 1.0 - dt / p.time_constant, N = static_cast<double>(n);
+  const double dt = p.step, a = 1.0 - dt / p.ou().time_constant, N = static_cast<double>(n);
   const double n_eff = N * (1 - a * a) / (1 + a * a);
-  const Vec3 expected_std = p.sigma * dt / std::sqrt(1 - a * a);
+  const Vec3 expected_std = p.ou().sigma * dt / std::sqrt(1 - a * a);
   EXPECT_NEAR(expected_std[0], 0.38, 0.005);  // the numbers quoted in the notes
   EXPECT_NEAR(expected_std[1], 0.51, 0.005);
   for (int i = 0; i < 2; ++i) {
@@ -200,8 +200,8 @@ TEST(Wind, JmavsimRecurrenceHasStepDependentStdAndSharedNoise) {
 TEST(Wind, SameSeedSameSequenceDifferentSeedDifferent) {
   for (auto model : {WindParams::Model::kOrnsteinUhlenbeck, WindParams::Model::kJmavsim}) {
     WindParams p = ou_params(0.004);
-    p.model = model;
-    p.stationary_start = true;
+    p.select(model);
+    p.ou().stationary_start = true;
     WindProcess a(p, 123), b(p, 123), c(p, 124);
     EXPECT_EQ(a.current(), b.current());
     EXPECT_NE(a.current()[0], c.current()[0]);
@@ -221,10 +221,10 @@ TEST(Wind, InitialValue) {
   // sigma / sqrt(2 M) (0.5 %).
   WindParams p = ou_params(0.004);
   EXPECT_EQ(WindProcess(p, 1).current(), p.mean);
-  p.initial = Vec3(1.0, 2.0, 3.0);
+  p.ou().initial = Vec3(1.0, 2.0, 3.0);
   EXPECT_EQ(WindProcess(p, 1).current(), Vec3(1.0, 2.0, 3.0));
-  p.initial.reset();
-  p.stationary_start = true;
+  p.ou().initial.reset();
+  p.ou().stationary_start = true;
   const int M = 20000;
   std::array<std::vector<double>, 3> w0;
   for (int k = 0; k < M; ++k) {
@@ -232,8 +232,9 @@ TEST(Wind, InitialValue) {
     for (int i = 0; i < 3; ++i) w0[i].push_back(w.current()[i]);
   }
   for (int i = 0; i < 2; ++i) {
-    EXPECT_NEAR(mean(w0[i]), p.mean[i], 4.0 * p.sigma[i] / std::sqrt(M)) << "axis " << i;
-    EXPECT_NEAR(std::sqrt(variance(w0[i])), p.sigma[i], 4.0 * p.sigma[i] / std::sqrt(2.0 * M))
+    EXPECT_NEAR(mean(w0[i]), p.mean[i], 4.0 * p.ou().sigma[i] / std::sqrt(M)) << "axis " << i;
+    EXPECT_NEAR(std::sqrt(variance(w0[i])), p.ou().sigma[i],
+                4.0 * p.ou().sigma[i] / std::sqrt(2.0 * M))
         << "axis " << i;
   }
   for (double v : w0[2]) ASSERT_EQ(v, 0.0);
@@ -241,17 +242,17 @@ TEST(Wind, InitialValue) {
 
 TEST(Wind, DeterministicModels) {
   WindParams p = ou_params(0.004);
-  p.model = WindParams::Model::kNone;
+  p.select(WindParams::Model::kNone);
   WindProcess none(p, 1);
   EXPECT_FALSE(none.is_stochastic());
   none.step();
   EXPECT_EQ(none.current(), Vec3::Zero());
-  p.model = WindParams::Model::kConstant;
+  p.select(WindParams::Model::kConstant);
   WindProcess constant(p, 1);
   EXPECT_FALSE(constant.is_stochastic());
   constant.step();
   EXPECT_EQ(constant.current(), p.mean);
-  p.model = WindParams::Model::kOrnsteinUhlenbeck;
+  p.select(WindParams::Model::kOrnsteinUhlenbeck);
   EXPECT_TRUE(WindProcess(p, 1).is_stochastic());
   EXPECT_EQ(WindProcess(p, 1).step_size(), 0.004);
 }
@@ -553,10 +554,10 @@ TEST(WindJmavsim, StationaryStartDrawsFromTheRecurrencesOwnStationaryLaw) {
   // a = 1 - Delta/tau, std = Delta sigma / sqrt(1 - a^2) = 0.380 m/s for sigma = 6 (notes: 0.38),
   // and one shared normal: axes 1 and 2 perfectly correlated. 4 standard errors over M seeds.
   WindParams p;
-  p.model = WindParams::Model::kJmavsim;
-  p.stationary_start = true;
-  const double a = 1.0 - p.step / p.time_constant;
-  const double expect = p.step * p.sigma[0] / std::sqrt(1.0 - a * a);
+  p.select(WindParams::Model::kJmavsim);
+  p.ou().stationary_start = true;
+  const double a = 1.0 - p.step / p.ou().time_constant;
+  const double expect = p.step * p.ou().sigma[0] / std::sqrt(1.0 - a * a);
   const int M = 20000;
   double s1 = 0, s11 = 0, s12 = 0, s22 = 0;
   for (int k = 0; k < M; ++k) {
@@ -571,4 +572,40 @@ TEST(WindJmavsim, StationaryStartDrawsFromTheRecurrencesOwnStationaryLaw) {
   EXPECT_NEAR(sd, expect, 4.0 * expect / std::sqrt(2.0 * M));
   EXPECT_NEAR(s1 / M, 0.0, 4.0 * expect / std::sqrt(M));
   EXPECT_NEAR(s12 / std::sqrt(s11 * s22), 1.0, 1e-12);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Deterministic profiles on the wind grid.
+
+TEST(WindGust, LengthUsesTheGustsOwnAirspeed) {
+  // d = length / V with V = wind.gust.airspeed, else max(|W|, wind.gust.airspeed_floor).
+  GustParams g;
+  g.length = 30.0;
+  EXPECT_EQ(resolved_duration(g, Vec3(0.0, -15.0, 0.0)), 2.0);
+  EXPECT_EQ(resolved_duration(g, Vec3::Zero()), 30.0);  // floor 1 m/s
+  g.airspeed_floor = 3.0;
+  EXPECT_EQ(resolved_duration(g, Vec3::Zero()), 10.0);
+  g.airspeed = 10.0;
+  EXPECT_EQ(resolved_duration(g, Vec3(0.0, -15.0, 0.0)), 3.0);
+  g.length.reset();
+  EXPECT_EQ(resolved_duration(g, Vec3(0.0, -15.0, 0.0)), g.duration);
+}
+
+TEST(Wind, EveryModelMakesItsProcessAndOnlyTheSteadyOnesStandStill) {
+  // Every option of wind.model builds the process of its alternative; none and constant do not
+  // change in time, the others do (the simulator stops at their steps).
+  for (const auto& o : kWindModels.options) {
+    SCOPED_TRACE(o.name);
+    WindParams p;
+    p.select(o.tag);
+    if (o.tag == WindParams::Model::kCsv)
+      p.csv().series = {{0.0, 1.0}, {Vec3::Zero(), Vec3::Ones()}};
+    WindProcess w(p, 1);
+    const bool steady = o.tag == WindParams::Model::kNone || o.tag == WindParams::Model::kConstant;
+    EXPECT_EQ(w.is_stochastic(), !steady);
+    EXPECT_EQ(w.step_size(), p.step);
+    EXPECT_EQ(w.turbulence() != nullptr,
+              o.tag == WindParams::Model::kDryden || o.tag == WindParams::Model::kVonKarman);
+    EXPECT_EQ(w.current(), o.tag == WindParams::Model::kNone ? Vec3(Vec3::Zero()) : p.mean);
+  }
 }

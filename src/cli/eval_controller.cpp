@@ -140,7 +140,7 @@ StateInput read_trace_input(const std::string& path, const std::string& times) {
 Scenario eval_scenario(const EvalOptions& o, const StateInput& in) {
   if (!o.config.empty() || in.config_yaml.empty()) return load_from_options(o);
   ConfigNode tree = parse_yaml(in.config_yaml, in.source + ": config_yaml");
-  for (const auto& x : o.overrides) apply_override(tree, x);
+  apply_overrides(tree, o.overrides);
   return scenario_from_tree(tree);
 }
 

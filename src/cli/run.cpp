@@ -100,7 +100,7 @@ int cmd_dump_config(const ConfigOptions& o) {
   if (kind == FileKind::kSection) {
     ConfigNode tree = parse_yaml(default_scenario_yaml(), "<bundled>");
     set_path(tree, section, load_tree_section(o.config), o.config);
-    for (const auto& x : o.overrides) apply_override(tree, x);
+    apply_overrides(tree, o.overrides);
     std::printf("# %s as the '%s' section of the bundled scenario\n", o.config.c_str(),
                 section.c_str());
     std::fputs(dump_scenario(scenario_from_tree(tree)).c_str(), stdout);

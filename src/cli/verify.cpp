@@ -24,7 +24,7 @@ int cmd_verify(const VerifyOptions& o) {
     s.actuator.model = v.actuator.model;
     s.sensors = v.sensors;
     s.wind = v.wind;
-    if (s.disturbance.model != DisturbanceParams::Model::kConstant) s.disturbance = v.disturbance;
+    if (!std::holds_alternative<ConstantForce>(s.disturbance.model)) s.disturbance = v.disturbance;
     s.limits.ground_z.reset();
   }
   if (o.duration) {
@@ -36,11 +36,11 @@ int cmd_verify(const VerifyOptions& o) {
   s.metrics.window_start = 0.0;
   s.metrics.window_end.reset();
   check_scenario(s);  // the theorem's setting is built in code: validate it like a file
+  const Vec3 d_f = std::get<ConstantForce>(s.disturbance.model).force;
   std::printf(
       "Closed-loop error system check (Theorem 1, errata): continuous control, ideal "
       "actuators, exact sensors,\nd_f = [%g, %g, %g] N, %g s, rtol %g, atol %g, %g samples/s.\n\n",
-      s.disturbance.force.x(), s.disturbance.force.y(), s.disturbance.force.z(), s.duration,
-      s.integrator.rtol, s.integrator.atol, s.output.rate);
+      d_f.x(), d_f.y(), d_f.z(), s.duration, s.integrator.rtol, s.integrator.atol, s.output.rate);
   const auto reports = verify_error_dynamics(s);
   const std::string table = format_verify_reports(reports);
   std::fputs(table.c_str(), stdout);

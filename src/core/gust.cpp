@@ -27,6 +27,12 @@ Vec3 gust_velocity(const GustParams& g, double duration, double t) {
   return Vec3::Zero();
 }
 
+double resolved_duration(const GustParams& g, const Vec3& mean) {
+  if (!g.length) return g.duration;
+  const double V = g.airspeed ? *g.airspeed : std::max(mean.norm(), g.airspeed_floor);
+  return *g.length / V;
+}
+
 Vec3 sinusoid_velocity(const SinusoidParams& s, double t) {
   Vec3 w;
   for (int i = 0; i < 3; ++i)

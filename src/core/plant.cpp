@@ -66,20 +66,7 @@ Plant::Plant(const VehicleParams& vehicle, const ActuatorParams& actuator,
 }
 
 Vec3 Plant::disturbance(const Vec3& v, const Vec3& wind) const {
-  using M = DisturbanceParams::Model;
-  switch (disturbance_.model) {
-    case M::kNone:
-      return Vec3::Zero();
-    case M::kConstant:
-      return disturbance_.force;
-    case M::kLinearDrag:
-      return disturbance_.linear_coefficient * (wind - v);  // eq. (13)
-    case M::kQuadraticDrag: {
-      const Vec3 a = wind - v;
-      return disturbance_.quadratic_coefficient * a.norm() * a;
-    }
-  }
-  return Vec3::Zero();
+  return std::visit([&](const auto& m) { return m.d_f(v, wind); }, disturbance_.model);
 }
 
 Vec3 Plant::aero_force(const Mat3& R, double T, const Vec3& v, const Vec3& wind) const {

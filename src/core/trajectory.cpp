@@ -97,15 +97,18 @@ ReferenceSample Circle::evaluate(double t) const {
   return r;
 }
 
+std::unique_ptr<Trajectory> make_trajectory_for(const Figure8Params& p) {
+  return std::make_unique<Figure8>(p);
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const HoverParams& p) {
+  return std::make_unique<Hover>(p);
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const CircleParams& p) {
+  return std::make_unique<Circle>(p);
+}
+
 std::unique_ptr<Trajectory> make_trajectory(const TrajectoryParams& params) {
-  return std::visit(
-      [](const auto& p) -> std::unique_ptr<Trajectory> {
-        using P = std::decay_t<decltype(p)>;
-        if constexpr (std::is_same_v<P, Figure8Params>) return std::make_unique<Figure8>(p);
-        if constexpr (std::is_same_v<P, HoverParams>) return std::make_unique<Hover>(p);
-        if constexpr (std::is_same_v<P, CircleParams>) return std::make_unique<Circle>(p);
-      },
-      params);
+  return std::visit([](const auto& p) { return make_trajectory_for(p); }, params);
 }
 
 }  // namespace dobibs

@@ -1,5 +1,6 @@
-// Config trees: nodes that remember their origin, `base:` chains and section files, variant
-// sections, merging, dotted-path assignment and command-line overrides. Parsing YAML within the
+// Config trees: nodes that remember their origin, `base:` chains and section files, merging,
+// dotted-path assignment and command-line overrides, and the one rule of "one of N" sections
+// on trees (drop_old_alternative). Parsing YAML within the
 // limits is yaml_parse.cpp; reading input files safely is input_files.cpp.
 #include <yaml-cpp/yaml.h>
 
@@ -36,29 +37,36 @@ constexpr size_t kMaxPathParts = 64;  // parts of a dotted --set path
 
 }  // namespace
 
-namespace {
-// Sections whose `type` selects among alternatives with different keys (a std::variant in
-// Scenario), with the alternative a section without `type` means. To make a section a variant:
-// one row here, and read_variant/write_variant for it in scenario_io.cpp.
-const VariantSection kVariantSections[] = {{"trajectory", "figure8"}};
-}  // namespace
-
-const VariantSection* find_variant_section(const std::string& key) {
-  for (const auto& v : kVariantSections)
-    if (key == v.key) return &v;
-  return nullptr;
+std::optional<std::size_t> ChoiceSection::alternative(const std::string& name) const {
+  for (const auto& [n, a] : options)
+    if (n == name) return a;
+  return std::nullopt;
 }
 
-bool is_variant_section(const std::string& key) { return find_variant_section(key) != nullptr; }
-
-namespace {
-/// The alternative a variant section `key` names; a section without `type` is the default one.
-std::string variant_type(const std::string& key, const ConfigNode& section) {
-  const ConfigNode* t = section.find("type");
-  return t && t->kind == ConfigNode::Kind::kScalar ? t->scalar
-                                                   : find_variant_section(key)->default_type;
+void drop_old_alternative(ConfigNode& section, const ChoiceSection& c, const ConfigNode& tag) {
+  if (section.kind != ConfigNode::Kind::kMap || tag.kind != ConfigNode::Kind::kScalar) return;
+  const auto to = c.alternative(tag.scalar);
+  if (!to) return;  // an unknown tag: the loader names it
+  const ConfigNode* old = section.find(c.tag);
+  const auto from =
+      old ? (old->kind == ConfigNode::Kind::kScalar ? c.alternative(old->scalar) : std::nullopt)
+          : c.alternative(c.default_tag);
+  auto declares = [&](std::size_t a, const std::string& k) {
+    const auto& keys = c.alternative_keys[a];
+    return std::find(keys.begin(), keys.end(), k) != keys.end();
+  };
+  auto declared = [&](const std::string& k) {
+    for (std::size_t a = 0; a < c.alternative_keys.size(); ++a)
+      if (declares(a, k)) return true;
+    return false;
+  };
+  std::erase_if(section.map, [&](const auto& kv) {
+    const std::string& k = kv.first;
+    if (std::find(c.common.begin(), c.common.end(), k) != c.common.end() || !declared(k))
+      return false;
+    return !declares(*to, k) || (from && *from != *to && declares(*from, k));
+  });
 }
-}  // namespace
 
 namespace {
 
@@ -136,28 +144,31 @@ ConfigNode load_tree(const std::string& path) {
   return load_tree_impl(path, stack);
 }
 
-void merge_into(ConfigNode& base, const ConfigNode& over) {
+namespace {
+
+std::string child_path(const std::string& path, const std::string& key) {
+  return path.empty() ? key : path + "." + key;
+}
+
+/// merge_into for the node at dotted `path` of a scenario tree.
+void merge_at(ConfigNode& base, const ConfigNode& over, const std::string& path) {
   if (base.kind != ConfigNode::Kind::kMap || over.kind != ConfigNode::Kind::kMap) {
     base = over;
     return;
   }
+  if (const ChoiceSection* c = find_choice_section(path))
+    if (const ConfigNode* t = over.find(c->tag)) drop_old_alternative(base, *c, *t);
   for (const auto& [k, v] : over.map) {
-    ConfigNode* b = base.find(k);
-    if (!b) {
+    if (ConfigNode* b = base.find(k))
+      merge_at(*b, v, child_path(path, k));
+    else
       base.map.emplace_back(k, v);
-    } else if (k == "controller" && b->kind == ConfigNode::Kind::kMap &&
-               v.kind == ConfigNode::Kind::kMap && v.find("type")) {
-      drop_other_law_keys(*b, *v.find("type"));  // another law: the old law's keys do not apply
-      merge_into(*b, v);
-    } else if (is_variant_section(k) && b->kind == ConfigNode::Kind::kMap &&
-               v.kind == ConfigNode::Kind::kMap && v.find("type") &&
-               variant_type(k, *b) != variant_type(k, v)) {
-      *b = v;  // another alternative of a variant: the old alternative's keys do not apply
-    } else {
-      merge_into(*b, v);
-    }
   }
 }
+
+}  // namespace
+
+void merge_into(ConfigNode& base, const ConfigNode& over) { merge_at(base, over, ""); }
 
 void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
               const std::string& context) {
@@ -187,33 +198,42 @@ void set_path(ConfigNode& root, const std::string& path, const ConfigNode& v,
       c = &n->map.back().second;
     }
     if (i + 1 == keys.size()) {
-      if (i == 1 && keys[0] == "controller" && keys[1] == "type") {
-        drop_other_law_keys(*n, v);
+      const std::string parent = path.substr(0, path.size() - keys[i].size() - (i ? 1 : 0));
+      if (const ChoiceSection* cs = find_choice_section(parent); cs && cs->tag == keys[i]) {
+        drop_old_alternative(*n, *cs, v);
         c = n->find(keys[i]);  // the erase moved the entries
       }
-      if (i == 0 && keys[0] == "controller" && c->kind == ConfigNode::Kind::kMap &&
-          v.kind == ConfigNode::Kind::kMap && v.find("type"))
-        drop_other_law_keys(*c, *v.find("type"));
-      if (keys[i] == "type" && i > 0 && is_variant_section(keys[i - 1]) &&
-          v.kind == ConfigNode::Kind::kScalar && variant_type(keys[i - 1], *n) != v.scalar) {
-        // Another alternative of a variant section: the old alternative's keys do not apply.
-        n->map.erase(std::remove_if(n->map.begin(), n->map.end(),
-                                    [](const auto& kv) { return kv.first != "type"; }),
-                     n->map.end());
-        c = n->find("type");
-      }
-      const bool other_alternative = is_variant_section(keys[i]) &&
-                                     c->kind == ConfigNode::Kind::kMap &&
-                                     v.kind == ConfigNode::Kind::kMap && v.find("type") &&
-                                     variant_type(keys[i], *c) != variant_type(keys[i], v);
-      if (c->kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap &&
-          !other_alternative)
-        merge_into(*c, v);
+      if (c->kind == ConfigNode::Kind::kMap && v.kind == ConfigNode::Kind::kMap)
+        merge_at(*c, v, path);
       else
         *c = v;
     }
     n = c;
   }
+}
+
+namespace {
+/// Whether an assignment sets the tag of a choice section: a tag's own path, or a mapping that
+/// holds a tag at its place below `path`.
+bool sets_a_tag(const std::string& path, const ConfigNode& value) {
+  for (const auto& c : choice_sections()) {
+    const std::string tag_path = child_path(c.path, c.tag);
+    if (path == tag_path) return true;
+    if (value.kind != ConfigNode::Kind::kMap || !tag_path.starts_with(path + ".")) continue;
+    const ConfigNode* n = &value;
+    std::stringstream rest(tag_path.substr(path.size() + 1));
+    for (std::string k; n && std::getline(rest, k, '.');)
+      n = n->kind == ConfigNode::Kind::kMap ? n->find(k) : nullptr;
+    if (n) return true;
+  }
+  return false;
+}
+}  // namespace
+
+void set_paths(ConfigNode& root, const std::vector<Assignment>& assignments) {
+  for (const bool tags : {true, false})
+    for (const auto& a : assignments)
+      if (sets_a_tag(a.path, a.value) == tags) set_path(root, a.path, a.value, a.context);
 }
 
 /// Text with control characters shown as \n, \r, \xNN (for messages).
@@ -234,7 +254,8 @@ std::string escaped_text(const std::string& text) {
   return out;
 }
 
-void apply_override(ConfigNode& root, const std::string& assignment) {
+namespace {
+Assignment parse_override(const std::string& assignment) {
   const auto eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0)
     throw ConfigError("--set '" + assignment + "': expected key.path=value");
@@ -246,7 +267,19 @@ void apply_override(ConfigNode& root, const std::string& assignment) {
                         "break (control character); a --set value is one line");
   ConfigNode v = parse_yaml(assignment.substr(eq + 1), "--set " + path);
   v.line = 0;
-  set_path(root, path, v, "--set '" + assignment + "'");
+  return {path, std::move(v), "--set '" + assignment + "'"};
+}
+}  // namespace
+
+void apply_override(ConfigNode& root, const std::string& assignment) {
+  const Assignment a = parse_override(assignment);
+  set_path(root, a.path, a.value, a.context);
+}
+
+void apply_overrides(ConfigNode& root, const std::vector<std::string>& assignments) {
+  std::vector<Assignment> list;
+  for (const auto& s : assignments) list.push_back(parse_override(s));
+  set_paths(root, list);
 }
 
 namespace {

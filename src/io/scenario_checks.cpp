@@ -1,13 +1,13 @@
 // The cross-field checks of a loaded scenario: what no single key's range can say (windows
 // within the run, sampled channels, discrete laws in sampled mode, the SITL replica's
-// requirements, wind-model consistency). Each error names the key and where it was read.
+// requirements, and the checks each wind model declares beside its struct). Each error names
+// the key and where it was read.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
 
 #include "dobibs/core/controller_registry.hpp"
-#include "dobibs/core/turbulence.hpp"
 #include "dobibs/io/config.hpp"
 #include "schema.hpp"
 
@@ -24,30 +24,19 @@ namespace {
   throw ConfigError((known ? it->second + ": " : std::string()) + key + ": " + msg);
 }
 
-void check_wind_models(const WindParams& w, const Locations& loc) {
-  using M = WindParams::Model;
-  if (w.model == M::kCsv && w.csv.path.empty())
-    cross_error(loc, "wind.csv.path", "expected a CSV file name (t,wn,we,wd) for wind.model csv");
-  if (w.initial && w.model != M::kOrnsteinUhlenbeck && w.model != M::kJmavsim)
-    cross_error(loc, "wind.initial",
-                "expected null: an initial wind applies to wind.model ou and jmavsim only");
-  if (w.model == M::kGust && w.gust.period > 0.0 &&
-      w.gust.shape != GustParams::Shape::kOneMinusCosine)
-    cross_error(loc, "wind.gust.period", "expected 0: only the one_minus_cosine gust repeats");
-  const double d =
-      w.gust.length ? *w.gust.length / turbulence_airspeed(w.turbulence, w.mean) : w.gust.duration;
-  if (w.model == M::kGust && w.gust.period > 0.0 && w.gust.period < d)
-    cross_error(loc, "wind.gust.period",
-                "expected a period of at least the gust duration (" + format_double(d) + " s)");
-  if (w.model == M::kDryden || w.model == M::kVonKarman) {
-    // The filters' fastest time constant is ~0.1 L / V; the exact discretisation holds for any
-    // step, but a step far beyond L / V samples the gust too coarsely to mean anything.
-    const TurbulenceScales sc = resolve_scales(w.turbulence);
-    const double T = sc.length.minCoeff() / turbulence_airspeed(w.turbulence, w.mean);
-    if (w.step > T)
-      cross_error(loc, "wind.step",
-                  "expected a step below the shortest turbulence time scale L/V = " +
-                      format_double(T) + " s");
+/// The checks of the chosen alternative of a choice section at `path` (those that declare a
+/// `check(alternative, section)` beside their struct), reported at the key they name.
+template <class Section, class Variant>
+void check_alternative(const Section& section, const Variant& alternative, const char* path,
+                       const Locations& loc) {
+  try {
+    std::visit(
+        [&](const auto& a) {
+          if constexpr (requires { check(a, section); }) check(a, section);
+        },
+        alternative);
+  } catch (const ParamError& e) {
+    cross_error(loc, std::string(path) + "." + e.key(), e.what());
   }
 }
 
@@ -134,8 +123,7 @@ void check_rk4_step(const Scenario& s, const Locations& loc) {
     }
   };
   if (!continuous && !s.sitl.enabled) at_most(1.0 / s.controller.rate, "a controller tick");
-  if (s.wind.model != WindParams::Model::kNone && s.wind.model != WindParams::Model::kConstant)
-    at_most(s.wind.step, "wind.step");
+  if (s.wind.changes_in_time()) at_most(s.wind.step, "wind.step");
   if (!s.sitl.enabled)
     for (const SensorChannel* c :
          {&s.sensors.position, &s.sensors.velocity, &s.sensors.attitude, &s.sensors.body_rate})
@@ -195,9 +183,6 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
                     format_double(*s.limits.ground_z) + " in NED)");
   check_work(s, loc);
   if (s.output.path.empty()) cross_error(loc, "output.path", "expected a file name, got ''");
-  if (s.wind.model == WindParams::Model::kJmavsim && s.wind.step >= s.wind.time_constant)
-    cross_error(loc, "wind.step",
-                "expected a step below wind.time_constant for the jmavsim recurrence");
   if (s.sitl.enabled && s.controller.mode != ControllerParams::Mode::kSampled)
     cross_error(loc, "sitl.enabled",
                 "the SITL replica runs the controller in its pipeline: "
@@ -224,7 +209,10 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
       cross_error(loc, pr.start ? "sitl.procedure.start" : "sitl.procedure.start_height",
                   "expected a start above the ground (start z < limits.ground_z, NED)");
   }
-  check_wind_models(s.wind, loc);
+  check_alternative(s.disturbance, s.disturbance.model, "disturbance", loc);
+  check_alternative(s.wind, s.wind.params, "wind", loc);
+  check_alternative(s.controller, s.controller.law, "controller", loc);
+  check_alternative(s.trajectory, s.trajectory, "trajectory", loc);
   if (s.integrator.method == IntegratorParams::Method::kRk4) check_rk4_step(s, loc);
   if (const auto* b = std::get_if<BacksteppingParams>(&s.controller.law);
       b && b->initial_thrust && b->initial_thrust <= b->min_thrust)
@@ -250,8 +238,7 @@ std::vector<WorkTerm> work_estimate(const Scenario& s) {
   };
   const bool sitl = s.sitl.enabled;
   const bool continuous = s.controller.mode == ControllerParams::Mode::kContinuous;
-  using WM = WindParams::Model;
-  if (s.wind.model != WM::kNone && s.wind.model != WM::kConstant)  // WindProcess::is_stochastic
+  if (s.wind.changes_in_time())  // WindProcess::is_stochastic
     add("wind.step", "wind steps", std::floor(T / s.wind.step), 1.0);
   const SensorChannel* ch[4] = {&s.sensors.position, &s.sensors.velocity, &s.sensors.attitude,
                                 &s.sensors.body_rate};

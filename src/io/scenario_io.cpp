@@ -1,8 +1,10 @@
 // Scenarios <-> config trees: load (tree -> schema -> derived defaults -> cross-field checks)
-// and dump. The schema is in scenario_schema.hpp, the checks in scenario_checks.cpp.
+// and dump, and the choice sections the tree rule needs (derived from the same schema). The
+// schema is in scenario_schema.hpp and the core/*_params.hpp headers, the checks in
+// scenario_checks.cpp.
 #include <yaml-cpp/yaml.h>
 
-#include <array>
+#include <filesystem>
 #include <utility>
 #include <variant>
 
@@ -15,63 +17,106 @@ using namespace schema;
 
 namespace schema {
 
-namespace {
-template <class P>
-std::vector<std::string> keys_of_law() {
-  KeyLister l;
-  P p;
-  visit_law(l, p);
-  return l.keys;
-}
-template <std::size_t... I>
-std::array<std::vector<std::string>, sizeof...(I)> all_law_keys(std::index_sequence<I...>) {
-  return {keys_of_law<std::variant_alternative_t<I, ControllerLaw>>()...};
-}
-}  // namespace
-
-std::vector<std::string> law_keys(std::size_t law_index) {
-  static const auto keys =
-      all_law_keys(std::make_index_sequence<std::variant_size_v<ControllerLaw>>{});
-  return keys.at(law_index);
+void Reader::input(const char* key, std::string& path, WindSeries& data) {
+  const ConfigNode* c = get(key);
+  if (!c) return;
+  path = node_to_string(*c, key_path(key));
+  // A relative path is relative to the config file that names it.
+  if (!path.empty() && !c->file.empty() && c->file[0] != '<' &&
+      std::filesystem::path(path).is_relative())
+    path = (std::filesystem::path(c->file).parent_path() / path).lexically_normal().string();
+  if (!path.empty()) data = load_wind_csv(path);
 }
 
-void wrong_law_key(const ConfigNode& n, const std::string& key, std::size_t key_law,
-                   ControllerParams::Type type) {
-  std::string owners;
-  for (const ControllerEntry* e : controllers_of_law(key_law))
-    owners += (owners.empty() ? "" : ", ") + std::string(e->name);
-  const std::size_t chosen = controller_entry(type).law().index();
-  throw ConfigError(n.where() + ": " + key + ": a key of " + kLawFamilies.at(key_law) +
-                    " (controller.type " + owners + "), not of controller.type " + to_string(type) +
-                    " (" + kLawFamilies.at(chosen) + "): only the chosen law's keys are read; " +
-                    "expected one of the control loop's keys (type, mode, rate, discretisation, " +
-                    "loop_rates, model) or " + join_names(law_keys(chosen)));
+void Reader::ChoiceRead::refuse_another_alternatives_key(const Reader& r, const std::string& key,
+                                                         const ConfigNode& n) const {
+  std::vector<std::string> owners;
+  std::size_t owner = chosen;
+  for (const auto& [name, a] : options) {
+    const auto& k = (*keys)[a];
+    if (a != chosen && std::find(k.begin(), k.end(), key) != k.end()) {
+      owners.push_back(name);
+      owner = a;
+    }
+  }
+  if (owners.empty()) return;
+  // "a key of the SE(3) law (controller.type se3), not of controller.type dob_ibs (the
+  // backstepping laws)", the labels where the choice has them.
+  const std::string tag = r.key_path(tag_key);
+  const std::string theirs = tag + " " + join_names(owners), mine = tag + " " + chosen_name;
+  const bool labelled = owner < labels.size() && chosen < labels.size();
+  throw ConfigError(
+      n.where() + ": " + r.key_path(key.c_str()) + ": a key of " +
+      (labelled ? labels[owner] + " (" + theirs + ")" : theirs) + ", not of " +
+      (labelled ? mine + " (" + labels[chosen] + ")" : mine) +
+      ": only the chosen alternative's keys are read; expected one of: " + join_names(r.known()));
 }
+
+/// Collects the choice sections of a visit, with their dotted paths: for each one_of, the
+/// options, the default tag, each alternative's keys and (at the end of its section) the
+/// section's other keys. Every alternative is visited, so choices nested in one are found.
+struct ChoiceLister : KeyLister {
+  ChoiceLister(std::string p, std::vector<ChoiceSection>* o) : path(std::move(p)), out(o) {}
+  std::string path;
+  std::vector<ChoiceSection>* out;
+  std::optional<std::size_t> mine;  // this level's entry in *out
+
+  std::string child(const char* key) const { return path.empty() ? key : path + "." + key; }
+  template <class S>
+  void section(const char* key, S& s) {
+    keys.emplace_back(key);
+    ChoiceLister sub(child(key), out);
+    visit(sub, s);
+    sub.done();
+  }
+  template <class Tag, class Variant>
+  void one_of(const char* key, Tag& tag, Variant&, const Choice<Tag>& choice) {
+    keys.emplace_back(key);
+    ChoiceSection c;
+    c.path = path;
+    c.tag = key;
+    c.default_tag = choice.find(tag)->name;
+    for (const auto& o : choice.options) c.options.emplace_back(o.name, o.alternative);
+    c.alternative_keys = alternative_keys<Variant>();
+    mine = out->size();
+    out->push_back(std::move(c));
+    for (std::size_t i = 0; i < std::variant_size_v<Variant>; ++i) {
+      Variant a = make_alternative<Variant>(i);
+      ChoiceLister nested(path, out);
+      std::visit([&](auto& x) { visit_alternative(nested, x); }, a);
+    }
+  }
+  void done() {
+    if (mine) (*out)[*mine].common = keys;
+  }
+};
 
 }  // namespace schema
 
-void drop_other_law_keys(ConfigNode& controller, const ConfigNode& type) {
-  if (controller.kind != ConfigNode::Kind::kMap || type.kind != ConfigNode::Kind::kScalar) return;
-  const ControllerEntry* to = find_controller(type.scalar);
-  if (!to) return;
-  const std::vector<std::string> keep = law_keys(to->law().index());
-  std::vector<std::string> drop;
-  for (std::size_t f = 0; f < std::variant_size_v<ControllerLaw>; ++f)
-    if (f != to->law().index())
-      for (const auto& k : law_keys(f))
-        if (std::find(keep.begin(), keep.end(), k) == keep.end()) drop.push_back(k);
-  std::erase_if(controller.map, [&](const auto& kv) {
-    return std::find(drop.begin(), drop.end(), kv.first) != drop.end();
-  });
+const std::vector<ChoiceSection>& choice_sections() {
+  static const std::vector<ChoiceSection> all = [] {
+    std::vector<ChoiceSection> out;
+    ChoiceLister top("", &out);
+    Scenario s;
+    visit_scenario(top, s);
+    top.section("sitl", s.sitl);
+    top.done();
+    return out;
+  }();
+  return all;
+}
+
+const ChoiceSection* find_choice_section(const std::string& path) {
+  for (const auto& c : choice_sections())
+    if (c.path == path) return &c;
+  return nullptr;
 }
 
 Scenario scenario_from_tree(const ConfigNode& root) {
   Scenario s;
   Locations loc;
   Reader r(root, "", loc);
-  visit_top(r, s);
-  read_variant(r, "trajectory", s.trajectory, kTrajectoryTypes);
-  visit_rest(r, s);
+  visit_scenario(r, s);
   read_sitl(r, s.sitl);
   r.finish();
   // Derived defaults, resolved before the checks (so that they are checked too) and so that
@@ -91,7 +136,7 @@ Scenario scenario_from_tree(const ConfigNode& root) {
 
 Scenario load_scenario(const std::string& path, const std::vector<std::string>& overrides) {
   ConfigNode tree = load_tree(path);
-  for (const auto& o : overrides) apply_override(tree, o);
+  apply_overrides(tree, overrides);
   return scenario_from_tree(tree);
 }
 
@@ -107,7 +152,7 @@ Scenario default_scenario(const std::vector<std::string>& overrides) {
   ConfigNode tree = parse_yaml(default_scenario_yaml(), "<bundled paper scenario>");
   // The bundled scenario leaves derived defaults unset so that overrides of the vehicle carry
   // over to the controller's model, as they do for a file.
-  for (const auto& o : overrides) apply_override(tree, o);
+  apply_overrides(tree, overrides);
   return scenario_from_tree(tree);
 }
 
@@ -117,7 +162,7 @@ ConfigNode scenario_tree(const Scenario& s) {
 
 Scenario with_overrides(const Scenario& s, const std::vector<std::string>& overrides) {
   ConfigNode tree = scenario_tree(s);
-  for (const auto& o : overrides) apply_override(tree, o);
+  apply_overrides(tree, overrides);
   return scenario_from_tree(tree);
 }
 
@@ -130,9 +175,7 @@ const KeyLister& scenario_key_list() {
   static const KeyLister list = [] {
     KeyLister l;
     Scenario s;
-    visit_top(l, s);
-    l.section("trajectory", s.trajectory);
-    visit_rest(l, s);
+    visit_scenario(l, s);
     l.section("sitl", s.sitl);
     return l;
   }();
@@ -148,10 +191,9 @@ std::string dump_scenario(const Scenario& in) {
   YAML::Emitter e;
   e << YAML::BeginMap;
   Writer w(e);
-  visit_top(w, s);
-  write_variant(w, e, "trajectory", s.trajectory, kTrajectoryTypes);
-  visit_rest(w, s);
+  visit_scenario(w, s);
   write_sitl(w, s);
+  w.flush();
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
 }

@@ -1,6 +1,7 @@
-// The schema of every Scenario struct: the enum names used in configs, one visit per struct,
-// the variant sections and the top-level key order. Private to scenario_io.cpp, which loads
-// and dumps scenarios with it; the cross-field checks are in scenario_checks.cpp.
+// The schema of the Scenario structs whose visits are not beside them (the "one of N" sections
+// disturbance, wind and trajectory have theirs in core/*_params.hpp): the enum names used in
+// configs, one visit per struct and the top-level key order. Private to scenario_io.cpp, which
+// loads and dumps scenarios with it; the cross-field checks are in scenario_checks.cpp.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
@@ -23,34 +24,24 @@ const Names<ActuatorParams::Model> kActuatorModels = {{"ideal", ActuatorParams::
 const Names<ActuatorParams::Allocation> kAllocations = {
     {"clip", ActuatorParams::Allocation::kClip},
     {"thrust_priority", ActuatorParams::Allocation::kThrustPriority}};
-const Names<DisturbanceParams::Model> kDisturbanceModels = {
-    {"none", DisturbanceParams::Model::kNone},
-    {"constant", DisturbanceParams::Model::kConstant},
-    {"linear_drag", DisturbanceParams::Model::kLinearDrag},
-    {"quadratic_drag", DisturbanceParams::Model::kQuadraticDrag}};
-const Names<WindParams::Model> kWindModels = {{"none", WindParams::Model::kNone},
-                                              {"constant", WindParams::Model::kConstant},
-                                              {"ou", WindParams::Model::kOrnsteinUhlenbeck},
-                                              {"jmavsim", WindParams::Model::kJmavsim},
-                                              {"dryden", WindParams::Model::kDryden},
-                                              {"von_karman", WindParams::Model::kVonKarman},
-                                              {"gust", WindParams::Model::kGust},
-                                              {"sinusoid", WindParams::Model::kSinusoid},
-                                              {"csv", WindParams::Model::kCsv}};
-const Names<TurbulenceParams::Severity> kSeverities = {
-    {"light", TurbulenceParams::Severity::kLight},
-    {"moderate", TurbulenceParams::Severity::kModerate},
-    {"severe", TurbulenceParams::Severity::kSevere}};
-const Names<GustParams::Shape> kGustShapes = {
-    {"one_minus_cosine", GustParams::Shape::kOneMinusCosine},
-    {"step", GustParams::Shape::kStep},
-    {"ramp", GustParams::Shape::kRamp}};
-// Controller names come from the registry (the only list of controllers).
+// Controller names come from the registry (the only list of controllers), each selecting its
+// law family's alternative of ControllerLaw.
 const Names<ControllerParams::Type> kControllerTypes = [] {
   Names<ControllerParams::Type> n;
   for (const auto& e : controller_registry()) n.emplace_back(e.name, e.type);
   return n;
 }();
+const Choice<ControllerParams::Type> kControllerChoice = [] {
+  Choice<ControllerParams::Type> c;
+  for (const auto& e : controller_registry())
+    c.options.push_back({e.name, e.type, e.law().index()});
+  c.labels = {"the backstepping laws", "the SE(3) law", "the PX4-style cascade"};
+  return c;
+}();
+static_assert(std::is_same_v<std::variant_alternative_t<0, ControllerLaw>, BacksteppingParams> &&
+                  std::is_same_v<std::variant_alternative_t<1, ControllerLaw>, Se3Params> &&
+                  std::is_same_v<std::variant_alternative_t<2, ControllerLaw>, Px4Params>,
+              "kControllerChoice's labels follow the order of ControllerLaw");
 const Names<ControllerParams::Mode> kModes = {{"continuous", ControllerParams::Mode::kContinuous},
                                               {"sampled", ControllerParams::Mode::kSampled}};
 const Names<ControllerParams::Discretisation> kDiscretisations = {
@@ -58,8 +49,6 @@ const Names<ControllerParams::Discretisation> kDiscretisations = {
     {"adams_bashforth2", ControllerParams::Discretisation::kAdamsBashforth2}};
 const Names<YawParams::Law> kYawLaws = {{"none", YawParams::Law::kNone},
                                         {"regulate", YawParams::Law::kRegulate}};
-const Names<Figure8Params::Phase> kFigure8Phases = {
-    {"integrated", Figure8Params::Phase::kIntegrated}, {"authors", Figure8Params::Phase::kAuthors}};
 const Names<IntegratorParams::Method> kMethods = {
     {"adams", IntegratorParams::Method::kAdams},
     {"bdf", IntegratorParams::Method::kBdf},
@@ -84,74 +73,6 @@ void visit(V& v, ActuatorParams& p) {
   v("thrust_bias", p.thrust_bias, finite());
   v("reaction_from_command", p.reaction_from_command);
   v.choice("allocation", p.allocation, kAllocations);
-}
-template <class V>
-void visit(V& v, AeroParams& p) {
-  v("parasitic_linear", p.parasitic_linear, range(0.0, 100.0));
-  v("parasitic_quadratic", p.parasitic_quadratic, range(0.0, 100.0));
-  v("rotor_drag", p.rotor_drag, range(0.0, 10.0));
-  v("translational_lift", p.translational_lift, range(0.0, 100.0));
-  v("axial_inflow", p.axial_inflow, range(0.0, 10.0));
-}
-template <class V>
-void visit(V& v, DisturbanceParams& p) {
-  v.choice("model", p.model, kDisturbanceModels);
-  v("force", p.force, finite());
-  v("linear_coefficient", p.linear_coefficient, nonneg());
-  v("quadratic_coefficient", p.quadratic_coefficient, nonneg());
-  v.section("aero", p.aero);
-}
-template <class V>
-void visit(V& v, TurbulenceParams& p) {
-  v.choice("severity", p.severity, kSeverities);
-  v("altitude", p.altitude, range(0.0, 304.8));
-  v("sigma", p.sigma, range(0.0, 100.0));
-  v("scale_length", p.scale_length, range(1e-3, 1e5));
-  v("airspeed", p.airspeed, range(0.1, 1000.0));
-  v("airspeed_floor", p.airspeed_floor, range(0.1, 1000.0));
-}
-template <class V>
-void visit(V& v, GustParams& p) {
-  v.choice("shape", p.shape, kGustShapes);
-  v("amplitude", p.amplitude, range(-200.0, 200.0));
-  v("onset", p.onset, range(0.0, 1e5));
-  v("duration", p.duration, range(1e-3, 1e5));
-  v("length", p.length, range(1e-3, 1e6));
-  v("period", p.period, range(0.0, 1e5));
-}
-template <class V>
-void visit(V& v, SinusoidParams& p) {
-  v("amplitude", p.amplitude, range(-200.0, 200.0));
-  v("frequency", p.frequency, range(0.0, 1e4));
-  v("phase", p.phase, finite());
-}
-template <class V>
-void visit(V& v, WindCsvParams& p) {
-  v("path", p.path);
-  if constexpr (std::is_same_v<V, Reader>) {
-    // A relative path is relative to the config file that names it.
-    const ConfigNode* c = v.node().find("path");
-    if (c && !p.path.empty() && !c->file.empty() && c->file[0] != '<' &&
-        std::filesystem::path(p.path).is_relative())
-      p.path = (std::filesystem::path(c->file).parent_path() / p.path).lexically_normal().string();
-  }
-}
-template <class V>
-void visit(V& v, WindParams& p) {
-  v.choice("model", p.model, kWindModels);
-  v("mean", p.mean, finite());
-  v("time_constant", p.time_constant, positive());
-  v("sigma", p.sigma, nonneg());
-  v("step", p.step, range(1e-6, 100.0));
-  v("initial", p.initial, finite());
-  v("stationary_start", p.stationary_start);
-  v.section("turbulence", p.turbulence);
-  v.section("gust", p.gust);
-  v.section("sinusoid", p.sinusoid);
-  v.section("csv", p.csv);
-  if constexpr (std::is_same_v<V, Reader>)
-    if (p.model == WindParams::Model::kCsv && !p.csv.path.empty())
-      p.csv.series = load_wind_csv(p.csv.path);
 }
 template <class V>
 void visit(V& v, SensorChannel& p) {
@@ -277,80 +198,27 @@ void visit(V& v, BacksteppingParams& p) {
   v("initial_thrust", p.initial_thrust, positive());
   v("min_thrust", p.min_thrust, positive());
 }
-// Every other law's keys in its own section (controller.se3, controller.px4), as before the
-// tagged choice, so that configs and sweep keys such as controller.se3.k_x keep their spelling.
+// Every other law's keys in its own section (controller.se3, controller.px4), so that configs
+// and sweep keys such as controller.se3.k_x keep their spelling.
 template <class V>
-void visit_law(V& v, BacksteppingParams& p) {
-  visit(v, p);
-}
-template <class V>
-void visit_law(V& v, Se3Params& p) {
+void visit_alternative(V& v, Se3Params& p) {
   v.section("se3", p);
 }
 template <class V>
-void visit_law(V& v, Px4Params& p) {
+void visit_alternative(V& v, Px4Params& p) {
   v.section("px4", p);
 }
 
-/// A name for each law family (the alternatives of ControllerLaw), for messages and docs.
-const std::array<const char*, std::variant_size_v<ControllerLaw>> kLawFamilies = {
-    "the backstepping laws", "the SE(3) law", "the PX4-style cascade"};
-static_assert(std::is_same_v<std::variant_alternative_t<0, ControllerLaw>, BacksteppingParams> &&
-                  std::is_same_v<std::variant_alternative_t<1, ControllerLaw>, Se3Params> &&
-                  std::is_same_v<std::variant_alternative_t<2, ControllerLaw>, Px4Params>,
-              "kLawFamilies follows the order of ControllerLaw");
-
-/// The keys under controller: that the law family `law_index` declares.
-std::vector<std::string> law_keys(std::size_t law_index);
-/// ConfigError for a key of another law family than the chosen type's (scenario_io.cpp).
-[[noreturn]] void wrong_law_key(const ConfigNode& n, const std::string& key, std::size_t key_law,
-                                ControllerParams::Type type);
-
+// type selects the law family's alternative; the control loop's keys and the law's model are
+// common to every law.
 template <class V>
 void visit(V& v, ControllerParams& p) {
-  v.choice("type", p.type, kControllerTypes);
+  v.one_of("type", p.type, p.law, kControllerChoice);
   v.choice("mode", p.mode, kModes);
   v("rate", p.rate, range(1e-3, 1e5));
   v.choice("discretisation", p.discretisation, kDiscretisations);
   v.section("loop_rates", p.loop_rates);
   v.section("model", p.model);
-  if constexpr (std::is_same_v<V, Reader>) {
-    // The tagged choice: type picks the alternative (kept when the family stays, from the
-    // family's defaults when it changes), and only that family's keys are accepted.
-    p.select(p.type);
-    const std::size_t chosen = p.law.index();
-    for (const auto& [k, n] : v.node().map)
-      for (std::size_t f = 0; f < std::variant_size_v<ControllerLaw>; ++f) {
-        if (f == chosen) continue;
-        const auto keys = law_keys(f);
-        const auto mine = law_keys(chosen);
-        if (std::find(keys.begin(), keys.end(), k) != keys.end() &&
-            std::find(mine.begin(), mine.end(), k) == mine.end())
-          wrong_law_key(n, v.key_path(k.c_str()), f, p.type);
-      }
-  }
-  std::visit([&](auto& law) { visit_law(v, law); }, p.law);
-}
-template <class V>
-void visit(V& v, Figure8Params& p) {
-  v("A", p.A, finite());
-  v("B", p.B, finite());
-  v("center", p.center, finite());
-  v("period_start", p.period_start, range(1e-2, 1e6));
-  v("period_end", p.period_end, range(1e-2, 1e6));
-  v("ramp_duration", p.ramp_duration, nonneg());
-  v.choice("phase", p.phase, kFigure8Phases);
-  v("authors_pi", p.authors_pi, range(3.0, 3.3));
-}
-template <class V>
-void visit(V& v, HoverParams& p) {
-  v("position", p.position, finite());
-}
-template <class V>
-void visit(V& v, CircleParams& p) {
-  v("radius", p.radius, nonneg());
-  v("center", p.center, finite());
-  v("period", p.period, range(1e-2, 1e6));
 }
 template <class V>
 void visit(V& v, InitialState& p) {
@@ -387,72 +255,9 @@ void visit(V& v, MetricsParams& p) {
   v("window_end", p.window_end, positive());
 }
 
-// A section whose `type` picks one alternative of a std::variant (config.hpp: VariantSection).
-// `names` gives each alternative's type name in the variant's order. Reading keeps the current
-// alternative's values when the type stays and starts from the defaults when it changes.
-template <class... P>
-void read_variant(Reader& r, const char* key, std::variant<P...>& t,
-                  const std::array<const char*, sizeof...(P)>& names) {
-  const ConfigNode* c = r.get(key);
-  if (!c) return;
-  Reader sub(*c, r.key_path(key), r.locations());
-  const std::size_t before = t.index();
-  std::string type = names[before];
-  sub("type", type);
-  std::size_t i = 0;
-  bool found = false;
-  auto try_alternative = [&](auto tag) {
-    using Alt = typename decltype(tag)::type;
-    if (!found && type == names[i]) {
-      Alt p = before == i ? std::get<Alt>(t) : Alt{};
-      visit(sub, p);
-      t = p;
-      found = true;
-    }
-    ++i;
-  };
-  (try_alternative(std::type_identity<P>{}), ...);
-  if (!found)
-    bad(*c->find("type"), sub.key_path("type"),
-        "one of " + join_names(std::vector<std::string>(names.begin(), names.end())));
-  sub.finish();
-}
-
-template <class... P>
-void write_variant(Writer& w, YAML::Emitter& e, const char* key, std::variant<P...>& t,
-                   const std::array<const char*, sizeof...(P)>& names) {
-  e << YAML::Key << key << YAML::Value << YAML::BeginMap;
-  e << YAML::Key << "type" << YAML::Value << names[t.index()];
-  std::visit([&](auto& p) { visit(w, p); }, t);
-  e << YAML::EndMap;
-}
-
-const std::array<const char*, 3> kTrajectoryTypes = {"figure8", "hover", "circle"};
-static_assert(std::is_same_v<std::variant_alternative_t<0, TrajectoryParams>, Figure8Params> &&
-                  std::is_same_v<std::variant_alternative_t<1, TrajectoryParams>, HoverParams> &&
-                  std::is_same_v<std::variant_alternative_t<2, TrajectoryParams>, CircleParams>,
-              "kTrajectoryTypes follows the order of TrajectoryParams");
-
-/// Lists the keys a visit declares: every top-level key, and which of them are sections.
-struct KeyLister {
-  std::vector<std::string> keys, sections;
-  template <class T, class... Rest>
-  void operator()(const char* key, T&, Rest&&...) {
-    keys.emplace_back(key);
-  }
-  template <class E, class N>
-  void choice(const char* key, E&, const N&) {
-    keys.emplace_back(key);
-  }
-  template <class S>
-  void section(const char* key, S&) {
-    keys.emplace_back(key);
-    sections.emplace_back(key);
-  }
-};
-
+/// Every section but `sitl:` (read preset-first and written only when on: sitl_schema.hpp).
 template <class V>
-void visit_top(V& v, Scenario& s) {
+void visit_scenario(V& v, Scenario& s) {
   v("name", s.name);
   v("seed", s.seed);
   v("duration", s.duration, range(1e-3, 1e5));
@@ -462,9 +267,7 @@ void visit_top(V& v, Scenario& s) {
   v.section("wind", s.wind);
   v.section("sensors", s.sensors);
   v.section("controller", s.controller);
-}
-template <class V>
-void visit_rest(V& v, Scenario& s) {
+  v.section("trajectory", s.trajectory);
   v.section("initial", s.initial);
   v.section("integrator", s.integrator);
   v.section("output", s.output);

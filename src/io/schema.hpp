@@ -1,6 +1,7 @@
 // The strict reader and the writer of config structs: one visit(V&, Struct&) per struct lists
-// its keys once, Reader checks a tree against it (types, ranges, unknown keys with a "did you
-// mean" hint), Writer emits it. Also used for the sweep file. Private to src/io.
+// its keys once (core/params.hpp), Reader checks a tree against it (types, ranges, unknown keys
+// with a "did you mean" hint, another alternative's keys of a "one of N"), Writer emits it.
+// Also used for the sweep file. Private to src/io.
 #pragma once
 
 #include <yaml-cpp/yaml.h>
@@ -8,13 +9,16 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
 #include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
+#include "dobibs/core/params.hpp"
 #include "dobibs/io/config.hpp"
 
 namespace dobibs::schema {
@@ -28,51 +32,70 @@ bool is_null(const ConfigNode& n);
 double parse_double(const ConfigNode& n, bool* ok);
 std::string join_names(const std::vector<std::string>& v);
 size_t edit_distance(const std::string& a, const std::string& b);
-/// Shortest decimal text that reads back to exactly the same double.
-std::string format_double(double v);
 
-struct Check {
-  enum class Kind { kFinite, kPositive, kNonNegative, kRange } kind = Kind::kFinite;
-  double lo = 0.0, hi = 0.0;
-  bool ok(double x) const {
-    switch (kind) {
-      case Kind::kFinite:
-        return std::isfinite(x);
-      case Kind::kPositive:
-        return x > 0.0;
-      case Kind::kNonNegative:
-        return x >= 0.0;
-      case Kind::kRange:
-        return x >= lo && x <= hi;
-    }
-    return false;
-  }
-  std::string describe() const {
-    std::ostringstream o;
-    switch (kind) {
-      case Kind::kFinite:
-        return "a finite number";
-      case Kind::kPositive:
-        return "a positive number";
-      case Kind::kNonNegative:
-        return "a non-negative number";
-      case Kind::kRange:
-        o << "a number in [" << lo << ", " << hi << "]";
-        return o.str();
-    }
-    return "?";
-  }
-};
-inline constexpr Check finite() { return {}; }
-inline constexpr Check positive() { return {Check::Kind::kPositive}; }
-inline constexpr Check nonneg() { return {Check::Kind::kNonNegative}; }
-inline constexpr Check range(double lo, double hi) { return {Check::Kind::kRange, lo, hi}; }
-
-template <class E>
-using Names = std::vector<std::pair<const char*, E>>;
+// The vocabulary of the visits (core/params.hpp), under the names the io code uses.
+using dobibs::Check;
+using dobibs::Choice;
+using dobibs::finite;
+using dobibs::format_double;
+using dobibs::Names;
+using dobibs::nonneg;
+using dobibs::positive;
+using dobibs::range;
 
 /// Where each key was read, for cross-field checks.
 using Locations = std::map<std::string, std::string>;
+
+/// Lists the keys a visit declares at its own level, and which of them are sections. A choice
+/// contributes its tag key (its alternatives' keys: alternative_keys).
+struct KeyLister {
+  std::vector<std::string> keys, sections;
+  template <class T, class... Rest>
+  void operator()(const char* key, T&, Rest&&...) {
+    keys.emplace_back(key);
+  }
+  template <class E, class N>
+  void choice(const char* key, E&, const N&) {
+    keys.emplace_back(key);
+  }
+  template <class S>
+  void section(const char* key, S&) {
+    keys.emplace_back(key);
+    sections.emplace_back(key);
+  }
+  template <class Tag, class Variant>
+  void one_of(const char* key, Tag&, Variant&, const Choice<Tag>&) {
+    keys.emplace_back(key);
+  }
+  template <class Path, class Data>
+  void input(const char* key, Path&, Data&) {
+    keys.emplace_back(key);
+  }
+};
+
+/// The keys of each alternative of a choice's variant (its visit_alternative), in index order.
+template <class Variant>
+const std::vector<std::vector<std::string>>& alternative_keys() {
+  static const auto keys = [] {
+    std::vector<std::vector<std::string>> out;
+    for (std::size_t i = 0; i < std::variant_size_v<Variant>; ++i) {
+      Variant a = make_alternative<Variant>(i);
+      KeyLister l;
+      std::visit([&](auto& x) { visit_alternative(l, x); }, a);
+      out.push_back(std::move(l.keys));
+    }
+    return out;
+  }();
+  return keys;
+}
+
+/// "one of a, b, c" for a choice's spellings.
+template <class Tag>
+std::string option_names(const Choice<Tag>& c) {
+  std::vector<std::string> all;
+  for (const auto& o : c.options) all.emplace_back(o.name);
+  return "one of " + join_names(all);
+}
 
 class Reader {
  public:
@@ -164,9 +187,38 @@ class Reader {
     visit(sub, s);
     sub.finish();
   }
-  void finish() const {
+  /// A "one of N": the tag (when given) selects the alternative, which starts from its
+  /// defaults when it changes; the alternative's keys are read here after the section's other
+  /// keys (finish), and a key of another alternative is an error naming it and what the chosen
+  /// one accepts.
+  template <class Tag, class Variant>
+  void one_of(const char* key, Tag& tag, Variant& alt, const Choice<Tag>& choice) {
+    if (const ConfigNode* c = get(key)) {
+      const auto* o = c->kind == ConfigNode::Kind::kScalar ? choice.find(c->scalar) : nullptr;
+      if (!o) bad(*c, key_path(key), option_names(choice));
+      tag = o->tag;
+    }
+    select_alternative(tag, alt, choice, tag);
+    ChoiceRead r{key, choice.find(tag)->name, alt.index(), &alternative_keys<Variant>(), {}, {}};
+    for (const auto& o : choice.options) r.options.emplace_back(o.name, o.alternative);
+    for (const char* l : choice.labels) r.labels.emplace_back(l);
+    choices_.push_back(std::move(r));
+    deferred_.push_back(
+        [this, &alt] { std::visit([this](auto& a) { visit_alternative(*this, a); }, alt); });
+  }
+  /// A data file named by a path relative to the config file that names it, read into `data`
+  /// (scenario_io.cpp: one overload per kind of file).
+  void input(const char* key, std::string& path, WindSeries& data);
+  /// Reads what one_of deferred, then refuses the keys nobody declared.
+  void finish() {
+    while (!deferred_.empty()) {
+      auto f = std::move(deferred_.front());
+      deferred_.erase(deferred_.begin());
+      f();
+    }
     for (const auto& [k, v] : n_.map) {
       if (std::find(known_.begin(), known_.end(), k) != known_.end()) continue;
+      for (const auto& c : choices_) c.refuse_another_alternatives_key(*this, k, v);
       std::string hint;
       size_t best = 3;
       for (const auto& kn : known_) {
@@ -182,6 +234,8 @@ class Reader {
   }
   const ConfigNode& node() const { return n_; }
   const std::string& path() const { return path_; }
+  /// The keys declared here so far (read or not).
+  const std::vector<std::string>& known() const { return known_; }
   Locations& locations() { return loc_; }
 
  private:
@@ -210,10 +264,26 @@ class Reader {
     return v;
   }
 
+  /// What finish() needs of each choice read here to name another alternative's key.
+  struct ChoiceRead {
+    const char* tag_key;
+    const char* chosen_name;
+    std::size_t chosen;
+    const std::vector<std::vector<std::string>>* keys;  // per alternative
+    std::vector<std::pair<std::string, std::size_t>> options;
+    std::vector<std::string> labels;
+    /// ConfigError when `key` (found at `n`) is one of another alternative's keys: which
+    /// alternatives have it, the chosen one, and every key accepted here.
+    void refuse_another_alternatives_key(const Reader& r, const std::string& key,
+                                         const ConfigNode& n) const;
+  };
+
   const ConfigNode& n_;
   std::string path_;
   Locations& loc_;
   std::vector<std::string> known_;
+  std::vector<ChoiceRead> choices_;
+  std::vector<std::function<void()>> deferred_;
 };
 
 class Writer {
@@ -253,12 +323,42 @@ class Writer {
   template <class S>
   void section(const char* key, S& s) {
     e_ << YAML::Key << key << YAML::Value << YAML::BeginMap;
+    auto outer = std::move(deferred_);
+    deferred_.clear();
     visit(*this, s);
+    flush();
+    deferred_ = std::move(outer);
     e_ << YAML::EndMap;
+  }
+  /// The tag where it is declared; the chosen alternative's keys after the section's other keys
+  /// (and only those: a dump shows the chosen alternative alone).
+  template <class Tag, class Variant>
+  void one_of(const char* key, Tag& tag, Variant& alt, const Choice<Tag>& choice) {
+    const auto* o = choice.find(tag);
+    if (!o || o->alternative != alt.index())
+      throw std::logic_error(std::string("dump: the tag '") + key +
+                             "' and the alternative it selects disagree (a struct edited in "
+                             "code without its select())");
+    e_ << YAML::Key << key << YAML::Value << o->name;
+    deferred_.push_back(
+        [this, &alt] { std::visit([this](auto& a) { visit_alternative(*this, a); }, alt); });
+  }
+  template <class Data>
+  void input(const char* key, std::string& path, Data&) {
+    (*this)(key, path);
+  }
+  /// Emits what one_of deferred (a section does it at its end).
+  void flush() {
+    while (!deferred_.empty()) {
+      auto f = std::move(deferred_.front());
+      deferred_.erase(deferred_.begin());
+      f();
+    }
   }
 
  private:
   YAML::Emitter& e_;
+  std::vector<std::function<void()>> deferred_;
 };
 
 /// The cross-field checks of a scenario whose keys were read at `loc` (scenario_checks.cpp);

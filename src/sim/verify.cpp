@@ -96,9 +96,8 @@ Scenario verification_scenario() {
   Scenario s;
   s.name = "verify";
   s.actuator.model = ActuatorParams::Model::kIdeal;
-  s.disturbance.model = DisturbanceParams::Model::kConstant;
-  s.disturbance.force = Vec3(0.0, -0.45, -5.0);
-  s.wind.model = WindParams::Model::kNone;
+  s.disturbance.model = ConstantForce{Vec3(0.0, -0.45, -5.0)};
+  s.wind.select(WindParams::Model::kNone);
   s.sensors = SensorParams{SensorChannel{}, SensorChannel{}, SensorChannel{}, SensorChannel{}};
   s.controller.mode = ControllerParams::Mode::kContinuous;
   s.integrator.method = IntegratorParams::Method::kAdams;
@@ -173,7 +172,7 @@ std::vector<VerifyReport> verify_error_dynamics(const Scenario& base) {
 
     // Nominal run (d_f = 0): V5 must be non-increasing with V5' = -sum k_i ||delta_i||^2.
     Scenario nominal = sc;
-    nominal.disturbance.model = DisturbanceParams::Model::kNone;
+    nominal.disturbance.model = NoDisturbance{};
     StateRecorder rec0;
     simulate(nominal, &rec0);
     check_interrupt(kVerifying);

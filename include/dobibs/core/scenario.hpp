@@ -1,5 +1,7 @@
 // The fully resolved description of one simulation run: plain structs with the paper's defaults.
-// YAML loading, validation and dumping live in io/config.hpp; nothing here depends on YAML.
+// YAML loading, validation and dumping live in io/config.hpp; nothing here depends on YAML. The
+// "one of N" sections (disturbance, wind, trajectory) and their schemas are in their own
+// headers, included below.
 // Units are SI throughout (m, s, kg, N, N m, rad) unless a field name says otherwise.
 #pragma once
 
@@ -12,7 +14,10 @@
 
 #include "dobibs/core/controllers/px4_params.hpp"
 #include "dobibs/core/controllers/se3_params.hpp"
+#include "dobibs/core/disturbance_params.hpp"
 #include "dobibs/core/math.hpp"
+#include "dobibs/core/trajectory_params.hpp"
+#include "dobibs/core/wind_params.hpp"
 #include "dobibs/sitl/params.hpp"
 
 namespace dobibs {
@@ -45,97 +50,6 @@ struct ActuatorParams {
   /// fit (Plant::allocate, docs/baselines.md).
   enum class Allocation { kClip, kThrustPriority };
   Allocation allocation = Allocation::kClip;
-};
-
-/// Optional aerodynamic effects added to d_f (docs/disturbances.md). All zero (off) by default.
-/// a = w - v is the air velocity relative to the vehicle (N), a_B = R^T a, b3 = R n3.
-struct AeroParams {
-  Vec3 parasitic_linear = Vec3::Zero();     ///< c_i: body-axis drag R (c o a_B) [N s/m]
-  Vec3 parasitic_quadratic = Vec3::Zero();  ///< k_i: body-axis drag R (k o a_B) |a_B| [N s^2/m^2]
-  double rotor_drag = 0.0;                  ///< k_h: H-force k_h T (I - b3 b3^T) a [s/m]
-  double translational_lift = 0.0;  ///< k_tl: thrust gain k_tl |(I - b3 b3^T) a|^2 [N s^2/m^2]
-  double axial_inflow = 0.0;        ///< k_z: thrust change -k_z T (b3 . a) [s/m]
-  bool enabled() const {
-    return parasitic_linear != Vec3::Zero() || parasitic_quadratic != Vec3::Zero() ||
-           rotor_drag != 0.0 || translational_lift != 0.0 || axial_inflow != 0.0;
-  }
-};
-
-/// External force d_f (paper eq. (13) and options).
-struct DisturbanceParams {
-  enum class Model { kNone, kConstant, kLinearDrag, kQuadraticDrag };
-  Model model = Model::kLinearDrag;
-  Vec3 force = Vec3::Zero();            ///< constant d_f [N] (model constant)
-  double linear_coefficient = 0.03;     ///< c in d_f = c (w - v) [N s/m]
-  double quadratic_coefficient = 0.01;  ///< k in d_f = k |w - v| (w - v) [N s^2/m^2]
-  AeroParams aero;                      ///< optional aerodynamic effects (off)
-};
-
-/// Dryden / von Karman turbulence (MIL-F-8785C low-altitude forms; docs/disturbances.md).
-struct TurbulenceParams {
-  enum class Severity { kLight, kModerate, kSevere };
-  Severity severity = Severity::kLight;  ///< sets W20 = 15 / 30 / 45 kt
-  double altitude = 3.048;               ///< h [m], floored at 10 ft = 3.048 m
-  std::optional<Vec3> sigma;             ///< (sigma_u, sigma_v, sigma_w) [m/s]; default: severity
-  std::optional<Vec3> scale_length;      ///< (L_u, L_v, L_w) [m]; default: from the altitude
-  std::optional<double> airspeed;        ///< V [m/s] that sets the time scale; default below
-  double airspeed_floor = 1.0;           ///< default V = max(|W|, airspeed_floor) [m/s]
-};
-
-/// Discrete gust added to the mean wind: 1-cosine, step or ramp, optionally repeated.
-struct GustParams {
-  enum class Shape { kOneMinusCosine, kStep, kRamp };
-  Shape shape = Shape::kOneMinusCosine;
-  Vec3 amplitude{0.0, -5.0, 0.0};  ///< peak gust velocity (direction and size) in N [m/s]
-  double onset = 5.0;              ///< t_0 [s]
-  double duration = 2.0;           ///< d [s]: 1-cosine length / ramp rise time
-  std::optional<double> length;    ///< gust length [m]; duration = length / V if set
-  double period = 0.0;             ///< repeat every period [s] (1-cosine only); 0: once
-};
-
-/// Sinusoidal wind added to the mean: A sin(2 pi f t + phase) per axis.
-struct SinusoidParams {
-  Vec3 amplitude{0.0, 2.0, 0.0};  ///< A [m/s]
-  double frequency = 0.2;         ///< f [Hz]
-  Vec3 phase = Vec3::Zero();      ///< [rad]
-};
-
-/// A measured wind time series (t, w_n, w_e, w_d), linearly interpolated, held at its ends.
-struct WindSeries {
-  std::vector<double> t;  ///< strictly increasing [s]
-  std::vector<Vec3> w;    ///< [m/s] in N
-};
-struct WindCsvParams {
-  WindCsvParams() {
-  }  // user-provided: GCC 12 warns (maybe-uninitialized) on value-initialised copies
-  std::string path;   ///< CSV file with header t,wn,we,wd
-  WindSeries series;  ///< filled by the loader (io/wind_csv.hpp)
-};
-
-/// Wind velocity w in N.
-struct WindParams {
-  enum class Model {
-    kNone,
-    kConstant,
-    kOrnsteinUhlenbeck,
-    kJmavsim,
-    kDryden,
-    kVonKarman,
-    kGust,
-    kSinusoid,
-    kCsv
-  };
-  Model model = Model::kOrnsteinUhlenbeck;
-  Vec3 mean{0.0, -15.0, 0.0};     ///< W [m/s] (also the constant wind)
-  double time_constant = 2.0;     ///< tau_w [s]
-  Vec3 sigma{6.0, 8.0, 0.0};      ///< ou: stationary std per axis; jmavsim: noise scale [m/s]
-  double step = 0.004;            ///< discretisation step of the wind process [s]
-  std::optional<Vec3> initial;    ///< w(0); default: W (OU) or a stationary draw
-  bool stationary_start = false;  ///< draw w(0) from the stationary law
-  TurbulenceParams turbulence;    ///< dryden, von_karman
-  GustParams gust;                ///< gust
-  SinusoidParams sinusoid;        ///< sinusoid
-  WindCsvParams csv;              ///< csv
 };
 
 /// One sensed quantity: white Gaussian noise, sampling rate (0: continuous, exact) and delay.
@@ -233,29 +147,6 @@ struct ControllerParams {
   Px4Params& px4() { return std::get<Px4Params>(law); }
   const Px4Params& px4() const { return std::get<Px4Params>(law); }
 };
-
-struct Figure8Params {
-  double A = 1.5, B = 0.75;      ///< amplitudes [m]
-  Vec3 center{1.0, 0.0, -0.85};  ///< offset [m]
-  double period_start = 20.0;    ///< T(0) [s]
-  double period_end = 12.0;      ///< T after the ramp [s]
-  double ramp_duration = 8.0;    ///< T ramps linearly over [0, ramp_duration] [s]
-  /// How the phase theta is formed: `integrated` (theta' = 2 pi / T(t), exact derivatives) or
-  /// `authors` (the authors' PX4 code: theta = 2 pi_a t / T(t) recomputed every call, with the
-  /// feed-forward derivatives of sin(2 pi_a t / T) taken as if T were constant).
-  enum class Phase { kIntegrated, kAuthors };
-  Phase phase = Phase::kIntegrated;
-  double authors_pi = 3.14;  ///< the value of pi in the authors' code (phase: authors)
-};
-struct HoverParams {
-  Vec3 position{0.0, 0.0, -1.0};
-};
-struct CircleParams {
-  double radius = 1.0;
-  Vec3 center{0.0, 0.0, -1.0};
-  double period = 10.0;
-};
-using TrajectoryParams = std::variant<Figure8Params, HoverParams, CircleParams>;
 
 struct InitialState {
   Vec3 position{0.5, 0.5, -1.0};

@@ -1,13 +1,26 @@
 // Wind velocity w(t) in N, piecewise constant on a fixed step (the steps are integrator stops).
 #pragma once
 
-#include <optional>
+#include <memory>
 
 #include "dobibs/core/random.hpp"
 #include "dobibs/core/scenario.hpp"
 #include "dobibs/core/turbulence.hpp"
 
 namespace dobibs {
+
+/// One wind model's realisation on the grid t_k = k Delta: what make_wind_source returns for the
+/// model's parameters (wind_params.hpp). The random stream is the run's wind stream.
+class WindSource {
+ public:
+  virtual ~WindSource() = default;
+  /// w_0 [m/s] in N; may draw from `rng` (a stationary start).
+  virtual Vec3 start(RandomStream& rng) = 0;
+  /// Replace w_{k-1} by w_k in `w` (k >= 1, at time t = t_k).
+  virtual void advance(double t, RandomStream& rng, Vec3& w) = 0;
+  /// The turbulence filters (dryden, von_karman), else null.
+  virtual const Turbulence* turbulence() const { return nullptr; }
+};
 
 /// The paper's wind (Section 4): dw/dt = -w/tau + W/tau + nu, read as an Ornstein-Uhlenbeck
 /// process whose per-axis stationary standard deviation is sigma (docs/model.md). It is
@@ -20,30 +33,32 @@ namespace dobibs {
 /// `sinusoid`, `csv`: W plus a deterministic profile evaluated at the step times k Delta.
 class WindProcess {
  public:
+  /// std::logic_error when `params.model` and the alternative of `params.params` disagree (a
+  /// struct edited in code without WindParams::select).
   WindProcess(const WindParams& params, std::uint64_t seed);
   /// Wind held on [k Delta, (k+1) Delta).
   const Vec3& current() const { return w_; }
   /// Advance one step Delta.
-  void step();
-  double step_size() const { return params_.step; }
+  void step() {
+    ++k_;
+    source_->advance(time(), rng_, w_);
+  }
+  /// Delta [s].
+  double step_size() const { return step_; }
   /// True when the wind changes in time (the simulator must stop at each step).
-  bool is_stochastic() const;
+  bool is_stochastic() const { return stochastic_; }
   /// Time of the current value, k Delta after k steps [s].
-  double time() const { return static_cast<double>(k_) * params_.step; }
+  double time() const { return static_cast<double>(k_) * step_; }
   /// The turbulence filters (dryden, von_karman), else null.
-  const Turbulence* turbulence() const { return turbulence_ ? &*turbulence_ : nullptr; }
+  const Turbulence* turbulence() const { return source_->turbulence(); }
 
  private:
-  /// W plus the deterministic profile at time t (gust, sinusoid, csv).
-  Vec3 profile(double t) const;
-
-  WindParams params_;
+  double step_;
+  bool stochastic_;
   RandomStream rng_;
+  std::unique_ptr<WindSource> source_;
   Vec3 w_;
-  double phi_;
   long k_ = 0;
-  double gust_duration_ = 0.0;
-  std::optional<Turbulence> turbulence_;
 };
 
 }  // namespace dobibs

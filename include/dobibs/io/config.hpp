@@ -7,6 +7,7 @@
 #include <sys/stat.h>
 #include <sys/types.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -74,27 +75,55 @@ bool is_input_file(const struct stat& st);
 ConfigNode load_tree_section(const std::string& path);
 /// Apply one "a.b.c=value" override (value in YAML syntax) to a tree.
 void apply_override(ConfigNode& root, const std::string& assignment);
-/// Set the node at a dotted key path (creating sections), merging mappings.
+/// Apply a list of overrides (`--set` …) as one batch: set_paths.
+void apply_overrides(ConfigNode& root, const std::vector<std::string>& assignments);
+/// Set the node at a dotted key path (creating sections), merging mappings; a tag of a "one of
+/// N" section follows the rule of choice sections (ChoiceSection).
 void set_path(ConfigNode& root, const std::string& dotted, const ConfigNode& value,
               const std::string& context);
-/// A section whose `type` selects one of several alternatives with different keys (a
-/// std::variant in Scenario). The table is in config_tree.cpp (trajectory today); making
-/// another section a variant is one row there plus read_variant/write_variant in scenario_io.cpp.
-struct VariantSection {
-  const char* key;           ///< top-level section, e.g. "trajectory"
-  const char* default_type;  ///< the alternative a section without `type` means
+/// One dotted-path assignment (`--set`, a sweep's `set:`, `per_controller:` or grid value).
+struct Assignment {
+  std::string path;
+  ConfigNode value;
+  std::string context;  ///< where it came from, for messages
 };
-/// The variant section called `key`, or nullptr.
-const VariantSection* find_variant_section(const std::string& key);
-/// True for sections whose `type` selects alternatives with different keys (trajectory).
-bool is_variant_section(const std::string& key);
-/// The controller section's `type` is a tagged choice of law (scenario.hpp, ControllerLaw):
-/// when a merge (`base:`, a section file: the base's section) or an override (`--set
-/// controller.type=...`, the sweep's `controllers:`) sets it, the keys of every other law family
-/// are dropped from `controller` (the control loop's keys and the new family's stay). `type` is
-/// the new type's node; nothing is dropped when it names no registered law.
-void drop_other_law_keys(ConfigNode& controller, const ConfigNode& type);
-/// Deep-merge `over` into `base`; a variant section whose `type` changes is replaced whole.
+/// Apply assignments that come as one batch (the `--set` list of a command, one scenario's
+/// `set:`, one sweep run's controller, per_controller keys and grid values): those that set the
+/// tag of a choice section first, then the others, each group in order. So a key of the new
+/// alternative is never dropped by a tag given after it in the same batch, whatever the order.
+void set_paths(ConfigNode& root, const std::vector<Assignment>& assignments);
+
+/// A "one of N" section of the scenario (core/params.hpp: Choice): its tag selects one
+/// alternative of a std::variant, and the section's other keys are its common keys or the
+/// alternatives' own. Derived from the schema (scenario_io.cpp), one entry per such section.
+/// The rule, the same for every such section, wherever a tree gets a tag on top of what came
+/// before (a file over its `base:` or a section file, `--set`, a sweep's `set:`, grid,
+/// `controllers:` or `per_controller:`): setting the tag drops the keys that the alternative it
+/// selects does not declare (another alternative's), and, when it selects another alternative
+/// than the section's tag did (or, without one, its default), also the old alternative's keys.
+/// The common keys stay, and so do keys of the new alternative set before the tag (a sweep's
+/// scenario may set keys of several alternatives: each run reads its own) and keys no
+/// alternative declares (the loader names them). An unknown tag drops nothing (the loader
+/// reports it).
+struct ChoiceSection {
+  std::string path;                 ///< dotted path of the section, e.g. "wind"
+  std::string tag;                  ///< its tag key, e.g. "model"
+  std::string default_tag;          ///< the tag a section without one means
+  std::vector<std::string> common;  ///< keys outside the alternatives (with the tag)
+  std::vector<std::pair<std::string, std::size_t>> options;  ///< tag -> alternative index
+  std::vector<std::vector<std::string>> alternative_keys;    ///< per alternative
+  /// The alternative a tag selects; nullopt for an unknown tag.
+  std::optional<std::size_t> alternative(const std::string& tag) const;
+};
+/// Every choice section (controller, disturbance, wind, trajectory, ...), in schema order.
+const std::vector<ChoiceSection>& choice_sections();
+/// The choice section at a dotted path, or nullptr.
+const ChoiceSection* find_choice_section(const std::string& path);
+/// The rule of choice sections on a tree (ChoiceSection), the one function every route goes
+/// through: applied to `section` (the mapping at c.path) before it gets the tag node `tag`.
+void drop_old_alternative(ConfigNode& section, const ChoiceSection& c, const ConfigNode& tag);
+/// Deep-merge `over` into `base` (mappings key by key, anything else replaced); a choice
+/// section's tag in `over` follows the rule of ChoiceSection first.
 void merge_into(ConfigNode& base, const ConfigNode& over);
 
 /// Build a Scenario from a tree: unknown keys, wrong types, wrong lengths and out-of-range

@@ -126,9 +126,11 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     if (set) {
       if (set->kind != ConfigNode::Kind::kMap)
         spec_error(*set, "scenarios.set", "expected a mapping of key.path: value");
-      for (const auto& [k, v] : set->map) set_path(sc.tree, k, v, v.where() + ": " + k);
+      std::vector<Assignment> batch;
+      for (const auto& [k, v] : set->map) batch.push_back({k, v, v.where() + ": " + k});
+      set_paths(sc.tree, batch);
     }
-    for (const auto& o : overrides) apply_override(sc.tree, o);
+    apply_overrides(sc.tree, overrides);
     return sc;
   };
   if (root.find("scenarios") && root.find("base"))
@@ -383,22 +385,25 @@ std::vector<RunSpec> expand(const SweepSpec& spec) {
 
 Scenario resolve_run(const SweepSpec& spec, const RunSpec& run) {
   ConfigNode tree = spec.scenarios[run.scenario].tree;
-  // The controller first: switching to another law family drops the scenario's keys of the old
-  // law (config.hpp, drop_other_law_keys); a grid key of another law than the run's is then an
-  // error naming the key, not silently dropped.
+  // One batch (config.hpp, set_paths): the controller's type, then its per_controller keys and
+  // the grid values. Switching to another law family drops the scenario's keys of the old law
+  // (the rule of choice sections); a grid key of another law than the run's is then an error
+  // naming the key, not silently dropped.
   ConfigNode type;
   type.kind = ConfigNode::Kind::kScalar;
   type.scalar = to_string(run.controller);
   type.file = spec.file;
-  set_path(tree, "controller.type", type, spec.file + ": controllers");
+  std::vector<Assignment> batch = {{"controller.type", type, spec.file + ": controllers"}};
   for (const auto& cs : spec.per_controller)
     if (cs.controller == run.controller)
       for (const auto& [k, v] : cs.set)
-        set_path(tree, k, v, spec.file + ": per_controller." + to_string(run.controller) + "." + k);
+        batch.push_back(
+            {k, v, spec.file + ": per_controller." + to_string(run.controller) + "." + k});
   const auto idx = grid_indices(spec, run.grid);
   for (size_t a = 0; a < spec.grid.size(); ++a)
-    set_path(tree, spec.grid[a].key, spec.grid[a].values[idx[a]],
-             spec.file + ": grid." + spec.grid[a].key);
+    batch.push_back(
+        {spec.grid[a].key, spec.grid[a].values[idx[a]], spec.file + ": grid." + spec.grid[a].key});
+  set_paths(tree, batch);
   Scenario s = scenario_from_tree(tree);
   s.seed = run.seed;
   s.name = spec.scenarios[run.scenario].name;
