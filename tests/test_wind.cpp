@@ -1,5 +1,6 @@
 // The wind process (exact Ornstein-Uhlenbeck discretisation and jMAVSim's recurrence), the
-// random streams, the sensor suite, and (at the end of this file) the wind models' processes.
+// random streams, the sensor suite, and (at the end of this file) the wind models' processes
+// and the step gust on the wind grid.
 //
 // Statistical tolerances. Every statistical check compares an estimate with its exact value
 // under the model and allows 4 standard errors (SE), with the SE derived for the estimator at
@@ -10,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <vector>
 
 #include "dobibs/core/random.hpp"
@@ -576,6 +579,38 @@ TEST(WindJmavsim, StationaryStartDrawsFromTheRecurrencesOwnStationaryLaw) {
 
 // ---------------------------------------------------------------------------------------------
 // Deterministic profiles on the wind grid.
+
+TEST(WindGust, AStepOnsetOnTheGridStartsAtThatStep) {
+  // The step gust is on from the first grid time k Delta at or after the onset. For an onset on
+  // the grid, k0 Delta may round a few ulps below the decimal onset (3 x 0.3 = 0.8999999999999999
+  // < 0.9): it must still start at k0, not one step late. An onset between two grid times starts
+  // at the next one.
+  int rounded_below = 0;
+  for (const double step : {0.3, 0.7, 0.1, 0.004, 0.006, 0.009, 0.03}) {
+    for (int k0 = 1; k0 <= 200; ++k0) {
+      char text[32];
+      std::snprintf(text, sizeof text, "%.12g", k0 * step);  // the onset as a config spells it
+      for (const bool between : {false, true}) {
+        WindParams p;
+        p.select(WindParams::Model::kGust);
+        p.step = step;
+        p.mean = Vec3(0.0, -1.0, 0.0);
+        p.gust().shape = GustParams::Shape::kStep;
+        p.gust().amplitude = Vec3(2.0, 0.0, 0.0);
+        p.gust().onset = std::strtod(text, nullptr) + (between ? 0.5 * step : 0.0);
+        rounded_below += !between && static_cast<double>(k0) * step < p.gust().onset;
+        WindProcess w(p, 1);
+        const long first = between ? k0 + 1 : k0;
+        for (long k = 0; k <= first; ++k) {
+          ASSERT_EQ(w.current().x(), k < first ? 0.0 : 2.0)
+              << "step " << step << ", onset " << p.gust().onset << ", k " << k;
+          w.step();
+        }
+      }
+    }
+  }
+  EXPECT_GT(rounded_below, 0);  // the cases that started one step late before
+}
 
 TEST(WindGust, LengthUsesTheGustsOwnAirspeed) {
   // d = length / V with V = wind.gust.airspeed, else max(|W|, wind.gust.airspeed_floor).

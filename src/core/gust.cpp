@@ -20,7 +20,9 @@ Vec3 gust_velocity(const GustParams& g, double duration, double t) {
       return g.amplitude * one_minus_cosine(t, t0, duration);
     }
     case S::kStep:
-      return t >= g.onset ? g.amplitude : Vec3::Zero();
+      // On from the first step time at or after the onset: an onset on the wind grid counts as
+      // reached there even when k Delta, rounded, falls a few ulps below it.
+      return t >= g.onset - kOnsetSlack ? g.amplitude : Vec3::Zero();
     case S::kRamp:
       return g.amplitude * std::clamp((t - g.onset) / duration, 0.0, 1.0);
   }

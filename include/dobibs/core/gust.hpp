@@ -10,6 +10,10 @@ namespace dobibs {
 /// amplitude: (1 - cos(2 pi (t - t0) / d)) / 2 on [t0, t0 + d], 0 elsewhere. Peak 1 at t0 + d/2.
 double one_minus_cosine(double t, double onset, double duration);
 
+/// A step gust's onset is reached at times t >= onset - kOnsetSlack [s]: the wind grid's times
+/// k Delta carry a rounding error of order 1e-16 k Delta, far below it.
+inline constexpr double kOnsetSlack = 1e-9;
+
 /// Gust velocity [m/s] in N at time t: amplitude times the shape, with the 1-cosine repeated
 /// every `period` after onset when period > 0. `duration` is the resolved duration [s]
 /// (resolved_duration, wind_params.hpp).
