@@ -44,14 +44,17 @@ endif()
 configure_file(src/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONLY)
 
 # Core: model, controllers, references, wind, sensors, metrics. Eigen only.
-# Every law in src/core/controllers/ is built (adding one needs no edit here).
+# Every law in src/core/controllers/ and wind model in src/core/wind/ is built (adding one
+# needs no edit here).
 file(GLOB DOBIBS_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/controllers/*.cpp)
+file(GLOB DOBIBS_WIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/wind/*.cpp)
 add_library(dobibs_core
   src/core/trajectory.cpp
   src/core/channels.cpp
   src/core/dobibs_controller.cpp
   src/core/controller_registry.cpp
   ${DOBIBS_CONTROLLER_SOURCES}
+  ${DOBIBS_WIND_SOURCES}
   src/core/plant.cpp
   src/core/wind.cpp
   src/core/turbulence.cpp
@@ -135,6 +138,7 @@ add_library(dobibs_cli
   src/cli/sweep.cpp
   src/cli/sweep_dir.cpp
   src/cli/sweep_slurm.cpp
+  src/cli/slurm_script.cpp
   src/cli/merge.cpp
   src/cli/check_controller.cpp)
 target_link_libraries(dobibs_cli PUBLIC dobibs_io Threads::Threads)
@@ -147,7 +151,8 @@ target_compile_options(dobibs-sim PRIVATE ${DOBIBS_WARNINGS})
 include(GNUInstallDirs)
 install(TARGETS dobibs-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY configs/ DESTINATION share/dobibs-sim/configs)
-install(FILES scripts/slurm/sweep.sbatch.in DESTINATION share/dobibs-sim/slurm)
+install(FILES scripts/slurm/sweep.sbatch.in scripts/slurm/merge.sbatch.in scripts/slurm/submit.sh.in
+        DESTINATION share/dobibs-sim/slurm)
 
 # The plug-in SDK: the C ABI header as the interface target dobibs::plugin, and the CMake
 # package find_package(dobibs) (cmake/dobibsConfig.cmake.in; docs/plugins.md).
