@@ -1008,6 +1008,9 @@ TEST_F(ConfigTempDir, DumpsShowOnlyTheChosenAlternativeAndRoundTripForEveryOne) 
       SCOPED_TRACE(c.path + "." + c.tag + " " + tag);
       std::vector<std::string> set = {c.path + "." + c.tag + "=" + tag};
       if (tag == "csv") set.push_back("wind.csv.path=" + csv);
+      if (tag == "plugin")  // a plug-in needs its library
+        set.push_back("controller.plugin.library=" + std::string(DOBIBS_TEST_PLUGIN_DIR) +
+                      "/libplugin_pd.so");
       const Scenario s = default_scenario(set);
       const std::string once = dump_scenario(s);
       const ConfigNode t = parse_yaml(once, "dump");
