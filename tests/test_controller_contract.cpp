@@ -75,7 +75,9 @@ TEST_P(ControllerContract, DeclaredStateChannelsAndGuardsAreConsistent) {
   std::vector<double> g(c->guards().size(), -1.0);
   c->guard_values(x, g);
   for (double gi : g) EXPECT_GT(gi, 0.0);
-  EXPECT_EQ(c->name(), GetParam().display);
+  // A plug-in's law carries the name it declares (the example's "PD").
+  EXPECT_EQ(c->name(),
+            GetParam().type == ControllerParams::Type::kPlugin ? "PD" : GetParam().display);
 }
 
 TEST_P(ControllerContract, HoverAtTheReferenceGivesHoverThrustAndZeroTorque) {

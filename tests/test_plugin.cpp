@@ -191,6 +191,7 @@ TEST(PluginFlight, Se3ThroughTheAbiIsBitIdenticalToTheBuiltInLaw) {
   for (const char* mode : {"sampled", "continuous"}) {
     SCOPED_TRACE(mode);
     const std::vector<std::string> common = {std::string("controller.mode=") + mode, "duration=20",
+                                             "metrics.window_start=5",
                                              "actuator.allocation=thrust_priority"};
     std::vector<std::string> builtin = common, through = common;
     builtin.insert(builtin.end(), {"controller.type=se3", "controller.se3.k_x=[20, 21, 22]",
