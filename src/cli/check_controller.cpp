@@ -117,7 +117,7 @@ struct Context {
   std::unique_ptr<Controller> make() const { return make_controller(s.controller, s.vehicle); }
 };
 
-using Check = std::function<std::string(const Context&)>;
+using ContractCheck = std::function<std::string(const Context&)>;
 
 std::string schema_number(double v) {
   char buf[32];
@@ -305,7 +305,7 @@ std::string check_flight(const Context& c) {
 }
 
 /// Runs `check` in a child process; "" and its message, or why it failed.
-bool run_isolated(const Check& check, const Context& c, std::string& message) {
+bool run_isolated(const ContractCheck& check, const Context& c, std::string& message) {
   int fds[2];
   if (::pipe(fds) != 0) throw std::runtime_error("pipe failed");
   std::fflush(nullptr);
@@ -408,14 +408,14 @@ int cmd_check_controller(const CheckControllerOptions& o) {
   std::printf("PASS  declaration   %d state and %d log values (%s)\n",
               channel_values(c.lib->states()), channel_values(c.lib->logs()),
               channels.empty() ? "none" : channels.c_str());
-  const std::pair<const char*, Check> checks[] = {{"determinism", check_determinism},
-                                                  {"reset", check_reset},
-                                                  {"reference", check_reference},
-                                                  {"hover", check_hover},
-                                                  {"sizes", check_sizes},
-                                                  {"non-finite", check_non_finite},
-                                                  {"threads", check_threads},
-                                                  {"flight", check_flight}};
+  const std::pair<const char*, ContractCheck> checks[] = {{"determinism", check_determinism},
+                                                          {"reset", check_reset},
+                                                          {"reference", check_reference},
+                                                          {"hover", check_hover},
+                                                          {"sizes", check_sizes},
+                                                          {"non-finite", check_non_finite},
+                                                          {"threads", check_threads},
+                                                          {"flight", check_flight}};
   int failed = 0;
   for (const auto& [name, check] : checks) {
     std::string msg;
