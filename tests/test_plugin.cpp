@@ -77,7 +77,7 @@ TEST(PluginLoad, EveryFaultOfTheLibraryIsAClearError) {
             std::string::npos);
   EXPECT_NE(load_error(lib("refuse_version")).find("refused plug-in ABI version 1"),
             std::string::npos);
-  EXPECT_NE(load_error(lib("bad_table")).find("logs[1] ('a_cmd') declares 0 values"),
+  EXPECT_NE(load_error(lib("bad_table")).find("logs[2] ('a_cmd') declares 0 values"),
             std::string::npos);
   EXPECT_EQ(load_error(lib("pd")), "");
   const auto p = plugin::load(lib("pd"));
@@ -85,7 +85,7 @@ TEST(PluginLoad, EveryFaultOfTheLibraryIsAClearError) {
   EXPECT_EQ(p->name(), "PD");
   ASSERT_EQ(p->params().size(), 7u);
   EXPECT_EQ(p->params()[6].kind, PluginParamValue::Kind::kBoolean);
-  EXPECT_EQ(channel_values(p->logs()), 9);
+  EXPECT_EQ(channel_values(p->logs()), 12);
 }
 
 TEST(PluginConfig, ParamsAreCheckedAgainstThePluginsSchema) {
@@ -156,8 +156,8 @@ TEST(PluginFlight, FliesSampledContinuousAndInTheSitlPipeline) {
     EXPECT_NEAR(r.t_end, 8.0, 1e-9);
     // A PD law without the observer in 15 m/s wind: it tracks, with an offset from the drag.
     EXPECT_LT(r.metrics.rmse, 0.6);
-    ASSERT_EQ(r.controller_channels.size(), 3u);
-    EXPECT_EQ(r.controller_channels[0].name, "e_p");
+    ASSERT_EQ(r.controller_channels.size(), 4u);
+    EXPECT_EQ(r.controller_channels[1].name, "e_p");
     ASSERT_FALSE(rec.rows.empty());
   }
 }
@@ -171,7 +171,7 @@ TEST(PluginFlight, FaultsAtTheBoundaryAreRecordedStatuses) {
     for (const Case& c : {Case{"step_error", "step returned an error at t = 1"},
                           Case{"nan", "returned a non-finite thrust"},
                           Case{"log_short", "left log channel 'e_R' value 3 of 4 unwritten"},
-                          Case{"log_overflow", "wrote beyond its log (8 values declared)"}}) {
+                          Case{"log_overflow", "wrote beyond its log (11 values declared)"}}) {
       SCOPED_TRACE(std::string(c.lib) + " " + mode);
       // log_* fail at load (the check makes the law once) only when a log is asked for: the
       // flight with a trace asks for it at every sample.

@@ -18,10 +18,10 @@ BROKEN = {
     "hover_bias": ("hover", "expected m g = 15.696"),
     "nan_input_ok": ("non-finite", "gave DOBIBS_OK with non-finite outputs"),
     "log_short": ("sizes", "left log channel 'e_R' value 3 of 4 unwritten"),
-    "log_overflow": ("sizes", "wrote beyond its log (8 values declared)"),
+    "log_overflow": ("sizes", "wrote beyond its log (11 values declared)"),
     "refuse_version": ("load", "refused plug-in ABI version 1"),
     "abi": ("load", "built for plug-in ABI version 99"),
-    "bad_table": ("load", "logs[1] ('a_cmd') declares 0 values"),
+    "bad_table": ("load", "logs[2] ('a_cmd') declares 0 values"),
     "nosym": ("load", "not a dobibs-sim plug-in"),
 }
 

@@ -9,7 +9,7 @@
 #undef dobibs_plugin_entry
 
 static dobibs_plugin table;
-static dobibs_channel logs[3];
+static dobibs_channel logs[4];
 static double shared_counter; /* FAULT_SHARED_STATE: state shared by every instance */
 
 static int faulty_step(void* instance, const dobibs_input* in, dobibs_output* out, char* error,
@@ -52,11 +52,11 @@ DOBIBS_PLUGIN_EXPORT const dobibs_plugin* ENTRY_NAME(uint32_t host_abi_version) 
 #if defined(FAULT_ABI)
   table.abi_version = 99;
 #elif defined(FAULT_LOG_SHORT)
-  logs[2].size = 4; /* declares 10 values, writes 9 */
+  logs[3].size = 4; /* declares 13 values, writes 12 */
 #elif defined(FAULT_LOG_OVERFLOW)
-  logs[2].size = 2; /* declares 8 values, writes 9 */
+  logs[3].size = 2; /* declares 11 values, writes 12 */
 #elif defined(FAULT_BAD_TABLE)
-  logs[1].size = 0;
+  logs[2].size = 0;
 #endif
   return &table;
 #endif

@@ -26,6 +26,7 @@ static const dobibs_param kParams[N_PARAMS] = {
 static const dobibs_channel kStates[] = {
     {"xi", 3, "m s", "integral of the position error, xi' = e_p"}};
 static const dobibs_channel kLogs[] = {
+    {"xi", 3, "m s", "the state, logged so that traces carry it (eval-controller --trace)"},
     {"e_p", 3, "m", "position error p - p_d in N"},
     {"a_cmd", 3, "m/s^2", "commanded acceleration in N"},
     {"e_R", 3, "1", "attitude error (R_d^T R - R^T R_d)^v / 2"},
@@ -134,9 +135,10 @@ static int pd_step(void* instance, const dobibs_input* in, dobibs_output* out, c
   out->has_angular_acceleration = 1;
   if (out->log)
     for (i = 0; i < 3; ++i) {
-      out->log[i] = e_p[i];
-      out->log[3 + i] = a[i];
-      out->log[6 + i] = e_R[i];
+      out->log[i] = in->x[i];
+      out->log[3 + i] = e_p[i];
+      out->log[6 + i] = a[i];
+      out->log[9 + i] = e_R[i];
     }
   return DOBIBS_OK;
 }
@@ -153,7 +155,7 @@ static const dobibs_plugin kTable = {DOBIBS_PLUGIN_ABI_VERSION,
                                      kStates,
                                      1,
                                      kLogs,
-                                     3,
+                                     sizeof kLogs / sizeof kLogs[0],
                                      pd_create,
                                      pd_reset,
                                      pd_step,
