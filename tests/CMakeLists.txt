@@ -1,31 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(dobibs_tests
-  test_trajectory.cpp
-  test_channels.cpp
-  test_plant.cpp
-  test_wind.cpp
-  test_turbulence.cpp
-  test_controller.cpp
-  test_controller_contract.cpp
-  test_se3.cpp
-  test_px4.cpp
-  test_error_dynamics.cpp
-  test_config.cpp
-  test_simulator.cpp
-  test_integrators.cpp
-  test_sweep.cpp
-  test_h5_trace.cpp
-  test_sitl_mixer.cpp
-  test_sitl_lpe.cpp
-  test_sitl_attitude.cpp
-  test_sitl_sensors.cpp
-  test_sitl_timing.cpp
-  test_sitl_pipeline.cpp
-  test_sitl_authors_code.cpp
-  test_sitl_replica_run.cpp
-  test_sitl_procedure.cpp)
+# Every tests/test_*.cpp is a unit-test source (a new law's tests need no edit here).
+file(GLOB DOBIBS_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(dobibs_tests ${DOBIBS_UNIT_TESTS})
 target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main
                       SUNDIALS::nvecserial_shared)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})

@@ -1,4 +1,6 @@
-// The registry: the only list of controllers. One line per law.
+// The registry: each controller's name, display name, parameter family, description and
+// factory, one line per law (ControllerParams::Type and ControllerLaw in core/scenario.hpp list
+// the types and the families).
 #include "dobibs/core/controller_registry.hpp"
 
 #include <cassert>

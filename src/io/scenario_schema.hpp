@@ -36,13 +36,12 @@ const Choice<ControllerParams::Type> kControllerChoice = [] {
   Choice<ControllerParams::Type> c;
   for (const auto& e : controller_registry())
     c.options.push_back({e.name, e.type, e.law().index()});
-  c.labels = {"the backstepping laws", "the SE(3) law", "the PX4-style cascade"};
+  // Each family's struct names itself in messages (kFamily), in ControllerLaw's order.
+  [&]<class... P>(std::variant<P...>*) {
+    c.labels = {P::kFamily...};
+  }(static_cast<ControllerLaw*>(nullptr));
   return c;
 }();
-static_assert(std::is_same_v<std::variant_alternative_t<0, ControllerLaw>, BacksteppingParams> &&
-                  std::is_same_v<std::variant_alternative_t<1, ControllerLaw>, Se3Params> &&
-                  std::is_same_v<std::variant_alternative_t<2, ControllerLaw>, Px4Params>,
-              "kControllerChoice's labels follow the order of ControllerLaw");
 const Names<ControllerParams::Mode> kModes = {{"continuous", ControllerParams::Mode::kContinuous},
                                               {"sampled", ControllerParams::Mode::kSampled}};
 const Names<ControllerParams::Discretisation> kDiscretisations = {
@@ -118,73 +117,6 @@ void visit(V& v, ControllerModel& p) {
   v("inertia", p.inertia, range(1e-7, 1e4));
   v("gravity", p.gravity, range(0.0, 100.0));
 }
-// Per-law sections (controller.<entry.section>): one visit per law's parameter struct.
-template <class V>
-void visit(V& v, Se3Params& p) {
-  v("k_x", p.k_x, positive());
-  v("k_v", p.k_v, positive());
-  v("k_R", p.k_R, positive());
-  v("k_Omega", p.k_Omega, positive());
-  v("psi_d", p.psi_d, range(-M_PI, M_PI));
-}
-const Names<Px4Params::VelocityOutput> kPx4VelocityOutputs = {
-    {"acceleration", Px4Params::VelocityOutput::kAcceleration},
-    {"thrust", Px4Params::VelocityOutput::kThrust}};
-template <class V>
-void visit(V& v, Px4Params& p) {
-  v.choice("velocity_output", p.velocity_output, kPx4VelocityOutputs);
-  v("anti_windup", p.anti_windup);
-  v("desaturate", p.desaturate);
-  for (auto [key, x] : {std::pair{"MPC_XY_P", &p.MPC_XY_P},
-                        {"MPC_Z_P", &p.MPC_Z_P},
-                        {"MPC_XY_VEL_P_ACC", &p.MPC_XY_VEL_P_ACC},
-                        {"MPC_Z_VEL_P_ACC", &p.MPC_Z_VEL_P_ACC},
-                        {"MPC_VELD_LP", &p.MPC_VELD_LP},
-                        {"MPC_XY_VEL_MAX", &p.MPC_XY_VEL_MAX},
-                        {"MPC_Z_VEL_MAX_UP", &p.MPC_Z_VEL_MAX_UP},
-                        {"MPC_Z_VEL_MAX_DN", &p.MPC_Z_VEL_MAX_DN},
-                        {"MC_ROLL_P", &p.MC_ROLL_P},
-                        {"MC_PITCH_P", &p.MC_PITCH_P},
-                        {"MC_YAW_P", &p.MC_YAW_P},
-                        {"MC_ROLLRATE_MAX", &p.MC_ROLLRATE_MAX},
-                        {"MC_PITCHRATE_MAX", &p.MC_PITCHRATE_MAX},
-                        {"MC_YAWRATE_MAX", &p.MC_YAWRATE_MAX},
-                        {"MC_ROLLRATE_K", &p.MC_ROLLRATE_K},
-                        {"MC_PITCHRATE_K", &p.MC_PITCHRATE_K},
-                        {"MC_YAWRATE_K", &p.MC_YAWRATE_K},
-                        {"rotor_thrust_max", &p.rotor_thrust_max},
-                        {"rotor_torque_max", &p.rotor_torque_max}})
-    v(key, *x, positive());
-  for (auto [key, x] : {std::pair{"MPC_XY_VEL_I_ACC", &p.MPC_XY_VEL_I_ACC},
-                        {"MPC_XY_VEL_D_ACC", &p.MPC_XY_VEL_D_ACC},
-                        {"MPC_Z_VEL_I_ACC", &p.MPC_Z_VEL_I_ACC},
-                        {"MPC_Z_VEL_D_ACC", &p.MPC_Z_VEL_D_ACC},
-                        {"MC_ROLLRATE_P", &p.MC_ROLLRATE_P},
-                        {"MC_ROLLRATE_I", &p.MC_ROLLRATE_I},
-                        {"MC_ROLLRATE_D", &p.MC_ROLLRATE_D},
-                        {"MC_ROLLRATE_FF", &p.MC_ROLLRATE_FF},
-                        {"MC_RR_INT_LIM", &p.MC_RR_INT_LIM},
-                        {"MC_PITCHRATE_P", &p.MC_PITCHRATE_P},
-                        {"MC_PITCHRATE_I", &p.MC_PITCHRATE_I},
-                        {"MC_PITCHRATE_D", &p.MC_PITCHRATE_D},
-                        {"MC_PITCHRATE_FF", &p.MC_PITCHRATE_FF},
-                        {"MC_PR_INT_LIM", &p.MC_PR_INT_LIM},
-                        {"MC_YAWRATE_P", &p.MC_YAWRATE_P},
-                        {"MC_YAWRATE_I", &p.MC_YAWRATE_I},
-                        {"MC_YAWRATE_D", &p.MC_YAWRATE_D},
-                        {"MC_YAWRATE_FF", &p.MC_YAWRATE_FF},
-                        {"MC_YR_INT_LIM", &p.MC_YR_INT_LIM},
-                        {"IMU_DGYRO_CUTOFF", &p.IMU_DGYRO_CUTOFF},
-                        {"MC_YAW_TQ_CUTOFF", &p.MC_YAW_TQ_CUTOFF}})
-    v(key, *x, nonneg());
-  v("MPC_TILTMAX_AIR", p.MPC_TILTMAX_AIR, range(0.1, 89.0));
-  v("MPC_THR_MIN", p.MPC_THR_MIN, range(0.0, 1.0));
-  v("MPC_THR_MAX", p.MPC_THR_MAX, range(1e-3, 1.0));
-  v("MPC_THR_HOVER", p.MPC_THR_HOVER, range(1e-3, 1.0));
-  v("MPC_THR_XY_MARG", p.MPC_THR_XY_MARG, range(0.0, 1.0));
-  v("MC_YAW_WEIGHT", p.MC_YAW_WEIGHT, range(0.0, 1.0));
-  v("yaw_sp", p.yaw_sp, range(-M_PI, M_PI));
-}
 template <class V>
 void visit(V& v, ControllerParams::LoopRates& p) {
   v("position", p.position, range(1e-3, 1e5));
@@ -199,17 +131,6 @@ void visit(V& v, BacksteppingParams& p) {
   v("initial_thrust", p.initial_thrust, positive());
   v("min_thrust", p.min_thrust, positive());
 }
-// Every other law's keys in its own section (controller.se3, controller.px4), so that configs
-// and sweep keys such as controller.se3.k_x keep their spelling.
-template <class V>
-void visit_alternative(V& v, Se3Params& p) {
-  v.section("se3", p);
-}
-template <class V>
-void visit_alternative(V& v, Px4Params& p) {
-  v.section("px4", p);
-}
-
 // type selects the law family's alternative; the control loop's keys and the law's model are
 // common to every law.
 template <class V>

@@ -104,6 +104,7 @@ struct ControllerModel {
 /// The backstepping family's parameters (controller.type bs, dob_bs, ibs, dob_ibs): flat under
 /// `controller:` (controller.gains, controller.clamps, ...), as the paper's configs have them.
 struct BacksteppingParams {
+  static constexpr const char* kFamily = "the backstepping laws";  ///< its name in messages
   BacksteppingGains gains;
   ControllerClamps clamps;
   YawParams yaw;

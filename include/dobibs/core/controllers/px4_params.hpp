@@ -8,10 +8,12 @@
 #include <optional>
 
 #include "dobibs/core/math.hpp"
+#include "dobibs/core/params.hpp"
 
 namespace dobibs {
 
 struct Px4Params {
+  static constexpr const char* kFamily = "the PX4-style cascade";  ///< its name in messages
   /// How the velocity PID's output becomes a thrust vector: `acceleration` (current PX4: output
   /// in m/s^2, hover-thrust normalisation, vertical-first saturation, tracking anti-windup) or
   /// `thrust` (v1.5 era: output is the normalised thrust vector, tilt limit on thr_xy, z priority
@@ -71,5 +73,70 @@ struct Px4Params {
   /// mixed alone), so the rotors are never clipped; off: the plain mix, clipped by the plant.
   bool desaturate = true;
 };
+
+/// Keys and checks of controller.px4 (PX4's parameter names).
+inline const Names<Px4Params::VelocityOutput> kPx4VelocityOutputs = {
+    {"acceleration", Px4Params::VelocityOutput::kAcceleration},
+    {"thrust", Px4Params::VelocityOutput::kThrust}};
+template <class V>
+void visit(V& v, Px4Params& p) {
+  v.choice("velocity_output", p.velocity_output, kPx4VelocityOutputs);
+  v("anti_windup", p.anti_windup);
+  v("desaturate", p.desaturate);
+  for (auto [key, x] : {std::pair{"MPC_XY_P", &p.MPC_XY_P},
+                        {"MPC_Z_P", &p.MPC_Z_P},
+                        {"MPC_XY_VEL_P_ACC", &p.MPC_XY_VEL_P_ACC},
+                        {"MPC_Z_VEL_P_ACC", &p.MPC_Z_VEL_P_ACC},
+                        {"MPC_VELD_LP", &p.MPC_VELD_LP},
+                        {"MPC_XY_VEL_MAX", &p.MPC_XY_VEL_MAX},
+                        {"MPC_Z_VEL_MAX_UP", &p.MPC_Z_VEL_MAX_UP},
+                        {"MPC_Z_VEL_MAX_DN", &p.MPC_Z_VEL_MAX_DN},
+                        {"MC_ROLL_P", &p.MC_ROLL_P},
+                        {"MC_PITCH_P", &p.MC_PITCH_P},
+                        {"MC_YAW_P", &p.MC_YAW_P},
+                        {"MC_ROLLRATE_MAX", &p.MC_ROLLRATE_MAX},
+                        {"MC_PITCHRATE_MAX", &p.MC_PITCHRATE_MAX},
+                        {"MC_YAWRATE_MAX", &p.MC_YAWRATE_MAX},
+                        {"MC_ROLLRATE_K", &p.MC_ROLLRATE_K},
+                        {"MC_PITCHRATE_K", &p.MC_PITCHRATE_K},
+                        {"MC_YAWRATE_K", &p.MC_YAWRATE_K},
+                        {"rotor_thrust_max", &p.rotor_thrust_max},
+                        {"rotor_torque_max", &p.rotor_torque_max}})
+    v(key, *x, positive());
+  for (auto [key, x] : {std::pair{"MPC_XY_VEL_I_ACC", &p.MPC_XY_VEL_I_ACC},
+                        {"MPC_XY_VEL_D_ACC", &p.MPC_XY_VEL_D_ACC},
+                        {"MPC_Z_VEL_I_ACC", &p.MPC_Z_VEL_I_ACC},
+                        {"MPC_Z_VEL_D_ACC", &p.MPC_Z_VEL_D_ACC},
+                        {"MC_ROLLRATE_P", &p.MC_ROLLRATE_P},
+                        {"MC_ROLLRATE_I", &p.MC_ROLLRATE_I},
+                        {"MC_ROLLRATE_D", &p.MC_ROLLRATE_D},
+                        {"MC_ROLLRATE_FF", &p.MC_ROLLRATE_FF},
+                        {"MC_RR_INT_LIM", &p.MC_RR_INT_LIM},
+                        {"MC_PITCHRATE_P", &p.MC_PITCHRATE_P},
+                        {"MC_PITCHRATE_I", &p.MC_PITCHRATE_I},
+                        {"MC_PITCHRATE_D", &p.MC_PITCHRATE_D},
+                        {"MC_PITCHRATE_FF", &p.MC_PITCHRATE_FF},
+                        {"MC_PR_INT_LIM", &p.MC_PR_INT_LIM},
+                        {"MC_YAWRATE_P", &p.MC_YAWRATE_P},
+                        {"MC_YAWRATE_I", &p.MC_YAWRATE_I},
+                        {"MC_YAWRATE_D", &p.MC_YAWRATE_D},
+                        {"MC_YAWRATE_FF", &p.MC_YAWRATE_FF},
+                        {"MC_YR_INT_LIM", &p.MC_YR_INT_LIM},
+                        {"IMU_DGYRO_CUTOFF", &p.IMU_DGYRO_CUTOFF},
+                        {"MC_YAW_TQ_CUTOFF", &p.MC_YAW_TQ_CUTOFF}})
+    v(key, *x, nonneg());
+  v("MPC_TILTMAX_AIR", p.MPC_TILTMAX_AIR, range(0.1, 89.0));
+  v("MPC_THR_MIN", p.MPC_THR_MIN, range(0.0, 1.0));
+  v("MPC_THR_MAX", p.MPC_THR_MAX, range(1e-3, 1.0));
+  v("MPC_THR_HOVER", p.MPC_THR_HOVER, range(1e-3, 1.0));
+  v("MPC_THR_XY_MARG", p.MPC_THR_XY_MARG, range(0.0, 1.0));
+  v("MC_YAW_WEIGHT", p.MC_YAW_WEIGHT, range(0.0, 1.0));
+  v("yaw_sp", p.yaw_sp, range(-M_PI, M_PI));
+}
+/// Its keys sit in their own section, controller.px4.
+template <class V>
+void visit_alternative(V& v, Px4Params& p) {
+  v.section("px4", p);
+}
 
 }  // namespace dobibs
