@@ -101,6 +101,7 @@ add_library(dobibs_io
   src/io/scenario_io.cpp
   src/io/scenario_checks.cpp
   src/io/wind_csv.cpp
+  src/io/csv.cpp
   src/io/h5_util.cpp
   src/io/h5_trace.cpp
   src/io/h5_table.cpp

@@ -3,46 +3,107 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 #include <vector>
+
+#include "dobibs/io/csv.hpp"
+#include "dobibs/io/input_file.hpp"
 
 namespace dobibs {
 
 namespace {
 
 const char* const kColumns[4] = {"t", "wn", "we", "wd"};
+constexpr const char* kExpected = "a CSV file t,wn,we,wd";
 
-struct Field {
-  std::string text;
-  int column;  // 1-based character column of the field's first non-blank character
+std::string quoted(const std::string& s) { return "'" + visible_text(s) + "'"; }
+
+/// The rows of a wind CSV, one line at a time.
+class WindCsvParser {
+ public:
+  explicit WindCsvParser(std::string file) : file_(std::move(file)) {}
+
+  void line(const std::string& text, int n) {
+    last_line_ = n;
+    if (csv_skip_line(text)) return;
+    const CsvLine f = csv_split(text, file_, n, "wind CSV");
+    if (!header_) {
+      header(f, text, n);
+      return;
+    }
+    if (f.fields.size() != 4) {
+      const int col = f.fields.size() < 4 ? static_cast<int>(text.size()) + 1 : f.fields[4].column;
+      throw WindCsvError(
+          file_, n, col, "4 columns t, wn, we, wd",
+          std::to_string(f.fields.size()) + " column" + (f.fields.size() == 1 ? "" : "s"));
+    }
+    double v[4];
+    for (size_t i = 0; i < 4; ++i) {
+      const CsvField& x = f.fields[i];
+      const auto parsed = csv_number(x.text);
+      if (!parsed || !std::isfinite(*parsed))
+        throw WindCsvError(file_, n, x.column,
+                           "a finite number in column '" + std::string(kColumns[i]) + "'",
+                           quoted(x.text));
+      v[i] = *parsed;
+      // Physical bounds: a time within +-1e9 s, a wind speed of at most 1000 m/s per axis
+      // (far above any atmospheric wind; larger values overflow the drag and the trace).
+      const double bound = i == 0 ? kMaxWindCsvTime : kMaxWindCsvSpeed;
+      if (!(std::abs(v[i]) <= bound))
+        throw WindCsvError(file_, n, x.column,
+                           i == 0 ? "a time t in [-1e9, 1e9] s"
+                                  : "a wind speed in [-1000, 1000] m/s in column '" +
+                                        std::string(kColumns[i]) + "'",
+                           quoted(x.text));
+    }
+    if (!s_.t.empty() && !(v[0] > s_.t.back())) {
+      std::ostringstream prev;
+      prev.precision(17);
+      prev << s_.t.back();
+      throw WindCsvError(
+          file_, n, f.fields[0].column,
+          "a time t greater than the previous row's " + prev.str() + " (strictly increasing)",
+          quoted(f.fields[0].text));
+    }
+    s_.t.push_back(v[0]);
+    s_.w.emplace_back(v[1], v[2], v[3]);
+  }
+
+  WindSeries finish(bool empty_file) {
+    if (!header_)
+      throw WindCsvError(file_, last_line_ + 1, 1, "the header t,wn,we,wd",
+                         empty_file ? "an empty file" : "only blank or comment lines");
+    if (s_.t.empty())
+      throw WindCsvError(file_, last_line_ + 1, 1, "at least one data row after the header",
+                         "none");
+    return std::move(s_);
+  }
+
+ private:
+  void header(const CsvLine& f, const std::string& text, int n) {
+    for (size_t i = 0; i < 4; ++i) {
+      if (i >= f.fields.size())
+        throw WindCsvError(
+            file_, n, static_cast<int>(text.size()) + 1,
+            "the header t,wn,we,wd (missing column '" + std::string(kColumns[i]) + "')",
+            quoted(text));
+      if (f.fields[i].text != kColumns[i])
+        throw WindCsvError(
+            file_, n, f.fields[i].column,
+            "column " + std::to_string(i + 1) + " named '" + kColumns[i] + "' (header t,wn,we,wd)",
+            quoted(f.fields[i].text));
+    }
+    if (f.fields.size() > 4)
+      throw WindCsvError(file_, n, f.fields[4].column, "the header t,wn,we,wd and no more columns",
+                         quoted(f.fields[4].text));
+    header_ = true;
+  }
+
+  std::string file_;
+  WindSeries s_;
+  bool header_ = false;
+  int last_line_ = 0;
 };
-
-std::vector<Field> split(const std::string& line) {
-  std::vector<Field> out;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    const size_t end = comma == std::string::npos ? line.size() : comma;
-    size_t a = start, b = end;
-    while (a < b && (line[a] == ' ' || line[a] == '\t')) ++a;
-    while (b > a && (line[b - 1] == ' ' || line[b - 1] == '\t' || line[b - 1] == '\r')) --b;
-    out.push_back({line.substr(a, b - a), static_cast<int>(a) + 1});
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
-bool skip(const std::string& line) {
-  for (char c : line) {
-    if (c == '#') return true;
-    if (c != ' ' && c != '\t' && c != '\r') return false;
-  }
-  return true;
-}
-
-std::string column_list() { return "4 columns t, wn, we, wd"; }
 
 }  // namespace
 
@@ -52,75 +113,26 @@ WindCsvError::WindCsvError(const std::string& file, int line, int column,
                   ": wind CSV: expected " + expected + ", got " + got) {}
 
 WindSeries parse_wind_csv(const std::string& text, const std::string& file) {
-  std::istringstream in(text);
-  std::string line;
+  WindCsvParser p(file);
+  size_t at = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // a byte-order mark
   int n = 0;
-  bool header = false;
-  WindSeries s;
-  while (std::getline(in, line)) {
-    ++n;
-    if (skip(line)) continue;
-    const std::vector<Field> f = split(line);
-    if (!header) {
-      for (size_t i = 0; i < 4; ++i) {
-        if (i >= f.size())
-          throw WindCsvError(
-              file, n, static_cast<int>(line.size()) + 1,
-              "the header t,wn,we,wd (missing column '" + std::string(kColumns[i]) + "')",
-              "'" + line + "'");
-        if (f[i].text != kColumns[i])
-          throw WindCsvError(file, n, f[i].column,
-                             "column " + std::to_string(i + 1) + " named '" + kColumns[i] +
-                                 "' (header t,wn,we,wd)",
-                             "'" + f[i].text + "'");
-      }
-      if (f.size() > 4)
-        throw WindCsvError(file, n, f[4].column, "the header t,wn,we,wd and no more columns",
-                           "'" + f[4].text + "'");
-      header = true;
-      continue;
-    }
-    if (f.size() != 4) {
-      const int col = f.size() < 4 ? static_cast<int>(line.size()) + 1 : f[4].column;
-      throw WindCsvError(file, n, col, column_list(),
-                         std::to_string(f.size()) + " column" + (f.size() == 1 ? "" : "s"));
-    }
-    double v[4];
-    for (size_t i = 0; i < 4; ++i) {
-      const std::string& x = f[i].text;
-      char* end = nullptr;
-      errno = 0;
-      v[i] = x.empty() ? NAN : std::strtod(x.c_str(), &end);
-      if (x.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v[i]))
-        throw WindCsvError(file, n, f[i].column,
-                           "a finite number in column '" + std::string(kColumns[i]) + "'",
-                           "'" + x + "'");
-    }
-    if (!s.t.empty() && !(v[0] > s.t.back())) {
-      std::ostringstream prev;
-      prev.precision(17);
-      prev << s.t.back();
-      throw WindCsvError(
-          file, n, f[0].column,
-          "a time t greater than the previous row's " + prev.str() + " (strictly increasing)",
-          "'" + f[0].text + "'");
-    }
-    s.t.push_back(v[0]);
-    s.w.emplace_back(v[1], v[2], v[3]);
+  while (at < text.size()) {
+    size_t nl = text.find('\n', at);
+    if (nl == std::string::npos) nl = text.size();
+    size_t end = nl;
+    if (end > at && text[end - 1] == '\r') --end;
+    p.line(text.substr(at, end - at), ++n);
+    at = nl + 1;
   }
-  if (!header) throw WindCsvError(file, n + 1, 1, "the header t,wn,we,wd", "an empty file");
-  if (s.t.empty())
-    throw WindCsvError(file, n + 1, 1, "at least one data row after the header", "none");
-  return s;
+  return p.finish(text.empty());
 }
 
 WindSeries load_wind_csv(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f)
-    throw ConfigError(path + ": wind CSV: cannot read the file (expected a CSV file t,wn,we,wd)");
-  std::ostringstream ss;
-  ss << f.rdbuf();
-  return parse_wind_csv(ss.str(), path);
+  InputFile f(path, kExpected, kMaxWindCsvBytes);
+  WindCsvParser p(path);
+  std::string line;
+  while (f.next_line(line, kMaxCsvLine)) p.line(line, static_cast<int>(f.line_number()));
+  return p.finish(f.size() == 0);
 }
 
 }  // namespace dobibs

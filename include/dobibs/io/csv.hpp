@@ -1,0 +1,34 @@
+// The CSV rules shared by the wind CSV (io/wind_csv.hpp) and eval-controller's CSV of states:
+// comma-separated fields padded with spaces or tabs, blank lines and lines starting with '#'
+// skipped, a UTF-8 byte-order mark at the start skipped (io/input_file.hpp), and every field a
+// number written in full. A control character (a NUL byte, a stray carriage return, an escape)
+// anywhere in a line is an error naming its line and column: it would otherwise cut a field
+// short or hide in a message.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dobibs {
+
+struct CsvField {
+  std::string text;  ///< the field without its padding
+  int column;        ///< 1-based character column of its first non-blank character
+};
+struct CsvLine {
+  std::vector<CsvField> fields;
+};
+
+/// A blank line or a comment (first non-blank character '#').
+bool csv_skip_line(const std::string& line);
+/// The fields of one line (line number `n` of `file`, for messages). ConfigError
+/// "FILE:N:COL: <what>: a control character \xNN (NUL, ...) ..." for any byte below 0x20 other
+/// than a tab, or 0x7f.
+CsvLine csv_split(const std::string& line, const std::string& file, long n, const char* what);
+/// The field as a double when it is a number written in full (strtod syntax, including inf and
+/// nan; no trailing characters); nullopt otherwise. `overflow` (optional) is set when the number
+/// is beyond the range of a double (1e400: strtod's +-HUGE_VAL), which is then also nullopt.
+std::optional<double> csv_number(const std::string& field, bool* overflow = nullptr);
+
+}  // namespace dobibs
