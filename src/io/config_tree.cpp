@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <unordered_set>
 
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/config.hpp"
 
 namespace dobibs {
@@ -62,17 +63,56 @@ std::string variant_type(const std::string& key, const ConfigNode& section) {
 
 namespace {
 
-ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& stack) {
+// Limits on the files one tree is built from (docs/configuration.md, "Limits on input"): a
+// chain of `base:` files and section files nests at most kMaxIncludeDepth files deep (the
+// recursion below is bounded by it), and one tree reads at most kMaxIncludedFiles files and
+// kMaxIncludedBytes bytes in all, so that a file listing the same base twice at every level
+// (2^n reads) fails fast instead of running for hours.
+constexpr size_t kMaxIncludeDepth = 64;
+constexpr size_t kMaxIncludedFiles = 256;
+constexpr size_t kMaxIncludedBytes = size_t{16} << 20;
+
+/// What one load_tree has read so far: the chain of files being loaded (canonical names, for
+/// cycles and the depth), and the files and bytes read in all.
+struct IncludeBudget {
+  std::vector<std::string> stack;
+  size_t files = 0, bytes = 0;
+};
+
+std::string include_chain(const std::vector<std::string>& stack, size_t keep) {
+  std::string chain;
+  if (stack.size() <= 2 * keep) {
+    for (const auto& s : stack) chain += s + " -> ";
+    return chain;
+  }
+  for (size_t i = 0; i < keep; ++i) chain += stack[i] + " -> ";
+  chain += "... (" + std::to_string(stack.size() - 2 * keep) + " more) -> ";
+  for (size_t i = stack.size() - keep; i < stack.size(); ++i) chain += stack[i] + " -> ";
+  return chain;
+}
+
+ConfigNode load_tree_impl(const std::string& path, IncludeBudget& budget) {
+  auto& stack = budget.stack;
   std::error_code ec;
   const fs::path canon = fs::weakly_canonical(fs::absolute(path), ec);
   const std::string key = canon.string();
-  if (std::find(stack.begin(), stack.end(), key) != stack.end()) {
-    std::string chain;
-    for (const auto& s : stack) chain += s + " -> ";
-    throw ConfigError(path + ": circular include (" + chain + key + ")");
-  }
+  if (std::find(stack.begin(), stack.end(), key) != stack.end())
+    throw ConfigError(path + ": circular include (" + include_chain(stack, 8) + key + ")");
+  if (stack.size() >= kMaxIncludeDepth)
+    throw ConfigError(path + ": base: and section files nested too deep: more than " +
+                      std::to_string(kMaxIncludeDepth) + " files (limit; " +
+                      include_chain(stack, 2) + key + ")");
+  check_interrupt("loading the configuration");
+  std::string text = read_text_file(path);
+  budget.bytes += text.size();
+  if (++budget.files > kMaxIncludedFiles || budget.bytes > kMaxIncludedBytes)
+    throw ConfigError(
+        path + ": too many included files: more than " + std::to_string(kMaxIncludedFiles) +
+        " base: and section files, or " + std::to_string(kMaxIncludedBytes >> 20) +
+        " MiB, read for one configuration (limit; " + (stack.empty() ? path : stack.front()) +
+        " includes the same files many times?)");
   stack.push_back(key);
-  ConfigNode n = parse_yaml(read_text_file(path), path);
+  ConfigNode n = parse_yaml(text, path);
   if (n.kind == ConfigNode::Kind::kNull)
     throw ConfigError(path + ": file is empty, expected a YAML mapping");
   if (n.kind != ConfigNode::Kind::kMap)
@@ -103,7 +143,7 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
                         ": expected a mapping or a file name ending in "
                         ".yaml, got '" +
                         f + "'");
-    v = load_tree_impl(resolve(v, k), stack);
+    v = load_tree_impl(resolve(v, k), budget);
   }
   // base: one file or a list, merged in order, then this file on top.
   ConfigNode result;
@@ -117,7 +157,7 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
       for (const auto& e : b->seq) bases.push_back(&e);
     else
       bases.push_back(b);
-    for (const auto* e : bases) merge_into(result, load_tree_impl(resolve(*e, "base"), stack));
+    for (const auto* e : bases) merge_into(result, load_tree_impl(resolve(*e, "base"), budget));
     n.map.erase(std::remove_if(n.map.begin(), n.map.end(),
                                [](const auto& kv) { return kv.first == "base"; }),
                 n.map.end());
@@ -132,8 +172,8 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
 ConfigNode load_tree_section(const std::string& path) { return load_tree(path); }
 
 ConfigNode load_tree(const std::string& path) {
-  std::vector<std::string> stack;
-  return load_tree_impl(path, stack);
+  IncludeBudget budget;
+  return load_tree_impl(path, budget);
 }
 
 void merge_into(ConfigNode& base, const ConfigNode& over) {
