@@ -3,10 +3,15 @@
 // simulation ended with a failure status (recorded in the output), 4 an output could not be
 // written mid-run, 130 interrupted, 1 internal error.
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <new>
+#include <string>
+#include <vector>
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/controller_registry.hpp"
@@ -14,6 +19,7 @@
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
+#include "dobibs/io/input_file.hpp"
 
 namespace {
 
@@ -23,6 +29,19 @@ const CLI::Validator kNonEmptyPath(
       return v.empty() ? std::string("expected a path, got an empty string \"\"") : std::string();
     },
     "PATH");
+
+/// A command's exit code, unless what it printed to stdout did not all get there (a full disk,
+/// `> /dev/full`, a closed descriptor): then exit 4 (an output could not be written), since the
+/// output of validate, dump-config, eval-controller and the tables is the result.
+int finish_stdout(int rc) {
+  errno = 0;
+  const bool flush_failed = std::fflush(stdout) != 0;
+  const int err = errno;
+  if (!flush_failed && !std::ferror(stdout)) return rc;
+  std::fprintf(stderr, "error: cannot write the output to stdout%s%s%s\n", err ? " (" : "",
+               err ? std::strerror(err) : "", err ? ")" : "");
+  return rc == 130 ? rc : 4;
+}
 
 }  // namespace
 
@@ -168,23 +187,40 @@ int main(int argc, char** argv) {
       ->add_option("-o,--output", merge.output, "Where to write the summary (default: first DIR)")
       ->check(kNonEmptyPath);
 
+  // The first argument that is not an option names the subcommand: a misspelt one is named
+  // (CLI11 would only say that a subcommand is required).
+  if (argc > 1 && argv[1][0] != '-') {
+    std::vector<std::string> names;
+    for (const CLI::App* sub : app.get_subcommands({})) names.push_back(sub->get_name());
+    if (std::find(names.begin(), names.end(), argv[1]) == names.end()) {
+      const std::string near = closest_name(argv[1], names);
+      std::string list;
+      for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+      std::fprintf(stderr,
+                   "error: unknown subcommand '%s'%s; expected one of: %s\nRun with --help for "
+                   "more information.\n",
+                   visible_text(argv[1]).c_str(),
+                   near.empty() ? "" : (" (did you mean '" + near + "'?)").c_str(), list.c_str());
+      return 2;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() == 0) return app.exit(e);  // --help
+    if (e.get_exit_code() == 0) return finish_stdout(app.exit(e));  // --help
     std::fprintf(stderr, "error: %s\nRun with --help for more information.\n", e.what());
     return 2;
   }
 
   std::atomic<bool>* const cancel = &interrupt_flag();
   try {
-    if (*run_cmd) return cmd_run(run, cancel);
-    if (*validate_cmd) return cmd_validate(validate);
-    if (*dump_cmd) return cmd_dump_config(dump);
-    if (*verify_cmd) return cmd_verify(verify);
-    if (*eval_cmd) return cmd_eval_controller(eval);
-    if (*sweep_cmd) return cmd_sweep(sweep, cancel);
-    if (*merge_cmd) return cmd_merge(merge);
+    if (*run_cmd) return finish_stdout(cmd_run(run, cancel));
+    if (*validate_cmd) return finish_stdout(cmd_validate(validate));
+    if (*dump_cmd) return finish_stdout(cmd_dump_config(dump));
+    if (*verify_cmd) return finish_stdout(cmd_verify(verify));
+    if (*eval_cmd) return finish_stdout(cmd_eval_controller(eval));
+    if (*sweep_cmd) return finish_stdout(cmd_sweep(sweep, cancel));
+    if (*merge_cmd) return finish_stdout(cmd_merge(merge));
   } catch (const Interrupted& e) {
     // SIGINT/SIGTERM: what was half-written is removed, earlier complete outputs are kept.
     std::fprintf(stderr, "%s; stopped (exit 130)\n", e.what());

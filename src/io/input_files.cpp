@@ -14,6 +14,7 @@
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/input_file.hpp"
+#include "schema.hpp"
 
 namespace dobibs {
 
@@ -203,6 +204,19 @@ std::string visible_text(const std::string& text) {
     }
   }
   return out;
+}
+
+std::string closest_name(const std::string& got, const std::vector<std::string>& known) {
+  std::string best;
+  size_t best_d = 3;
+  for (const auto& k : known) {
+    const size_t d = schema::edit_distance(got, k);
+    if (d < best_d) {
+      best_d = d;
+      best = k;
+    }
+  }
+  return best;
 }
 
 }  // namespace dobibs

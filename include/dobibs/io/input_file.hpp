@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace dobibs {
 
@@ -62,5 +63,9 @@ std::string byte_limit_text(std::uintmax_t bytes);
 /// invisible or look-alike code points (a byte-order mark, zero-width and no-break spaces) as
 /// \u{FEFF} etc., so that "got 't'" never hides a BOM.
 std::string visible_text(const std::string& text);
+
+/// The name in `known` closest to `got` (edit distance below 3, as the config's "did you
+/// mean"), or "" when none is that close.
+std::string closest_name(const std::string& got, const std::vector<std::string>& known);
 
 }  // namespace dobibs
