@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "dobibs/cli/commands.hpp"
+#include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
@@ -26,6 +27,19 @@ int cmd_verify(const VerifyOptions& o) {
     s.wind = v.wind;
     if (s.disturbance.model != DisturbanceParams::Model::kConstant) s.disturbance = v.disturbance;
     s.limits.ground_z.reset();
+  }
+  // Theorem 1 is about the backstepping laws' error system: verify checks the four of them,
+  // with the configured law's gains. Another law (a baseline such as se3 or px4) has no such
+  // system, and checking the backstepping laws instead would answer another question.
+  if (!controller_entry(s.controller.type).error_system) {
+    std::string laws;
+    for (const ControllerEntry& e : controller_registry())
+      if (e.error_system) laws += std::string(laws.empty() ? "" : ", ") + e.name;
+    throw ConfigError(std::string("controller.type: verify checks Theorem 1, the closed-loop error "
+                                  "system of the backstepping laws (") +
+                      laws + "), with the configured law's gains; controller.type " +
+                      controller_entry(s.controller.type).name +
+                      " has no such error system (use run or eval-controller for it)");
   }
   if (o.duration) {
     if (!(*o.duration > 0.0) || *o.duration > 1e4)
