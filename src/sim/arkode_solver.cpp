@@ -89,6 +89,8 @@ ArkodeErkSolver::ArkodeErkSolver(const IntegratorSetup& setup)
   check_ptr(mem_, "ERKStepCreate");
   check(ERKStepSetTableNum(mem_, table(p.method)), "ERKStepSetTableNum");
   check(ERKStepSetUserData(mem_, &s_), "ERKStepSetUserData");
+  check(ERKStepSetErrHandlerFn(mem_, &sundials::Common::silence_errors, nullptr),
+        "ERKStepSetErrHandlerFn");
   if (setup.atol.empty())
     check(ERKStepSStolerances(mem_, p.rtol, p.atol), "ERKStepSStolerances");
   else

@@ -90,6 +90,8 @@ CvodeSolver::CvodeSolver(const IntegratorSetup& setup)
   check_ptr(mem_, "CVodeCreate");
   check(CVodeInit(mem_, &sundials::Common::rhs, 0.0, s_.y), "CVodeInit");
   check(CVodeSetUserData(mem_, &s_), "CVodeSetUserData");
+  check(CVodeSetErrHandlerFn(mem_, &sundials::Common::silence_errors, nullptr),
+        "CVodeSetErrHandlerFn");
   if (setup.atol.empty())
     check(CVodeSStolerances(mem_, p.rtol, p.atol), "CVodeSStolerances");
   else

@@ -77,6 +77,12 @@ struct Common {
     auto* s = static_cast<Common*>(self);
     return s->g(t, N_VGetArrayPointer(y), gout, s->user);
   }
+  /// The package's error handler (CVodeSetErrHandlerFn, ERKStepSetErrHandlerFn): SUNDIALS
+  /// prints nothing itself (its "[ARKODE ERROR] ... failed in an unrecoverable manner" came
+  /// before our own "interrupted", and for a real failure repeated what the run reports). A
+  /// failure is reported once, by the wrappers: the return flag's name and the time reached
+  /// (outcome() below) become the run's status and reason.
+  static void silence_errors(int, const char*, const char*, char*, void*) {}
 };
 
 /// The Integrator outcome of a CVode / ERKStepEvolve return flag. `get_roots` fills the
