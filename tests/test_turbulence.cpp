@@ -204,6 +204,74 @@ TEST(Turbulence, StationaryStdIsSigmaAtThreeSteps) {
       }
 }
 
+TEST(Turbulence, EveryAcceptedTimeScaleGivesTheStationaryLawAfterOneStep) {
+  // The accepted keys give T = L / V in [1e-6, 1e6] s (turbulence.scale_length in [1e-3, 1e5] m,
+  // airspeed in [0.1, 1000] m/s) and a step Delta in [1e-6 s, T] (wind.step and its check
+  // against L/V). At the corners of that range the filter in seconds had companion coefficients
+  // T^-n .. T^-1 and its Lyapunov solve failed (NaN wind at T = 1e6 s for Dryden v, w; at T <=
+  // 1e-3 s with Delta = 1e-6 s and T >= 1e4 s for von Karman). For each corner: M = 20000
+  // filters drawn from the stationary law and stepped once must still be stationary, with
+  // var(y1) = sigma^2 (SE sigma^2 sqrt(2 / M)) and cov(y0, y1) = r(Delta) (SE <= sigma^2 sqrt(2
+  // / M), since |y0 y1| has variance at most 2 sigma^4 for jointly normal y0, y1).
+  const double sigma = 1.5;
+  const int M = 20000;
+  for (auto form : kForms)
+    for (bool lon : {true, false})
+      for (const auto& [T, step] : {std::pair{1e-6, 1e-6},
+                                    {1e-3, 1e-6},
+                                    {1e-3, 1e-3},
+                                    {1e4, 1e-6},
+                                    {1e6, 1e-6},
+                                    {1e6, 1.0},
+                                    {1e6, 100.0}}) {
+        const std::string what = std::string(form_name(form)) + (lon ? " u" : " v") +
+                                 " T=" + std::to_string(T) + " step=" + std::to_string(step);
+        ShapingFilter proto(turbulence_shape(form, lon), T, sigma, step);
+        ASSERT_NEAR(proto.autocovariance(0.0), sigma * sigma, 1e-9 * sigma * sigma) << what;
+        const double r1 = proto.autocovariance(step);
+        ASSERT_TRUE(std::isfinite(r1) && std::isfinite(proto.psd(1.0 / T))) << what;
+        double s11 = 0, s01 = 0;
+        for (int m = 0; m < M; ++m) {
+          ShapingFilter f = proto;
+          RandomStream rng(derive_seed(41, static_cast<std::uint64_t>(m)));
+          f.draw_stationary(rng);
+          const double y0 = f.output();
+          f.step(rng);
+          const double y1 = f.output();
+          ASSERT_TRUE(std::isfinite(y1)) << what;
+          s11 += y1 * y1;
+          s01 += y0 * y1;
+        }
+        const double se = 4.0 * sigma * sigma * std::sqrt(2.0 / M);
+        EXPECT_NEAR(s11 / M, sigma * sigma, se) << what;
+        EXPECT_NEAR(s01 / M, r1, se) << what;
+      }
+}
+
+TEST(Turbulence, WindIsFiniteAtTheCornersOfTheKeysRanges) {
+  // Through WindProcess with the keys a user writes: the scale lengths and airspeed at their
+  // limits, the step at its smallest and at the longest the check accepts (L / V).
+  for (auto model : {WindParams::Model::kDryden, WindParams::Model::kVonKarman})
+    for (double L : {1e-3, 1.0, 1e5})
+      for (double V : {0.1, 1000.0})
+        for (double step : {1e-6, L / V}) {
+          if (step < 1e-6 || step > 100.0) continue;
+          WindParams p;
+          p.model = model;
+          p.step = step;
+          p.stationary_start = true;
+          p.turbulence.scale_length = Vec3(L, L, L);
+          p.turbulence.airspeed = V;
+          WindProcess w(p, 5);
+          for (int k = 0; k < 50; ++k) {
+            ASSERT_TRUE(w.current().allFinite())
+                << (model == WindParams::Model::kDryden ? "dryden" : "von_karman") << " L=" << L
+                << " V=" << V << " step=" << step << " k=" << k;
+            w.step();
+          }
+        }
+}
+
 TEST(Turbulence, StationaryStartDrawsTheStationaryLaw) {
   // x(0) ~ N(0, P_inf): over M = 20000 seeds SE(std) = sigma / sqrt(2M) (0.5 %), through
   // WindProcess (wind axes rotate u onto the mean wind's direction: W = (0, -15, 0) puts u on
@@ -475,6 +543,31 @@ TEST(WindCsv, StrictErrorsNameFileLineColumnAndExpectation) {
   EXPECT_EQ(message("t,wn,we,wd\n0,1,2,3x\n"),
             "w.csv:2:7: wind CSV: expected a finite number in column 'wd', got '3x'");
   EXPECT_EQ(message(""), "w.csv:1:1: wind CSV: expected the header t,wn,we,wd, got an empty file");
+  EXPECT_EQ(message("# only a comment\n\n"),
+            "w.csv:3:1: wind CSV: expected the header t,wn,we,wd, got only blank or comment lines");
+  // A byte-order mark at the start is skipped; one elsewhere is shown, not printed invisibly.
+  EXPECT_EQ(parse_wind_csv("\xEF\xBB\xBFt,wn,we,wd\n0,1,2,3\n", "w.csv").t.size(), 1u);
+  EXPECT_EQ(message("t,wn,we,wd\n0,1,2,3\n\xEF\xBB\xBF"
+                    "1,1,2,3\n"),
+            "w.csv:3:1: wind CSV: expected a finite number in column 't', got '\\u{FEFF}1'");
+  EXPECT_EQ(message(" \xEF\xBB\xBFt,wn,we,wd\n"),
+            "w.csv:1:2: wind CSV: expected column 1 named 't' (header t,wn,we,wd), got "
+            "'\\u{FEFF}t'");
+  // A NUL byte would cut a field short: refused where it is.
+  EXPECT_EQ(message(std::string("t,wn,we,wd\n0,1\0002,3\n", 20)),
+            "w.csv:2:4: wind CSV: expected text fields separated by commas (no control "
+            "characters), got the control character \\x00 (NUL)");
+  EXPECT_EQ(message("t,wn,we,wd\n0,1,2,3\r\r\n"),
+            "w.csv:2:8: wind CSV: expected text fields separated by commas (no control "
+            "characters), got the control character \\x0d (carriage return)");
+  // Values within physical bounds (an overflow of the drag or the trace otherwise).
+  EXPECT_EQ(message("t,wn,we,wd\n0,1,2,3\n1,1.7e308,0,0\n"),
+            "w.csv:3:3: wind CSV: expected a wind speed in [-1000, 1000] m/s in column 'wn', "
+            "got '1.7e308'");
+  EXPECT_EQ(message("t,wn,we,wd\n-2e9,1,2,3\n"),
+            "w.csv:2:1: wind CSV: expected a time t in [-1e9, 1e9] s, got '-2e9'");
+  EXPECT_EQ(message("t,wn,we,wd\n0,1,2,1e999\n"),
+            "w.csv:2:7: wind CSV: expected a finite number in column 'wd', got '1e999'");
   EXPECT_EQ(message("t,wn,we,wd\n"),
             "w.csv:2:1: wind CSV: expected at least one data row after the header, got none");
 }

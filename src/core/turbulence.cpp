@@ -147,27 +147,37 @@ ShapingFilter::ShapingFilter(const RationalShape& shape, double T, double sigma,
   n_ = static_cast<int>(shape.den.size()) - 1;
   if (n_ < 1 || n_ > kMax || shape.num.size() > static_cast<size_t>(n_))
     throw std::invalid_argument("ShapingFilter: expected a strictly proper shape of order 1..3");
-  // Monic denominator in s: den(T s) / (d_n T^n) = s^n + a_{n-1} s^{n-1} + ... + a_0.
-  const double lead = shape.den[static_cast<size_t>(n_)] * std::pow(T, n_);
+  if (!(T > 0.0) || !(step > 0.0) || !std::isfinite(T / step))
+    throw std::invalid_argument("ShapingFilter: expected a positive time scale T and step");
+  T_ = T;
+  // Everything is computed in the normalised time tau = t / T, where the filter is G(s') with
+  // the shape's own O(1) coefficients: in seconds its companion coefficients den_k T^k /
+  // (den_n T^n) span T^-n .. T^-1 (1e-18 .. 1e-6 for T = 1e6 s), the Lyapunov system below
+  // becomes singular to working precision and the wind NaN. The discrete recurrence is the
+  // same process either way: the state in seconds is a fixed diagonal rescaling of this one,
+  // and the output is scaled to variance sigma^2 in both.
+  // Monic denominator in s': den(s') / d_n = s'^n + a_{n-1} s'^{n-1} + ... + a_0.
+  const double lead = shape.den[static_cast<size_t>(n_)];
   MatX A = MatX::Zero(n_, n_), B = MatX::Zero(n_, 1), C = MatX::Zero(1, n_);
   for (int k = 0; k < n_; ++k) {
-    a_[k] = shape.den[static_cast<size_t>(k)] * std::pow(T, k) / lead;
+    a_[k] = shape.den[static_cast<size_t>(k)] / lead;
     A(n_ - 1, k) = -a_[k];
     if (k + 1 < n_) A(k, k + 1) = 1.0;
   }
   B(n_ - 1, 0) = 1.0;
-  for (size_t k = 0; k < shape.num.size(); ++k)
-    C(0, static_cast<int>(k)) = shape.num[k] * std::pow(T, static_cast<double>(k)) / lead;
+  for (size_t k = 0; k < shape.num.size(); ++k) C(0, static_cast<int>(k)) = shape.num[k] / lead;
   // Stationary covariance, and the gain that makes the output variance sigma^2.
   const MatX BBt = B * B.transpose();
   const MatX P = continuous_lyapunov(A, BBt);
   const double var = (C * P * C.transpose())(0, 0);
   C *= sigma / std::sqrt(var);
-  // Van Loan: exp([[-A, B B^T], [0, A^T]] Delta) = [[., Phi^-1 Q], [0, Phi^T]].
+  // Van Loan on the normalised step h = Delta / T:
+  // exp([[-A, B B^T], [0, A^T]] h) = [[., Phi^-1 Q], [0, Phi^T]].
+  const double h = step / T;
   MatX M = MatX::Zero(2 * n_, 2 * n_);
-  M.topLeftCorner(n_, n_) = -A * step;
-  M.topRightCorner(n_, n_) = BBt * step;
-  M.bottomRightCorner(n_, n_) = A.transpose() * step;
+  M.topLeftCorner(n_, n_) = -A * h;
+  M.topRightCorner(n_, n_) = BBt * h;
+  M.bottomRightCorner(n_, n_) = A.transpose() * h;
   const MatX E = M.exp();
   const MatX Phi = E.bottomRightCorner(n_, n_).transpose();
   const MatX Q = Phi * E.topRightCorner(n_, n_);
@@ -201,8 +211,9 @@ void ShapingFilter::draw_stationary(RandomStream& rng) {
 }
 
 double ShapingFilter::psd(double omega) const {
-  // Companion form: x_1 = n / den(s), x_{k+1} = s^k x_1, so H(s) = sum_k c_k s^k / den(s).
-  const std::complex<double> s(0.0, omega);
+  // Companion form in tau: x_1 = n / den(s'), x_{k+1} = s'^k x_1, so H(s') = sum_k c_k s'^k /
+  // den(s'), at s' = i omega T; y(t) = y'(t / T) has the one-sided PSD T Phi'(omega T).
+  const std::complex<double> s(0.0, omega * T_);
   std::complex<double> num = 0.0, den = 1.0, sk = 1.0;
   den = std::pow(s, n_);
   for (int k = 0; k < n_; ++k) {
@@ -210,7 +221,7 @@ double ShapingFilter::psd(double omega) const {
     den += a_[k] * sk;
     sk *= s;
   }
-  return std::norm(num / den) / M_PI;
+  return T_ * std::norm(num / den) / M_PI;
 }
 
 double ShapingFilter::autocovariance(double tau) const {
@@ -223,7 +234,7 @@ double ShapingFilter::autocovariance(double tau) const {
     for (int j = 0; j < n_; ++j) P(i, j) = p_[i][j];
   Eigen::RowVectorXd C(n_);
   for (int i = 0; i < n_; ++i) C(i) = c_[i];
-  const MatX E = (A * tau).exp();
+  const MatX E = (A * (tau / T_)).exp();
   return (C * E * P * C.transpose())(0, 0);
 }
 

@@ -5,30 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-#include "dobibs/io/config.hpp"
-
 namespace dobibs {
-
-namespace {
-
-const char* control_name(unsigned char c) {
-  switch (c) {
-    case 0x00:
-      return " (NUL)";
-    case '\r':
-      return " (carriage return)";
-    case 0x1b:
-      return " (escape)";
-    case 0x0b:
-      return " (vertical tab)";
-    case 0x0c:
-      return " (form feed)";
-    default:
-      return "";
-  }
-}
-
-}  // namespace
 
 bool csv_skip_line(const std::string& line) {
   for (char c : line) {
@@ -38,17 +15,28 @@ bool csv_skip_line(const std::string& line) {
   return true;
 }
 
-CsvLine csv_split(const std::string& line, const std::string& file, long n, const char* what) {
-  for (size_t i = 0; i < line.size(); ++i) {
+std::size_t csv_control_character(const std::string& line) {
+  for (std::size_t i = 0; i < line.size(); ++i) {
     const unsigned char c = static_cast<unsigned char>(line[i]);
-    if ((c < 0x20 && c != '\t') || c == 0x7f) {
-      char hex[8];
-      std::snprintf(hex, sizeof hex, "\\x%02x", c);
-      throw ConfigError(file + ":" + std::to_string(n) + ":" + std::to_string(i + 1) + ": " + what +
-                        ": a control character " + hex + control_name(c) +
-                        " in the line; expected text fields separated by commas");
-    }
+    if ((c < 0x20 && c != '\t') || c == 0x7f) return i;
   }
+  return std::string::npos;
+}
+
+std::string csv_control_name(unsigned char c) {
+  char hex[8];
+  std::snprintf(hex, sizeof hex, "\\x%02x", c);
+  const char* name = c == 0x00   ? " (NUL)"
+                     : c == '\r' ? " (carriage return)"
+                     : c == 0x1b ? " (escape)"
+                     : c == 0x0b ? " (vertical tab)"
+                     : c == 0x0c ? " (form feed)"
+                     : c == 0x7f ? " (delete)"
+                                 : "";
+  return hex + std::string(name);
+}
+
+CsvLine csv_split(const std::string& line) {
   CsvLine out;
   size_t start = 0;
   while (true) {

@@ -26,7 +26,12 @@ class WindCsvParser {
   void line(const std::string& text, int n) {
     last_line_ = n;
     if (csv_skip_line(text)) return;
-    const CsvLine f = csv_split(text, file_, n, "wind CSV");
+    if (const size_t bad = csv_control_character(text); bad != std::string::npos)
+      throw WindCsvError(
+          file_, n, static_cast<int>(bad) + 1,
+          "text fields separated by commas (no control characters)",
+          "the control character " + csv_control_name(static_cast<unsigned char>(text[bad])));
+    const CsvLine f = csv_split(text);
     if (!header_) {
       header(f, text, n);
       return;

@@ -53,11 +53,13 @@ double turbulence_psd(TurbulenceForm form, bool longitudinal, double sigma, doub
 /// the OU step. Exactness is unaffected (the draws are N(0, 1); tests/test_turbulence.cpp).
 double ziggurat_normal(RandomStream& rng);
 
-/// y = C x with x' = A x + B n (controllable canonical form of K G(T s)), n white of unit
-/// intensity, K chosen so that the stationary variance of y is exactly sigma^2. Discretised
-/// exactly on the step Delta: x_{k+1} = Phi x_k + e_k, Phi = e^{A Delta},
-/// e_k ~ N(0, Q), Q = int_0^Delta e^{A s} B B^T e^{A^T s} ds (Van Loan's matrix exponential), so
-/// the samples y_k have exactly the autocovariance of the continuous process at lags k Delta.
+/// y = C x with dx/dtau = A x + B n (controllable canonical form of K G(s') in the normalised
+/// time tau = t / T, s' = T s), n white of unit intensity, K chosen so that the stationary
+/// variance of y is exactly sigma^2. Discretised exactly on the step h = Delta / T:
+/// x_{k+1} = Phi x_k + e_k, Phi = e^{A h}, e_k ~ N(0, Q), Q = int_0^h e^{A s} B B^T e^{A^T s} ds
+/// (Van Loan's matrix exponential), so the samples y_k have exactly the autocovariance of the
+/// continuous process at lags k Delta. In tau every matrix has O(1) entries whatever T (in
+/// seconds they span T^-n .. 1 and the Lyapunov solve fails for T far from 1 s).
 class ShapingFilter {
  public:
   static constexpr int kMax = 3;
@@ -88,7 +90,8 @@ class ShapingFilter {
 
  private:
   int n_;
-  double a_[kMax];          // companion coefficients (monic denominator, ascending)
+  double T_;                // the time scale [s]: the filter runs in tau = t / T
+  double a_[kMax];          // companion coefficients in tau (monic denominator, ascending)
   double c_[kMax];          // output row
   double phi_[kMax][kMax];  // e^{A Delta}
   double sq_[kMax][kMax];   // lower-triangular square root of Q

@@ -6,6 +6,7 @@
 // short or hide in a message.
 #pragma once
 
+#include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,10 +23,13 @@ struct CsvLine {
 
 /// A blank line or a comment (first non-blank character '#').
 bool csv_skip_line(const std::string& line);
-/// The fields of one line (line number `n` of `file`, for messages). ConfigError
-/// "FILE:N:COL: <what>: a control character \xNN (NUL, ...) ..." for any byte below 0x20 other
-/// than a tab, or 0x7f.
-CsvLine csv_split(const std::string& line, const std::string& file, long n, const char* what);
+/// The position of the first control character in a line (a byte below 0x20 other than a tab,
+/// or 0x7f), or std::string::npos.
+std::size_t csv_control_character(const std::string& line);
+/// How a message shows that byte: "\x00 (NUL)", "\x0d (carriage return)", "\x1b (escape)".
+std::string csv_control_name(unsigned char c);
+/// The fields of one line, split at commas, each without its padding.
+CsvLine csv_split(const std::string& line);
 /// The field as a double when it is a number written in full (strtod syntax, including inf and
 /// nan; no trailing characters); nullopt otherwise. `overflow` (optional) is set when the number
 /// is beyond the range of a double (1e400: strtod's +-HUGE_VAL), which is then also nullopt.
