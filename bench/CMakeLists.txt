@@ -7,3 +7,6 @@ add_executable(dobibs_tolerance_study tolerance_study.cpp)
 target_link_libraries(dobibs_tolerance_study PRIVATE dobibs_cli)
 add_executable(dobibs_bench_wind bench_wind.cpp)
 target_link_libraries(dobibs_bench_wind PRIVATE dobibs_core benchmark::benchmark)
+# The work estimate (limits.max_work) against the measured CPU cost of runs of each kind.
+add_executable(dobibs_work_estimate work_estimate.cpp)
+target_link_libraries(dobibs_work_estimate PRIVATE dobibs_cli)

@@ -18,6 +18,7 @@
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
+#include "dobibs/sim/simulator.hpp"
 
 using namespace dobibs;
 namespace fs = std::filesystem;
@@ -689,31 +690,61 @@ TEST(ConfigActuator, AllocationKeyAndItsChecks) {
 }
 
 // limits.max_work (docs/configuration.md, "Limits on input"): the estimate's terms counted by
-// hand for a 100 s run, and the check that names the dominant key.
+// hand for a 100 s run, and the check that names the dominant key. Weights: a stop time that
+// forces a solver restart 85 units (200 in continuous mode), on top of its own cost (wind step
+// 1, sensor sample 1, controller tick 15); a traced output sample 115; a forced solver step 55.
 TEST(WorkLimit, EstimateCountsEachKindOfEvent) {
   Scenario s = default_scenario();
   s.duration = 100.0;
   s.wind.model = WindParams::Model::kOrnsteinUhlenbeck;
-  s.wind.step = 0.01;              // 10 000 wind steps x 1
-  s.sensors.position.rate = 50.0;  // 5 000 samples x 1
+  s.wind.step = 0.01;              // 10 000 wind steps, 1 + 85 (10 ms is not on the 4 ms grid)
+  s.sensors.position.rate = 50.0;  // 5 000 samples, 1 (every 20 ms: on the ticks' grid)
   s.sensors.velocity.rate = 0.0;
   s.sensors.velocity.noise_std.setZero();
   s.sensors.velocity.delay = 0.0;
   s.sensors.attitude = s.sensors.velocity;
   s.sensors.body_rate = s.sensors.velocity;
   s.controller.mode = ControllerParams::Mode::kSampled;
-  s.controller.rate = 250.0;    // 25 000 ticks x 10
-  s.output.rate = 100.0;        // 10 000 samples x 100
+  s.controller.rate = 250.0;    // 25 000 ticks, 15 + 85
+  s.output.rate = 100.0;        // 10 000 samples x 115
   s.integrator.max_step = 0.0;  // no forced solver steps
-  double total = 0.0;
-  for (const auto& t : work_estimate(s)) total += t.work();
-  EXPECT_DOUBLE_EQ(total, 10000.0 + 5000.0 + 250000.0 + 1000000.0);
-  s.integrator.max_step = 0.001;                            // + 100 000 steps x 10
-  s.controller.mode = ControllerParams::Mode::kContinuous;  // - the ticks
-  s.sensors.position.delay = 0.04;                          // + 5 000 visibility instants
+  double total = 0.0, restarts = 0.0;
+  for (const auto& t : work_estimate(s)) total += t.work(), restarts += t.count * t.restarts;
+  EXPECT_DOUBLE_EQ(total, 10000.0 * 86 + 5000.0 + 25000.0 * 100 + 10000.0 * 115);
+  EXPECT_DOUBLE_EQ(restarts, 35000.0);
+  s.integrator.max_step = 0.001;                            // + 100 000 steps x 55
+  s.controller.mode = ControllerParams::Mode::kContinuous;  // - the ticks; restarts 200
+  s.sensors.position.delay = 0.04;  // visibility instants every 20 ms from 40 ms: wind's grid
   total = 0.0;
   for (const auto& t : work_estimate(s)) total += t.work();
-  EXPECT_DOUBLE_EQ(total, 10000.0 + 10000.0 + 1000000.0 + 1000000.0);
+  EXPECT_DOUBLE_EQ(total, 10000.0 * 201 + 5000.0 + 10000.0 * 115 + 100000.0 * 55);
+}
+
+// The estimate's restarts against the simulator's count (SolverStats::restarts): the stops that
+// share a grid are charged once; the replica's take-off hover before t = 0 is part of the run.
+// Off-grid streams are charged in full, so the estimate may exceed the count a little (the
+// replica's output clock sometimes ticks on a simulator step), never fall short of it.
+TEST(WorkLimit, EstimatedRestartsMatchTheSimulator) {
+  const std::string sitl = std::string(DOBIBS_SOURCE_DIR) + "/configs/sitl/2019.yaml";
+  const std::vector<std::pair<const char*, Scenario>> runs = {
+      {"paper", default_scenario({"duration=5", "metrics.window_start=1"})},
+      {"wind 3.7 ms",
+       default_scenario({"duration=5", "metrics.window_start=1", "wind.step=0.0037"})},
+      {"continuous, delays",
+       default_scenario({"duration=5", "metrics.window_start=1", "controller.mode=continuous"})},
+      {"SITL", load_scenario(sitl, {"duration=5", "metrics.window_start=1"})},
+      {"SITL take-off, 5 s hover",
+       load_scenario(sitl, {"duration=1", "metrics.window_start=0.5", "sitl.procedure.enabled=true",
+                            "sitl.procedure.hover_duration=5"})}};
+  for (const auto& [name, s] : runs) {
+    double est = 0.0;
+    for (const auto& t : work_estimate(s)) est += t.count * t.restarts;
+    const RunResult r = simulate(s);
+    ASSERT_EQ(r.status, RunStatus::kOk) << name;
+    const double measured = static_cast<double>(r.stats.restarts);
+    EXPECT_GE(est, 0.99 * measured - 2.0) << name;
+    EXPECT_LE(est, 1.05 * measured + 2.0) << name;
+  }
 }
 
 TEST(WorkLimit, CheckNamesTheDominantKeyAndTheOverride) {

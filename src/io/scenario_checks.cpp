@@ -238,47 +238,114 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
 
 void check_scenario(const Scenario& s) { schema::check_scenario_at(s, schema::Locations{}); }
 
+namespace {
+
+// Costs of the events a run processes, in work units of about 40 ns of CPU on the reference
+// 2-core VM (the paper scenario's cost per unit), measured by bench/work_estimate.cpp on runs
+// dominated by one kind of event (docs/configuration.md, "Limits on input", has the table). A
+// stop time (a wind step, a sensor sample or its visibility, a controller tick, a replica step
+// or output tick) ends the solver's interval and re-initialises it: that restart, with the first
+// steps after it, is most of an event's cost; in continuous mode every right-hand side also
+// evaluates the law, so a restart costs more.
+constexpr double kRestart = 85.0;
+constexpr double kRestartContinuous = 200.0;
+constexpr double kWindDraws = 1.0;        // a wind step's own random draws
+constexpr double kSensorSample = 1.0;     // a sensor sample's own noise and delay line
+constexpr double kControllerTick = 15.0;  // evaluating the law at a tick
+constexpr double kOutputSample = 115.0;   // a traced output sample (dense output, the trace)
+constexpr double kForcedStep = 55.0;      // a solver step forced by integrator.max_step
+constexpr double kSitlStep = 27.0;        // a replica simulator step: sensors, attitude filter
+constexpr double kSitlEstimator = 95.0;   // an LPE update
+constexpr double kSitlController = 10.0;  // a call of the authors' controller
+constexpr double kSitlOutputTick = 1.0;   // an output tick of the replica (mixer, output path)
+
+/// A periodic stream of stop times t = offset + k period from the run's start.
+struct StopStream {
+  std::string key, events;
+  double period, offset;
+  bool on_grid;  // false: jittered times, which never coincide with another stream's
+  double own;    // the event's own cost [units]
+  double count;
+};
+
+}  // namespace
+
 std::vector<WorkTerm> work_estimate(const Scenario& s) {
-  // Weights: rough costs relative to one wind step (a few random draws), chosen so that the old
-  // fixed budgets (1e8 controller ticks, 1e7 output samples) are the default limit of 1e9: a
-  // tick evaluates the law (~10), an output sample evaluates the loop once more and stores ~100
-  // values (~100); a solver step takes several right-hand-side evaluations (~10).
-  const double T = s.duration;
-  std::vector<WorkTerm> out;
-  const auto add = [&](std::string key, std::string events, double count, double weight) {
-    if (count > 0.0) out.push_back({std::move(key), std::move(events), count, weight});
-  };
   const bool sitl = s.sitl.enabled;
   const bool continuous = s.controller.mode == ControllerParams::Mode::kContinuous;
+  // The replica's take-off procedure starts the run at t0 = -hover_duration (SitlHook).
+  const double hover = sitl && s.sitl.procedure.enabled ? s.sitl.procedure.hover_duration : 0.0;
+  const double t0 = -hover;
+  const double T = s.duration - t0;  // the simulated time, from the start of the run
+  std::vector<StopStream> stops;
+  const auto stream = [&](std::string key, std::string events, double period, double offset,
+                          bool on_grid, double own) {
+    if (!(period > 0.0) || !std::isfinite(period)) return;
+    stops.push_back(
+        {std::move(key), std::move(events), period, offset, on_grid, own, std::floor(T / period)});
+  };
   using WM = WindParams::Model;
   if (s.wind.model != WM::kNone && s.wind.model != WM::kConstant)  // WindProcess::is_stochastic
-    add("wind.step", "wind steps", std::floor(T / s.wind.step), 1.0);
+    stream("wind.step", "wind steps", s.wind.step, t0, true, kWindDraws);
   const SensorChannel* ch[4] = {&s.sensors.position, &s.sensors.velocity, &s.sensors.attitude,
                                 &s.sensors.body_rate};
   const char* names[4] = {"position", "velocity", "attitude", "body_rate"};
   for (int i = 0; i < 4 && !sitl; ++i) {
     if (!(ch[i]->rate > 0.0)) continue;
+    const std::string key = std::string("sensors.") + names[i] + ".rate";
+    stream(key, std::string(names[i]) + " sensor samples", 1.0 / ch[i]->rate, 0.0, true,
+           kSensorSample);
     // A delayed channel in continuous mode adds a stream of the instants its samples appear.
-    const double streams = continuous && ch[i]->delay > 0.0 ? 2.0 : 1.0;
-    add(std::string("sensors.") + names[i] + ".rate", std::string(names[i]) + " sensor samples",
-        std::floor(T * ch[i]->rate) * streams, 1.0);
+    if (continuous && ch[i]->delay > 0.0)
+      stream(key, std::string(names[i]) + " samples becoming visible (delay)", 1.0 / ch[i]->rate,
+             ch[i]->delay, true, 0.0);
   }
   if (!sitl && !continuous)
-    add("controller.rate", "controller ticks", std::floor(T * s.controller.rate), 10.0);
-  add("output.rate", "output samples", std::floor(T * s.output.rate), 100.0);
-  if (s.integrator.max_step > 0.0)
-    add("integrator.max_step", "solver steps (at least duration / max_step)",
-        std::floor(T / s.integrator.max_step), 10.0);
+    stream("controller.rate", "controller ticks", 1.0 / s.controller.rate, 0.0, true,
+           kControllerTick);
   if (sitl) {
     const auto& p = s.sitl.pipeline;
-    add("sitl.sim_step", "replica simulator steps", std::floor(T / p.sim_step), 1.0);
+    stream("sitl.sim_step",
+           hover > 0.0 ? "replica simulator steps (the take-off hover included)"
+                       : "replica simulator steps",
+           p.sim_step, t0, !(p.sim_step_jitter > 0.0), kSitlStep);
+    const auto& c = p.output_clock;
+    stream("sitl.output_clock.mean", "replica output ticks", c.mean, t0,
+           !(c.spread > 0.0) && !(c.quantum > 0.0), kSitlOutputTick);
+  }
+  // Restarts: a stream whose times all lie on a denser stream's (its period a multiple of the
+  // other's, the offsets a whole number of the other's periods apart) shares that stream's.
+  std::stable_sort(stops.begin(), stops.end(),
+                   [](const StopStream& a, const StopStream& b) { return a.period < b.period; });
+  const auto whole = [](double x) {
+    return std::abs(x - std::round(x)) <= 1e-6 * std::max(1.0, x);
+  };
+  std::vector<WorkTerm> out;
+  std::vector<const StopStream*> charged;
+  for (const auto& st : stops) {
+    bool shared = false;
+    for (const StopStream* c : charged)
+      shared = shared || (st.on_grid && c->on_grid && whole(st.period / c->period) &&
+                          whole(std::abs(st.offset - c->offset) / c->period));
+    const double restart = shared ? 0.0 : 1.0;
+    if (!shared) charged.push_back(&st);
+    if (st.count > 0.0)
+      out.push_back({st.key, st.events + (shared ? "" : " (each a solver restart)"), st.count,
+                     st.own + restart * (continuous ? kRestartContinuous : kRestart), restart});
+  }
+  const auto add = [&](std::string key, std::string events, double count, double weight) {
+    if (count > 0.0) out.push_back({std::move(key), std::move(events), count, weight});
+  };
+  add("output.rate", "output samples", std::floor(T * s.output.rate), kOutputSample);
+  if (s.integrator.max_step > 0.0)
+    add("integrator.max_step", "solver steps (at least duration / max_step)",
+        std::floor(T / s.integrator.max_step), kForcedStep);
+  if (sitl) {
+    const auto& p = s.sitl.pipeline;
     add("sitl.lpe_interval", "replica estimator updates",
-        std::floor(T / std::max(p.lpe_interval, p.sim_step)), 10.0);
+        std::floor(T / std::max(p.lpe_interval, p.sim_step)), kSitlEstimator);
     add("sitl.controller_interval", "replica controller calls",
-        std::floor(T / std::max(p.controller_interval, p.sim_step)), 10.0);
-    if (p.output_clock.mean > 0.0)
-      add("sitl.output_clock.mean", "replica output ticks", std::floor(T / p.output_clock.mean),
-          1.0);
+        std::floor(T / std::max(p.controller_interval, p.sim_step)), kSitlController);
   }
   return out;
 }

@@ -106,17 +106,25 @@ Scenario scenario_from_tree(const ConfigNode& root);
 void check_scenario(const Scenario& s);
 
 /// One term of a run's work estimate: `count` events of one kind (from the keys `key` and
-/// `duration`), each costing `weight` work units (one unit ~ a wind step).
+/// `duration`, and the take-off hover before t = 0), each costing `weight` work units. One unit
+/// is 1/100 of a solver restart (about 30 ns of CPU on the reference machine; the weights are
+/// measured costs: bench/work_estimate.cpp, docs/configuration.md).
 struct WorkTerm {
   std::string key;     ///< the config key that sets the count, e.g. "wind.step"
   std::string events;  ///< "wind steps", "controller ticks", ...
   double count;
   double weight;
+  /// Solver restarts per event: 1 for a stop time no denser stream already stops at (the
+  /// simulator re-initialises the solver there), else 0. Their sum estimates the run's
+  /// SolverStats::restarts.
+  double restarts = 0.0;
   double work() const { return count * weight; }
 };
 /// The work the run of `s` will do, term by term (docs/configuration.md, "Limits on input"):
 /// wind steps, sensor samples, controller ticks, output samples, solver steps forced by
-/// integrator.max_step, the SITL replica's events. check_scenario refuses a sum above
+/// integrator.max_step, the SITL replica's events, counted from the run's start (t = -hover with
+/// the take-off procedure); each stop time that forces a solver restart is charged for it once
+/// (streams on a common grid share their restarts). check_scenario refuses a sum above
 /// limits.max_work, naming the term that dominates.
 std::vector<WorkTerm> work_estimate(const Scenario& s);
 /// The top-level keys of a scenario file in file order, and those of them that are sections
