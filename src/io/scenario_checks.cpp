@@ -152,6 +152,74 @@ void check_rk4_step(const Scenario& s, const Locations& loc) {
                     "); set integrator.max_step <= " + format_double(limit));
 }
 
+/// A [lo, hi] pair of one parameter set must be ordered (a clamp with lo > hi is undefined:
+/// std::clamp's precondition), and a value that must lie in it must.
+void check_ordered(const Locations& loc, const std::string& lo_key, double lo,
+                   const std::string& hi_key, double hi) {
+  if (!(lo < hi))
+    cross_error(loc, lo_key,
+                "expected a value below " + hi_key + " = " + format_double(hi) + ", got " +
+                    format_double(lo) + " (the pair is a [min, max] range)");
+}
+void check_within(const Locations& loc, const std::string& key, double v, const std::string& lo_key,
+                  double lo, const std::string& hi_key, double hi) {
+  if (!(v >= lo && v <= hi))
+    cross_error(loc, key,
+                "expected a value in [" + lo_key + ", " + hi_key + "] = [" + format_double(lo) +
+                    ", " + format_double(hi) + "], got " + format_double(v));
+}
+
+void check_px4_limits(const Px4Params& p, const std::string& at, const Locations& loc) {
+  check_ordered(loc, at + ".MPC_THR_MIN", p.MPC_THR_MIN, at + ".MPC_THR_MAX", p.MPC_THR_MAX);
+  if (p.MPC_THR_HOVER)
+    check_within(loc, at + ".MPC_THR_HOVER", *p.MPC_THR_HOVER, at + ".MPC_THR_MIN", p.MPC_THR_MIN,
+                 at + ".MPC_THR_MAX", p.MPC_THR_MAX);
+}
+
+/// The SITL replica's values that no single key's range can check: ordered clamps, and clocks
+/// that tick, with positive periods, within the run.
+void check_sitl(const Scenario& s, const Locations& loc) {
+  const auto& p = s.sitl.pipeline;
+  const auto& o = p.output;
+  check_ordered(loc, "sitl.output.thrust_min", o.thrust_min, "sitl.output.thrust_max",
+                o.thrust_max);
+  check_within(loc, "sitl.output.hover_normalised", o.hover_normalised, "sitl.output.thrust_min",
+               o.thrust_min, "sitl.output.thrust_max", o.thrust_max);
+  // The output clock's shortest period: the jitter's lowest value (a uniform spread of std
+  // `spread` reaches mean - sqrt(3) spread), rounded down to the quantum, then at least
+  // min_period. At 0 the clock stops: ticks repeat at one instant.
+  const auto& c = p.output_clock;
+  double shortest = c.mean - std::sqrt(3.0) * c.spread;
+  if (c.quantum > 0.0) shortest = c.quantum * std::floor(shortest / c.quantum + 1e-9);
+  shortest = std::max(shortest, c.min_period);
+  if (!(shortest > 0.0))
+    cross_error(loc, c.min_period > 0.0 ? "sitl.output_clock.min_period" : "sitl.output_clock",
+                "expected a clock whose every period is positive: mean " + format_double(c.mean) +
+                    " s with spread " + format_double(c.spread) + " s and quantum " +
+                    format_double(c.quantum) +
+                    " s can draw a period of 0 (set min_period > 0, or a smaller spread or "
+                    "quantum)");
+  // Every clock must tick within the run (the take-off hover included): a controller, an
+  // estimator or an output stage that never runs is not the replica.
+  const double run =
+      s.duration + (s.sitl.procedure.enabled ? s.sitl.procedure.hover_duration : 0.0);
+  const std::pair<const char*, double> periods[] = {
+      {"sitl.sim_step", p.sim_step},
+      {"sitl.lpe_interval", p.lpe_interval},
+      {"sitl.controller_interval", p.controller_interval},
+      {c.min_period > c.mean ? "sitl.output_clock.min_period" : "sitl.output_clock.mean",
+       std::max(c.mean, c.min_period)},
+      {"sitl.sensors.gps_interval", p.sensors.gps_interval}};
+  for (const auto& [key, period] : periods)
+    if (!(period < run))
+      cross_error(
+          loc, key,
+          "expected a period shorter than the run's " + format_double(run) + " s (" +
+              (s.sitl.procedure.enabled ? "duration + sitl.procedure.hover_duration" : "duration") +
+              "), got " + format_double(period) + " s: the clock would not tick in it");
+  check_px4_limits(s.sitl.procedure.px4, "sitl.procedure.px4", loc);
+}
+
 }  // namespace
 
 void check_scenario_at(const Scenario& s, const Locations& loc) {
@@ -225,6 +293,17 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
                   "expected a start above the ground (start z < limits.ground_z, NED)");
   }
   check_wind_models(s.wind, loc);
+  if (s.sitl.enabled) check_sitl(s, loc);
+  if (const auto* px4 = std::get_if<Px4Params>(&s.controller.law))
+    check_px4_limits(*px4, "controller.px4", loc);
+  if (const auto* b = std::get_if<BacksteppingParams>(&s.controller.law);
+      b && b->clamps.enabled && !(b->clamps.thrust > b->min_thrust))
+    cross_error(
+        loc, "controller.clamps.thrust",
+        "expected a thrust clamp above controller.min_thrust = " + format_double(b->min_thrust) +
+            " N (u is clamped to it, and a u at or below "
+            "min_thrust ends the run), got " +
+            format_double(b->clamps.thrust));
   if (s.integrator.method == IntegratorParams::Method::kRk4) check_rk4_step(s, loc);
   if (const auto* b = std::get_if<BacksteppingParams>(&s.controller.law);
       b && b->initial_thrust && b->initial_thrust <= b->min_thrust)
