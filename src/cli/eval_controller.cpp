@@ -7,9 +7,11 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <sstream>
 
 #include "dobibs/cli/commands.hpp"
@@ -17,23 +19,14 @@
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
+#include "dobibs/io/csv.hpp"
 #include "dobibs/io/h5_trace.hpp"
+#include "dobibs/io/input_file.hpp"
 #include "dobibs/io/trace_reader.hpp"
 
 namespace dobibs {
 
 namespace {
-
-std::vector<std::string> split_csv(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  for (std::string f; std::getline(ss, f, ',');) {
-    const auto a = f.find_first_not_of(" \t\r");
-    const auto b = f.find_last_not_of(" \t\r");
-    out.push_back(a == std::string::npos ? "" : f.substr(a, b - a + 1));
-  }
-  return out;
-}
 
 std::string fmt(double v) {
   char buf[32];
@@ -79,70 +72,180 @@ Mat3 rotation_from_csv_quat(std::array<double, 4> q, const std::string& where) {
   return rotation_from_quat(q.data());
 }
 
-/// The input states as text fields: from the CSV file, or from a trace at the given times.
-struct StateInput {
-  std::string source;  ///< for messages: the CSV or the trace file
-  std::vector<std::string> header;
-  std::vector<std::vector<std::string>> rows;
-  std::vector<std::string> where;  ///< per row: "file:line" or "file at t = T s"
-  std::string config_yaml;         ///< a trace's own scenario (empty for a CSV)
-};
-
-StateInput read_csv_states(const std::string& path) {
-  StateInput in;
-  in.source = path;
-  std::ifstream f(path);
-  if (!f) throw ConfigError(path + ": cannot be read");
-  std::string line;
-  if (!std::getline(f, line)) throw ConfigError(path + ": file is empty, expected a CSV header");
-  in.header = split_csv(line);
-  long lineno = 1;
-  while (std::getline(f, line)) {
-    check_interrupt("reading the states (eval-controller)");
-    ++lineno;
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    in.rows.push_back(split_csv(line));
-    in.where.push_back(path + ":" + std::to_string(lineno));
+/// Where the states come from: a CSV file read row by row (twice: every row is checked before
+/// anything is written, so a bad row leaves no partial output), or a trace's samples at the
+/// given times. A row is a number per header column (only the columns the law reads are parsed;
+/// the others are NaN).
+class StateSource {
+ public:
+  /// The CSV file: its header is read and checked (no duplicate or unnamed columns).
+  explicit StateSource(const std::string& csv)
+      : source_(csv),
+        csv_(std::make_unique<InputFile>(
+            csv, "a CSV file of states (eval-controller --columns lists its columns)",
+            kMaxStatesCsvBytes)) {
+    std::string line;
+    while (csv_->next_line(line, kMaxCsvLine) && csv_skip_line(line)) {
+    }
+    if (csv_->line_number() == 0 || csv_skip_line(line))
+      throw ConfigError(csv +
+                        ": file is empty, expected a CSV header (eval-controller --columns "
+                        "lists the columns)");
+    header_line_ = csv_->line_number();
+    check_controls(line, csv_->line_number());
+    const CsvLine f = csv_split(line);
+    std::map<std::string, int> seen;
+    for (const auto& c : f.fields) {
+      const std::string where =
+          csv + ":" + std::to_string(header_line_) + ":" + std::to_string(c.column);
+      if (c.text.empty())
+        throw ConfigError(where + ": column " + std::to_string(header_.size() + 1) +
+                          " has no name; expected a header of column names");
+      if (const auto it = seen.find(c.text); it != seen.end())
+        throw ConfigError(where + ": column '" + visible_text(c.text) +
+                          "' appears twice (at columns " + std::to_string(it->second) + " and " +
+                          std::to_string(header_.size() + 1) + "); expected each column once");
+      seen.emplace(c.text, static_cast<int>(header_.size()) + 1);
+      header_.push_back(c.text);
+    }
   }
-  return in;
-}
+  /// A trace's samples at the given times (a few rows, already numbers).
+  StateSource(const std::string& trace, const std::vector<double>& times) : source_(trace) {
+    TraceStates ts = read_trace_states(trace, times);
+    header_ = std::move(ts.columns);
+    config_yaml_ = std::move(ts.config_yaml);
+    trace_rows_ = std::move(ts.rows);
+  }
+
+  const std::string& source() const { return source_; }
+  const std::vector<std::string>& header() const { return header_; }
+  const std::string& config_yaml() const { return config_yaml_; }  ///< a trace's own scenario
+  bool from_csv() const { return csv_ != nullptr; }
+  /// Where the header is, for messages ("file:LINE" of a CSV; the trace's name).
+  std::string header_where() const {
+    return csv_ ? source_ + ":" + std::to_string(header_line_) : source_;
+  }
+
+  /// Calls row(values, where) for every row; for a CSV `needed` are the columns parsed.
+  template <class Row>
+  void for_each(const std::vector<size_t>& needed, Row&& row) {
+    if (!csv_) {
+      for (const auto& r : trace_rows_) row(r, source_ + " at t = " + fmt(r.front()) + " s");
+      return;
+    }
+    std::vector<double> values(header_.size(), std::numeric_limits<double>::quiet_NaN());
+    std::string line;
+    while (csv_->next_line(line, kMaxCsvLine)) {
+      check_interrupt("reading the states (eval-controller)");
+      if (csv_skip_line(line)) continue;
+      const long n = csv_->line_number();
+      check_controls(line, n);
+      const CsvLine f = csv_split(line);
+      const std::string where = source_ + ":" + std::to_string(n);
+      if (f.fields.size() != header_.size())
+        throw ConfigError(where + ": expected " + std::to_string(header_.size()) +
+                          " fields (the header's), got " + std::to_string(f.fields.size()));
+      for (const size_t i : needed) {
+        const std::string& x = f.fields[i].text;
+        bool overflow = false;
+        const auto v = csv_number(x, &overflow);
+        // Overflow (e.g. 1e400) is not the number written: strtod returns +-HUGE_VAL. An
+        // explicit inf or nan is taken as written (the law reports it as non-finite input);
+        // underflow to a subnormal or zero is the nearest double and accepted.
+        if (overflow)
+          throw ConfigError(where + ": column '" + header_[i] + "': '" + visible_text(x) +
+                            "' is out of range of a double (|x| <= 1.7976931348623157e308)");
+        if (!v)
+          throw ConfigError(where + ":" + std::to_string(f.fields[i].column) + ": column '" +
+                            header_[i] + "': expected a number, got '" + visible_text(x) + "'");
+        values[i] = *v;
+      }
+      row(values, where);
+    }
+  }
+
+  /// Back to the first row, for the second pass over a CSV; the pass must read what the first
+  /// read (a file edited meanwhile would make the output a mix of two inputs).
+  void rewind() {
+    if (!csv_) return;
+    first_digest_ = csv_->digest();
+    csv_->rewind();
+    std::string line;
+    while (csv_->line_number() < header_line_ && csv_->next_line(line, kMaxCsvLine)) {
+    }
+  }
+  void check_unchanged() const {
+    if (csv_ && csv_->digest() != first_digest_)
+      throw ConfigError(source_ + ": the file changed while it was read; run again");
+  }
+
+ private:
+  void check_controls(const std::string& line, long n) const {
+    if (const size_t bad = csv_control_character(line); bad != std::string::npos)
+      throw ConfigError(source_ + ":" + std::to_string(n) + ":" + std::to_string(bad + 1) +
+                        ": expected text fields separated by commas (no control characters), "
+                        "got the control character " +
+                        csv_control_name(static_cast<unsigned char>(line[bad])));
+  }
+
+  std::string source_;
+  std::unique_ptr<InputFile> csv_;
+  long header_line_ = 0;
+  std::uint64_t first_digest_ = 0;
+  std::vector<std::string> header_;
+  std::string config_yaml_;
+  std::vector<std::vector<double>> trace_rows_;
+};
 
 std::vector<double> parse_times(const std::string& text) {
   std::vector<double> out;
-  for (const auto& f : split_csv(text)) {
-    char* end = nullptr;
-    const double v = std::strtod(f.c_str(), &end);
-    if (f.empty() || *end != '\0' || !std::isfinite(v))
+  for (const auto& f : csv_split(text).fields) {
+    const auto v = csv_number(f.text);
+    if (!v || !std::isfinite(*v))
       throw ConfigError("--times: expected comma-separated times in seconds, e.g. 20,30.5; got '" +
-                        f + "'");
-    out.push_back(v);
+                        visible_text(f.text) + "'");
+    out.push_back(*v);
   }
   if (out.empty()) throw ConfigError("--times: expected at least one time");
   return out;
 }
 
-StateInput read_trace_input(const std::string& path, const std::string& times) {
-  const TraceStates ts = read_trace_states(path, parse_times(times));
-  StateInput in;
-  in.source = path;
-  in.header = ts.columns;
-  in.config_yaml = ts.config_yaml;
-  for (const auto& r : ts.rows) {
-    std::vector<std::string> f;
-    for (double v : r) f.push_back(fmt(v));
-    in.rows.push_back(std::move(f));
-    in.where.push_back(path + " at t = " + fmt(r.front()) + " s");
-  }
-  return in;
-}
-
 /// The scenario for the law: -c FILE, else a trace's own, else the bundled one; then --set.
-Scenario eval_scenario(const EvalOptions& o, const StateInput& in) {
-  if (!o.config.empty() || in.config_yaml.empty()) return load_from_options(o);
-  ConfigNode tree = parse_yaml(in.config_yaml, in.source + ": config_yaml");
+Scenario eval_scenario(const EvalOptions& o, const StateSource& in) {
+  if (!o.config.empty() || in.config_yaml().empty()) return load_from_options(o);
+  ConfigNode tree = parse_yaml(in.config_yaml(), in.source() + ": config_yaml");
   for (const auto& x : o.overrides) apply_override(tree, x);
   return scenario_from_tree(tree);
 }
+
+/// The output, row by row: to stdout, or to a temporary file put in place at the end.
+class OutputSink {
+ public:
+  explicit OutputSink(const std::string& path) {
+    if (!path.empty()) file_ = std::make_unique<AtomicFile>(path);
+  }
+  void write(const std::string& text) {
+    buf_ += text;
+    if (buf_.size() >= (std::size_t{1} << 16)) flush();
+  }
+  void finish() {
+    flush();
+    if (file_) file_->commit(nullptr, 0);
+  }
+
+ private:
+  void flush() {
+    if (file_) {
+      file_->append(buf_.data(), buf_.size());
+    } else if (std::fwrite(buf_.data(), 1, buf_.size(), stdout) != buf_.size()) {
+      throw OutputError("cannot write the output to stdout (" + std::string(std::strerror(errno)) +
+                        ")");
+    }
+    buf_.clear();
+  }
+  std::unique_ptr<AtomicFile> file_;
+  std::string buf_;
+};
 
 }  // namespace
 
@@ -198,9 +301,17 @@ int cmd_eval_controller(const EvalOptions& o) {
   if (!o.trace.empty() && o.times.empty())
     throw ConfigError("--trace: give the times too (--times 20,30.5)");
   if (o.trace.empty() && !o.times.empty()) throw ConfigError("--times: needs --trace FILE");
-  require_regular_file(o.trace.empty() ? o.input : o.trace);
-  const StateInput input =
-      o.trace.empty() ? read_csv_states(o.input) : read_trace_input(o.trace, o.times);
+  std::string format = o.format;
+  if (format.empty())
+    format =
+        o.output.size() > 5 && o.output.substr(o.output.size() - 5) == ".json" ? "json" : "csv";
+  if (format != "csv" && format != "json")
+    throw ConfigError("--format: expected csv or json, got '" + visible_text(format) + "'");
+  // Every input through the safe reader: a regular file (a FIFO or device fails at once), noted
+  // as an input so that -o cannot name it, a CSV within its size limit.
+  if (!o.trace.empty()) require_regular_file(o.trace);
+  StateSource input =
+      o.trace.empty() ? StateSource(o.input) : StateSource(o.trace, parse_times(o.times));
   const Scenario s = eval_scenario(o, input);
   const auto ctrl = make_controller(s.controller, s.vehicle);
   const auto traj = make_trajectory(s.trajectory);
@@ -208,13 +319,13 @@ int cmd_eval_controller(const EvalOptions& o) {
   const auto constants = ctrl->constants();
 
   if (!o.output.empty()) check_output_path(o.output);  // before any work, after every input
-  const auto& header = input.header;
-  const std::string source = input.source;
+  const auto& header = input.header();
   std::map<std::string, size_t> col;
   for (size_t i = 0; i < header.size(); ++i) col[header[i]] = i;
+  std::vector<size_t> needed;
   auto need = [&](const std::string& name) {
     if (!col.count(name))
-      throw ConfigError(source + (o.trace.empty() ? ":1" : "") + ": missing column '" + name +
+      throw ConfigError(input.header_where() + ": missing column '" + name +
                         "'; expected t, p_x..p_z, v_x..v_z, q_w..q_z, omega_x..omega_z, the "
                         "controller state (" +
                         [&] {
@@ -223,6 +334,7 @@ int cmd_eval_controller(const EvalOptions& o) {
                           return s2;
                         }() +
                         ") and optionally pd{0..4}_{x,y,z}");
+    needed.push_back(col[name]);
     return col[name];
   };
   const char* ax[3] = {"x", "y", "z"};
@@ -241,6 +353,10 @@ int cmd_eval_controller(const EvalOptions& o) {
   for (int d = 0; d <= 4; ++d)
     for (int k = 0; k < 3; ++k)
       have_ref = have_ref && col.count("pd" + std::to_string(d) + "_" + ax[k]);
+  size_t iref[5][3] = {};
+  if (have_ref)
+    for (int d = 0; d <= 4; ++d)
+      for (int k = 0; k < 3; ++k) iref[d][k] = need("pd" + std::to_string(d) + "_" + ax[k]);
 
   std::vector<std::string> names = {"t", "status", "thrust", "torque_x", "torque_y", "torque_z"};
   for (const auto& n : ctrl->state_names()) names.push_back("xdot_" + n);
@@ -248,48 +364,57 @@ int cmd_eval_controller(const EvalOptions& o) {
   for (const auto& c : log_columns(channels)) names.push_back(c);
   for (const auto& [name, value] : constants) names.push_back(name);
 
-  std::vector<OutRow> rows;
-  for (size_t row = 0; row < input.rows.size(); ++row) {
-    check_interrupt("evaluating the controller (eval-controller)");
-    const auto& f = input.rows[row];
-    const std::string& where = input.where[row];
-    auto num = [&](size_t i) {
-      if (i >= f.size())
-        throw ConfigError(where + ": expected " + std::to_string(header.size()) + " fields, got " +
-                          std::to_string(f.size()));
-      char* end = nullptr;
-      errno = 0;
-      const double v = std::strtod(f[i].c_str(), &end);
-      if (f[i].empty() || *end != '\0')
-        throw ConfigError(where + ": column '" + header[i] + "': expected a number, got '" + f[i] +
-                          "'");
-      // Overflow (e.g. 1e400) is not the number written: strtod returns +-HUGE_VAL. An explicit
-      // inf or nan is taken as written (the law reports it as non-finite input); underflow to a
-      // subnormal or zero is the nearest double and accepted.
-      if (errno == ERANGE && std::isinf(v))
-        throw ConfigError(where + ": column '" + header[i] + "': '" + f[i] +
-                          "' is out of range of a double (|x| <= 1.7976931348623157e308)");
-      return v;
-    };
-    const double t = num(it);
+  // One input row as the law's arguments (bad input: a zero quaternion, naming the row).
+  struct State {
+    double t;
     Measurement m;
+    ReferenceSample ref;
+    std::vector<double> x;
+  };
+  auto state_of = [&](const std::vector<double>& f, const std::string& where) {
+    State st;
+    st.t = f[it];
     for (int k = 0; k < 3; ++k) {
-      m.p[k] = num(ip[k]);
-      m.v[k] = num(iv[k]);
-      m.omega[k] = num(iw[k]);
+      st.m.p[k] = f[ip[k]];
+      st.m.v[k] = f[iv[k]];
+      st.m.omega[k] = f[iw[k]];
     }
-    m.R = rotation_from_csv_quat({num(iq[0]), num(iq[1]), num(iq[2]), num(iq[3])}, where);
-    ReferenceSample ref = traj->evaluate(t);
+    st.m.R = rotation_from_csv_quat({f[iq[0]], f[iq[1]], f[iq[2]], f[iq[3]]}, where);
+    st.ref = traj->evaluate(st.t);
     if (have_ref)
       for (int d = 0; d <= 4; ++d)
-        for (int k = 0; k < 3; ++k) ref.d[d][k] = num(col["pd" + std::to_string(d) + "_" + ax[k]]);
-    std::vector<double> x, xdot(ctrl->state_size());
-    for (size_t i : idx_state) x.push_back(num(i));
+        for (int k = 0; k < 3; ++k) st.ref.d[d][k] = f[iref[d][k]];
+    for (size_t i : idx_state) st.x.push_back(f[i]);
+    return st;
+  };
+  // First pass over a CSV: every row is checked before anything is written.
+  if (input.from_csv()) {
+    input.for_each(needed, [&](const std::vector<double>& f, const std::string& where) {
+      (void)state_of(f, where);
+    });
+    input.rewind();
+  }
+
+  constexpr const char* kEvaluating = "evaluating the controller (eval-controller)";
+  OutputSink out(o.output);
+  const bool json = format == "json";
+  if (json) {
+    out.write("[\n");
+  } else {
+    std::string line;
+    for (size_t i = 0; i < names.size(); ++i) line += (i ? "," : "") + names[i];
+    out.write(line + "\n");
+  }
+  std::string pending;  // JSON: the previous row, written once it is known not to be the last
+  input.for_each(needed, [&](const std::vector<double>& f, const std::string& where) {
+    check_interrupt(kEvaluating);
+    State in = state_of(f, where);
+    std::vector<double> xdot(ctrl->state_size());
     ControlCommand cmd;
     ControllerLog log;
-    const auto st = ctrl->evaluate(t, m, ref, x, xdot, cmd, &log);
+    const auto st = ctrl->evaluate(in.t, in.m, in.ref, in.x, xdot, cmd, &log);
     OutRow r;
-    r.values = {t, cmd.thrust, cmd.torque[0], cmd.torque[1], cmd.torque[2]};
+    r.values = {in.t, cmd.thrust, cmd.torque[0], cmd.torque[1], cmd.torque[2]};
     r.values.insert(r.values.end(), xdot.begin(), xdot.end());
     log.resize(static_cast<size_t>(log_size(channels)), 0.0);  // a non-ok status may leave it empty
     r.values.insert(r.values.end(), log.begin(), log.end());
@@ -300,45 +425,26 @@ int cmd_eval_controller(const EvalOptions& o) {
     if (st == ControllerStatus::kOk &&
         !std::all_of(r.values.begin(), r.values.end(), [](double v) { return std::isfinite(v); }))
       r.status = kNonFiniteOutput;
-    rows.push_back(std::move(r));
-  }
-
-  std::string format = o.format;
-  if (format.empty())
-    format =
-        o.output.size() > 5 && o.output.substr(o.output.size() - 5) == ".json" ? "json" : "csv";
-  if (format != "csv" && format != "json")
-    throw ConfigError("--format: expected csv or json, got '" + format + "'");
-  constexpr const char* kFormatting = "formatting the output (eval-controller)";
-  std::ostringstream out;
-  if (format == "csv") {
-    for (size_t i = 0; i < names.size(); ++i) out << (i ? "," : "") << names[i];
-    out << "\n";
-    for (const auto& r : rows) {
-      check_interrupt(kFormatting);
-      out << fmt(r.values[0]) << "," << r.status;
-      for (size_t i = 1; i < r.values.size(); ++i) out << "," << fmt(r.values[i]);
-      out << "\n";
+    std::string line;
+    if (!json) {
+      line = fmt(r.values[0]) + "," + r.status;
+      for (size_t i = 1; i < r.values.size(); ++i) line += "," + fmt(r.values[i]);
+      out.write(line + "\n");
+      return;
     }
-  } else {
-    out << "[\n";
-    for (size_t n = 0; n < rows.size(); ++n) {
-      check_interrupt(kFormatting);
-      // JSON has no NaN or infinity: a non-finite value is null (its row's status says why).
-      auto value = [](double v) { return std::isfinite(v) ? fmt(v) : std::string("null"); };
-      const auto& r = rows[n];
-      out << "  {\"" << names[0] << "\": " << value(r.values[0]) << ", \"" << names[1] << "\": \""
-          << r.status << "\"";
-      for (size_t i = 1; i < r.values.size(); ++i)
-        out << ", \"" << names[i + 1] << "\": " << value(r.values[i]);
-      out << "}" << (n + 1 < rows.size() ? "," : "") << "\n";
-    }
-    out << "]\n";
-  }
-  if (o.output.empty())
-    std::fputs(out.str().c_str(), stdout);
-  else
-    write_file_atomic(o.output, out.str());
+    // JSON has no NaN or infinity: a non-finite value is null (its row's status says why).
+    auto value = [](double v) { return std::isfinite(v) ? fmt(v) : std::string("null"); };
+    line = "  {\"" + names[0] + "\": " + value(r.values[0]) + ", \"" + names[1] + "\": \"" +
+           r.status + "\"";
+    for (size_t i = 1; i < r.values.size(); ++i)
+      line += ", \"" + names[i + 1] + "\": " + value(r.values[i]);
+    line += "}";
+    if (!pending.empty()) out.write(pending + ",\n");
+    pending = std::move(line);
+  });
+  if (json) out.write(pending.empty() ? "]\n" : pending + "\n]\n");
+  input.check_unchanged();
+  out.finish();
   return 0;
 }
 

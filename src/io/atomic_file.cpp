@@ -222,6 +222,16 @@ void AtomicFile::commit(const char* data, std::size_t size) {
   finish_atomic(path_, out, tmp, data, size);
 }
 
+void AtomicFile::append(const char* data, std::size_t size) {
+  if (!stream_) output_fail(path_, "already committed");
+  errno = 0;
+  if (std::fwrite(data, 1, size, stream_) != size) {
+    const int err = errno != 0 ? errno : EIO;
+    fail("cannot write temporary file " + temp_.string() + " (" +
+         std::generic_category().message(err) + ")");
+  }
+}
+
 void AtomicFile::fail(const std::string& reason) {
   discard();
   output_fail(path_, reason);

@@ -96,6 +96,8 @@ bool InputFile::fill() {
     eof_ = true;
   } else {
     read_ += static_cast<std::uintmax_t>(n);
+    for (ssize_t i = 0; i < n; ++i)
+      digest_ = (digest_ ^ static_cast<unsigned char>(block[i])) * 0x100000001b3ULL;
     // The file may grow while it is read: the limit holds for what is read, not only for the
     // size it had when opened.
     if (read_ > max_bytes_)
@@ -135,6 +137,17 @@ bool InputFile::next_line(std::string& line, std::size_t max_line) {
     if (buf_.size() - pos_ > max_line) too_long();
     fill();
   }
+}
+
+void InputFile::rewind() {
+  if (::lseek(fd_, 0, SEEK_SET) != 0)
+    throw ConfigError(path_ + ": cannot be read twice (" + std::strerror(errno) + ")");
+  buf_.clear();
+  pos_ = 0;
+  line_no_ = 0;
+  read_ = 0;
+  eof_ = started_ = false;
+  digest_ = 0xcbf29ce484222325ULL;
 }
 
 std::string InputFile::read_all() {

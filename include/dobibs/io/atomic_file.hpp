@@ -41,6 +41,9 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
   void commit(const char* data, std::size_t size);
+  /// Write part of the contents now (for output produced row by row); commit(nullptr, 0) then
+  /// puts the file in place. A failed write removes the temporary file (OutputError).
+  void append(const char* data, std::size_t size);
   /// Remove the temporary file and throw OutputError naming the final path.
   [[noreturn]] void fail(const std::string& reason);
 

@@ -29,6 +29,11 @@ class InputFile {
   bool next_line(std::string& line, std::size_t max_line);
   /// The rest of the file (BOM kept: the YAML parser handles it).
   std::string read_all();
+  /// Read the file again from its start (the same open file, for a second pass).
+  void rewind();
+  /// FNV-1a 64 of every byte read since the file was opened or rewound: two passes over a file
+  /// that did not change while it was read have the same digest.
+  std::uint64_t digest() const { return digest_; }
   /// 1-based number of the line next_line returned last.
   long line_number() const { return line_no_; }
   const std::string& path() const { return path_; }
@@ -45,6 +50,7 @@ class InputFile {
   std::size_t pos_ = 0;
   long line_no_ = 0;
   bool eof_ = false, started_ = false;
+  std::uint64_t digest_ = 0xcbf29ce484222325ULL;
 };
 
 /// The limit of a config, base, section or sweep file (1 MiB).
