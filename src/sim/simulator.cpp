@@ -125,6 +125,7 @@ class Run {
   bool process_events(double t);
   bool tick(double t);
   void record(double t, const double* y);
+  bool bad_sample_ = false;  // a recorded sample held a non-finite value: the run ends there
   void fail(RunStatus s, std::string reason, double t) {
     if (result_.status != RunStatus::kOk) return;
     result_.status = s;
@@ -294,6 +295,21 @@ bool Run::process_events(double t) {
   return true;
 }
 
+/// The first recorded quantity of a sample that is not finite, or nullptr.
+const char* non_finite_part(const TraceSample& s) {
+  if (!s.wind.allFinite()) return "wind";
+  if (!std::isfinite(s.command.thrust) || !s.command.torque.allFinite()) return "command";
+  for (const auto& d : s.ref.d)
+    if (!d.allFinite()) return "reference";
+  if (!s.plant.rotor_command.allFinite() || !s.plant.rotor_thrust.allFinite() ||
+      !std::isfinite(s.plant.thrust) || !s.plant.torque.allFinite() || !s.plant.d_f.allFinite())
+    return "plant output";
+  if (!s.euler.allFinite() || !s.q.allFinite()) return "attitude";
+  for (double v : s.log)
+    if (!std::isfinite(v)) return "controller log";
+  return nullptr;
+}
+
 void Run::record(double t, const double* y) {
   TraceSample s;
   s.t = t;
@@ -323,6 +339,12 @@ void Run::record(double t, const double* y) {
   s.state = {y, static_cast<size_t>(n_)};
   metrics_.on_sample(s);
   if (sink_) sink_->on_sample(s);
+  // A recorded value that is not finite (a wind or command that overflowed while the state
+  // stayed finite) ends the run: its outputs would not be a valid result with status ok.
+  if (const char* what = non_finite_part(s); what && result_.status == RunStatus::kOk) {
+    fail(RunStatus::kNonFinite, std::string("recorded ") + what + " not finite", t);
+    bad_sample_ = true;
+  }
 }
 
 bool Run::check_state(double t, const double* y) {
@@ -412,7 +434,8 @@ RunResult Run::execute() {
   long out_k = static_cast<long>(std::ceil(t0 * out_rate - 1e-9));  // samples at k / rate
   auto out_time = [&](long k) { return static_cast<double>(k) / out_rate; };
   auto record_due = [&](double t, const double* y) {
-    while (out_time(out_k) <= t + kTimeEps && out_time(out_k) <= sc_.duration + kTimeEps) {
+    while (!bad_sample_ && out_time(out_k) <= t + kTimeEps &&
+           out_time(out_k) <= sc_.duration + kTimeEps) {
       record(out_time(out_k), y);
       ++out_k;
     }
@@ -427,7 +450,7 @@ RunResult Run::execute() {
   solver_->reinit(t0, y_);
   record_due(t0, y_.data());
   bool alive = true;
-  while (alive && t < sc_.duration - kTimeEps) {
+  while (alive && !bad_sample_ && t < sc_.duration - kTimeEps) {
     if (cancelled()) {
       fail(RunStatus::kInterrupted, "interrupted", t);
       break;
@@ -443,6 +466,7 @@ RunResult Run::execute() {
       if (alive) {
         record(out_time(out_k), solver_->state().data());
         ++out_k;
+        alive = !bad_sample_;
       }
     }
     if (alive && solver_->time() < t_next - kTimeEps)
@@ -461,7 +485,7 @@ RunResult Run::execute() {
     solver_->reinit(t, y_);
     record_due(t, y_.data());
   }
-  if (result_.status != RunStatus::kOk) {
+  if (result_.status != RunStatus::kOk && !bad_sample_) {
     // The last sample shows where the run ended.
     const auto y = solver_->state();
     record(result_.t_end, y.data());
