@@ -129,11 +129,15 @@ template <class V>
 void visit(V& v, WindCsvParams& p) {
   v("path", p.path);
   if constexpr (std::is_same_v<V, Reader>) {
-    // A relative path is relative to the config file that names it.
+    // A relative path is relative to the config file that names it (to the working directory
+    // for --set); it is kept absolute, so that a dump loads back from wherever it is saved.
     const ConfigNode* c = v.node().find("path");
-    if (c && !p.path.empty() && !c->file.empty() && c->file[0] != '<' &&
-        std::filesystem::path(p.path).is_relative())
-      p.path = (std::filesystem::path(c->file).parent_path() / p.path).lexically_normal().string();
+    if (c && !p.path.empty() && std::filesystem::path(p.path).is_relative()) {
+      const bool in_file = !c->file.empty() && c->file[0] != '<' && c->file.rfind("--set", 0) != 0;
+      const std::filesystem::path dir =
+          in_file ? std::filesystem::path(c->file).parent_path() : std::filesystem::path();
+      p.path = std::filesystem::absolute(dir / p.path).lexically_normal().string();
+    }
   }
 }
 template <class V>
