@@ -9,6 +9,7 @@
 
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/io/config.hpp"
+#include "dobibs/io/input_file.hpp"
 
 namespace dobibs {
 
@@ -284,6 +285,10 @@ void apply_override(ConfigNode& root, const std::string& assignment) {
       throw ConfigError("--set " + escaped_text(path) +
                         ": the assignment contains a newline or line "
                         "break (control character); a --set value is one line");
+  if (const std::string shown = visible_text(path); shown != path)
+    throw ConfigError("--set " + shown +
+                      ": the key path contains an invisible or control character (shown as "
+                      "\\u{...} or \\xNN); expected plain names separated by '.'");
   ConfigNode v = parse_yaml(assignment.substr(eq + 1), "--set " + path);
   v.line = 0;
   set_path(root, path, v, "--set '" + assignment + "'");

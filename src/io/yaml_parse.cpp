@@ -10,6 +10,7 @@
 #include <unordered_set>
 
 #include "dobibs/io/config.hpp"
+#include "dobibs/io/input_file.hpp"
 
 namespace dobibs {
 
@@ -128,6 +129,13 @@ ConfigNode convert(const YAML::Node& y, const std::string& file, ConvertBudget& 
           throw ConfigError(mark_text(file, kv.first.Mark()) +
                             ": a mapping key must be a plain name");
         const std::string key = kv.first.Scalar();
+        // A key with a character that does not show (a byte-order mark pasted into the middle
+        // of a file, a zero-width or no-break space, a control character) would be reported as
+        // "unknown key 'duration' (did you mean 'duration'?)": name the character instead.
+        if (const std::string shown = visible_text(key); shown != key)
+          throw ConfigError(mark_text(file, kv.first.Mark()) + ": the key '" + shown +
+                            "' contains an invisible or control character (shown as \\u{...} "
+                            "or \\xNN); expected a plain name");
         if (!seen.insert(key).second)
           throw ConfigError(mark_text(file, kv.first.Mark()) + ": duplicate key '" + key + "'");
         if (seen.size() > kMaxKeysPerMap)
