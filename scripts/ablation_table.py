@@ -8,10 +8,12 @@ confidence half-width over seeds, with the failed-run count when there are failu
 table gives each controller's RMSE relative to the baseline scenario's (default: `paper`), and
 the last column says whether the paper's ordering BS > DOB-BS > IBS > DOB-IBS holds (means).
 The paper's Table 1 row is appended for comparison. Writes Markdown to OUT.md and stdout.
+Exit status 2 (with a message naming the file and field) for a grid point or baseline the sweep
+does not have, or a summary without a row of a (scenario, controller) or with a count that is not
+one.
 """
 
 import argparse
-import math
 import os
 import sys
 
@@ -25,45 +27,78 @@ PAPER = {"BS": 0.26645, "DOB-BS": 0.14387, "IBS": 0.088845, "DOB-IBS": 0.052095}
 ORDER = ["BS", "DOB-BS", "IBS", "DOB-IBS"]
 
 
+def count(r, key, path):
+    """A run count of an aggregate row (n, failed) as an int, InputError when it is not one."""
+    v = r[key]
+    if not dobibs.is_number(v) or v < 0 or v != int(v):
+        raise dobibs.InputError(f"{path}: /aggregates: {key} = {v!r} for {r['scenario']}, "
+                                f"{r['controller']}: expected a count of runs")
+    return int(v)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("sweep_dir")
     ap.add_argument("-o", "--output")
     ap.add_argument("--grid", type=int, default=0)
-    ap.add_argument("--baseline", default="paper")
+    ap.add_argument("--baseline", default=None,
+                    help="scenario the second table is relative to (default: paper, if present)")
     a = ap.parse_args()
     s = dobibs.load_sweep(a.sweep_dir)
     ctrls = s.controllers()
+    scenarios = s.scenarios()
+    grids = sorted({int(r["grid"]) for r in s.aggregates})
+    if a.grid not in grids:
+        raise dobibs.InputError(f"{s.path}: no grid point {a.grid} (have: "
+                                f"{', '.join(map(str, grids))}); choose with --grid")
+    if a.baseline is not None and a.baseline not in scenarios:
+        raise dobibs.InputError(f"{s.path}: --baseline: no scenario {a.baseline!r} (have: "
+                                f"{', '.join(scenarios)})")
+    baseline = a.baseline if a.baseline is not None else "paper"
     cells = {(r["scenario"], r["controller"]): r for r in s.aggregates if int(r["grid"]) == a.grid}
+    # Every scenario has a row per controller at every grid point it has: a missing one means
+    # the summary is incomplete (a merge that lost runs), not that the runs failed.
+    absent = [f"{sc}/{c}" for sc in scenarios for c in ctrls
+              if (sc, c) not in cells and a.grid in s.grid_points(sc)]
+    if absent:
+        raise dobibs.InputError(f"{s.path}: /aggregates has no row for grid point {a.grid} of "
+                                f"{', '.join(absent[:6])}{' ...' if len(absent) > 6 else ''} "
+                                "(an incomplete summary: merge the sweep again)")
     lines = ["| scenario | " + " | ".join(ctrls) + " | paper's ordering |",
              "|---|" + "---|" * len(ctrls) + "---|"]
-    for sc in s.scenarios():
+    for sc in scenarios:
+        if a.grid not in s.grid_points(sc):
+            continue  # this scenario has fewer grid points
         row, means = [], {}
         for c in ctrls:
-            r = cells.get((sc, c))
-            if r is None or not r["n"]:
-                row.append(f"failed ({int(r['failed']) if r else '?'}/{int(r['failed']) if r else '?'})")
+            r = cells[(sc, c)]
+            n, failed = count(r, "n", s.path), count(r, "failed", s.path)
+            if n == 0:
+                row.append(f"failed ({failed}/{failed})")
                 continue
             means[c] = r["rmse_mean"]
-            txt = f"{r['rmse_mean']:.4f} ± {r['rmse_ci95']:.4f}" if math.isfinite(r["rmse_ci95"]) else f"{r['rmse_mean']:.4f}"
-            if r["failed"]:
-                txt += f" ({int(r['failed'])} failed)"
+            ci = r["rmse_ci95"]
+            txt = (f"{r['rmse_mean']:.4f} ± {ci:.4f}" if dobibs.is_number(ci)
+                   else f"{r['rmse_mean']:.4f}")
+            if failed:
+                txt += f" ({failed} failed)"
             row.append(txt)
         have = [c for c in ORDER if c in means]
         ordered = len(have) == len(ORDER) and all(means[x] > means[y] for x, y in zip(have, have[1:]))
         lines.append(f"| {sc} | " + " | ".join(row) + f" | {'yes' if ordered else 'no'} |")
     lines.append("| *paper, Table 1 (one SITL flight)* | " +
                  " | ".join(f"{PAPER[c]:.4f}" if c in PAPER else "" for c in ctrls) + " | yes |")
-    base = {c: cells[(a.baseline, c)]["rmse_mean"] for c in ctrls
-            if (a.baseline, c) in cells and cells[(a.baseline, c)]["n"]}
+    base = {c: cells[(baseline, c)]["rmse_mean"] for c in ctrls
+            if (baseline, c) in cells and count(cells[(baseline, c)], "n", s.path)}
     if base:
-        lines += ["", f"RMSE relative to scenario `{a.baseline}`:", "",
+        lines += ["", f"RMSE relative to scenario `{baseline}`:", "",
                   "| scenario | " + " | ".join(ctrls) + " |", "|---|" + "---|" * len(ctrls)]
-        for sc in s.scenarios():
+        for sc in scenarios:
             row = []
             for c in ctrls:
                 r = cells.get((sc, c))
-                row.append(f"{r['rmse_mean'] / base[c]:.2f}" if r and r["n"] and c in base else "—")
+                row.append(f"{r['rmse_mean'] / base[c]:.2f}"
+                           if r and count(r, "n", s.path) and c in base and base[c] else "—")
             lines.append(f"| {sc} | " + " | ".join(row) + " |")
     text = "\n".join(lines) + "\n"
     if a.output:

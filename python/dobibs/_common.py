@@ -1,11 +1,21 @@
 """Shared pieces of the readers: the error type, HDF5 string decoding, a small YAML value reader."""
 
 import math
+import os
 import re
+import stat
 
 
 class InputError(Exception):
     """A file that is missing or is not what the reader expects (the message names the file)."""
+
+
+class MissingError(InputError, KeyError):
+    """A dataset, column or key that is not there: an InputError (the message names the file
+    and the field), and a KeyError, so that `name in obj`, `obj.get(name)` keep working."""
+
+    def __str__(self):
+        return str(self.args[0]) if self.args else ""
 
 
 def h5py_module():
@@ -17,14 +27,32 @@ def h5py_module():
     return h5py
 
 
+def require_regular_file(path, expected):
+    """InputError unless `path` is a regular file (HDF5 would block on a FIFO, read a device)."""
+    try:
+        st = os.stat(path)
+    except OSError as e:
+        raise InputError(f"{path}: {e.strerror or e} (expected {expected})") from e
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{path}: is a directory, expected {expected}")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{path}: not a regular file (a named pipe, device or socket cannot be "
+                         f"read; expected {expected})")
+
+
 def open_h5(path, expected_format):
     """Open `path` read-only and check its root `format` attribute; returns the h5py.File."""
     h5py = h5py_module()
+    require_regular_file(path, f"an HDF5 file ({expected_format})")
     try:
         f = h5py.File(path, "r")
     except OSError as e:
         raise InputError(f"{path}: cannot read as HDF5 ({e})") from e
-    fmt = attr(f, "format")
+    try:
+        fmt = attr(f, "format")
+    except BaseException:
+        f.close()
+        raise
     if fmt != expected_format:
         f.close()
         raise InputError(f"{path}: format is {fmt!r}, expected {expected_format!r}")
@@ -42,18 +70,33 @@ def decode(value):
     return str(value)
 
 
+def _where(obj, name):
+    """"FILE: attribute NAME of /GROUP" for messages."""
+    try:
+        return f"{obj.file.filename}: attribute {name!r} of {obj.name}"
+    except Exception:  # noqa: BLE001 -- a closed or odd object: name the attribute only
+        return f"attribute {name!r}"
+
+
 def attr(obj, name, default=None):
-    """Attribute `name` of an h5py object (strings decoded, scalars as Python numbers)."""
-    if name not in obj.attrs:
-        return default
-    v = obj.attrs[name]
-    if isinstance(v, (bytes, str)) or (hasattr(v, "dtype") and v.dtype.kind in "OSU" and v.ndim == 0):
-        return decode(v)
-    if hasattr(v, "ndim") and v.ndim == 0:
-        return v.item()
-    if hasattr(v, "dtype") and v.dtype.kind in "OS":
-        return [decode(x) for x in v]
-    return v
+    """Attribute `name` of an h5py object (strings decoded, scalars as Python numbers).
+
+    InputError (naming the file and the attribute) when it cannot be read or decoded."""
+    try:
+        if name not in obj.attrs:
+            return default
+        v = obj.attrs[name]
+        if isinstance(v, (bytes, str)) or (hasattr(v, "dtype") and v.dtype.kind in "OSU" and v.ndim == 0):
+            return decode(v)
+        if hasattr(v, "ndim") and v.ndim == 0:
+            return v.item()
+        if hasattr(v, "dtype") and v.dtype.kind in "OS":
+            return [decode(x) for x in v]
+        return v
+    except UnicodeDecodeError as e:
+        raise InputError(f"{_where(obj, name)}: not valid UTF-8 text ({e.reason} at byte {e.start})") from e
+    except (OSError, TypeError, ValueError) as e:
+        raise InputError(f"{_where(obj, name)}: cannot be read ({e})") from e
 
 
 def attrs_dict(obj):

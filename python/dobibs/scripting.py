@@ -19,15 +19,28 @@ _EXTRA_COLORS = ["#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf
 
 
 def run_main(main):
-    """Call main() and exit with its status; InputError gives exit 2, Ctrl-C exit 130."""
+    """Call main() and exit with its status; InputError gives exit 2, Ctrl-C exit 130, and what
+    was printed to stdout that did not all get there (a full disk, a closed pipe) exit 4, as
+    dobibs-sim does."""
     prog = os.path.basename(sys.argv[0])
     try:
         status = main()
+        sys.stdout.flush()
     except InputError as e:
         print(f"{prog}: error: {e}", file=sys.stderr)
         status = 2
     except KeyboardInterrupt:
         status = 130
+    except OSError as e:
+        if e.errno is None or getattr(e, "filename", None) is not None:
+            raise  # not a failed write of stdout: a bug to report
+        print(f"{prog}: error: cannot write the output to stdout ({e.strerror or e})", file=sys.stderr)
+        status = 4
+        # Nothing more can reach stdout: let the interpreter's exit not try again.
+        try:
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115
+        except OSError:
+            pass
     sys.exit(status or 0)
 
 
@@ -65,6 +78,10 @@ def write_text_atomic(path, text):
 def savefig_atomic(fig, path, **kwargs):
     """fig.savefig to a temporary file next to `path` (format from its extension), then rename."""
     fmt = os.path.splitext(path)[1].lstrip(".").lower()
+    supported = fig.canvas.get_supported_filetypes()
+    if fmt not in supported:
+        raise InputError(f"{path}: unknown figure format {fmt!r} (from the file name); expected "
+                         f"one of: {', '.join(sorted(supported))}")
     _write_atomic(path, "wb", lambda fh: fig.savefig(fh, format=fmt, **kwargs))
 
 

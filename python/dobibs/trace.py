@@ -2,7 +2,7 @@
 
 import collections.abc
 
-from ._common import InputError, attr, attrs_dict, config_number, h5py_module, open_h5
+from ._common import InputError, MissingError, attr, attrs_dict, config_number, h5py_module, open_h5
 
 TRACE_FORMAT = "dobibs-trace"
 AXES = ("x", "y", "z")
@@ -30,24 +30,62 @@ class Trace(collections.abc.Mapping):
             self.attrs = attrs_dict(f)
             names = []
             f.visititems(lambda name, obj: names.append(name) if isinstance(obj, h5py.Dataset) else None)
-            wanted = names if datasets is None else list(datasets)
+            wanted = names if datasets is None else [str(d).lstrip("/") for d in datasets]
+            if "time" not in wanted:
+                wanted = ["time"] + wanted  # every dataset is indexed by it
             missing = [d for d in wanted if d not in names]
             if missing:
-                raise InputError(f"{self.path}: no dataset(s) {', '.join('/' + d for d in missing)}")
-            self._data = {d: f[d][()] for d in wanted}
+                raise MissingError(f"{self.path}: no dataset(s) {', '.join('/' + d for d in missing)}")
+            self._data = {}
+            for d in wanted:
+                try:
+                    self._data[d] = f[d][()]
+                except (OSError, TypeError, ValueError) as e:
+                    raise InputError(f"{self.path}: dataset /{d} cannot be read ({e})") from e
             self.units = {d: attr(f[d], "units", "") for d in wanted}
             self.description = {d: attr(f[d], "description", "") for d in wanted}
             ctrl = f["controller"] if "controller" in f else None
             self.controller_state_names = list(attr(ctrl, "controller_state_names", [])) if ctrl else []
-        if "time" in self._data and len(self._data["time"]) == 0:
+        self._check_layout()
+
+    def _check_layout(self):
+        """/time: a 1-D, finite, strictly increasing axis; every other dataset one row per sample."""
+        import numpy as np  # noqa: PLC0415
+        t = np.asarray(self._data["time"])
+        if t.ndim != 1 or t.dtype.kind not in "fiu":
+            raise InputError(f"{self.path}: dataset /time: expected a 1-D array of sample times, "
+                             f"got shape {t.shape} of {t.dtype}")
+        if len(t) == 0:
             raise InputError(f"{self.path}: the trace has no samples")
+        if not np.all(np.isfinite(t)):
+            raise InputError(f"{self.path}: dataset /time: sample {int(np.argmin(np.isfinite(t)))} "
+                             "is not finite")
+        bad = np.nonzero(np.diff(t) <= 0)[0]
+        if len(bad):
+            k = int(bad[0]) + 1
+            raise InputError(f"{self.path}: dataset /time: not strictly increasing: sample {k} is at "
+                             f"{t[k]!r} s, after {t[k - 1]!r} s")
+        for d, v in self._data.items():
+            shape = getattr(v, "shape", ())
+            if d != "time" and (len(shape) == 0 or shape[0] != len(t)):
+                raise InputError(f"{self.path}: dataset /{d}: expected one row per sample of /time "
+                                 f"({len(t)}), got shape {tuple(shape)}")
+
+    def _columns(self, name, columns):
+        """Dataset `name` as an (N, columns) array, InputError naming it otherwise."""
+        a = self[name]
+        if a.ndim != 2 or a.shape[1] != columns:
+            raise InputError(f"{self.path}: dataset /{name}: expected shape (N, {columns}), "
+                             f"got {a.shape}")
+        return a
 
     # Mapping interface over the datasets.
     def __getitem__(self, name):
         try:
-            return self._data[name.lstrip("/")]
+            return self._data[str(name).lstrip("/")]
         except KeyError:
-            raise KeyError(f"{self.path}: no dataset /{name} (have: {', '.join(self._data)})") from None
+            raise MissingError(f"{self.path}: no dataset /{str(name).lstrip('/')} "
+                               f"(have: {', '.join(self._data)})") from None
 
     def __iter__(self):
         return iter(self._data)
@@ -93,7 +131,10 @@ class Trace(collections.abc.Mapping):
         except ImportError as e:
             raise InputError(f"{e}; Trace.config() needs PyYAML (Debian: python3-yaml); "
                              "Trace.config_yaml has the text") from e
-        return yaml.safe_load(self.config_yaml)
+        try:
+            return yaml.safe_load(self.config_yaml)
+        except yaml.YAMLError as e:
+            raise InputError(f"{self.path}: attribute 'config_yaml' is not valid YAML ({e})") from e
 
     def config_value(self, dotted_key, default=None):
         """One value of the resolved scenario, e.g. config_value("vehicle.mass") -> 1.6.
@@ -115,7 +156,16 @@ class Trace(collections.abc.Mapping):
     def index_at(self, t):
         """Index of the last sample at or before time t (the first sample if t is earlier)."""
         import numpy as np  # noqa: PLC0415
-        return max(int(np.searchsorted(self.time, t, side="right")) - 1, 0)
+        return max(int(np.searchsorted(self.time, _time(t, "index_at"), side="right")) - 1, 0)
+
+    def _sample(self, t, what):
+        """index_at(t) for a t within the samples, InputError naming the span otherwise."""
+        t = _time(t, what)
+        t0, t1 = float(self.time[0]), float(self.time[-1])
+        if not t0 <= t <= t1:
+            raise InputError(f"{self.path}: {what}: {t!r} s is outside the trace's samples "
+                             f"[{t0!r}, {t1!r}] s")
+        return self.index_at(t)
 
     def controller_state_at(self, i):
         """{state name: value} of the controller's own state at sample i, read from /controller.
@@ -123,13 +173,22 @@ class Trace(collections.abc.Mapping):
         A name "delta1_x" is component x of /controller/delta1; a name without an axis suffix
         ("u") is the scalar dataset /controller/u.
         """
+        if isinstance(i, bool) or not isinstance(i, (int,)) and not hasattr(i, "__index__"):
+            raise InputError(f"{self.path}: controller_state_at: expected a sample index, got {i!r}")
+        i = int(i.__index__() if hasattr(i, "__index__") else i)
+        if not 0 <= i < len(self.time):
+            raise InputError(f"{self.path}: controller_state_at: sample {i} is outside 0..{len(self.time) - 1}")
         out = {}
         for name in self.controller_state_names:
             base, _, axis = name.rpartition("_")
             if base and axis in AXES and f"controller/{base}" in self._data:
-                out[name] = float(self[f"controller/{base}"][i, AXES.index(axis)])
+                out[name] = float(self._columns(f"controller/{base}", 3)[i, AXES.index(axis)])
             elif f"controller/{name}" in self._data:
-                out[name] = float(self[f"controller/{name}"][i])
+                v = self[f"controller/{name}"]
+                if v.ndim != 1:
+                    raise InputError(f"{self.path}: dataset /controller/{name}: expected one value "
+                                     f"per sample, got shape {v.shape}")
+                out[name] = float(v[i])
             else:
                 raise InputError(f"{self.path}: no /controller dataset for state component {name!r}")
         return out
@@ -142,26 +201,47 @@ class Trace(collections.abc.Mapping):
         reference the run flew at that sample.
         """
         rows = []
-        for t in times:
-            i = self.index_at(t)
+        p, v = self._columns("state/position", 3), self._columns("state/velocity", 3)
+        q, w = self._columns("state/quaternion", 4), self._columns("state/body_rate", 3)
+        for t in _times(times, "state_rows"):
+            i = self._sample(t, "state_rows")
             row = {"t": float(self.time[i])}
-            for prefix, ds in (("p", "state/position"), ("v", "state/velocity")):
-                row.update({f"{prefix}_{a}": float(self[ds][i, k]) for k, a in enumerate(AXES)})
-            row.update({f"q_{a}": float(self["state/quaternion"][i, k]) for k, a in enumerate("wxyz")})
-            row.update({f"omega_{a}": float(self["state/body_rate"][i, k]) for k, a in enumerate(AXES)})
+            row.update({f"p_{a}": float(p[i, k]) for k, a in enumerate(AXES)})
+            row.update({f"v_{a}": float(v[i, k]) for k, a in enumerate(AXES)})
+            row.update({f"q_{a}": float(q[i, k]) for k, a in enumerate("wxyz")})
+            row.update({f"omega_{a}": float(w[i, k]) for k, a in enumerate(AXES)})
             row.update(self.controller_state_at(i))
             rows.append(row)
         return rows
 
     def write_states_csv(self, path, times):
         """Write `state_rows(times)` as the CSV `dobibs-sim eval-controller` reads."""
+        from .scripting import write_text_atomic  # noqa: PLC0415
         rows = self.state_rows(times)
         cols = list(rows[0]) if rows else []
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write(",".join(cols) + "\n")
-            for r in rows:
-                fh.write(",".join(repr(r[c]) for c in cols) + "\n")
+        text = ",".join(cols) + "\n" + "".join(",".join(repr(r[c]) for c in cols) + "\n" for r in rows)
+        write_text_atomic(path, text)
         return path
+
+
+def _time(t, what):
+    """A time argument as a float, InputError unless it is a finite real number."""
+    import math  # noqa: PLC0415
+    if isinstance(t, bool):
+        raise InputError(f"{what}: expected a time in seconds, got {t!r}")
+    try:
+        v = float(t)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"{what}: expected a time in seconds, got {t!r}") from None
+    if not math.isfinite(v):
+        raise InputError(f"{what}: expected a finite time in seconds, got {t!r}")
+    return v
+
+
+def _times(times, what):
+    if isinstance(times, (str, bytes)) or not hasattr(times, "__iter__"):
+        raise InputError(f"{what}: expected a list of times in seconds, got {times!r}")
+    return list(times)
 
 
 def load_trace(path, datasets=None):
