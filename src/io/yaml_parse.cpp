@@ -184,4 +184,11 @@ ConfigNode parse_yaml(const std::string& text, const std::string& file) {
   }
 }
 
+std::size_t tree_bytes(const ConfigNode& n) {
+  std::size_t b = sizeof(ConfigNode) + n.scalar.capacity() + n.file.capacity();
+  for (const auto& [k, v] : n.map) b += k.capacity() + tree_bytes(v);
+  for (const auto& v : n.seq) b += tree_bytes(v);
+  return b;
+}
+
 }  // namespace dobibs

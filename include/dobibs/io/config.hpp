@@ -58,6 +58,9 @@ std::string decimal_expectation(std::uint64_t lo, std::uint64_t hi);
 ConfigNode parse_yaml(const std::string& text, const std::string& file);
 /// Read and parse a file, resolving `base:` chains and section files relative to it.
 ConfigNode load_tree(const std::string& path);
+/// The memory a tree holds [bytes, approximate: nodes, keys and scalars], for limits on how many
+/// trees a command keeps (a sweep's scenarios).
+std::size_t tree_bytes(const ConfigNode& n);
 /// A file's text; ConfigError naming the file when it is missing or unreadable.
 /// Only regular files are read (a FIFO or device fails without blocking), at most 1 MiB.
 std::string read_text_file(const std::string& path);

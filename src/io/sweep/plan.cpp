@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <map>
 #include <sstream>
 
 #include "../schema.hpp"
@@ -118,11 +120,26 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
   }
 
   // Scenario trees: a list of {name, file, set}, or one `base` file.
+  constexpr std::size_t kMaxScenarioTreeBytes = std::size_t{256} << 20;
+  std::size_t tree_total = 0;
+  std::map<std::string, ConfigNode> loaded;
   auto scenario_from = [&](const std::string& name, const ConfigNode& file_node,
                            const ConfigNode* set) {
     SweepScenario sc;
     sc.name = name;
-    sc.tree = load_tree((dir / node_to_string(file_node, "file")).string());
+    // A file listed by several scenarios is read and parsed once.
+    const std::string file = (dir / node_to_string(file_node, "file")).string();
+    auto cached = loaded.find(file);
+    if (cached == loaded.end()) cached = loaded.emplace(file, load_tree(file)).first;
+    sc.tree = cached->second;
+    // The trees are kept for every run: a list naming one large file many times must fail
+    // before it holds them all (docs/configuration.md, "Limits on input").
+    if ((tree_total += tree_bytes(sc.tree)) > kMaxScenarioTreeBytes)
+      spec_error(file_node, "scenarios[].file",
+                 "the scenarios' configurations take more than " +
+                     std::to_string(kMaxScenarioTreeBytes >> 20) + " MiB (limit; " +
+                     std::to_string(s.scenarios.size() + 1) +
+                     " so far): list fewer or smaller scenario files, or vary keys in a grid");
     if (set) {
       if (set->kind != ConfigNode::Kind::kMap)
         spec_error(*set, "scenarios.set", "expected a mapping of key.path: value");
