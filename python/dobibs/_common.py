@@ -27,8 +27,12 @@ def h5py_module():
     return h5py
 
 
+_INPUTS = set()  # (device, inode) of every file read through require_regular_file
+
+
 def require_regular_file(path, expected):
-    """InputError unless `path` is a regular file (HDF5 would block on a FIFO, read a device)."""
+    """InputError unless `path` is a regular file (HDF5 would block on a FIFO, read a device).
+    The file is noted as an input: the package's writers refuse to replace it."""
     try:
         st = os.stat(path)
     except OSError as e:
@@ -38,6 +42,28 @@ def require_regular_file(path, expected):
     if not stat.S_ISREG(st.st_mode):
         raise InputError(f"{path}: not a regular file (a named pipe, device or socket cannot be "
                          f"read; expected {expected})")
+    _INPUTS.add((st.st_dev, st.st_ino))
+
+
+def require_replaceable_output(path):
+    """InputError unless `path` is new or a regular file this process did not read: an output
+    never replaces a symlink, FIFO, device, directory or an input (the rule of dobibs-sim)."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return
+    except OSError as e:
+        raise InputError(f"cannot write {path}: {e.strerror or e}") from e
+    if stat.S_ISLNK(st.st_mode):
+        raise InputError(f"cannot write {path}: the path is a symbolic link; refusing to replace it")
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"cannot write {path}: the path is a directory")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"cannot write {path}: not a regular file (a named pipe, device or "
+                         "socket); refusing to replace it")
+    if (st.st_dev, st.st_ino) in _INPUTS:
+        raise InputError(f"cannot write {path}: this is a file the command read as input; "
+                         "refusing to overwrite it")
 
 
 def open_h5(path, expected_format):

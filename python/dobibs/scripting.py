@@ -6,7 +6,7 @@ import os
 import sys
 import tempfile
 
-from ._common import InputError
+from ._common import InputError, require_replaceable_output
 
 # One colour per controller, the same in every figure (matplotlib's tab10 colours).
 CONTROLLER_COLORS = {
@@ -51,6 +51,7 @@ def controller_color(name, index=0):
 def _write_atomic(path, mode, write):
     """Call write(file) on a temporary file next to `path` (opened with `mode`), then rename it
     onto `path`; the temporary file is removed on any failure."""
+    require_replaceable_output(path)
     try:
         d = os.path.dirname(os.path.abspath(path))
         os.makedirs(d, exist_ok=True)
