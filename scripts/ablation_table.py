@@ -45,8 +45,10 @@ def main():
                     help="scenario the second table is relative to (default: paper, if present)")
     a = ap.parse_args()
     s = dobibs.load_sweep(a.sweep_dir)
-    ctrls = s.controllers()
-    scenarios = s.scenarios()
+    # The sweep's scenarios and controllers, from its runs as well as its aggregates: an
+    # aggregate row lost from the summary must show as missing, not as a controller not run.
+    ctrls = list(dict.fromkeys(s.controllers() + list(s.runs["controller"])))
+    scenarios = list(dict.fromkeys(s.scenarios() + list(s.runs["scenario"])))
     grids = sorted({int(r["grid"]) for r in s.aggregates})
     if a.grid not in grids:
         raise dobibs.InputError(f"{s.path}: no grid point {a.grid} (have: "
@@ -58,8 +60,8 @@ def main():
     cells = {(r["scenario"], r["controller"]): r for r in s.aggregates if int(r["grid"]) == a.grid}
     # Every scenario has a row per controller at every grid point it has: a missing one means
     # the summary is incomplete (a merge that lost runs), not that the runs failed.
-    absent = [f"{sc}/{c}" for sc in scenarios for c in ctrls
-              if (sc, c) not in cells and a.grid in s.grid_points(sc)]
+    ran = {(r["scenario"], r["controller"]) for r in s.runs if int(r["grid"]) == a.grid}
+    absent = [f"{sc}/{c}" for sc in scenarios for c in ctrls if (sc, c) not in cells and (sc, c) in ran]
     if absent:
         raise dobibs.InputError(f"{s.path}: /aggregates has no row for grid point {a.grid} of "
                                 f"{', '.join(absent[:6])}{' ...' if len(absent) > 6 else ''} "
@@ -67,7 +69,7 @@ def main():
     lines = ["| scenario | " + " | ".join(ctrls) + " | paper's ordering |",
              "|---|" + "---|" * len(ctrls) + "---|"]
     for sc in scenarios:
-        if a.grid not in s.grid_points(sc):
+        if not any((sc, c) in cells for c in ctrls):
             continue  # this scenario has fewer grid points
         row, means = [], {}
         for c in ctrls:

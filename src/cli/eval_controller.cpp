@@ -101,6 +101,10 @@ class StateSource {
       if (c.text.empty())
         throw ConfigError(where + ": column " + std::to_string(header_.size() + 1) +
                           " has no name; expected a header of column names");
+      if (const std::string shown = visible_text(c.text); shown != c.text)
+        throw ConfigError(where + ": column name '" + shown +
+                          "' contains an invisible character (shown as \\u{...}); expected a "
+                          "plain name such as t or p_x");
       if (const auto it = seen.find(c.text); it != seen.end())
         throw ConfigError(where + ": column '" + visible_text(c.text) +
                           "' appears twice (at columns " + std::to_string(it->second) + " and " +

@@ -12,7 +12,35 @@
 
 namespace dobibs {
 
+namespace {
+
+/// Theorem 1 is about the backstepping laws' error system: verify checks the four of them, with
+/// the configured law's gains. Another law (a baseline such as se3 or px4) has no such system,
+/// and checking the backstepping laws instead would answer another question.
+[[noreturn]] void refuse_law(const std::string& name, const std::string& where) {
+  std::string laws;
+  for (const ControllerEntry& e : controller_registry())
+    if (e.error_system) laws += std::string(laws.empty() ? "" : ", ") + e.name;
+  throw ConfigError(where +
+                    "controller.type: verify checks Theorem 1, the closed-loop error "
+                    "system of the backstepping laws (" +
+                    laws + "), with the configured law's gains; controller.type " + name +
+                    " has no such error system (use run or eval-controller for it)");
+}
+
+}  // namespace
+
 int cmd_verify(const VerifyOptions& o) {
+  // A --set of the law is looked at first: the theorem's setting (continuous control) would
+  // reject a discrete law with a message about the mode instead.
+  for (const auto& x : o.overrides) {
+    const auto eq = x.find('=');
+    if (eq == std::string::npos || x.substr(0, eq) != "controller.type") continue;
+    const ConfigNode v = parse_yaml(x.substr(eq + 1), "--set controller.type");
+    if (v.kind != ConfigNode::Kind::kScalar) continue;
+    if (const ControllerEntry* e = find_controller(v.scalar); e && !e->error_system)
+      refuse_law(e->name, "--set ");
+  }
   Scenario s;
   if (o.config.empty()) {
     s = with_overrides(verification_scenario(), o.overrides);
@@ -28,19 +56,8 @@ int cmd_verify(const VerifyOptions& o) {
     if (s.disturbance.model != DisturbanceParams::Model::kConstant) s.disturbance = v.disturbance;
     s.limits.ground_z.reset();
   }
-  // Theorem 1 is about the backstepping laws' error system: verify checks the four of them,
-  // with the configured law's gains. Another law (a baseline such as se3 or px4) has no such
-  // system, and checking the backstepping laws instead would answer another question.
-  if (!controller_entry(s.controller.type).error_system) {
-    std::string laws;
-    for (const ControllerEntry& e : controller_registry())
-      if (e.error_system) laws += std::string(laws.empty() ? "" : ", ") + e.name;
-    throw ConfigError(std::string("controller.type: verify checks Theorem 1, the closed-loop error "
-                                  "system of the backstepping laws (") +
-                      laws + "), with the configured law's gains; controller.type " +
-                      controller_entry(s.controller.type).name +
-                      " has no such error system (use run or eval-controller for it)");
-  }
+  if (!controller_entry(s.controller.type).error_system)
+    refuse_law(controller_entry(s.controller.type).name, o.config.empty() ? "" : o.config + ": ");
   if (o.duration) {
     if (!(*o.duration > 0.0) || *o.duration > 1e4)
       throw ConfigError("--duration: expected a number of seconds in (0, 1e4]");

@@ -88,12 +88,14 @@ void check_work(const Scenario& s, const Locations& loc) {
   // The suggested limit: the estimate rounded up to two significant digits.
   const double unit = std::pow(10.0, std::floor(std::log10(total)) - 1.0);
   const double suggest = std::ceil(total / unit) * unit;
-  char buf[512];
+  const bool hover = s.sitl.enabled && s.sitl.procedure.enabled;
+  char buf[640];
   std::snprintf(buf, sizeof buf,
                 "the run's work estimate is %.3g units, above limits.max_work = %.3g; most of it "
-                "is %.3g %s (%s and duration, %.3g units each). Lower %s or duration, or raise "
+                "is %.3g %s (%s and duration%s, %.3g units each). Lower %s or duration, or raise "
                 "the limit: --set limits.max_work=%.2g (docs/configuration.md, Limits on input)",
                 total, s.limits.max_work, top->count, top->events.c_str(), top->key.c_str(),
+                hover ? " + sitl.procedure.hover_duration: the take-off hover counts" : "",
                 top->weight, top->key.c_str(), suggest);
   cross_error(loc, top->key, buf);
 }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <numeric>
 
@@ -22,9 +23,13 @@ constexpr std::size_t kMaxStateNames = 256;
 constexpr std::size_t kMaxStateNameBytes = 64;
 constexpr hsize_t kTimeBlock = 65536;  // /time is scanned in blocks of this many samples
 
+/// The shortest decimal text that reads back to v (0.2, not 0.20000000000000001).
 std::string fmt(double v) {
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
+  for (int precision = 15; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, v);
+    if (std::strtod(buf, nullptr) == v || !std::isfinite(v)) break;
+  }
   return buf;
 }
 
@@ -138,52 +143,6 @@ TraceStates read_trace_states(const std::string& path, const std::vector<double>
       h5::fail("/time: expected one sample time per row, shape (N,), got " + shape_text(ts));
     const hsize_t N = ts.rows;
     if (N == 0) h5::fail("the trace has no samples");
-    std::vector<std::size_t> order(times.size());
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::sort(order.begin(), order.end(),
-              [&](std::size_t a, std::size_t b) { return times[a] < times[b]; });
-    std::vector<hsize_t> index(times.size());
-    std::size_t next = 0;    // the next requested time (in `order`) to place
-    std::size_t before = 0;  // requested times before the first sample
-    double t_first = 0.0, t_prev = 0.0;
-    for (hsize_t first = 0; first < N; first += kTimeBlock) {
-      check_interrupt("reading the trace's sample times (eval-controller)");
-      const hsize_t count = std::min(kTimeBlock, N - first);
-      const std::vector<double> block = read_rows(file, "/time", first, count, 1, ts.rank);
-      for (hsize_t k = 0; k < count; ++k) {
-        const hsize_t i = first + k;
-        const double t = block[static_cast<std::size_t>(k)];
-        if (!std::isfinite(t))
-          h5::fail("/time: sample " + std::to_string(i) + " is " + fmt(t) +
-                   ": expected finite sample times");
-        if (i == 0) {
-          t_first = t;
-        } else if (!(t > t_prev)) {
-          h5::fail("/time: not strictly increasing: sample " + std::to_string(i) + " is at " +
-                   fmt(t) + " s, after " + fmt(t_prev) + " s at sample " + std::to_string(i - 1) +
-                   " (expected one sample per time, in order)");
-        }
-        // Requested times before this sample belong to the previous one (none before the
-        // first: reported below, with the span of the whole axis).
-        while (next < order.size() && times[order[next]] < t) {
-          if (i == 0) {
-            ++before;
-            ++next;
-            continue;
-          }
-          index[order[next++]] = i - 1;
-        }
-        t_prev = t;
-      }
-    }
-    while (next < order.size() && times[order[next]] <= t_prev) index[order[next++]] = N - 1;
-    const auto outside = [&](double t, const char* where) {
-      throw ConfigError(path + ": --times: " + fmt(t) + " s is outside the trace's samples [" +
-                        fmt(t_first) + ", " + fmt(t_prev) + "] s (" + where + ")");
-    };
-    if (before > 0) outside(times[order[0]], "before the first sample");
-    if (next < order.size()) outside(times[order[next]], "after the last sample");
-
     // The columns eval-controller reads, each from a dataset and a column of it.
     struct Source {
       std::string column, dataset;
@@ -231,6 +190,52 @@ TraceStates read_trace_states(const std::string& path, const std::vector<double>
                                       : "at least " + std::to_string(s.index + 1)) +
                  "), got " + shape_text(sh));
     }
+    std::vector<std::size_t> order(times.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::sort(order.begin(), order.end(),
+              [&](std::size_t a, std::size_t b) { return times[a] < times[b]; });
+    std::vector<hsize_t> index(times.size());
+    std::size_t next = 0;    // the next requested time (in `order`) to place
+    std::size_t before = 0;  // requested times before the first sample
+    double t_first = 0.0, t_prev = 0.0;
+    for (hsize_t first = 0; first < N; first += kTimeBlock) {
+      check_interrupt("reading the trace's sample times (eval-controller)");
+      const hsize_t count = std::min(kTimeBlock, N - first);
+      const std::vector<double> block = read_rows(file, "/time", first, count, 1, ts.rank);
+      for (hsize_t k = 0; k < count; ++k) {
+        const hsize_t i = first + k;
+        const double t = block[static_cast<std::size_t>(k)];
+        if (!std::isfinite(t))
+          h5::fail("/time: sample " + std::to_string(i) + " is " + fmt(t) +
+                   ": expected finite sample times");
+        if (i == 0) {
+          t_first = t;
+        } else if (!(t > t_prev)) {
+          h5::fail("/time: not strictly increasing: sample " + std::to_string(i) + " is at " +
+                   fmt(t) + " s, after " + fmt(t_prev) + " s at sample " + std::to_string(i - 1) +
+                   " (expected one sample per time, in order)");
+        }
+        // Requested times before this sample belong to the previous one (none before the
+        // first: reported below, with the span of the whole axis).
+        while (next < order.size() && times[order[next]] < t) {
+          if (i == 0) {
+            ++before;
+            ++next;
+            continue;
+          }
+          index[order[next++]] = i - 1;
+        }
+        t_prev = t;
+      }
+    }
+    while (next < order.size() && times[order[next]] <= t_prev) index[order[next++]] = N - 1;
+    const auto outside = [&](double t, const char* where) {
+      throw ConfigError(path + ": --times: " + fmt(t) + " s is outside the trace's samples [" +
+                        fmt(t_first) + ", " + fmt(t_prev) + "] s (" + where + ")");
+    };
+    if (before > 0) outside(times[order[0]], "before the first sample");
+    if (next < order.size()) outside(times[order[next]], "after the last sample");
+
     out.columns.push_back("t");
     for (const auto& s : sources) out.columns.push_back(s.column);
     // Only the rows asked for are read, one row of each dataset per requested time.

@@ -68,7 +68,7 @@ class Case:
     def __init__(self, name, cls, argv, files=None, setup=None, rc=2, err=(), timeout=None,
                  mem=DEFAULT_AS, sig=None, trigger=None, check=None, env=None, may_change=(),
                  allow_new=None, nproc=None, as_user=None, stdout_empty=False, skip=None,
-                 wrap=None):
+                 wrap=None, err_prefix="error: "):
         self.name, self.cls, self.argv = name, cls, argv
         self.files = files or {}
         self.setup = setup
@@ -88,6 +88,7 @@ class Case:
         self.stdout_empty = stdout_empty
         self.skip = skip          # fn() -> reason or None
         self.wrap = wrap          # fn(argv, sandbox) -> argv (e.g. run inside a namespace)
+        self.err_prefix = err_prefix  # how stderr starts on exit 2 (a script: "NAME: error:")
         self.xfail_reason = None
 
 
@@ -255,8 +256,8 @@ def run_case(c):
         for s in FORBIDDEN:
             if s in low:
                 problems.append(f"crash text {s!r}")
-        if r.rc is not None and r.rc == 2 and not r.err.startswith("error: "):
-            problems.append("stderr does not start with 'error: '")
+        if r.rc is not None and r.rc == 2 and not r.err.startswith(c.err_prefix):
+            problems.append(f"stderr does not start with {c.err_prefix!r}")
         el = r.err.lower()
         for s in c.err:
             alts = s if isinstance(s, tuple) else (s,)
@@ -888,7 +889,7 @@ def work_cases():
              files={"w.yaml": f"base: {base}\n{extra}"}, err=err + [key], timeout=5)
     # The bundled scenario is well inside the default but not inside a limit lowered to 1e5.
     case("work_limit_lowered[run]", "work-limit",
-         ["run", "--set", "limits.max_work=1e5", "-o", "{d}/out/x.h5"], err=err + ["output.rate"], timeout=5)
+         ["run", "--set", "limits.max_work=1e5", "-o", "{d}/out/x.h5"], err=err + ["wind.step"], timeout=5)
     case("work_limit_zero[validate]", "work-limit",
          ["validate", "{d}/w.yaml", "--set", "limits.max_work=0"], files={"w.yaml": scen()},
          err=["limits.max_work"], timeout=5)
@@ -1705,6 +1706,10 @@ def build_cases():
     name_cases()
     seed_cases()
     misc_cases()
+    # The inputs added later (wind CSV, sitl:, eval traces, the Python package, scripts).
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import hostile_inputs  # noqa: PLC0415
+    hostile_inputs.build(sys.modules[__name__])
 
 
 def main():

@@ -1,0 +1,594 @@
+"""Hostile cases for the inputs added after the first two rounds: wind CSV files, the `sitl:`
+section, eval-controller traces and CSVs, the Python package and scripts, and what happens
+between commands (stdout, special files, clobbers). Loaded by hostile.py (same harness: every
+case must exit cleanly, fast, in bounded memory, and leave every file it did not own unchanged).
+
+Classes (the `cls` of each case; hostile.py prints the counts per class):
+  crash-exit1     valid-looking input that crashed or ended with an internal error
+  memory          unbounded reads and resource limits (inputs, traces, sweeps, the work limit)
+  special-inputs  FIFOs, devices, directories as the new inputs; outputs that name an input
+  silent-results  wrong results and lost outputs with exit 0 (stdout, NaN/inf, contradictions,
+                  CSV columns and bytes, dumps that do not load back)
+  python          the dobibs package and the scripts
+  messages        errors that hide what is wrong
+"""
+
+import os
+import re
+import signal
+import stat
+import subprocess
+
+H = None  # the hostile module (set by build)
+PY = "/usr/bin/python3"
+WIND = "t,wn,we,wd\n0,1,2,3\n10,1,2,0\n"
+
+
+def scen(extra="", **kw):
+    return H.scen(extra, **kw)
+
+
+def wind_cfg(path="w.csv", extra=""):
+    return scen("wind: {model: csv, csv: {path: " + path + "}}\n" + extra)
+
+
+def py_wrap(*args):
+    """Run /usr/bin/python3 ARGS instead of dobibs-sim ({d}, {repo} substituted)."""
+    def wrap(argv, d):
+        return [PY] + [H.fmt(a, d) for a in args]
+    return wrap
+
+
+def no_text(*texts):
+    def check(d, r):
+        return [f"stderr shows {t!r}" for t in texts if t.lower() in r.err.lower()]
+    return check
+
+
+def make_trace(rel, *overrides, config=None):
+    """Setup: a short real trace at `rel` (the paper scenario, 0.2 s)."""
+    def make(d):
+        argv = [H.BIN, "run", config or H.SCENARIO, "-o", os.path.join(d, rel), "-q",
+                "--set", "duration=0.2", "--set", "metrics.window_start=0.1", *overrides]
+        r = H.execute(argv, d, timeout=30)
+        if r.rc != 0:
+            raise RuntimeError(f"trace setup: exit {r.rc}: {r.err[:300]}")
+    return make
+
+
+def edit_trace(rel, fn):
+    """Setup: a real trace at `rel`, then fn(h5py.File) edits it."""
+    def make(d):
+        make_trace(rel)(d)
+        import h5py  # noqa: PLC0415
+        with h5py.File(os.path.join(d, rel), "r+") as f:
+            fn(f)
+    return make
+
+
+def replace_ds(name, fn):
+    def edit(f):
+        v = f[name][()]
+        del f[name]
+        f[name] = fn(v)
+    return edit
+
+
+# ----------------------------------------------------------------------------------------------
+
+
+def crash_cases():
+    case = H.case
+    # base: chains: thousands of files deep overflowed the stack; a base listed twice per level
+    # was read 2^n times. Both are refused with the limit named, quickly.
+    def chain(n, fanout=1, last=None):
+        def make(d):
+            for i in range(n):
+                nxt = f"c{i + 1}.yaml" if i + 1 < n else (last or H.SCENARIO)
+                bases = ", ".join([nxt] * fanout)
+                with open(os.path.join(d, f"c{i}.yaml"), "w") as f:
+                    f.write(f"base: [{bases}]\n" if fanout > 1 else f"base: {nxt}\n")
+        return make
+    for n in (65, 3000, 20000):
+        case(f"base_chain_{n}_deep[validate]", "crash-exit1", ["validate", "{d}/c0.yaml"],
+             setup=chain(n), err=["c64.yaml", "nested too deep", "64"], timeout=20)
+    # 62 files, then the paper scenario and its vehicle file: 64, the limit.
+    case("base_chain_64_deep_ok[validate]", "crash-exit1", ["validate", "{d}/c0.yaml"], rc=0,
+         setup=chain(62), timeout=20)
+    case("base_chain_3000_under_1MiB_stack[validate]", "crash-exit1", ["validate", "{d}/c0.yaml"],
+         setup=chain(3000), wrap=lambda argv, d: ["sh", "-c", 'ulimit -s 1024; exec "$@"', "sh"] + argv,
+         err=["nested too deep"], timeout=20)
+    case("base_diamond_2^30[validate]", "crash-exit1", ["validate", "{d}/c0.yaml"],
+         setup=chain(30, fanout=2, last="leaf.yaml"), files={"leaf.yaml": "duration: 1\n"},
+         err=["too many included files", "256"], timeout=10)
+    case("section_chain_deep[validate]", "crash-exit1", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": scen("vehicle: v0.yaml\n")},
+         setup=lambda d: [open(os.path.join(d, f"v{i}.yaml"), "w").write(f"base: v{i + 1}.yaml\n")
+                          for i in range(200)],
+         err=["nested too deep"], timeout=20)
+    case("base_chain_in_sweep[validate]", "crash-exit1", ["validate", "{d}/sweep.yaml"],
+         files={"sweep.yaml": H.sweep_yaml(scen_file="c0.yaml")}, setup=chain(5000),
+         err=["nested too deep"], timeout=20)
+    # verify with a law that has no error system: refused, never the four backstepping laws.
+    for law in ("se3", "px4"):
+        case(f"verify_set_{law}[verify]", "crash-exit1",
+             ["verify", "--set", f"controller.type={law}", "--duration", "0.2"],
+             err=["controller.type", law, "error system", "bs, dob_bs, ibs, dob_ibs"],
+             stdout_empty=True, timeout=20)
+    case("verify_file_px4[verify]", "crash-exit1",
+         ["verify", "{repo}/configs/baselines/px4_v1_5.yaml", "--duration", "0.2"],
+         err=["controller.type px4", "error system"], stdout_empty=True, timeout=20)
+    case("verify_file_se3_set_back_to_bs[verify]", "crash-exit1",
+         ["verify", "{repo}/configs/baselines/se3_rotorpy.yaml", "--duration", "0.2", "--set",
+          "controller.type=bs"], rc=0, allow_new=[], timeout=60,
+         check=lambda d, r: [] if "PASS" in r.out else ["verify of bs did not pass"])
+    # A subcommand that does not exist is named, with the closest one.
+    for got, near in (("rnu", "run"), ("Run", "run"), ("vaildate", "validate"), ("swep", "sweep"),
+                      ("xyzzy", None), ("eval", None)):
+        case(f"unknown_subcommand_{got}[cli]", "crash-exit1", [got, "x.yaml"],
+             err=[f"unknown subcommand '{got}'"] + ([f"did you mean '{near}'"] if near else []) +
+             ["expected one of: run, validate"], timeout=5)
+
+
+def memory_cases():
+    case = H.case
+    # eval-controller --trace: every dataset's shape is checked against /time.
+    import numpy as np  # noqa: PLC0415
+    shapes = {
+        "time_2d": ("time", lambda t: np.stack([t, t], 1), ["/time", "shape (N,)"]),
+        "time_scalar_rows": ("time", lambda t: t[:1], ["/state/position", "one row per sample"]),
+        "position_short": ("state/position", lambda p: p[:5], ["/state/position", "(5, 3)"]),
+        "position_2_columns": ("state/position", lambda p: p[:, :2], ["/state/position", "shape (21, 3), got (21, 2)"]),
+        "quaternion_1d": ("state/quaternion", lambda q: q[:, 0], ["/state/quaternion", "got (21,)"]),
+        "body_rate_long": ("state/body_rate", lambda w: np.concatenate([w, w]), ["/state/body_rate"]),
+        "controller_u_short": ("controller/u", lambda u: u[:3], ["/controller/u", "(3,)"]),
+        "time_int": ("time", lambda t: (t * 1000).astype("int64"), ["/time", "floating-point"]),
+        "time_text": ("time", lambda t: np.array([b"x"] * len(t)), ["/time", "floating-point"]),
+    }
+    for tag, (ds, fn, err) in shapes.items():
+        case(f"eval_trace_{tag}[eval-controller]", "memory",
+             ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1"],
+             setup=edit_trace("t.h5", replace_ds(ds, fn)), err=["t.h5"] + err, stdout_empty=True,
+             timeout=20)
+    case("eval_trace_config_2MiB[eval-controller]", "memory",
+         ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1"],
+         setup=edit_trace("t.h5", lambda f: f.attrs.__setitem__("config_yaml", "#" * (2 << 20))),
+         err=["config_yaml", "1 MiB"], timeout=20)
+    def no_config(f):
+        import h5py  # noqa: PLC0415
+        del f.attrs["config_yaml"]
+        f.attrs.create("config_yaml", np.array([], dtype=h5py.string_dtype()))
+    case("eval_trace_config_empty_array[eval-controller]", "memory",
+         ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1"], setup=edit_trace("t.h5", no_config),
+         err=["config_yaml", "one string"], timeout=20)
+    def names(*n):
+        def edit(f):
+            import h5py  # noqa: PLC0415
+            f["controller"].attrs["controller_state_names"] = np.array(list(n), dtype=h5py.string_dtype())
+        return edit
+    case("eval_trace_state_name_path[eval-controller]", "memory",
+         ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1"],
+         setup=edit_trace("t.h5", names("../state/position")), err=["controller_state_names"], timeout=20)
+    case("eval_trace_300_state_names[eval-controller]", "memory",
+         ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1"],
+         setup=edit_trace("t.h5", names(*[f"s{i}" for i in range(300)])), err=["256 names"], timeout=20)
+    # The states CSV is read row by row: 200 000 rows (8.6 MB) in 150 MB of address space (the
+    # rows were kept as strings: 367 MB resident for 100 000 rows, 1.2 GB for 100 MB).
+    case("eval_csv_200k_rows_in_150MB[eval-controller]", "memory",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/e.csv"], files={"s.csv": H.big_csv(200000)},
+         rc=0, mem=150 << 20, allow_new=["e.csv"], timeout=180)
+    case("eval_csv_257MiB[eval-controller]", "memory", ["eval-controller", "{d}/s.csv"],
+         setup=lambda d: open(os.path.join(d, "s.csv"), "wb").truncate((257 << 20)),
+         err=["s.csv", "too large", "256 MiB"], timeout=10)
+    case("eval_csv_line_1MiB[eval-controller]", "memory", ["eval-controller", "{d}/s.csv"],
+         files={"s.csv": "t," + "x" * (1 << 20) + "\n"}, err=["s.csv:1", "line too long"], timeout=10)
+    # The wind CSV: size and line limits, read through the safe reader.
+    case("wind_csv_65MiB[validate]", "memory", ["validate", "{d}/cfg.yaml"], files={"cfg.yaml": wind_cfg()},
+         setup=lambda d: open(os.path.join(d, "w.csv"), "wb").truncate(65 << 20),
+         err=["w.csv", "too large", "64 MiB"], timeout=10)
+    case("wind_csv_no_newline_8MiB[validate]", "memory", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": wind_cfg(), "w.csv": lambda d: b"t,wn,we,wd\n0" + b"0" * (8 << 20)},
+         err=["w.csv:2", "line too long"], timeout=10)
+    case("wind_csv_1e6_rows_ok[validate]", "memory", ["validate", "{d}/cfg.yaml"], rc=0,
+         files={"cfg.yaml": wind_cfg(), "w.csv": lambda d: ("t,wn,we,wd\n" + "".join(
+             f"{i * 0.001},1,2,3\n" for i in range(1000000))).encode()}, mem=1 << 30, timeout=30)
+    # A sweep listing one large scenario many times: bounded, and each file parsed once.
+    def big_sweep(d):
+        with open(os.path.join(d, "big.yaml"), "w") as f:
+            f.write(f"base: {H.SCENARIO}\nduration: 0.2\nmetrics: {{window_start: 0.1}}\n"
+                    "name: '" + "n" * 1000000 + "'\n")
+        with open(os.path.join(d, "sweep.yaml"), "w") as f:
+            f.write("name: big\ncontrollers: [bs]\nseeds: 1\nscenarios:\n" +
+                    "".join(f"  - {{name: s{i}, file: big.yaml}}\n" for i in range(2000)))
+    case("sweep_one_big_scenario_2000_times[validate]", "memory", ["validate", "{d}/sweep.yaml"],
+         setup=big_sweep, err=["sweep.yaml", "256 MiB"], mem=1 << 30, timeout=60)
+    # limits.max_work: the take-off hover and the restarts count.
+    sitl = "{repo}/configs/sitl/2019.yaml"
+    case("work_takeoff_hover_600s[validate]", "memory",
+         ["validate", sitl, "--set", "duration=1", "--set", "metrics.window_start=0.5",
+          "--set", "sitl.procedure.enabled=true", "--set", "sitl.procedure.hover_duration=600",
+          "--set", "limits.max_work=1e7"], err=["limits.max_work", "take-off hover"], timeout=10)
+    case("work_wind_steps_restart[validate]", "memory",
+         ["validate", "{d}/cfg.yaml", "--set", "limits.max_work=3e7"],
+         files={"cfg.yaml": scen("duration: 10\nmetrics: {window_start: 1}\nwind: {step: 2e-5}\n")},
+         err=["wind.step", "solver restart"], timeout=10)
+    case("work_sensor_restart_in_sweep_grid[validate]", "memory", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": scen("duration: 100\nmetrics: {window_start: 1}\nlimits: {max_work: 1e8}\n"),
+                "sweep.yaml": H.sweep_yaml("grid:\n  sensors.position.rate: [50, 90000]\n")},
+         err=["sensors.position.rate", "limits.max_work"], timeout=10)
+
+
+def special_cases():
+    case = H.case
+    reg = ("regular file", "named pipe", "device", "not a regular")
+    fifo = H.mkfifo("w.csv")
+    # The wind CSV as a FIFO, a device, a directory, through a symlink.
+    for sub, argv in (("validate", ["validate", "{d}/cfg.yaml"]),
+                      ("run", ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5"]),
+                      ("dump-config", ["dump-config", "{d}/cfg.yaml"]),
+                      ("sweep", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"]),
+                      ("eval-config", ["eval-controller", "{d}/s.csv", "-c", "{d}/cfg.yaml"])):
+        case(f"wind_csv_fifo[{sub}]", "special-inputs", argv, setup=fifo,
+             files={"cfg.yaml": wind_cfg(), "sweep.yaml": H.sweep_yaml(), "s.csv": H.big_csv(1)},
+             err=["w.csv", reg], timeout=3)
+    case("wind_csv_fifo_set[run]", "special-inputs",
+         ["run", "--set", "wind.model=csv", "--set", "wind.csv.path={d}/w.csv", "-o", "{d}/out/x.h5"],
+         setup=fifo, err=["w.csv", reg], timeout=3)
+    for tag, target in (("dev_zero", "/dev/zero"), ("dev_urandom", "/dev/urandom"),
+                        ("dev_stdin", "/dev/stdin")):
+        case(f"wind_csv_{tag}[validate]", "special-inputs", ["validate", "{d}/cfg.yaml"],
+             files={"cfg.yaml": wind_cfg(target)}, err=[target, reg], timeout=3)
+    case("wind_csv_symlink_to_fifo[validate]", "special-inputs", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": wind_cfg("link.csv")}, setup=H.chain(fifo, H.symlink("{d}/w.csv", "link.csv")),
+         err=["link.csv", reg], timeout=3)
+    case("wind_csv_directory[validate]", "special-inputs", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": wind_cfg("wd")}, setup=H.mkdir("wd"),
+         err=["wd", "is a directory", "CSV"], timeout=3)
+    # eval-controller's CSV of states and its trace.
+    for tag, setup in (("fifo", H.mkfifo("in")), ("dir", H.mkdir("in")), ("devnull", H.symlink("/dev/null", "in"))):
+        case(f"eval_csv_{tag}[eval-controller]", "special-inputs", ["eval-controller", "{d}/in"],
+             setup=setup, err=["in", reg + ("directory",)], timeout=3)
+        case(f"eval_trace_{tag}[eval-controller]", "special-inputs",
+             ["eval-controller", "--trace", "{d}/in", "--times", "1"], setup=setup,
+             err=["in", reg + ("directory",)], timeout=3)
+    # Outputs that name an input: the wind CSV the run read, the trace eval-controller read.
+    inp = ("read as input", "input")
+    for tag, out in (("direct", "{d}/w.csv"), ("dot_dot", "{d}/sub/../w.csv"),
+                     ("hardlink", "{d}/hard.csv")):
+        case(f"run_output_is_wind_csv_{tag}[run]", "special-inputs",
+             ["run", "{d}/cfg.yaml", "-o", out, "-q"],
+             files={"cfg.yaml": wind_cfg(), "w.csv": WIND, "sub/keep": "x"},
+             setup=H.hardlink("w.csv", "hard.csv") if tag == "hardlink" else None,
+             err=["w.csv" if tag != "hardlink" else "hard.csv", inp], timeout=10)
+    case("sweep_trace_is_wind_csv[sweep]", "special-inputs", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files={"cfg.yaml": wind_cfg("w.csv"), "sweep.yaml": H.sweep_yaml(traces="all"), "w.csv": WIND},
+         setup=H.chain(H.mkdir("o/traces/paper/g000/bs"), lambda d: open(os.path.join(d, "o", "sweep.origin"), "w").write(
+             f"sweep_file {os.path.join(d, 'sweep.yaml')}\n"), H.hardlink("w.csv", "o/traces/paper/g000/bs/s000.h5")),
+         err=["s000.h5", inp], may_change=["o/"], allow_new=["o/"], timeout=20)
+    case("eval_output_is_trace[eval-controller]", "special-inputs",
+         ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1", "-o", "{d}/t.h5"],
+         setup=make_trace("t.h5"), err=["t.h5", inp], timeout=20)
+    case("eval_output_is_trace_config_wind[eval-controller]", "special-inputs",
+         ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1", "-o", "{d}/w.csv"],
+         files={"cfg.yaml": wind_cfg(), "w.csv": WIND},
+         setup=lambda d: make_trace("t.h5", config=os.path.join(d, "cfg.yaml"))(d), err=["w.csv", inp],
+         timeout=20)
+    case("eval_output_is_states_hardlink[eval-controller]", "special-inputs",
+         ["eval-controller", "{d}/s.csv", "-o", "{d}/h.csv"], files={"s.csv": H.big_csv(2)},
+         setup=H.hardlink("s.csv", "h.csv"), err=["h.csv", inp], timeout=10)
+
+
+def silent_cases():
+    case = H.case
+    # Write errors on stdout: every command's output is checked at exit (exit 4).
+    full = lambda argv, d: ["sh", "-c", 'exec "$@" > /dev/full', "sh"] + argv  # noqa: E731
+    for sub, argv in (("dump-config", ["dump-config"]), ("validate", ["validate", "{scenario}"]),
+                      ("run", ["run", "--no-trace", "--set", "duration=0.2", "--set", "metrics.window_start=0.1"]),
+                      ("verify", ["verify", "--duration", "0.2"]),
+                      ("eval-controller", ["eval-controller", "{d}/s.csv"]),
+                      ("eval-columns", ["eval-controller", "--columns"]),
+                      ("dump-config-sweep", ["dump-config", "{d}/sweep.yaml"]),
+                      ("help", ["--help"])):
+        case(f"stdout_dev_full[{sub}]", "silent-results", argv, wrap=full, rc=4,
+             files={"s.csv": H.big_csv(3), "cfg.yaml": scen(), "sweep.yaml": H.sweep_yaml()},
+             err=["cannot write the output to stdout"], allow_new=[], timeout=60)
+    case("stdout_closed[validate]", "silent-results", ["validate", "{scenario}"], rc=4,
+         wrap=lambda argv, d: ["sh", "-c", 'exec "$@" >&-', "sh"] + argv, err=["stdout"], timeout=10)
+    case("stdout_dev_full_quiet_run_ok[run]", "silent",
+         ["run", "--no-trace", "-q", "--set", "duration=0.2", "--set", "metrics.window_start=0.1"],
+         wrap=full, rc=0, allow_new=[], timeout=20)
+    # Turbulence at the corners of the keys' ranges: finite wind, runs ok.
+    def finite_wind(d, r):
+        import h5py  # noqa: PLC0415
+        import numpy as np  # noqa: PLC0415
+        with h5py.File(os.path.join(d, "out", "x.h5")) as f:
+            w = f["environment/wind"][()]
+            st = f.attrs["status"]
+        st = st.decode() if isinstance(st, bytes) else str(st)
+        return [] if np.isfinite(w).all() and st == "ok" else [f"status {st}, wind finite: {np.isfinite(w).all()}"]
+    for model in ("dryden", "von_karman"):
+        for L, V, step in ((1e5, 0.1, 1e-3), (1e-3, 1000, 1e-6), (1, 1000, 1e-6), (1e4, 0.1, 0.004)):
+            case(f"turbulence_{model}_L{L:g}_V{V:g}_step{step:g}[run]", "silent",
+                 ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5", "-q"],
+                 files={"cfg.yaml": scen(f"wind: {{model: {model}, step: {step}, turbulence: "
+                                         f"{{scale_length: [{L}, {L}, {L}], airspeed: {V}}}}}\n")},
+                 rc=0, allow_new=["out"], check=finite_wind, timeout=60)
+    # A recorded value that is not finite is never status ok.
+    def never_ok_with_nonfinite(d, r):
+        import h5py  # noqa: PLC0415
+        import numpy as np  # noqa: PLC0415
+        bad = []
+        with h5py.File(os.path.join(d, "out", "x.h5")) as f:
+            st = f.attrs["status"]
+            st = st.decode() if isinstance(st, bytes) else str(st)
+            f.visititems(lambda n, o: bad.append(n) if isinstance(o, h5py.Dataset) and o.dtype.kind == "f"
+                         and not np.isfinite(o[()]).all() else None)
+        return [f"SILENT: status ok with non-finite {bad[:3]}"] if bad and st == "ok" else []
+    for tag, extra in (("ou_sigma_1e308", "wind: {model: ou, sigma: [1e308, 1e308, 0], mean: [1.7e308, 0, 0]}\n"),
+                       ("ou_sigma_1e308_long", "duration: 2\nwind: {model: ou, sigma: [1e308, 0, 0], mean: [1e308, 0, 0]}\n"),
+                       ("jmavsim_sigma_1e308", "wind: {model: jmavsim, sigma: [1e308, 0, 0], mean: [1e308, 0, 0]}\n")):
+        case(f"nonfinite_recorded_{tag}[run]", "silent-results", ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5", "-q"],
+             files={"cfg.yaml": scen(extra + "disturbance: {model: none}\n")}, rc=(0, 3), allow_new=["out"],
+             check=never_ok_with_nonfinite, timeout=30)
+    # Contradictory SITL values: cross-field checks.
+    sitl = "{repo}/configs/sitl/2019.yaml"
+    short = ["--set", "duration=1", "--set", "metrics.window_start=0.5"]
+    for tag, st, key in (
+            ("thrust_min_above_max", "sitl.output.thrust_min=0.9", "sitl.output.thrust_min"),
+            ("thrust_min_equal_max", "sitl.output={thrust_min: 0.5, thrust_max: 0.5, hover_normalised: 0.5}", "thrust_min"),
+            ("hover_outside_clamps", "sitl.output.hover_normalised=0.05", "sitl.output.hover_normalised"),
+            ("clock_zero_period_quantum", "sitl.output_clock={mean: 0.0005, spread: 0, quantum: 0.001, min_period: 0}", "sitl.output_clock"),
+            ("clock_zero_period_spread", "sitl.output_clock={mean: 0.004, spread: 1, quantum: 0, min_period: 0}", "sitl.output_clock"),
+            ("clock_never_ticks", "sitl.output_clock.mean=10", "sitl.output_clock.mean"),
+            ("clock_min_period_huge", "sitl.output_clock.min_period=1e6", "sitl.output_clock.min_period"),
+            ("sim_step_run_long", "sitl.sim_step=1", "sitl.sim_step"),
+            ("controller_interval_run_long", "sitl.controller_interval=1", "sitl.controller_interval"),
+            ("gps_interval_run_long", "sitl.sensors.gps_interval=5", "sitl.sensors.gps_interval"),
+            ("procedure_px4_thr_min_above_max", "sitl.procedure.px4.MPC_THR_MIN=0.95", "sitl.procedure.px4.MPC_THR_MIN")):
+        case(f"sitl_{tag}[validate]", "silent-results", ["validate", sitl, *short, "--set", st], err=[key], timeout=10)
+    case("sitl_thrust_min_above_max[run]", "silent-results", ["run", sitl, *short, "--set", "sitl.output.thrust_min=0.9",
+                                                      "-o", "{d}/out/x.h5"], err=["sitl.output.thrust_min"], timeout=10)
+    case("sitl_clock_in_file[validate]", "silent-results", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": f"base: {{repo}}/configs/sitl/2019.yaml\nduration: 1\nmetrics: {{window_start: 0.5}}\n"
+                            "sitl:\n  output: {thrust_min: 0.8}\n"}, err=["cfg.yaml:5", "sitl.output.thrust_min"], timeout=10)
+    case("sitl_clock_in_sweep_grid[validate]", "silent-results", ["validate", "{d}/sweep.yaml"],
+         files={"cfg.yaml": "base: {repo}/configs/sitl/2019.yaml\nduration: 1\nmetrics: {window_start: 0.5}\n",
+                "sweep.yaml": H.sweep_yaml("grid:\n  sitl.output.thrust_max: [0.7, 0.2]\n")},
+         err=["thrust_min"], timeout=20)
+    case("px4_thr_min_above_max[validate]", "silent",
+         ["validate", "{scenario}", "--set", "controller.type=px4", "--set", "controller.px4.MPC_THR_MIN=0.9",
+          "--set", "controller.px4.MPC_THR_MAX=0.5"], err=["controller.px4.MPC_THR_MIN"], timeout=10)
+    case("bs_thrust_clamp_below_min[validate]", "silent",
+         ["validate", "{scenario}", "--set", "controller.clamps={enabled: true, thrust: 0.0005}"],
+         err=["controller.clamps.thrust"], timeout=10)
+    # CSV columns and bytes.
+    cols = ",".join(H.EVAL_COLS)
+    row = ",".join(H.EVAL_ROW[c] for c in H.EVAL_COLS)
+    case("eval_csv_duplicate_column[eval-controller]", "silent-results", ["eval-controller", "{d}/s.csv"],
+         files={"s.csv": cols + ",p_x\n" + row + ",5\n"}, err=["s.csv:1", "'p_x' appears twice"],
+         stdout_empty=True, timeout=10)
+    case("eval_csv_duplicate_unused_column[eval-controller]", "silent-results", ["eval-controller", "{d}/s.csv"],
+         files={"s.csv": cols + ",note,note\n" + row + ",a,b\n"}, err=["'note' appears twice"], timeout=10)
+    case("eval_csv_unnamed_column[eval-controller]", "silent-results", ["eval-controller", "{d}/s.csv"],
+         files={"s.csv": cols + ",,x\n" + row + ",1,2\n"}, err=["has no name"], timeout=10)
+    for tag, bad in (("nul", "1\x002"), ("nul_end", "1\x00"), ("escape", "1\x1b[31m"), ("cr", "1\r2"),
+                     ("vt", "\x0b1")):
+        r2 = row.split(",")
+        r2[2] = bad
+        case(f"eval_csv_control_{tag}[eval-controller]", "silent-results", ["eval-controller", "{d}/s.csv", "-o", "{d}/e.csv"],
+             files={"s.csv": cols + "\n" + ",".join(r2) + "\n"}, err=["s.csv:2", "control character"], timeout=10)
+        case(f"wind_csv_control_{tag}[validate]", "silent-results", ["validate", "{d}/cfg.yaml"],
+             files={"cfg.yaml": wind_cfg(), "w.csv": "t,wn,we,wd\n0," + bad + ",2,3\n"},
+             err=["w.csv:2", "control character"], timeout=10)
+    case("eval_csv_bad_row_no_partial_stdout[eval-controller]", "silent-results", ["eval-controller", "{d}/s.csv"],
+         files={"s.csv": cols + "\n" + (row + "\n") * 5000 + row.replace("1,", "x,", 1) + "\n"},
+         err=["s.csv:5002"], stdout_empty=True, timeout=20)
+    case("eval_csv_crlf_and_bom_ok[eval-controller]", "silent-results", ["eval-controller", "{d}/s.csv", "-o", "{d}/e.csv"],
+         files={"s.csv": lambda d: b"\xef\xbb\xbf" + (cols + "\r\n" + row + "\r\n").encode()}, rc=0,
+         allow_new=["e.csv"], timeout=10)
+    # A dump of a scenario with a relative wind CSV validates wherever it is saved.
+    def dump_and_validate(d, r):
+        os.makedirs(os.path.join(d, "elsewhere"), exist_ok=True)
+        p = os.path.join(d, "elsewhere", "dump.yaml")
+        with open(p, "w") as f:
+            f.write(r.out)
+        probs = []
+        for cwd in (d, os.path.join(d, "elsewhere"), "/"):
+            rr = H.execute([H.BIN, "validate", p], cwd, timeout=10)
+            if rr.rc != 0:
+                probs.append(f"the dump does not validate from {cwd}: {rr.err[:200]}")
+        return probs
+    case("dump_relative_wind_csv_validates[dump-config]", "silent-results", ["dump-config", "sub/cfg.yaml"], rc=0,
+         files={"sub/cfg.yaml": wind_cfg(), "sub/w.csv": WIND}, allow_new=["elsewhere"],
+         check=dump_and_validate, timeout=30)
+    case("dump_set_wind_csv_validates[dump-config]", "silent",
+         ["dump-config", "--set", "wind.model=csv", "--set", "wind.csv.path=w.csv"], rc=0,
+         files={"w.csv": WIND}, allow_new=["elsewhere"], check=dump_and_validate, timeout=30)
+    case("dump_sweep_wind_csv_validates[dump-config]", "silent-results", ["dump-config", "s/sweep.yaml"], rc=0,
+         files={"s/cfg.yaml": wind_cfg(), "s/w.csv": WIND, "s/sweep.yaml": H.sweep_yaml(controllers="[bs]")},
+         allow_new=["elsewhere"], check=lambda d, r: dump_and_validate(d, type("R", (), {"out": r.out.split("---", 2)[1]})()),
+         timeout=30)
+    # A trace run with a relative wind CSV: eval-controller takes its stored config from anywhere.
+    case("eval_trace_of_wind_csv_run[eval-controller]", "silent",
+         ["eval-controller", "--trace", "{d}/sub/t.h5", "--times", "0.1"], rc=0,
+         files={"sub/cfg.yaml": wind_cfg(), "sub/w.csv": WIND},
+         setup=lambda d: make_trace("sub/t.h5", config=os.path.join(d, "sub", "cfg.yaml"))(d), timeout=30)
+
+
+def python_cases():
+    case = H.case
+    pkg = "{repo}/python"
+    script = ("import sys; sys.path.insert(0, %r); import dobibs\n"
+              "from dobibs import scripting as dh\n"
+              "def main():\n%s\n    return 0\n"
+              "dh.run_main(main)\n")
+
+    def snippet(body):
+        lines = "\n".join("    " + ln for ln in body.splitlines())
+        return py_wrap("-c", script % (pkg, lines))
+    err2 = ["error:"]
+    # Bad traces: the package's own error naming the file and the field, exit 2, no traceback.
+    import numpy as np  # noqa: PLC0415
+    for tag, ds, fn, what in (
+            ("time_scalar", "time", lambda t: np.float64(1.0), "/time"),
+            ("time_2d", "time", lambda t: np.stack([t, t], 1), "/time"),
+            ("time_reversed", "time", lambda t: t[::-1].copy(), "not strictly increasing"),
+            ("time_nan", "time", lambda t: np.where(np.arange(len(t)) == 3, np.nan, t), "not finite"),
+            ("position_1d", "state/position", lambda p: p[:, 0], "state/position"),
+            ("quaternion_short", "state/quaternion", lambda q: q[:3], "state/quaternion")):
+        case(f"py_trace_{tag}[python]", "python", [], wrap=snippet(
+            "tr = dobibs.load_trace('{d}/t.h5')\ntr.write_states_csv('{d}/s.csv', [0.1])"),
+             setup=edit_trace("t.h5", replace_ds(ds, fn)), err=err2 + ["t.h5", what], err_prefix="-c: error:",
+             timeout=30)
+    def bad_utf8(f):
+        import numpy as _np  # noqa: PLC0415
+        f.attrs["controller"] = _np.bytes_(b"\xff\xfe")
+    case("py_trace_attr_not_utf8[python]", "python", [], wrap=snippet("dobibs.load_trace('{d}/t.h5')"),
+         setup=edit_trace("t.h5", bad_utf8), err=["t.h5", "controller", "UTF-8"], err_prefix="-c: error:",
+         timeout=30)
+    case("py_trace_config_not_yaml[python]", "python", [],
+         wrap=snippet("print(dobibs.load_trace('{d}/t.h5').config())"),
+         setup=edit_trace("t.h5", lambda f: f.attrs.__setitem__("config_yaml", "a: [1, 2\n  b: {")),
+         err=["t.h5", "config_yaml"], err_prefix="-c: error:", timeout=30,
+         skip=lambda: None if subprocess.run([PY, "-c", "import yaml"], capture_output=True).returncode == 0 else "no PyYAML")
+    case("py_trace_missing_dataset[python]", "python", [],
+         wrap=snippet("tr = dobibs.load_trace('{d}/t.h5')\nprint('x' in tr, tr.get('x'))\ntr['nope']"),
+         setup=make_trace("t.h5"), err=["t.h5", "no dataset /nope"], err_prefix="-c: error:", timeout=30)
+    case("py_state_rows_outside[python]", "python", [],
+         wrap=snippet("dobibs.load_trace('{d}/t.h5').state_rows([0.1, 99])"),
+         setup=make_trace("t.h5"), err=["t.h5", "99", "outside the trace's samples"], err_prefix="-c: error:",
+         timeout=30)
+    for tag, arg in (("nan", "float('nan')"), ("text", "'abc'"), ("inf", "float('inf')"), ("huge_int", "10**400")):
+        case(f"py_state_rows_time_{tag}[python]", "python", [],
+             wrap=snippet(f"dobibs.load_trace('{{d}}/t.h5').state_rows([{arg}])"),
+             setup=make_trace("t.h5"), err=["state_rows", "time"], err_prefix="-c: error:", timeout=30)
+    case("py_controller_state_index_out_of_range[python]", "python", [],
+         wrap=snippet("dobibs.load_trace('{d}/t.h5').controller_state_at(10**6)"),
+         setup=make_trace("t.h5"), err=["controller_state_at", "outside"], err_prefix="-c: error:", timeout=30)
+    for tag, setup in (("fifo", H.mkfifo("t.h5")), ("dir", H.mkdir("t.h5")), ("dev", H.symlink("/dev/zero", "t.h5"))):
+        case(f"py_load_trace_{tag}[python]", "python", [], wrap=snippet("dobibs.load_trace('{d}/t.h5')"),
+             setup=setup, err=["t.h5", ("regular file", "directory")], err_prefix="-c: error:", timeout=5)
+    case("py_write_states_onto_trace[python]", "python", [],
+         wrap=snippet("tr = dobibs.load_trace('{d}/t.h5')\ntr.write_states_csv('{d}/t.h5', [0.1])"),
+         setup=make_trace("t.h5"), err=["t.h5", "read as input"], err_prefix="-c: error:", timeout=30)
+    case("py_write_states_onto_symlink[python]", "python", [],
+         wrap=snippet("dobibs.load_trace('{d}/t.h5').write_states_csv('{d}/l.csv', [0.1])"),
+         files={"victim": "keep\n"}, setup=H.chain(make_trace("t.h5"), H.symlink("{d}/victim", "l.csv")),
+         err=["l.csv", "symbolic link"], err_prefix="-c: error:", timeout=30)
+    case("py_stdout_full[python]", "python", [], rc=4,
+         wrap=lambda argv, d: ["sh", "-c", 'exec "$@" > /dev/full', "sh"] + snippet("print('x' * 100000)")(argv, d),
+         err=["stdout"], err_prefix="-c: error:", timeout=30)
+    # Scripts.
+    abl = "{repo}/scripts/ablation_table.py"
+    sw = lambda d: H.copy_ref(d, traces="all")  # noqa: E731
+    for tag, args, err in (("grid_absent", ["--grid", "5"], ["no grid point 5", "have: 0"]),
+                           ("baseline_absent", ["--baseline", "nope"], ["--baseline", "nope", "have: paper"]),
+                           ("output_is_summary", ["-o", "{d}/o/summary.h5"], ["summary.h5", "input"])):
+        case(f"ablation_table_{tag}[script]", "python", [], wrap=py_wrap(abl, "{d}/o", *args), setup=sw,
+             err=err, err_prefix="ablation_table.py: error:", timeout=60)
+    def ok_table(d, r):
+        return [] if "| paper |" in r.out and "?" not in r.out else [f"table: {r.out[:300]!r}"]
+    case("ablation_table_ok[script]", "python", [], wrap=py_wrap(abl, "{d}/o"), setup=sw, rc=0,
+         check=ok_table, timeout=60)
+    def drop_aggregate(d):
+        sw(d)
+        import h5py  # noqa: PLC0415
+        with h5py.File(os.path.join(d, "o", "summary.h5"), "r+") as f:
+            g = f["aggregates"]
+            for k in list(g):
+                v = g[k][()]
+                del g[k]
+                g[k] = v[:1]
+    case("ablation_table_missing_row[script]", "python", [], wrap=py_wrap(abl, "{d}/o"), setup=drop_aggregate,
+         err=["no row", "IBS"], err_prefix="ablation_table.py: error:", timeout=60)
+    dist = "{repo}/scripts/disturbance_plot.py"
+    hdr = "scenario,controller,rmse_mean,rmse_ci95\n"
+    for tag, text, err in (("missing_column", "scenario,rmse_mean\na,1\n", ["s.csv:1", "controller"]),
+                           ("bad_number", hdr + "a,BS,0.1,0.01\na,IBS,x,0\n", ["s.csv:3", "rmse_mean", "'x'"]),
+                           ("no_rows", hdr, ["no rows"]),
+                           ("not_utf8", b"\xff\xfe" + hdr.encode(), ["s.csv", "UTF-8"])):
+        case(f"disturbance_plot_{tag}[script]", "python", [], wrap=py_wrap(dist, "{d}/s.csv", "-o", "{d}/p.png"),
+             files={"s.csv": text}, err=err, err_prefix="disturbance_plot.py: error:", timeout=60)
+    case("disturbance_plot_unknown_format[script]", "python", [], wrap=py_wrap(dist, "{d}/s.csv", "-o", "{d}/p.xyz"),
+         files={"s.csv": hdr + "a,BS,0.1,0.01\n"}, err=["p.xyz", "unknown figure format"],
+         err_prefix="disturbance_plot.py: error:", timeout=60)
+    case("disturbance_plot_output_is_input[script]", "python", [], wrap=py_wrap(dist, "{d}/s.png", "-o", "{d}/s.png"),
+         files={"s.png": hdr + "a,BS,0.1,0.01\n"}, err=["s.png", "input"],
+         err_prefix="disturbance_plot.py: error:", timeout=60)
+    case("disturbance_plot_fifo[script]", "python", [], wrap=py_wrap(dist, "{d}/s.csv", "-o", "{d}/p.png"),
+         setup=H.mkfifo("s.csv"), err=["s.csv", "regular file"], err_prefix="disturbance_plot.py: error:",
+         timeout=10)
+    fig = "{repo}/scripts/figures.py"
+    case("figures_trace_time_reversed[script]", "python", [], wrap=py_wrap(fig, "{d}/o", "-o", "{d}/figs"),
+         setup=lambda d: (sw(d), _edit_all_traces(d, replace_ds("time", lambda t: t[::-1].copy()))),
+         err=["not strictly increasing"], err_prefix="figures.py: error:", timeout=120)
+
+
+def _edit_all_traces(d, fn):
+    import h5py  # noqa: PLC0415
+    for dirpath, _, names in os.walk(os.path.join(d, "o", "traces")):
+        for n in names:
+            with h5py.File(os.path.join(dirpath, n), "r+") as f:
+                fn(f)
+
+
+def message_cases():
+    case = H.case
+    # A byte-order mark: skipped at the start of a CSV, shown where it is anywhere else.
+    case("wind_csv_bom_start_ok[validate]", "messages", ["validate", "{d}/cfg.yaml"], rc=0,
+         files={"cfg.yaml": wind_cfg(), "w.csv": lambda d: b"\xef\xbb\xbf" + WIND.encode()}, timeout=10)
+    case("wind_csv_bom_after_space[validate]", "messages", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": wind_cfg(), "w.csv": lambda d: b" \xef\xbb\xbf" + WIND.encode()},
+         err=["w.csv:1:2", "\\u{FEFF}t"], timeout=10)
+    case("wind_csv_nbsp_in_number[validate]", "messages", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": wind_cfg(), "w.csv": "t,wn,we,wd\n0,1\u00a0,2,3\n".encode()},
+         err=["w.csv:2", "\\u{00A0}"], timeout=10)
+    case("eval_csv_bom_twice[eval-controller]", "messages", ["eval-controller", "{d}/s.csv"],
+         files={"s.csv": lambda d: b"\xef\xbb\xbf\xef\xbb\xbf" + H.big_csv(1)(d)},
+         err=["s.csv:1:1", "\\u{FEFF}t", "invisible"], timeout=10)
+    case("yaml_bom_mid_file_key[validate]", "messages", ["validate", "{d}/cfg.yaml"],
+         files={"cfg.yaml": lambda d: H.fmt(scen(), d).encode() + b"\xef\xbb\xbfseed: 3\n"},
+         err=["cfg.yaml:", "\\u{FEFF}seed", "invisible"], timeout=10)
+    case("yaml_bom_start_ok[validate]", "messages", ["validate", "{d}/cfg.yaml"], rc=0,
+         files={"cfg.yaml": lambda d: b"\xef\xbb\xbf" + H.fmt(scen(), d).encode()}, timeout=10)
+    case("set_path_zero_width_space[validate]", "messages",
+         ["validate", "{scenario}", "--set", "wind.mean\u200b=[0, 0, 0]"], err=["\\u{200B}", "invisible"], timeout=10)
+    # A non-increasing time axis says so, not "outside [1, 0]".
+    case("eval_trace_time_reversed[eval-controller]", "messages",
+         ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1"],
+         setup=edit_trace("t.h5", replace_ds("time", lambda t: t[::-1].copy())),
+         err=["/time", "not strictly increasing", "sample 1"], check=no_text("outside"), timeout=20)
+    case("eval_trace_time_repeated[eval-controller]", "messages",
+         ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1"],
+         setup=edit_trace("t.h5", replace_ds("time", lambda t: t.clip(max=0.05))),
+         err=["not strictly increasing"], timeout=20)
+    case("eval_trace_time_outside[eval-controller]", "messages",
+         ["eval-controller", "--trace", "{d}/t.h5", "--times", "0.1,-1"], setup=make_trace("t.h5"),
+         err=["-1 s is outside the trace's samples [0, 0.2] s", "before the first sample"], timeout=20)
+    # SUNDIALS prints nothing of its own, on an interrupt or a failure.
+    stiff = scen("duration: 100000\ncontroller: {mode: continuous}\nwind: {model: constant}\n"
+                 "sensors:\n" + "".join(f"  {c}: {{noise_std: [0, 0, 0], rate: 0, delay: 0}}\n"
+                                       for c in ("position", "velocity", "attitude", "body_rate")) +
+                 "integrator: {method: %s, rtol: 1e-14, atol: 1e-16, atol_rotor: 1e-16, max_steps: 1000000000}\n"
+                 "output: {rate: 0.001}\nactuator: {time_constant: 1e-5}\n")
+    for method in ("dp54", "adams", "bdf"):
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            case(f"interrupt_no_solver_text_{method}_{sig.name}[run]", "messages",
+                 ["run", "{d}/s.yaml", "--no-trace", "-q"], files={"s.yaml": stiff % method}, sig=sig,
+                 trigger=1.0, rc=130, err=["interrupted"], allow_new=[],
+                 check=no_text("[ARKODE", "[CVODE", "unrecoverable", "ERROR]"), timeout=60)
+        case(f"solver_failure_no_solver_text_{method}[run]", "messages",
+             ["run", "{d}/s.yaml", "--no-trace"], files={"s.yaml": scen(f"integrator: {{method: {method}, max_steps: 2}}\n")},
+             rc=3, allow_new=[], check=lambda d, r: no_text("[ARKODE", "[CVODE", "WARNING]", "ERROR]")(d, r) + (
+                 [] if "solver_failure" in r.out else [f"no solver_failure status: {r.out[:200]!r}"]), timeout=30)
+
+
+def build(hostile_module):
+    global H
+    H = hostile_module
+    crash_cases()
+    memory_cases()
+    special_cases()
+    silent_cases()
+    python_cases()
+    message_cases()
