@@ -14,7 +14,7 @@ namespace dobibs {
 namespace {
 
 const char* const kColumns[4] = {"t", "wn", "we", "wd"};
-constexpr const char* kExpected = "a CSV file t,wn,we,wd";
+constexpr const char* kExpected = "a wind CSV file t,wn,we,wd (wind.csv.path)";
 
 std::string quoted(const std::string& s) { return "'" + visible_text(s) + "'"; }
 

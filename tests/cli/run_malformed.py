@@ -9,6 +9,15 @@ appear in stderr. Blank lines and lines starting with '#' are ignored. Subcomman
   validate         dobibs-sim validate FILE
   run              dobibs-sim run FILE -o SANDBOX/out/x.h5   (must fail before writing anything)
   run-config-path  dobibs-sim run FILE                       (the file's own output.path)
+  eval-csv         dobibs-sim eval-controller FILE           (FILE: a CSV of states)
+  eval-trace       dobibs-sim eval-controller --trace TRACE --times T, where FILE (*.trace) is a
+                   recipe: a real trace of the paper scenario (0.2 s) edited by its lines
+                     times T1,T2,...                 the --times argument (default 0.1)
+                     edit DATASET OP [ARG]           OP: stack2 (two columns), head N, reverse,
+                                                     nan K, column K (keep one), int (as int64)
+                     attr NAME repeat N | empty      a root string attribute: N '#', or no string
+                     names NAME[,NAME...]            /controller's controller_state_names
+                   (the trace is made outside SANDBOX; the case may not touch SANDBOX either)
 
 Every case runs with an empty temporary SANDBOX directory, holding only a file named SENTINEL,
 as its working directory (FILE is passed as an absolute path), and must:
@@ -17,7 +26,7 @@ as its working directory (FILE is passed as an absolute path), and must:
   - print no "terminate called", "Aborted", "internal error", signal or stack-trace text;
   - print nothing to stdout;
   - leave SANDBOX exactly as it was (same entries, SENTINEL byte-identical).
-Every *.yaml directly in CORPUS_DIR must be listed at least once.
+Every *.yaml and *.trace directly in CORPUS_DIR must be listed at least once.
 A last column "xfail: REASON" marks a case known to fail on the current code: its failure is
 reported as XFAIL and not counted; when it passes it is reported as XPASS and counted as failed
 (remove the marker with the fix).
@@ -34,7 +43,7 @@ import tempfile
 import time
 
 TIMEOUT_S = 60
-MODES = ("validate", "run", "run-config-path")
+MODES = ("validate", "run", "run-config-path", "eval-csv", "eval-trace")
 FORBIDDEN = [
     "terminate called",
     "Aborted",
@@ -94,14 +103,67 @@ def read_cases(corpus):
             cases.append((cols[0], cols[1], cols[2:], xfail))
     listed = {c[0] for c in cases}
     for name in sorted(os.listdir(corpus)):
-        if name.endswith(".yaml") and name not in listed:
+        if (name.endswith(".yaml") or name.endswith(".trace")) and name not in listed:
             problems.append(f"{name}: not listed in expected.tsv")
     return cases, problems
+
+
+TRACE_DIR = None  # one real trace, made once (make_trace), edited per eval-trace case
+
+
+def base_trace(binary, corpus):
+    global TRACE_DIR
+    if TRACE_DIR is None:
+        TRACE_DIR = tempfile.mkdtemp(prefix="dobibs-malformed-trace-")
+        scenario = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(corpus))),
+                                "configs", "paper", "scenario.yaml")
+        subprocess.run([binary, "run", scenario, "-q", "-o", os.path.join(TRACE_DIR, "base.h5"),
+                        "--set", "duration=0.2", "--set", "metrics.window_start=0.1"],
+                       check=True, capture_output=True, timeout=TIMEOUT_S)
+    return os.path.join(TRACE_DIR, "base.h5")
+
+
+def make_trace(binary, corpus, recipe, out):
+    """The base trace edited by the recipe's lines; returns the --times argument."""
+    import h5py  # noqa: PLC0415 -- Debian python3-h5py, as the other CLI tests
+    import numpy as np  # noqa: PLC0415
+    shutil.copy(base_trace(binary, corpus), out)
+    times = "0.1"
+    with open(recipe, encoding="utf-8") as r, h5py.File(out, "r+") as f:
+        for line in r:
+            w = line.split()
+            if not w or w[0].startswith("#"):
+                continue
+            if w[0] == "times":
+                times = w[1]
+            elif w[0] == "edit":
+                v = f[w[1]][()]
+                op = w[2]
+                arg = int(w[3]) if len(w) > 3 else 0
+                v = {"stack2": lambda: np.stack([v, v], 1), "head": lambda: v[:arg],
+                     "reverse": lambda: v[::-1].copy(), "int": lambda: (v * 1000).astype("int64"),
+                     "nan": lambda: np.where(np.arange(len(v)) == arg, np.nan, v),
+                     "column": lambda: v[:, arg]}[op]()
+                del f[w[1]]
+                f[w[1]] = v
+            elif w[0] == "attr":
+                del f.attrs[w[1]]
+                if w[2] == "empty":
+                    f.attrs.create(w[1], np.array([], dtype=h5py.string_dtype()))
+                else:
+                    f.attrs[w[1]] = "#" * int(w[3])
+            elif w[0] == "names":
+                f["controller"].attrs["controller_state_names"] = np.array(
+                    w[1].split(","), dtype=h5py.string_dtype())
+            else:
+                raise ValueError(f"{recipe}: unknown recipe line {line.strip()!r}")
+    return times
 
 
 def run_case(binary, corpus, name, mode, substrings):
     """Returns a list of failure reasons (empty: passed)."""
     sandbox = tempfile.mkdtemp(prefix="dobibs-malformed-")
+    trace_dir = tempfile.mkdtemp(prefix="dobibs-malformed-t-") if mode == "eval-trace" else None
     try:
         sentinel = os.path.join(sandbox, "SENTINEL")
         with open(sentinel, "wb") as f:
@@ -112,6 +174,12 @@ def run_case(binary, corpus, name, mode, substrings):
             argv = [binary, "validate", config]
         elif mode == "run":
             argv = [binary, "run", config, "-o", os.path.join(sandbox, "out", "x.h5")]
+        elif mode == "eval-csv":
+            argv = [binary, "eval-controller", config]
+        elif mode == "eval-trace":
+            trace = os.path.join(trace_dir, name.replace(".trace", ".h5"))
+            argv = [binary, "eval-controller", "--trace", trace, "--times",
+                    make_trace(binary, corpus, config, trace)]
         else:
             argv = [binary, "run", config]
         try:
@@ -151,6 +219,8 @@ def run_case(binary, corpus, name, mode, substrings):
         return reasons
     finally:
         shutil.rmtree(sandbox, ignore_errors=True)
+        if trace_dir:
+            shutil.rmtree(trace_dir, ignore_errors=True)
 
 
 def main():
@@ -189,6 +259,8 @@ def main():
         else:
             passed += 1
             print(f"ok   {name} [{mode}] ({ms:.0f} ms)")
+    if TRACE_DIR:
+        shutil.rmtree(TRACE_DIR, ignore_errors=True)
     print(f"# {len(cases)} cases in {time.monotonic() - t0:.1f} s")
     print(f"# {xfailed} xfail")
     print(f"{passed} passed, {failed} failed")

@@ -1,0 +1,1 @@
+base: c11.yaml

@@ -1,0 +1,1 @@
+base: c12.yaml

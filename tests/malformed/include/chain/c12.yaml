@@ -1,0 +1,1 @@
+base: c13.yaml

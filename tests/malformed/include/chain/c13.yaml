@@ -1,0 +1,1 @@
+base: c14.yaml

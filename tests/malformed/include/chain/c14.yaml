@@ -1,0 +1,1 @@
+base: c15.yaml

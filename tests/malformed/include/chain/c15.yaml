@@ -1,0 +1,1 @@
+base: c16.yaml

@@ -1,0 +1,1 @@
+base: c17.yaml

@@ -1,0 +1,1 @@
+base: c18.yaml

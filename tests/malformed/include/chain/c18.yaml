@@ -1,0 +1,1 @@
+base: c19.yaml

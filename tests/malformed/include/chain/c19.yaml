@@ -1,0 +1,1 @@
+base: c20.yaml

@@ -1,0 +1,1 @@
+base: c21.yaml

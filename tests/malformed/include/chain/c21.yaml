@@ -1,0 +1,1 @@
+base: c22.yaml

@@ -1,0 +1,1 @@
+base: c23.yaml

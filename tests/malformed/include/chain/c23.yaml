@@ -1,0 +1,1 @@
+base: c24.yaml

@@ -1,0 +1,1 @@
+base: c25.yaml

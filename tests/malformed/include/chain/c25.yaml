@@ -1,0 +1,1 @@
+base: c26.yaml

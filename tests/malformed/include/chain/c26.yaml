@@ -1,0 +1,1 @@
+base: c27.yaml

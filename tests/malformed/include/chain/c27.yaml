@@ -1,0 +1,1 @@
+base: c28.yaml

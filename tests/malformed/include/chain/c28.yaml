@@ -1,0 +1,1 @@
+base: c29.yaml

@@ -1,0 +1,1 @@
+base: c30.yaml

@@ -1,0 +1,1 @@
+base: c32.yaml

@@ -1,0 +1,1 @@
+base: c33.yaml

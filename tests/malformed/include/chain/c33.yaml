@@ -1,0 +1,1 @@
+base: c34.yaml

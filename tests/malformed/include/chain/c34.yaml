@@ -1,0 +1,1 @@
+base: c35.yaml

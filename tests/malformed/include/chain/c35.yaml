@@ -1,0 +1,1 @@
+base: c36.yaml

@@ -1,0 +1,1 @@
+base: c37.yaml

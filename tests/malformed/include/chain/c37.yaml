@@ -1,0 +1,1 @@
+base: c38.yaml

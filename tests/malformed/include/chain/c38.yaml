@@ -1,0 +1,1 @@
+base: c39.yaml

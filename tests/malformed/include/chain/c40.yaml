@@ -1,0 +1,1 @@
+base: c41.yaml

@@ -1,0 +1,1 @@
+base: c42.yaml

@@ -1,0 +1,1 @@
+base: c43.yaml

@@ -1,0 +1,1 @@
+base: c44.yaml

@@ -1,0 +1,1 @@
+base: c45.yaml

@@ -1,0 +1,1 @@
+base: c46.yaml

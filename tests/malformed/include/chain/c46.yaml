@@ -1,0 +1,1 @@
+base: c47.yaml

@@ -1,0 +1,1 @@
+base: c48.yaml

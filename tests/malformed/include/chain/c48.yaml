@@ -1,0 +1,1 @@
+base: c49.yaml

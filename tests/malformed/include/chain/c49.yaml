@@ -1,0 +1,1 @@
+base: c50.yaml

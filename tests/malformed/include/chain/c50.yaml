@@ -1,0 +1,1 @@
+base: c51.yaml

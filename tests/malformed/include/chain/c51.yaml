@@ -1,0 +1,1 @@
+base: c52.yaml

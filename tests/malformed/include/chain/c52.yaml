@@ -1,0 +1,1 @@
+base: c53.yaml

@@ -1,0 +1,1 @@
+base: c54.yaml

@@ -1,0 +1,1 @@
+base: c56.yaml

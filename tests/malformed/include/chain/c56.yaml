@@ -1,0 +1,1 @@
+base: c57.yaml

@@ -1,0 +1,1 @@
+base: c58.yaml

@@ -1,0 +1,1 @@
+base: c59.yaml

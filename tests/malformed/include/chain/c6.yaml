@@ -1,0 +1,1 @@
+base: c7.yaml

@@ -1,0 +1,1 @@
+base: c61.yaml

@@ -1,0 +1,1 @@
+base: c62.yaml

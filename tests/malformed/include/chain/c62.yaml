@@ -1,0 +1,1 @@
+base: c63.yaml

@@ -1,0 +1,1 @@
+base: c64.yaml

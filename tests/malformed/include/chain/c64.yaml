@@ -1,0 +1,1 @@
+base: c65.yaml

@@ -1,0 +1,1 @@
+base: c66.yaml

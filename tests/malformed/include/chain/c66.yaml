@@ -1,0 +1,1 @@
+base: c67.yaml

@@ -1,0 +1,1 @@
+base: c68.yaml

@@ -1,0 +1,1 @@
+base: c69.yaml

@@ -1,0 +1,1 @@
+base: c70.yaml

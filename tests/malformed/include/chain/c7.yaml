@@ -1,0 +1,1 @@
+base: c8.yaml

@@ -1,0 +1,1 @@
+base: c71.yaml

@@ -1,0 +1,1 @@
+base: c9.yaml

@@ -1,0 +1,1 @@
+base: c10.yaml
