@@ -5,20 +5,23 @@
 #       also rejects any sanitizer text on stderr) and a few real CLI runs (run, a threaded
 #       sweep with traces and its resume, merge, verify, validate, dump-config), with leak
 #       detection on and every report fatal;
-#   (b) the config-loader fuzz target tests/fuzz/fuzz_config.cpp for SECONDS, seeded with every
-#       configs/**/*.yaml, tests/malformed/**/*.yaml and some --set strings, with
-#       tests/fuzz/yaml.dict. Any crash, sanitizer report, leak, timeout or OOM fails; the
-#       reproducer is kept in build-asan/artifacts/. One input may take at most 5 s, 1 GiB RSS
-#       and a 512 MiB single allocation: a config loader that parses a 8 KiB input longer or
-#       bigger than that has an unbounded expansion (alias bombs, nesting), and that is a finding.
+#   (b) the fuzz targets in tests/fuzz for SECONDS each: fuzz_config (the config loader, seeded
+#       with every configs/**/*.yaml, tests/malformed/**/*.yaml and some --set strings, with
+#       tests/fuzz/yaml.dict), fuzz_csv (the wind CSV, its string parser against its file reader,
+#       and eval-controller's CSV of states) and fuzz_trace (the trace reader of eval-controller
+#       --trace on valid HDF5 files of any content). Any crash, sanitizer report, leak, timeout or
+#       OOM fails; the reproducer is kept in build-asan/artifacts/. One input may take at most
+#       5 s, 1 GiB RSS and a 512 MiB single allocation: a reader that parses a 8 KiB input longer
+#       or bigger than that has an unbounded expansion (alias bombs, nesting), a finding.
 #
-# Usage: scripts/hardening.sh [SECONDS]        (fuzzing time, default 60; 0 skips fuzzing)
+# Usage: scripts/hardening.sh [SECONDS]   (fuzzing time per target; default $DOBIBS_FUZZ_SECONDS,
+#                                          else 60; 0 skips fuzzing)
 # Environment: BUILD_ASAN (default build-asan), JOBS (build parallelism, default nproc).
 # Installs clang and libclang-rt-dev when missing. Prints the figures; non-zero on any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
-secs=${1:-60}
+secs=${1:-${DOBIBS_FUZZ_SECONDS:-60}}
 asan_dir=${BUILD_ASAN:-build-asan}
 jobs=${JOBS:-$(nproc)}
 py=/usr/bin/python3
@@ -82,6 +85,7 @@ san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuz
         -DDOBIBS_FUZZ=ON -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=ON -DDOBIBS_WERROR=OFF >/dev/null
   log "building $asan_dir (clang, ASan+UBSan, -j $jobs)"
   if ! cmake --build "$asan_dir" -j "$jobs" --target dobibs-sim dobibs_tests dobibs_fuzz_config \
+       dobibs_fuzz_csv dobibs_fuzz_trace \
        >"$asan_dir/hardening-build.log" 2>&1; then
     grep -E -A5 "error|Error" "$asan_dir/hardening-build.log" | head -n 60 >&2
     fail "the sanitizer build failed (log: $asan_dir/hardening-build.log)"
@@ -153,6 +157,22 @@ EOF
   cli 0 validate "$work/sweep.yaml"
   cli 0 dump-config "$work/sweep.yaml"
   cli 2 run -q --set duration=-1
+  # The inputs added later: a wind CSV, the SITL replica with its take-off, eval-controller on a
+  # CSV of states and on a trace, and refusals of each.
+  printf 't,wn,we,wd\n0,0,-15,0\n0.5,1,-14,0.5\n2,0,-15,0\n' >"$work/wind.csv"
+  cli 0 run -q -o "$work/wind.h5" --set duration=2 --set metrics.window_start=1 \
+        --set wind.model=csv --set wind.csv.path="$work/wind.csv"
+  cli 0 run -q --no-trace "$root/configs/sitl/2019.yaml" --set duration=1 \
+        --set metrics.window_start=0.5 --set sitl.procedure.enabled=true \
+        --set sitl.procedure.hover_duration=2
+  cli 0 eval-controller --trace "$work/run.h5" --times 0,1.5,5 -o "$work/eval.json"
+  cli 2 eval-controller "$root/tests/malformed/eval_zero_quaternion.csv"
+  "$py" -c "import sys; sys.path.insert(0, '$root/python'); import dobibs
+dobibs.load_trace('$work/run.h5').write_states_csv('$work/states.csv', [0.5, 1, 4])"
+  cli 0 eval-controller "$work/states.csv" -o "$work/eval.csv"
+  cli 2 eval-controller "$root/tests/malformed/eval_duplicate_column.csv"
+  cli 2 run -q -o "$work/wind.csv" --set wind.model=csv --set wind.csv.path="$work/wind.csv"
+  cli 2 validate "$root/tests/malformed/sitl_thrust_min_above_max.yaml"
   log "$cli_runs CLI runs clean"
   t_asan_tests=$(( $(now) - t0 ))
   log "tests under sanitizers: $t_asan_tests s"
@@ -160,39 +180,49 @@ EOF
 
 # ----------------------------------------------------------------------------------------------
 # (b) libFuzzer (clang)
+fuzz_report=""
 if [ "$secs" != 0 ]; then
   fuzz_dir=$asan_dir
-  fuzzer=$(find "$fuzz_dir" -name dobibs_fuzz_config -type f -perm -u+x | head -n 1)
-  [ -n "$fuzzer" ] || fail "no dobibs_fuzz_config in $fuzz_dir"
-
   t0=$(now)
-  seeds="$fuzz_dir/corpus-seed"
-  found="$fuzz_dir/corpus"          # new inputs found by the fuzzer; kept between runs
-  mkdir -p "$found" "$fuzz_dir/artifacts"
-  bash tests/fuzz/build_corpus.sh "$root" "$seeds" >&2
-  fuzz_log="$fuzz_dir/fuzz.log"
-  log "fuzzing the config loader for $secs s"
-  rc=0
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
-    "$fuzzer" -max_total_time="$secs" -timeout=5 -rss_limit_mb=1024 -malloc_limit_mb=512 -max_len=8192 \
-              -dict=tests/fuzz/yaml.dict -artifact_prefix="$fuzz_dir/artifacts/" \
-              -print_final_stats=1 "$found" "$seeds" >"$fuzz_log" 2>&1 || rc=$?
+  for target in config csv trace; do
+    fuzzer=$(find "$fuzz_dir" -name "dobibs_fuzz_$target" -type f -perm -u+x | head -n 1)
+    [ -n "$fuzzer" ] || fail "no dobibs_fuzz_$target in $fuzz_dir"
+    seeds="$fuzz_dir/corpus-seed-$target"
+    found="$fuzz_dir/corpus-$target"   # new inputs found by the fuzzer; kept between runs
+    [ "$target" = config ] && [ -d "$fuzz_dir/corpus" ] && [ ! -d "$found" ] && mv "$fuzz_dir/corpus" "$found"
+    mkdir -p "$found" "$fuzz_dir/artifacts"
+    bash tests/fuzz/build_corpus.sh "$root" "$seeds" "$target" >&2
+    dict=()
+    [ "$target" = config ] && dict=(-dict=tests/fuzz/yaml.dict)
+    fuzz_log="$fuzz_dir/fuzz-$target.log"
+    log "fuzzing $target for $secs s"
+    rc=0
+    # The CSV and trace targets write their inputs to files: a private scratch directory.
+    scratch=$(mktemp -d)
+    TMPDIR=$scratch ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 \
+      "$fuzzer" -max_total_time="$secs" -timeout=5 -rss_limit_mb=1024 -malloc_limit_mb=512 \
+                -max_len=8192 "${dict[@]}" -artifact_prefix="$fuzz_dir/artifacts/$target-" \
+                -print_final_stats=1 "$found" "$seeds" >"$fuzz_log" 2>&1 || rc=$?
+    rm -rf "$scratch"
+    execs=$(sed -n 's/^Done \([0-9]*\) runs in .*/\1/p' "$fuzz_log" | tail -n 1)
+    if [ "$rc" != 0 ] || [ -z "$execs" ] ||
+       grep -qE "ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error:|FINDING:" "$fuzz_log"; then
+      grep -nE -B2 -A40 "ERROR:|runtime error:|FINDING:|deadly signal|Test unit written" "$fuzz_log" | head -n 100 >&2
+      ls -la "$fuzz_dir/artifacts" >&2 || true
+      fail "fuzzer finding in $target (exit $rc; log: $fuzz_log; reproducer in $fuzz_dir/artifacts/)"
+    fi
+    fuzz_execs=$((fuzz_execs + execs))
+    fuzz_report="$fuzz_report $target $execs,"
+    log "$execs fuzz executions of $target, no finding"
+  done
   t_fuzz_run=$(( $(now) - t0 ))
-  fuzz_execs=$(sed -n 's/^Done \([0-9]*\) runs in .*/\1/p' "$fuzz_log" | tail -n 1)
-  if [ "$rc" != 0 ] || [ -z "$fuzz_execs" ] ||
-     grep -qE "ERROR: (AddressSanitizer|LeakSanitizer|libFuzzer)|runtime error:|FINDING:" "$fuzz_log"; then
-    grep -nE -B2 -A40 "ERROR:|runtime error:|FINDING:|deadly signal|Test unit written" "$fuzz_log" | head -n 100 >&2
-    ls -la "$fuzz_dir/artifacts" >&2 || true
-    fail "fuzzer finding (exit $rc; log: $fuzz_log; reproducer in $fuzz_dir/artifacts/)"
-  fi
-  log "$fuzz_execs fuzz executions, no finding"
 fi
 
 # ----------------------------------------------------------------------------------------------
 echo "hardening summary:"
 echo "  tests run under ASan+UBSan:      ${tests_run} GoogleTest tests, ${cli_runs} CLI runs"
 echo "  malformed inputs tried:          ${malformed} (all exit 2, no sanitizer text)"
-echo "  fuzz executions:                 ${fuzz_execs} in ${secs} s"
+echo "  fuzz executions:                 ${fuzz_execs} (${fuzz_report%,}; ${secs} s per target)"
 echo "  time: sanitizer build ${t_asan_build} s, tests ${t_asan_tests} s, fuzzing ${t_fuzz_run} s," \
      "total $(( $(now) - t_all )) s"
 echo "hardening: PASS"

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -27,7 +28,7 @@ struct InputId {
   ino_t ino;
   struct timespec ctime;
 };
-std::vector<InputId> g_inputs;  // every file this process read as input
+std::vector<InputId> g_inputs;  // every file this process read as input (each once)
 
 /// An open descriptor of a regular file (never blocks on a FIFO), or ConfigError naming why not.
 int open_regular(const std::string& path, struct stat& st, const std::string& expected) {
@@ -45,7 +46,11 @@ int open_regular(const std::string& path, struct stat& st, const std::string& ex
                       "read; expected " + expected + ")");
   }
   std::lock_guard<std::mutex> lock(g_inputs_mutex);
-  g_inputs.push_back({st.st_dev, st.st_ino, st.st_ctim});
+  const bool known = std::any_of(g_inputs.begin(), g_inputs.end(), [&](const InputId& f) {
+    return f.dev == st.st_dev && f.ino == st.st_ino && f.ctime.tv_sec == st.st_ctim.tv_sec &&
+           f.ctime.tv_nsec == st.st_ctim.tv_nsec;
+  });
+  if (!known) g_inputs.push_back({st.st_dev, st.st_ino, st.st_ctim});
   return fd;
 }
 
