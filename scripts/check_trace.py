@@ -10,6 +10,8 @@ Needs only numpy and h5py (Debian: python3-numpy, python3-h5py).
 
 import argparse
 import math
+import os
+import stat
 import sys
 
 import h5py
@@ -377,6 +379,16 @@ def main(argv):
     parser.add_argument("file", help="trace file (.h5)")
     args = parser.parse_args(argv)
 
+    # Only a regular file: HDF5 would block on a FIFO and read a device without end.
+    try:
+        st = os.stat(args.file)
+    except OSError as e:
+        print(f"check_trace: {args.file}: {e.strerror or e}", file=sys.stderr)
+        return 1
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file (a named pipe, device or socket)"
+        print(f"check_trace: {args.file}: {kind}, expected an HDF5 trace", file=sys.stderr)
+        return 1
     try:
         f = h5py.File(args.file, "r")
     except (OSError, ValueError) as e:

@@ -518,6 +518,10 @@ def python_cases():
     case("disturbance_plot_fifo[script]", "python", [], wrap=py_wrap(dist, "{d}/s.csv", "-o", "{d}/p.png"),
          setup=H.mkfifo("s.csv"), err=["s.csv", "regular file"], err_prefix="disturbance_plot.py: error:",
          timeout=10)
+    chk = "{repo}/scripts/check_trace.py"
+    for tag, setup in (("fifo", H.mkfifo("t.h5")), ("dir", H.mkdir("t.h5")), ("dev", H.symlink("/dev/zero", "t.h5"))):
+        case(f"check_trace_{tag}[script]", "python", [], wrap=py_wrap(chk, "{d}/t.h5"), setup=setup, rc=1,
+             err=["t.h5", ("not a regular file", "directory")], allow_new=[], timeout=5)
     fig = "{repo}/scripts/figures.py"
     case("figures_trace_time_reversed[script]", "python", [], wrap=py_wrap(fig, "{d}/o", "-o", "{d}/figs"),
          setup=lambda d: (sw(d), _edit_all_traces(d, replace_ds("time", lambda t: t[::-1].copy()))),
