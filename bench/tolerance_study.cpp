@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "cpu_time.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/sweep.hpp"
 #include "dobibs/sim/simulator.hpp"
@@ -28,11 +29,7 @@
 using namespace dobibs;
 
 namespace {
-double cpu_now() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
+double cpu_now() { return bench::cpu_seconds(CLOCK_THREAD_CPUTIME_ID); }
 
 struct Out {
   RunResult r;

@@ -6,7 +6,6 @@
 // table's last column is that ratio over the paper scenario's (median of interleaved rounds).
 // The weights in src/io/scenario_checks.cpp come from these per-event costs.
 // Usage: dobibs_work_estimate SOURCE_DIR [--rounds N]
-#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "cpu_time.hpp"
 #include "dobibs/core/controller.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
@@ -24,12 +24,6 @@
 using namespace dobibs;
 
 namespace {
-
-double cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 struct Kind {
   std::string label;
@@ -41,7 +35,7 @@ struct Kind {
 
 /// One run as `dobibs-sim run -o` does it; returns its CPU time [s].
 double run_once(Kind& k, const std::string& scratch) {
-  const double t0 = cpu_seconds();
+  const double t0 = bench::cpu_seconds();
   TraceBuffer trace(k.s);
   const RunResult r = simulate(k.s, &trace);
   TraceFileInfo info;
@@ -51,7 +45,7 @@ double run_once(Kind& k, const std::string& scratch) {
   info.controller_state_names = make_controller(k.s.controller, k.s.vehicle)->state_names();
   write_trace_h5(scratch, info, r, trace);
   k.measured_restarts = r.stats.restarts;
-  return cpu_seconds() - t0;
+  return bench::cpu_seconds() - t0;
 }
 
 double median(std::vector<double> v) {
