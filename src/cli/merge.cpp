@@ -99,6 +99,12 @@ int cmd_merge(const MergeOptions& o) {
     const ExitOnInterrupt scan("reading the shards' records");  // nothing written yet
     return read_run_records(o.dirs, spec, &rejected);
   }();
+  // Records that are all rejected (made with another configuration, damaged) are no summary:
+  // writing one would replace good summaries with empty ones.
+  if (runs.empty() && !rejected.empty())
+    throw ConfigError("merge: none of the " + std::to_string(rejected.size()) +
+                      " records found is valid for this sweep (first: " + rejected.front().problem +
+                      "); the summaries in " + out + " are left unchanged");
   for (const auto& x : rejected)
     std::fprintf(stderr, "merge: %s: invalid record, counted as missing: %s\n", x.id.c_str(),
                  x.problem.c_str());

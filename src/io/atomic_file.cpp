@@ -232,6 +232,16 @@ void AtomicFile::append(const char* data, std::size_t size) {
   }
 }
 
+void AtomicFile::flush() {
+  if (!stream_) output_fail(path_, "already committed");
+  errno = 0;
+  if (std::fflush(stream_) != 0 || std::ferror(stream_) != 0) {
+    const int err = errno != 0 ? errno : EIO;
+    fail("cannot write temporary file " + temp_.string() + " (" +
+         std::generic_category().message(err) + ")");
+  }
+}
+
 void AtomicFile::fail(const std::string& reason) {
   discard();
   output_fail(path_, reason);

@@ -107,4 +107,10 @@ void write_table_h5(const std::string& path, const std::vector<H5Group>& groups,
   h5::write_h5_atomic(path, [&](hid_t root) { write_table_content(root, groups, attributes); });
 }
 
+void append_table_h5(AtomicFile& file, const std::string& path, const std::vector<H5Group>& groups,
+                     const std::vector<std::pair<std::string, std::string>>& attributes) {
+  validate_table(path, groups, attributes);
+  h5::append_h5(file, [&](hid_t root) { write_table_content(root, groups, attributes); });
+}
+
 }  // namespace dobibs

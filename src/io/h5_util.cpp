@@ -338,9 +338,9 @@ void* alloc_large(std::size_t bytes) {
   return p;
 }
 
-void write_h5_atomic(const std::string& path, const FileContent& content, std::size_t size_hint) {
-  // Create the temporary file first, so that an unusable path fails before the compression.
-  AtomicFile file(path);
+namespace {
+// The file built in memory; a failure removes `file`'s temporary file and names its path.
+Image build_for(AtomicFile& file, const FileContent& content, std::size_t size_hint) {
   Image image;
   try {
     std::lock_guard<std::mutex> lock(g_hdf5_mutex);
@@ -351,8 +351,21 @@ void write_h5_atomic(const std::string& path, const FileContent& content, std::s
     file.fail(e.what());
   }
   check_interrupt("writing an HDF5 file");
+  return image;
+}
+}  // namespace
+
+void write_h5_atomic(const std::string& path, const FileContent& content, std::size_t size_hint) {
+  // Create the temporary file first, so that an unusable path fails before the compression.
+  AtomicFile file(path);
+  const Image image = build_for(file, content, size_hint);
   // The disk write needs no lock: every writer has its own temporary file.
   file.commit(image.data.get(), image.size);
+}
+
+void append_h5(AtomicFile& file, const FileContent& content, std::size_t size_hint) {
+  const Image image = build_for(file, content, size_hint);
+  file.append(image.data.get(), image.size);
 }
 
 }  // namespace dobibs::h5

@@ -18,6 +18,8 @@
 #include <utility>
 #include <vector>
 
+#include "dobibs/io/atomic_file.hpp"
+
 namespace dobibs::h5 {
 
 /// malloc for a large, short-lived buffer (a trace's samples, a file image): from 2 MiB up the
@@ -108,6 +110,8 @@ using FileContent = std::function<void(hid_t root)>;
 /// up front, so a large file is not grown (and zero-filled) step by step.
 void write_h5_atomic(const std::string& path, const FileContent& content,
                      std::size_t size_hint = 0);
+/// The first half of write_h5_atomic: build the file and append it to `file` (not committed).
+void append_h5(AtomicFile& file, const FileContent& content, std::size_t size_hint = 0);
 
 // Reading (trace_reader.cpp, the sweep's resume check). Call only from read_h5's callback.
 

@@ -897,7 +897,7 @@ def work_cases():
          files={"w.yaml": "base: {scenario}\nduration: 300\noutput: {rate: 1e6}\n"}, err=err, timeout=5)
     # sweep checks every grid point before running any (nothing is created).
     case("work_in_sweep_grid[sweep]", "work-limit", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
-         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("grid:\n  duration: [0.2, 100000]\n  output.rate: [100, 20000]\n")},
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("grid:\n  duration: [0.2, 1000]\n  output.rate: [100, 1000000]\n")},
          err=err + ["output.rate"], timeout=5)
     case("work_sweep_set[sweep]", "work-limit",
          ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "--set", "wind.step=1e-6", "--set", "duration=100000"],

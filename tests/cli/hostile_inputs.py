@@ -408,6 +408,76 @@ def silent_cases():
          files={"s/cfg.yaml": wind_cfg(), "s/w.csv": WIND, "s/sweep.yaml": H.sweep_yaml(controllers="[bs]")},
          allow_new=["elsewhere"], check=lambda d, r: dump_and_validate(d, type("R", (), {"out": r.out.split("---", 2)[1]})()),
          timeout=30)
+    # Between two commands: a sweep whose wind CSV was edited. The record vouches for the CSV's
+    # samples, not only its path: a resumed sweep re-runs, merge refuses to replace the summaries.
+    wind_b = "t,wn,we,wd\n0,3,2,3\n10,1,2,0\n"
+    def swept(rel_sweep="s/sweep.yaml", edit=True, out="o", cwd=None):
+        def make(d):
+            r = H.execute([H.BIN, "sweep", rel_sweep, "-o", out, "-q"], cwd or d, timeout=60)
+            if r.rc != 0:
+                raise RuntimeError(f"sweep setup: exit {r.rc}: {r.err[:300]}")
+            if edit:
+                with open(os.path.join(d, "s", "w.csv"), "w") as f:
+                    f.write(wind_b)
+        return make
+    wind_sweep = {"s/cfg.yaml": wind_cfg(), "s/w.csv": WIND,
+                  "s/sweep.yaml": H.sweep_yaml(controllers="[bs]")}
+
+    def resumed_equals_fresh(d, r):
+        fresh = os.path.join(d, "fresh")
+        rr = H.execute([H.BIN, "sweep", "s/sweep.yaml", "-o", fresh, "-q"], d, timeout=60)
+        a, b = (open(os.path.join(x, "summary.csv")).read() for x in (os.path.join(d, "o"), fresh))
+        probs = [] if rr.rc == 0 and a == b else [
+            f"SILENT: the resumed sweep's summary differs from a fresh one's with the edited CSV:\n{a}\n{b}"]
+        return probs + ([] if "re-run" in r.err and "wind CSV" in r.err else [f"no re-run said: {r.err[:300]!r}"])
+    case("wind_csv_edited_sweep_resume_reruns[sweep]", "silent-results", ["sweep", "s/sweep.yaml", "-o", "o", "-q"],
+         rc=0, files=wind_sweep, setup=swept(), may_change=["o/"], allow_new=["o/", "fresh"],
+         check=resumed_equals_fresh, timeout=120)
+    case("wind_csv_edited_merge_keeps_summaries[merge]", "silent-results", ["merge", "o"], files=wind_sweep,
+         setup=swept(), err=["none of the 2 records", "wind CSV", "left unchanged"], timeout=60)
+    case("wind_csv_edited_merge_two_shards[merge]", "silent-results", ["merge", "o", "o2"], files=wind_sweep,
+         setup=H.chain(swept(edit=False), swept(out="o2")), err=["none of the 4 records", "left unchanged"],
+         timeout=90)
+    case("wind_csv_same_samples_merge_ok[merge]", "silent-results", ["merge", "o"], rc=0, files=wind_sweep,
+         setup=H.chain(swept(edit=False), lambda d: open(os.path.join(d, "s", "w.csv"), "a").write("# a comment\n")),
+         may_change=["o/"], allow_new=[], timeout=60)
+    # A relative sweep path with a relative wind CSV: merge and resume from another directory.
+    for tag, wrap in (("from_root", lambda argv, d: ["sh", "-c", 'cd / && exec "$@"', "sh"] + argv),
+                      ("from_sub", lambda argv, d: ["sh", "-c", 'cd s && exec "$@"', "sh"] + argv)):
+        case(f"relative_sweep_wind_csv_merge_{tag}[merge]", "silent-results", ["merge", "{d}/o"], rc=0,
+             files=wind_sweep, setup=swept(edit=False), wrap=wrap, may_change=["o/"], allow_new=[],
+             check=lambda d, r: [] if "1 runs found, 0 missing" in r.err or "2 runs found, 0 missing" in r.err
+             else [f"records rejected: {r.err[:300]!r}"], timeout=60)
+        case(f"relative_sweep_wind_csv_resume_{tag}[sweep]", "silent-results",
+             ["sweep", "{d}/s/sweep.yaml", "-o", "{d}/o", "-q"], rc=0, files=wind_sweep,
+             setup=swept(edit=False), wrap=wrap, may_change=["o/"], allow_new=[],
+             check=lambda d, r: [f"re-ran completed runs: {r.err[:300]!r}"] if "re-run" in r.err else [],
+             timeout=60)
+    # The four summary files are replaced together: a failed write (here summary.h5 over the file
+    # size limit) leaves the previous four, never new CSVs beside an old summary.h5.
+    def fsize(limit):
+        code = ("import os, resource, signal, sys; signal.signal(signal.SIGXFSZ, signal.SIG_IGN); "
+                f"resource.setrlimit(resource.RLIMIT_FSIZE, ({limit}, {limit})); os.execv(sys.argv[1], sys.argv[1:])")
+        return lambda argv, d: [PY, "-c", code] + argv
+    summaries = ["o/runs.csv", "o/summary.csv", "o/summary.md", "o/summary.h5"]
+    def snapshot_summaries(d):
+        os.makedirs(os.path.join(d, "before"), exist_ok=True)
+        for p in summaries:
+            with open(os.path.join(d, p), "rb") as f, open(os.path.join(d, "before", os.path.basename(p)), "wb") as g:
+                g.write(f.read())
+    def summaries_unchanged(d, r):
+        probs = []
+        for p in summaries:
+            with open(os.path.join(d, p), "rb") as f, open(os.path.join(d, "before", os.path.basename(p)), "rb") as g:
+                if f.read() != g.read():
+                    probs.append(f"LOST: {p} was replaced although the summary write failed")
+        left = [n for n in os.listdir(os.path.join(d, "o")) if ".tmp." in n]
+        return probs + ([f"temporary files left: {left}"] if left else [])
+    for sub, argv in (("sweep", ["sweep", "s/sweep.yaml", "-o", "o", "-q"]), ("merge", ["merge", "o"])):
+        case(f"summary_h5_write_fails_keeps_all[{sub}]", "silent-results", argv, rc=4, files=wind_sweep,
+             setup=H.chain(swept(edit=sub == "sweep"), snapshot_summaries), wrap=fsize(48 << 10),
+             err=["summary.h5"], err_prefix="", may_change=["o/runs/", "o/shards/"], allow_new=["o/"],
+             check=summaries_unchanged, timeout=90)
     # A trace run with a relative wind CSV: eval-controller takes its stored config from anywhere.
     case("eval_trace_of_wind_csv_run[eval-controller]", "silent",
          ["eval-controller", "--trace", "{d}/sub/t.h5", "--times", "0.1"], rc=0,

@@ -44,6 +44,10 @@ class AtomicFile {
   /// Write part of the contents now (for output produced row by row); commit(nullptr, 0) then
   /// puts the file in place. A failed write removes the temporary file (OutputError).
   void append(const char* data, std::size_t size);
+  /// Push what was appended to the file system now (OutputError on failure, the temporary file
+  /// removed): for several outputs replaced together, every one is written and flushed before
+  /// the first is committed, so a failure leaves all the previous files in place.
+  void flush();
   /// Remove the temporary file and throw OutputError naming the final path.
   [[noreturn]] void fail(const std::string& reason);
 

@@ -28,5 +28,9 @@ struct H5Group {
 /// to `path`, atomically. Throws OutputError.
 void write_table_h5(const std::string& path, const std::vector<H5Group>& groups,
                     const std::vector<std::pair<std::string, std::string>>& attributes);
+/// The same file appended to `file` (the temporary file of `path`), not yet committed: for an
+/// output replaced together with others (AtomicFile::flush). Throws OutputError.
+void append_table_h5(AtomicFile& file, const std::string& path, const std::vector<H5Group>& groups,
+                     const std::vector<std::pair<std::string, std::string>>& attributes);
 
 }  // namespace dobibs

@@ -74,10 +74,28 @@ std::string record_path(const std::string& dir, const RunSpec& r) {
   return (fs::path(dir) / "runs" / (r.id + ".run")).string();
 }
 
+namespace {
+/// FNV-1a of a wind CSV's samples (t, then w in N, as their bytes).
+std::uint64_t series_digest(const WindSeries& series) {
+  std::string bytes;
+  bytes.reserve(series.t.size() * 4 * sizeof(double));
+  auto put = [&bytes](double v) { bytes.append(reinterpret_cast<const char*>(&v), sizeof v); };
+  for (std::size_t i = 0; i < series.t.size(); ++i) {
+    put(series.t[i]);
+    for (int k = 0; k < 3; ++k) put(series.w[i][k]);
+  }
+  return fnv1a(bytes);
+}
+}  // namespace
+
 std::uint64_t config_hash(const Scenario& s) {
   Scenario t = s;
   t.seed = 0;
-  return derive_seed(fnv1a(dump_scenario(t)), s.seed);
+  std::uint64_t h = fnv1a(dump_scenario(t));
+  // The dump names a wind CSV by its path only: its samples are part of what the run flew, so an
+  // edited file does not pass for the one a completed run read.
+  if (s.wind.model == WindParams::Model::kCsv) h = derive_seed(h, series_digest(s.wind.csv.series));
+  return derive_seed(h, s.seed);
 }
 
 namespace {
@@ -149,7 +167,9 @@ Parsed deserialise(const std::string& text, const RunSpec& spec, std::uint64_t c
   if (kv["index"] != std::to_string(spec.index) || kv["seed"] != std::to_string(spec.seed))
     return bad("index or seed differ from this sweep's run " + spec.id);
   if (kv["config_hash"] != hex(config_hash))
-    return bad("made with another configuration (the resolved scenario or seed changed)");
+    return bad(
+        "made with another configuration (the resolved scenario, the wind CSV's samples or the "
+        "seed changed)");
   if (kv["code_version"] != version_string())
     return bad("made by another code version (" + kv["code_version"].substr(0, 60) + ", this is " +
                version_string() + ")");

@@ -220,11 +220,10 @@ H5Column column(const std::string& name, const std::string& unit, bool is_string
   return c;
 }
 
-/// runs.csv and the /runs group of summary.h5.
-H5Group write_runs_table(const std::string& dir, const SweepSpec& spec,
-                         const std::map<long, RunRecord>& runs) {
+/// runs.csv (into `csv`) and the /runs group of summary.h5.
+H5Group runs_table(std::ostringstream& csv, const SweepSpec& spec,
+                   const std::map<long, RunRecord>& runs) {
   const auto& cols = records::run_columns();
-  std::ostringstream csv;
   H5Group group{"runs", {}};
   for (size_t k = 0; k < cols.size(); ++k) {
     csv << (k ? "," : "") << cols[k].name;
@@ -250,13 +249,11 @@ H5Group write_runs_table(const std::string& dir, const SweepSpec& spec,
     }
     csv << "\n";
   }
-  write_file_atomic((fs::path(dir) / "runs.csv").string(), csv.str());
   return group;
 }
 
-/// summary.csv and the /aggregates group of summary.h5.
-H5Group write_aggregates_table(const std::string& dir, const std::vector<Aggregate>& aggs) {
-  std::ostringstream csv;
+/// summary.csv (into `csv`) and the /aggregates group of summary.h5.
+H5Group aggregates_table(std::ostringstream& csv, const std::vector<Aggregate>& aggs) {
   H5Group group{"aggregates",
                 {column("scenario", "", true), column("grid", "", false),
                  column("grid_label", "", true), column("controller", "", true)}};
@@ -282,7 +279,6 @@ H5Group write_aggregates_table(const std::string& dir, const std::vector<Aggrega
     }
     csv << "\n";
   }
-  write_file_atomic((fs::path(dir) / "summary.csv").string(), csv.str());
   return group;
 }
 
@@ -384,16 +380,29 @@ std::string markdown_summary(const SweepSpec& spec, const std::map<long, RunReco
 std::string write_summaries(const std::string& dir, const SweepSpec& spec,
                             const std::map<long, RunRecord>& runs) {
   const auto aggs = aggregate(spec, runs);
-  H5Group runs_group = write_runs_table(dir, spec, runs);
-  H5Group aggregates_group = write_aggregates_table(dir, aggs);
+  std::ostringstream runs_csv, summary_csv;
+  const H5Group runs_group = runs_table(runs_csv, spec, runs);
+  const H5Group aggregates_group = aggregates_table(summary_csv, aggs);
   const std::string md = markdown_summary(spec, runs, aggs);
-  write_file_atomic((fs::path(dir) / "summary.md").string(), md);
-  write_table_h5((fs::path(dir) / "summary.h5").string(), {runs_group, aggregates_group},
-                 {{"sweep", spec.name},
-                  {"sweep_yaml", spec.text},
-                  {"code_version", version_string()},
-                  {"paired_reference", reference_controller(spec)},
-                  {"grid_reference", grid_label(spec, spec.grid_reference)}});
+  // The four files are one summary (the Python reader takes summary.h5 when it is there, the
+  // CSVs otherwise): each is written and flushed to its temporary file, and only then are they
+  // renamed into place, so a failed write leaves the previous four, never a mix.
+  const std::string h5_path = (fs::path(dir) / "summary.h5").string();
+  AtomicFile runs_file((fs::path(dir) / "runs.csv").string()),
+      summary_file((fs::path(dir) / "summary.csv").string()),
+      md_file((fs::path(dir) / "summary.md").string()), h5_file(h5_path);
+  const std::string runs_text = runs_csv.str(), summary_text = summary_csv.str();
+  runs_file.append(runs_text.data(), runs_text.size());
+  summary_file.append(summary_text.data(), summary_text.size());
+  md_file.append(md.data(), md.size());
+  append_table_h5(h5_file, h5_path, {runs_group, aggregates_group},
+                  {{"sweep", spec.name},
+                   {"sweep_yaml", spec.text},
+                   {"code_version", version_string()},
+                   {"paired_reference", reference_controller(spec)},
+                   {"grid_reference", grid_label(spec, spec.grid_reference)}});
+  for (AtomicFile* f : {&runs_file, &summary_file, &md_file, &h5_file}) f->flush();
+  for (AtomicFile* f : {&runs_file, &summary_file, &md_file, &h5_file}) f->commit(nullptr, 0);
   return md;
 }
 
