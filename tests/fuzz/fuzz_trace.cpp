@@ -34,7 +34,8 @@ class Bytes {
   unsigned pick(unsigned n) { return n ? byte() % n : 0; }
   std::string text(std::size_t max) {
     std::string s;
-    const std::size_t len = std::min<std::size_t>(pick(static_cast<unsigned>(max) + 1), n_ - std::min(at_, n_));
+    const std::size_t len =
+        std::min<std::size_t>(pick(static_cast<unsigned>(max) + 1), n_ - std::min(at_, n_));
     for (std::size_t i = 0; i < len; ++i) s += static_cast<char>(byte());
     return s;
   }
@@ -70,7 +71,8 @@ void dataset(hid_t loc, const char* path, hsize_t rows, hsize_t cols, bool integ
   const hsize_t n = rows * (cols == 0 ? 1 : cols);
   std::vector<double> v(static_cast<std::size_t>(n));
   for (std::size_t i = 0; i < v.size(); ++i)
-    v[i] = values && i < values->size() ? (*values)[i] : (static_cast<double>(b.byte()) - 128.0) / 16.0;
+    v[i] = values && i < values->size() ? (*values)[i]
+                                        : (static_cast<double>(b.byte()) - 128.0) / 16.0;
   const hid_t sp = H5Screate_simple(rank, dims, nullptr);
   const hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
   H5Pset_create_intermediate_group(lcpl, 1);
@@ -127,7 +129,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       std::vector<std::string> cfg;
       const unsigned n = b.pick(8) == 0 ? b.pick(3) : 1;
       for (unsigned i = 0; i < n; ++i)
-        cfg.push_back(b.pick(4) ? "duration: 1\n" : b.pick(8) == 0 ? std::string(1100000, '#') : b.text(64));
+        cfg.push_back(b.pick(4)        ? "duration: 1\n"
+                      : b.pick(8) == 0 ? std::string(1100000, '#')
+                                       : b.text(64));
       attr_string(root, "config_yaml", cfg, b.pick(2));
     }
     H5Gclose(root);
@@ -150,10 +154,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       std::vector<std::string> names;
       const unsigned n = b.pick(6);
       const char* pool[] = {"delta1_x", "delta1_y", "z_z", "u", "u_x", "a/b", "", "delta1_q"};
-      for (unsigned i = 0; i < n; ++i)
-        names.push_back(b.pick(8) ? pool[b.pick(8)] : b.text(12));
+      for (unsigned i = 0; i < n; ++i) names.push_back(b.pick(8) ? pool[b.pick(8)] : b.text(12));
       if (b.pick(16) != 0) attr_string(g, "controller_state_names", names, false);
-      if (b.pick(2)) dataset(f, "/controller/delta1", b.pick(4) ? N : near(N, b), 1 + b.pick(4), false, b);
+      if (b.pick(2))
+        dataset(f, "/controller/delta1", b.pick(4) ? N : near(N, b), 1 + b.pick(4), false, b);
       if (b.pick(2)) dataset(f, "/controller/u", b.pick(4) ? N : near(N, b), b.pick(3), false, b);
       if (b.pick(2)) dataset(f, "/controller/z", N, 3, false, b);
       H5Gclose(g);

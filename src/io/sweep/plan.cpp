@@ -9,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <map>
 #include <sstream>
 
 #include "../schema.hpp"
