@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace dobibs {
 
@@ -19,8 +20,12 @@ Vec3 gust_velocity(const GustParams& g, double duration, double t) {
       if (g.period > 0.0 && t > g.onset) t0 += g.period * std::floor((t - g.onset) / g.period);
       return g.amplitude * one_minus_cosine(t, t0, duration);
     }
-    case S::kStep:
-      return t >= g.onset ? g.amplitude : Vec3::Zero();
+    case S::kStep: {
+      // t is k Delta on the wind grid: an onset on the grid is reached although the product may
+      // round a few ulps below it (11 * 0.03 = 0.32999999999999996 < 0.33), not one step late.
+      const double slack = 4.0 * std::numeric_limits<double>::epsilon() * std::abs(g.onset);
+      return t >= g.onset - slack ? g.amplitude : Vec3::Zero();
+    }
     case S::kRamp:
       return g.amplitude * std::clamp((t - g.onset) / duration, 0.0, 1.0);
   }

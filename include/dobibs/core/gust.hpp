@@ -11,7 +11,8 @@ namespace dobibs {
 double one_minus_cosine(double t, double onset, double duration);
 
 /// Gust velocity [m/s] in N at time t: amplitude times the shape, with the 1-cosine repeated
-/// every `period` after onset when period > 0. `duration` is the resolved duration [s].
+/// every `period` after onset when period > 0. `duration` is the resolved duration [s]. The
+/// step starts at a t within 4 ulps below the onset (a wind grid time k Delta that rounds low).
 Vec3 gust_velocity(const GustParams& g, double duration, double t);
 
 /// A sin(2 pi f t + phase) per axis.
