@@ -171,6 +171,8 @@ def main():
     tex = latex(rows, tex_title, source)
 
     prefix = args.output or os.path.join(args.sweep_dir, "table1")
+    for path in (prefix + ".md", prefix + ".tex"):  # both checked before either is written
+        dh.require_replaceable_output(path)
     dh.write_text_atomic(prefix + ".md", md)
     dh.write_text_atomic(prefix + ".tex", tex)
     sys.stdout.write(md)

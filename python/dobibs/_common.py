@@ -45,12 +45,37 @@ def require_regular_file(path, expected):
     _INPUTS.add((st.st_dev, st.st_ino))
 
 
+# What `dobibs-sim sweep` writes in its output directory (the one holding sweep.origin): a
+# script's output never takes one of these names there, nor goes under these directories.
+SWEEP_FILES = ("sweep.origin", "sweep.sbatch", "sweep.lock", "runs.csv", "summary.csv",
+               "summary.md", "summary.h5")
+SWEEP_DIRS = ("runs", "traces", "shards", "slurm")
+
+
+def _sweep_owned(path):
+    """The sweep output directory that owns `path`, or None."""
+    p = os.path.abspath(path)
+    d, name = os.path.split(p)
+    if name in SWEEP_FILES and os.path.isfile(os.path.join(d, "sweep.origin")):
+        return d
+    head = d
+    while True:
+        parent, part = os.path.split(head)
+        if part in SWEEP_DIRS and os.path.isfile(os.path.join(parent, "sweep.origin")):
+            return parent
+        if parent == head:
+            return None
+        head = parent
+
+
 def require_replaceable_output(path):
     """InputError unless `path` is new or a regular file this process did not read: an output
-    never replaces a symlink, FIFO, device, directory or an input (the rule of dobibs-sim)."""
+    never replaces a symlink, FIFO, device, directory or an input (the rule of dobibs-sim), nor
+    a file of a sweep's output directory (SWEEP_FILES, SWEEP_DIRS)."""
     try:
         st = os.lstat(path)
     except FileNotFoundError:
+        _require_not_sweep_owned(path)
         return
     except OSError as e:
         raise InputError(f"cannot write {path}: {e.strerror or e}") from e
@@ -64,6 +89,14 @@ def require_replaceable_output(path):
     if (st.st_dev, st.st_ino) in _INPUTS:
         raise InputError(f"cannot write {path}: this is a file the command read as input; "
                          "refusing to overwrite it")
+    _require_not_sweep_owned(path)
+
+
+def _require_not_sweep_owned(path):
+    owner = _sweep_owned(path)
+    if owner is not None:
+        raise InputError(f"cannot write {path}: {owner} is a sweep output directory and this name "
+                         "belongs to the sweep's own files (choose another name)")
 
 
 def open_h5(path, expected_format):

@@ -6,7 +6,8 @@ import os
 import re
 import sys
 
-from ._common import InputError, attr, attrs_dict, decode, h5py_module, open_h5
+from ._common import (InputError, attr, attrs_dict, decode, h5py_module, open_h5,
+                      require_regular_file)
 from .trace import load_trace
 
 SUMMARY_FORMAT = "dobibs-sweep-summary"
@@ -22,34 +23,65 @@ def _np():
     return np
 
 
-def _integers(values, where):
-    """A column of integer values (str or float) as int64, or uint64 when a value needs it (seeds)."""
+_UINT64_MAX = (1 << 64) - 1
+
+
+def _cell(where, name, i, lines):
+    """Where cell i of a column is: "FILE:LINE: column 'x'" (a CSV, `lines` its rows' line
+    numbers) or "WHERE: column 'x', row i"."""
+    return f"{where}:{lines[i]}: column {name!r}" if lines else f"{where}: column {name!r}, row {i}"
+
+
+def _integers(name, values, where, lines=None):
+    """A column of counts, indices or seeds (str or float) as int64, or uint64 when a value needs
+    it (seeds): each in [0, 2^64 - 1] (a negative one is refused, never wrapped)."""
     np = _np()
     out = []
-    for v in values:
+    for i, v in enumerate(values):
         if isinstance(v, str):
-            if not re.fullmatch(r"-?\d+", v.strip()):
-                raise InputError(f"{where}: expected an integer, got {v!r}")
-            out.append(int(v))
-        elif math.isfinite(v) and float(v).is_integer():
-            out.append(int(v))
+            ok = re.fullmatch(r"\d+", v.strip()) is not None
+            n = int(v) if ok else None
         else:
-            raise InputError(f"{where}: expected an integer, got {v!r}")
+            ok = isinstance(v, (int, float)) and math.isfinite(v) and float(v).is_integer()
+            n = int(v) if ok else None
+        if not ok or n < 0 or n > _UINT64_MAX:
+            raise InputError(f"{_cell(where, name, i, lines)}: expected an integer in "
+                             f"[0, 2^64 - 1] (a count, index or seed), got {v!r}")
+        out.append(n)
     dtype = np.uint64 if out and max(out) > np.iinfo(np.int64).max else np.int64
     return np.array(out, dtype=dtype)
 
 
-def _column(name, values, where):
-    """One column as a numpy array: str (object), integer or float by the column's name."""
+def _number(v):
+    """A float from a cell: "" is NaN (no value), "nan"/"inf" as written; None when not a number."""
+    if isinstance(v, (int, float)) and not isinstance(v, bool):
+        return float(v)
+    if not isinstance(v, str):
+        return None
+    t = v.strip()
+    if t == "":
+        return math.nan
+    try:
+        return float(t)
+    except ValueError:
+        return None
+
+
+def _column(name, values, where, lines=None):
+    """One column as a numpy array: str (object), integer or float by the column's name. A cell
+    that does not fit its column is an InputError naming the file, line (or row) and column."""
     np = _np()
     if name in STRING_COLUMNS:
         return np.array([decode(v) for v in values], dtype=object)
     if name in INTEGER_COLUMNS:
-        return _integers(values, f"{where}: column {name!r}")
-    try:
-        return np.array([math.nan if v == "" else float(v) for v in values], dtype=float)
-    except (TypeError, ValueError):
-        return np.array([decode(v) for v in values], dtype=object)
+        return _integers(name, values, where, lines)
+    out = []
+    for i, v in enumerate(values):
+        x = _number(v)
+        if x is None:
+            raise InputError(f"{_cell(where, name, i, lines)}: expected a number, got {v!r}")
+        out.append(x)
+    return np.array(out, dtype=float)
 
 
 class Table:
@@ -115,18 +147,28 @@ class Table:
 
 def read_csv(path, units=None):
     """A CSV table written by the sweep (runs.csv, summary.csv) as a `Table`."""
+    require_regular_file(path, "a CSV table written by the sweep")
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             rows = list(csv.reader(fh))
     except OSError as e:
         raise InputError(f"{path}: cannot be read ({e.strerror or e})") from e
+    except UnicodeDecodeError as e:
+        raise InputError(f"{path}: not valid UTF-8 text ({e.reason} at byte {e.start})") from e
+    except csv.Error as e:
+        raise InputError(f"{path}: not a CSV table ({e})") from e
     if not rows:
         raise InputError(f"{path}: empty file, expected a CSV header")
-    header, body = rows[0], [r for r in rows[1:] if r]
-    for lineno, r in enumerate(body, start=2):
+    header = rows[0]
+    numbered = [(n, r) for n, r in enumerate(rows[1:], start=2) if r]
+    for lineno, r in numbered:
         if len(r) != len(header):
             raise InputError(f"{path}:{lineno}: expected {len(header)} fields, got {len(r)}")
-    cols = {name: _column(name, [r[i] for r in body], path) for i, name in enumerate(header)}
+    if len(set(header)) != len(header):
+        dup = next(h for h in header if header.count(h) > 1)
+        raise InputError(f"{path}:1: column {dup!r} appears more than once")
+    lines = [n for n, _ in numbered]
+    cols = {name: _column(name, [r[i] for _, r in numbered], path, lines) for i, name in enumerate(header)}
     return Table(cols, units, path)
 
 

@@ -571,6 +571,84 @@ def python_cases():
                 g[k] = v[:1]
     case("ablation_table_missing_row[script]", "python", [], wrap=py_wrap(abl, "{d}/o"), setup=drop_aggregate,
          err=["no row", "IBS"], err_prefix="ablation_table.py: error:", timeout=60)
+    # load_sweep: a cell that does not fit its column names the file, line and column (a float
+    # column turned into strings; a negative seed wrapped to 2^64 - 5).
+    def edit_csv(name, fn, drop_h5=True):
+        def make(d):
+            sw(d)
+            if drop_h5:
+                os.unlink(os.path.join(d, "o", "summary.h5"))
+            p = os.path.join(d, "o", name)
+            with open(p, newline="") as f:
+                rows = [ln.split(",") for ln in f.read().splitlines()]
+            fn(rows)
+            with open(p, "w", newline="") as f:
+                f.write("\n".join(",".join(r) for r in rows) + "\n")
+        return make
+    def set_cell(col, value, row=1):
+        def fn(rows):
+            rows[row][rows[0].index(col)] = value
+        return fn
+    load = snippet("sw = dobibs.load_sweep('{d}/o')\nprint(sw.runs['rmse'].dtype, sw.runs['seed'].dtype)")
+    for tag, name, fn, err in (
+            ("float_cell_text", "runs.csv", set_cell("rmse", "abc", 2), ["runs.csv:3", "'rmse'", "expected a number", "'abc'"]),
+            ("float_cell_text_summary", "summary.csv", set_cell("rmse_mean", "0.1x"), ["summary.csv:2", "'rmse_mean'", "'0.1x'"]),
+            ("seed_negative", "runs.csv", set_cell("seed", "-5"), ["runs.csv:2", "'seed'", "[0, 2^64 - 1]", "'-5'"]),
+            ("seed_negative_beside_large", "runs.csv",
+             lambda rows: (set_cell("seed", "-5")(rows), set_cell("seed", str((1 << 64) - 1), 2)(rows)),
+             ["runs.csv:2", "'seed'", "'-5'"]),
+            ("seed_2^64", "runs.csv", set_cell("seed", str(1 << 64)), ["runs.csv:2", "'seed'", "2^64"]),
+            ("count_fraction", "runs.csv", set_cell("steps", "1.5"), ["runs.csv:2", "'steps'", "'1.5'"]),
+            ("index_negative", "summary.csv", set_cell("grid", "-1"), ["summary.csv:2", "'grid'"]),
+            ("duplicate_column", "runs.csv", lambda rows: rows[0].__setitem__(rows[0].index("rmse_x"), "rmse"),
+             ["runs.csv:1", "'rmse'", "more than once"]),
+            ("field_count", "runs.csv", lambda rows: rows[2].append("x"), ["runs.csv:3", "fields"])):
+        case(f"py_load_sweep_{tag}[python]", "python", [], wrap=load, setup=edit_csv(name, fn), err=err,
+             err_prefix="-c: error:", timeout=60)
+    case("py_load_sweep_blank_lines_numbered[python]", "python", [], wrap=load,
+         setup=edit_csv("runs.csv", lambda rows: (rows.insert(1, [""]), set_cell("rmse", "zz", 3)(rows))),
+         err=["runs.csv:4", "'zz'"], err_prefix="-c: error:", timeout=60)
+    case("py_load_sweep_nan_inf_empty_ok[python]", "python", [], wrap=load, rc=0,
+         setup=edit_csv("runs.csv", lambda rows: (set_cell("rmse", "nan")(rows), set_cell("rmse_x", "inf")(rows),
+                                                  set_cell("rmse_y", "")(rows))),
+         check=lambda d, r: [] if r.out.split() == ["float64", "uint64"] or r.out.split() == ["float64", "int64"]
+         else [f"dtypes: {r.out!r}"], timeout=60)
+    def h5_cell(group, col, value):
+        def make(d):
+            sw(d)
+            import h5py  # noqa: PLC0415
+            with h5py.File(os.path.join(d, "o", "summary.h5"), "r+") as f:
+                v = f[group][col][()].astype(object)
+                v[0] = value
+                del f[group][col]
+                f[group][col] = (np.array([x if isinstance(x, str) else repr(x) for x in v], dtype=h5py.string_dtype())
+                                 if isinstance(value, str) else v.astype(float))
+        return make
+    for tag, group, col, value, err in (("h5_seed_negative", "runs", "seed", "-5", ["summary.h5", "'seed'", "row 0", "'-5'"]),
+                                        ("h5_rmse_text", "runs", "rmse", "x", ["summary.h5", "'rmse'", "row 0"]),
+                                        ("h5_count_nan", "aggregates", "n", float("nan"), ["summary.h5", "'n'", "row 0"])):
+        case(f"py_load_sweep_{tag}[python]", "python", [], wrap=load, setup=h5_cell(group, col, value), err=err,
+             err_prefix="-c: error:", timeout=60)
+    case("py_load_sweep_runs_csv_fifo[python]", "python", [], wrap=snippet("dobibs.read_csv('{d}/r.csv')"),
+         setup=H.mkfifo("r.csv"), err=["r.csv", "regular file"], err_prefix="-c: error:", timeout=5)
+    case("py_load_sweep_csv_nul[python]", "python", [], wrap=snippet("dobibs.read_csv('{d}/r.csv')"),
+         files={"r.csv": "a,b\n1,\x002\n"}, err=["r.csv"], err_prefix="-c: error:", timeout=10)
+    # A script's output never takes the name of a sweep's own file (table1.py -o DIR/summary wrote
+    # DIR/summary.md), nor goes under its runs/, traces/, shards/.
+    t1 = "{repo}/scripts/table1.py"
+    for tag, out in (("summary", "{d}/o/summary"), ("runs_dir", "{d}/o/runs/t"), ("dot_dot", "{d}/o/x/../summary"),
+                     ("traces_dir", "{d}/o/traces/paper/t")):
+        case(f"table1_output_is_sweep_file_{tag}[script]", "python", [], wrap=py_wrap(t1, "{d}/o", "-o", out),
+             setup=sw, err=["sweep output directory"], err_prefix="table1.py: error:", timeout=60)
+    case("table1_output_tex_unwritable_md_untouched[script]", "python", [], wrap=py_wrap(t1, "{d}/o", "-o", "{d}/t"),
+         setup=H.chain(sw, H.mkdir("t.tex")), err=["t.tex", "directory"], err_prefix="table1.py: error:", timeout=60)
+    case("table1_output_beside_sweep_ok[script]", "python", [], wrap=py_wrap(t1, "{d}/o", "-o", "{d}/o/table1"),
+         setup=sw, rc=0, allow_new=["o/table1."], timeout=60)
+    case("ablation_output_is_sweep_md[script]", "python", [], wrap=py_wrap(abl, "{d}/o", "-o", "{d}/o/summary.md"),
+         setup=sw, err=["sweep output directory"], err_prefix="ablation_table.py: error:", timeout=60)
+    case("figures_output_in_traces[script]", "python", [],
+         wrap=py_wrap("{repo}/scripts/figures.py", "{d}/o", "-o", "{d}/o/traces"), setup=sw,
+         err=["sweep output directory"], err_prefix="figures.py: error:", timeout=120)
     dist = "{repo}/scripts/disturbance_plot.py"
     hdr = "scenario,controller,rmse_mean,rmse_ci95\n"
     for tag, text, err in (("missing_column", "scenario,rmse_mean\na,1\n", ["s.csv:1", "controller"]),
