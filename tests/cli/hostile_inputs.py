@@ -369,6 +369,15 @@ def silent_cases():
          stdout_empty=True, timeout=10)
     case("eval_csv_duplicate_unused_column[eval-controller]", "silent-results", ["eval-controller", "{d}/s.csv"],
          files={"s.csv": cols + ",note,note\n" + row + ",a,b\n"}, err=["'note' appears twice"], timeout=10)
+    # The wind CSV's header is fixed: a repeated, reordered or extra column is refused (never
+    # last-wins, never read by position under the wrong name).
+    for tag, hdr, err in (("repeated_wn", "t,wn,wn,wd", ["w.csv:1:6", "'we'", "got 'wn'"]),
+                          ("repeated_t", "t,t,wn,we,wd", ["w.csv:1:3", "got 't'"]),
+                          ("extra_wd", "t,wn,we,wd,wd", ["w.csv:1:12", "no more columns"]),
+                          ("reordered", "t,wd,we,wn", ["w.csv:1:3", "'wn'", "got 'wd'"]),
+                          ("case", "T,WN,WE,WD", ["w.csv:1:1", "got 'T'"])):
+        case(f"wind_csv_header_{tag}[validate]", "silent-results", ["validate", "{d}/cfg.yaml"],
+             files={"cfg.yaml": wind_cfg(), "w.csv": hdr + "\n0,1,2,3,4\n10,1,2,0,4\n"}, err=err, timeout=10)
     case("eval_csv_unnamed_column[eval-controller]", "silent-results", ["eval-controller", "{d}/s.csv"],
          files={"s.csv": cols + ",,x\n" + row + ",1,2\n"}, err=["has no name"], timeout=10)
     for tag, bad in (("nul", "1\x002"), ("nul_end", "1\x00"), ("escape", "1\x1b[31m"), ("cr", "1\r2"),
