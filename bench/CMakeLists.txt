@@ -10,3 +10,8 @@ target_link_libraries(dobibs_bench_wind PRIVATE dobibs_core benchmark::benchmark
 # The work estimate (limits.max_work) against the measured CPU cost of runs of each kind.
 add_executable(dobibs_work_estimate work_estimate.cpp)
 target_link_libraries(dobibs_work_estimate PRIVATE dobibs_cli)
+# CPU time per simulated second of each controller and execution mode, as a ratio to a bare
+# fixed-step RK4 loop of the same model (bench/loop_ratios.py computes the ratios).
+add_executable(dobibs_bench_loops bench_loops.cpp)
+target_link_libraries(dobibs_bench_loops PRIVATE dobibs_cli benchmark::benchmark_main)
+target_compile_definitions(dobibs_bench_loops PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

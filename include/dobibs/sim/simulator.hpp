@@ -1,6 +1,7 @@
-// One closed-loop run: the plant (and, in continuous mode, the controller's states) under CVODE or
-// ARKODE, with every known discontinuity (controller ticks, wind steps, sensor samples, trajectory
-// breakpoints) a stop time followed by a restart. A run is a pure function of its Scenario.
+// One closed-loop run: the plant (and, in continuous mode, the controller's states) under the
+// integrator (ARKODE dp54 by default, CVODE, or RK4), with every known discontinuity (controller
+// ticks, wind steps, sensor samples, trajectory breakpoints) a stop time followed by a restart. A
+// run is a pure function of its Scenario.
 #pragma once
 
 #include <atomic>
@@ -15,7 +16,7 @@ namespace dobibs {
 
 enum class RunStatus {
   kOk,
-  kSolverFailure,    ///< CVODE could not continue
+  kSolverFailure,    ///< the integrator could not continue
   kNonFinite,        ///< NaN or infinity in the state or the controller
   kControllerGuard,  ///< a run guard the controller declares tripped (backstepping: u <= u_min)
   kTiltLimit,        ///< angle between b3 and n3 beyond limits.max_tilt
@@ -32,14 +33,17 @@ struct RunResult {
   SolverStats stats;
   RunMetrics metrics;
   long controller_ticks = 0;
-  std::vector<LogChannel> controller_channels;  ///< what TraceSample::log holds, in order
+  std::vector<Channel> controller_channels;  ///< what TraceSample::log holds, in order
   bool ok() const { return status == RunStatus::kOk; }
 };
 
 /// Run one scenario. Each output sample goes to `sink` (may be null). `cancel` (null: the
 /// process's interrupt flag, core/interrupt.hpp) is polled at every stop time, every output
 /// sample and every right-hand-side evaluation; once set, the run ends with kInterrupted.
+/// `factory`, when set, builds the law in place of the registry (controller.type is then only
+/// a label: the scenario's other controller keys are passed to the factory as they are).
 RunResult simulate(const Scenario& scenario, SampleSink* sink = nullptr,
-                   const std::atomic<bool>* cancel = nullptr);
+                   const std::atomic<bool>* cancel = nullptr,
+                   const ControllerFactory& factory = {});
 
 }  // namespace dobibs
