@@ -122,6 +122,27 @@ def crash_cases():
          ["verify", "{repo}/configs/baselines/se3_rotorpy.yaml", "--duration", "0.2", "--set",
           "controller.type=bs"], rc=0, allow_new=[], timeout=60,
          check=lambda d, r: [] if "PASS" in r.out else ["verify of bs did not pass"])
+    # sitl: with a law the authors' code cannot wrap: refused at load (it validated, then every
+    # run ended with an internal error); with sitl.code off the law flies in the pipeline.
+    plain = "{d}/p.yaml"
+
+    def sitl_law(year, law):
+        return lambda d: H.fmt("base: {repo}/configs/sitl/%s.yaml\nduration: 1\n"
+                               "metrics: {window_start: 0.5}\n" % year, d) + f"controller: {{type: {law}}}\n"
+    for year in ("2019", "2020"):
+        for law in ("se3", "px4"):
+            for sub, argv in (("validate", ["validate", plain]),
+                              ("run", ["run", plain, "-o", "{d}/out/x.h5"]),
+                              ("sweep", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"]),
+                              ("dump-config", ["dump-config", plain])):
+                case(f"sitl_{year}_{law}_code_on[{sub}]", "crash-exit1", argv,
+                     files={"p.yaml": sitl_law(year, law),
+                            "sweep.yaml": f"name: s\ncontrollers: [{law}]\nscenarios:\n"
+                                          "  - {name: x, file: p.yaml}\nseeds: 1\n"},
+                     err=["controller.type", "sitl.code.enabled: false"], timeout=20)
+        case(f"sitl_{year}_se3_code_off_runs[run]", "crash-exit1",
+             ["run", plain, "-o", "{d}/out/x.h5", "-q", "--set", "sitl.code.enabled=false"], rc=(0, 3),
+             files={"p.yaml": sitl_law(year, "se3")}, allow_new=["out"], timeout=60)
     # A subcommand that does not exist is named, with the closest one.
     for got, near in (("rnu", "run"), ("Run", "run"), ("vaildate", "validate"), ("swep", "sweep"),
                       ("xyzzy", None), ("eval", None)):
