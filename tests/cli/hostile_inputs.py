@@ -315,7 +315,7 @@ def silent_cases():
              err=["cannot write the output to stdout"], allow_new=[], timeout=60)
     case("stdout_closed[validate]", "silent-results", ["validate", "{scenario}"], rc=4,
          wrap=lambda argv, d: ["sh", "-c", 'exec "$@" >&-', "sh"] + argv, err=["stdout"], timeout=10)
-    case("stdout_dev_full_quiet_run_ok[run]", "silent",
+    case("stdout_dev_full_quiet_run_ok[run]", "silent-results",
          ["run", "--no-trace", "-q", "--set", "duration=0.2", "--set", "metrics.window_start=0.1"],
          wrap=full, rc=0, allow_new=[], timeout=20)
     # Turbulence at the corners of the keys' ranges: finite wind, runs ok.
@@ -329,7 +329,7 @@ def silent_cases():
         return [] if np.isfinite(w).all() and st == "ok" else [f"status {st}, wind finite: {np.isfinite(w).all()}"]
     for model in ("dryden", "von_karman"):
         for L, V, step in ((1e5, 0.1, 1e-3), (1e-3, 1000, 1e-6), (1, 1000, 1e-6), (1e4, 0.1, 0.004)):
-            case(f"turbulence_{model}_L{L:g}_V{V:g}_step{step:g}[run]", "silent",
+            case(f"turbulence_{model}_L{L:g}_V{V:g}_step{step:g}[run]", "silent-results",
                  ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5", "-q"],
                  files={"cfg.yaml": scen(f"wind: {{model: {model}, step: {step}, turbulence: "
                                          f"{{scale_length: [{L}, {L}, {L}], airspeed: {V}}}}}\n")},
@@ -376,10 +376,10 @@ def silent_cases():
          files={"cfg.yaml": "base: {repo}/configs/sitl/2019.yaml\nduration: 1\nmetrics: {window_start: 0.5}\n",
                 "sweep.yaml": H.sweep_yaml("grid:\n  sitl.output.thrust_max: [0.7, 0.2]\n")},
          err=["thrust_min"], timeout=20)
-    case("px4_thr_min_above_max[validate]", "silent",
+    case("px4_thr_min_above_max[validate]", "silent-results",
          ["validate", "{scenario}", "--set", "controller.type=px4", "--set", "controller.px4.MPC_THR_MIN=0.9",
           "--set", "controller.px4.MPC_THR_MAX=0.5"], err=["controller.px4.MPC_THR_MIN"], timeout=10)
-    case("bs_thrust_clamp_below_min[validate]", "silent",
+    case("bs_thrust_clamp_below_min[validate]", "silent-results",
          ["validate", "{scenario}", "--set", "controller.clamps={enabled: true, thrust: 0.0005}"],
          err=["controller.clamps.thrust"], timeout=10)
     # CSV columns and bytes.
@@ -431,7 +431,7 @@ def silent_cases():
     case("dump_relative_wind_csv_validates[dump-config]", "silent-results", ["dump-config", "sub/cfg.yaml"], rc=0,
          files={"sub/cfg.yaml": wind_cfg(), "sub/w.csv": WIND}, allow_new=["elsewhere"],
          check=dump_and_validate, timeout=30)
-    case("dump_set_wind_csv_validates[dump-config]", "silent",
+    case("dump_set_wind_csv_validates[dump-config]", "silent-results",
          ["dump-config", "--set", "wind.model=csv", "--set", "wind.csv.path=w.csv"], rc=0,
          files={"w.csv": WIND}, allow_new=["elsewhere"], check=dump_and_validate, timeout=30)
     case("dump_sweep_wind_csv_validates[dump-config]", "silent-results", ["dump-config", "s/sweep.yaml"], rc=0,
@@ -509,7 +509,7 @@ def silent_cases():
              err=["summary.h5"], err_prefix="", may_change=["o/runs/", "o/shards/"], allow_new=["o/"],
              check=summaries_unchanged, timeout=90)
     # A trace run with a relative wind CSV: eval-controller takes its stored config from anywhere.
-    case("eval_trace_of_wind_csv_run[eval-controller]", "silent",
+    case("eval_trace_of_wind_csv_run[eval-controller]", "silent-results",
          ["eval-controller", "--trace", "{d}/sub/t.h5", "--times", "0.1"], rc=0,
          files={"sub/cfg.yaml": wind_cfg(), "sub/w.csv": WIND},
          setup=lambda d: make_trace("sub/t.h5", config=os.path.join(d, "sub", "cfg.yaml"))(d), timeout=30)
