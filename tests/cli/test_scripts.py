@@ -400,7 +400,7 @@ def run_all():
                 f["time"][0] = f["time"][0] + shift
             r = script("check_trace.py", bad)
             expect_exit(r, 1, f"check_trace.py on {name}")
-            assert "/time starts at" in r[1], r[1]
+            assert "/time starts at" in r[2], r[2]
 
     grid_out = os.path.join(WORK, "grid", "sigma")
 
