@@ -200,6 +200,12 @@ def phase_of(state):
         return "before the first record"
     if state["records"] < 16:
         return "mid-sweep"
+    # The four summaries are written to temporary files, then renamed together: a kill between
+    # the first temporary file and the last rename is during the summary write.
+    summary_temps = [n for n in state["temp_names"] if "/" not in n and any(
+        os.path.basename(n).startswith("." + f + ".") for f in ("runs.csv", "summary.csv", "summary.md", "summary.h5"))]
+    if len(state["summary"]) < 4 and summary_temps:
+        return "during the summary write"
     if len(state["summary"]) == 0:
         return "after the last record, before the summaries"
     if len(state["summary"]) < 4:
