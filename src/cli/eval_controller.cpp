@@ -218,7 +218,7 @@ std::vector<double> parse_times(const std::string& text) {
 Scenario eval_scenario(const EvalOptions& o, const StateSource& in) {
   if (!o.config.empty() || in.config_yaml().empty()) return load_from_options(o);
   ConfigNode tree = parse_yaml(in.config_yaml(), in.source() + ": config_yaml");
-  for (const auto& x : o.overrides) apply_override(tree, x);
+  apply_overrides(tree, o.overrides);
   return scenario_from_tree(tree);
 }
 
