@@ -21,10 +21,14 @@ void Reader::input(const char* key, std::string& path, WindSeries& data) {
   const ConfigNode* c = get(key);
   if (!c) return;
   path = node_to_string(*c, key_path(key));
-  // A relative path is relative to the config file that names it.
-  if (!path.empty() && !c->file.empty() && c->file[0] != '<' &&
-      std::filesystem::path(path).is_relative())
-    path = (std::filesystem::path(c->file).parent_path() / path).lexically_normal().string();
+  // A relative path is relative to the config file that names it (to the working directory
+  // for --set); it is kept absolute, so that a dump loads back from wherever it is saved.
+  if (!path.empty() && std::filesystem::path(path).is_relative()) {
+    const bool in_file = !c->file.empty() && c->file[0] != '<' && c->file.rfind("--set", 0) != 0;
+    const std::filesystem::path dir =
+        in_file ? std::filesystem::path(c->file).parent_path() : std::filesystem::path();
+    path = std::filesystem::absolute(dir / path).lexically_normal().string();
+  }
   if (!path.empty()) data = load_wind_csv(path);
 }
 

@@ -68,7 +68,7 @@ class Case:
     def __init__(self, name, cls, argv, files=None, setup=None, rc=2, err=(), timeout=None,
                  mem=DEFAULT_AS, sig=None, trigger=None, check=None, env=None, may_change=(),
                  allow_new=None, nproc=None, as_user=None, stdout_empty=False, skip=None,
-                 wrap=None):
+                 wrap=None, err_prefix="error: "):
         self.name, self.cls, self.argv = name, cls, argv
         self.files = files or {}
         self.setup = setup
@@ -88,6 +88,7 @@ class Case:
         self.stdout_empty = stdout_empty
         self.skip = skip          # fn() -> reason or None
         self.wrap = wrap          # fn(argv, sandbox) -> argv (e.g. run inside a namespace)
+        self.err_prefix = err_prefix  # how stderr starts on exit 2 (a script: "NAME: error:")
         self.xfail_reason = None
 
 
@@ -255,8 +256,8 @@ def run_case(c):
         for s in FORBIDDEN:
             if s in low:
                 problems.append(f"crash text {s!r}")
-        if r.rc is not None and r.rc == 2 and not r.err.startswith("error: "):
-            problems.append("stderr does not start with 'error: '")
+        if r.rc is not None and r.rc == 2 and not r.err.startswith(c.err_prefix):
+            problems.append(f"stderr does not start with {c.err_prefix!r}")
         el = r.err.lower()
         for s in c.err:
             alts = s if isinstance(s, tuple) else (s,)
@@ -888,7 +889,7 @@ def work_cases():
              files={"w.yaml": f"base: {base}\n{extra}"}, err=err + [key], timeout=5)
     # The bundled scenario is well inside the default but not inside a limit lowered to 1e5.
     case("work_limit_lowered[run]", "work-limit",
-         ["run", "--set", "limits.max_work=1e5", "-o", "{d}/out/x.h5"], err=err + ["output.rate"], timeout=5)
+         ["run", "--set", "limits.max_work=1e5", "-o", "{d}/out/x.h5"], err=err + ["wind.step"], timeout=5)
     case("work_limit_zero[validate]", "work-limit",
          ["validate", "{d}/w.yaml", "--set", "limits.max_work=0"], files={"w.yaml": scen()},
          err=["limits.max_work"], timeout=5)
@@ -896,7 +897,7 @@ def work_cases():
          files={"w.yaml": "base: {scenario}\nduration: 300\noutput: {rate: 1e6}\n"}, err=err, timeout=5)
     # sweep checks every grid point before running any (nothing is created).
     case("work_in_sweep_grid[sweep]", "work-limit", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
-         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("grid:\n  duration: [0.2, 100000]\n  output.rate: [100, 20000]\n")},
+         files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml("grid:\n  duration: [0.2, 1000]\n  output.rate: [100, 1000000]\n")},
          err=err + ["output.rate"], timeout=5)
     case("work_sweep_set[sweep]", "work-limit",
          ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "--set", "wind.step=1e-6", "--set", "duration=100000"],
@@ -1705,6 +1706,10 @@ def build_cases():
     name_cases()
     seed_cases()
     misc_cases()
+    # The inputs added later (wind CSV, sitl:, eval traces, the Python package, scripts).
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import hostile_inputs  # noqa: PLC0415
+    hostile_inputs.build(sys.modules[__name__])
 
 
 def main():

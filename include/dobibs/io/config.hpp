@@ -59,6 +59,9 @@ std::string decimal_expectation(std::uint64_t lo, std::uint64_t hi);
 ConfigNode parse_yaml(const std::string& text, const std::string& file);
 /// Read and parse a file, resolving `base:` chains and section files relative to it.
 ConfigNode load_tree(const std::string& path);
+/// The memory a tree holds [bytes, approximate: nodes, keys and scalars], for limits on how many
+/// trees a command keeps (a sweep's scenarios).
+std::size_t tree_bytes(const ConfigNode& n);
 /// A file's text; ConfigError naming the file when it is missing or unreadable.
 /// Only regular files are read (a FIFO or device fails without blocking), at most 1 MiB.
 std::string read_text_file(const std::string& path);
@@ -135,17 +138,25 @@ Scenario scenario_from_tree(const ConfigNode& root);
 void check_scenario(const Scenario& s);
 
 /// One term of a run's work estimate: `count` events of one kind (from the keys `key` and
-/// `duration`), each costing `weight` work units (one unit ~ a wind step).
+/// `duration`, and the take-off hover before t = 0), each costing `weight` work units. One unit
+/// is 1/100 of a solver restart (about 30 ns of CPU on the reference machine; the weights are
+/// measured costs: bench/work_estimate.cpp, docs/configuration.md).
 struct WorkTerm {
   std::string key;     ///< the config key that sets the count, e.g. "wind.step"
   std::string events;  ///< "wind steps", "controller ticks", ...
   double count;
   double weight;
+  /// Solver restarts per event: 1 for a stop time no denser stream already stops at (the
+  /// simulator re-initialises the solver there), else 0. Their sum estimates the run's
+  /// SolverStats::restarts.
+  double restarts = 0.0;
   double work() const { return count * weight; }
 };
 /// The work the run of `s` will do, term by term (docs/configuration.md, "Limits on input"):
 /// wind steps, sensor samples, controller ticks, output samples, solver steps forced by
-/// integrator.max_step, the SITL replica's events. check_scenario refuses a sum above
+/// integrator.max_step, the SITL replica's events, counted from the run's start (t = -hover with
+/// the take-off procedure); each stop time that forces a solver restart is charged for it once
+/// (streams on a common grid share their restarts). check_scenario refuses a sum above
 /// limits.max_work, naming the term that dominates.
 std::vector<WorkTerm> work_estimate(const Scenario& s);
 /// The top-level keys of a scenario file in file order, and those of them that are sections
