@@ -13,6 +13,26 @@ option(DOBIBS_BUILD_TESTS "Build the test suite" ON)
 option(DOBIBS_BUILD_BENCH "Build the benchmarks" ON)
 option(DOBIBS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DOBIBS_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# The Python extension module dobibs._core (pybind11), written into python/dobibs/ so that the
+# package works in place (PYTHONPATH=python) and installs with pip. Off in sanitizer builds:
+# the module would need the sanitizer runtime preloaded into Python.
+if(DOBIBS_SANITIZE OR DOBIBS_FUZZ)
+  set(DOBIBS_PYTHON_DEFAULT OFF)
+else()
+  set(DOBIBS_PYTHON_DEFAULT ON)
+endif()
+option(DOBIBS_PYTHON "Build the Python extension module (needs pybind11-dev, python3-dev)"
+       ${DOBIBS_PYTHON_DEFAULT})
+set(DOBIBS_PYTHON_OUTPUT_DIR ${CMAKE_SOURCE_DIR}/python/dobibs CACHE PATH
+    "Where the Python extension module is written (the dobibs package)")
+if(DOBIBS_PYTHON)
+  # The libraries are linked into the module as well as into the executables. Without semantic
+  # interposition, position-independent code is inlined as before (same code, same numbers).
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-fno-semantic-interposition)
+  endif()
+endif()
 
 set(DOBIBS_WARNINGS -Wall -Wextra -Wpedantic)
 if(DOBIBS_WERROR)
@@ -138,6 +158,21 @@ target_compile_options(dobibs-sim PRIVATE ${DOBIBS_WARNINGS})
 install(TARGETS dobibs-sim RUNTIME DESTINATION bin)
 install(DIRECTORY configs/ DESTINATION share/dobibs-sim/configs)
 install(FILES scripts/slurm/sweep.sbatch.in DESTINATION share/dobibs-sim/slurm)
+
+if(DOBIBS_PYTHON)
+  set(PYBIND11_FINDPYTHON ON)
+  # Debian's interpreter (numpy, h5py, matplotlib), not the first python3 on PATH.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.10 REQUIRED CONFIG)
+  pybind11_add_module(dobibs_python MODULE src/python/module.cpp src/python/python_law.cpp)
+  set_target_properties(dobibs_python PROPERTIES OUTPUT_NAME _core
+                        LIBRARY_OUTPUT_DIRECTORY ${DOBIBS_PYTHON_OUTPUT_DIR})
+  target_link_libraries(dobibs_python PRIVATE dobibs_cli)
+  target_compile_options(dobibs_python PRIVATE ${DOBIBS_WARNINGS})
+endif()
 
 if(DOBIBS_BUILD_TESTS)
   enable_testing()

@@ -8,7 +8,9 @@ PACKAGES=(build-essential cmake pkg-config git
           libeigen3-dev libsundials-dev libyaml-cpp-dev libcli11-dev libhdf5-dev hdf5-tools
           libgtest-dev libbenchmark-dev nlohmann-json3-dev clang-format
           python3-numpy python3-h5py python3-matplotlib python3-scipy
-          python3-yaml python3-pip python3-setuptools)  # dobibs Python package: config(), pip install
+          python3-yaml python3-pip python3-setuptools  # dobibs Python package: config(), pip install
+          python3-dev pybind11-dev python3-pybind11  # the extension module dobibs._core
+          python3-pil ffmpeg)                        # dobibs.animate: GIF (Pillow), MP4 (ffmpeg)
 
 missing=()
 for p in "${PACKAGES[@]}"; do

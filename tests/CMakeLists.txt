@@ -67,6 +67,16 @@ set_tests_properties(cli_disk_faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The dobibs Python package (python/dobibs) on a real trace and sweep; pip install offline.
 add_test(NAME python_package COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_package.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+# The simulator in process (dobibs.run, Python controllers, animation; docs/python.md).
+if(DOBIBS_PYTHON)
+  add_test(NAME python_core COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_core.py
+           $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+  add_test(NAME python_animate COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_animate.py
+           ${CMAKE_SOURCE_DIR})
+  add_test(NAME python_docs COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_docs.py
+           ${CMAKE_SOURCE_DIR})
+  set_tests_properties(python_core python_docs PROPERTIES TIMEOUT 900)
+endif()
 # Every command block of docs/guide.md marked <!-- tested -->, in a scratch copy of the checkout.
 add_test(NAME guide COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/guide.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})

@@ -102,6 +102,12 @@ class Table:
             keep &= np.asarray(self[k] == want, dtype=bool)
         return Table({k: v[keep] for k, v in self.columns.items()}, self.units, self.source)
 
+    def to_records(self):
+        """The table as a numpy record array (strings as unicode columns)."""
+        np = _np()
+        cols = [(k, v.astype(str) if v.dtype == object else v) for k, v in self.columns.items()]
+        return np.rec.fromarrays([v for _, v in cols], names=[k for k, _ in cols])
+
     def to_pandas(self):
         """The table as a pandas.DataFrame (needs pandas)."""
         try:

@@ -42,6 +42,20 @@ class Trace(collections.abc.Mapping):
         if "time" in self._data and len(self._data["time"]) == 0:
             raise InputError(f"{self.path}: the trace has no samples")
 
+    @classmethod
+    def from_memory(cls, d, path="<memory>"):
+        """A Trace from a run made in process (dobibs.run): the arrays and attributes the file
+        would hold, without the file."""
+        self = cls.__new__(cls)
+        self.path = str(path)
+        self.attrs = dict(d["attrs"])
+        order = sorted(d["datasets"])  # the order h5py visits a file's datasets in
+        self._data = {k: d["datasets"][k] for k in order}
+        self.units = {k: d["units"][k] for k in order}
+        self.description = {k: d["description"][k] for k in order}
+        self.controller_state_names = list(d["controller_state_names"])
+        return self
+
     # Mapping interface over the datasets.
     def __getitem__(self, name):
         try:

@@ -1,6 +1,7 @@
 #include "dobibs/sim/verify.hpp"
 
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
 #include "dobibs/cli/commands.hpp"
@@ -11,14 +12,15 @@
 
 namespace dobibs {
 
-int cmd_verify(const VerifyOptions& o) {
+Scenario verify_setting(const Scenario* loaded, const std::vector<std::string>& overrides,
+                        std::optional<double> duration) {
   Scenario s;
-  if (o.config.empty()) {
-    s = with_overrides(verification_scenario(), o.overrides);
+  if (!loaded) {
+    s = with_overrides(verification_scenario(), overrides);
   } else {
     // The theorem's setting, whatever the file says: continuous control, ideal actuators, exact
     // sensors, no wind, a constant d_f (the file's, or the default one).
-    s = load_scenario(o.config, o.overrides);
+    s = *loaded;
     const Scenario v = verification_scenario();
     s.controller.mode = v.controller.mode;
     s.actuator.model = v.actuator.model;
@@ -27,15 +29,30 @@ int cmd_verify(const VerifyOptions& o) {
     if (s.disturbance.model != DisturbanceParams::Model::kConstant) s.disturbance = v.disturbance;
     s.limits.ground_z.reset();
   }
-  if (o.duration) {
-    if (!(*o.duration > 0.0) || *o.duration > 1e4)
+  if (duration) {
+    if (!(*duration > 0.0) || *duration > 1e4)
       throw ConfigError("--duration: expected a number of seconds in (0, 1e4]");
-    s.duration = *o.duration;
+    s.duration = *duration;
   }
-  if (!o.json.empty()) check_output_path(o.json);  // before the work, after every input
   s.metrics.window_start = 0.0;
   s.metrics.window_end.reset();
   check_scenario(s);  // the theorem's setting is built in code: validate it like a file
+  return s;
+}
+
+bool verify_passed(const std::vector<VerifyReport>& reports) {
+  bool pass = true;
+  for (const auto& r : reports)
+    pass = pass && r.status == "ok" && r.max_rel_residual < 1e-6 && r.V5_nonincreasing &&
+           r.max_decay_error < 1e-6;
+  return pass;
+}
+
+int cmd_verify(const VerifyOptions& o) {
+  std::optional<Scenario> loaded;
+  if (!o.config.empty()) loaded = load_scenario(o.config, o.overrides);
+  const Scenario s = verify_setting(loaded ? &*loaded : nullptr, o.overrides, o.duration);
+  if (!o.json.empty()) check_output_path(o.json);  // before the work, after every input
   std::printf(
       "Closed-loop error system check (Theorem 1, errata): continuous control, ideal "
       "actuators, exact sensors,\nd_f = [%g, %g, %g] N, %g s, rtol %g, atol %g, %g samples/s.\n\n",
@@ -44,10 +61,7 @@ int cmd_verify(const VerifyOptions& o) {
   const auto reports = verify_error_dynamics(s);
   const std::string table = format_verify_reports(reports);
   std::fputs(table.c_str(), stdout);
-  bool pass = true;
-  for (const auto& r : reports)
-    pass = pass && r.status == "ok" && r.max_rel_residual < 1e-6 && r.V5_nonincreasing &&
-           r.max_decay_error < 1e-6;
+  const bool pass = verify_passed(reports);
   std::printf("\n%s\n", pass ? "PASS: the error states obey the corrected error system."
                              : "FAIL: see the table above.");
   if (!o.json.empty()) {

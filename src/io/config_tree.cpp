@@ -62,7 +62,10 @@ std::string variant_type(const std::string& key, const ConfigNode& section) {
 
 namespace {
 
-ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& stack) {
+// `text`, when set, is the document's text (path only names it; includes resolve against the
+// current directory when the path has no directory part).
+ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& stack,
+                          const std::string* text = nullptr) {
   std::error_code ec;
   const fs::path canon = fs::weakly_canonical(fs::absolute(path), ec);
   const std::string key = canon.string();
@@ -72,7 +75,7 @@ ConfigNode load_tree_impl(const std::string& path, std::vector<std::string>& sta
     throw ConfigError(path + ": circular include (" + chain + key + ")");
   }
   stack.push_back(key);
-  ConfigNode n = parse_yaml(read_text_file(path), path);
+  ConfigNode n = parse_yaml(text ? *text : read_text_file(path), path);
   if (n.kind == ConfigNode::Kind::kNull)
     throw ConfigError(path + ": file is empty, expected a YAML mapping");
   if (n.kind != ConfigNode::Kind::kMap)
@@ -134,6 +137,11 @@ ConfigNode load_tree_section(const std::string& path) { return load_tree(path); 
 ConfigNode load_tree(const std::string& path) {
   std::vector<std::string> stack;
   return load_tree_impl(path, stack);
+}
+
+ConfigNode load_tree_text(const std::string& text, const std::string& name) {
+  std::vector<std::string> stack;
+  return load_tree_impl(name, stack, &text);
 }
 
 void merge_into(ConfigNode& base, const ConfigNode& over) {

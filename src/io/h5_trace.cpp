@@ -9,7 +9,9 @@
 #include <memory>
 #include <new>
 #include <string>
+#include <type_traits>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "dobibs/core/controller.hpp"
@@ -181,10 +183,24 @@ struct TraceBuffer::Columns {
   }
 };
 
-TraceBuffer::TraceBuffer(const Scenario& s) : columns_(std::make_unique<Columns>()) {
-  columns_->channels = make_controller(s.controller, s.vehicle)->log_channels();
+TraceBuffer::TraceBuffer(const Scenario& s)
+    : TraceBuffer(s, make_controller(s.controller, s.vehicle)->log_channels()) {}
+
+TraceBuffer::TraceBuffer(const Scenario& s, std::vector<Channel> channels)
+    : columns_(std::make_unique<Columns>()) {
+  columns_->channels = std::move(channels);
   columns_->series = trace_series(s.output.reference_derivatives, columns_->channels);
   columns_->reserve(std::max<std::size_t>(expected_samples(s), 1), 0);
+}
+
+std::vector<TraceBuffer::SeriesView> TraceBuffer::series() const {
+  std::vector<SeriesView> out;
+  const Columns& c = *columns_;
+  for (std::size_t i = 0; i < c.series.size(); ++i) {
+    const Series& se = c.series[i];
+    out.push_back({se.path, se.cols, se.units, se.description, {c.data(i), rows_ * width(se)}});
+  }
+  return out;
 }
 
 TraceBuffer::~TraceBuffer() = default;
@@ -201,31 +217,34 @@ namespace {
 
 // One schema field (io/record_schema.hpp) as a root attribute: counts as int64, reals as float64.
 template <class T>
-void attr_field(hid_t root, const Field<T>& f, const T& record) {
+void add_field(std::vector<TraceAttribute>& out, const Field<T>& f, const T& record) {
   if (!f.trace_name) return;
   if (f.kind == Field<T>::Kind::kCount)
-    attr_int64(root, f.trace_name, static_cast<std::int64_t>(f.get(record)));
+    out.push_back({f.trace_name, static_cast<std::int64_t>(f.get(record))});
   else
-    attr_double(root, f.trace_name, f.get(record));
+    out.push_back({f.trace_name, f.get(record)});
 }
 
 void write_root_attributes(hid_t root, const TraceFileInfo& info, const RunResult& r) {
-  attr_string(root, "format", "dobibs-trace");
-  attr_int32(root, "format_version", kFormatVersion);
-  attr_string(root, "code_version", version_string());
-  attr_string(root, "config_yaml", info.config_yaml);
-  attr_uint64(root, "seed", info.seed);
-  attr_string(root, "controller", info.controller);
-  attr_string(root, "status", to_string(r.status));
-  attr_string(root, "reason", r.reason);
-  attr_double(root, "t_end", r.t_end);
-
-  for (const auto& f : solver_fields()) attr_field(root, f, r.stats);
-  attr_int64(root, "controller_ticks", r.controller_ticks);
-
-  for (const auto& f : metric_fields()) attr_field(root, f, r.metrics);
-  const Vec3& axis = r.metrics.rmse_axis;
-  attr_doubles(root, "rmse_axis", {axis.x(), axis.y(), axis.z()});  // rmse_x, _y, _z as one
+  for (const TraceAttribute& a : trace_root_attributes(info, r)) {
+    std::visit(
+        [&](const auto& v) {
+          using V = std::decay_t<decltype(v)>;
+          if constexpr (std::is_same_v<V, std::string>)
+            attr_string(root, a.name, v);
+          else if constexpr (std::is_same_v<V, std::int32_t>)
+            attr_int32(root, a.name, v);
+          else if constexpr (std::is_same_v<V, std::int64_t>)
+            attr_int64(root, a.name, v);
+          else if constexpr (std::is_same_v<V, std::uint64_t>)
+            attr_uint64(root, a.name, v);
+          else if constexpr (std::is_same_v<V, double>)
+            attr_double(root, a.name, v);
+          else
+            attr_doubles(root, a.name, v);
+        },
+        a.value);
+  }
 }
 
 void write_trace_content(hid_t root, const TraceFileInfo& info, const RunResult& result,
@@ -244,6 +263,26 @@ void write_trace_content(hid_t root, const TraceFileInfo& info, const RunResult&
 }
 
 }  // namespace
+
+std::vector<TraceAttribute> trace_root_attributes(const TraceFileInfo& info, const RunResult& r) {
+  std::vector<TraceAttribute> out;
+  out.push_back({"format", std::string("dobibs-trace")});
+  out.push_back({"format_version", std::int32_t{kFormatVersion}});
+  out.push_back({"code_version", std::string(version_string())});
+  out.push_back({"config_yaml", info.config_yaml});
+  out.push_back({"seed", info.seed});
+  out.push_back({"controller", info.controller});
+  out.push_back({"status", std::string(to_string(r.status))});
+  out.push_back({"reason", r.reason});
+  out.push_back({"t_end", r.t_end});
+  for (const auto& f : solver_fields()) add_field(out, f, r.stats);
+  out.push_back({"controller_ticks", std::int64_t{r.controller_ticks}});
+  for (const auto& f : metric_fields()) add_field(out, f, r.metrics);
+  const Vec3& axis = r.metrics.rmse_axis;
+  // rmse_x, _y, _z as one attribute
+  out.push_back({"rmse_axis", std::vector<double>{axis.x(), axis.y(), axis.z()}});
+  return out;
+}
 
 void write_trace_h5(const std::string& path, const TraceFileInfo& info, const RunResult& result,
                     const TraceBuffer& trace) {

@@ -66,8 +66,18 @@ int cmd_eval_controller(const EvalOptions& o);
 /// The --columns listing of eval-controller for the configured law (also in its --help).
 std::string eval_controller_columns(const EvalOptions& o);
 
-/// Load the scenario named by the options (or the bundled one) with its overrides.
 struct Scenario;
+struct VerifyReport;
+/// The scenario `verify` checks: `loaded` (null: the verification scenario with `overrides`)
+/// put in the theorem's setting (continuous control, ideal actuators, exact sensors, no wind, a
+/// constant d_f), with `duration` [s] if set and the metrics window the whole run; checked.
+Scenario verify_setting(const Scenario* loaded, const std::vector<std::string>& overrides,
+                        std::optional<double> duration);
+/// verify's verdict: every variant ran, obeys the corrected error system (relative residual
+/// < 1e-6), V5 is non-increasing and d~ decays as predicted.
+bool verify_passed(const std::vector<VerifyReport>& reports);
+
+/// Load the scenario named by the options (or the bundled one) with its overrides.
 Scenario load_from_options(const ConfigOptions& o);
 
 }  // namespace dobibs

@@ -58,6 +58,10 @@ std::string decimal_expectation(std::uint64_t lo, std::uint64_t hi);
 ConfigNode parse_yaml(const std::string& text, const std::string& file);
 /// Read and parse a file, resolving `base:` chains and section files relative to it.
 ConfigNode load_tree(const std::string& path);
+/// A document given as text (e.g. from Python), parsed as load_tree parses a file; `name`
+/// (e.g. "<string>") is used in messages, and `base:` and section files resolve against the
+/// current directory.
+ConfigNode load_tree_text(const std::string& text, const std::string& name);
 /// A file's text; ConfigError naming the file when it is missing or unreadable.
 /// Only regular files are read (a FIFO or device fails without blocking), at most 1 MiB.
 std::string read_text_file(const std::string& path);
