@@ -69,7 +69,7 @@ class _Scene:
         lo, hi = pts.min(axis=0), pts.max(axis=0)
         span = float(max(np.max(hi - lo), 1.0))
         self.L = _arm_length(trace)
-        self.scale = vehicle_scale or max(1.0, round(0.07 * span / self.L))
+        self.scale = vehicle_scale or max(1.0, round(0.15 * span / self.L))
         n = len(self.panels)
         self.fig = plt.figure(figsize=figsize or ((10 if n else 7), 6), dpi=dpi)
         self.ax = self.fig.add_subplot(1, 2 if n else 1, 1, projection="3d") if n else \

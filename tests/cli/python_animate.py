@@ -28,7 +28,7 @@ def main():
     import dobibs  # noqa: PLC0415
     from dobibs import animation  # noqa: PLC0415
     tr = dobibs.run(os.path.join(repo, "configs", "paper", "dob_ibs.yaml"), seed=2,
-                    set={"duration": 8})
+                    set={"duration": 8, "metrics.window_start": 1})
     rgb = np.array([int(animation.ROTOR_COLOR[i:i + 2], 16) for i in (1, 3, 5)])
 
     def rotor_pixels(img):

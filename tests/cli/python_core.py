@@ -206,6 +206,30 @@ def checks(dobibs, binary, repo, work):
             (out["thrust"], tr["command/thrust"][idx])
         assert "d_hat_x" in out.dtype.names
 
+    @check("dobibs.sweep: the CLI's engine in process, the same runs.csv and summary.csv")
+    def _():
+        spec = os.path.join(work, "sw.yaml")
+        with open(spec, "w", encoding="utf-8") as fh:
+            fh.write(f"""name: pysweep
+controllers: [bs, dob_ibs]
+scenarios:
+  - {{name: paper, file: {os.path.join(paper, "scenario.yaml")}, set: {{duration: 3, metrics.window_start: 1}}}}
+seeds: 3
+grid:
+  controller.gains.k_df: [0.5, 2]
+""")
+        cli_dir, py_dir = os.path.join(work, "sw_cli"), os.path.join(work, "sw_py")
+        run([binary, "sweep", spec, "-o", cli_dir, "-j", "2", "-q"])
+        sw = dobibs.sweep(spec, jobs=2, out=py_dir)
+        for f in ("runs.csv", "summary.csv"):
+            with open(os.path.join(cli_dir, f), encoding="utf-8") as a, \
+                    open(os.path.join(py_dir, f), encoding="utf-8") as b:
+                assert a.read() == b.read(), f
+        runs = sw.runs.to_records()
+        assert len(runs) == 12 and set(runs["controller"]) == {"BS", "DOB-IBS"}, runs.dtype.names
+        agg = sw.aggregates.to_records()
+        assert len(agg) == 4 and "ref_diff_mean" in agg.dtype.names, agg.dtype.names
+
     PD = pd_law(dobibs)
 
     @check("a Python PD flies the figure-8 (sampled loop): inputs, command and log are the trace's")
