@@ -64,14 +64,17 @@ endif()
 configure_file(src/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONLY)
 
 # Core: model, controllers, references, wind, sensors, metrics. Eigen only.
-# Every law in src/core/controllers/ is built (adding one needs no edit here).
+# Every law in src/core/controllers/ and wind model in src/core/wind/ is built (adding one
+# needs no edit here).
 file(GLOB DOBIBS_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/controllers/*.cpp)
+file(GLOB DOBIBS_WIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/wind/*.cpp)
 add_library(dobibs_core
   src/core/trajectory.cpp
   src/core/channels.cpp
   src/core/dobibs_controller.cpp
   src/core/controller_registry.cpp
   ${DOBIBS_CONTROLLER_SOURCES}
+  ${DOBIBS_WIND_SOURCES}
   src/core/plant.cpp
   src/core/wind.cpp
   src/core/turbulence.cpp
@@ -147,6 +150,7 @@ add_library(dobibs_cli
   src/cli/sweep.cpp
   src/cli/sweep_dir.cpp
   src/cli/sweep_slurm.cpp
+  src/cli/slurm_script.cpp
   src/cli/merge.cpp)
 target_link_libraries(dobibs_cli PUBLIC dobibs_io Threads::Threads)
 target_compile_definitions(dobibs_cli PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
@@ -157,7 +161,8 @@ target_link_libraries(dobibs-sim PRIVATE dobibs_cli CLI11::CLI11)
 target_compile_options(dobibs-sim PRIVATE ${DOBIBS_WARNINGS})
 install(TARGETS dobibs-sim RUNTIME DESTINATION bin)
 install(DIRECTORY configs/ DESTINATION share/dobibs-sim/configs)
-install(FILES scripts/slurm/sweep.sbatch.in DESTINATION share/dobibs-sim/slurm)
+install(FILES scripts/slurm/sweep.sbatch.in scripts/slurm/merge.sbatch.in scripts/slurm/submit.sh.in
+        DESTINATION share/dobibs-sim/slurm)
 
 if(DOBIBS_PYTHON)
   set(PYBIND11_FINDPYTHON ON)
