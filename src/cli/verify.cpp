@@ -1,6 +1,7 @@
 #include "dobibs/sim/verify.hpp"
 
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
 #include "dobibs/cli/commands.hpp"
@@ -30,6 +31,44 @@ namespace {
 
 }  // namespace
 
+Scenario verify_setting(const Scenario* loaded, const std::vector<std::string>& overrides,
+                        std::optional<double> duration) {
+  Scenario s;
+  if (!loaded) {
+    s = with_overrides(verification_scenario(), overrides);
+  } else {
+    // The theorem's setting, whatever the file says: continuous control, ideal actuators, exact
+    // sensors, no wind, a constant d_f (the file's, or the default one).
+    s = *loaded;
+    const Scenario v = verification_scenario();
+    s.controller.mode = v.controller.mode;
+    s.actuator.model = v.actuator.model;
+    s.sensors = v.sensors;
+    s.wind = v.wind;
+    if (!std::holds_alternative<ConstantForce>(s.disturbance.model)) s.disturbance = v.disturbance;
+    s.limits.ground_z.reset();
+  }
+  if (!controller_entry(s.controller.type).error_system)
+    refuse_law(controller_entry(s.controller.type).name, "");
+  if (duration) {
+    if (!(*duration > 0.0) || *duration > 1e4)
+      throw ConfigError("--duration: expected a number of seconds in (0, 1e4]");
+    s.duration = *duration;
+  }
+  s.metrics.window_start = 0.0;
+  s.metrics.window_end.reset();
+  check_scenario(s);  // the theorem's setting is built in code: validate it like a file
+  return s;
+}
+
+bool verify_passed(const std::vector<VerifyReport>& reports) {
+  bool pass = true;
+  for (const auto& r : reports)
+    pass = pass && r.status == "ok" && r.max_rel_residual < 1e-6 && r.V5_nonincreasing &&
+           r.max_decay_error < 1e-6;
+  return pass;
+}
+
 int cmd_verify(const VerifyOptions& o) {
   // A --set of the law is looked at first: the theorem's setting (continuous control) would
   // reject a discrete law with a message about the mode instead.
@@ -41,32 +80,14 @@ int cmd_verify(const VerifyOptions& o) {
     if (const ControllerEntry* e = find_controller(v.scalar); e && !e->error_system)
       refuse_law(e->name, "--set ");
   }
-  Scenario s;
-  if (o.config.empty()) {
-    s = with_overrides(verification_scenario(), o.overrides);
-  } else {
-    // The theorem's setting, whatever the file says: continuous control, ideal actuators, exact
-    // sensors, no wind, a constant d_f (the file's, or the default one).
-    s = load_scenario(o.config, o.overrides);
-    const Scenario v = verification_scenario();
-    s.controller.mode = v.controller.mode;
-    s.actuator.model = v.actuator.model;
-    s.sensors = v.sensors;
-    s.wind = v.wind;
-    if (!std::holds_alternative<ConstantForce>(s.disturbance.model)) s.disturbance = v.disturbance;
-    s.limits.ground_z.reset();
+  std::optional<Scenario> loaded;
+  if (!o.config.empty()) {
+    loaded = load_scenario(o.config, o.overrides);
+    if (!controller_entry(loaded->controller.type).error_system)
+      refuse_law(controller_entry(loaded->controller.type).name, o.config + ": ");
   }
-  if (!controller_entry(s.controller.type).error_system)
-    refuse_law(controller_entry(s.controller.type).name, o.config.empty() ? "" : o.config + ": ");
-  if (o.duration) {
-    if (!(*o.duration > 0.0) || *o.duration > 1e4)
-      throw ConfigError("--duration: expected a number of seconds in (0, 1e4]");
-    s.duration = *o.duration;
-  }
+  const Scenario s = verify_setting(loaded ? &*loaded : nullptr, o.overrides, o.duration);
   if (!o.json.empty()) check_output_path(o.json);  // before the work, after every input
-  s.metrics.window_start = 0.0;
-  s.metrics.window_end.reset();
-  check_scenario(s);  // the theorem's setting is built in code: validate it like a file
   const Vec3 d_f = std::get<ConstantForce>(s.disturbance.model).force;
   std::printf(
       "Closed-loop error system check (Theorem 1, errata): continuous control, ideal "
@@ -75,10 +96,7 @@ int cmd_verify(const VerifyOptions& o) {
   const auto reports = verify_error_dynamics(s);
   const std::string table = format_verify_reports(reports);
   std::fputs(table.c_str(), stdout);
-  bool pass = true;
-  for (const auto& r : reports)
-    pass = pass && r.status == "ok" && r.max_rel_residual < 1e-6 && r.V5_nonincreasing &&
-           r.max_decay_error < 1e-6;
+  const bool pass = verify_passed(reports);
   std::printf("\n%s\n", pass ? "PASS: the error states obey the corrected error system."
                              : "FAIL: see the table above.");
   if (!o.json.empty()) {

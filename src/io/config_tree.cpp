@@ -100,7 +100,10 @@ std::string include_chain(const std::vector<std::string>& stack, size_t keep) {
   return chain;
 }
 
-ConfigNode load_tree_impl(const std::string& path, IncludeBudget& budget) {
+// `text_in`, when set, is the document's text (path only names it; includes resolve against
+// the current directory when the path has no directory part).
+ConfigNode load_tree_impl(const std::string& path, IncludeBudget& budget,
+                          const std::string* text_in = nullptr) {
   auto& stack = budget.stack;
   std::error_code ec;
   const fs::path canon = fs::weakly_canonical(fs::absolute(path), ec);
@@ -112,7 +115,7 @@ ConfigNode load_tree_impl(const std::string& path, IncludeBudget& budget) {
                       std::to_string(kMaxIncludeDepth) + " files (limit; " +
                       include_chain(stack, 2) + key + ")");
   check_interrupt("loading the configuration");
-  std::string text = read_text_file(path);
+  std::string text = text_in ? *text_in : read_text_file(path);
   budget.bytes += text.size();
   if (++budget.files > kMaxIncludedFiles || budget.bytes > kMaxIncludedBytes)
     throw ConfigError(
@@ -183,6 +186,11 @@ ConfigNode load_tree_section(const std::string& path) { return load_tree(path); 
 ConfigNode load_tree(const std::string& path) {
   IncludeBudget budget;
   return load_tree_impl(path, budget);
+}
+
+ConfigNode load_tree_text(const std::string& text, const std::string& name) {
+  IncludeBudget budget;
+  return load_tree_impl(name, budget, &text);
 }
 
 namespace {

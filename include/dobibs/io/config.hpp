@@ -62,6 +62,10 @@ ConfigNode load_tree(const std::string& path);
 /// The memory a tree holds [bytes, approximate: nodes, keys and scalars], for limits on how many
 /// trees a command keeps (a sweep's scenarios).
 std::size_t tree_bytes(const ConfigNode& n);
+/// A document given as text (e.g. from Python), parsed as load_tree parses a file; `name`
+/// (e.g. "<string>") is used in messages, and `base:` and section files resolve against the
+/// current directory.
+ConfigNode load_tree_text(const std::string& text, const std::string& name);
 /// A file's text; ConfigError naming the file when it is missing or unreadable.
 /// Only regular files are read (a FIFO or device fails without blocking), at most 1 MiB.
 std::string read_text_file(const std::string& path);
