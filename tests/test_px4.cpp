@@ -93,6 +93,43 @@ TEST(Px4Allocation, DesaturationKeepsRotorsInRangeWithRollPitchPriority) {
   EXPECT_EQ(clip.saturation[0], 1);
 }
 
+// Hand cases worked through PX4's airmode-off sequential desaturation (MultirotorMixer::
+// mix_airmode_disabled / mix_yaw; ControlAllocationSequentialDesaturation::mixAirmodeDisabled /
+// mixYaw do the same): on this frame one unit of yaw moves each rotor by +-1 and one unit of
+// roll by +-1/sqrt(2).
+TEST(Px4Allocation, HandCasesFromPx4sDesaturation) {
+  const auto c = make();
+  // Collective 0.9, yaw 0.3: rotors 1.2 / 0.6; yaw is cut only to the 15 % headroom (1.15,
+  // yaw 0.25), then the collective is lowered by 0.15 to bring the top pair to 1:
+  // rotors {1, 1, 0.5, 0.5}, collective 0.75, yaw 0.25 (without the headroom: 0.9 / 0.1).
+  const Px4Allocation a = c.allocate(0.9, Vec3(0.0, 0.0, 0.3));
+  EXPECT_NEAR(a.thrust, 0.75, 1e-12);
+  EXPECT_NEAR(a.torque.z(), 0.25, 1e-12);
+  EXPECT_NEAR(a.torque.head<2>().norm(), 0.0, 1e-12);
+  Vec4 sorted = a.motors;
+  std::sort(sorted.begin(), sorted.end());
+  EXPECT_NEAR((sorted - Vec4(0.5, 0.5, 1.0, 1.0)).norm(), 0.0, 1e-12);
+  EXPECT_EQ(a.saturation[2], 1);
+  // Collective 0.9, roll 1: rotors 0.9 +- 0.7071 = 1.6071 / 0.1929. Collective step: the full
+  // shift lowers it by 0.6071 (rotors 1 / -0.4142), the unguarded half-shift raises it again
+  // by 0.2071 (1.2071 / -0.2071, centred); roll step: roll cut to 1/sqrt(2), rotors 1 / 0:
+  // collective 0.5, roll 0.7071. (Guarding the half-shift too gives collective 0.2929, roll
+  // 0.4142: the collective drops below the bottom rotor's need and roll pays for it.)
+  const Px4Allocation r = c.allocate(0.9, Vec3(1.0, 0.0, 0.0));
+  EXPECT_NEAR(r.thrust, 0.5, 1e-12);
+  EXPECT_NEAR(r.torque.x(), 1.0 / std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(r.motors.minCoeff(), 0.0, 1e-12);
+  EXPECT_NEAR(r.motors.maxCoeff(), 1.0, 1e-12);
+  EXPECT_EQ(r.saturation[0], 1);
+  // A first collective shift that would raise the collective is skipped, half-shift and all:
+  // collective 0.05 with roll 0.2 (rotors 0.05 +- 0.1414) keeps its collective, roll is cut to
+  // 0.05 sqrt(2) so the low rotors sit at 0.
+  const Px4Allocation lo = c.allocate(0.05, Vec3(0.2, 0.0, 0.0));
+  EXPECT_NEAR(lo.thrust, 0.05, 1e-12);
+  EXPECT_NEAR(lo.torque.x(), 0.05 * std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(lo.motors.minCoeff(), 0.0, 1e-12);
+}
+
 // Large position errors in every direction: the thrust vector respects the tilt limit, the
 // collective limits and keeps the horizontal margin at full vertical demand.
 TEST(Px4ThrustVector, TiltAndCollectiveLimitsHold) {

@@ -12,6 +12,10 @@ namespace dobibs {
 namespace {
 
 constexpr double kDeg = M_PI / 180.0;
+/// How far above full thrust PX4 lets yaw push a rotor before yaw is reduced (the rotors are
+/// then brought back by lowering the collective): 15 % of the output range, PX4's
+/// MultirotorMixer::mix_yaw and ControlAllocationSequentialDesaturation::mixYaw.
+constexpr double kYawMargin = 0.15;
 
 /// First-order low-pass coefficient for a sample period h and a cutoff f_c [Hz] (0: no filter).
 double lowpass_alpha(double h, double f_c) {
@@ -43,17 +47,18 @@ Vec3 limit_tilt(const Vec3& z, double tilt) {
   return Vec3(std::sin(tilt) * u.x(), std::sin(tilt) * u.y(), std::cos(tilt));
 }
 
-/// The shift k along the column v that brings the rotors m back into [0, 1] as far as one shift
-/// can: the sum of the most negative and the most positive per-rotor correction.
-double desaturation_gain(const Vec4& v, const Vec4& m) {
+/// The shift k along the column v that brings the rotors m back into [lo, hi] as far as one
+/// shift can: the sum of the most negative and the most positive per-rotor correction (PX4's
+/// desaturation gain; a rotor v does not move is skipped).
+double desaturation_gain(const Vec4& v, const Vec4& m, double lo, double hi) {
   double k_min = 0.0, k_max = 0.0;
   for (int i = 0; i < 4; ++i) {
     if (std::abs(v[i]) < 1e-9) continue;
     double k = 0.0;
-    if (m[i] < 0.0)
-      k = -m[i] / v[i];
-    else if (m[i] > 1.0)
-      k = (1.0 - m[i]) / v[i];
+    if (m[i] < lo)
+      k = (lo - m[i]) / v[i];
+    else if (m[i] > hi)
+      k = (hi - m[i]) / v[i];
     else
       continue;
     k_min = std::min(k_min, k);
@@ -62,14 +67,15 @@ double desaturation_gain(const Vec4& v, const Vec4& m) {
   return k_min + k_max;
 }
 
-/// Shift m along v to desaturate (twice: the full shift, then half the remaining one, which
-/// balances a saturation at both ends); `reduce_only` forbids raising along v.
-void desaturate_along(const Vec4& v, bool reduce_only, Vec4& m) {
-  for (double share : {1.0, 0.5}) {
-    double k = desaturation_gain(v, m);
-    if (reduce_only) k = std::min(k, 0.0);
-    m += share * k * v;
-  }
+/// Shift m along v to desaturate into [lo, hi], as PX4's sequential desaturation does: the full
+/// shift, then half the shift that remains (non-zero only when the rotors span more than
+/// hi - lo, where it centres the violation). With `reduce_only` a first shift that would raise
+/// along v is skipped together with the second; the second half-shift itself is not guarded.
+void desaturate_along(const Vec4& v, bool reduce_only, Vec4& m, double lo = 0.0, double hi = 1.0) {
+  const double k1 = desaturation_gain(v, m, lo, hi);
+  if (reduce_only && k1 > 0.0) return;
+  m += k1 * v;
+  m += 0.5 * desaturation_gain(v, m, lo, hi) * v;
 }
 
 }  // namespace
@@ -290,14 +296,16 @@ Px4Allocation Px4Controller::allocate(double thrust, const Vec3& torque) const {
   Px4Allocation a;
   Vec4 m;
   if (p_.desaturate) {
-    // Airmode off: mix without yaw; the collective may only be lowered to make room, then roll
-    // and pitch are reduced; yaw is mixed last and gives way first.
+    // Airmode off, in PX4's order: mix without yaw; the collective may only be lowered to make
+    // room, then roll and pitch are reduced; yaw is mixed last and reduced until the rotors fit
+    // [0, 1 + kYawMargin] (yaw keeps some authority at full thrust), and the collective is then
+    // lowered to bring the rotors back into [0, 1].
     m = mix_ * Vec4(thrust, torque.x(), torque.y(), 0.0);
     desaturate_along(mix_.col(0), true, m);
     desaturate_along(mix_.col(1), false, m);
     desaturate_along(mix_.col(2), false, m);
     m += mix_.col(3) * torque.z();
-    desaturate_along(mix_.col(3), false, m);
+    desaturate_along(mix_.col(3), false, m, 0.0, 1.0 + kYawMargin);
     desaturate_along(mix_.col(0), true, m);
   } else {
     m = mix_ * Vec4(thrust, torque.x(), torque.y(), torque.z());
