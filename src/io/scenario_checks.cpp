@@ -209,6 +209,10 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
                 "backstepping law: expected controller.type bs, dob_bs, ibs or dob_ibs, or "
                 "sitl.code.enabled: false to fly " +
                     std::string(to_string(s.controller.type)) + " in the replica's pipeline");
+  if (s.metrics.error == MetricsParams::Error::kEstimate && !s.sitl.enabled)
+    cross_error(loc, "metrics.error",
+                "the estimate error p^ - p_d is what the SITL replica's law is fed: expected "
+                "truth, or sitl.enabled: true");
   if (s.sitl.enabled && s.actuator.model != ActuatorParams::Model::kRotors)
     cross_error(loc, "sitl.enabled",
                 "the SITL replica drives rotors: expected actuator.model: rotors");

@@ -197,6 +197,9 @@ void visit(V& v, ControllerModel& p) {
   v("gravity", p.gravity, range(0.0, 100.0));
 }
 // Per-law sections (controller.<entry.section>): one visit per law's parameter struct.
+const Names<Se3Params::Allocation> kSe3Allocations = {
+    {"thrust_priority", Se3Params::Allocation::kThrustPriority},
+    {"plant", Se3Params::Allocation::kPlant}};
 template <class V>
 void visit(V& v, Se3Params& p) {
   v("k_x", p.k_x, positive());
@@ -204,6 +207,10 @@ void visit(V& v, Se3Params& p) {
   v("k_R", p.k_R, positive());
   v("k_Omega", p.k_Omega, positive());
   v("psi_d", p.psi_d, range(-M_PI, M_PI));
+  v("min_collective", p.min_collective, nonneg());
+  v.choice("allocation", p.allocation, kSe3Allocations);
+  v("rotor_thrust_max", p.rotor_thrust_max, positive());
+  v("rotor_torque_max", p.rotor_torque_max, positive());
 }
 const Names<Px4Params::VelocityOutput> kPx4VelocityOutputs = {
     {"acceleration", Px4Params::VelocityOutput::kAcceleration},
@@ -381,10 +388,13 @@ void visit(V& v, LimitsParams& p) {
   v("max_position_error", p.max_position_error, positive());
   v("max_work", p.max_work, range(1.0, 1e18));
 }
+const Names<MetricsParams::Error> kMetricErrors = {{"truth", MetricsParams::Error::kTruth},
+                                                   {"estimate", MetricsParams::Error::kEstimate}};
 template <class V>
 void visit(V& v, MetricsParams& p) {
   v("window_start", p.window_start, nonneg());
   v("window_end", p.window_end, positive());
+  v.choice("error", p.error, kMetricErrors);
 }
 
 // A section whose `type` picks one alternative of a std::variant (config.hpp: VariantSection).

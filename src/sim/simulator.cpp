@@ -61,7 +61,8 @@ class Run {
         n_(n_plant_ + loop_->integrated_size()),
         metrics_(sc.metrics.window_start, sc.metrics.window_end.value_or(sc.duration),
                  sc.actuator.model == ActuatorParams::Model::kRotors ? sc.actuator.max_rotor_thrust
-                                                                     : 0.0),
+                                                                     : 0.0,
+                 sc.metrics.error == MetricsParams::Error::kEstimate),
         solver_(make_integrator(n_, sc.integrator, &Run::rhs, this,
                                 kPlantRoots + loop_->root_count(), &Run::roots,
                                 absolute_tolerances())) {
@@ -186,6 +187,7 @@ void Run::record(double t, const double* y) {
   s.state = {y, static_cast<size_t>(n_)};
   s.command = {};
   s.plant = {};
+  s.estimate_error = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
   loop_->sample(t, s.state, s.wind, s);
   metrics_.on_sample(s);
   if (sink_) sink_->on_sample(s);

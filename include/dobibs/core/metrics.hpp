@@ -20,19 +20,28 @@ struct RunMetrics {
       std::numeric_limits<double>::quiet_NaN();  ///< share of window samples with a rotor at 0 or
                                                  ///< T_max
   long samples = 0;                              ///< samples in the window
+  /// RMSE of ||p - p_d|| (truth) and of ||p^ - p_d|| (what the law was fed; NaN where the loop
+  /// has no estimate) over the window [m]; rmse is one of them (metrics.error).
+  double rmse_truth = std::numeric_limits<double>::quiet_NaN();
+  double rmse_estimate = std::numeric_limits<double>::quiet_NaN();
 };
 
 class MetricsAccumulator final : public SampleSink {
  public:
   /// Throws std::invalid_argument for a NaN window bound or a negative rotor thrust limit
   /// (0: no saturation count). A window with start > end collects nothing (NaN metrics).
-  MetricsAccumulator(double window_start, double window_end, double max_rotor_thrust);
+  /// `estimate`: rmse, rmse_axis and max_error are of p^ - p_d (metrics.error: estimate).
+  MetricsAccumulator(double window_start, double window_end, double max_rotor_thrust,
+                     bool estimate = false);
   void on_sample(const TraceSample& s) override;
   RunMetrics result() const;
 
  private:
   double a_, b_, fmax_;
-  long n_ = 0, nsat_ = 0;
+  bool estimate_;
+  long n_ = 0, nsat_ = 0, n_est_ = 0;
+  double se_truth_ = 0.0, se_est_ = 0.0, emax_est_ = 0.0;
+  Vec3 se_axis_est_ = Vec3::Zero();
   double se_ = 0.0, u2_ = 0.0, tau2_ = 0.0, emax_ = 0.0;
   Vec3 se_axis_ = Vec3::Zero();
 };

@@ -299,6 +299,12 @@ struct LimitsParams {
 struct MetricsParams {
   double window_start = 20.0;        ///< steady-state RMSE window [s]
   std::optional<double> window_end;  ///< default: the end of the run
+  /// Which position error the RMSE is of: `truth` p - p_d (the vehicle against its reference)
+  /// or `estimate` p^ - p_d (what the law was fed against its reference, as the authors'
+  /// module logged it; TraceSample::estimate_error). Both are always reported where the loop
+  /// has an estimate (RunMetrics::rmse_truth, rmse_estimate); this picks RunMetrics::rmse.
+  enum class Error { kTruth, kEstimate };
+  Error error = Error::kTruth;
 };
 
 struct Scenario {

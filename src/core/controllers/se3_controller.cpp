@@ -19,8 +19,11 @@ void unit_vector_derivatives(const Vec3& a, const Vec3& a_dot, const Vec3& a_ddo
 
 Vec3 vee(const Mat3& S) { return Vec3(S(2, 1), S(0, 2), S(1, 0)); }
 
-Se3Controller::Se3Controller(const Se3Params& p, const RigidBodyModel& model)
-    : p_(p), model_(model), b1d_(std::cos(p.psi_d), std::sin(p.psi_d), 0.0) {
+Se3Controller::Se3Controller(const Se3Params& p, const RigidBodyModel& model, double arm_length)
+    : p_(p),
+      model_(model),
+      b1d_(std::cos(p.psi_d), std::sin(p.psi_d), 0.0),
+      mixer_(arm_length, p.rotor_torque_max / p.rotor_thrust_max) {
   e_x_ = log_.add<3>("e_x", "m", "position error x - x_d in N");
   e_v_ = log_.add<3>("e_v", "m/s", "velocity error v - x_d' in N");
   e_R_ = log_.add<3>("e_R", "1", "attitude error 1/2 (R_c^T R - R^T R_c)^v");
@@ -42,10 +45,13 @@ void Se3Controller::translational(const Measurement& y, const ReferenceSample& r
   t.e_v = y.v - ref.d[1];
   t.A = -kx.cwiseProduct(t.e_x) - kv.cwiseProduct(t.e_v) - m * g * kN3 + m * ref.d[2];
   t.f = -t.A.dot(b3);
+  // The collective floor: past it f is held, so f' = 0 (and e_a below sees the floored f).
+  t.floored = p_.min_collective > 0.0 && t.f < p_.min_collective;  // 0: no floor
+  if (t.floored) t.f = p_.min_collective;
   // Along the model (no disturbance): e_v' = e_a = g e3 - (f/m) b3 - x_d''.
   t.e_a = g * kN3 - (t.f / m) * b3 - ref.d[2];
   t.A_dot = -kx.cwiseProduct(t.e_v) - kv.cwiseProduct(t.e_a) + m * ref.d[3];
-  t.f_dot = -t.A_dot.dot(b3) - t.A.dot(b3_dot);
+  t.f_dot = t.floored ? 0.0 : -t.A_dot.dot(b3) - t.A.dot(b3_dot);
   t.e_a_dot = -(t.f_dot / m) * b3 - (t.f / m) * b3_dot - ref.d[3];
   t.A_ddot = -kx.cwiseProduct(t.e_a) - kv.cwiseProduct(t.e_a_dot) + m * ref.d[4];
 }
@@ -84,6 +90,32 @@ void Se3Controller::rotational(const Measurement& y, Se3Terms& t) const {
         J.cwiseProduct(skew(W) * RtRc * t.Omega_c - RtRc * t.Omega_c_dot);
 }
 
+void Se3Controller::allocate(const Se3Terms& t, ControlCommand& cmd) const {
+  if (p_.allocation == Se3Params::Allocation::kPlant) {
+    cmd.thrust = t.f;
+    cmd.torque = t.M;
+    return;
+  }
+  // At the top the collective gives way to roll/pitch (as PX4's mixer lowers it): a rotor that
+  // roll/pitch would push past full thrust lowers the collective by its excess. Then thrust
+  // priority: the (lowered) collective is kept, roll/pitch are scaled to fit, yaw gives way.
+  // Where that leaves the lowest rotor below zero too, the collective stops where the roll/pitch
+  // spread is centred in [0, f_max] (PX4's half-step), and never rises above f.
+  const double f_max = p_.rotor_thrust_max;
+  const Vec4 d = mixer_.allocate(0.0, Vec3(t.M.x(), t.M.y(), 0.0));  // roll/pitch per rotor
+  double per_rotor = t.f / 4.0;
+  const double excess = per_rotor + d.maxCoeff() - f_max;
+  if (excess > 0.0) {
+    const double lowered = per_rotor - excess;
+    const double centred = 0.5 * (f_max - d.maxCoeff() - d.minCoeff());
+    per_rotor =
+        lowered + d.minCoeff() < 0.0 ? std::min(per_rotor, std::max(lowered, centred)) : lowered;
+  }
+  const Vec4 w = mixer_.wrench(mixer_.allocate_thrust_priority(4.0 * per_rotor, t.M, f_max));
+  cmd.thrust = w[0];
+  cmd.torque = w.tail<3>();
+}
+
 bool Se3Controller::terms(const Measurement& y, const ReferenceSample& ref, Se3Terms& t) const {
   translational(y, ref, t);
   if (!commanded_attitude(t)) return false;
@@ -103,8 +135,7 @@ ControllerStatus Se3Controller::evaluate(double, const Measurement& y, const Ref
     if (log) log->set_all_zero();
     return finite ? ControllerStatus::kGuardViolated : ControllerStatus::kNonFiniteInput;
   }
-  cmd.thrust = t.f;
-  cmd.torque = t.M;
+  allocate(t, cmd);
   if (log) {
     log->set(e_x_, t.e_x);
     log->set(e_v_, t.e_v);
@@ -119,7 +150,7 @@ ControllerStatus Se3Controller::evaluate(double, const Measurement& y, const Ref
 
 std::unique_ptr<Controller> make_se3_controller(const ControllerParams& p,
                                                 const VehicleParams& plant) {
-  return std::make_unique<Se3Controller>(p.se3(), resolve_model(p, plant));
+  return std::make_unique<Se3Controller>(p.se3(), resolve_model(p, plant), plant.arm_length);
 }
 
 }  // namespace dobibs

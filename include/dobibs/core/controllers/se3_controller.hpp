@@ -10,10 +10,19 @@
 // A, A', A'': A' and A'' use the model-predicted acceleration error e_a = g e3 - (f/m) b3 - x_d''
 // (no disturbance term: the law has no estimate of it), b3' = R Omega^ e3 with the measured
 // Omega, and the reference's jerk and snap. The heading is constant (b1d' = b1d'' = 0): the
-// references here carry no yaw. The law is stateless; it has no saturation (the mixer clips).
+// references here carry no yaw. The law is stateless.
+// Two additions for flying it on rotors (Se3Params): a floor on the collective,
+// f = max(-A . R e3, min_collective) (then f' = 0 and e_a uses the floored f), so the rotors keep
+// torque authority when the body is tilted past 90 deg from b3c; and, by default, its own
+// allocation, so the command is a wrench its rotors can deliver: where roll/pitch would push a
+// rotor past full thrust the collective is lowered by that excess (attitude first at the top,
+// as PX4's mixer does; thrust priority alone kept a saturated collective and lost all torque
+// while falling), then Mixer::allocate_thrust_priority keeps that collective, scales
+// roll/pitch to fit and lets yaw give way.
 #pragma once
 
 #include "dobibs/core/controller.hpp"
+#include "dobibs/core/plant.hpp"
 
 namespace dobibs {
 
@@ -23,6 +32,7 @@ struct Se3Terms {
   double f = 0.0, f_dot = 0.0;
   Mat3 R_c, R_c_dot, R_c_ddot;
   Vec3 Omega_c, Omega_c_dot, e_R, e_Omega, M;
+  bool floored = false;  ///< f was raised to min_collective (f' = 0)
 };
 
 /// The unit vector u = a/|a| and its first two time derivatives, given a, a', a''.
@@ -33,7 +43,8 @@ Vec3 vee(const Mat3& S);
 
 class Se3Controller final : public Controller {
  public:
-  Se3Controller(const Se3Params& p, const RigidBodyModel& model);
+  /// arm_length [m]: the x frame of the law's own allocation (Se3Params::allocation).
+  Se3Controller(const Se3Params& p, const RigidBodyModel& model, double arm_length);
 
   std::string name() const override { return "SE3"; }
   void initial_state(double, const Measurement&, std::span<double>) const override {}
@@ -51,10 +62,13 @@ class Se3Controller final : public Controller {
   bool commanded_attitude(Se3Terms& t) const;
   /// Attitude loop: e_R, e_Omega, M.
   void rotational(const Measurement& y, Se3Terms& t) const;
+  /// The wrench (f, M) the law's rotors deliver (Se3Params::allocation), or (f, M) unchanged.
+  void allocate(const Se3Terms& t, ControlCommand& cmd) const;
 
   Se3Params p_;
   RigidBodyModel model_;
   Vec3 b1d_;
+  Mixer mixer_;
   ChannelId<3> e_x_, e_v_, e_R_, e_Omega_, Omega_c_, Omega_c_dot_;
   ChannelId<1> f_;
 };

@@ -12,6 +12,20 @@ struct Se3Params {
   Vec3 k_R = Vec3::Constant(3.22);      ///< attitude gain [N m], per B axis
   Vec3 k_Omega = Vec3::Constant(0.93);  ///< body-rate gain [N m s/rad], per B axis
   double psi_d = 0.0;                   ///< desired heading: b1d = [cos psi_d, sin psi_d, 0] [rad]
+  /// Lowest collective the law commands, f = max(-A . R e3, min_collective) [N]. Lee's f goes
+  /// to zero and negative once the body is tilted past 90 deg from b3c, and rotors that cannot
+  /// push leave no torque to turn back; flown stacks keep a floor (PX4's MPC_THR_MIN = 0.12 of
+  /// full thrust: 0.12 x 31 N = 3.72 N on this vehicle). 0 turns the floor off.
+  double min_collective = 3.72;
+  /// Who turns (f, M) into rotor thrusts. `thrust_priority` (default): the law allocates on its
+  /// own rotor model (below) with Mixer::allocate_thrust_priority (collective first, then
+  /// roll/pitch scaled to fit, yaw gives way) and commands the wrench those rotors deliver, as
+  /// a flight stack's mixer does; `plant`: the law's (f, M) go to the plant's
+  /// actuator.allocation unchanged (Lee's law as written).
+  enum class Allocation { kThrustPriority, kPlant };
+  Allocation allocation = Allocation::kThrustPriority;
+  double rotor_thrust_max = 7.75;  ///< the law's rotor model: full thrust per rotor [N]
+  double rotor_torque_max = 0.05;  ///< reaction torque at full thrust [N m]
 };
 
 }  // namespace dobibs
