@@ -305,7 +305,25 @@ class Checker:
         for path, (cols, units) in channels.items():
             data[path] = self.check_dataset(path, cols, units, n)
 
-        known = set(DATASETS) | set(REFERENCE_DERIVATIVES) | set(GROUPS) | set(channels)
+        # /loop (optional: the SITL replica's loop): what the controller saw and the estimators'
+        # internals, as the loop declares them; NaN marks "not yet" (before the first loop,
+        # the first GPS fusion), so only the layout is checked.
+        loop = {}
+        loop_group = self.f.get("/loop")
+        if isinstance(loop_group, h5py.Group):
+            loop["/loop"] = None
+            for name, obj in loop_group.items():
+                path = "/loop/" + name
+                if not isinstance(obj, h5py.Dataset):
+                    continue
+                if obj.ndim not in (1, 2) or obj.shape[0] != n:
+                    self.error(f"{path} has shape {obj.shape}, expected N = {n} rows")
+                for attr in ("units", "description"):
+                    if attr not in obj.attrs:
+                        self.error(f"{path} has no '{attr}' attribute")
+                loop[path] = None
+        known = (set(DATASETS) | set(REFERENCE_DERIVATIVES) | set(GROUPS) | set(channels) |
+                 set(loop))
         extra = []
         self.f.visit(lambda name: extra.append("/" + name) if "/" + name not in known else None)
         for path in extra:

@@ -14,6 +14,9 @@ layout `dobibs-trace`, docs/hdf5-layout.md) and writes, each as PNG and PDF, int
   fig6_dobibs_disturbance_estimate   DOB-IBS: d_hat components, with the true d_f dashed
   fig7_dobibs_euler                  DOB-IBS: roll, pitch, yaw
   fig8_dobibs_inputs                 DOB-IBS: thrust u, torques tau, per-rotor thrusts
+  fig_estimate_lag                   DOB-IBS, SITL replica traces only (/loop): the position the
+                                     law was fed against the truth, and the lag that best aligns
+                                     them (argmin over tau of the RMS of p^(t) - p(t - tau))
 
 Frames: N is north-east-down. Fig. 3 is a map view: east (y) to the right, north (x) up.
 
@@ -317,6 +320,73 @@ class Figures:
         fig.tight_layout()
         self.save(fig, "fig8_dobibs_inputs")
 
+    # What the controller saw (SITL replica traces) ---------------------------------------
+    def fig_estimate(self, tr):
+        if "loop/seen_position" not in tr:
+            return False
+        plt = self.plt
+        t = tr["time"]
+        p, pe, pd = tr["state/position"], tr["loop/seen_position"], tr["reference/position"]
+        te = self.t_end(tr)
+        win = (t >= self.window_start) & (t <= te)
+        lag, rms_lag, rms0 = estimate_lag(t[win], pe[win], p[win])
+        fig, axs = plt.subplots(3, 1, figsize=(9.0, 8.0), sharex=True)
+        t0 = self.window_start
+        show = (t >= t0) & (t <= min(te, t0 + 12.0))
+        for k, ax in enumerate(axs[:2]):
+            ax.plot(t[show], pd[show, k], "k--", lw=0.9, label="reference $p_d$")
+            ax.plot(t[show], p[show, k], color=AXIS_COLORS[k], lw=1.2, label="truth $p$")
+            ax.plot(t[show], pe[show, k], color="#ff7f0e", lw=1.0,
+                    label="fed to the law $\\hat p$ (LPE)")
+            ax.set_ylabel(f"{AXES[k]} [m]")
+            legend_right(ax, fontsize=7)
+        ax = axs[2]
+        for k in range(3):
+            ax.plot(t[show], pe[show, k] - p[show, k], color=AXIS_COLORS[k], lw=0.9,
+                    label=f"$\\hat p - p$, {AXES[k]}")
+        ax.axhline(0, color="k", lw=0.5)
+        ax.set_ylabel("estimate − truth [m]")
+        ax.set_xlabel("time t [s]")
+        ax.text(0.005, 0.97,
+                f"over [{t0:g}, {te:g}] s: the estimate lags the truth by {lag:.3f} s "
+                f"(RMS of $\\hat p(t) - p(t - \\tau)$: {rms_lag * 100:.1f} cm at "
+                f"$\\tau$ = {lag:.3f} s, {rms0 * 100:.1f} cm at 0)",
+                transform=ax.transAxes, fontsize=8, va="top",
+                bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
+        legend_right(ax, fontsize=7)
+        fig.suptitle(f"{FOCUS}: the position the law was fed against the truth "
+                     f"(first 12 s of the window){status_note(tr)}\n{self.where}", fontsize=10)
+        fig.tight_layout()
+        self.save(fig, "fig_estimate_lag")
+        print(f"estimate lag {lag:.3f} s (rms {rms_lag:.4f} m at the lag, {rms0:.4f} m at 0)",
+              file=sys.stderr)
+        return True
+
+
+def estimate_lag(t, est, truth, max_lag=0.5):
+    """The shift tau in [-max_lag, max_lag] [s] (output-sample resolution) minimising the RMS of
+    est(t) - truth(t - tau) over the samples where both are finite; positive: the estimate lags.
+    Returns (tau, rms at tau, rms at 0)."""
+    dt = float(np.median(np.diff(t)))
+    k_max = int(round(max_lag / dt))
+    best = (0.0, np.inf)
+    rms0 = np.nan
+    for k in range(-k_max, k_max + 1):
+        if k >= 0:
+            a, b = est[k:], truth[:len(truth) - k]
+        else:
+            a, b = est[:len(est) + k], truth[-k:]
+        d = a - b
+        d = d[np.isfinite(d).all(axis=1)]
+        if len(d) == 0:
+            continue
+        rms = float(np.sqrt(np.mean(np.sum(d * d, axis=1))))
+        if k == 0:
+            rms0 = rms
+        if rms < best[1]:
+            best = (k * dt, rms)
+    return best[0], best[1], rms0
+
 
 def main():
     ap = argparse.ArgumentParser(
@@ -372,6 +442,7 @@ def main():
     figs.fig6(tr)
     figs.fig7(tr)
     figs.fig8(tr)
+    figs.fig_estimate(tr)
     for p in figs.written:
         print(p)
     return 0

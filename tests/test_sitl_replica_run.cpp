@@ -2,9 +2,11 @@
 // scenario bit for bit; a run is a pure function of its seed; the integrated controller rate.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <vector>
 
 #include "dobibs/io/config.hpp"
+#include "dobibs/sim/control_loop.hpp"
 #include "dobibs/sim/simulator.hpp"
 
 using namespace dobibs;
@@ -139,4 +141,123 @@ TEST(SitlReplicaRun, AuthorsCodeNeedsABacksteppingLaw) {
   const RunResult r = run(sc, &c);
   EXPECT_TRUE(r.ok()) << r.reason;
   EXPECT_LT(r.metrics.rmse, 0.5);
+}
+
+namespace {
+
+/// The samples' truth, what the law was fed and the loop's channels, by name.
+struct Seen final : SampleSink {
+  std::vector<double> t;
+  std::vector<Vec3> p, p_hat, e_est, e_truth;
+  std::vector<double> gps_age, gps_state_age;
+  std::size_t loop_size = 0;
+  bool wants_controller_log() const override { return false; }
+  void on_sample(const TraceSample& s) override {
+    t.push_back(s.t);
+    p.push_back(s.p);
+    p_hat.push_back(Vec3(s.loop_log[0], s.loop_log[1], s.loop_log[2]));
+    e_est.push_back(s.estimate_error);
+    e_truth.push_back(s.p - s.ref.d[0]);
+    loop_size = s.loop_log.size();
+    gps_age.push_back(s.loop_log[loop_size - 2]);
+    gps_state_age.push_back(s.loop_log[loop_size - 1]);
+  }
+  /// The shift (output samples) minimising the RMS of p^(t) - p(t - shift) over t >= t0.
+  int best_lag(double t0, int max_shift) const {
+    int best = 0;
+    double best_rms = 1e300;
+    for (int k = 0; k <= max_shift; ++k) {
+      double se = 0.0;
+      int n = 0;
+      for (std::size_t i = static_cast<std::size_t>(k); i < t.size(); ++i)
+        if (t[i] >= t0) {
+          se += (p_hat[i] - p[i - static_cast<std::size_t>(k)]).squaredNorm();
+          ++n;
+        }
+      if (n > 0 && se / n < best_rms) {
+        best_rms = se / n;
+        best = k;
+      }
+    }
+    return best;
+  }
+};
+
+}  // namespace
+
+// The loop's channels are what the law was fed: seen_position is LPE's p^ and the estimate
+// error p^ - p_d; metrics.error: estimate is the RMSE of that error, truth the RMSE of p - p_d,
+// both over the same samples of the same flight (the flight itself is identical bit for bit).
+TEST(SitlReplicaRun, EstimateMetricIsWhatTheLawWasFed) {
+  const std::vector<std::string> set = {"duration=30", "metrics.window_start=20"};
+  const Scenario truth = load_scenario(kDir + "/configs/sitl/2019.yaml", set);
+  auto est_set = set;
+  est_set.push_back("metrics.error=estimate");
+  const Scenario est = load_scenario(kDir + "/configs/sitl/2019.yaml", est_set);
+  Seen a, b;
+  const RunResult ra = simulate(truth, &a), rb = simulate(est, &b);
+  ASSERT_TRUE(ra.ok()) << ra.reason;
+  ASSERT_TRUE(rb.ok()) << rb.reason;
+  EXPECT_EQ(a.p, b.p);  // the metric does not change the flight
+  std::size_t declared = 0;
+  for (const Channel& c : loop_channels(truth)) declared += static_cast<std::size_t>(c.size);
+  EXPECT_EQ(a.loop_size, declared);
+  EXPECT_EQ(declared, 44u);
+  // rmse is the chosen error's; both are reported either way.
+  EXPECT_EQ(ra.metrics.rmse, ra.metrics.rmse_truth);
+  EXPECT_EQ(rb.metrics.rmse, rb.metrics.rmse_estimate);
+  EXPECT_EQ(ra.metrics.rmse_estimate, rb.metrics.rmse_estimate);
+  EXPECT_EQ(ra.metrics.rmse_truth, rb.metrics.rmse_truth);
+  // Recomputed from the samples: the estimate error at each sample is finite after the first
+  // loop and the RMSE over [20, 30] s matches.
+  double se = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < a.t.size(); ++i)
+    if (a.t[i] >= 20.0 - 1e-9) {
+      ASSERT_TRUE(a.e_est[i].allFinite()) << a.t[i];
+      se += a.e_est[i].squaredNorm();
+      ++n;
+    }
+  EXPECT_NEAR(std::sqrt(se / n), ra.metrics.rmse_estimate, 1e-12);
+  EXPECT_NE(ra.metrics.rmse_estimate, ra.metrics.rmse_truth);
+  // Outside the replica there is no estimate: a clear error, not a NaN metric.
+  EXPECT_THROW(load_scenario(kDir + "/configs/paper/scenario.yaml", est_set), ConfigError);
+}
+
+// The docs' central claim, from the trace: 2019's GPS fixes are ~0.44 s old at LPE while LPE
+// corrects against its state saved ~0.29 s ago, so the estimate lags the vehicle (best lag of
+// p^(t) against p(t - tau) in the steady state 0.05-0.2 s; the notes' 1-D estimate ~0.12 s);
+// with the assumed delay matched the lag is much smaller.
+TEST(SitlReplicaRun, EstimateLagsTheTruthWithTheDelayMismatch) {
+  const std::vector<std::string> set = {"duration=40", "metrics.window_start=20",
+                                        "output.rate=100"};
+  Seen authors, matched;
+  ASSERT_TRUE(simulate(load_scenario(kDir + "/configs/sitl/2019.yaml", set), &authors).ok());
+  auto mset = set;
+  mset.push_back("sitl.delays=matched");
+  ASSERT_TRUE(simulate(load_scenario(kDir + "/configs/sitl/2019.yaml", mset), &matched).ok());
+  const double lag_a = 0.01 * authors.best_lag(20.0, 40);
+  const double lag_m = 0.01 * matched.best_lag(20.0, 40);
+  EXPECT_GT(lag_a, 0.05);
+  EXPECT_LT(lag_a, 0.2);
+  EXPECT_LT(lag_m, lag_a - 0.04);
+  // The ages behind it: fixes 0.41-0.48 s old at fusion, LPE's residual against a state
+  // 0.29-0.35 s old (authors) or at least the fix's mean age (matched).
+  double age = 0.0, state_a = 0.0, state_m = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < authors.t.size(); ++i)
+    if (authors.t[i] >= 20.0) {
+      age += authors.gps_age[i];
+      state_a += authors.gps_state_age[i];
+      state_m += matched.gps_state_age[i];
+      ++n;
+    }
+  age /= n;
+  state_a /= n;
+  state_m /= n;
+  EXPECT_GT(age, 0.40);
+  EXPECT_LT(age, 0.49);
+  EXPECT_GT(state_a, 0.29);
+  EXPECT_LT(state_a, 0.36);
+  EXPECT_GT(state_m, age - 0.02);
 }

@@ -16,6 +16,7 @@
 #include "dobibs/core/interrupt.hpp"
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/record_schema.hpp"
+#include "dobibs/sim/control_loop.hpp"
 #include "h5_util.hpp"
 
 namespace dobibs {
@@ -67,7 +68,25 @@ std::function<void(const TraceSample&, double*)> scalar(F f) {
   return [f](const TraceSample& s, double* row) { row[0] = f(s); };
 }
 
-std::vector<Series> trace_series(bool reference_derivatives, const std::vector<Channel>& channels) {
+/// A channel list's series under `group`, reading `values` of a sample (missing values: 0).
+void add_channels(std::vector<Series>& out, const std::string& group,
+                  const std::vector<Channel>& channels, const ControllerLog TraceSample::*values) {
+  std::size_t offset = 0;
+  for (const Channel& c : channels) {
+    out.push_back({group + c.name, c.size == 1 ? 0 : c.size, c.unit, c.description,
+                   [offset, n = c.size, values](const TraceSample& s, double* row) {
+                     const ControllerLog& v = s.*values;
+                     for (int k = 0; k < n; ++k)
+                       row[k] = offset + static_cast<std::size_t>(k) < v.size()
+                                    ? v[offset + static_cast<std::size_t>(k)]
+                                    : 0.0;
+                   }});
+    offset += static_cast<std::size_t>(c.size);
+  }
+}
+
+std::vector<Series> trace_series(bool reference_derivatives, const std::vector<Channel>& channels,
+                                 const std::vector<Channel>& loop_channels) {
   std::vector<Series> out;
   auto add = [&](std::string path, int cols, std::string units, std::string description,
                  std::function<void(const TraceSample&, double*)> get) {
@@ -120,18 +139,10 @@ std::vector<Series> trace_series(bool reference_derivatives, const std::vector<C
   add("/environment/disturbance", 3, "N", "true disturbance force d_f in N",
       vec([](auto& s) -> auto& { return s.plant.d_f; }));
 
-  // The controller's own channels, exactly as the running law declares them.
-  std::size_t offset = 0;
-  for (const Channel& c : channels) {
-    add("/controller/" + c.name, c.size == 1 ? 0 : c.size, c.unit, c.description,
-        [offset, n = c.size](const TraceSample& s, double* row) {
-          for (int k = 0; k < n; ++k)
-            row[k] = offset + static_cast<std::size_t>(k) < s.log.size()
-                         ? s.log[offset + static_cast<std::size_t>(k)]
-                         : 0.0;
-        });
-    offset += static_cast<std::size_t>(c.size);
-  }
+  // The controller's own channels, exactly as the running law declares them; then the loop's
+  // (what the controller saw, the estimators' internals), as the loop declares them.
+  add_channels(out, "/controller/", channels, &TraceSample::log);
+  add_channels(out, "/loop/", loop_channels, &TraceSample::loop_log);
   return out;
 }
 
@@ -151,7 +162,7 @@ bool same_channels(const std::vector<Channel>& a, const std::vector<Channel>& b)
 }  // namespace
 
 struct TraceBuffer::Columns {
-  std::vector<Channel> channels;
+  std::vector<Channel> channels, loop_channels;
   std::vector<Series> series;
   // All series in one block from alloc_large (few page faults: h5_util.hpp): series i holds
   // `capacity` rows of width(series[i]) from offset[i], row-major.
@@ -183,7 +194,9 @@ struct TraceBuffer::Columns {
 
 TraceBuffer::TraceBuffer(const Scenario& s) : columns_(std::make_unique<Columns>()) {
   columns_->channels = make_controller(s.controller, s.vehicle)->log_channels();
-  columns_->series = trace_series(s.output.reference_derivatives, columns_->channels);
+  columns_->loop_channels = loop_channels(s);
+  columns_->series =
+      trace_series(s.output.reference_derivatives, columns_->channels, columns_->loop_channels);
   columns_->reserve(std::max<std::size_t>(expected_samples(s), 1), 0);
 }
 
@@ -232,7 +245,8 @@ void write_trace_content(hid_t root, const TraceFileInfo& info, const RunResult&
                          const TraceBuffer::Columns& columns, std::size_t rows) {
   write_root_attributes(root, info, result);
   for (const char* name :
-       {"state", "reference", "command", "actuators", "environment", "controller"}) {
+       {"state", "reference", "command", "actuators", "environment", "controller", "loop"}) {
+    if (std::string(name) == "loop" && columns.loop_channels.empty()) continue;
     Group g = create_group(root, name, std::string("group /") + name);
     if (std::string(name) == "controller")
       attr_strings(g.get(), "controller_state_names", info.controller_state_names);

@@ -35,6 +35,11 @@ std::unique_ptr<Controller> build_law(const LoopOptions& options, const Scenario
   return law;
 }
 
+std::vector<Channel> loop_channels(const Scenario& sc) {
+  if (sc.sitl.enabled) return sitl_loop_channels();
+  return {};
+}
+
 std::unique_ptr<ControlLoop> make_control_loop(const Scenario& sc, const Plant& plant,
                                                const LoopOptions& options) {
   if (sc.sitl.enabled) return make_sitl_loop(sc, plant, options);

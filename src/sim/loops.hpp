@@ -19,6 +19,9 @@ std::unique_ptr<ControlLoop> make_continuous_loop(const Scenario& sc, const Plan
 /// The SITL replica's pipeline around the law (sitl_loop.cpp).
 std::unique_ptr<ControlLoop> make_sitl_loop(const Scenario& sc, const Plant& plant,
                                             const LoopOptions& options);
+/// The SITL loop's own channels (what the law was fed, LPE's state and covariance, the
+/// attitude filter's output, the GPS age at fusion; sitl_loop.cpp).
+std::vector<Channel> sitl_loop_channels();
 
 /// The law a loop flies: options.make_controller's, else the registry's, for `params` (default:
 /// the scenario's controller section).

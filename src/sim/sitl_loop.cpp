@@ -30,6 +30,40 @@ std::unique_ptr<Controller> make_hover_cascade(const Scenario& sc) {
   return make_controller(cp, sc.vehicle);
 }
 
+/// The loop's channels, in the order sample() writes them.
+ChannelLayout sitl_layout() {
+  ChannelLayout c;
+  c.add<3>("seen_position", "m",
+           "position the law was fed at its last loop: LPE's, 5 Hz low-passed (N)");
+  c.add<3>("seen_velocity", "m/s",
+           "velocity the law was fed at its last loop: LPE's, low-passed (N)");
+  c.add<3>("seen_euler", "rad",
+           "ZYX Euler angles of the attitude the law was fed at its last loop "
+           "(attitude_estimator_q)");
+  c.add<3>("seen_body_rate", "rad/s",
+           "body rate the law was fed at its last loop: filtered gyro + bias (B)");
+  c.add<1>("seen_time", "s", "time of the law's last loop (NaN before the first)");
+  c.add<3>("estimate_error", "m",
+           "p^ - p_d at the law's last loop: the estimate against the reference at that loop (N)");
+  c.add<3>("lpe_position", "m", "LPE's position state before its output low-pass (N)");
+  c.add<3>("lpe_velocity", "m/s", "LPE's velocity state before its output low-pass (N)");
+  c.add<3>("lpe_accel_bias", "m/s^2", "LPE's accelerometer bias state (B)");
+  c.add<1>("lpe_terrain", "m", "LPE's terrain state");
+  c.add("lpe_covariance", 10, "SI",
+        "diagonal of LPE's covariance P: position [m^2] (3), velocity [m^2/s^2] (3), "
+        "accelerometer bias [m^2/s^4] (3), terrain [m^2]");
+  c.add<3>("attitude_euler", "rad",
+           "ZYX Euler angles of attitude_estimator_q's output at the sample");
+  c.add<3>("attitude_rates", "rad/s", "attitude_estimator_q's published rates at the sample (B)");
+  c.add<1>("gps_age", "s",
+           "age of the last GPS sample LPE fused, at that fusion (fusion time - jMAVSim's "
+           "sample time; NaN before the first)");
+  c.add<1>("gps_state_age", "s",
+           "age of the saved LPE state the last GPS residual was taken against (LPE's assumed "
+           "delay, rounded up to its history; NaN before the first fusion)");
+  return c;
+}
+
 class SitlLoop final : public ControlLoop {
  public:
   SitlLoop(const Scenario& sc, const Plant& plant, const LoopOptions& options)
@@ -43,6 +77,7 @@ class SitlLoop final : public ControlLoop {
     guards_ = law->guards();
     channels_ = law->log_channels();
     const double mass = sc.controller.model.mass.value_or(sc.vehicle.mass);
+    loop_channels_ = sitl_layout().channels();
     replica_ = std::make_unique<sitl::SitlReplica>(
         sc.sitl, derive_seed(sc.seed, "sitl"), std::move(law), make_trajectory(sc.trajectory),
         bs ? bs->gains.k_df : 0.0, mass, make_hover_cascade(sc), options.record_log);
@@ -100,6 +135,7 @@ class SitlLoop final : public ControlLoop {
   void sample(double, std::span<const double> y, const Vec3& wind, TraceSample& s) override {
     s.command = held_cmd_;
     s.log = held_log_;
+    seen(s);
     scratch_.resize(y.size());
     plant_.derivative_rotors(y, replica_->rotor_commands(), wind, scratch_, &s.plant);
   }
@@ -107,8 +143,42 @@ class SitlLoop final : public ControlLoop {
   /// The module's loops up to the last event that went well.
   long controller_ticks() const override { return ticks_; }
   const std::vector<Channel>& log_channels() const override { return channels_; }
+  const std::vector<Channel>& loop_channels() const override { return loop_channels_; }
 
  private:
+  /// What the law saw at its last loop, and the estimators now: the sample's loop channels and
+  /// its estimate error p^ - p_d (against the reference at that loop).
+  void seen(TraceSample& s) {
+    const Measurement& m = replica_->seen();
+    const double t_seen = replica_->seen_time();
+    const sitl::SitlPipeline& pl = replica_->pipeline();
+    Vec3 e = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    if (std::isfinite(t_seen) && replica_->switched_on()) {
+      const double t_ref = replica_->procedure() ? t_seen - replica_->switch_on_time() : t_seen;
+      e = m.p - traj_->evaluate(t_ref).d[0];
+    }
+    s.estimate_error = e;
+    auto& out = s.loop_log;
+    out.clear();
+    auto put = [&out](const auto& v) {
+      for (Eigen::Index k = 0; k < v.size(); ++k) out.push_back(v[k]);
+    };
+    put(m.p);
+    put(m.v);
+    put(euler_zyx(m.R));
+    put(m.omega);
+    out.push_back(t_seen);
+    put(e);
+    const auto& x = pl.lpe().state();
+    put(x);  // p, v, accelerometer bias, terrain (LocalPositionEstimator's order)
+    put(pl.lpe().covariance().diagonal());
+    put(euler_zyx(pl.attitude().quaternion().toRotationMatrix()));
+    put(pl.attitude().rates());
+    out.push_back(pl.gps_age_at_fusion());
+    const sitl::LpeCorrection& g = pl.lpe().last_gps_correction();
+    out.push_back(g.applied ? g.delay_used : std::numeric_limits<double>::quiet_NaN());
+  }
+
   /// p, v, a_N (the plant derivative at t under the held rotor commands), R_NB, omega_B.
   sitl::SensorTruth truth(const double* y, const Vec3& wind) {
     const Measurement m = measurement_from_state(y);
@@ -128,7 +198,7 @@ class SitlLoop final : public ControlLoop {
   sitl::ProcedureParams procedure_;
   std::unique_ptr<sitl::SitlReplica> replica_;
   std::vector<RunGuard> guards_;
-  std::vector<Channel> channels_;
+  std::vector<Channel> channels_, loop_channels_;
   ControlCommand held_cmd_;
   ControllerLog held_log_;
   std::vector<double> scratch_, dx_;
@@ -139,6 +209,8 @@ class SitlLoop final : public ControlLoop {
 };
 
 }  // namespace
+
+std::vector<Channel> sitl_loop_channels() { return sitl_layout().channels(); }
 
 std::unique_ptr<ControlLoop> make_sitl_loop(const Scenario& sc, const Plant& plant,
                                             const LoopOptions& options) {

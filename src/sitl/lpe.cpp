@@ -23,6 +23,7 @@ void LocalPositionEstimator::init(double t, const Vec3& p, const Vec3& v) {
   x_.segment<3>(kP) = p;
   x_.segment<3>(kV) = v;
   x_lp_ = x_;
+  last_gps_ = {};
   P_.setZero();
   const double var_valid = 2.0 * 2.0 * 2.0;
   const double var_v = 2.0 * 0.3 * 0.3;
@@ -178,7 +179,7 @@ void LocalPositionEstimator::update(double t, double dt, const Mat3& R_NB_hat, c
                                     const Vec3& omega_B, const double* baro_alt,
                                     const LpeGps* gps) {
   predict(dt, R_NB_hat, a_B, omega_B);
-  if (gps) correct_gps(t, *gps, omega_B);
+  if (gps) last_gps_ = correct_gps(t, *gps, omega_B);
   if (baro_alt) correct_baro(*baro_alt, omega_B);
   save_history(t);
 }

@@ -52,6 +52,7 @@ void SitlPipeline::init(double t0, const SensorTruth& truth) {
   gps_driver_ = GpsDriverHold(params_.gps_driver, t0);
   output_clock_ = JitteredClock(params_.output_clock, derive_seed(seed_, "sitl_output_clock"), t0);
   lpe_.init(t0, truth.p_N, truth.v_N);
+  gps_age_ = gps_fusion_t_ = std::numeric_limits<double>::quiet_NaN();
   const Vec3 f = truth.R_NB.transpose() * (truth.a_N - params_.sensors.gravity * kN3);
   att_.init(truth.R_NB, truth.omega_B, f);
   // LPE's baro origin: the ground's altitude, so that baro - origin = -p_z (the flight starts
@@ -133,6 +134,8 @@ void SitlPipeline::lpe_filter_step(double t, double dt, const ImuMessage& imu) {
     gps = {sensors_.message_position(*gps_pending_),
            JmavsimSensors::message_velocity(*gps_pending_)};
     gps_ptr = &gps;
+    gps_age_ = t - gps_pending_->time;
+    gps_fusion_t_ = t;
     gps_pending_.reset();
   }
   lpe_.update(t, dt, R_hat, imu.accel_B, att_.rates(), &h, gps_ptr);

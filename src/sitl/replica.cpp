@@ -128,6 +128,8 @@ SitlControl SitlReplica::control(double t, double dt, const SitlEstimate& est) {
     pipeline_->set_step_controller({});
     if (!params_.procedure.hover_integrates) law_.init(0.0, y);
   }
+  seen_ = y;
+  seen_t_ = t;
   const AuthorsCodeOutput out = law_.step(t - t_switch_, dt, y);
   if (out.status != ControllerStatus::kOk && status_ == ControllerStatus::kOk) status_ = out.status;
   command_ = out.command;
@@ -145,6 +147,7 @@ void SitlReplica::init(double t0, const SensorTruth& truth) {
   status_ = ControllerStatus::kOk;
   switched_ = hover_ == nullptr;
   t_switch_ = 0.0;
+  seen_t_ = std::numeric_limits<double>::quiet_NaN();
   if (hover_) {
     // The module starts before arming (CAF §0): its states start here.
     if (params_.procedure.hover_u0) law_.set_thrust_state(*params_.procedure.hover_u0);

@@ -1,6 +1,7 @@
 // One output sample of a run and the sinks that consume samples (trace recorder, metrics).
 #pragma once
 
+#include <limits>
 #include <span>
 #include <vector>
 
@@ -19,6 +20,12 @@ struct TraceSample {
   PlantOutputs plant;      ///< rotor commands and thrusts, actual wrench, true d_f
   Vec3 wind;
   ControllerLog log;
+  /// The loop's own channels (ControlLoop::loop_channels(): what the controller saw, the
+  /// estimators' internals), in declaration order; empty for a loop that declares none.
+  ControllerLog loop_log;
+  /// p^ - p_d as the law computed it at its last evaluation: the estimate it was fed against
+  /// its reference [m] (N). NaN where the loop has no estimate (metrics.error: estimate).
+  Vec3 estimate_error = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
   std::span<const double> state;  ///< the full integrator state (valid during on_sample only)
 };
 

@@ -72,6 +72,12 @@ class ControlLoop {
   virtual long controller_ticks() const = 0;
   /// The channels of the log that sample() writes (the controller's declaration).
   virtual const std::vector<Channel>& log_channels() const = 0;
+  /// The loop's own channels that sample() writes into TraceSample::loop_log (what the
+  /// controller saw, an estimator's internals); loop_channels(scenario) lists the same.
+  virtual const std::vector<Channel>& loop_channels() const {
+    static const std::vector<Channel> none;
+    return none;
+  }
 };
 
 struct LoopOptions {
@@ -82,6 +88,10 @@ struct LoopOptions {
   /// procedure's PX4 cascade is always the registry's.
   ControllerFactory make_controller;
 };
+
+/// The channels make_control_loop(sc, ...)'s loop writes into TraceSample::loop_log (the trace
+/// writer's /loop/ datasets), without building the loop.
+std::vector<Channel> loop_channels(const Scenario& sc);
 
 /// The loop a scenario asks for: the SITL replica when `sitl` is on, else the controller's
 /// mode (continuous or sampled). `plant` outlives the loop.

@@ -101,6 +101,8 @@ class LocalPositionEstimator {
   const LpeVec& state() const { return x_; }
   const LpeVec& filtered_state() const { return x_lp_; }
   const LpeMat& covariance() const { return P_; }
+  /// The last GPS correction (applied false before the first).
+  const LpeCorrection& last_gps_correction() const { return last_gps_; }
   Vec3 position() const { return x_lp_.segment<3>(kP); }
   Vec3 velocity() const { return x_lp_.segment<3>(kV); }
   void set_state(const LpeVec& x) { x_ = x; }
@@ -120,6 +122,7 @@ class LocalPositionEstimator {
   LpeParams params_;
   LpeVec x_ = LpeVec::Zero();
   LpeVec x_lp_ = LpeVec::Zero();
+  LpeCorrection last_gps_;
   LpeMat P_ = LpeMat::Identity();
   std::deque<Saved> history_;
   double t_last_save_ = 0.0;

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <optional>
 
 #include "dobibs/core/plant.hpp"
@@ -78,6 +79,10 @@ class SitlPipeline {
   const LocalPositionEstimator& lpe() const { return lpe_; }
   const AttitudeEstimatorQ& attitude() const { return att_; }
   int controller_calls() const { return controller_calls_; }
+  /// Age [s] of the last GPS sample LPE fused, at its fusion (fusion time - the time jMAVSim
+  /// sampled it), and when that fusion was; NaN before the first.
+  double gps_age_at_fusion() const { return gps_age_; }
+  double gps_fusion_time() const { return gps_fusion_t_; }
   /// Output-module periods seen so far: count, sum and sum of squares [s, s^2].
   struct PeriodStats {
     long n = 0;
@@ -117,6 +122,8 @@ class SitlPipeline {
   Mixer plant_mixer_;
   Vec3 unit_torque_ = Vec3::Zero();
   int controller_calls_ = 0;
+  double gps_age_ = std::numeric_limits<double>::quiet_NaN();
+  double gps_fusion_t_ = std::numeric_limits<double>::quiet_NaN();
   StepController step_controller_;
   Vec4 step_rotors_ = Vec4::Zero();
   PeriodStats output_periods_;

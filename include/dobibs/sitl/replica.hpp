@@ -4,6 +4,7 @@
 // integrates to it, calls advance(t, truth) and restarts with rotor_commands().
 #pragma once
 
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -42,6 +43,10 @@ class SitlReplica {
   ControllerStatus status() const { return status_; }
   const SitlPipeline& pipeline() const { return *pipeline_; }
   const AuthorsCodeLaw& law() const { return law_; }
+  /// What the law was fed at its last loop (LPE's p, v; the attitude filter's R, omega) and
+  /// that loop's time (NaN before the first loop after switch-on).
+  const Measurement& seen() const { return seen_; }
+  double seen_time() const { return seen_t_; }
 
   /// The procedure (params.procedure): the run starts at init's t0 < 0 under PX4's cascade;
   /// switch-on is commanded at t = 0 and happens at the first controller loop at t >= 0
@@ -64,6 +69,8 @@ class SitlReplica {
   ReferenceSample hover_law_ref_;    ///< p_d the law sees in hover mode
   bool switched_ = true;
   double t_switch_ = 0.0;
+  Measurement seen_{Vec3::Zero(), Vec3::Zero(), Mat3::Identity(), Vec3::Zero()};
+  double seen_t_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace dobibs::sitl
