@@ -13,7 +13,8 @@ disturbance:
   quadratic_coefficient: 0.01
 wind:
   model: jmavsim              # jMAVSim's recurrence, one shared draw, dt-scaled (IF)
-  mean: [0, 0, 0]             # 2019 jMAVSim: no setWind, mean 0 (CAF §1.9, §3.3)
+  mean: [0, -15, 0]           # the paper's W (Section 4, after eq. (14): "W = [0, -15, 0]^T m/s",
+                              # set in jMAVSim's GUI); the 2019 source itself sets none (CAF §1.9)
   sigma: [6, 8, 0]            # 2019 jMAVSim wind deviation (CAF §1.9)
   time_constant: 2            # s (IF)
 controller:

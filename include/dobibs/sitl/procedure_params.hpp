@@ -13,11 +13,11 @@
 
 namespace dobibs::sitl {
 
-/// The v1.5-era cascade the authors' firmware carried: configs/baselines/px4_v1_5.yaml
-/// (mc_pos_control_main.cpp @ 4ea72f35ed; docs/baselines.md): velocity PID on normalised thrust,
-/// MPC_THR_MAX 0.9, MC_ROLL_P / MC_PITCH_P 6.5, every other value the current default. (The v1.5
-/// names MPC_XY_VEL_P etc. map to the *_ACC fields when the velocity PID outputs thrust.) Inline:
-/// the core Scenario holds ProcedureParams by value and does not link the replica.
+/// v1.5-era velocity gains on this cascade (configs/baselines/px4_v1_5_gains.yaml; not v1.5's
+/// cascade, docs/baselines.md; mc_pos_control_main.cpp @ 4ea72f35ed): velocity PID on normalised
+/// thrust, MPC_THR_MAX 0.9, MC_ROLL_P / MC_PITCH_P 6.5, every other value the current default. (The
+/// v1.5 names MPC_XY_VEL_P etc. map to the *_ACC fields when the velocity PID outputs thrust.)
+/// Inline: the core Scenario holds ProcedureParams by value and does not link the replica.
 inline Px4Params px4_v1_5_params() {
   Px4Params p;
   p.velocity_output = Px4Params::VelocityOutput::kThrust;

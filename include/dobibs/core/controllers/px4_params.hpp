@@ -2,7 +2,7 @@
 // parameter names; defaults are PX4's current defaults (PX4-Autopilot main @ 02e73e3, 2026-03;
 // docs/baselines.md). Units as PX4's: gains on normalised thrust/torque, angles in deg
 // where PX4 uses deg. The loop rates are control-loop settings (controller.loop_rates), not here.
-// A v1.5-era preset (the authors' firmware): configs/baselines/px4_v1_5.yaml.
+// v1.5-era velocity gains on this cascade: configs/baselines/px4_v1_5_gains.yaml.
 #pragma once
 
 #include <optional>
