@@ -165,7 +165,7 @@ Scenario se3_on_rotors(double roll_deg) {
   s.trajectory = HoverParams{Vec3(0.0, 0.0, -1.0)};
   s.initial.position = Vec3(0.0, 0.0, -1.0);
   s.initial.euler = Vec3(roll_deg * M_PI / 180.0, 0.0, 0.0);
-  s.wind.model = WindParams::Model::kNone;
+  s.wind.select(WindParams::Model::kNone);
   s.limits.max_tilt = M_PI;
   s.limits.ground_z.reset();  // the recovery costs height; the attitude is what is checked
   s.limits.max_position_error = 1e3;
