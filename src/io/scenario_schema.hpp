@@ -171,10 +171,13 @@ void visit(V& v, LimitsParams& p) {
   v("max_position_error", p.max_position_error, positive());
   v("max_work", p.max_work, range(1.0, 1e18));
 }
+const Names<MetricsParams::Error> kMetricErrors = {{"truth", MetricsParams::Error::kTruth},
+                                                   {"estimate", MetricsParams::Error::kEstimate}};
 template <class V>
 void visit(V& v, MetricsParams& p) {
   v("window_start", p.window_start, nonneg());
   v("window_end", p.window_end, positive());
+  v.choice("error", p.error, kMetricErrors);
 }
 
 /// Every section but `sitl:` (read preset-first and written only when on: sitl_schema.hpp).
