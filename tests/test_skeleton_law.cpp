@@ -63,7 +63,7 @@ TEST(SkeletonLaw, HoverAtTheReferenceIsAnEquilibrium) {
   ASSERT_EQ(law.evaluate(0.0, at_rest(p + Vec3(0, 0, 0.01)), hold(p), x, xdot, cmd, nullptr),
             ControllerStatus::kOk);
   EXPECT_NEAR(cmd.thrust, 1.6 * (9.81 + 4.0 * 0.01), 1e-12);
-  EXPECT_DOUBLE_EQ(xdot[2], 0.01);
+  EXPECT_NEAR(xdot[2], 0.01, 1e-15);  // (-0.99 + 0.01) - (-1): rounding of the sum
 }
 
 TEST(SkeletonLaw, ANonFiniteInputIsReportedWithFiniteOutputs) {

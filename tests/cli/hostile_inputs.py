@@ -116,7 +116,7 @@ def crash_cases():
              err=["controller.type", law, "error system", "bs, dob_bs, ibs, dob_ibs"],
              stdout_empty=True, timeout=20)
     case("verify_file_px4[verify]", "crash-exit1",
-         ["verify", "{repo}/configs/baselines/px4_v1_5.yaml", "--duration", "0.2"],
+         ["verify", "{repo}/configs/baselines/px4_v1_5_gains.yaml", "--duration", "0.2"],
          err=["controller.type px4", "error system"], stdout_empty=True, timeout=20)
     case("verify_file_se3_set_back_to_bs[verify]", "crash-exit1",
          ["verify", "{repo}/configs/baselines/se3_rotorpy.yaml", "--duration", "0.2", "--set",

@@ -132,7 +132,7 @@ def checks(dobibs, binary, repo, work):
     cases += [(os.path.join(paper, f"{law}_continuous.yaml"), law + "_cont", ["duration=4", "metrics.window_start=1"])
               for law in ("dob_ibs", "bs")]
     cases += [(os.path.join(repo, "configs", "baselines", "se3_rotorpy.yaml"), "se3", ["duration=6", "metrics.window_start=1"]),
-              (os.path.join(repo, "configs", "baselines", "px4_v1_5.yaml"), "px4", ["duration=6", "metrics.window_start=1"]),
+              (os.path.join(repo, "configs", "baselines", "px4_v1_5_gains.yaml"), "px4", ["duration=6", "metrics.window_start=1"]),
               (os.path.join(repo, "configs", "sitl", "2019.yaml"), "sitl2019", ["duration=6", "metrics.window_start=1"]),
               (None, "bundled", ["duration=3", "metrics.window_start=1", "wind.mean=[1, 2, 0]"])]
     for config, name, sets in cases:

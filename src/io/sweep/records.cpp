@@ -94,7 +94,8 @@ std::uint64_t config_hash(const Scenario& s) {
   std::uint64_t h = fnv1a(dump_scenario(t));
   // The dump names a wind CSV by its path only: its samples are part of what the run flew, so an
   // edited file does not pass for the one a completed run read.
-  if (s.wind.model == WindParams::Model::kCsv) h = derive_seed(h, series_digest(s.wind.csv().series));
+  if (s.wind.model == WindParams::Model::kCsv)
+    h = derive_seed(h, series_digest(s.wind.csv().series));
   return derive_seed(h, s.seed);
 }
 
