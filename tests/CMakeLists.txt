@@ -1,32 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_executable(dobibs_tests
-  test_trajectory.cpp
-  test_channels.cpp
-  test_plant.cpp
-  test_wind.cpp
-  test_turbulence.cpp
-  test_controller.cpp
-  test_controller_contract.cpp
-  test_se3.cpp
-  test_px4.cpp
-  test_error_dynamics.cpp
-  test_config.cpp
-  test_simulator.cpp
-  test_integrators.cpp
-  test_sweep.cpp
-  test_h5_trace.cpp
-  test_sitl_mixer.cpp
-  test_sitl_lpe.cpp
-  test_sitl_attitude.cpp
-  test_sitl_sensors.cpp
-  test_sitl_timing.cpp
-  test_sitl_pipeline.cpp
-  test_sitl_authors_code.cpp
-  test_sitl_replica_run.cpp
-  test_sitl_procedure.cpp
-  test_plugin.cpp)
+# Every tests/test_*.cpp is a unit-test source (a new law's tests need no edit here).
+file(GLOB DOBIBS_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(dobibs_tests ${DOBIBS_UNIT_TESTS})
 target_link_libraries(dobibs_tests PRIVATE dobibs_cli dobibs_sitl GTest::gtest_main
                       SUNDIALS::nvecserial_shared)
 target_compile_options(dobibs_tests PRIVATE ${DOBIBS_WARNINGS})
@@ -78,6 +55,16 @@ set_tests_properties(cli_disk_faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The dobibs Python package (python/dobibs) on a real trace and sweep; pip install offline.
 add_test(NAME python_package COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_package.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+# The simulator in process (dobibs.run, Python controllers, animation; docs/python.md).
+if(DOBIBS_PYTHON)
+  add_test(NAME python_core COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_core.py
+           $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+  add_test(NAME python_animate COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_animate.py
+           ${CMAKE_SOURCE_DIR})
+  add_test(NAME python_docs COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_docs.py
+           ${CMAKE_SOURCE_DIR})
+  set_tests_properties(python_core python_docs PROPERTIES TIMEOUT 900)
+endif()
 # Every command block of docs/guide.md marked <!-- tested -->, in a scratch copy of the checkout.
 add_test(NAME guide COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/guide.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})

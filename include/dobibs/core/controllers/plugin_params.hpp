@@ -19,6 +19,7 @@ struct PluginParamValue {
 };
 
 struct PluginParams {
+  static constexpr const char* kFamily = "a plug-in";  ///< its name in messages
   /// The shared library; a relative path in a config file is relative to that file, and the
   /// loader stores it resolved.
   std::string library;
