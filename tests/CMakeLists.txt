@@ -115,7 +115,7 @@ foreach(fault IN LISTS DOBIBS_TEST_PLUGINS)
 endforeach()
 # The SE(3) law flown through the ABI (the built-in law's own source behind the C table).
 add_library(plugin_se3 MODULE plugins/se3_plugin.cpp ${CMAKE_SOURCE_DIR}/src/core/controllers/se3_controller.cpp
-            ${CMAKE_SOURCE_DIR}/src/core/channels.cpp)
+            ${CMAKE_SOURCE_DIR}/src/core/channels.cpp ${CMAKE_SOURCE_DIR}/src/core/plant.cpp)
 target_include_directories(plugin_se3 PRIVATE ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(plugin_se3 PRIVATE Eigen3::Eigen)
 target_link_options(plugin_se3 PRIVATE -Wl,--no-undefined -Wl,-Bsymbolic)

@@ -72,7 +72,9 @@ def main():
         passed += bool(ok)
         failed += not ok
 
-    names = laws(binary)
+    # `plugin` needs a library: eval-controller on a plug-in's trace is run by docs/plugins.md's
+    # test (tests/cli/plugins_doc.py) with the example plug-in.
+    names = [n for n in laws(binary) if n != "plugin"]
     check(len(names) >= 5 and "dob_ibs" in names and "se3" in names, f"registered laws: {names}")
     with tempfile.TemporaryDirectory() as tmp:
         for law in names:

@@ -52,7 +52,7 @@ const Schema& schema() {
                              i + 1 == out->names.size() ? -M_PI : 1e-9,
                              i + 1 == out->names.size() ? M_PI : 1e9, "SI", "Lee's gain"});
     for (std::size_t i = 0; i < out->names.size(); ++i) out->params[i].name = out->names[i].c_str();
-    const Se3Controller proto(d, RigidBodyModel{});
+    const Se3Controller proto(d, RigidBodyModel{}, VehicleParams{}.arm_length);
     for (const auto& c : proto.log_channels()) {
       out->log_names.push_back(c.name);
       out->log_units.push_back(c.unit);
@@ -79,7 +79,9 @@ const Schema& schema() {
 struct Instance {
   Se3Controller law;
   ChannelValues log;
-  Instance(const Se3Params& p, const RigidBodyModel& m) : law(p, m), log(law.log_layout()) {}
+  // The vehicle's arm length is not in the ABI's setup: the default vehicle's (the tests fly it).
+  Instance(const Se3Params& p, const RigidBodyModel& m)
+      : law(p, m, VehicleParams{}.arm_length), log(law.log_layout()) {}
 };
 
 int create(const dobibs_setup* s, void** instance, char* error, size_t size) {
