@@ -90,9 +90,17 @@ set_tests_properties(format PROPERTIES SKIP_RETURN_CODE 77)
 
 # Controller plug-ins built in the tree: the example PD law, and the same law with one fault
 # injected per library (tests/plugins/faulty.c), for the host's checks at the ABI boundary.
+# Test plug-ins are linked with --no-undefined (a missing symbol fails the build, not the load),
+# except in a sanitized build, whose modules take the sanitizer runtime from the executable.
+if(DOBIBS_SANITIZE OR DOBIBS_FUZZ OR CMAKE_C_FLAGS MATCHES "-fsanitize" OR
+   CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(DOBIBS_MODULE_NO_UNDEFINED "")
+else()
+  set(DOBIBS_MODULE_NO_UNDEFINED -Wl,--no-undefined)
+endif()
 add_library(plugin_pd MODULE ${CMAKE_SOURCE_DIR}/examples/plugins/pd/pd.c)
 target_link_libraries(plugin_pd PRIVATE dobibs::plugin m)
-target_link_options(plugin_pd PRIVATE -Wl,--no-undefined)
+target_link_options(plugin_pd PRIVATE ${DOBIBS_MODULE_NO_UNDEFINED})
 set_target_properties(plugin_pd PROPERTIES C_VISIBILITY_PRESET hidden
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
 add_dependencies(dobibs_tests plugin_pd)
@@ -108,7 +116,7 @@ foreach(fault IN LISTS DOBIBS_TEST_PLUGINS)
   target_compile_definitions(plugin_${fault} PRIVATE FAULT_${FAULT} ENTRY_NAME=${entry})
   target_include_directories(plugin_${fault} PRIVATE ${CMAKE_SOURCE_DIR}/examples/plugins/pd)
   target_link_libraries(plugin_${fault} PRIVATE dobibs::plugin m)
-  target_link_options(plugin_${fault} PRIVATE -Wl,--no-undefined)
+  target_link_options(plugin_${fault} PRIVATE ${DOBIBS_MODULE_NO_UNDEFINED})
   set_target_properties(plugin_${fault} PROPERTIES C_VISIBILITY_PRESET hidden
     LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
   add_dependencies(dobibs_tests plugin_${fault})
@@ -118,7 +126,7 @@ add_library(plugin_se3 MODULE plugins/se3_plugin.cpp ${CMAKE_SOURCE_DIR}/src/cor
             ${CMAKE_SOURCE_DIR}/src/core/channels.cpp ${CMAKE_SOURCE_DIR}/src/core/plant.cpp)
 target_include_directories(plugin_se3 PRIVATE ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(plugin_se3 PRIVATE Eigen3::Eigen)
-target_link_options(plugin_se3 PRIVATE -Wl,--no-undefined -Wl,-Bsymbolic)
+target_link_options(plugin_se3 PRIVATE ${DOBIBS_MODULE_NO_UNDEFINED} -Wl,-Bsymbolic)
 set_target_properties(plugin_se3 PROPERTIES CXX_VISIBILITY_PRESET hidden
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
 add_dependencies(dobibs_tests plugin_se3)
