@@ -32,7 +32,7 @@ namespace {
 }  // namespace
 
 Scenario verify_setting(const Scenario* loaded, const std::vector<std::string>& overrides,
-                        std::optional<double> duration) {
+                        std::optional<double> duration, const std::string& where) {
   Scenario s;
   if (!loaded) {
     s = with_overrides(verification_scenario(), overrides);
@@ -49,7 +49,7 @@ Scenario verify_setting(const Scenario* loaded, const std::vector<std::string>& 
     s.limits.ground_z.reset();
   }
   if (!controller_entry(s.controller.type).error_system)
-    refuse_law(controller_entry(s.controller.type).name, "");
+    refuse_law(controller_entry(s.controller.type).name, where);
   if (duration) {
     if (!(*duration > 0.0) || *duration > 1e4)
       throw ConfigError("--duration: expected a number of seconds in (0, 1e4]");
@@ -81,12 +81,9 @@ int cmd_verify(const VerifyOptions& o) {
       refuse_law(e->name, "--set ");
   }
   std::optional<Scenario> loaded;
-  if (!o.config.empty()) {
-    loaded = load_scenario(o.config, o.overrides);
-    if (!controller_entry(loaded->controller.type).error_system)
-      refuse_law(controller_entry(loaded->controller.type).name, o.config + ": ");
-  }
-  const Scenario s = verify_setting(loaded ? &*loaded : nullptr, o.overrides, o.duration);
+  if (!o.config.empty()) loaded = load_scenario(o.config, o.overrides);
+  const Scenario s = verify_setting(loaded ? &*loaded : nullptr, o.overrides, o.duration,
+                                    o.config.empty() ? "" : o.config + ": ");
   if (!o.json.empty()) check_output_path(o.json);  // before the work, after every input
   const Vec3 d_f = std::get<ConstantForce>(s.disturbance.model).force;
   std::printf(

@@ -87,9 +87,10 @@ struct Scenario;
 struct VerifyReport;
 /// The scenario `verify` checks: `loaded` (null: the verification scenario with `overrides`)
 /// put in the theorem's setting (continuous control, ideal actuators, exact sensors, no wind, a
-/// constant d_f), with `duration` [s] if set and the metrics window the whole run; checked.
+/// constant d_f), with `duration` [s] if set and the metrics window the whole run; checked. A
+/// law without the paper's error system is a ConfigError, its message prefixed by `where`.
 Scenario verify_setting(const Scenario* loaded, const std::vector<std::string>& overrides,
-                        std::optional<double> duration);
+                        std::optional<double> duration, const std::string& where = "");
 /// verify's verdict: every variant ran, obeys the corrected error system (relative residual
 /// < 1e-6), V5 is non-increasing and d~ decays as predicted.
 bool verify_passed(const std::vector<VerifyReport>& reports);
