@@ -141,12 +141,16 @@ int main(int argc, char** argv) {
       tb = evaluate_loop(builtin_law, s, kEvals);
       tp = evaluate_loop(*plugin_law, s, kEvals);
     }
+    // Several runs per sample: one 60-s run takes ~40 ms, too short to time alone.
+    constexpr int kRuns = 10;
     auto whole = [&](bool through_plugin) {
       const double t0 = cpu_seconds();
-      const RunResult res =
-          through_plugin ? simulate(s, nullptr) : simulate(s, nullptr, nullptr, builtin);
-      if (!res.ok()) std::printf("run failed: %s\n", res.reason.c_str());
-      return cpu_seconds() - t0;
+      for (int k = 0; k < kRuns; ++k) {
+        const RunResult res =
+            through_plugin ? simulate(s, nullptr) : simulate(s, nullptr, nullptr, builtin);
+        if (!res.ok()) std::printf("run failed: %s\n", res.reason.c_str());
+      }
+      return (cpu_seconds() - t0) / kRuns;
     };
     if (r % 2 == 0) {
       rp = whole(true);

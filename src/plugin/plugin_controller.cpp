@@ -104,10 +104,13 @@ class PluginController final : public Controller {
       out.log = log_buf_.data();
       out.log_size = log_.size();
     }
-    char err[kErrorSize] = {};
-    if (t_.step(instance_, &in, &out, err, sizeof err) != DOBIBS_OK) {
+    // The message buffer is cleared only after a call wrote into it: clearing 512 bytes on
+    // every step is a measurable share of a cheap law's cost.
+    if (step_err_[0] != '\0') std::memset(step_err_, 0, sizeof step_err_);
+    if (t_.step(instance_, &in, &out, step_err_, sizeof step_err_) != DOBIBS_OK) {
       error_ = "step returned an error at t = " + std::to_string(t) +
-               " s: " + message(err, "no message");
+               " s: " + message(step_err_, "no message");
+      std::memset(step_err_, 0, sizeof step_err_);
       return fail(ControllerStatus::kLawError);
     }
     std::string bad;
@@ -196,6 +199,7 @@ class PluginController final : public Controller {
   // last failed.
   mutable std::vector<double> x_buf_, log_buf_;
   mutable std::string error_, reset_error_;
+  mutable char step_err_[kErrorSize] = {};
 };
 
 }  // namespace
