@@ -261,3 +261,43 @@ TEST(SitlReplicaRun, EstimateLagsTheTruthWithTheDelayMismatch) {
   EXPECT_LT(state_a, 0.36);
   EXPECT_GT(state_m, age - 0.02);
 }
+
+// The delay ablations take the saved state they say: at fusion the fix is ~0.44 s old (2019);
+// `matched` assumes that age but LPE takes the newest saved state older than it (the history is
+// saved >= HIST_STEP = 50 ms apart, so on average ~half a save interval older: -20..-35 ms);
+// `nearest` takes the saved state nearest the assumed age (|mean| < 15 ms: what is left is the
+// LPE tick on which the fix arrives); `per_fix` the one nearest each fix's own age (mean within
+// 3 ms; the spread is the history's spacing, below `nearest`'s).
+TEST(SitlReplicaRun, DelayAblationsTakeTheSavedStateTheyClaim) {
+  struct Ages {
+    double mean = 0.0, std = 0.0;
+  };
+  auto fix_minus_state = [](const std::string& delays) {
+    Seen seen;
+    const Scenario s = load_scenario(
+        kDir + "/configs/sitl/2019.yaml",
+        {"duration=40", "metrics.window_start=20", "output.rate=100", "sitl.delays=" + delays});
+    EXPECT_TRUE(simulate(s, &seen).ok()) << delays;
+    double sum = 0.0, sq = 0.0;
+    int n = 0;
+    for (std::size_t i = 0; i < seen.t.size(); ++i)
+      if (seen.t[i] >= 20.0 && std::isfinite(seen.gps_age[i]) &&
+          std::isfinite(seen.gps_state_age[i])) {
+        const double d = seen.gps_age[i] - seen.gps_state_age[i];
+        sum += d;
+        sq += d * d;
+        ++n;
+      }
+    EXPECT_GT(n, 1000) << delays;
+    const double mean = sum / n;
+    return Ages{mean, std::sqrt(std::max(0.0, sq / n - mean * mean))};
+  };
+  const Ages matched = fix_minus_state("matched");
+  const Ages nearest = fix_minus_state("nearest");
+  const Ages per_fix = fix_minus_state("per_fix");
+  EXPECT_LT(matched.mean, -0.020);
+  EXPECT_GT(matched.mean, -0.035);
+  EXPECT_LT(std::abs(nearest.mean), 0.015);
+  EXPECT_LT(std::abs(per_fix.mean), 0.003);
+  EXPECT_LT(per_fix.std, nearest.std);
+}

@@ -14,7 +14,9 @@ using sitl::SitlPipelineParams;
 using sitl::SitlReplicaParams;
 const Names<SitlReplicaParams::Delays> kSitlDelays = {
     {"authors", SitlReplicaParams::Delays::kAuthors},
-    {"matched", SitlReplicaParams::Delays::kMatched}};
+    {"matched", SitlReplicaParams::Delays::kMatched},
+    {"nearest", SitlReplicaParams::Delays::kNearest},
+    {"per_fix", SitlReplicaParams::Delays::kPerFix}};
 const Names<SitlReplicaParams::Rates> kSitlRates = {{"authors", SitlReplicaParams::Rates::kAuthors},
                                                     {"250hz", SitlReplicaParams::Rates::k250Hz}};
 const Names<bool> kSitlEstimators = {{"lpe", false}, {"truth", true}};

@@ -137,12 +137,20 @@ LpeCorrection LocalPositionEstimator::correct_baro(double h, const Vec3& omega_B
 LpeCorrection LocalPositionEstimator::correct_gps(double t, const LpeGps& gps,
                                                   const Vec3& omega_B) {
   LpeCorrection out;
-  // The newest saved state older than the assumed delay; the oldest one if none is.
+  // LPE: the newest saved state older than the assumed delay; the oldest one if none is.
+  // The ablations: the saved state whose age is nearest the assumed delay or the fix's age.
   const Saved* old = history_.empty() ? nullptr : &history_.back();
-  for (const Saved& s : history_) {
-    if (t - s.t > params_.gps_delay) {
-      old = &s;
-      break;
+  if (params_.history_pick != LpeParams::HistoryPick::kNewestOlderThanDelay) {
+    const double age =
+        params_.history_pick == LpeParams::HistoryPick::kNearestDelay ? params_.gps_delay : gps.age;
+    for (const Saved& s : history_)
+      if (std::abs(t - s.t - age) < std::abs(t - old->t - age)) old = &s;
+  } else {
+    for (const Saved& s : history_) {
+      if (t - s.t > params_.gps_delay) {
+        old = &s;
+        break;
+      }
     }
   }
   if (old == nullptr || t - old->t > params_.delay_max) return out;  // too old: LPE skips

@@ -131,10 +131,10 @@ void SitlPipeline::lpe_filter_step(double t, double dt, const ImuMessage& imu) {
   LpeGps gps;
   const LpeGps* gps_ptr = nullptr;
   if (gps_pending_) {
-    gps = {sensors_.message_position(*gps_pending_),
-           JmavsimSensors::message_velocity(*gps_pending_)};
-    gps_ptr = &gps;
     gps_age_ = t - gps_pending_->time;
+    gps = {sensors_.message_position(*gps_pending_),
+           JmavsimSensors::message_velocity(*gps_pending_), gps_age_};
+    gps_ptr = &gps;
     gps_fusion_t_ = t;
     gps_pending_.reset();
   }

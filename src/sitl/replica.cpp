@@ -85,7 +85,12 @@ double matched_gps_delay(const SitlPipelineParams& p) {
 
 SitlPipelineParams resolved_pipeline(const SitlReplicaParams& params) {
   SitlPipelineParams p = params.pipeline;
-  if (params.delays == SitlReplicaParams::Delays::kMatched) p.lpe.gps_delay = matched_gps_delay(p);
+  if (params.delays != SitlReplicaParams::Delays::kAuthors) p.lpe.gps_delay = matched_gps_delay(p);
+  using Pick = LpeParams::HistoryPick;
+  p.lpe.history_pick = params.delays == SitlReplicaParams::Delays::kNearest ? Pick::kNearestDelay
+                       : params.delays == SitlReplicaParams::Delays::kPerFix
+                           ? Pick::kNearestFixAge
+                           : Pick::kNewestOlderThanDelay;
   if (params.rates == SitlReplicaParams::Rates::k250Hz) {
     p.lpe_interval = 0.0;
     p.controller_interval = 0.0;

@@ -50,12 +50,19 @@ struct LpeParams {
   /// Phi = I + A dt — not in LPE; it exists so that the gain can be checked against a standard
   /// discrete Riccati equation.
   bool covariance_phi_form = false;
+  /// Which saved state a GPS residual is taken against. LPE's: the newest one older than
+  /// gps_delay, on average ~half a HIST_STEP older than gps_delay. The ablations (not in LPE):
+  /// the one whose age is nearest gps_delay (`sitl.delays: nearest`), or nearest the fix's own
+  /// age (`sitl.delays: per_fix`, an oracle: LPE does not know a fix's age).
+  enum class HistoryPick { kNewestOlderThanDelay, kNearestDelay, kNearestFixAge };
+  HistoryPick history_pick = HistoryPick::kNewestOlderThanDelay;
 };
 
 /// One GPS fix as LPE reads it: local position (N, m) and velocity (N, m/s).
 struct LpeGps {
   Vec3 p;
   Vec3 v;
+  double age = 0.0;  ///< the fix's age at fusion [s] (read by HistoryPick::kNearestFixAge only)
 };
 
 /// Diagnostics of the last correction.

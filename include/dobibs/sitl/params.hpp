@@ -103,8 +103,11 @@ struct SitlReplicaParams {
   /// command read at step k acts from step k+1.
   bool one_step_latency = true;
   /// Ablation: `matched` sets LPE's assumed GPS delay to the mean age of the GPS samples it
-  /// receives (matched_gps_delay) instead of LPE_GPS_DELAY.
-  enum class Delays { kAuthors, kMatched };
+  /// receives (matched_gps_delay) instead of LPE_GPS_DELAY; LPE then still takes the newest
+  /// saved state older than that, on average ~30 ms older. `nearest` also takes the saved state
+  /// nearest that age, so the residual's state is as old as the fix on average; `per_fix` the
+  /// saved state nearest each fix's own age (an oracle LPE is not).
+  enum class Delays { kAuthors, kMatched, kNearest, kPerFix };
   Delays delays = Delays::kAuthors;
   /// Ablation: `r250` runs LPE, the controller and the output module on every 4 ms step.
   enum class Rates { kAuthors, k250Hz };
