@@ -5,15 +5,21 @@
 # seeds, in both metrics: the truth p - p_d, and the estimate p^ - p_d the law was fed (what
 # the authors' module logged; which one Table 1 used is not in the paper). The two scenarios
 # fly the same runs (same seeds, same bits) and differ only in the error the RMSE is of.
-# Measured in docs/reproduction.md, "Why our numbers differ from the paper's".
+# Every flight starts as the authors' did: PX4's cascade takes off and hovers 8 s in the
+# authors' hover mode, then the pilot switches the law on (sitl.procedure; the authors' README
+# order: start, hover mode, arm, active mode). Under the paper's wind no seed is lost and the
+# means are within 1.5 % of a start at switch-on (docs/reproduction.md, "The take-off and
+# hover before switch-on"). Measured in docs/reproduction.md, "Why our numbers differ from the
+# paper's".
 name: sitl-table1
 controllers: [bs, dob_bs, ibs, dob_ibs]
 scenarios:
   - name: sitl-2019-truth
     file: 2019.yaml
+    set: {sitl.procedure.enabled: true, sitl.procedure.hover_duration: 8}
   - name: sitl-2019-estimate
     file: 2019.yaml
-    set: {metrics.error: estimate}
+    set: {sitl.procedure.enabled: true, sitl.procedure.hover_duration: 8, metrics.error: estimate}
 seeds: 20
 base_seed: 2020
 traces: {first: 1}
