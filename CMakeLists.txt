@@ -92,7 +92,8 @@ add_library(dobibs_sim
 target_link_libraries(dobibs_sim PUBLIC dobibs_core dobibs_sitl PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared)
 target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 
-# I/O: YAML configs and HDF5 outputs.
+# I/O: YAML configs and HDF5 outputs; the sweep engine is every file in src/io/sweep/.
+file(GLOB DOBIBS_SWEEP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/io/sweep/*.cpp)
 add_library(dobibs_io
   src/io/config_tree.cpp
   src/io/yaml_parse.cpp
@@ -108,10 +109,7 @@ add_library(dobibs_io
   src/io/json.cpp
   src/io/trace_reader.cpp
   src/io/record_schema.cpp
-  src/io/sweep/plan.cpp
-  src/io/sweep/records.cpp
-  src/io/sweep/runner.cpp
-  src/io/sweep/summary.cpp)
+  ${DOBIBS_SWEEP_SOURCES})
 target_link_libraries(dobibs_io PUBLIC dobibs_sim nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(dobibs_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(dobibs_io PRIVATE ${HDF5_C_DEFINITIONS})

@@ -8,7 +8,8 @@
 #include <set>
 #include <sstream>
 
-#include "../src/io/sweep/records.hpp"  // the record format itself (private to src/io)
+#include "../src/io/sweep/journal.hpp"  // the journal format itself (private to src/io)
+#include "../src/io/sweep/records.hpp"
 #include "dobibs/core/sensors.hpp"
 #include "dobibs/core/wind.hpp"
 #include "dobibs/io/json.hpp"
@@ -25,6 +26,40 @@ std::string read(const fs::path& p) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
+}
+
+void write(const fs::path& p, const std::string& text) {
+  std::ofstream(p, std::ios::binary | std::ios::trunc) << text;
+}
+
+/// The journal of an unsharded sweep in `dir`.
+fs::path journal_of(const fs::path& dir) { return dir / "journal" / "0-of-1.journal"; }
+
+/// The journal's lines (without LF).
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> out;
+  std::istringstream in(text);
+  for (std::string l; std::getline(in, l);) out.push_back(l);
+  return out;
+}
+
+/// The (last) R line of run `index` in a journal text.
+std::string record_line(const std::string& journal, long index) {
+  std::string found;
+  for (const auto& l : lines_of(journal))
+    if (l.rfind("R\t" + std::to_string(index) + "\t", 0) == 0) found = l;
+  return found;
+}
+
+/// The journal without the R lines of the given runs (as if they had never finished).
+std::string without_records(const std::string& journal, const std::set<long>& gone) {
+  std::string out;
+  for (const auto& l : lines_of(journal)) {
+    bool drop = false;
+    for (long i : gone) drop = drop || l.rfind("R\t" + std::to_string(i) + "\t", 0) == 0;
+    if (!drop) out += l + "\n";
+  }
+  return out;
 }
 
 /// A small sweep file in a fresh temporary directory.
@@ -198,14 +233,17 @@ TEST(SweepDeterminism, IdenticalResultsForAnyJobsShardsAndResume) {
   run_into(s.dir / "j2", 2, {});
   // Three shards into one directory, in reverse order.
   for (int k = 2; k >= 0; --k) run_into(s.dir / "sh", 1, {k, 3});
-  // Resume: delete two records and run again; only those two run.
+  // Resume: drop two records and run again; only those two run.
   run_into(s.dir / "re", 2, {});
   const auto runs = expand(spec);
-  fs::remove(s.dir / "re" / "runs" / (runs[3].id + ".run"));
-  fs::remove(s.dir / "re" / "runs" / (runs[7].id + ".run"));
+  write(journal_of(s.dir / "re"), without_records(read(journal_of(s.dir / "re")), {3, 7}));
   const auto again = run_into(s.dir / "re", 2, {});
   EXPECT_EQ(again.ran, 2);
   EXPECT_EQ(again.skipped, static_cast<long>(runs.size()) - 2);
+  // One journal per shard, appended across invocations: no file per run.
+  EXPECT_EQ(journal::files((s.dir / "sh").string()).size(), 3u);
+  EXPECT_EQ(journal::files((s.dir / "re").string()).size(), 1u);
+  EXPECT_FALSE(fs::exists(s.dir / "re" / "runs"));
 
   for (const char* d : {"j1", "j2", "sh", "re"})
     write_summaries((s.dir / d).string(), spec, read_run_records({(s.dir / d).string()}, spec));
@@ -235,9 +273,9 @@ TEST(SweepResume, RecordOfAnotherConfigurationIsNotReused) {
   EXPECT_EQ(out.ran, static_cast<long>(expand(changed).size()));
 }
 
-// The record's checksum: every single-byte change and every truncation of a valid
-// record makes it invalid (FNV-1a changes with any single byte: each step is a bijection of the
-// state); read_run_records reports it instead of using it, and resume re-runs it.
+// A journal entry's checksum: every single-byte change of a valid record line makes it invalid
+// (FNV-1a changes with any single byte: each step is a bijection of the state), and every
+// truncation too; the public reader reports it instead of using it, and resume re-runs it.
 TEST(SweepResume, EveryByteFlipAndTruncationOfARecordIsRejectedAndRerun) {
   SmallSweep s;
   const auto spec = load_sweep(s.file.string());
@@ -246,34 +284,138 @@ TEST(SweepResume, EveryByteFlipAndTruncationOfARecordIsRejectedAndRerun) {
   o.jobs = 2;
   run_sweep(spec, o);
   const RunSpec run = expand(spec).front();
-  const fs::path rec = fs::path(o.output_dir) / "runs" / (run.id + ".run");
-  const std::string good = read(rec);
-  Scenario sc = resolve_run(spec, run);
-  sc.seed = run.seed;
-  const auto hash = records::config_hash(sc);
-  ASSERT_TRUE(records::deserialise(good, run, hash).record.has_value());
-  EXPECT_FALSE(records::deserialise(good, run, hash ^ 1).record.has_value());
+  const fs::path jf = journal_of(o.output_dir);
+  const std::string journal_text = read(jf);
+  const std::string good = record_line(journal_text, run.index);
+  ASSERT_FALSE(good.empty());
+  auto valid = [&](const std::string& line) {
+    char kind = 0;
+    std::vector<std::string> fields;
+    std::string why;
+    return journal::decode(line, kind, fields, why) && kind == 'R' &&
+           records::decode(fields, spec).record.has_value();
+  };
+  ASSERT_TRUE(valid(good));
   for (size_t i = 0; i < good.size(); ++i) {
     std::string bad = good;
     bad[i] = static_cast<char>(bad[i] ^ 0x01);
-    const auto p = records::deserialise(bad, run, hash);
-    EXPECT_TRUE(!p.record && !p.problem.empty()) << "byte " << i << " of\n" << good;
+    EXPECT_FALSE(valid(bad)) << "byte " << i << " of\n" << good;
   }
-  for (size_t n = 0; n < good.size(); ++n) {
-    const auto p = records::deserialise(good.substr(0, n), run, hash);
-    EXPECT_TRUE(!p.record && !p.problem.empty()) << "first " << n << " bytes";
+  for (size_t n = 0; n < good.size(); ++n) EXPECT_FALSE(valid(good.substr(0, n))) << n;
+  // Re-signed with another configuration hash or seed: a valid entry, but not of this run.
+  {
+    char kind = 0;
+    std::vector<std::string> f;
+    std::string why;
+    ASSERT_TRUE(journal::decode(good, kind, f, why));
+    auto other = f;
+    other[3] = records::hex16(run_config_hash(spec, run) ^ 1);
+    EXPECT_NE(records::decode(other, spec).problem.find("another configuration"),
+              std::string::npos);
+    other = f;
+    other[2] = "12345";
+    EXPECT_NE(records::decode(other, spec).problem.find("seed"), std::string::npos);
+    other = f;
+    other[0] = "999999";
+    EXPECT_NE(records::decode(other, spec).problem.find("names no run"), std::string::npos);
   }
   // Through the public reader: a damaged record is reported, not used, and run again; the
-  // re-run writes the same record as the first run.
-  { std::ofstream(rec, std::ios::binary) << good.substr(0, good.size() / 2); }
+  // re-run appends the same record as the first run.
+  std::string damaged = journal_text;
+  damaged.replace(damaged.find(good), good.size(), good.substr(0, good.size() / 2) + "x");
+  write(jf, damaged);
   std::vector<RejectedRun> rejected;
   EXPECT_EQ(read_run_records({o.output_dir}, spec, &rejected).count(run.index), 0u);
   ASSERT_EQ(rejected.size(), 1u);
-  EXPECT_EQ(rejected[0].id, run.id);
+  EXPECT_EQ(rejected[0].id, run.id);  // its index and id still agree: named in the message
+  EXPECT_NE(rejected[0].problem.find("0-of-1.journal:3: checksum mismatch"), std::string::npos)
+      << rejected[0].problem;
   const auto again = run_sweep(spec, o);
-  EXPECT_EQ(again.rerun, 1);
   EXPECT_EQ(again.ran, 1);
-  EXPECT_EQ(read(rec), good);
+  EXPECT_EQ(again.rerun, 1);
+  EXPECT_EQ(record_line(read(jf), run.index), good);
+}
+
+// The journal survives a process killed while appending: the torn last line is ignored by
+// readers, and cut back (not appended to) by the next writer.
+TEST(SweepJournal, TornLastLineIsIgnoredAndRepaired) {
+  SmallSweep s;
+  const auto spec = load_sweep(s.file.string());
+  SweepRunOptions o;
+  o.output_dir = (s.dir / "out").string();
+  run_sweep(spec, o);
+  const fs::path jf = journal_of(o.output_dir);
+  const std::string full = read(jf);
+  const long n = run_count(spec);
+  // Drop the last two records and the session end, and leave half of the next record.
+  std::string text = without_records(full, {n - 1, n - 2});
+  text = text.substr(0, text.rfind("E\t"));
+  const std::string last = record_line(full, n - 1);
+  write(jf, text + last.substr(0, last.size() / 2));
+  const RecordSet set({o.output_dir}, spec, [](const RejectedRun& r) {
+    ADD_FAILURE() << "a torn last line was reported: " << r.problem;
+  });
+  EXPECT_EQ(set.size(), n - 2);
+  EXPECT_EQ(set.torn(), 1);
+  const auto out = run_sweep(spec, o);
+  EXPECT_EQ(out.ran, 2);
+  EXPECT_EQ(out.rerun, 0);
+  const std::string repaired = read(jf);
+  EXPECT_EQ(repaired.find(last.substr(0, last.size() / 2) + "S\t"), std::string::npos);
+  EXPECT_EQ(RecordSet({o.output_dir}, spec).size(), n);
+  for (const auto& l : lines_of(repaired)) {
+    if (l == journal::kMagic) continue;
+    char kind = 0;
+    std::vector<std::string> f;
+    std::string why;
+    EXPECT_TRUE(journal::decode(l, kind, f, why)) << l;
+  }
+}
+
+// One process per shard's journal: a second one is refused while the first holds it (a
+// lock of the open file, so this holds between two opens in one process as between processes).
+TEST(SweepJournal, ASecondWriterOfTheSameShardIsRefused) {
+  SmallSweep s;
+  const fs::path out = s.dir / "out";
+  journal::Session session;
+  session.shard = "0/1";
+  session.pid = 4242;
+  session.host = "somewhere";
+  session.started = "2024-01-01T00:00:00Z";
+  session.fields = records::field_names();
+  journal::Writer first(out.string(), {}, session, nullptr);
+  try {
+    journal::Writer second(out.string(), {}, session, nullptr);
+    ADD_FAILURE() << "two writers of one journal";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("being run by another process (pid 4242 on host somewhere"), std::string::npos)
+        << m;
+  }
+  // Another shard is another file.
+  journal::Writer other(out.string(), {1, 2}, session, nullptr);
+}
+
+// A directory of the old layout (one file per run) is refused with the reason and the remedy.
+TEST(SweepJournal, OldLayoutIsRefusedWithAClearMessage) {
+  SmallSweep s;
+  const auto spec = load_sweep(s.file.string());
+  const fs::path out = s.dir / "old";
+  fs::create_directories(out / "runs" / "paper" / "g000" / "bs");
+  write(out / "runs" / "paper" / "g000" / "bs" / "s000.run",
+        "id paper/g000/bs/s000\nindex 0\ncode_version 0.1.0 (8c24dc5)\nend\n");
+  SweepRunOptions o;
+  o.output_dir = out.string();
+  try {
+    run_sweep(spec, o);
+    ADD_FAILURE() << "an old-layout directory was resumed";
+  } catch (const ConfigError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("old layout"), std::string::npos) << m;
+    EXPECT_NE(m.find("0.1.0 (8c24dc5)"), std::string::npos) << m;
+    EXPECT_NE(m.find("new -o directory"), std::string::npos) << m;
+  }
+  EXPECT_THROW(RecordSet({out.string()}, spec), ConfigError);
 }
 
 TEST(SweepStatistics, StudentTailsMatchClosedForms) {
@@ -372,7 +514,7 @@ TEST(SweepStatistics, PairedDifferencesAgainstReferenceControllerAndGridPoint) {
               std::tan(M_PI * 0.475) * (0.02 / std::sqrt(2.0)) / std::sqrt(2.0), 1e-10);
   // t = 0.21 / 0.01 = 21 on 1 dof: p = 1 - (2/pi) atan 21.
   EXPECT_NEAR(aggs[0].ref_diff_p, 1 - 2 / M_PI * std::atan(21.0), 1e-12);
-  // The reference (DOB-IBS, the last listed) is not compared with itself.
+  // The reference (DOB-IBS, the default) is not compared with itself.
   EXPECT_EQ(aggs[1].ref_pairs, 0);
   EXPECT_TRUE(std::isnan(aggs[1].ref_diff_mean));
   // At g001 all three pairs: differences 0.2, 0.21, 0.22.
@@ -523,7 +665,8 @@ TEST(RecordSchema, RunsCsvHeaderFollowsTheSchema) {
   std::string header = read(s.dir / "runs.csv");
   header = header.substr(0, header.find('\n'));
   std::string expected =
-      "index,id,scenario,grid,grid_label,controller,seed_index,seed,status,reason,t_end";
+      "index,id,scenario,grid,grid_label,controller.gains.k1,controller,seed_index,seed,status,"
+      "reason,t_end";
   for (const auto& f : metric_fields()) expected += std::string(",") + f.name;
   for (const auto& f : solver_fields())
     if (f.tabled) expected += std::string(",") + f.name;
@@ -629,4 +772,119 @@ TEST(SweepControllers, EachLawReadsItsOwnKeys) {
         << e.what();
   }
   fs::remove_all(dir);
+}
+
+namespace {
+/// Every scalar leaf of a tree, as (dotted key path, node): list elements as key[i].
+void leaves(const ConfigNode& n, const std::string& path,
+            std::vector<std::pair<std::string, const ConfigNode*>>& out) {
+  if (n.kind == ConfigNode::Kind::kMap)
+    for (const auto& [k, v] : n.map) leaves(v, path.empty() ? k : path + "." + k, out);
+  else if (n.kind == ConfigNode::Kind::kSeq)
+    for (size_t i = 0; i < n.seq.size(); ++i)
+      leaves(n.seq[i], path + "[" + std::to_string(i) + "]", out);
+  else
+    out.emplace_back(path, &n);
+}
+/// The node at a path made by leaves().
+ConfigNode* at(ConfigNode& root, const std::string& path) {
+  ConfigNode* n = &root;
+  std::string part;
+  std::istringstream in(path);
+  while (std::getline(in, part, '.')) {
+    std::string key = part;
+    std::vector<int> idx;
+    while (key.back() == ']') {
+      const auto open = key.rfind('[');
+      idx.insert(idx.begin(), std::stoi(key.substr(open + 1)));
+      key = key.substr(0, open);
+    }
+    n = n->find(key);
+    if (!n) return nullptr;
+    for (int i : idx) n = &n->seq.at(i);
+  }
+  return n;
+}
+}  // namespace
+
+// The configuration digest stands in for the dump: change any one value of a resolved scenario
+// (every numeric and boolean leaf of its dump, with and without the SITL section) and the
+// digest changes exactly when the dump does.
+TEST(SweepConfigHash, DigestChangesExactlyWhenTheDumpDoes) {
+  for (const std::vector<std::string>& ov :
+       std::vector<std::vector<std::string>>{{}, {"sitl.preset=2020"}}) {
+    const Scenario base = default_scenario(ov);
+    const std::string base_dump = dump_scenario(base);
+    const std::uint64_t base_digest = scenario_digest(base);
+    const ConfigNode tree = parse_yaml(base_dump, "<dump>");
+    std::vector<std::pair<std::string, const ConfigNode*>> all;
+    leaves(tree, "", all);
+    int changed = 0, tried = 0;
+    for (const auto& [path, node] : all) {
+      std::vector<std::string> variants;
+      if (node->scalar == "true" || node->scalar == "false") {
+        variants.push_back(node->scalar == "true" ? "false" : "true");
+      } else {
+        char* end = nullptr;
+        const double v = std::strtod(node->scalar.c_str(), &end);
+        if (end && *end == '\0' && !node->scalar.empty() && std::isfinite(v))
+          for (double w : {v * 1.25 + 0.125, v * 0.8, v + 1.0}) {
+            std::ostringstream o;
+            o.precision(17);
+            o << w;
+            variants.push_back(o.str());
+          }
+      }
+      for (const auto& text : variants) {
+        ConfigNode t = tree;
+        ConfigNode* leaf = at(t, path);
+        ASSERT_NE(leaf, nullptr) << path;
+        leaf->scalar = text;
+        Scenario s;
+        try {
+          s = scenario_from_tree(t);
+        } catch (const ConfigError&) {
+          continue;  // out of range for this key: not a scenario
+        }
+        ++tried;
+        const bool dump_differs = dump_scenario(s) != base_dump;
+        EXPECT_EQ(scenario_digest(s) != base_digest, dump_differs) << path << " = " << text;
+        changed += dump_differs;
+        break;  // one accepted change per leaf
+      }
+    }
+    EXPECT_GT(tried, 120);    // every numeric and boolean leaf of the dump (132 without sitl)
+    EXPECT_GT(changed, 120);  // and the changes were real ones (a few SITL ones are not)
+  }
+}
+
+// A run's configuration hash covers the wind file's content, not its path: editing the CSV
+// invalidates the records; moving it (or naming it by another path) does not.
+TEST(SweepConfigHash, WindCsvCountsByContent) {
+  SmallSweep s;
+  const fs::path csv = s.dir / "wind.csv";
+  write(csv, "t,wn,we,wd\n0,1,2,0\n10,1,3,0\n");
+  const fs::path scen = s.dir / "scen.yaml";
+  write(scen, "base: " DOBIBS_SOURCE_DIR
+              "/configs/paper/scenario.yaml\nduration: 2\nmetrics: {window_start: 1}\n"
+              "wind: {model: csv, csv: {path: wind.csv}}\n");
+  write(s.file, "name: w\ncontrollers: [dob_ibs]\nscenarios:\n  - {name: a, file: scen.yaml}\n");
+  const auto before = load_sweep(s.file.string());
+  // The same sweep loaded by a relative path from its directory: the same digests.
+  const auto cwd = fs::current_path();
+  fs::current_path(s.dir);
+  const auto relative = load_sweep("sweep.yaml");
+  fs::current_path(cwd);
+  EXPECT_EQ(relative.group_digests, before.group_digests);
+  // The same content at another path.
+  fs::create_directories(s.dir / "moved");
+  fs::copy_file(csv, s.dir / "moved" / "wind.csv");
+  write(scen, read(scen).replace(read(scen).find("path: wind.csv"), 14, "path: moved/wind.csv"));
+  EXPECT_EQ(load_sweep(s.file.string()).group_digests, before.group_digests);
+  // Edited content.
+  write(s.dir / "moved" / "wind.csv", "t,wn,we,wd\n0,1,2,0\n10,1,3.5,0\n");
+  const auto edited = load_sweep(s.file.string());
+  EXPECT_NE(edited.group_digests, before.group_digests);
+  const RunSpec r = run_at(before, 0);
+  EXPECT_NE(run_config_hash(edited, r), run_config_hash(before, r));
 }

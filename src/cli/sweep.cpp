@@ -87,6 +87,7 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
   const SweepOutcome out = run_sweep(spec, ro);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (bar) std::fprintf(stderr, "\n");
+  for (const auto& n : out.notes) std::fprintf(stderr, "sweep: %s\n", n.c_str());
 
   std::ostringstream st;
   st << "shard " << shard.k << " of " << shard.n << "\nruns " << out.total << "\nran " << out.ran
@@ -103,17 +104,22 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
   if (out.stale_temps > 0)
     std::fprintf(stderr, "sweep: removed %ld stale temporary file(s) of interrupted writes\n",
                  out.stale_temps);
+  if (out.temps_kept > 0 && !o.quiet)
+    std::fprintf(stderr,
+                 "sweep: kept %ld temporary file(s): another process works in %s, or they were "
+                 "written less than a minute ago (a later sweep or merge removes them)\n",
+                 out.temps_kept, dir.c_str());
   if (out.interrupted) {
     std::fprintf(stderr,
                  "sweep interrupted: completed runs are kept; re-run the same command to resume\n");
     return 130;
   }
   if (sharded) return 0;
-  const auto runs = [&] {
+  const RecordSet records = [&] {
     const ExitOnInterrupt scan("reading the sweep's records");  // read-only, workers joined
-    return read_run_records({dir}, spec);
+    return RecordSet({dir}, spec);
   }();
-  const std::string md = write_summaries(dir, spec, runs);
+  const std::string md = write_summaries(dir, spec, records);
   if (!o.quiet) std::fputs(md.c_str(), stdout);
   return 0;
 }

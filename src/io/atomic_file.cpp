@@ -134,10 +134,11 @@ void commit_temp(const std::string& path, const fs::path& temp, const OutputPath
   }
 }
 
-// Write `size` bytes to the (new, empty) temporary file, close it and rename it into place. On
-// any failure the temporary file is removed and OutputError names the final path.
-void finish_atomic(const std::string& path, const OutputPath& out, const TempFile& tmp,
-                   const char* data, std::size_t size) {
+// Write `size` bytes to the temporary file (in pieces, so that an interrupt stops a large write)
+// and close it. On any failure the temporary file is removed and OutputError names the final
+// path.
+void write_and_close(const std::string& path, const TempFile& tmp, const char* data,
+                     std::size_t size) {
   const auto& [temp, f] = tmp;
   // Keep the errno of the first failing step (later calls may overwrite it); stdio need not
   // set errno, hence the EIO fallback.
@@ -146,7 +147,6 @@ void finish_atomic(const std::string& path, const OutputPath& out, const TempFil
     if (failed && err == 0) err = errno != 0 ? errno : EIO;
   };
   errno = 0;
-  // In pieces, so that an interrupt stops a large write (the temporary file is then removed).
   // A file of one piece is always written whole: a sweep records its state after an interrupt.
   constexpr std::size_t kPiece = std::size_t{4} << 20;
   bool interrupted = false;
@@ -168,7 +168,13 @@ void finish_atomic(const std::string& path, const OutputPath& out, const TempFil
     output_fail(path, "cannot write temporary file " + temp.string() + " (" +
                           std::generic_category().message(err) + ")");
   }
-  commit_temp(path, temp, out);
+}
+
+// Write `size` bytes to the (new, empty) temporary file, close it and rename it into place.
+void finish_atomic(const std::string& path, const OutputPath& out, const TempFile& tmp,
+                   const char* data, std::size_t size) {
+  write_and_close(path, tmp, data, size);
+  commit_temp(path, tmp.path, out);
 }
 
 }  // namespace
@@ -206,20 +212,41 @@ AtomicFile::AtomicFile(const std::string& path) : path_(path) {
 AtomicFile::~AtomicFile() { discard(); }
 
 void AtomicFile::discard() {
-  if (!stream_) return;
-  std::fclose(stream_);
-  stream_ = nullptr;
-  remove_quietly(temp_);
+  if (stream_) {
+    std::fclose(stream_);
+    stream_ = nullptr;
+    remove_quietly(temp_);
+  } else if (written_) {
+    written_ = false;
+    remove_quietly(temp_);  // closed but never put in place
+  }
 }
 
 void AtomicFile::commit(const char* data, std::size_t size) {
+  write(data, size);
+  publish();
+}
+
+void AtomicFile::write(const char* data, std::size_t size) {
+  if (!stream_) output_fail(path_, "the temporary file is already closed");
+  const TempFile tmp{temp_, stream_};
+  stream_ = nullptr;  // write_and_close closes (and on failure removes) it
+  written_ = true;
+  write_and_close(path_, tmp, data, size);
+}
+
+void AtomicFile::close() { write(nullptr, 0); }
+
+void AtomicFile::publish() {
+  if (stream_) close();
+  if (!written_) output_fail(path_, "nothing was written");
   OutputPath out;
   out.final_path = final_path_;
   out.dir = final_path_.parent_path();
   out.name = final_path_.filename().string();
-  const TempFile tmp{temp_, stream_};
-  stream_ = nullptr;  // finish_atomic closes (and on failure removes) it
-  finish_atomic(path_, out, tmp, data, size);
+  written_ = false;  // renamed (or removed on failure): nothing left to discard
+  commit_temp(path_, temp_, out);
+  published_ = true;
 }
 
 void AtomicFile::fail(const std::string& reason) {

@@ -222,6 +222,35 @@ Dataset write_dataset(hid_t loc, const std::string& path, hid_t file_type, hid_t
   return ds;
 }
 
+Dataset create_extensible(hid_t loc, const std::string& path, hid_t file_type) {
+  const std::string what = "dataset " + path;
+  const hsize_t zero = 0, unlimited = H5S_UNLIMITED;
+  Space space(H5Screate_simple(1, &zero, &unlimited), what + ": dataspace");
+  PropList dcpl(H5Pcreate(H5P_DATASET_CREATE), what + ": creation property list");
+  check(H5Pset_obj_track_times(dcpl.get(), 0), what + ": time tracking");
+  check(H5Pset_chunk(dcpl.get(), 1, &kChunkRows), what + ": chunking");
+  check(H5Pset_shuffle(dcpl.get()), what + ": shuffle filter");
+  check(H5Pset_deflate(dcpl.get(), kDeflateLevel), what + ": deflate filter");
+  return Dataset(
+      H5Dcreate2(loc, path.c_str(), file_type, space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+      "cannot create " + what);
+}
+
+void append_rows(hid_t ds, hid_t mem_type, hsize_t at, hsize_t n, const void* data,
+                 const std::string& what) {
+  if (n == 0) return;
+  const hsize_t size = at + n;
+  check(H5Dset_extent(ds, &size), "cannot extend " + what);
+  Space file_space(H5Dget_space(ds), what + ": dataspace");
+  check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, &at, nullptr, &n, nullptr),
+        what + ": selection");
+  Space mem_space(H5Screate_simple(1, &n, nullptr), what + ": memory dataspace");
+  check(H5Dwrite(ds, mem_type, mem_space.get(), file_space.get(), H5P_DEFAULT, data),
+        "cannot write " + what);
+}
+
+hsize_t table_chunk_rows() { return kChunkRows; }
+
 Group create_group(hid_t loc, const std::string& name, const std::string& what) {
   PropList gcpl(H5Pcreate(H5P_GROUP_CREATE), what + ": creation property list");
   check(H5Pset_obj_track_times(gcpl.get(), 0), what + ": time tracking");
@@ -341,18 +370,27 @@ void* alloc_large(std::size_t bytes) {
 void write_h5_atomic(const std::string& path, const FileContent& content, std::size_t size_hint) {
   // Create the temporary file first, so that an unusable path fails before the compression.
   AtomicFile file(path);
+  write_h5_into(file, content, size_hint);
+  file.publish();
+}
+
+void write_h5_into(AtomicFile& file, const FileContent& content, std::size_t size_hint) {
   Image image;
   try {
     std::lock_guard<std::mutex> lock(g_hdf5_mutex);
     image = build_image(content, size_hint);
   } catch (const Interrupted&) {
     throw;  // the content polls the interrupt flag; ~AtomicFile removes the temporary file
+  } catch (const ConfigError&) {
+    throw;  // bad input found by the content (a record read while the file is built)
+  } catch (const OutputError&) {
+    throw;  // another output of the content failed; the caller removes this one
   } catch (const std::exception& e) {  // Hdf5Failure, or bad_alloc from the buffers
     file.fail(e.what());
   }
   check_interrupt("writing an HDF5 file");
   // The disk write needs no lock: every writer has its own temporary file.
-  file.commit(image.data.get(), image.size);
+  file.write(image.data.get(), image.size);
 }
 
 }  // namespace dobibs::h5

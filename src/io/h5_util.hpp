@@ -18,6 +18,10 @@
 #include <utility>
 #include <vector>
 
+namespace dobibs {
+class AtomicFile;
+}
+
 namespace dobibs::h5 {
 
 /// malloc for a large, short-lived buffer (a trace's samples, a file image): from 2 MiB up the
@@ -98,6 +102,15 @@ enum class Storage { kContiguous, kCompressed };
 Dataset write_dataset(hid_t loc, const std::string& path, hid_t file_type, hid_t mem_type,
                       const std::vector<hsize_t>& dims, const void* data, Storage storage);
 
+/// A 1-D dataset of `file_type` that grows as rows are appended: chunked (table_chunk_rows()
+/// rows), shuffled and deflated as Storage::kCompressed, no modification time.
+Dataset create_extensible(hid_t loc, const std::string& path, hid_t file_type);
+/// Append `n` rows (in `mem_type`) at row `at` (its current length) of an extensible dataset.
+void append_rows(hid_t ds, hid_t mem_type, hsize_t at, hsize_t n, const void* data,
+                 const std::string& what);
+/// Rows per chunk of a compressed dataset (4096).
+hsize_t table_chunk_rows();
+
 /// A group without a stored modification time (see write_dataset).
 Group create_group(hid_t loc, const std::string& name, const std::string& what);
 
@@ -108,6 +121,9 @@ using FileContent = std::function<void(hid_t root)>;
 /// up front, so a large file is not grown (and zero-filled) step by step.
 void write_h5_atomic(const std::string& path, const FileContent& content,
                      std::size_t size_hint = 0);
+/// The same into `file`'s temporary file, closed but not renamed (AtomicFile::publish() puts it
+/// in place): for a file that must appear together with others.
+void write_h5_into(AtomicFile& file, const FileContent& content, std::size_t size_hint = 0);
 
 // Reading (trace_reader.cpp, the sweep's resume check). Call only from read_h5's callback.
 

@@ -80,6 +80,8 @@ const AggregateField kAggregateFields[] = {
       [](const Aggregate& a) { return a.ref_diff_ci95; }, [](Aggregate& a, double v) { a.ref_diff_ci95 = v; }}},
     {{"ref_diff_p", nullptr, "", "paired t-test p-value (two-sided) against the reference controller", AK::kReal,
       [](const Aggregate& a) { return a.ref_diff_p; }, [](Aggregate& a, double v) { a.ref_diff_p = v; }}},
+    {{"ref_diff_p_holm", nullptr, "", "ref_diff_p adjusted by Holm's step-down method over every controller comparison of the summary", AK::kReal,
+      [](const Aggregate& a) { return a.ref_diff_p_holm; }, [](Aggregate& a, double v) { a.ref_diff_p_holm = v; }}},
     {{"grid_pairs", nullptr, "", "seed indices where this and the reference grid point both succeeded", AK::kCount,
       [](const Aggregate& a) { return static_cast<double>(a.grid_pairs); }, [](Aggregate& a, double v) { a.grid_pairs = static_cast<long>(v); }}},
     {{"grid_diff_mean", nullptr, "m", "mean paired RMSE difference, this minus the reference grid point", AK::kReal,
@@ -88,6 +90,8 @@ const AggregateField kAggregateFields[] = {
       [](const Aggregate& a) { return a.grid_diff_ci95; }, [](Aggregate& a, double v) { a.grid_diff_ci95 = v; }}},
     {{"grid_diff_p", nullptr, "", "paired t-test p-value (two-sided) against the reference grid point", AK::kReal,
       [](const Aggregate& a) { return a.grid_diff_p; }, [](Aggregate& a, double v) { a.grid_diff_p = v; }}},
+    {{"grid_diff_p_holm", nullptr, "", "grid_diff_p adjusted by Holm's step-down method over every grid-point comparison of the summary", AK::kReal,
+      [](const Aggregate& a) { return a.grid_diff_p_holm; }, [](Aggregate& a, double v) { a.grid_diff_p_holm = v; }}},
 };
 // clang-format on
 

@@ -8,6 +8,7 @@
 
 #include "dobibs/io/config.hpp"
 #include "scenario_schema.hpp"
+#include "schema_digest.hpp"
 
 namespace dobibs {
 
@@ -154,6 +155,21 @@ std::string dump_scenario(const Scenario& in) {
   write_sitl(w, s);
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
+}
+
+std::uint64_t scenario_digest(const Scenario& in) {
+  Scenario s = in;
+  // The wind series is named by its content, not by where the file was found.
+  s.wind.csv.path.clear();
+  Digest d;
+  visit_top(d, s);
+  d.variant("trajectory", s.trajectory, kTrajectoryTypes);
+  visit_rest(d, s);
+  if (s.sitl.enabled) d.section("sitl", s.sitl);
+  const WindSeries& w = s.wind.csv.series;
+  d.data("wind.csv.t", w.t.data(), w.t.size() * sizeof(double));
+  for (const Vec3& v : w.w) d.data("wind.csv.w", v.data(), 3 * sizeof(double));
+  return d.value();
 }
 
 }  // namespace dobibs

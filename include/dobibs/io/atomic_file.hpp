@@ -34,6 +34,10 @@ void write_file_atomic(const std::string& path, const std::string& contents);
 /// The two halves of write_file_atomic, for writers that should fail on an unusable path before
 /// they do expensive work: the constructor creates the temporary file, commit() fills it and
 /// renames it into place. Destroyed uncommitted, the temporary file is removed.
+///
+/// A set of files that must appear together (a sweep's summaries) uses the steps separately:
+/// fill each temporary file (stream() piece by piece, or write()), close() it, and only when
+/// every file of the set is complete publish() each one.
 class AtomicFile {
  public:
   explicit AtomicFile(const std::string& path);
@@ -41,6 +45,17 @@ class AtomicFile {
   AtomicFile(const AtomicFile&) = delete;
   AtomicFile& operator=(const AtomicFile&) = delete;
   void commit(const char* data, std::size_t size);
+  /// The temporary file's stream, open for writing until write() or close().
+  std::FILE* stream() const { return stream_; }
+  /// Write `size` more bytes and close the temporary file (OutputError, and the temporary file
+  /// removed, on a write error: full disk, I/O error; also for an error of earlier writes
+  /// through stream()).
+  void write(const char* data, std::size_t size);
+  /// close(): write(nullptr, 0).
+  void close();
+  /// Rename the closed temporary file into place (closing it first if still open).
+  void publish();
+  bool published() const { return published_; }
   /// Remove the temporary file and throw OutputError naming the final path.
   [[noreturn]] void fail(const std::string& reason);
 
@@ -49,6 +64,8 @@ class AtomicFile {
   std::string path_;
   std::filesystem::path final_path_, temp_;
   std::FILE* stream_ = nullptr;
+  bool written_ = false;  ///< closed, not yet renamed
+  bool published_ = false;
 };
 
 }  // namespace dobibs

@@ -141,6 +141,11 @@ Scenario with_overrides(const Scenario& s, const std::vector<std::string>& overr
 
 /// The fully resolved scenario as YAML (every key, defaults included); loads back to the same.
 std::string dump_scenario(const Scenario& s);
+/// Identity of a resolved scenario, computed from the same schema as the dump (every key and
+/// value the dump writes, doubles by their bits) in microseconds rather than the emitter's
+/// milliseconds: two scenarios whose dumps differ get different digests (up to 64-bit FNV-1a
+/// collisions). A wind CSV counts by its content (the series), not by its path.
+std::uint64_t scenario_digest(const Scenario& s);
 
 /// Helpers shared with the sweep loader.
 double node_to_double(const ConfigNode& n, const std::string& key);

@@ -1,5 +1,5 @@
 // The fields of a run's outcome, declared once: name, unit, description and how to read and
-// write them. The run record (runs/<id>.run), runs.csv, summary.csv, summary.h5 and the root
+// write them. The run record (a journal entry), runs.csv, summary.csv, summary.h5 and the root
 // attributes of a trace are all written from these tables, so a new metric is one line here.
 #pragma once
 

@@ -2,14 +2,16 @@
 // fully resolved run. A run's seed derives from (base seed, seed index) only, so every
 // controller, every grid point and every scenario meets the same random streams for a given
 // seed index (a scenario can opt out with a seed salt, see SweepScenario).
-// Each finished run is one small file written atomically (runs/<id>.run); the summaries are
-// rebuilt from those files, so a resumed, sharded or merged sweep gives the same bytes.
+// Each finished run is one checksummed line appended to its shard's journal
+// (DIR/journal/<K>-of-<N>.journal, docs/sweep-directory.md); the summaries are rebuilt from the
+// journals in run order, so a resumed, sharded or merged sweep gives the same bytes.
 #pragma once
 
 #include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -22,7 +24,11 @@ namespace dobibs {
 
 struct SweepScenario {
   std::string name;
-  ConfigNode tree;  ///< the resolved YAML tree (base file + its overrides)
+  /// The scenario file's tree (base chains and section files resolved), shared by every
+  /// scenario of the sweep that names the same file.
+  std::shared_ptr<const ConfigNode> tree;
+  /// `scenarios[].set`: applied to a copy of the tree, in order, before the sweep's --set.
+  std::vector<std::pair<std::string, ConfigNode>> set;
   /// Empty: seeds paired with every other scenario (derived from base seed and seed index).
   /// Otherwise mixed into the base seed, so this scenario meets its own realisations
   /// (`seed_salt: <text>`, or `pair_seeds: false`, which salts with the scenario's name).
@@ -32,6 +38,7 @@ struct SweepScenario {
 struct GridAxis {
   std::string key;                 ///< dotted config key, e.g. wind.sigma
   std::vector<ConfigNode> values;  ///< YAML values
+  std::vector<std::string> texts;  ///< each value as one-line (flow) YAML, e.g. "[3, 4, 0]"
 };
 
 struct SweepSpec {
@@ -55,8 +62,9 @@ struct SweepSpec {
   std::string output = "results/sweep";
   std::map<std::string, double> paper_rmse;  ///< controller display name -> Table 1 value [m]
   /// Paired differences in the summary (`paired:`): against controller `reference` (index into
-  /// controllers) and against grid point `grid_reference`.
-  int paired_reference = -1;  ///< -1: the last listed controller
+  /// controllers) and against grid point `grid_reference`. load_sweep always sets
+  /// paired_reference; -1 (a spec built in code) means the default, default_reference().
+  int paired_reference = -1;
   int grid_reference = 0;
   /// `slurm:` defaults for --plan (flags override them); empty: not written.
   struct Slurm {
@@ -66,6 +74,9 @@ struct SweepSpec {
   } slurm;
   std::vector<std::string> overrides;  ///< applied to every run (--set)
   std::string text;                    ///< the spec as loaded (for the output dir)
+  /// scenario_digest() of each (scenario, grid point, controller) group's resolved scenario
+  /// (seed 0), indexed by group_index(); filled by load_sweep, which resolves every group.
+  std::vector<std::uint64_t> group_digests;
 };
 
 /// One point of the sweep.
@@ -73,6 +84,7 @@ struct RunSpec {
   long index = 0;  ///< position in the canonical order
   std::string id;  ///< e.g. "paper/g000/dob_ibs/s007"
   int scenario = 0, grid = 0, seed_index = 0;
+  int controller_index = 0;  ///< position in SweepSpec::controllers
   ControllerParams::Type controller{};
   std::uint64_t seed = 0;
   bool trace = false;
@@ -94,12 +106,29 @@ const std::vector<std::string>& sweep_only_keys();
 /// The seed of seed index k of scenario sc: derive(base seed, k), or with the scenario's salt
 /// derive(derive(base seed, salt), k). Never the controller or the grid point.
 std::uint64_t run_seed(const SweepSpec& spec, int scenario, int seed_index);
-/// All runs in canonical order: scenario, grid point, seed, controller.
+/// All runs in canonical order: scenario, grid point, seed, controller. (A vector of every run:
+/// for small sweeps; the sweep itself walks the runs with run_at.)
 std::vector<RunSpec> expand(const SweepSpec& spec);
+/// The number of runs: scenarios x grid points x seeds x controllers.
+long run_count(const SweepSpec& spec);
+/// The run at position `index` of the canonical order (0 <= index < run_count).
+RunSpec run_at(const SweepSpec& spec, long index);
+/// The (scenario, grid point, controller) group of a run: (scenario x G + grid) x C + controller.
+long group_index(const SweepSpec& spec, const RunSpec& run);
 /// The resolved scenario of one run (throws ConfigError for a bad grid value).
 Scenario resolve_run(const SweepSpec& spec, const RunSpec& run);
-/// "scenario=paper wind.sigma=[3, 4, 0]"-style label of a grid point.
+/// What a run's outputs depend on besides the code version: its group's digest (the resolved
+/// scenario without the seed) mixed with the run's seed.
+std::uint64_t run_config_hash(const SweepSpec& spec, const RunSpec& run);
+/// "wind.sigma=[3, 4, 0] controller.rate=250"-style label of a grid point ("-" without a grid).
 std::string grid_label(const SweepSpec& spec, int grid_index);
+/// The value index on each grid axis of a grid point (last axis fastest).
+std::vector<int> grid_indices(const SweepSpec& spec, int grid_index);
+/// The controller every other one is compared with when the sweep names none: the paper's law
+/// (DOB-IBS) when the sweep has it, else the first listed. Stable when controllers are added.
+int default_reference(const SweepSpec& spec);
+/// The reference controller's index (paired_reference, or the default).
+int reference_controller(const SweepSpec& spec);
 /// Limits on a sweep's size (docs/configuration.md): grid points, and runs in all.
 inline constexpr std::uint64_t kMaxGridPoints = 1000000;
 inline constexpr std::uint64_t kMaxRuns = 10000000;
@@ -133,33 +162,89 @@ struct SweepRunOptions {
 struct SweepOutcome {
   long total = 0, ran = 0, skipped = 0, failed = 0;
   long rerun = 0;        ///< runs whose record (or trace) was present but invalid: run again
-  long stale_temps = 0;  ///< leftover temporary files of this shard's runs, removed
+  long stale_temps = 0;  ///< leftover temporary files of killed processes, removed
+  long temps_kept = 0;   ///< temporary files left because another process may be writing them
   bool interrupted = false;
+  std::vector<std::string> notes;  ///< warnings for stderr (e.g. locks unsupported)
 };
 
-/// Run (or resume) the runs of one shard into output_dir; completed runs are skipped.
+/// Run (or resume) the runs of one shard into output_dir; completed runs are skipped. The
+/// process appends to the shard's journal, which it holds locked (ConfigError when another
+/// process runs the same shard); see docs/sweep-directory.md.
 SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& opts);
 
-/// A record file that exists but is not a valid record of its run (or whose trace is not).
+/// A record that exists but is not a valid record of its run (or whose trace is not).
 struct RejectedRun {
-  long index = 0;
-  std::string id;
-  std::string problem;  ///< "<record path>: <why>"
+  long index = -1;      ///< -1: the line names no run of this sweep
+  std::string id;       ///< the run's id ("" when unknown)
+  std::string problem;  ///< "<journal>:<line>: <why>"
 };
 
-/// Read the valid run records found in the directories (the first valid one of each run): the
-/// checksum, the run's identity, configuration hash and code version, and, for a run with a
-/// trace, the trace itself (trace_mismatch). Missing and invalid ones are absent from the map;
-/// the invalid ones (file present) are appended to `rejected` when given.
+/// The valid run records found in sweep directories' journals: at most one per run (the first
+/// valid one in directory, file-name and line order). Only where each record is, is kept
+/// (8 bytes per run of the sweep); records are read back on demand.
+class RecordSet {
+ public:
+  /// Scan every journal of `dirs`: each entry's checksum, the run's identity (index, id, seed),
+  /// configuration hash and code version, and, for a run with a trace, the trace itself
+  /// (trace_mismatch). Invalid entries are passed to `rejected` when given (a torn last line of
+  /// a journal, from a killed process, is not an error and is only counted). ConfigError for a
+  /// directory in the old layout (check_layout).
+  RecordSet(const std::vector<std::string>& dirs, const SweepSpec& spec,
+            const std::function<void(const RejectedRun&)>& rejected = {});
+  ~RecordSet();
+  RecordSet(RecordSet&&) noexcept;
+  RecordSet(const RecordSet&) = delete;
+  RecordSet& operator=(const RecordSet&) = delete;
+  long size() const { return count_; }
+  /// Records whose status is not "ok".
+  long failed() const { return failed_; }
+  /// The longest status and reason of the records (bytes), for fixed-width tables.
+  std::size_t status_width() const { return status_width_; }
+  std::size_t reason_width() const { return reason_width_; }
+  bool has(long index) const;
+  /// The record of run `index`; false when there is none. Reads it from its journal (throws
+  /// ConfigError if the file changed meanwhile).
+  bool get(long index, RunRecord& out) const;
+  /// Lines cut off at the end of a journal (a process killed while appending).
+  long torn() const { return torn_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  long count_ = 0, torn_ = 0, failed_ = 0;
+  std::size_t status_width_ = 0, reason_width_ = 0;
+};
+
+/// Refuse (ConfigError) a directory written by an older dobibs-sim, with one record file per
+/// run under DIR/runs/: the message says why its records cannot be used and what to do.
+void check_layout(const std::string& dir);
+
+/// Another process's use of a sweep directory, as its locks tell (docs/sweep-directory.md,
+/// "Locks").
+struct DirectoryState {
+  bool in_use = false;    ///< another sweep or merge process works in it now
+  std::string lock_note;  ///< a warning when the file system does not support locks
+  long stale_temps_removed = 0, temps_kept = 0;
+};
+/// For a command that does not run the sweep (merge): whether another process works in `dir`;
+/// when none does and `remove_stale`, the temporary files of killed processes are removed.
+DirectoryState tidy_directory(const std::string& dir, bool remove_stale);
+/// Run `fn` holding the claim lock of DIR/sweep.lock (created if needed), so that two
+/// processes deciding whether a directory is theirs (reading or creating sweep.origin) do it one
+/// after the other. `note` receives a warning when the file system does not support locks.
+void with_claim_lock(const std::string& dir, const std::function<void()>& fn, std::string* note);
+
+/// Read the valid run records of the directories into a map (every record in memory: for
+/// small sweeps and tests; RecordSet for large ones).
 std::map<long, RunRecord> read_run_records(const std::vector<std::string>& dirs,
                                            const SweepSpec& spec,
                                            std::vector<RejectedRun>* rejected = nullptr);
 /// Where a run's trace lives inside an output directory.
 std::string trace_path(const std::string& dir, const RunSpec& r);
 
-struct Aggregate {
-  std::string scenario, grid, controller;
-  int grid_index = 0;
+/// The numbers of one (scenario, grid point, controller) group's statistics.
+struct AggregateStats {
   long n = 0, failed = 0;
   double mean = NAN, stddev = NAN, ci95 = NAN;  ///< RMSE over the successful seeds [m]
   double max_error_mean = NAN, saturation_mean = NAN, thrust_rms_mean = NAN, torque_rms_mean = NAN;
@@ -170,11 +255,36 @@ struct Aggregate {
   long ref_pairs = 0, grid_pairs = 0;
   double ref_diff_mean = NAN, ref_diff_ci95 = NAN, ref_diff_p = NAN;
   double grid_diff_mean = NAN, grid_diff_ci95 = NAN, grid_diff_p = NAN;
+  /// Holm-adjusted p-values: ref_diff_p within the family of every controller comparison of the
+  /// summary, grid_diff_p within the family of every grid-point comparison (NaN where p is).
+  double ref_diff_p_holm = NAN, grid_diff_p_holm = NAN;
 };
+/// A group's statistics with its labels.
+struct Aggregate : AggregateStats {
+  std::string scenario, grid, controller;
+  int grid_index = 0;
+};
+
+/// A source of run records by index (a RecordSet, or a map in tests).
+using RecordLookup = std::function<bool(long index, RunRecord& out)>;
+RecordLookup lookup(const RecordSet& records);
+RecordLookup lookup(const std::map<long, RunRecord>& records);
+
+/// The per-(scenario, grid point, controller) statistics, in canonical order, in one pass over
+/// the records in run order (memory: the aggregates and one grid point's RMSEs).
+std::vector<Aggregate> aggregate(const SweepSpec& spec, const RecordLookup& records);
 std::vector<Aggregate> aggregate(const SweepSpec& spec, const std::map<long, RunRecord>& runs);
 
-/// Write runs.csv, summary.csv, summary.md and summary.h5 into dir (atomically, each file).
-/// Returns the Markdown table (with the paper's Table 1 when the spec has it).
+/// Holm's step-down adjustment of p-values (NaN ones are not counted and stay NaN): with the m
+/// finite p sorted ascending, p_(j) becomes min(1, max over i <= j of (m - i + 1) p_(i)).
+std::vector<double> holm_adjust(const std::vector<double>& p);
+
+/// Write runs.csv, summary.csv, summary.md and summary.h5 into dir as one set: every file is
+/// complete in a temporary file before any is renamed into place, so a failed write (full disk)
+/// leaves the previous set as it was (OutputError). Returns the Markdown summary (its first
+/// 256 KiB for a large one).
+std::string write_summaries(const std::string& dir, const SweepSpec& spec,
+                            const RecordSet& records);
 std::string write_summaries(const std::string& dir, const SweepSpec& spec,
                             const std::map<long, RunRecord>& runs);
 

@@ -82,6 +82,80 @@ void check_counts(const SweepSpec& s) {
                       std::to_string(kMaxRuns) + " (limit)");
 }
 
+/// Whether two YAML values mean the same grid value: numbers by value (0.5 and 5e-1), other
+/// scalars by text, lists element by element, mappings key by key.
+bool same_value(const ConfigNode& a, const ConfigNode& b) {
+  if (a.kind != b.kind) return false;
+  switch (a.kind) {
+    case ConfigNode::Kind::kNull:
+      return true;
+    case ConfigNode::Kind::kScalar: {
+      bool ok_a = false, ok_b = false;
+      const double x = schema::parse_double(a, &ok_a), y = schema::parse_double(b, &ok_b);
+      return ok_a && ok_b ? x == y : a.scalar == b.scalar;
+    }
+    case ConfigNode::Kind::kSeq:
+      if (a.seq.size() != b.seq.size()) return false;
+      for (size_t i = 0; i < a.seq.size(); ++i)
+        if (!same_value(a.seq[i], b.seq[i])) return false;
+      return true;
+    case ConfigNode::Kind::kMap:
+      if (a.map.size() != b.map.size()) return false;
+      for (const auto& [k, v] : a.map) {
+        const ConfigNode* w = b.find(k);
+        if (!w || !same_value(v, *w)) return false;
+      }
+      return true;
+  }
+  return false;
+}
+
+/// `paired.grid_reference`: a grid point index, or the grid point by value, a mapping of grid
+/// keys to values ({controller.gains.k_df: 0.5}) that must match exactly one point (keys left
+/// out match any value of their axis).
+int grid_reference_of(const SweepSpec& s, const ConfigNode& n) {
+  const int G = grid_size(s);
+  if (n.kind != ConfigNode::Kind::kMap)
+    return static_cast<int>(node_to_integer(n, "paired.grid_reference", 0, G - 1));
+  std::vector<int> want(s.grid.size(), -1);
+  for (const auto& [k, v] : n.map) {
+    size_t a = 0;
+    while (a < s.grid.size() && s.grid[a].key != k) ++a;
+    if (a == s.grid.size()) {
+      std::string keys;
+      for (const auto& ax : s.grid) keys += (keys.empty() ? "" : ", ") + ax.key;
+      spec_error(v, "paired.grid_reference." + k,
+                 "expected a key of the sweep's grid (" + (keys.empty() ? "none" : keys) + ")");
+    }
+    for (size_t i = 0; i < s.grid[a].values.size() && want[a] < 0; ++i)
+      if (same_value(s.grid[a].values[i], v)) want[a] = static_cast<int>(i);
+    if (want[a] < 0) {
+      std::string vals;
+      for (const auto& t : s.grid[a].texts) vals += (vals.empty() ? "" : ", ") + t;
+      spec_error(
+          v, "paired.grid_reference." + k,
+          "expected one of the grid's values of " + k + " (" + vals + "), got " + schema::shown(v));
+    }
+  }
+  // The first grid point matching every given value; more than one: name the missing keys.
+  int found = -1, matches = 0;
+  for (int g = 0; g < G; ++g) {
+    const auto idx = grid_indices(s, g);
+    bool all = true;
+    for (size_t a = 0; a < idx.size(); ++a) all = all && (want[a] < 0 || want[a] == idx[a]);
+    if (all && matches++ == 0) found = g;
+  }
+  if (matches != 1) {
+    std::string missing;
+    for (size_t a = 0; a < s.grid.size(); ++a)
+      if (want[a] < 0) missing += (missing.empty() ? "" : ", ") + s.grid[a].key;
+    spec_error(n, "paired.grid_reference",
+               "the values given match " + std::to_string(matches) +
+                   " grid points; give a value for every grid key (missing: " + missing + ")");
+  }
+  return found;
+}
+
 }  // namespace
 
 /// A count from the command line or the environment: parse_decimal_uint64, in [lo, hi].
@@ -104,7 +178,10 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
   s.file = path;
   s.overrides = overrides;
   s.text = text;
-  const fs::path dir = fs::path(path).parent_path();
+  // Scenario files relative to the sweep file, as absolute paths: the resolved scenarios (and
+  // the paths they name, e.g. wind.csv.path) do not depend on the working directory, so that
+  // `merge` (which reloads the sweep by its absolute path) sees the same configurations.
+  const fs::path dir = fs::absolute(fs::path(path)).lexically_normal().parent_path();
   // The same strict reader as a scenario's top level: unknown keys with a "did you mean" hint.
   schema::Locations loc;
   {
@@ -117,18 +194,20 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     check_name(*n, "name", s.name);
   }
 
-  // Scenario trees: a list of {name, file, set}, or one `base` file.
+  // Scenario trees: a list of {name, file, set}, or one `base` file. The files are loaded (each
+  // once, however many scenarios name it) and checked one by one at the end, after the keys
+  // that resolving a run needs.
+  std::vector<std::string> scenario_files;
   auto scenario_from = [&](const std::string& name, const ConfigNode& file_node,
                            const ConfigNode* set) {
     SweepScenario sc;
     sc.name = name;
-    sc.tree = load_tree((dir / node_to_string(file_node, "file")).string());
+    scenario_files.push_back((dir / node_to_string(file_node, "file")).string());
     if (set) {
       if (set->kind != ConfigNode::Kind::kMap)
         spec_error(*set, "scenarios.set", "expected a mapping of key.path: value");
-      for (const auto& [k, v] : set->map) set_path(sc.tree, k, v, v.where() + ": " + k);
+      sc.set = set->map;
     }
-    for (const auto& o : overrides) apply_override(sc.tree, o);
     return sc;
   };
   if (root.find("scenarios") && root.find("base"))
@@ -231,7 +310,9 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
         spec_error(v, "grid." + k, "the sweep sets this key itself (use 'controllers' or 'seeds')");
       if (v.kind != ConfigNode::Kind::kSeq || v.seq.empty())
         spec_error(v, "grid." + k, "expected a non-empty list of values");
-      s.grid.push_back({k, v.seq});
+      GridAxis axis{k, v.seq, {}};
+      for (const auto& x : v.seq) axis.texts.push_back(emit_node_flow(x));
+      s.grid.push_back(std::move(axis));
     }
   }
   if (const auto* t = root.find("traces")) {
@@ -258,11 +339,8 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     schema::Reader keys(*p, "paired", loc);
     std::string ref;
     keys("reference", ref);
-    long gref = 0;
-    if (const auto* g = keys.get("grid_reference"))
-      gref = node_to_integer(*g, "paired.grid_reference", 0, grid_size(s) - 1);
+    if (const auto* g = keys.get("grid_reference")) s.grid_reference = grid_reference_of(s, *g);
     keys.finish();
-    s.grid_reference = static_cast<int>(gref);
     if (p->find("reference")) {
       for (size_t k = 0; k < s.controllers.size(); ++k)
         if (ref == to_string(s.controllers[k]) || ref == display_name(s.controllers[k]))
@@ -276,6 +354,7 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       }
     }
   }
+  if (s.paired_reference < 0) s.paired_reference = default_reference(s);
   if (const auto* sl = root.find("slurm")) {
     schema::Reader keys(*sl, "slurm", loc);
     keys("partition", s.slurm.partition);
@@ -290,18 +369,34 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     }
     keys.finish();
   }
-  // Resolve every distinct configuration once now, so a bad grid value fails before any run.
-  for (int sc = 0; sc < static_cast<int>(s.scenarios.size()); ++sc)
-    for (int g = 0; g < grid_size(s); ++g) {
+  // Load each scenario file (once per file) and resolve every distinct configuration of that
+  // scenario before the next one is loaded, so a bad grid value or scenario fails before any
+  // run, and a sweep that lists one large file many times holds it once. The digests identify
+  // each group's configuration for the records (run_config_hash).
+  std::map<std::string, std::shared_ptr<const ConfigNode>> trees;
+  const int G = grid_size(s);
+  const int C = static_cast<int>(s.controllers.size());
+  s.group_digests.assign(s.scenarios.size() * static_cast<std::size_t>(G) * C, 0);
+  for (int sc = 0; sc < static_cast<int>(s.scenarios.size()); ++sc) {
+    std::error_code ec;
+    const std::string key = fs::weakly_canonical(scenario_files[sc], ec).string();
+    auto& tree = trees[ec ? scenario_files[sc] : key];
+    if (!tree) tree = std::make_shared<const ConfigNode>(load_tree(scenario_files[sc]));
+    s.scenarios[sc].tree = tree;
+    for (int g = 0; g < G; ++g) {
       check_interrupt("checking the sweep's grid points");
       RunSpec r;
       r.scenario = sc;
       r.grid = g;
-      for (const auto c : s.controllers) {
-        r.controller = c;
-        resolve_run(s, r);
+      for (int c = 0; c < C; ++c) {
+        r.controller_index = c;
+        r.controller = s.controllers[c];
+        Scenario resolved = resolve_run(s, r);
+        resolved.seed = 0;
+        s.group_digests[group_index(s, r)] = scenario_digest(resolved);
       }
     }
+  }
   return s;
 }
 
@@ -324,8 +419,6 @@ int grid_size(const SweepSpec& spec) {
   return static_cast<int>(n);
 }
 
-namespace {
-/// Index into each grid axis for a flat grid point index (last axis fastest).
 std::vector<int> grid_indices(const SweepSpec& spec, int g) {
   std::vector<int> idx(spec.grid.size());
   for (int a = static_cast<int>(spec.grid.size()) - 1; a >= 0; --a) {
@@ -335,14 +428,15 @@ std::vector<int> grid_indices(const SweepSpec& spec, int g) {
   }
   return idx;
 }
-}  // namespace
 
 std::string grid_label(const SweepSpec& spec, int g) {
   const auto idx = grid_indices(spec, g);
   std::string label;
   for (size_t a = 0; a < spec.grid.size(); ++a) {
-    std::string v = emit_node_flow(spec.grid[a].values[idx[a]]);
-    label += (label.empty() ? "" : " ") + spec.grid[a].key + "=" + v;
+    const GridAxis& axis = spec.grid[a];
+    label += (label.empty() ? "" : " ") + axis.key + "=" +
+             (axis.texts.size() == axis.values.size() ? axis.texts[idx[a]]
+                                                      : emit_node_flow(axis.values[idx[a]]));
   }
   return label.empty() ? "-" : label;
 }
@@ -353,36 +447,69 @@ std::uint64_t run_seed(const SweepSpec& spec, int scenario, int seed_index) {
   return derive_seed(base, static_cast<std::uint64_t>(seed_index));
 }
 
+long run_count(const SweepSpec& spec) {
+  return static_cast<long>(spec.scenarios.size()) * grid_size(spec) * spec.seeds *
+         static_cast<long>(spec.controllers.size());
+}
+
+RunSpec run_at(const SweepSpec& spec, long index) {
+  const long C = static_cast<long>(spec.controllers.size());
+  const long S = spec.seeds;
+  const long G = grid_size(spec);
+  RunSpec r;
+  r.index = index;
+  r.controller_index = static_cast<int>(index % C);
+  r.seed_index = static_cast<int>(index / C % S);
+  r.grid = static_cast<int>(index / (C * S) % G);
+  r.scenario = static_cast<int>(index / (C * S * G));
+  r.controller = spec.controllers[r.controller_index];
+  r.seed = run_seed(spec, r.scenario, r.seed_index);
+  char id[320];
+  std::snprintf(id, sizeof id, "%s/g%03d/%s/s%03d", spec.scenarios[r.scenario].name.c_str(), r.grid,
+                to_string(r.controller), r.seed_index);
+  r.id = id;
+  r.trace = spec.traces == SweepSpec::Traces::kAll ||
+            (spec.traces == SweepSpec::Traces::kFirst && r.seed_index < spec.trace_seeds);
+  return r;
+}
+
+long group_index(const SweepSpec& spec, const RunSpec& run) {
+  return (static_cast<long>(run.scenario) * grid_size(spec) + run.grid) *
+             static_cast<long>(spec.controllers.size()) +
+         run.controller_index;
+}
+
+std::uint64_t run_config_hash(const SweepSpec& spec, const RunSpec& run) {
+  return derive_seed(spec.group_digests.at(static_cast<std::size_t>(group_index(spec, run))),
+                     run.seed);
+}
+
 std::vector<RunSpec> expand(const SweepSpec& spec) {
   std::vector<RunSpec> runs;
-  long index = 0;
-  const int G = grid_size(spec);
-  for (int sc = 0; sc < static_cast<int>(spec.scenarios.size()); ++sc) {
-    for (int g = 0; g < G; ++g)
-      for (int k = 0; k < spec.seeds; ++k)
-        for (auto c : spec.controllers) {
-          check_interrupt("listing the sweep's runs");
-          RunSpec r;
-          r.index = index++;
-          r.scenario = sc;
-          r.grid = g;
-          r.seed_index = k;
-          r.controller = c;
-          r.seed = run_seed(spec, sc, k);
-          char id[256];
-          std::snprintf(id, sizeof id, "%s/g%03d/%s/s%03d", spec.scenarios[sc].name.c_str(), g,
-                        to_string(c), k);
-          r.id = id;
-          r.trace = spec.traces == SweepSpec::Traces::kAll ||
-                    (spec.traces == SweepSpec::Traces::kFirst && k < spec.trace_seeds);
-          runs.push_back(r);
-        }
+  const long n = run_count(spec);
+  runs.reserve(static_cast<std::size_t>(n));
+  for (long i = 0; i < n; ++i) {
+    if (i % 4096 == 0) check_interrupt("listing the sweep's runs");
+    runs.push_back(run_at(spec, i));
   }
   return runs;
 }
 
+int default_reference(const SweepSpec& spec) {
+  for (size_t k = 0; k < spec.controllers.size(); ++k)
+    if (spec.controllers[k] == ControllerParams::Type::kDobIBS) return static_cast<int>(k);
+  return 0;
+}
+
+int reference_controller(const SweepSpec& spec) {
+  return spec.paired_reference < 0 ? default_reference(spec) : spec.paired_reference;
+}
+
 Scenario resolve_run(const SweepSpec& spec, const RunSpec& run) {
-  ConfigNode tree = spec.scenarios[run.scenario].tree;
+  const SweepScenario& sc = spec.scenarios[run.scenario];
+  ConfigNode tree = *sc.tree;
+  for (const auto& [k, v] : sc.set) set_path(tree, k, v, v.where() + ": " + k);
+  for (const auto& o : spec.overrides) apply_override(tree, o);
   // The controller first: switching to another law family drops the scenario's keys of the old
   // law (config.hpp, drop_other_law_keys); a grid key of another law than the run's is then an
   // error naming the key, not silently dropped.
@@ -401,7 +528,7 @@ Scenario resolve_run(const SweepSpec& spec, const RunSpec& run) {
              spec.file + ": grid." + spec.grid[a].key);
   Scenario s = scenario_from_tree(tree);
   s.seed = run.seed;
-  s.name = spec.scenarios[run.scenario].name;
+  s.name = sc.name;
   return s;
 }
 

@@ -1,5 +1,6 @@
-// The run record: one small text file per finished run (runs/<id>.run) and the runs table
-// (runs.csv, /runs in summary.h5), both laid out from io/record_schema.hpp. Private to src/io.
+// The run record: one journal entry per finished run (journal.hpp, docs/sweep-directory.md)
+// and the runs table (runs.csv, /runs in summary.h5), both laid out from io/record_schema.hpp.
+// Private to src/io.
 #pragma once
 
 #include <cstdint>
@@ -14,25 +15,29 @@ namespace dobibs::records {
 
 /// "%.17g": the text reads back to the same double.
 std::string fmt17(double v);
+/// 16 lowercase hex digits.
+std::string hex16(std::uint64_t v);
 
-/// Where one run's record lives inside an output directory.
-std::string record_path(const std::string& dir, const RunSpec& r);
-/// Identity of a run's resolved configuration: the dump without the seed, mixed with the seed.
-std::uint64_t config_hash(const Scenario& s);
+/// The names of a record entry's fields, in order: index, id, seed, config_hash, status,
+/// reason, then t_end, the tabled metric and solver fields and ticks (a session header lists
+/// them).
+const std::vector<std::string>& field_names();
 
-/// The record's text: key/value lines, then "checksum <FNV-1a 64 of every line before it>" and
-/// "end". It names what the run's outputs depend on: id, index, seed, the resolved-configuration
-/// hash and the code version (version_string()).
-std::string serialise(const RunRecord& r, std::uint64_t config_hash);
+/// The journal line of a finished run (kind R). The configuration hash and the session's code
+/// version name what the run's outputs depend on.
+std::string encode(const RunRecord& r, std::uint64_t config_hash);
 
-/// A parsed record, or why the text is not a valid record of this run (then `record` is empty).
+/// A parsed record, or why the entry is not a valid record of this sweep.
 struct Parsed {
   std::optional<RunRecord> record;
-  std::string problem;  ///< e.g. "checksum mismatch (edited or damaged)"; empty when valid
+  long index = -1;      ///< the run the entry names (-1 when unreadable or out of range)
+  std::string problem;  ///< e.g. "made with another configuration"; empty when valid
 };
-/// Parse and check a record against the run it should describe: complete, checksum, id, index,
-/// seed, configuration hash and code version all as expected, every field a number.
-Parsed deserialise(const std::string& text, const RunSpec& spec, std::uint64_t config_hash);
+/// Check an R entry's fields (already checksum-verified) against the sweep: every field
+/// present and a number where one is due, the index a run of the sweep, its id and seed that
+/// run's, the configuration hash run_config_hash(spec, run). The code version is the session's
+/// (checked by the caller).
+Parsed decode(const std::vector<std::string>& fields, const SweepSpec& spec);
 
 /// A column of the runs table.
 struct RunColumn {
@@ -43,6 +48,8 @@ struct RunColumn {
   std::function<double(const RunRecord&)> number;                       ///< numeric columns
 };
 /// The labels of a run, then t_end, the tabled metric and solver fields, and the tick count.
+/// (The grid-value columns, which depend on the sweep, are inserted after grid_label by the
+/// summary writer.)
 const std::vector<RunColumn>& run_columns();
 
 }  // namespace dobibs::records

@@ -1,20 +1,30 @@
-// Running a sweep: the runs of one shard on a pool of worker threads, each run leaving its
-// record (and trace) behind; a run whose record exists is skipped (resume).
+// Running a sweep: the runs of one shard on a pool of worker threads, each run appending its
+// record to the shard's journal (after its trace, if it keeps one); a run whose valid record
+// exists is skipped (resume).
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
-#include <set>
 #include <system_error>
 #include <thread>
 
+#include "directory.hpp"
 #include "dobibs/core/controller.hpp"
 #include "dobibs/core/interrupt.hpp"
+#include "dobibs/core/version.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/h5_trace.hpp"
 #include "dobibs/io/trace_reader.hpp"
+#include "journal.hpp"
+#include "lock.hpp"
 #include "records.hpp"
 
 namespace dobibs {
@@ -23,9 +33,38 @@ namespace fs = std::filesystem;
 
 namespace {
 
+/// The resolved scenarios of the groups the workers are on (a run is its group's scenario with
+/// the run's seed), so that a group is resolved once, not once per run. Runs go in index order,
+/// so the oldest groups are dropped first.
+class GroupCache {
+ public:
+  GroupCache(const SweepSpec& spec, std::size_t capacity) : spec_(spec), capacity_(capacity) {}
+  std::shared_ptr<const Scenario> get(const RunSpec& run) {
+    const long g = group_index(spec_, run);
+    {
+      std::lock_guard<std::mutex> lk(m_);
+      if (auto it = cache_.find(g); it != cache_.end()) return it->second;
+    }
+    RunSpec r = run;
+    r.seed = 0;
+    auto s = std::make_shared<const Scenario>(resolve_run(spec_, r));
+    std::lock_guard<std::mutex> lk(m_);
+    auto [it, fresh] = cache_.emplace(g, s);
+    while (cache_.size() > capacity_) cache_.erase(cache_.begin());
+    return fresh ? s : it->second;
+  }
+
+ private:
+  const SweepSpec& spec_;
+  std::size_t capacity_;
+  std::mutex m_;
+  std::map<long, std::shared_ptr<const Scenario>> cache_;
+};
+
 RunRecord execute(const SweepSpec& spec, const RunSpec& run, const std::string& dir,
-                  const std::atomic<bool>* cancel) {
-  const Scenario s = resolve_run(spec, run);
+                  GroupCache& groups, journal::Writer& journal, const std::atomic<bool>* cancel) {
+  Scenario s = *groups.get(run);
+  s.seed = run.seed;
   RunRecord rec;
   rec.spec = run;
   std::optional<TraceBuffer> trace;
@@ -53,70 +92,96 @@ RunRecord execute(const SweepSpec& spec, const RunSpec& run, const std::string& 
     write_trace_h5(trace_path(dir, run), info, r, *trace);
   }
   // The record comes last: its presence means the run (and its trace) is complete.
-  write_file_atomic(records::record_path(dir, run),
-                    records::serialise(rec, records::config_hash(s)));
+  journal.append(records::encode(rec, run_config_hash(spec, run)));
   return rec;
 }
 
-/// Remove the temporaries (".NAME.tmp.PID.N", io/atomic_file) of these runs' records and traces
-/// left by an interrupted or killed earlier process. Only names of this shard's own runs: another
-/// shard writing into the same directory at the same time keeps its files. Returns the count.
-long remove_stale_temps(const std::string& dir, const std::vector<RunSpec>& runs) {
-  // Per directory, the file names whose temporaries are ours.
-  std::map<fs::path, std::set<std::string>> ours;
-  for (const auto& r : runs)
-    for (const fs::path& p : {fs::path(records::record_path(dir, r)), fs::path(trace_path(dir, r))})
-      ours[p.parent_path()].insert(p.filename().string());
-  long removed = 0;
-  for (const auto& [d, names] : ours) {
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(d, ec)) {
-      const std::string n = e.path().filename().string();
-      const auto tmp = n.find(".tmp.");
-      if (n.size() < 2 || n[0] != '.' || tmp == std::string::npos) continue;
-      if (!names.count(n.substr(1, tmp - 1))) continue;
-      std::error_code rm;
-      if (e.is_regular_file(rm) && fs::remove(e.path(), rm)) ++removed;
-    }
-  }
-  return removed;
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string host_name() {
+  char buf[256] = {};
+  if (::gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
 }
 
 }  // namespace
 
 SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
-  const auto all = expand(spec);
-  std::vector<RunSpec> mine;
-  for (const auto& r : all)
-    if (r.index % o.shard.n == o.shard.k) mine.push_back(r);
+  check_layout(o.output_dir);
+  const long n_runs = run_count(spec);
   SweepOutcome out;
-  out.total = static_cast<long>(mine.size());
+  for (long i = o.shard.k; i < n_runs; i += o.shard.n) ++out.total;
+
+  std::error_code ec;
+  fs::create_directories(o.output_dir, ec);
+  // Membership of the directory: taken exclusively first, so that when no other process
+  // works in it the stale temporaries of killed ones are removed; then held shared until the
+  // end (merge and other shards hold it shared too).
+  sweeplock::LockFile dir_lock((fs::path(o.output_dir) / "sweep.lock").string());
+  using R = sweeplock::LockFile::Result;
+  {
+    const ExitOnInterrupt scan("checking the sweep's directory");
+    const R alone = dir_lock.lock(sweeplock::Range::kMember, true, false);
+    if (alone == R::kBusy) dir_lock.lock(sweeplock::Range::kMember, false, true);
+    const auto [removed, kept] = sweepdir::stale_temps(o.output_dir, alone == R::kLocked);
+    out.stale_temps = removed;
+    out.temps_kept = kept;
+    if (alone == R::kLocked) dir_lock.lock(sweeplock::Range::kMember, false, true);
+    if (alone == R::kUnsupported)
+      out.notes.push_back("warning: " + dir_lock.path() +
+                          ": the file system does not support locks (" +
+                          dir_lock.unsupported_reason() +
+                          "): other sweep processes in this directory are not detected, and "
+                          "temporary files of killed processes are kept");
+  }
+
+  journal::Session session;
+  session.code_version = version_string();
+  session.sweep = spec.name;
+  session.shard = std::to_string(o.shard.k) + "/" + std::to_string(o.shard.n);
+  session.pid = static_cast<long>(::getpid());
+  session.host = host_name();
+  session.started = utc_now();
+  session.fields = records::field_names();
+  std::string lock_note;
+  journal::Writer writer(o.output_dir, o.shard, session, &lock_note);
+  if (!lock_note.empty()) out.notes.push_back(lock_note);
 
   // Resume: a run whose valid record (same run, configuration and code version, checksum,
   // trace) exists is done; an invalid one is reported and run again.
-  std::vector<RunSpec> todo;
+  std::vector<long> todo;
   {
-    // The scan only reads (one file per run) and nothing is being written yet: an interrupt
-    // during it ends the process at once.
+    // The scan only reads and nothing is being written yet: an interrupt ends the process.
     const ExitOnInterrupt scan("scanning the sweep's records (resume)");
-    out.stale_temps = remove_stale_temps(o.output_dir, mine);
-    std::vector<RejectedRun> rejected;
-    const auto done = read_run_records({o.output_dir}, spec, &rejected);
-    std::set<long> in_shard;
-    for (const auto& r : mine) {
-      in_shard.insert(r.index);
-      if (!done.count(r.index)) todo.push_back(r);
-    }
-    for (const auto& x : rejected) {
-      if (!in_shard.count(x.index)) continue;
-      ++out.rerun;
-      std::fprintf(stderr, "sweep: re-run %s: invalid record or trace: %s\n", x.id.c_str(),
-                   x.problem.c_str());
-    }
+    long reported = 0, more = 0;
+    const RecordSet done({o.output_dir}, spec, [&](const RejectedRun& x) {
+      if (x.index >= 0 && x.index % o.shard.n != o.shard.k) return;
+      if (x.index >= 0) ++out.rerun;
+      if (reported++ < 20)
+        std::fprintf(stderr, "sweep: re-run %s: invalid record or trace: %s\n",
+                     x.id.empty() ? "(unknown run)" : x.id.c_str(), x.problem.c_str());
+      else
+        ++more;
+    });
+    if (more > 0)
+      std::fprintf(stderr, "sweep: ... and %ld more invalid records or traces (run again)\n", more);
+    for (long i = o.shard.k; i < n_runs; i += o.shard.n)
+      if (!done.has(i)) todo.push_back(i);
     out.skipped = out.total - static_cast<long>(todo.size());
   }
   // The caller's flag, or the process's (a trace write polls the latter).
   const auto stopped = [&] { return (o.cancel && o.cancel->load()) || interrupt_requested(); };
+  const int jobs =
+      std::max(1, std::min<int>(o.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1))));
+  GroupCache groups(spec, std::max<std::size_t>(
+                              64, 4 * static_cast<std::size_t>(jobs) * spec.controllers.size()));
   std::atomic<size_t> next{0};
   std::atomic<long> ran{0}, failed{0};
   std::mutex progress_mutex;
@@ -132,7 +197,8 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
       const size_t i = next.fetch_add(1);
       if (i >= todo.size()) return;
       try {
-        const RunRecord rec = execute(spec, todo[i], o.output_dir, o.cancel);
+        const RunRecord rec =
+            execute(spec, run_at(spec, todo[i]), o.output_dir, groups, writer, o.cancel);
         if (rec.status == "interrupted") return;
         ran.fetch_add(1);
         if (rec.status != "ok") failed.fetch_add(1);
@@ -149,8 +215,6 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
       }
     }
   };
-  const int jobs =
-      std::max(1, std::min<int>(o.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1))));
   std::vector<std::thread> pool;
   std::string thread_note;
   // A thread that cannot be created (RLIMIT_NPROC, address space) must not end in
@@ -173,6 +237,9 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   out.ran = ran.load();
   out.failed = failed.load();
   out.interrupted = stopped();
+  writer.finish({"ran=" + std::to_string(out.ran), "failed=" + std::to_string(out.failed),
+                 "skipped=" + std::to_string(out.skipped), "rerun=" + std::to_string(out.rerun),
+                 "complete=" + std::string(out.interrupted ? "0" : "1"), "ended=" + utc_now()});
   return out;
 }
 

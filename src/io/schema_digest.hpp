@@ -1,0 +1,111 @@
+// A visitor of the config structs (the same visit(V&, Struct&) functions as Reader and Writer)
+// that hashes every key and value a dump would write, without building the YAML text: the
+// identity of a resolved configuration at a few microseconds instead of the emitter's
+// milliseconds. Private to src/io.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <variant>
+
+#include "schema.hpp"
+
+namespace dobibs::schema {
+
+/// FNV-1a 64 (core/random.hpp's hash) over a byte stream that spells out each key and value:
+/// key names, value bytes (doubles by their bit pattern), lengths of strings, presence of
+/// optionals and section brackets, so that two configurations whose dumps differ hash apart.
+class Digest {
+ public:
+  void operator()(const char* key, double& v, Check = finite()) {
+    name(key, 'd');
+    bits(v);
+  }
+  void operator()(const char* key, Vec3& v, Check = finite()) {
+    name(key, 'v');
+    for (int i = 0; i < 3; ++i) bits(v[i]);
+  }
+  void operator()(const char* key, bool& v) {
+    name(key, 'b');
+    byte(v ? 1 : 0);
+  }
+  void operator()(const char* key, std::string& v) {
+    name(key, 's');
+    text(v);
+  }
+  void operator()(const char* key, long& v, Check = finite()) {
+    name(key, 'l');
+    integer(static_cast<std::uint64_t>(v));
+  }
+  void operator()(const char* key, std::uint64_t& v) {
+    name(key, 'u');
+    integer(v);
+  }
+  template <class T>
+  void operator()(const char* key, std::optional<T>& v, Check c = finite()) {
+    if (!v) {
+      name(key, '0');
+      return;
+    }
+    if constexpr (std::is_same_v<T, double> || std::is_same_v<T, Vec3>)
+      (*this)(key, *v, c);
+    else
+      (*this)(key, *v);
+  }
+  /// The value's config name, as Writer writes it (nothing when no name matches).
+  template <class E>
+  void choice(const char* key, E& v, const Names<E>& names) {
+    name(key, 'c');
+    for (const auto& [n, e] : names)
+      if (e == v) text(n);
+  }
+  template <class S>
+  void section(const char* key, S& s) {
+    name(key, '{');
+    visit(*this, s);
+    byte('}');
+  }
+  /// A section whose `type` picks an alternative of a std::variant (write_variant's layout).
+  template <class... P, std::size_t N>
+  void variant(const char* key, std::variant<P...>& t, const std::array<const char*, N>& names) {
+    name(key, '{');
+    text(names[t.index()]);
+    std::visit([&](auto& p) { visit(*this, p); }, t);
+    byte('}');
+  }
+  /// Raw data that a path names (a file's content): its length and bytes.
+  void data(const char* key, const void* p, std::size_t n) {
+    name(key, 'x');
+    integer(n);
+    bytes(p, n);
+  }
+  std::uint64_t value() const { return h_; }
+
+ private:
+  void bytes(const void* p, std::size_t n) {
+    const auto* c = static_cast<const unsigned char*>(p);
+    for (std::size_t i = 0; i < n; ++i) h_ = (h_ ^ c[i]) * 0x100000001b3ULL;
+  }
+  void byte(unsigned char c) { bytes(&c, 1); }
+  void integer(std::uint64_t v) { bytes(&v, sizeof v); }
+  void bits(double v) {
+    std::uint64_t u;
+    std::memcpy(&u, &v, sizeof u);
+    integer(u);
+  }
+  void text(std::string_view s) {
+    integer(s.size());
+    bytes(s.data(), s.size());
+  }
+  void name(const char* key, char kind) {
+    text(key);
+    byte(static_cast<unsigned char>(kind));
+  }
+  std::uint64_t h_ = 0xcbf29ce484222325ULL;
+};
+
+}  // namespace dobibs::schema
