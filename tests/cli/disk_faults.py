@@ -11,7 +11,9 @@ usage: disk_faults.py DOBIBS_SIM_BINARY REPO_ROOT
       `mount -o remount,size=...` (bigger, contents kept) the same command resumes: it skips the
       records present and its results equal an uninterrupted sweep on an ordinary disk.
   (c) a tmpfs with room for every record but not for summary.h5: exit 4 naming summary.h5,
-      every record complete; remount bigger, resume, identical results.
+      every record complete, none of the four summary files under its final name (they are one
+      set); remount bigger, resume, identical results. Then the disk fills again while the same
+      command rewrites the summaries: exit 4 naming summary.h5, the previous set byte-identical.
   (d) `run` (1 s scenario) onto a disk already full (a filler file): exit 4 after simulating,
       naming the path; no x.h5 and no temporary file left; after deleting the filler the same
       command succeeds and the trace reads back.
@@ -161,7 +163,7 @@ def case_full_mid_sweep(binary, work, sweep, ref):
     """(b) traces: all on a tmpfs with room for about three and a half runs."""
     headers = headers_of(ref)
     trace = pages(os.path.getsize(os.path.join(ref, "traces/paper/g000/bs/s000.h5")))
-    record = pages(os.path.getsize(os.path.join(ref, "runs/paper/g000/bs/s000.run")))
+    record = pages(os.path.getsize(os.path.join(ref, "journal/0-of-1.journal")) // 16)
     origin = pages(os.path.getsize(os.path.join(ref, "sweep.origin")))
     size = origin + 3 * (trace + record) + trace // 2
     mnt = os.path.join(work, "full-b")
@@ -193,14 +195,15 @@ def case_full_mid_sweep(binary, work, sweep, ref):
 
 
 def case_full_summary(binary, work, sweep, ref):
-    """(c) traces: none; room for the records and the CSVs but not summary.h5."""
+    """(c) traces: none; room for the records and the CSVs but not summary.h5: no summary file
+    appears (the four are one set, renamed only when all are complete)."""
     headers = headers_of(ref)
+    summaries = ("runs.csv", "summary.csv", "summary.md", "summary.h5")
     size = pages(os.path.getsize(os.path.join(ref, "sweep.origin")))
-    for dirpath, _, filenames in os.walk(os.path.join(ref, "runs")):
-        size += sum(pages(os.path.getsize(os.path.join(dirpath, n))) for n in filenames)
+    size += pages(os.path.getsize(os.path.join(ref, "journal/0-of-1.journal")))
     for n in ("shards/0-of-1.status", "runs.csv", "summary.csv", "summary.md"):
         size += pages(os.path.getsize(os.path.join(ref, n)))
-    size += 2 * PAGE  # concurrent record temp files
+    size += 2 * PAGE  # the status file's temporary, the directory probe
     size += pages(os.path.getsize(os.path.join(ref, "summary.h5")) // 2)
     mnt = os.path.join(work, "full-c")
     out = os.path.join(mnt, "out")
@@ -213,8 +216,9 @@ def case_full_summary(binary, work, sweep, ref):
         report(not problems and state["records"] == 16, f"{label}: 16 complete records, "
                "every final-name file complete",
                "; ".join(problems[:5]) or f"{state['records']} records, summaries {sorted(state['summary'])}")
-        report(not os.path.exists(os.path.join(out, "summary.h5")),
-               f"{label}: no summary.h5 under its final name")
+        present = [n for n in summaries if os.path.exists(os.path.join(out, n))]
+        report(not present, f"{label}: no summary file under its final name (one set, all or none)",
+               f"{present}")
         t = temps_under(out)
         report(not t, f"{label}: no temporary file left", f"{t}")
         ok, msg = m.remount("size=32m")
@@ -226,6 +230,25 @@ def case_full_summary(binary, work, sweep, ref):
         report(st.get("skipped") == "16", f"{label}: re-run skipped all 16 runs", f"{st}")
         diffs = kr.compare_with_ref(out, ref)
         report(not diffs, f"{label}: results identical to an uninterrupted sweep", "; ".join(diffs[:5]))
+
+        # The disk fills again (a filler leaves room for the CSV and Markdown temporaries but not
+        # for summary.h5), and the same command rewrites the summaries: it fails naming
+        # summary.h5, and the previous set is intact, byte for byte.
+        before = {n: open(os.path.join(out, n), "rb").read() for n in summaries}
+        free = os.statvfs(mnt).f_bavail * os.statvfs(mnt).f_frsize
+        keep = sum(pages(len(before[n])) for n in summaries[:3]) + 4 * PAGE + pages(len(before["summary.h5"]) // 2)
+        with open(os.path.join(mnt, "filler"), "wb") as f:
+            f.write(b"\0" * max(free - keep, 0))
+        rc, so, err, _ = run(argv, work)
+        label2 = "full disk while the summaries are rewritten"
+        clean_error(err, rc, 4, label2, [os.path.join(out, "summary.h5"), "No space left on device"])
+        after = {n: open(os.path.join(out, n), "rb").read() if os.path.exists(os.path.join(out, n)) else None
+                 for n in summaries}
+        changed = [n for n in summaries if after[n] != before[n]]
+        report(not changed, f"{label2}: the previous set of summary files is intact", f"changed: {changed}")
+        t = temps_under(out)
+        report(not t, f"{label2}: no temporary file left", f"{t}")
+        os.remove(os.path.join(mnt, "filler"))
 
 
 def fill(path):

@@ -778,11 +778,12 @@ def signal_cases():
              files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(seeds=1000000)}, sig=sig,
              trigger=after(file_appears(r"^o/sweep\.origin$"), 0.5), rc=130, timeout=60, allow_new=["o"],
              check=no_final("o/summary.csv", allow_interrupted=False))
-        # merge scanning 2 x 10^6 expected records (none there) of a directory of that sweep.
+        # merge scanning a journal of 4 x 10^6 damaged lines for 2 x 10^6 expected records.
         case(f"merge_scan_{sn}[merge]", "signals", ["merge", "{d}/a"],
              files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(seeds=1000000),
-                    "a/sweep.origin": "sweep_file {d}/sweep.yaml\n"}, sig=sig, trigger=1.0, rc=130,
-             timeout=60, allow_new=[])
+                    "a/sweep.origin": "sweep_file {d}/sweep.yaml\n",
+                    "a/journal/0-of-1.journal": damaged_journal(4000000)}, sig=sig, trigger=1.0,
+             rc=130, timeout=60, allow_new=[])
         # dump-config and sweep --plan load the same big sweep.
         case(f"dump_config_sweep_{sn}[dump-config]", "signals", ["dump-config", "{d}/sweep.yaml"],
              files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(grid(12, 3))}, sig=sig, trigger=1.0,
@@ -805,6 +806,11 @@ def signal_cases():
              files={"cfg.yaml": "base: {scenario}\nduration: 3000\n"},
              setup=earlier_trace("out/x.h5"), sig=sig, trigger=1.0, rc=130, timeout=60,
              allow_new=["out"], check=no_final("out/x.h5", allow_interrupted=True))
+
+
+def damaged_journal(lines):
+    """A sweep journal (docs/sweep-directory.md) of `lines` record lines whose checksums fail."""
+    return "dobibs-sweep-journal 1\n" + "R\t1\tx\t0000000000000000\n" * lines
 
 
 def after(trigger, seconds):
@@ -1030,27 +1036,37 @@ def clobber_cases():
     case("sweep_plan_into_foreign_dir[sweep]", "clobber",
          ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--plan"], files=dict(sw, **{"o/notes.txt": "mine\n"}),
          err=["not empty", "no sweep.origin"], timeout=20)
-    case("sweep_record_is_symlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+    case("sweep_journal_is_symlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
          files=dict(sw, victim="keep me\n"),
-         setup=chain(mkdir("o/runs/paper/g000/bs"), own, symlink("{d}/victim", "o/runs/paper/g000/bs/s001.run")),
-         err=["s001.run", NOT_REGULAR], timeout=20)
+         setup=chain(mkdir("o/journal"), own, symlink("{d}/victim", "o/journal/0-of-1.journal")),
+         err=["0-of-1.journal", NOT_REGULAR], timeout=20)
+    case("sweep_other_shard_journal_is_symlink[sweep]", "clobber",
+         ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"], files=dict(sw, victim="keep me\n"),
+         setup=chain(mkdir("o/journal"), own, symlink("{d}/victim", "o/journal/1-of-2.journal")),
+         err=["1-of-2.journal", NOT_REGULAR], timeout=20)
+    case("sweep_lock_is_symlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=dict(sw, victim="keep me\n"), setup=chain(mkdir("o"), own, symlink("{d}/victim", "o/sweep.lock")),
+         err=["sweep.lock", NOT_REGULAR], timeout=20)
+    case("sweep_lock_is_fifo[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=sw, setup=chain(mkdir("o"), own, mkfifo("o/sweep.lock")),
+         err=["sweep.lock", NOT_REGULAR], timeout=20)
     case("sweep_trace_symlink_chain[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
          files={"cfg.yaml": scen(), "sweep.yaml": sweep_yaml(traces="all"), "victim": "keep me\n"},
          setup=chain(mkdir("o/traces/paper/g000/ibs"), own, symlink("{d}/victim", "link2"),
                      symlink("{d}/link2", "link1"), symlink("{d}/link1", "o/traces/paper/g000/ibs/s001.h5")),
          err=["s001.h5", NOT_REGULAR], timeout=20)
-    case("sweep_runs_dir_is_symlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
-         files=dict(sw, **{"elsewhere/keep": "x"}), setup=chain(mkdir("o"), own, symlink("{d}/elsewhere", "o/runs")),
-         err=["runs", NOT_REGULAR], timeout=20)
+    case("sweep_journal_dir_is_symlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=dict(sw, **{"elsewhere/keep": "x"}), setup=chain(mkdir("o"), own, symlink("{d}/elsewhere", "o/journal")),
+         err=["journal", NOT_REGULAR], timeout=20)
     case("sweep_summary_md_dangling[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
          files=sw, setup=chain(mkdir("o"), own, symlink("{d}/nowhere/x", "o/summary.md")),
          err=["summary.md", NOT_REGULAR], timeout=20)
     case("sweep_status_is_fifo[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
          files=sw, setup=chain(mkdir("o/shards"), own, mkfifo("o/shards/0-of-1.status")),
          err=["0-of-1.status", NOT_REGULAR], timeout=20)
-    case("sweep_record_is_config_hardlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
-         files=sw, setup=chain(mkdir("o/runs/paper/g000/bs"), own, hardlink("cfg.yaml", "o/runs/paper/g000/bs/s000.run")),
-         err=["s000.run", INPUT_ERR], timeout=20)
+    case("sweep_journal_is_config_hardlink[sweep]", "clobber", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         files=sw, setup=chain(mkdir("o/journal"), own, hardlink("cfg.yaml", "o/journal/0-of-1.journal")),
+         err=["0-of-1.journal", INPUT_ERR], timeout=20)
     case("merge_onto_foreign_files[merge]", "clobber", ["merge", "{d}/a", "-o", "{d}/c"],
          setup=chain(two_sweeps, mkdir("c"), lambda d: open(os.path.join(d, "c", "runs.csv"), "w").write("mine\n")),
          err=["not empty", "no sweep.origin"], timeout=20)
@@ -1329,11 +1345,10 @@ def resume_check(want_ran, traces="all", extra=None):
         for n in ("runs.csv", "summary.csv", "summary.md"):
             if open(os.path.join(d, "o", n), "rb").read() != open(os.path.join(ref, n), "rb").read():
                 probs.append(f"SILENT: {n} differs from an uninterrupted sweep")
-        for dirpath, _, names in os.walk(os.path.join(ref, "runs")):
-            for n in names:
-                rel = os.path.relpath(os.path.join(dirpath, n), ref)
-                if open(os.path.join(d, "o", rel), "rb").read() != open(os.path.join(ref, rel), "rb").read():
-                    probs.append(f"{rel} differs from the reference")
+        want, got = journal_records(ref), journal_records(os.path.join(d, "o"))
+        differ = [k for k in want if got.get(k) != want[k]]
+        if differ:
+            probs.append(f"the records of runs {differ[:5]} differ from the reference's")
         for dirpath, _, names in os.walk(os.path.join(ref, "traces")):
             for n in names:
                 rel = os.path.relpath(os.path.join(dirpath, n), ref)
@@ -1345,109 +1360,164 @@ def resume_check(want_ran, traces="all", extra=None):
     return check
 
 
-def resume_cases():
-    rec = "o/runs/paper/g000/bs/s000.run"
-    trace = "o/traces/paper/g000/bs/s000.h5"
+JOURNAL = "o/journal/0-of-1.journal"
 
-    def edit(rel, fn):
+
+def fnv1a(data):
+    h = 0xcbf29ce484222325
+    for byte in data:
+        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def journal_records(sweep_dir):
+    """{index: record line} of the journal entries whose checksum holds (the last one of a run),
+    without the configuration-independent framing; for comparing two directories' records."""
+    out = {}
+    for name in sorted(os.listdir(os.path.join(sweep_dir, "journal"))):
+        with open(os.path.join(sweep_dir, "journal", name), "rb") as f:
+            for line in f.read().split(b"\n")[1:]:
+                body, _, sum_hex = line.rpartition(b"\t")
+                if line.startswith(b"R\t") and sum_hex == b"%016x" % fnv1a(body):
+                    out[int(line.split(b"\t")[1])] = line
+    return out
+
+
+def resign(line, **fields):
+    """A record line with fields replaced (by position) and a valid checksum again: FNV-1a detects
+    damage, not a deliberate forgery (docs/sweep-directory.md)."""
+    parts = line.rpartition(b"\t")[0].split(b"\t")  # the kind ("R"), then the fields
+    for k, v in fields.items():
+        parts[int(k[1:]) + 1] = v
+    body = b"\t".join(parts)
+    return body + b"\t%016x" % fnv1a(body)
+
+
+def resume_cases():
+    trace = "o/traces/paper/g000/bs/s000.h5"
+    # Run 0 is paper/g000/bs/s000 (controllers [bs, ibs], 2 seeds): its record line.
+    first = b"R\t0\t"
+
+    def edit_record(fn, index=0):
+        """Apply fn to run `index`'s record line in the reference's journal."""
         def s(d):
             copy_ref(d)
-            p = os.path.join(d, rel)
+            p = os.path.join(d, JOURNAL)
             with open(p, "rb") as f:
-                data = f.read()
+                lines = f.read().split(b"\n")
+            prefix = b"R\t%d\t" % index
+            lines = [fn(ln) if ln.startswith(prefix) else ln for ln in lines]
             with open(p, "wb") as f:
-                f.write(fn(data))
+                f.write(b"\n".join(lines))
         return s
 
-    def header_only(data):
-        keep = [ln for ln in data.split(b"\n") if ln.split(b" ")[0] in (b"id", b"index", b"seed", b"config_hash")]
-        return b"\n".join(keep) + b"\nend\n"
+    def edit_session(fn):
+        def s(d):
+            copy_ref(d)
+            p = os.path.join(d, JOURNAL)
+            with open(p, "rb") as f:
+                lines = f.read().split(b"\n")
+            lines = [fn(ln) if ln.startswith(b"S\t") else ln for ln in lines]
+            with open(p, "wb") as f:
+                f.write(b"\n".join(lines))
+        return s
 
-    def edit_rmse(data):
-        return re.sub(rb"^rmse [^\n]*", b"rmse 0.0001", data, flags=re.M)
-
-    def edit_status(data):
-        return re.sub(rb"^status [^\n]*", b"status ok", re.sub(rb"^t_end [^\n]*", b"t_end 0.1", data, flags=re.M), flags=re.M)
-
-    def dropped_line(data):
-        return re.sub(rb"^max_error [^\n]*\n", b"", data, flags=re.M)
+    def field(line, k, value):
+        parts = line.split(b"\t")  # the kind ("R"), then the fields
+        parts[k + 1] = value
+        return b"\t".join(parts)
 
     reported = ("re-run", "rerun", "invalid", "corrupt", "checksum", "damaged", "stale")
     argv = ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "-j", "2"]
-    for tag, fn in (("header_only", header_only), ("edited_rmse", edit_rmse),
-                    ("edited_status_t_end", edit_status), ("dropped_line", dropped_line),
-                    ("binary_junk", lambda data: b"\x00\xff" * 100 + b"\nend\n"),
-                    ("empty", lambda data: b"")):
-        case(f"resume_record_{tag}[sweep]", "resume", argv, setup=edit(rec, fn), rc=0,
+    # Fields: 0 index, 1 id, 2 seed, 3 config_hash, 4 status, 5 reason, 6 t_end, 7 rmse, ...
+    for tag, fn in (("header_only", lambda ln: b"\t".join(ln.split(b"\t")[:4])),
+                    ("edited_rmse", lambda ln: field(ln, 7, b"0.0001")),
+                    ("edited_status_t_end", lambda ln: field(field(ln, 4, b"ok"), 6, b"0.1")),
+                    ("dropped_field", lambda ln: b"\t".join(ln.split(b"\t")[:10] + ln.split(b"\t")[11:])),
+                    ("binary_junk", lambda ln: b"\x00\xff" * 100),
+                    ("empty", lambda ln: b""),
+                    ("tab_in_field", lambda ln: field(ln, 5, b"a\tb")),
+                    ("crlf", lambda ln: ln + b"\r")):
+        case(f"resume_record_{tag}[sweep]", "resume", argv, setup=edit_record(fn), rc=0,
              may_change=["o/"], check=resume_check(1), err=[reported], timeout=30)
-    case("resume_record_of_other_run[sweep]", "resume", argv, rc=0, may_change=["o/"],
-         setup=edit(rec, lambda data: open(os.path.join(reference_sweep(), "o/runs/paper/g000/bs/s001.run"), "rb").read()),
-         check=resume_check(1), err=[reported], timeout=30)
+    # Validly re-signed, but not this run's record: another run's id, configuration hash, seed.
+    for tag, ch in (("other_run_id", {"f1": b"paper/g000/bs/s001"}),
+                    ("other_config_hash", {"f3": b"0123456789abcdef"}),
+                    ("other_seed", {"f2": b"12345"}),
+                    ("not_a_number", {"f7": b"0.1.2"}),
+                    ("index_out_of_range", {"f0": b"99"})):
+        case(f"resume_record_{tag}[sweep]", "resume", argv,
+             setup=edit_record(lambda ln, ch=ch: resign(ln, **ch)), rc=0, may_change=["o/"],
+             check=resume_check(1), err=[reported], timeout=30)
+    # A session of another code version: all four of its records are re-run.
+    case("resume_session_other_code_version[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit_session(lambda ln: resign(re.sub(rb"code_version=[^\t]*", b"code_version=0.0.0 (elsewhere)", ln))),
+         check=resume_check(4), err=[("another code version",)], timeout=30)
+    case("resume_record_text_after_checksum[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit_record(lambda ln: ln + b"\trmse 0"), check=resume_check(1), err=[reported], timeout=30)
+    case("resume_record_cut_before_checksum[sweep]", "resume", argv, rc=0, may_change=["o/"],
+         setup=edit_record(lambda ln: ln.rpartition(b"\t")[0]), check=resume_check(1),
+         err=[reported], timeout=30)
+    # The journal's first line (format) damaged: the whole file is refused for appending, and
+    # named; nothing is run on top of it.
+    case("resume_journal_magic_damaged[sweep]", "resume", argv, rc=2, may_change=[],
+         setup=lambda d: (copy_ref(d), open(os.path.join(d, JOURNAL), "r+b").write(b"X")),
+         err=["0-of-1.journal", "not a sweep journal"], timeout=30)
     case("resume_deleted_trace[sweep]", "resume", argv, rc=0, may_change=["o/"],
          setup=lambda d: (copy_ref(d), os.remove(os.path.join(d, trace))), check=resume_check(1),
          err=[("trace",)], timeout=30)
     case("resume_truncated_trace[sweep]", "resume", argv, rc=0, may_change=["o/"],
-         setup=edit(trace, lambda data: data[:len(data) // 2]), check=resume_check(1),
+         setup=lambda d: (copy_ref(d), truncate_half(os.path.join(d, trace))), check=resume_check(1),
          err=[("trace",)], timeout=30)
     case("resume_traces_none_to_all[sweep]", "resume", argv, rc=0, may_change=["o/"],
          setup=lambda d: (copy_ref(d, traces="none")) or make_files(d, {"sweep.yaml": sweep_yaml(traces="all")}),
          check=resume_check(4), timeout=30)
-    stale = "o/runs/paper/g000/bs/.s000.run.tmp.999999.0"
-    case("resume_cleans_stale_tmp[sweep]", "resume", argv, rc=0, may_change=["o/"],
-         setup=lambda d: (copy_ref(d), open(os.path.join(d, stale), "w").write("id paper/g000/bs/s000\n")),
-         check=resume_check(0, extra=lambda d, r: [f"stale {stale} still there"] if os.path.exists(os.path.join(d, stale)) else []),
-         timeout=30)
-    case("resume_stale_tmp_trace[sweep]", "resume", argv, rc=0, may_change=["o/"],
-         setup=lambda d: (copy_ref(d), open(os.path.join(d, "o/traces/paper/g000/bs/.s000.h5.tmp.999999.3"), "w").write("x")),
-         check=resume_check(0, extra=lambda d, r: ["stale trace temp still there"] if os.path.exists(os.path.join(d, "o/traces/paper/g000/bs/.s000.h5.tmp.999999.3")) else []),
-         timeout=30)
-    # Variants added with the fix: a record re-signed (valid checksum) but of another code
-    # version, configuration hash or seed (FNV-1a detects damage, not a deliberate forgery:
-    # docs/configuration.md); text after 'end'; another run's trace in place of this one's; a record cut
-    # before its checksum; a trace replaced by a non-HDF5 file; and merge with a deleted trace.
-    def resign(data, **changes):
-        body = data[:data.index(b"checksum ")]
-        for k, v in changes.items():
-            body = re.sub(rb"^" + k.encode() + rb" [^\n]*", k.encode() + b" " + v, body, flags=re.M)
-        h = 0xcbf29ce484222325
-        for byte in body:
-            h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
-        return body + b"checksum %016x\nend\n" % h
-    for tag, ch in (("other_code_version", {"code_version": b"0.0.0 (elsewhere)"}),
-                    ("other_config_hash", {"config_hash": b"0123456789abcdef"}),
-                    ("other_seed", {"seed": b"12345"})):
-        case(f"resume_record_{tag}[sweep]", "resume", argv, setup=edit(rec, lambda data, ch=ch: resign(data, **ch)),
-             rc=0, may_change=["o/"], check=resume_check(1), err=[reported], timeout=30)
-    case("resume_record_line_after_end[sweep]", "resume", argv, rc=0, may_change=["o/"],
-         setup=edit(rec, lambda data: data + b"rmse 0\n"), check=resume_check(1), err=[reported], timeout=30)
-    case("resume_trace_of_other_run[sweep]", "resume", argv, rc=0, may_change=["o/"],
-         setup=edit(trace, lambda data: open(os.path.join(reference_sweep(), "o/traces/paper/g000/bs/s001.h5"), "rb").read()),
-         check=resume_check(1), err=[("trace",)], timeout=30)
-    case("resume_trace_not_hdf5[sweep]", "resume", argv, rc=0, may_change=["o/"],
-         setup=edit(trace, lambda data: b"not hdf5\n"), check=resume_check(1), err=[("trace",)], timeout=30)
-    case("resume_record_cut_before_checksum[sweep]", "resume", argv, rc=0, may_change=["o/"],
-         setup=edit(rec, lambda data: data[:data.index(b"checksum ")] + b"end\n"), check=resume_check(1),
-         err=[reported], timeout=30)
+    # Temporaries of killed processes (".NAME.tmp.PID.N") are removed when no process holds the
+    # directory and they are a minute old; a younger one may be another host's write in flight
+    # (locks are not always seen across hosts) and is kept.
+    old_temps = ["o/.runs.csv.tmp.999999.0", "o/traces/paper/g000/bs/.s000.h5.tmp.999999.3",
+                 "o/shards/.1-of-2.status.tmp.999999.1"]
+    young = "o/traces/paper/g000/ibs/.s001.h5.tmp.999998.0"
+
+    def make_temps(d):
+        copy_ref(d)
+        for rel in old_temps + [young]:
+            with open(os.path.join(d, rel), "w") as f:
+                f.write("x")
+        for rel in old_temps:
+            t = time.time() - 120
+            os.utime(os.path.join(d, rel), (t, t))
+
+    def temps_left(d, r):
+        probs = [f"stale {rel} still there" for rel in old_temps if os.path.exists(os.path.join(d, rel))]
+        return probs + ([] if os.path.exists(os.path.join(d, young)) else [f"{young} (written just now) removed"])
+    case("resume_cleans_stale_tmp[sweep]", "resume", argv, rc=0, may_change=["o/"], setup=make_temps,
+         check=resume_check(0, extra=temps_left), timeout=30)
+    case("resume_stale_tmp_other_shard[sweep]", "resume", argv + ["--shard", "1/2"], rc=0,
+         may_change=["o/"], setup=make_temps, allow_new=["o/shards/", "o/journal/"],
+         check=lambda d, r: temps_left(d, r), timeout=30)
     case("merge_rejects_deleted_trace[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
          setup=lambda d: (copy_ref(d), os.remove(os.path.join(d, trace))), err=["s000", "trace"], timeout=30)
     case("merge_rejects_empty_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
-         setup=edit(rec, lambda data: b""), err=["s000", ("missing", "invalid", "empty")], timeout=30)
-    # Shard 0 of 2 (the bs runs) removes its own stale temporaries only: another shard may be
-    # writing into the same directory at the same time.
-    mine_tmp, other_tmp = "o/runs/paper/g000/bs/.s001.run.tmp.999999.0", "o/runs/paper/g000/ibs/.s001.run.tmp.999999.0"
-
-    def shard_temps(d, r):
-        probs = [] if not os.path.exists(os.path.join(d, mine_tmp)) else [f"{mine_tmp} (shard 0's) not removed"]
-        return probs + ([] if os.path.exists(os.path.join(d, other_tmp)) else [f"{other_tmp} (shard 1's) removed"])
-    case("resume_stale_tmp_other_shard_kept[sweep]", "resume", argv + ["--shard", "0/2"], rc=0, may_change=["o/"],
-         setup=lambda d: (copy_ref(d), open(os.path.join(d, mine_tmp), "w").write("x"),
-                          open(os.path.join(d, other_tmp), "w").write("x")),
-         allow_new=["o/shards/"], check=shard_temps, timeout=30)
-    # merge must apply the same trust rules as resume.
+         setup=edit_record(lambda ln: b""), err=["0-of-1.journal", ("missing", "invalid")], timeout=30)
+    # merge must apply the same trust rules as resume, and never replace the summaries of more
+    # runs with those of fewer.
     case("merge_rejects_edited_record[merge]", "resume", ["merge", "{d}/o"], rc=3, may_change=["o/"],
-         setup=edit(rec, edit_rmse), err=["s000", ("missing", "invalid", "checksum")],
+         setup=edit_record(lambda ln: field(ln, 7, b"0.0001")), err=["s000", ("missing", "invalid", "checksum")],
          check=lambda d, r: [] if "0.0001" not in open(os.path.join(d, "o", "runs.csv")).read()
          else ["SILENT: merge used the edited RMSE"], timeout=30)
+    case("merge_keeps_summaries_of_more_runs[merge]", "resume", ["merge", "{d}/o"], rc=3,
+         may_change=["o/journal/"], setup=edit_session(lambda ln: resign(re.sub(rb"code_version=[^\t]*", b"code_version=x", ln))),
+         err=["existing summaries are kept"],
+         check=lambda d, r: [] if open(os.path.join(d, "o", "runs.csv")).read().count("\n") == 5
+         else ["merge replaced the summaries of 4 runs"], timeout=30)
+
+
+def truncate_half(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    with open(path, "wb") as f:
+        f.write(data[:len(data) // 2])
 
 
 # ----------------------------------------------------------------------------------------------

@@ -9,13 +9,17 @@ A 16-run sweep (bs, dob_bs, ibs, dob_ibs x 4 seeds of REPO_ROOT/configs/paper/sc
   - SIGKILL after delays spread over the measured length of the full sweep, and SIGKILL the
     moment given events are seen (a trace's temporary file exists, the N-th record appears, the
     summary write has begun). After every kill, each file under a final name must be complete:
-    every runs/**/*.run ends with the line "end" and names its own id; every *.h5 opens with
-    h5py and every dataset in it reads; CSVs have a header and a trailing newline; summary.md,
-    sweep.origin and the shard status are whole; a record of a traced run implies its trace.
-    Temporary files (".NAME.tmp.PID.N") may be left, but never under a final name.
+    the shard's journal (journal/0-of-1.journal, docs/sweep-directory.md) starts with its format
+    line and every line but the last is a whole entry whose checksum holds (the last may be torn:
+    the entry being appended when the process died); every record names a run of the sweep;
+    every *.h5 opens with h5py and every dataset in it reads; CSVs have a header and a trailing
+    newline; summary.md, sweep.origin and the shard status are whole; a record of a traced run
+    implies its trace. Temporary files (".NAME.tmp.PID.N") may be left, but never under a final
+    name.
     Then the same command is re-run to completion (resume): it must skip exactly the records
     present and give runs.csv, summary.csv and summary.md byte-identical to ref/, and equal
-    datasets and attributes in summary.h5, every trace and every record.
+    datasets and attributes in summary.h5, every trace and every record (the same record line
+    for every run).
   - A chain: kill, re-run, kill later, ..., on one directory, then resume to completion.
   - SIGINT and SIGTERM mid-sweep: exit code 130 within 5 s, stderr says interrupted / resume,
     no crash text, records complete, shard status "complete 0"; resume gives identical results.
@@ -98,24 +102,53 @@ def h5_problems(path):
     return []
 
 
-def run_record_problems(path, rel):
+def fnv1a(data):
+    h = 0xcbf29ce484222325
+    for byte in data:
+        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+MAGIC = b"dobibs-sweep-journal 1"
+RUN_IDS = {}  # run index -> id, from the reference sweep's runs.csv
+
+
+def journal_entries(path):
+    """(problems, {run index: record line}) of one journal file: the format line, whole lines
+    with a valid checksum (the last line may be torn), records naming a run of the sweep."""
     with open(path, "rb") as fh:
         data = fh.read()
-    try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError:
-        return ["not UTF-8"]
-    if not text.endswith("\nend\n"):
-        return [f"does not end with the line 'end' (last bytes {data[-20:]!r})"]
-    lines = text.splitlines()
-    want_id = rel[len("runs/"):-len(".run")]
-    if lines[0] != f"id {want_id}":
-        return [f"first line {lines[0]!r}, expected 'id {want_id}'"]
-    keys = [ln.split(" ", 1)[0] for ln in lines[:-1]]
-    for k in ("index", "seed", "config_hash", "status", "rmse", "ticks"):
-        if k not in keys:
-            return [f"no '{k}' line"]
-    return []
+    if not data:
+        return [], {}  # created, nothing written yet
+    lines = data.split(b"\n")
+    torn = lines.pop()  # b"" when the file ends with a newline
+    if lines and lines[0] != MAGIC:
+        return [f"first line {lines[0][:40]!r}, expected {MAGIC!r}"], {}
+    if not lines and not MAGIC.startswith(torn):
+        return [f"not a journal: {torn[:40]!r}"], {}
+    problems, records = [], {}
+    for no, line in enumerate(lines[1:], start=2):
+        body, _, sum_hex = line.rpartition(b"\t")
+        if sum_hex != b"%016x" % fnv1a(body):
+            problems.append(f"line {no}: checksum does not hold: {line[:60]!r}")
+            continue
+        f = line.split(b"\t")
+        if f[0] == b"R":
+            index, run_id = int(f[1]), f[2].decode()
+            if RUN_IDS and RUN_IDS.get(index) != run_id:
+                problems.append(f"line {no}: run {index} named {run_id!r}, expected {RUN_IDS.get(index)!r}")
+            records.setdefault(index, line)
+    return problems, records
+
+
+def journal_records(d):
+    """{run index: record line} over every journal of a sweep directory (the first of a run)."""
+    out = {}
+    jd = os.path.join(d, "journal")
+    for name in sorted(os.listdir(jd)) if os.path.isdir(jd) else []:
+        for k, v in journal_entries(os.path.join(jd, name))[1].items():
+            out.setdefault(k, v)
+    return out
 
 
 def csv_problems(path, header):
@@ -155,9 +188,11 @@ def scan(d, headers, traced=lambda run_id: run_id.endswith("/s000")):
                 problems.append(f"{rel}: a temporary-looking name that is not a hidden temp file")
                 continue
             errs = []
-            if rel.startswith("runs/") and name.endswith(".run"):
-                errs = run_record_problems(p, rel)
-                records.add(rel[len("runs/"):-len(".run")])
+            if rel.startswith("journal/") and name.endswith(".journal"):
+                errs, recs = journal_entries(p)
+                records.update(r.split(b"\t")[2].decode() for r in recs.values())
+            elif rel == "sweep.lock":
+                pass  # the directory's lock file (empty)
             elif rel.startswith("traces/") and name.endswith(".h5"):
                 errs = h5_problems(p)
                 traces.add(rel[len("traces/"):-len(".h5")])
@@ -189,10 +224,17 @@ def scan(d, headers, traced=lambda run_id: run_id.endswith("/s000")):
     # The record is written last: a traced run's record implies its complete trace.
     for r in records:
         if traced(r) and r not in traces:
-            problems.append(f"runs/{r}.run exists but traces/{r}.h5 does not")
+            problems.append(f"the journal has a record of {r} but traces/{r}.h5 does not exist")
     state["records"] = len(records)
     state["traces"] = len(traces)
+    # The four summary files are one set: none or all under their final names (a kill can only
+    # fall between two of their renames, a window of microseconds).
+    if 0 < len(state["summary"]) < 4:
+        problems.append(f"a partial set of summary files: {sorted(state['summary'])}")
     return problems, state
+
+
+SUMMARY_NAMES = ("runs.csv", "summary.csv", "summary.md", "summary.h5")
 
 
 def phase_of(state):
@@ -201,9 +243,12 @@ def phase_of(state):
     if state["records"] < 16:
         return "mid-sweep"
     if len(state["summary"]) == 0:
+        summary_temps = [t for t in state["temp_names"] if any(f".{n}.tmp." in t for n in SUMMARY_NAMES)]
+        if summary_temps:
+            return "during the summary write"
         return "after the last record, before the summaries"
     if len(state["summary"]) < 4:
-        return "during the summary write"
+        return "partial set of summaries"
     return "after the summaries"
 
 
@@ -268,28 +313,27 @@ def compare_with_ref(d, ref):
                     diffs.append(f"{name} is not byte-identical")
         except OSError as e:
             diffs.append(f"{name}: {e}")
+    want, got = journal_records(ref), journal_records(d)
+    for k in sorted(want):
+        if got.get(k) != want[k]:
+            diffs.append(f"record of run {k} differs or is missing")
     finals = []
     for dirpath, _, filenames in os.walk(ref):
         for name in filenames:
             rel = os.path.relpath(os.path.join(dirpath, name), ref)
-            if rel.endswith(".run") or rel.endswith(".h5"):
+            if rel.endswith(".h5"):
                 finals.append(rel)
     for rel in sorted(finals):
         pa, pb = os.path.join(d, rel), os.path.join(ref, rel)
         if not os.path.exists(pa):
             diffs.append(f"{rel} missing")
             continue
-        if rel.endswith(".run"):
-            with open(pa, "rb") as fa, open(pb, "rb") as fb:
-                if fa.read() != fb.read():
-                    diffs.append(f"{rel} differs")
-        else:
-            try:
-                x = h5_diff(pa, pb)
-            except Exception as e:  # noqa: BLE001
-                x = f"unreadable: {e}"
-            if x:
-                diffs.append(f"{rel}: {x}")
+        try:
+            x = h5_diff(pa, pb)
+        except Exception as e:  # noqa: BLE001
+            x = f"unreadable: {e}"
+        if x:
+            diffs.append(f"{rel}: {x}")
     return diffs
 
 
@@ -371,10 +415,10 @@ def any_file(d, test):
 
 
 def count_records(d):
-    n = 0
-    for _, _, filenames in os.walk(os.path.join(d, "runs")):
-        n += sum(1 for f in filenames if f.endswith(".run") and not f.startswith("."))
-    return n
+    try:
+        return len(journal_records(d))
+    except OSError:
+        return 0
 
 
 # ------------------------------------------------------------------------------------------
@@ -450,6 +494,8 @@ def reference(ctx):
     for name in ("runs.csv", "summary.csv"):
         with open(os.path.join(ctx.ref, name), encoding="utf-8") as f:
             ctx.headers[name] = next(csv.reader(f))
+    with open(os.path.join(ctx.ref, "runs.csv"), encoding="utf-8") as f:
+        RUN_IDS.update({int(r["index"]): r["id"] for r in csv.DictReader(f)})
     problems, state = scan(ctx.ref, ctx.headers)
     report(not problems and state["records"] == 16 and state["traces"] == 4,
            "reference directory is complete (16 records, 4 traces, 4 summaries)",
@@ -488,7 +534,8 @@ def event_kills(ctx):
     sigkill_case(ctx, "SIGKILL when the 16th record appears",
                  lambda p, d: kill_when(p, lambda: count_records(d) >= 16))
     # The summary write: the first summary temp file or runs.csv; retried until a kill lands
-    # while the summaries are partly written (the window is a few milliseconds).
+    # while the summaries' temporary files exist (the window is a few milliseconds); the set
+    # of final files must then be empty, since none is renamed before all are complete.
     def summary_started(d):
         try:
             names = os.listdir(d)
