@@ -63,6 +63,11 @@ set_tests_properties(cli_kill_resume PROPERTIES RUN_SERIAL TRUE TIMEOUT 300 SKIP
 add_test(NAME cli_disk_faults COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/disk_faults.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli_disk_faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+# Between two commands: concurrent sweeps and merges on one directory (locks, claims, stale
+# temporaries), wind CSV edits, relative paths, big repeated scenarios.
+add_test(NAME cli_sweep_races COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_races.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli_sweep_races PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
 # The dobibs Python package (python/dobibs) on a real trace and sweep; pip install offline.
 add_test(NAME python_package COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_package.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
