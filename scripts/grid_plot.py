@@ -1,20 +1,33 @@
 #!/usr/bin/python3
-"""Mean RMSE (with a shaded 95% confidence band) against one swept grid parameter.
+"""Mean RMSE against swept grid parameters: a line plot over one key, or a heatmap over two.
 
 usage: grid_plot.py SWEEP_DIR --key KEY [-o OUT_PREFIX] [--component I] [--scenario NAME]
                     [--log-x]
+       grid_plot.py SWEEP_DIR --heatmap KEY_X KEY_Y [--controller NAME] [--fix KEY=VALUE ...]
+                    [-o OUT_PREFIX] [--scenario NAME] [--log-x] [--log-y]
 
-Reads SWEEP_DIR/summary.h5, table /aggregates: one row per (scenario, grid point, controller),
-with `grid_label` holding the grid point as "key=value ..." text. The value of KEY is the x
-axis; a vector value (e.g. wind.sigma=[3, 4, 0]) is reduced to its Euclidean norm, or to
-component I with --component I. One line per controller (and per combination of the other
-grid keys, if the grid has several). The y axis fits the data (means ± CI), it does not start
-at 0; --log-x labels every decade of a logarithmic x axis (and 2 and 5 when fewer than two
-decades are in view). Writes OUT_PREFIX.png and OUT_PREFIX.pdf (default OUT_PREFIX:
-SWEEP_DIR/grid_<KEY>).
+Reads SWEEP_DIR/summary.h5, table /aggregates: one row per (scenario, grid point, controller).
+The grid values come from its grid-value columns (one per key; key[i] per component of a list)
+or, for summaries written before those columns, from the `grid_label` text.
+
+--key: the value of KEY is the x axis; a vector value (e.g. wind.sigma=[3, 4, 0]) is reduced to
+its Euclidean norm, or to component I with --component I. One line per controller (and per
+combination of the other grid keys, if the grid has several), with a shaded 95% confidence band.
+The y axis fits the data (means ± CI), it does not start at 0; --log-x labels every decade of a
+logarithmic x axis (and 2 and 5 when fewer than two decades are in view). Default OUT_PREFIX:
+SWEEP_DIR/grid_<KEY>.
+
+--heatmap KEY_X KEY_Y: one panel per controller (or only --controller NAME), a cell per pair of
+values coloured by the mean RMSE (one colour scale for all panels) and labelled with it. A cell
+where seeds were lost (failed runs, or runs missing from the summary) is hatched and labelled
+"n/N" with the seeds that count; a cell without any successful seed is grey. Other grid keys
+must be fixed with --fix KEY=VALUE. Default OUT_PREFIX: SWEEP_DIR/heatmap_<KEY_X>_<KEY_Y>.
+
+Writes OUT_PREFIX.png and OUT_PREFIX.pdf.
 
 Exit status: 0 on success, 2 on bad input (missing directory, KEY not in the grid, component
-out of range, values that are not numbers, --log-x with values that are not positive).
+out of range, values that are not numbers, --log-x with values that are not positive, a heatmap
+key that is not a numeric grid key, other grid keys not fixed, an unknown controller).
 """
 
 import argparse
@@ -66,8 +79,15 @@ def parse_args(argv=None):
                     "one grid parameter of a sweep, one line per controller; writes PNG and PDF.",
         epilog="Exit status: 0 on success, 2 on bad input.")
     ap.add_argument("sweep_dir", metavar="SWEEP_DIR", help="output directory of `dobibs-sim sweep`")
-    ap.add_argument("--key", required=True, metavar="KEY",
-                    help="grid key for the x axis, as in the sweep file (e.g. wind.sigma)")
+    mode = ap.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--key", metavar="KEY",
+                      help="grid key for the x axis, as in the sweep file (e.g. wind.sigma)")
+    mode.add_argument("--heatmap", nargs=2, metavar=("KEY_X", "KEY_Y"),
+                      help="a heatmap over two grid keys (numbers, or KEY[i] components)")
+    ap.add_argument("--controller", metavar="NAME", help="--heatmap: only this controller")
+    ap.add_argument("--fix", action="append", default=[], metavar="KEY=VALUE",
+                    help="--heatmap: the value of another grid key (repeatable)")
+    ap.add_argument("--log-y", action="store_true", help="--heatmap: logarithmic y axis")
     ap.add_argument("-o", "--output", metavar="OUT_PREFIX",
                     help="output path without extension (default: SWEEP_DIR/grid_<KEY>)")
     ap.add_argument("--component", type=int, metavar="I",
@@ -125,10 +145,147 @@ def fit_y(ax, lows, highs):
 
 def main():
     args = parse_args()
-    fig, prefix = figure(args)
+    fig, prefix = heatmap(args) if args.heatmap else figure(args)
     for p in dh.save_png_pdf(fig, prefix):
         print(p)
     return 0
+
+
+def grid_values(s, rows):
+    """{grid key: value} of each row: from the grid-value columns, else parsed from grid_label.
+    A list-valued key has components key[0], key[1], ... as columns; it is returned both ways."""
+    keys = s.aggregates.grid_keys()
+    out = []
+    for r in rows:
+        if keys:
+            v = {k: r[k] for k in keys}
+            lists = {}
+            for k in keys:
+                base, sep, rest = k.rpartition("[")
+                if sep and rest.endswith("]") and rest[:-1].isdigit():
+                    lists.setdefault(base, []).append(r[k])
+            v.update(lists)
+        else:
+            v = dobibs.parse_grid_label(r["grid_label"])
+            for k, x in list(v.items()):
+                if isinstance(x, list):
+                    v.update({f"{k}[{i}]": c for i, c in enumerate(x)})
+        out.append(v)
+    return out
+
+
+def heatmap_value(values, key):
+    if key not in values:
+        return None
+    v = values[key]
+    if not dh.is_number(v):
+        raise dh.InputError(f"--heatmap: {key} is not a number at every grid point ({v!r}); "
+                            "name a numeric key or one component, e.g. wind.sigma[0]")
+    return float(v)
+
+
+def heatmap(args):
+    """The heatmap figure for parsed arguments, and the output prefix."""
+    import numpy as np  # noqa: PLC0415
+    s = dobibs.load_sweep(args.sweep_dir)
+    scenario = s.resolve_scenario(args.scenario)
+    rows = [r for r in s.aggregates if r["scenario"] == scenario]
+    values = grid_values(s, rows)
+    kx, ky = args.heatmap
+    have = sorted({k for v in values for k in v if not isinstance(v[k], list)})
+    for k in (kx, ky):
+        if not values or k not in values[0]:
+            raise dh.InputError(f"{s.path}: no grid key {k!r} in scenario {scenario!r} "
+                                f"(grid keys: {', '.join(have) or 'none'})")
+    if kx == ky:
+        raise dh.InputError("--heatmap: give two different keys")
+    fixed = {}
+    for item in args.fix:
+        k, sep, v = item.partition("=")
+        if not sep or k not in have:
+            raise dh.InputError(f"--fix {item!r}: expected KEY=VALUE with KEY one of {', '.join(have)}")
+        fixed[k] = dobibs.parse_grid_value(v)
+    others = [k for k in have if k not in (kx, ky) and k not in fixed and
+              "[" not in k and len({repr(v[k]) for v in values}) > 1]
+    others += [k for k in have if "[" in k and k.split("[")[0] not in (kx, ky) and k not in (kx, ky)
+               and k not in fixed and k.split("[")[0] not in fixed and len({repr(v[k]) for v in values}) > 1
+               and k.split("[")[0] not in others]
+    if others:
+        raise dh.InputError(f"--heatmap {kx} {ky}: the grid also varies {', '.join(sorted(set(others)))}; "
+                            "fix each with --fix KEY=VALUE")
+
+    def matches(v):
+        for k, want in fixed.items():
+            got = v.get(k)
+            if isinstance(want, float) and dh.is_number(got):
+                if float(got) != want:
+                    return False
+            elif str(got) != str(want):
+                return False
+        return True
+    controllers = s.controllers()
+    if args.controller:
+        if args.controller not in controllers:
+            raise dh.InputError(f"--controller {args.controller!r}: the sweep has {', '.join(controllers)}")
+        controllers = [args.controller]
+    cells = {}
+    for r, v in zip(rows, values):
+        if r["controller"] in controllers and matches(v):
+            cells[(r["controller"], heatmap_value(v, kx), heatmap_value(v, ky))] = r
+    if not cells:
+        raise dh.InputError(f"--fix {' '.join(args.fix)}: no grid point has these values")
+    xs = sorted({c[1] for c in cells})
+    ys = sorted({c[2] for c in cells})
+    expected = max(int(r["n"]) + int(r["failed"]) for r in s.aggregates if r["scenario"] == scenario)
+    finite = [r["rmse_mean"] for r in cells.values() if dh.is_number(r["rmse_mean"])]
+    lo, hi = (min(finite), max(finite)) if finite else (0.0, 1.0)
+    plt = dh.pyplot()
+    from matplotlib.colors import Normalize  # noqa: PLC0415
+    norm = Normalize(vmin=lo, vmax=hi if hi > lo else lo + 1e-9)
+    n = len(controllers)
+    fig, axes = plt.subplots(1, n, figsize=(1.6 + 3.4 * n, 3.6), squeeze=False, sharey=True)
+    lost_cells = 0
+    for ax, ctrl in zip(axes[0], controllers):
+        grid = np.full((len(ys), len(xs)), np.nan)
+        for (c, x, y), r in cells.items():
+            if c == ctrl and dh.is_number(r["rmse_mean"]):
+                grid[ys.index(y), xs.index(x)] = r["rmse_mean"]
+        cmap = plt.get_cmap("viridis").copy()
+        cmap.set_bad("#bbbbbb")
+        im = ax.imshow(np.ma.masked_invalid(grid), origin="lower", cmap=cmap, norm=norm,
+                       aspect="auto", interpolation="nearest")
+        for (c, x, y), r in cells.items():
+            if c != ctrl:
+                continue
+            i, j = ys.index(y), xs.index(x)
+            ok = int(r["n"])
+            label = f"{r['rmse_mean']:.3g}" if dh.is_number(r["rmse_mean"]) else "–"
+            if ok < expected:
+                lost_cells += 1
+                ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="///",
+                                           edgecolor="white" if dh.is_number(r["rmse_mean"]) else "black",
+                                           linewidth=0))
+                label += f"\n{ok}/{expected}"
+            shade = norm(r["rmse_mean"]) if dh.is_number(r["rmse_mean"]) else 1.0
+            ax.text(j, i, label, ha="center", va="center", fontsize=7,
+                    color="white" if shade < 0.55 else "black")
+        ax.set_xticks(range(len(xs)))
+        ax.set_xticklabels([fmt_value(x) for x in xs], rotation=30 if len(xs) > 6 else 0)
+        ax.set_yticks(range(len(ys)))
+        ax.set_yticklabels([fmt_value(y) for y in ys])
+        ax.set_xlabel(kx + (f" [{UNITS[kx]}]" if kx in UNITS else ""))
+        if ax is axes[0][0]:
+            ax.set_ylabel(ky + (f" [{UNITS[ky]}]" if ky in UNITS else ""))
+        ax.set_title(ctrl)
+        ax.grid(False)
+    fig.colorbar(im, ax=list(axes[0]), label=r"mean steady-state RMSE of $\Vert p - p_d\Vert$ [m]")
+    note = (f"; hatched: seeds lost (n/{expected} succeeded)" if lost_cells else "")
+    fixed_text = (", " + ", ".join(args.fix)) if args.fix else ""
+    fig.suptitle(f"sweep {s.name}, scenario {scenario}{fixed_text}: mean RMSE over up to "
+                 f"{expected} seeds{note}", fontsize=9)
+    prefix = args.output or os.path.join(args.sweep_dir, "heatmap_" + kx.replace("/", "_") + "_" +
+                                         ky.replace("/", "_"))
+    return fig, prefix
 
 
 def figure(args):

@@ -9,14 +9,17 @@ OUT_PREFIX.md (Markdown) and OUT_PREFIX.tex (a LaTeX booktabs tabular; needs
 \\usepackage{booktabs}). Columns: controller, n (successful runs), failed runs, mean RMSE
 ± 95% confidence half-width (Student t over seeds, as computed by the sweep), standard
 deviation, the paper's value and the ratio ours/paper ("not in the paper" for the baselines,
-e.g. SE3 from configs/paper/table1-baselines.yaml). Below the table, each controller's paired
-difference against the sweep's reference controller (paired.reference, default the last listed):
+e.g. SE3 from configs/paper/table1-baselines.yaml). A controller none of whose seeds succeeded has
+empty statistics cells and "all N" in the failed column. Below the table, each controller's
+paired difference against the sweep's reference controller (paired.reference; default DOB-IBS
+when the sweep has it, else the first listed; named in the heading):
 "IBS − DOB-IBS = +0.00031 ± 0.00052 m (paired, 20 seeds, p = 0.23)", the mean over seed indices
-where both runs succeeded ± its 95% CI, and the paired t-test p-value, as computed by the sweep.
-The Markdown is also printed to stdout.
+where both runs succeeded ± its 95% CI, and the paired t-test p-value, as computed by the sweep;
+the controllers without a single pair are listed together on one line. The Markdown is also
+printed to stdout. OUT_PREFIX.md and .tex must not be files the sweep wrote (summary.md, ...).
 
 Exit status: 0 on success, 2 on bad input (missing directory, not a sweep summary, unknown
-scenario or grid point, malformed --paper).
+scenario or grid point, malformed --paper, an output that is one of the sweep's files).
 """
 
 import argparse
@@ -62,7 +65,12 @@ def parse_paper(text):
 
 
 def fmt(x, decimals=DECIMALS):
-    return f"{x:.{decimals}f}" if dh.is_number(x) else "–"
+    return f"{x:.{decimals}f}" if dh.is_number(x) else ""
+
+
+def failed_cell(r):
+    """The failed count; "all N" when no seed succeeded (then the statistics cells are empty)."""
+    return f"all {r['failed']}" if r["n"] == 0 and r["failed"] > 0 else str(r["failed"])
 
 
 def build_rows(cell, paper):
@@ -79,34 +87,43 @@ def build_rows(cell, paper):
 
 
 def paired_lines(cell, reference):
-    """'IBS − DOB-IBS = +0.00031 ± 0.00052 m (paired, 20 seeds, p = 0.23)' per non-reference row."""
+    """'IBS − DOB-IBS = +0.00031 ± 0.00052 m (paired, 20 seeds, p = 0.23)' per non-reference row;
+    the controllers without a single pair (every seed failed in one of the two) on one line."""
     out = []
     if not reference:  # a summary without summary.h5's attributes: the row compared with none
         reference = next((a["controller"] for a in cell if a.get("ref_pairs", 0) == 0), "")
+    unpaired = []
     for a in cell:
-        if a["controller"] == reference or not a.get("ref_pairs", 0):
+        if a["controller"] == reference:
+            continue
+        if not a.get("ref_pairs", 0):
+            unpaired.append(a["controller"])
             continue
         ci = f" ± {fmt(a['ref_diff_ci95'])}" if dh.is_number(a["ref_diff_ci95"]) else ""
-        mean = f"{a['ref_diff_mean']:+.{DECIMALS}f}" if dh.is_number(a["ref_diff_mean"]) else "–"
+        mean = f"{a['ref_diff_mean']:+.{DECIMALS}f}"
         p = f", p = {a['ref_diff_p']:.2g}" if dh.is_number(a["ref_diff_p"]) else ""
         out.append(f"{a['controller']} − {reference} = {mean}{ci} m "
                    f"(paired, {int(a['ref_pairs'])} seeds{p})")
+    if unpaired:
+        out.append(f"not compared with {reference} (no seed where both succeeded): "
+                   + ", ".join(unpaired))
     return out
 
 
-def markdown(rows, title, source, paired=()):
+def markdown(rows, title, source, paired=(), reference=""):
     lines = [f"**Table 1.** {title}", "",
              "| Controller | n | failed | RMSE mean ± 95% CI [m] | std [m] | paper [m] | ours / paper |",
              "|---|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         ci = f" ± {fmt(r['ci95'])}" if dh.is_number(r["ci95"]) else ""
-        paper = f"{r['paper']:g}" if r["paper"] else ("–" if in_paper(r) else NOT_IN_PAPER)
-        ratio = f"{r['ratio']:.2f}" if dh.is_number(r["ratio"]) else "–"
-        lines.append(f"| {r['controller']} | {r['n']} | {r['failed']} | {fmt(r['mean'])}{ci} | "
+        paper = f"{r['paper']:g}" if r["paper"] else ("" if in_paper(r) else NOT_IN_PAPER)
+        ratio = f"{r['ratio']:.2f}" if dh.is_number(r["ratio"]) else ""
+        lines.append(f"| {r['controller']} | {r['n']} | {failed_cell(r)} | {fmt(r['mean'])}{ci} | "
                      f"{fmt(r['std'])} | {paper} | {ratio} |")
     if paired:
-        lines += ["", "Paired differences of the RMSE (same seed index: same wind and noise), "
-                  "mean ± 95% CI:", ""] + [f"- {x}" for x in paired]
+        against = f" against {reference} (the sweep's reference controller)" if reference else ""
+        lines += ["", f"Paired differences of the RMSE{against} (same seed index: same wind and "
+                  "noise), mean ± 95% CI:", ""] + [f"- {x}" for x in paired]
     lines += ["", source, ""]
     return "\n".join(lines)
 
@@ -125,12 +142,12 @@ def latex(rows, title, source):
            "\\midrule"]
     for r in rows:
         mean = (f"${fmt(r['mean'])} \\pm {fmt(r['ci95'])}$" if dh.is_number(r["ci95"])
-                else (f"${fmt(r['mean'])}$" if dh.is_number(r["mean"]) else "--"))
-        std = f"${fmt(r['std'])}$" if dh.is_number(r["std"]) else "--"
-        paper = f"${r['paper']:g}$" if r["paper"] else ("--" if in_paper(r) else NOT_IN_PAPER)
-        ratio = f"${r['ratio']:.2f}$" if dh.is_number(r["ratio"]) else "--"
-        out.append(f"{tex_escape(r['controller'])} & {r['n']} & {r['failed']} & {mean} & {std} & "
-                   f"{paper} & {ratio} \\\\")
+                else (f"${fmt(r['mean'])}$" if dh.is_number(r["mean"]) else ""))
+        std = f"${fmt(r['std'])}$" if dh.is_number(r["std"]) else ""
+        paper = f"${r['paper']:g}$" if r["paper"] else ("" if in_paper(r) else NOT_IN_PAPER)
+        ratio = f"${r['ratio']:.2f}$" if dh.is_number(r["ratio"]) else ""
+        out.append(f"{tex_escape(r['controller'])} & {r['n']} & {tex_escape(failed_cell(r))} & "
+                   f"{mean} & {std} & {paper} & {ratio} \\\\")
     out += ["\\bottomrule", "\\end{tabular}", ""]
     return "\n".join(out)
 
@@ -163,14 +180,22 @@ def main():
     source = (f"Source: {os.path.join(args.sweep_dir, 'summary.h5')}"
               + (f" (code {s.attrs['code_version']})" if s.attrs.get("code_version") else ""))
     cell = s.cell(scenario, grid)
-    paired = paired_lines(cell, s.attrs.get("paired_reference", ""))
-    md = markdown(rows, title, source, paired)
+    reference = s.attrs.get("paired_reference", "")
+    paired = paired_lines(cell, reference)
+    md = markdown(rows, title, source, paired, reference)
     tex_title = (f"steady-state RMSE of ||p - p_d||, sweep {s.name}, scenario {scenario}"
                  + ("" if label == "-" else f", grid point {grid} ({label})")
                  + "; mean +- 95% CI over seeds")
     tex = latex(rows, tex_title, source)
 
     prefix = args.output or os.path.join(args.sweep_dir, "table1")
+    # Never onto the sweep's own files (`-o DIR/summary` would replace summary.md).
+    own = {os.path.realpath(os.path.join(args.sweep_dir, n))
+           for n in ("runs.csv", "summary.csv", "summary.md", "summary.h5", "sweep.origin")}
+    for ext in (".md", ".tex"):
+        if os.path.realpath(prefix + ext) in own:
+            raise dh.InputError(f"-o {args.output}: {prefix + ext} is one of the sweep's own files "
+                                "(it would be replaced); choose another OUT_PREFIX")
     dh.write_text_atomic(prefix + ".md", md)
     dh.write_text_atomic(prefix + ".tex", tex)
     sys.stdout.write(md)

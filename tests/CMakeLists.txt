@@ -68,6 +68,10 @@ set_tests_properties(cli_disk_faults PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 add_test(NAME cli_sweep_races COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_races.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli_sweep_races PROPERTIES RUN_SERIAL TRUE TIMEOUT 300)
+# Hostile input to the sweep readers (python/dobibs/sweep.py, table1.py, grid_plot.py).
+add_test(NAME cli_sweep_reader COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sweep_reader.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli_sweep_reader PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 # The dobibs Python package (python/dobibs) on a real trace and sweep; pip install offline.
 add_test(NAME python_package COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/python_package.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})

@@ -8,11 +8,11 @@
 """
 
 from ._common import InputError, config_number, decode, is_number
-from .sweep import (Sweep, Table, load_sweep, parse_grid_label, parse_grid_value, read_csv,
-                    read_summary_h5)
+from .sweep import (ColumnError, RowError, Sweep, Table, load_sweep, parse_grid_label,
+                    parse_grid_value, read_csv, read_journals, read_summary_h5)
 from .trace import Trace, load_trace
 
 __version__ = "0.1.0"
-__all__ = ["InputError", "Sweep", "Table", "Trace", "config_number", "decode", "is_number",
-           "load_sweep", "load_trace", "parse_grid_label", "parse_grid_value", "read_csv",
-           "read_summary_h5"]
+__all__ = ["ColumnError", "InputError", "RowError", "Sweep", "Table", "Trace", "config_number",
+           "decode", "is_number", "load_sweep", "load_trace", "parse_grid_label", "parse_grid_value",
+           "read_csv", "read_journals", "read_summary_h5"]

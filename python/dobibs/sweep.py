@@ -1,4 +1,5 @@
-"""A sweep's outputs: runs.csv, summary.csv and summary.h5 (`dobibs-sweep-summary`)."""
+"""A sweep's outputs: runs.csv, summary.csv and summary.h5 (`dobibs-sweep-summary`, format
+versions 1 and 2), and the run records of its journals (docs/sweep-directory.md)."""
 
 import csv
 import math
@@ -10,11 +11,34 @@ from ._common import InputError, attr, attrs_dict, decode, h5py_module, open_h5
 from .trace import load_trace
 
 SUMMARY_FORMAT = "dobibs-sweep-summary"
+SUMMARY_VERSIONS = (1, 2)
+JOURNAL_MAGIC = b"dobibs-sweep-journal 1"
 # Columns holding text, and columns holding counts or indices (read as integers).
 STRING_COLUMNS = {"id", "scenario", "grid_label", "controller", "status", "reason"}
 INTEGER_COLUMNS = {"index", "grid", "seed_index", "seed", "n", "failed", "samples", "steps",
                    "rhs_evals", "error_test_failures", "nonlinear_convergence_failures",
                    "restarts", "ticks", "ref_pairs", "grid_pairs"}
+# Columns that are numbers (NaN allowed, written "nan"): a cell that is not one is an error.
+FLOAT_COLUMNS = {"t_end", "rmse", "rmse_x", "rmse_y", "rmse_z", "max_error", "thrust_rms",
+                 "torque_rms", "saturation_fraction", "rmse_mean", "rmse_std", "rmse_ci95",
+                 "max_error_mean", "saturation_mean", "thrust_rms_mean", "torque_rms_mean",
+                 "ref_diff_mean", "ref_diff_ci95", "ref_diff_p", "ref_diff_p_holm",
+                 "grid_diff_mean", "grid_diff_ci95", "grid_diff_p", "grid_diff_p_holm"}
+# Integer columns that cannot be negative (a seed is an unsigned 64-bit integer).
+UNSIGNED_COLUMNS = {"seed"}
+INT64_MAX = 2 ** 63 - 1
+UINT64_MAX = 2 ** 64 - 1
+
+
+class ColumnError(InputError, KeyError):
+    """A column the table does not have (also a KeyError, as for a dict)."""
+
+    def __str__(self):  # KeyError would quote the message
+        return InputError.__str__(self)
+
+
+class RowError(InputError, IndexError):
+    """A row number out of range (also an IndexError, as for a list)."""
 
 
 def _np():
@@ -22,33 +46,72 @@ def _np():
     return np
 
 
-def _integers(values, where):
-    """A column of integer values (str or float) as int64, or uint64 when a value needs it (seeds)."""
+def _where(where, i, lines):
+    """'FILE:LINE' of row i when the rows have line numbers, else 'FILE: row i'."""
+    return f"{where}:{lines[i]}" if lines else f"{where}: row {i}"
+
+
+def _integers(values, where, name, lines=None):
+    """A column of integer values (str or number) as int64, or uint64 when a value needs it
+    (seeds); InputError naming the file, row and column for anything else (a fraction, text, a
+    negative seed, a value beyond 64 bits)."""
     np = _np()
     out = []
-    for v in values:
+    for i, v in enumerate(values):
         if isinstance(v, str):
-            if not re.fullmatch(r"-?\d+", v.strip()):
-                raise InputError(f"{where}: expected an integer, got {v!r}")
-            out.append(int(v))
-        elif math.isfinite(v) and float(v).is_integer():
-            out.append(int(v))
+            t = v.strip()
+            ok = re.fullmatch(r"-?\d+", t) is not None
+            n = int(t) if ok else None
+        elif isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and float(v).is_integer():
+            ok, n = True, int(v)
         else:
-            raise InputError(f"{where}: expected an integer, got {v!r}")
-    dtype = np.uint64 if out and max(out) > np.iinfo(np.int64).max else np.int64
-    return np.array(out, dtype=dtype)
+            ok, n = False, None
+        if not ok:
+            raise InputError(f"{_where(where, i, lines)}: column {name!r}: expected an integer, got {v!r}")
+        if n < 0 and name in UNSIGNED_COLUMNS:
+            raise InputError(f"{_where(where, i, lines)}: column {name!r}: expected a non-negative "
+                             f"integer (a 64-bit unsigned seed), got {v!r}")
+        if n < -(INT64_MAX + 1) or n > UINT64_MAX:
+            raise InputError(f"{_where(where, i, lines)}: column {name!r}: {v!r} does not fit in 64 bits")
+        out.append(n)
+    if out and max(out) > INT64_MAX:
+        if min(out) < 0:
+            raise InputError(f"{where}: column {name!r}: mixes negative values and values above "
+                             "2^63 - 1 (no 64-bit integer type holds both)")
+        return np.array(out, dtype=np.uint64)
+    return np.array(out, dtype=np.int64)
 
 
-def _column(name, values, where):
-    """One column as a numpy array: str (object), integer or float by the column's name."""
+def _floats(values, where, name, lines=None):
+    """A column of numbers ("" and "nan" are NaN); InputError at the first cell that is not one."""
+    np = _np()
+    out = np.empty(len(values), dtype=float)
+    for i, v in enumerate(values):
+        if isinstance(v, str) and v.strip() == "":
+            out[i] = math.nan
+            continue
+        try:
+            out[i] = float(v)
+        except (TypeError, ValueError, OverflowError):
+            raise InputError(f"{_where(where, i, lines)}: column {name!r}: expected a number, "
+                             f"got {v!r}") from None
+    return out
+
+
+def _column(name, values, where, lines=None):
+    """One column as a numpy array: str (object), integer or float by the column's name. A
+    column the reader does not know (a grid value) is float when every cell is a number, text
+    otherwise (a grid axis of strings or mappings)."""
     np = _np()
     if name in STRING_COLUMNS:
         return np.array([decode(v) for v in values], dtype=object)
     if name in INTEGER_COLUMNS:
-        return _integers(values, f"{where}: column {name!r}")
+        return _integers(values, where, name, lines)
+    if name in FLOAT_COLUMNS:
+        return _floats(values, where, name, lines)
     try:
-        return np.array([math.nan if v == "" else float(v) for v in values], dtype=float)
-    except (TypeError, ValueError):
+        return _floats(values, where, name, lines)
+    except InputError:
         return np.array([decode(v) for v in values], dtype=object)
 
 
@@ -77,7 +140,7 @@ class Table:
     def __getitem__(self, key):
         if isinstance(key, str):
             if key not in self.columns:
-                raise KeyError(f"{self.source}: no column {key!r} (have: {', '.join(self.columns)})")
+                raise ColumnError(f"{self.source}: no column {key!r} (have: {', '.join(self.columns)})")
             return self.columns[key]
         return self.row(key)
 
@@ -92,14 +155,28 @@ class Table:
 
     def row(self, i):
         """Row i as {column: str | int | float}."""
+        if isinstance(i, bool) or not isinstance(i, int) and not hasattr(i, "__index__"):
+            raise RowError(f"{self.source}: a row number is an integer, got {i!r}")
+        if not -self._n <= int(i) < self._n:
+            raise RowError(f"{self.source}: no row {i} (the table has {self._n})")
         return {k: (v[i] if v.dtype == object else v[i].item()) for k, v in self.columns.items()}
+
+    def grid_keys(self):
+        """The grid-value columns (between grid_label and controller): one per grid key, or
+        key[i] per component of a list-valued key. [] for summaries of format version 1."""
+        names = list(self.columns)
+        if "grid_label" not in names or "controller" not in names:
+            return []
+        return names[names.index("grid_label") + 1:names.index("controller")]
 
     def where(self, **equal):
         """The rows whose columns equal the given values, e.g. where(scenario="paper", grid=0)."""
         np = _np()
         keep = np.ones(self._n, dtype=bool)
         for k, want in equal.items():
-            keep &= np.asarray(self[k] == want, dtype=bool)
+            col = self[k]
+            keep &= np.array([x == want for x in col], dtype=bool) if col.dtype == object \
+                else np.asarray(col == want, dtype=bool)
         return Table({k: v[keep] for k, v in self.columns.items()}, self.units, self.source)
 
     def to_pandas(self):
@@ -117,16 +194,28 @@ def read_csv(path, units=None):
     """A CSV table written by the sweep (runs.csv, summary.csv) as a `Table`."""
     try:
         with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
+            reader = csv.reader(fh)
+            rows, lines = [], []
+            for r in reader:
+                if r:
+                    rows.append(r)
+                    lines.append(reader.line_num)
     except OSError as e:
         raise InputError(f"{path}: cannot be read ({e.strerror or e})") from e
+    except UnicodeDecodeError as e:
+        raise InputError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from e
+    except csv.Error as e:
+        raise InputError(f"{path}: not a CSV table ({e})") from e
     if not rows:
         raise InputError(f"{path}: empty file, expected a CSV header")
-    header, body = rows[0], [r for r in rows[1:] if r]
-    for lineno, r in enumerate(body, start=2):
+    header, body, lines = rows[0], rows[1:], lines[1:]
+    if len(set(header)) != len(header):
+        dup = sorted({h for h in header if header.count(h) > 1})
+        raise InputError(f"{path}:1: duplicate column names {dup}")
+    for lineno, r in zip(lines, body):
         if len(r) != len(header):
             raise InputError(f"{path}:{lineno}: expected {len(header)} fields, got {len(r)}")
-    cols = {name: _column(name, [r[i] for r in body], path) for i, name in enumerate(header)}
+    cols = {name: _column(name, [r[i] for r in body], path, lines) for i, name in enumerate(header)}
     return Table(cols, units, path)
 
 
@@ -135,17 +224,36 @@ def read_summary_h5(path):
     h5py = h5py_module()
     with open_h5(path, SUMMARY_FORMAT) as f:
         attrs = attrs_dict(f)
+        version = attrs.get("format_version")
+        if version not in SUMMARY_VERSIONS:
+            raise InputError(f"{path}: format_version {version!r}; this reader knows "
+                             f"{', '.join(map(str, SUMMARY_VERSIONS))}")
         tables = {}
         for group, g in f.items():
             if not isinstance(g, h5py.Group):
                 continue
             cols, units = {}, {}
-            for name, ds in g.items():
-                raw = ds[()]
-                cols[name] = _column(name, [decode(v) for v in raw] if raw.dtype.kind in "OS" else raw.tolist(),
-                                     f"{path}: /{group}")
+            # The table's column order (format 2 keeps it in the group's `columns` attribute;
+            # HDF5 itself lists the datasets by name).
+            order = attr(g, "columns")
+            order = list(order) if isinstance(order, list) and set(order) == set(g.keys()) else list(g.keys())
+            for name in order:
+                ds = g[name]
+                where = f"{path}: /{group}/{name}"
+                if not isinstance(ds, h5py.Dataset) or ds.ndim != 1:
+                    raise InputError(f"{where}: expected a 1-D dataset (a table column)")
+                try:
+                    raw = ds[()]
+                except (OSError, TypeError, ValueError) as e:
+                    raise InputError(f"{where}: cannot be read ({e})") from e
+                values = [decode(v) for v in raw] if raw.dtype.kind in "OSU" else raw.tolist()
+                cols[name] = _column(name, values, f"{path}: /{group}")
                 units[name] = attr(ds, "units", "")
-            tables[group] = Table(cols, units, f"{path}: /{group}")
+            try:
+                tables[group] = Table(cols, units, f"{path}: /{group}")
+            except InputError as e:
+                lengths = {n: len(c) for n, c in cols.items()}
+                raise InputError(f"{e} ({lengths})") from None
     return attrs, tables
 
 
@@ -270,6 +378,114 @@ class Sweep:
 def load_sweep(sweep_dir):
     """Read a sweep's output directory into a `Sweep`."""
     return Sweep(sweep_dir)
+
+
+# --- the journals ---------------------------------------------------------------------------
+
+def _fnv1a(data):
+    h = 0xcbf29ce484222325
+    for byte in data:
+        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def _unescape(field):
+    out, i = [], 0
+    while i < len(field):
+        c = field[i]
+        if c == "\\" and i + 1 < len(field):
+            n = field[i + 1]
+            out.append({"t": "\t", "n": "\n", "r": "\r"}.get(n, n))
+            i += 2
+        else:
+            out.append(c)
+            i += 1
+    return "".join(out)
+
+
+def read_journals(sweep_dir, problems=None):
+    """The run records of a sweep directory's journals (DIR/journal/*.journal,
+    docs/sweep-directory.md) as a `Table`, one row per run in index order: the first record of
+    each run whose line is whole and whose checksum holds. Torn last lines (a process killed while
+    appending) are skipped; other bad lines are skipped too and, when `problems` is a list,
+    described in it ("FILE:LINE: why"). The columns are an R entry's fields plus `code_version`
+    and `shard` of its session. This reader cannot check configuration hashes (they need the
+    resolved scenarios): `dobibs-sim merge` does, and its runs.csv is the checked table."""
+    jdir = os.path.join(str(sweep_dir), "journal")
+    if not os.path.isdir(jdir):
+        raise InputError(f"{jdir}: no such directory (is {sweep_dir} a sweep output directory "
+                         "of dobibs-sim with journals?)")
+    names = sorted(n for n in os.listdir(jdir) if n.endswith(".journal") and not n.startswith("."))
+    records, fields = {}, None
+    for name in names:
+        path = os.path.join(jdir, name)
+        try:
+            with open(path, "rb") as fh:
+                data = fh.read()
+        except OSError as e:
+            raise InputError(f"{path}: cannot be read ({e.strerror or e})") from e
+        if not data:
+            continue
+        lines = data.split(b"\n")
+        lines.pop()  # the torn last line (or b"" after the final LF)
+        if not lines or lines[0] != JOURNAL_MAGIC:
+            raise InputError(f"{path}:1: not a sweep journal (expected {JOURNAL_MAGIC.decode()!r})")
+        session = None
+        for no, line in enumerate(lines[1:], start=2):
+            body, _, sum_hex = line.rpartition(b"\t")
+            if sum_hex != b"%016x" % _fnv1a(body):
+                if problems is not None:
+                    problems.append(f"{path}:{no}: checksum mismatch (damaged or edited)")
+                continue
+            try:
+                parts = [_unescape(p) for p in body.decode("utf-8").split("\t")]
+            except UnicodeDecodeError:
+                if problems is not None:
+                    problems.append(f"{path}:{no}: not UTF-8")
+                continue
+            kind, f = parts[0], parts[1:]
+            if kind == "S":
+                session = dict(p.split("=", 1) for p in f if "=" in p)
+                if session.get("format") != "1":
+                    raise InputError(f"{path}:{no}: a session of journal format "
+                                     f"{session.get('format')!r}; this reader knows 1")
+                continue
+            if kind != "R":
+                continue
+            if session is None or "fields" not in session:
+                if problems is not None:
+                    problems.append(f"{path}:{no}: a record before any session header")
+                continue
+            names_ = session["fields"].split(",")
+            if len(f) != len(names_):
+                if problems is not None:
+                    problems.append(f"{path}:{no}: {len(f)} fields, the session lists {len(names_)}")
+                continue
+            if fields is None:
+                fields = names_
+            elif names_ != fields:
+                raise InputError(f"{path}:{no}: a session with other record fields than the "
+                                 "journals before it (two code versions); merge them with dobibs-sim")
+            row = dict(zip(names_, f))
+            try:
+                index = int(row["index"])
+            except (KeyError, ValueError):
+                if problems is not None:
+                    problems.append(f"{path}:{no}: no run index")
+                continue
+            row["code_version"] = session.get("code_version", "")
+            row["shard"] = session.get("shard", "")
+            records.setdefault(index, (row, f"{path}:{no}"))
+    order = sorted(records)
+    cols = {}
+    for name in (fields or []) + ["code_version", "shard"]:
+        values = [records[i][0][name] for i in order]
+        if name in ("config_hash", "code_version", "shard"):
+            np = _np()
+            cols[name] = np.array(values, dtype=object)
+        else:
+            cols[name] = _column(name, values, jdir)
+    return Table(cols, {}, jdir)
 
 
 # --- grid labels ---------------------------------------------------------------------------

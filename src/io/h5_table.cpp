@@ -53,6 +53,7 @@ void write_summary_attributes(hid_t root,
 H5TableStream::H5TableStream(hid_t root, const std::string& group, std::vector<TableColumn> columns)
     : group_path_("/" + group), columns_(std::move(columns)), group_(table_group(root, group)) {
   std::set<std::string> names;
+  std::vector<std::string> order;
   const std::size_t block = table_chunk_rows();
   for (auto& c : columns_) {
     const std::string what = group_path_ + "/" + c.name;
@@ -73,7 +74,10 @@ H5TableStream::H5TableStream(hid_t root, const std::string& group, std::vector<T
       strings_.emplace_back();
     }
     attr_string(datasets_.back().get(), "units", c.units);
+    order.push_back(c.name);
   }
+  // HDF5 lists a group's links by name: the table's column order is kept here.
+  attr_strings(group_.get(), "columns", order);
 }
 
 void H5TableStream::set(std::size_t column, double v) { numbers_[column][buffered_] = v; }

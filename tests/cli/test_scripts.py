@@ -252,7 +252,7 @@ def run_all():
         with open(out1 + ".md", encoding="utf-8") as fh:
             check_table(fh.read(), aggregates(summary, 0), PAPER)
 
-    @check("table1.py Markdown: paired differences against the last controller, as in summary.h5")
+    @check("table1.py Markdown: paired differences against DOB-IBS (the default reference), as in summary.h5")
     def _():
         with open(out1 + ".md", encoding="utf-8") as fh:
             md = fh.read()

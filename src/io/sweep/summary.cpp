@@ -464,8 +464,8 @@ void markdown(MdOut& md, const SweepSpec& spec, const Engine& e, long complete) 
   md << "# Sweep `" + spec.name + "`\n\n";
   md << std::to_string(complete) + " of " + std::to_string(expected) +
             " runs complete; RMSE of ||p - p_d|| over each run's steady-state window, mean ± 95% "
-            "confidence half-width (Student t) over seeds; empty cells: no successful seed (or, "
-            "for the spread, only one).\n\n";
+            "confidence half-width (Student t) over seeds; empty cells: no successful seed "
+            "(\"all\" in the failed column) or, for the spread, only one.\n\n";
   if (spec.controllers.size() > 1 || has_grid) {
     md << "Paired differences against the reference controller **" + ref + "**" +
               (has_grid ? " and the reference grid point **" + gref + "**" : std::string()) +
@@ -483,10 +483,12 @@ void markdown(MdOut& md, const SweepSpec& spec, const Engine& e, long complete) 
   for (std::size_t i = 0; i < stats.size(); ++i) {
     if (i % 4096 == 0) check_interrupt("writing the sweep's summaries");
     const Aggregate a = e.aggregate(i);
+    // No successful seed: the statistics cells stay empty, and the failed count says "all".
+    const std::string failed = (a.n == 0 && a.failed > 0 ? "all " : "") + std::to_string(a.failed);
     std::string row = "| " + a.scenario + " | " + a.grid + " | " + a.controller + " | " +
-                      std::to_string(a.n) + " | " + std::to_string(a.failed) + " | " +
-                      md_cell(a.mean, "%.5f") + " | " + md_cell(a.ci95, "%.5f") + " | " +
-                      md_cell(a.stddev, "%.5f") + " | " + md_cell(a.saturation_mean, "%.3f") + " |";
+                      std::to_string(a.n) + " | " + failed + " | " + md_cell(a.mean, "%.5f") +
+                      " | " + md_cell(a.ci95, "%.5f") + " | " + md_cell(a.stddev, "%.5f") + " | " +
+                      md_cell(a.saturation_mean, "%.3f") + " |";
     if (paper) {
       auto it = spec.paper_rmse.find(a.controller);
       row += " " + (it != spec.paper_rmse.end() ? md_cell(it->second, "%.6g") : "") + " |";
@@ -679,7 +681,7 @@ std::string write_all(const std::string& dir, const SweepSpec& spec, const Recor
             runs.set(k, g->texts[idx[g->axis]]);
           } else {
             const double v = g->numbers[idx[g->axis]];
-            line += records::fmt17(v);
+            line += schema::format_double(v);  // as the user wrote it: 0.1, not 0.10000000000000001
             runs.set(k, v);
           }
           continue;
@@ -733,7 +735,7 @@ std::string write_all(const std::string& dir, const SweepSpec& spec, const Recor
           aggs.set(k++, g.texts[idx[g.axis]]);
         } else {
           line += ',';
-          line += records::fmt17(g.numbers[idx[g.axis]]);
+          line += schema::format_double(g.numbers[idx[g.axis]]);
           aggs.set(k++, g.numbers[idx[g.axis]]);
         }
       }
