@@ -7,3 +7,6 @@ add_executable(dobibs_tolerance_study tolerance_study.cpp)
 target_link_libraries(dobibs_tolerance_study PRIVATE dobibs_cli)
 add_executable(dobibs_bench_wind bench_wind.cpp)
 target_link_libraries(dobibs_bench_wind PRIVATE dobibs_core benchmark::benchmark)
+# Synthesised sweep records for the summary and scan scaling benchmark (bench/sweep_scale.py).
+add_executable(dobibs_sweep_synth sweep_synth.cpp)
+target_link_libraries(dobibs_sweep_synth PRIVATE dobibs_cli)

@@ -54,6 +54,7 @@ std::string escape(std::string_view s) {
 }
 
 std::string unescape(std::string_view s) {
+  if (s.find('\\') == std::string_view::npos) return std::string(s);
   std::string out;
   out.reserve(s.size());
   for (std::size_t i = 0; i < s.size(); ++i) {
@@ -91,26 +92,30 @@ std::string encode(char kind, const std::vector<std::string>& fields) {
 }
 
 bool decode(std::string_view line, char& kind, std::vector<std::string>& fields, std::string& why) {
-  fields.clear();
   const auto tab = line.rfind('\t');
   if (line.size() < 2 || tab == std::string_view::npos || tab < 1 || line[1] != '\t') {
+    fields.clear();
     why = "not a journal entry (no kind and checksum)";
     return false;
   }
   const std::string_view body = line.substr(0, tab), sum = line.substr(tab + 1);
   if (sum != hex16(fnv1a(body))) {
+    fields.clear();
     why = "checksum mismatch (damaged or edited)";
     return false;
   }
   kind = line[0];
-  std::size_t at = 2;
+  std::size_t at = 2, k = 0;
   while (at <= body.size()) {
     const auto next = body.find('\t', at);
     const std::size_t end = next == std::string_view::npos ? body.size() : next;
-    fields.push_back(unescape(body.substr(at, end - at)));
+    // Reuse the caller's strings (a scan decodes millions of lines with one vector).
+    if (k == fields.size()) fields.emplace_back();
+    fields[k++] = unescape(body.substr(at, end - at));
     if (next == std::string_view::npos) break;
     at = next + 1;
   }
+  fields.resize(k);
   return true;
 }
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <charconv>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -26,9 +27,11 @@ namespace records {
 namespace fs = std::filesystem;
 
 std::string fmt17(double v) {
+  // std::to_chars in general format with precision 17 is specified as printf's "%.17g" in the
+  // C locale (the same text, "nan"/"-nan" and "inf" included), at a fraction of its cost.
   char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 17);
+  return std::string(buf, r.ptr);
 }
 
 std::string hex16(std::uint64_t v) {
@@ -77,18 +80,19 @@ const std::vector<RecordField>& record_fields() {
 /// The identity and outcome fields before the numeric ones.
 constexpr std::size_t kLeadFields = 6;  // index, id, seed, config_hash, status, reason
 
-/// A number field: the whole text must parse ("nan"/"inf" included: a failed run's metrics).
+/// A number field: the whole text must parse ("nan"/"-nan"/"inf" included: a failed run's
+/// metrics; std::from_chars gives the same doubles as strtod, NaN sign and payload included).
 bool parse_number(const std::string& t, bool is_count, double& out) {
   if (t.empty()) return false;
-  char* end = nullptr;
-  errno = 0;
+  const char* end = t.data() + t.size();
   if (is_count) {
-    const long v = std::strtol(t.c_str(), &end, 10);
+    long v = 0;
+    const auto r = std::from_chars(t.data(), end, v);
     out = static_cast<double>(v);
-  } else {
-    out = std::strtod(t.c_str(), &end);
+    return r.ec == std::errc() && r.ptr == end;
   }
-  return *end == '\0' && errno != ERANGE;
+  const auto r = std::from_chars(t.data(), end, out);
+  return r.ec == std::errc() && r.ptr == end;
 }
 
 }  // namespace
@@ -229,6 +233,7 @@ struct RecordSet::Impl {
   // Open journals for get() (a few at a time).
   mutable std::unordered_map<std::uint32_t, int> fds;
   mutable std::string buf;
+  mutable std::vector<std::string> fields;  // get()'s decoded line
 
   ~Impl() {
     for (const auto& [k, fd] : fds) ::close(fd);
@@ -392,11 +397,10 @@ bool RecordSet::get(long index, RunRecord& out) const {
   const std::uint64_t offset = w & ((std::uint64_t{1} << kOffsetBits) - 1);
   const std::string_view line = impl_->line_at(file, offset);
   char kind = 0;
-  std::vector<std::string> fields;
   std::string why;
   records::Parsed p;
-  if (journal::decode(line, kind, fields, why) && kind == 'R')
-    p = records::decode(fields, *impl_->spec);
+  if (journal::decode(line, kind, impl_->fields, why) && kind == 'R')
+    p = records::decode(impl_->fields, *impl_->spec);
   if (!p.record || p.index != index)
     throw ConfigError(impl_->files[file] + ": changed while it was read (the record at byte " +
                       std::to_string(offset) + " is no longer the one of run " +

@@ -2,6 +2,7 @@
 // summary.csv, summary.md, summary.h5), in one pass over the records in run order. Columns come
 // from io/record_schema.hpp.
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -148,7 +149,7 @@ struct GridColumn {
   int axis = 0;
   bool is_string = false;
   std::vector<double> numbers;     ///< per value index of the axis
-  std::vector<std::string> texts;  ///< per value index (string columns)
+  std::vector<std::string> texts;  ///< per value index: the string, or the number's CSV text
   std::size_t width = 1;
 };
 
@@ -200,6 +201,11 @@ std::vector<GridColumn> grid_columns(const SweepSpec& spec) {
     for (const auto& t : text.texts) text.width = std::max(text.width, t.size());
     out.push_back(std::move(text));
   }
+  // The numbers' CSV text once per value (the shortest that reads back: 0.1, not
+  // 0.10000000000000001), not once per row.
+  for (auto& c : out)
+    if (!c.is_string)
+      for (double v : c.numbers) c.texts.push_back(schema::format_double(v));
   return out;
 }
 
@@ -680,9 +686,8 @@ std::string write_all(const std::string& dir, const SweepSpec& spec, const Recor
             line += csv_str(g->texts[idx[g->axis]]);
             runs.set(k, g->texts[idx[g->axis]]);
           } else {
-            const double v = g->numbers[idx[g->axis]];
-            line += schema::format_double(v);  // as the user wrote it: 0.1, not 0.10000000000000001
-            runs.set(k, v);
+            line += g->texts[idx[g->axis]];
+            runs.set(k, g->numbers[idx[g->axis]]);
           }
           continue;
         }
@@ -690,10 +695,13 @@ std::string write_all(const std::string& dir, const SweepSpec& spec, const Recor
         if (c.text) {
           const std::string t = c.text(r, spec);
           line += csv_str(t);
-          if (c.is_string)
+          if (c.is_string) {
             runs.set(k, t);
-          else
-            runs.set(k, std::strtod(t.c_str(), nullptr));
+          } else {
+            double v = 0.0;  // an index or count as text: its number
+            std::from_chars(t.data(), t.data() + t.size(), v);
+            runs.set(k, v);
+          }
         } else {
           const double v = c.number(r);
           line += records::fmt17(v);
@@ -735,7 +743,7 @@ std::string write_all(const std::string& dir, const SweepSpec& spec, const Recor
           aggs.set(k++, g.texts[idx[g.axis]]);
         } else {
           line += ',';
-          line += schema::format_double(g.numbers[idx[g.axis]]);
+          line += g.texts[idx[g.axis]];
           aggs.set(k++, g.numbers[idx[g.axis]]);
         }
       }
