@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <set>
@@ -887,4 +888,169 @@ TEST(SweepConfigHash, WindCsvCountsByContent) {
   EXPECT_NE(edited.group_digests, before.group_digests);
   const RunSpec r = run_at(before, 0);
   EXPECT_NE(run_config_hash(edited, r), run_config_hash(before, r));
+}
+
+namespace {
+/// The summary statistics computed the plain way, group by group over every record (the
+/// definition the one-pass summary must reproduce bit for bit).
+std::vector<Aggregate> naive_aggregate(const SweepSpec& spec,
+                                       const std::map<long, RunRecord>& runs) {
+  const int G = grid_size(spec), C = static_cast<int>(spec.controllers.size());
+  const int ref_c = reference_controller(spec);
+  std::vector<Aggregate> out;
+  std::map<std::tuple<int, int, int>, std::map<int, double>> by_seed;
+  for (int sc = 0; sc < static_cast<int>(spec.scenarios.size()); ++sc)
+    for (int g = 0; g < G; ++g)
+      for (int c = 0; c < C; ++c) {
+        Aggregate a;
+        std::vector<const RunRecord*> ok;
+        for (const auto& [i, r] : runs) {
+          if (r.spec.scenario != sc || r.spec.grid != g || r.spec.controller_index != c) continue;
+          if (r.status == "ok" && std::isfinite(r.metrics.rmse))
+            ok.push_back(&r);
+          else
+            ++a.failed;
+        }
+        a.n = static_cast<long>(ok.size());
+        if (a.n > 0) {
+          for (const auto& af : aggregate_fields()) {
+            if (!af.mean_of) continue;
+            double sum = 0;
+            for (auto* r : ok) sum += find_metric_field(af.mean_of)->get(r->metrics);
+            af.field.set(a, sum / static_cast<double>(a.n));
+          }
+          if (a.n > 1) {
+            double ss = 0;
+            for (auto* r : ok) ss += (r->metrics.rmse - a.mean) * (r->metrics.rmse - a.mean);
+            a.stddev = std::sqrt(ss / static_cast<double>(a.n - 1));
+            a.ci95 = t_quantile_975(a.n - 1) * a.stddev / std::sqrt(static_cast<double>(a.n));
+          }
+        }
+        for (auto* r : ok) by_seed[{sc, g, c}][r->spec.seed_index] = r->metrics.rmse;
+        out.push_back(a);
+      }
+  auto diff = [](const std::map<int, double>& a, const std::map<int, double>& b) {
+    std::vector<double> d;
+    for (const auto& [k, x] : a)
+      if (auto it = b.find(k); it != b.end()) d.push_back(x - it->second);
+    return paired_statistics(d);
+  };
+  std::vector<double> ref_p, grid_p;
+  size_t k = 0;
+  for (int sc = 0; sc < static_cast<int>(spec.scenarios.size()); ++sc)
+    for (int g = 0; g < G; ++g)
+      for (int c = 0; c < C; ++c, ++k) {
+        Aggregate& a = out[k];
+        if (c != ref_c) {
+          const auto d = diff(by_seed[{sc, g, c}], by_seed[{sc, g, ref_c}]);
+          a.ref_pairs = d.n, a.ref_diff_mean = d.mean, a.ref_diff_ci95 = d.ci95, a.ref_diff_p = d.p;
+        }
+        if (g != spec.grid_reference) {
+          const auto d = diff(by_seed[{sc, g, c}], by_seed[{sc, spec.grid_reference, c}]);
+          a.grid_pairs = d.n, a.grid_diff_mean = d.mean, a.grid_diff_ci95 = d.ci95,
+          a.grid_diff_p = d.p;
+        }
+        ref_p.push_back(a.ref_diff_p);
+        grid_p.push_back(a.grid_diff_p);
+      }
+  ref_p = holm_adjust(ref_p);
+  grid_p = holm_adjust(grid_p);
+  for (size_t i = 0; i < out.size(); ++i) {
+    out[i].ref_diff_p_holm = ref_p[i];
+    out[i].grid_diff_p_holm = grid_p[i];
+  }
+  return out;
+}
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+}  // namespace
+
+// The one-pass summary equals the plain group-by-group computation bit for bit, on random
+// records with failures, non-finite RMSEs and missing runs, for several reference choices.
+TEST(SweepStatistics, OnePassSummaryEqualsThePlainDefinition) {
+  for (const std::string& extra :
+       {std::string(""), std::string("paired: {reference: bs, grid_reference: 2}\n")}) {
+    SmallSweep s("  controller.gains.k2: [3, 4, 5]\n" + extra);  // 2 x 3 grid points
+    const auto spec = load_sweep(s.file.string());
+    std::uint64_t h = 42;
+    auto u = [&h] { return static_cast<double>(splitmix64(h) >> 11) * 0x1.0p-53; };
+    std::map<long, RunRecord> recs;
+    for (long i = 0; i < run_count(spec); ++i) {
+      if (u() < 0.1) continue;  // missing
+      RunRecord r;
+      r.spec = run_at(spec, i);
+      const double x = u();
+      r.status = x < 0.1 ? "diverged" : "ok";
+      r.metrics.rmse = x < 0.15 && x >= 0.1 ? NAN : 0.05 + u();
+      r.metrics.max_error = u();
+      r.metrics.saturation_fraction = u();
+      r.metrics.thrust_rms = 15 + u();
+      r.metrics.torque_rms = u();
+      recs[i] = r;
+    }
+    const auto fast = aggregate(spec, recs), plain = naive_aggregate(spec, recs);
+    ASSERT_EQ(fast.size(), plain.size());
+    for (size_t i = 0; i < fast.size(); ++i)
+      for (const auto& af : aggregate_fields())
+        EXPECT_TRUE(same_bits(af.field.get(fast[i]), af.field.get(plain[i])))
+            << "group " << i << " " << af.field.name << ": " << af.field.get(fast[i]) << " vs "
+            << af.field.get(plain[i]);
+  }
+}
+
+TEST(SweepStatistics, HolmAdjustmentByHand) {
+  // p = (0.01, 0.04, 0.03, NaN, 0.005), m = 4: sorted 0.005, 0.01, 0.03, 0.04 times 4, 3, 2, 1
+  // = 0.02, 0.03, 0.06, 0.04, made monotone: 0.02, 0.03, 0.06, 0.06.
+  const auto q = holm_adjust({0.01, 0.04, 0.03, NAN, 0.005});
+  EXPECT_DOUBLE_EQ(q[0], 0.03);
+  EXPECT_DOUBLE_EQ(q[1], 0.06);
+  EXPECT_DOUBLE_EQ(q[2], 0.06);
+  EXPECT_TRUE(std::isnan(q[3]));
+  EXPECT_DOUBLE_EQ(q[4], 0.02);
+  EXPECT_DOUBLE_EQ(holm_adjust({0.5, 0.9})[1], 1.0);  // capped at 1
+  EXPECT_DOUBLE_EQ(holm_adjust({0.5, 0.9})[0], 1.0);  // monotone: max(2 * 0.5, 0.9) capped
+}
+
+// The default reference is DOB-IBS when listed (adding a baseline at the end changes nothing),
+// else the first listed; a grid reference may be given by value.
+TEST(SweepStatistics, DefaultReferenceIsStableAndGridReferenceByValue) {
+  auto ref_of = [](const std::string& controllers, const std::string& extra = "") {
+    SmallSweep s;
+    write(s.file, "controllers: " + controllers +
+                      "\nbase: " DOBIBS_SOURCE_DIR
+                      "/configs/paper/scenario.yaml\n"
+                      "grid: {controller.rate: [250, 500], metrics.window_start: [2, 3]}\n" +
+                      extra);
+    return load_sweep(s.file.string());
+  };
+  EXPECT_EQ(ref_of("[bs, dob_ibs]").paired_reference, 1);
+  EXPECT_EQ(ref_of("[bs, dob_ibs, se3]").paired_reference, 1);
+  EXPECT_EQ(ref_of("[dob_ibs, bs]").paired_reference, 0);
+  EXPECT_EQ(ref_of("[ibs, bs, se3]").paired_reference, 0);
+  EXPECT_EQ(
+      ref_of("[bs]", "paired: {grid_reference: {controller.rate: 500, metrics.window_start: 2}}\n")
+          .grid_reference,
+      2);
+  EXPECT_EQ(ref_of("[bs]",
+                   "paired: {grid_reference: {controller.rate: 5.0e2, metrics.window_start: 3}}\n")
+                .grid_reference,
+            3);
+  auto message = [&](const std::string& extra) {
+    try {
+      ref_of("[bs, dob_ibs]", extra);
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message("paired: {grid_reference: {controller.rate: 7, metrics.window_start: 2}}\n")
+                .find("expected one of the grid's values of controller.rate (250, 500)"),
+            std::string::npos);
+  EXPECT_NE(message("paired: {grid_reference: {wind.sigma: 7}}\n")
+                .find("expected a key of the sweep's grid (controller.rate, metrics.window_start)"),
+            std::string::npos);
+  EXPECT_NE(message("paired: {grid_reference: {metrics.window_start: 2}}\n")
+                .find("match 2 grid points; give a value for every grid key (missing: "
+                      "controller.rate)"),
+            std::string::npos);
 }
