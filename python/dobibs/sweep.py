@@ -403,6 +403,59 @@ def _unescape(field):
     return "".join(out)
 
 
+def _read_entries(fh, path, records, problems, fields_box):
+    """The entries of an open journal after its first line (see read_journals)."""
+    session = None
+    for no, raw in enumerate(fh, start=2):
+        if not raw.endswith(b"\n"):
+            break  # the torn last line of a killed process
+        line = raw[:-1]
+        body, _, sum_hex = line.rpartition(b"\t")
+        if sum_hex != b"%016x" % _fnv1a(body):
+            if problems is not None:
+                problems.append(f"{path}:{no}: checksum mismatch (damaged or edited)")
+            continue
+        try:
+            parts = [_unescape(p) for p in body.decode("utf-8").split("\t")]
+        except UnicodeDecodeError:
+            if problems is not None:
+                problems.append(f"{path}:{no}: not UTF-8")
+            continue
+        kind, f = parts[0], parts[1:]
+        if kind == "S":
+            session = dict(p.split("=", 1) for p in f if "=" in p)
+            if session.get("format") != "1":
+                raise InputError(f"{path}:{no}: a session of journal format "
+                                 f"{session.get('format')!r}; this reader knows 1")
+            continue
+        if kind != "R":
+            continue
+        if session is None or "fields" not in session:
+            if problems is not None:
+                problems.append(f"{path}:{no}: a record before any session header")
+            continue
+        names_ = session["fields"].split(",")
+        if len(f) != len(names_):
+            if problems is not None:
+                problems.append(f"{path}:{no}: {len(f)} fields, the session lists {len(names_)}")
+            continue
+        if fields_box[0] is None:
+            fields_box[0] = names_
+        elif names_ != fields_box[0]:
+            raise InputError(f"{path}:{no}: a session with other record fields than the "
+                             "journals before it (two code versions); merge them with dobibs-sim")
+        row = dict(zip(names_, f))
+        try:
+            index = int(row["index"])
+        except (KeyError, ValueError):
+            if problems is not None:
+                problems.append(f"{path}:{no}: no run index")
+            continue
+        row["code_version"] = session.get("code_version", "")
+        row["shard"] = session.get("shard", "")
+        records.setdefault(index, (row, f"{path}:{no}"))
+
+
 def read_journals(sweep_dir, problems=None):
     """The run records of a sweep directory's journals (DIR/journal/*.journal,
     docs/sweep-directory.md) as a `Table`, one row per run in index order: the first record of
@@ -420,62 +473,18 @@ def read_journals(sweep_dir, problems=None):
     for name in names:
         path = os.path.join(jdir, name)
         try:
-            with open(path, "rb") as fh:
-                data = fh.read()
+            fh = open(path, "rb")
         except OSError as e:
             raise InputError(f"{path}: cannot be read ({e.strerror or e})") from e
-        if not data:
-            continue
-        lines = data.split(b"\n")
-        lines.pop()  # the torn last line (or b"" after the final LF)
-        if not lines or lines[0] != JOURNAL_MAGIC:
-            raise InputError(f"{path}:1: not a sweep journal (expected {JOURNAL_MAGIC.decode()!r})")
-        session = None
-        for no, line in enumerate(lines[1:], start=2):
-            body, _, sum_hex = line.rpartition(b"\t")
-            if sum_hex != b"%016x" % _fnv1a(body):
-                if problems is not None:
-                    problems.append(f"{path}:{no}: checksum mismatch (damaged or edited)")
-                continue
-            try:
-                parts = [_unescape(p) for p in body.decode("utf-8").split("\t")]
-            except UnicodeDecodeError:
-                if problems is not None:
-                    problems.append(f"{path}:{no}: not UTF-8")
-                continue
-            kind, f = parts[0], parts[1:]
-            if kind == "S":
-                session = dict(p.split("=", 1) for p in f if "=" in p)
-                if session.get("format") != "1":
-                    raise InputError(f"{path}:{no}: a session of journal format "
-                                     f"{session.get('format')!r}; this reader knows 1")
-                continue
-            if kind != "R":
-                continue
-            if session is None or "fields" not in session:
-                if problems is not None:
-                    problems.append(f"{path}:{no}: a record before any session header")
-                continue
-            names_ = session["fields"].split(",")
-            if len(f) != len(names_):
-                if problems is not None:
-                    problems.append(f"{path}:{no}: {len(f)} fields, the session lists {len(names_)}")
-                continue
-            if fields is None:
-                fields = names_
-            elif names_ != fields:
-                raise InputError(f"{path}:{no}: a session with other record fields than the "
-                                 "journals before it (two code versions); merge them with dobibs-sim")
-            row = dict(zip(names_, f))
-            try:
-                index = int(row["index"])
-            except (KeyError, ValueError):
-                if problems is not None:
-                    problems.append(f"{path}:{no}: no run index")
-                continue
-            row["code_version"] = session.get("code_version", "")
-            row["shard"] = session.get("shard", "")
-            records.setdefault(index, (row, f"{path}:{no}"))
+        with fh:
+            first = fh.readline()
+            if not first:
+                continue  # created, nothing written yet
+            if first.rstrip(b"\n") != JOURNAL_MAGIC or not first.endswith(b"\n"):
+                raise InputError(f"{path}:1: not a sweep journal (expected {JOURNAL_MAGIC.decode()!r})")
+            box = [fields]
+            _read_entries(fh, path, records, problems, box)
+            fields = box[0]
     order = sorted(records)
     cols = {}
     for name in (fields or []) + ["code_version", "shard"]:

@@ -1395,9 +1395,7 @@ def resign(line, **fields):
 
 def resume_cases():
     trace = "o/traces/paper/g000/bs/s000.h5"
-    # Run 0 is paper/g000/bs/s000 (controllers [bs, ibs], 2 seeds): its record line.
-    first = b"R\t0\t"
-
+    # Run 0 is paper/g000/bs/s000 (controllers [bs, ibs], 2 seeds).
     def edit_record(fn, index=0):
         """Apply fn to run `index`'s record line in the reference's journal."""
         def s(d):

@@ -29,16 +29,12 @@ Bounded work on big input:
 Prints one line per check and a last line "N passed, M failed"; exits 1 if any check failed.
 """
 
-import csv
 import os
-import re
 import resource
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 
 FORBIDDEN = ["Traceback", "terminate called", "Aborted", "internal error", "Segmentation fault",

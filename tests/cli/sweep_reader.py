@@ -24,7 +24,6 @@ Prints one line per check and a last line "N passed, M failed"; exits 1 if any c
 """
 
 import csv
-import io
 import os
 import shutil
 import subprocess

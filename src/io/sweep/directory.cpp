@@ -4,6 +4,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 
 #include "dobibs/io/sweep.hpp"
 #include "lock.hpp"
@@ -91,7 +92,13 @@ DirectoryState tidy_directory(const std::string& dir, bool remove_stale) {
     }
     return st;
   }
-  sweeplock::LockFile lock(path);
+  std::optional<sweeplock::LockFile> opened;
+  try {
+    opened.emplace(path);
+  } catch (const ConfigError&) {
+    return st;  // cannot be opened for writing (a read-only copy of a sweep): nobody to ask
+  }
+  sweeplock::LockFile& lock = *opened;
   using R = sweeplock::LockFile::Result;
   const R r = lock.lock(sweeplock::Range::kMember, true, false);
   st.in_use = r == R::kBusy;
