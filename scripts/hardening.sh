@@ -145,8 +145,11 @@ EOF
   cli 0 run -q -o "$work/cont.h5" --set duration=2 --set metrics.window_start=1 \
         --set controller.mode=continuous --set integrator.method=bdf
   cli 0 sweep "$work/sweep.yaml" -o "$work/sweep" -j 2 -q
-  rm -f "$work/sweep/runs/paper/g000/ibs/s001.run" "$work/sweep/summary.h5"
-  cli 0 sweep "$work/sweep.yaml" -o "$work/sweep" -j 2 -q      # resume: one run, summaries
+  # Resume: the journal's last entry cut in half (a torn line, repaired), one record damaged.
+  truncate -s -40 "$work/sweep/journal/0-of-1.journal"
+  sed -i '3s/\t[0-9a-f]\{16\}$/\t0000000000000000/' "$work/sweep/journal/0-of-1.journal"
+  rm -f "$work/sweep/summary.h5"
+  cli 0 sweep "$work/sweep.yaml" -o "$work/sweep" -j 2 -q      # resume: re-runs, summaries
   cli 0 merge "$work/sweep"
   cli 0 verify --duration 2
   cli 0 dump-config
