@@ -152,7 +152,7 @@ void claim_directory(const std::string& dir, const SweepOrigin& origin) {
   } catch (const OutputError& e) {
     throw ConfigError(std::string("output directory: ") + e.what());
   }
-  std::string note;
+  std::string note;  // locks unsupported: said once, by the sweep (sweep.origin's link suffices)
   with_claim_lock(
       dir,
       [&] {
@@ -165,7 +165,6 @@ void claim_directory(const std::string& dir, const SweepOrigin& origin) {
         }
       },
       &note);
-  if (!note.empty()) std::fprintf(stderr, "%s\n", note.c_str());
 }
 
 SweepOrigin sweep_origin(const SweepOptions& o) {

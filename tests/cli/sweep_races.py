@@ -22,6 +22,11 @@ Silent wrong results:
     elsewhere: every record is accepted and the summaries equal the sweep's own;
   - a record that became invalid (another code version) never empties good summaries: merge
     keeps them and exits 3.
+A file system without locks (fcntl locks failing with ENOLCK, as on NFS mounted `nolock`-less
+without lockd, or Lustre without -o flock; simulated with an LD_PRELOAD shim when a C compiler
+is there): the sweep warns and completes, stale temporary files are kept (no liveness check is
+possible), and two different sweeps started into one new directory are still told apart by the
+atomic creation of sweep.origin.
 Bounded work on big input:
   - a sweep listing one large scenario file 1500 times loads it once (under a 1 GiB address-space
     limit), and an error in the first scenario's `set` is reported before the others are read.
@@ -315,6 +320,79 @@ def merge_keeps_summaries(env):
            f"exit {rc}: {err.strip()[-300:]}")
 
 
+SHIM = r"""
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <stdarg.h>
+static int call(const char* name, int fd, int cmd, void* arg) {
+  if (cmd == F_OFD_SETLK || cmd == F_OFD_SETLKW || cmd == F_OFD_GETLK || cmd == F_SETLK ||
+      cmd == F_SETLKW || cmd == F_GETLK) {
+    errno = ENOLCK;
+    return -1;
+  }
+  int (*real)(int, int, ...) = (int (*)(int, int, ...))dlsym(RTLD_NEXT, name);
+  return real(fd, cmd, arg);
+}
+int fcntl(int fd, int cmd, ...) {
+  va_list ap; va_start(ap, cmd); void* arg = va_arg(ap, void*); va_end(ap);
+  return call("fcntl", fd, cmd, arg);
+}
+int fcntl64(int fd, int cmd, ...) {
+  va_list ap; va_start(ap, cmd); void* arg = va_arg(ap, void*); va_end(ap);
+  return call("fcntl64", fd, cmd, arg);
+}
+"""
+
+
+def no_locks(env):
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        print("skip no-locks cases: no C compiler for the LD_PRELOAD shim")
+        return
+    src, lib = os.path.join(env.work, "nolock.c"), os.path.join(env.work, "nolock.so")
+    with open(src, "w") as f:
+        f.write(SHIM)
+    p = subprocess.run([cc, "-shared", "-fPIC", "-O1", src, "-o", lib, "-ldl"], capture_output=True, text=True)
+    if not report(p.returncode == 0, "no locks: the LD_PRELOAD shim builds", p.stderr[:200]):
+        return
+    os.environ["LD_PRELOAD"] = lib
+    try:
+        sweep = env.small("nolock.yaml", duration=0.5, seeds=2)
+        ref = os.path.join(env.work, "nolock-ref")
+        del os.environ["LD_PRELOAD"]
+        env.run("sweep", sweep, "-o", ref, "-j", "2", "-q")
+        os.environ["LD_PRELOAD"] = lib
+        d = os.path.join(env.work, "nolock")
+        rc, _, err = env.run("sweep", sweep, "-o", d, "-j", "2", "-q")
+        report(rc == 0 and "does not support locks" in err and not clean(err) and not same_summaries(d, ref),
+               "no locks: the sweep warns, completes and gives the same results", f"exit {rc}: {err.strip()[:300]}")
+        stale = os.path.join(d, "traces", ".x.h5.tmp.999999.0")
+        os.makedirs(os.path.dirname(stale), exist_ok=True)
+        with open(stale, "w") as f:
+            f.write("x")
+        t = time.time() - 120
+        os.utime(stale, (t, t))
+        rc, _, err = env.run("sweep", sweep, "-o", d, "-j", "2", "-q")
+        report(rc == 0 and os.path.exists(stale), "no locks: an old temporary file is kept (no liveness check)",
+               f"exit {rc}: {err.strip()[-200:]}")
+        a_file = env.small("nolock_a.yaml", duration=0.5, seeds=1)
+        b_file = env.small("nolock_b.yaml", duration=0.5, seeds=1)
+        results = []
+        for i in range(6):
+            di = os.path.join(env.work, f"nolock-claim-{i}")
+            ps = [env.start("sweep", f, "-o", di, "-j", "1", "-q") for f in (a_file, b_file)]
+            codes = sorted(finish(q)[0] for q in ps)
+            results.append(codes)
+            shutil.rmtree(di, ignore_errors=True)
+        report(all(c == [0, 2] for c in results),
+               "no locks: two different sweeps into one new directory, 6 times at once: one claims it",
+               f"{results}")
+    finally:
+        os.environ.pop("LD_PRELOAD", None)
+
+
 def big_scenario(env):
     d = os.path.join(env.work, "big")
     os.makedirs(d, exist_ok=True)
@@ -354,6 +432,7 @@ def main():
         two_sweeps_one_dir(env)
         wind_csv(env)
         merge_keeps_summaries(env)
+        no_locks(env)
         big_scenario(env)
     finally:
         shutil.rmtree(work, ignore_errors=True)

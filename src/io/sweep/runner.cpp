@@ -135,11 +135,12 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
     out.temps_kept = kept;
     if (alone == R::kLocked) dir_lock.lock(sweeplock::Range::kMember, false, true);
     if (alone == R::kUnsupported)
-      out.notes.push_back("warning: " + dir_lock.path() +
-                          ": the file system does not support locks (" +
-                          dir_lock.unsupported_reason() +
-                          "): other sweep processes in this directory are not detected, and "
-                          "temporary files of killed processes are kept");
+      out.notes.push_back(
+          "warning: " + dir_lock.path() + ": the file system does not support locks (" +
+          dir_lock.unsupported_reason() +
+          "): other processes in this directory (another shard, a second run of this shard) are "
+          "not detected and temporary files of killed processes are kept; two different sweeps "
+          "starting here at once are still told apart (sweep.origin is created atomically)");
   }
 
   journal::Session session;
@@ -152,7 +153,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   session.fields = records::field_names();
   std::string lock_note;
   journal::Writer writer(o.output_dir, o.shard, session, &lock_note);
-  if (!lock_note.empty()) out.notes.push_back(lock_note);
+  if (!lock_note.empty() && out.notes.empty()) out.notes.push_back(lock_note);
 
   // Resume: a run whose valid record (same run, configuration and code version, checksum,
   // trace) exists is done; an invalid one is reported and run again.
