@@ -1,5 +1,5 @@
-// The authors' output path of the SITL replica (docs/implementation-facts.md §4 and
-// reference-implementation.md): the controller's (u, J omega_dot) are normalised and clamped as
+// The authors' output path of the SITL replica (docs/implementation-facts.md, "The controller as
+// flown" and "The mixer"): the controller's (u, J omega_dot) are normalised and clamped as
 // mc_dobibs_control did, then PX4's multirotor mixer (v1.5.5, geometry "4w" = quad wide) turns
 // them into four normalised rotor commands c_i in [0, 1] with its saturation rules.
 //
@@ -46,6 +46,10 @@ MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_do
 /// normalisation before its clamp.
 MixerInput output_path(const OutputPathParams& p, double u, const Vec3& omega_dot,
                        const Vec3& torque_extra, std::optional<double> thrust_normalised);
+/// The same from the normalised torque before the clamps (J omega_dot, or the torque of a law
+/// that commands torque only).
+MixerInput output_path_torque(const OutputPathParams& p, double u, const Vec3& J_omega_dot,
+                              const Vec3& torque_extra, std::optional<double> thrust_normalised);
 
 /// One rotor of a PX4 mixer geometry: output = roll r + pitch p + yaw y + thrust (+ boost).
 struct MixerRotor {
