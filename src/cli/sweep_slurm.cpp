@@ -255,7 +255,15 @@ std::vector<std::string> input_directories(const SweepSpec& spec) {
     for (const auto& [k, child] : n.map) self(child, k, self);
     for (const auto& child : n.seq) self(child, "", self);
   };
-  for (const auto& sc : spec.scenarios) walk(sc.tree, "", walk);
+  // A scenario's tree is its file's; its `set:` entries (dotted keys) are applied on top.
+  const auto walk_set = [&](const std::vector<std::pair<std::string, ConfigNode>>& set) {
+    for (const auto& [key, value] : set) walk(value, key.substr(key.rfind('.') + 1), walk);
+  };
+  for (const auto& sc : spec.scenarios) {
+    walk(*sc.tree, "", walk);
+    walk_set(sc.set);
+  }
+  for (const auto& pc : spec.per_controller) walk_set(pc.set);
   // Keep only the outermost of nested directories.
   std::vector<std::string> out;
   for (const auto& d : dirs) {
