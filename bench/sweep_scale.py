@@ -13,12 +13,16 @@ N runs are N/80 grid points.
              interleaved R times, its resume scan (the same command on the finished directory:
              every record read and checked, the summaries rewritten) and `merge`. Reported: the
              median CPU time (user + system, the processes' own accounting) of each, the
-             resume/sweep and merge/sweep ratios (target <= 5 %), peak RSS, the files in the
-             directory and its size.
+             resume/sweep and merge/sweep ratios (target <= 5 %), wall times, peak RSS, the
+             files in the directory and its size, and the merge split into its scan and its
+             summaries (dobibs_sweep_synth --summarise).
   scale      journals of 10^4, 10^5 and 10^6 runs synthesised by dobibs_sweep_synth (valid
              records of this build, made-up metrics: flying 10^6 runs takes hours here); `merge`
              and the resume scan of each, R interleaved rounds. Reported: median CPU, peak RSS,
              and the scaling exponent log(t(10^6) / t(10^4)) / log(100) (target <= 1.05).
+             The two halves of a merge are also timed on their own (dobibs_sweep_synth
+             --summarise, in one process): the scan of the journals and write_summaries, with
+             the exponent of each.
   callgrind  `sweep` of 160 runs (-j 1) under callgrind: the instructions inside simulate() and
              those of run_sweep() outside it, per run; converted to time with the native run's
              CPU time per instruction. Reported: the per-run overhead beyond the simulation
@@ -68,6 +72,18 @@ def measure(argv, cwd=None):
     return rc, ru.ru_utime + ru.ru_stime, wall, ru.ru_maxrss / 1024.0, err
 
 
+def summarise(synth, sweep, d):
+    """The merge of d in two halves, timed in one process: (scan CPU, summary CPU, summary wall,
+    peak RSS MB)."""
+    p = subprocess.run([synth, "--summarise", sweep, d], capture_output=True, text=True)
+    if p.returncode != 0:
+        sys.exit(f"dobibs_sweep_synth --summarise failed: {p.stderr[-500:]}")
+    v = p.stdout.split()
+    f = dict(zip(v[0::2], v[1::2]))
+    return (float(f["scan_cpu"]), float(f["summary_cpu"]), float(f["summary_wall"]),
+            float(f["peak_rss_mb"]))
+
+
 def files_and_size(d):
     n, size = 0, 0
     for dp, _, names in os.walk(d):
@@ -81,7 +97,7 @@ def fmt_row(cells):
     return "| " + " | ".join(cells) + " |"
 
 
-def real(args, bin_, work, root):
+def real(args, bin_, synth, work, root):
     sweep = sweep_file(work, root, "real1e5", 50, 25)
     print(f"## A real sweep of 10^5 runs ({args.rounds} rounds, -j {args.jobs})\n")
     sweeps, resumes, merges = [], [], []
@@ -105,6 +121,7 @@ def real(args, bin_, work, root):
         if rc != 0:
             sys.exit(f"merge failed: exit {rc}: {err[-500:]}")
         merges.append((cpu, wall, rss))
+    halves = [summarise(synth, sweep, d) for _ in range(args.rounds)]
     med = lambda xs, i: statistics.median(x[i] for x in xs)  # noqa: E731
     s_cpu = med(sweeps, 0)
     n_files, size = files_and_size(d)
@@ -114,6 +131,9 @@ def real(args, bin_, work, root):
         lo, hi = min(x[0] for x in xs), max(x[0] for x in xs)
         print(fmt_row([name, f"{med(xs, 0):.2f} ({lo:.2f}-{hi:.2f})", f"{med(xs, 1):.1f}",
                        f"{max(x[2] for x in xs):.0f}", f"{100 * med(xs, 0) / s_cpu:.2f} %"]))
+    print(f"\nmerge in two halves (one process, median of {len(halves)}): scan {med(halves, 0):.2f} s CPU, "
+          f"summaries {med(halves, 1):.2f} s CPU ({med(halves, 2):.2f} s wall), peak RSS "
+          f"{max(x[3] for x in halves):.0f} MB")
     print(f"\nper run: {1e3 * s_cpu / 1e5:.3f} ms CPU; directory: {n_files} files, "
           f"{size / 1e6:.1f} MB (journal/0-of-1.journal, shards/0-of-1.status, sweep.origin, "
           "sweep.lock and the four summaries)\n")
@@ -133,7 +153,7 @@ def scale(args, bin_, synth, work, root):
         dirs[n] = (f, d)
     print(f"## Summaries and scans from 10^4 to {sizes[-1][0]:.0e} runs (synthesised records, "
           f"{args.rounds} interleaved rounds)\n")
-    res = {(n, c): [] for n in dirs for c in ("merge", "resume")}
+    res = {(n, c): [] for n in dirs for c in ("merge", "resume", "halves")}
     for r in range(args.rounds):
         for n, (f, d) in dirs.items():
             for c, argv in (("merge", [bin_, "merge", d]),
@@ -142,21 +162,30 @@ def scale(args, bin_, synth, work, root):
                 if rc != 0:
                     sys.exit(f"{c} {n} failed: exit {rc}: {err[-500:]}")
                 res[(n, c)].append((cpu, wall, rss))
+            res[(n, "halves")].append(summarise(synth, f, d))
         print(f"# round {r + 1} done", flush=True)
-    print(fmt_row(["runs", "merge CPU [s]", "merge peak RSS [MB]", "resume CPU [s]",
-                   "resume peak RSS [MB]", "merge CPU per run [us]"]))
-    print(fmt_row(["---"] * 6))
+    print(fmt_row(["runs", "merge CPU [s]", "merge wall [s]", "merge peak RSS [MB]", "resume CPU [s]",
+                   "resume peak RSS [MB]", "merge CPU per run [us]", "scan CPU [s]", "summaries CPU [s]"]))
+    print(fmt_row(["---"] * 9))
     med = {}
     for n in dirs:
         m = statistics.median(x[0] for x in res[(n, "merge")])
+        mw = statistics.median(x[1] for x in res[(n, "merge")])
         s = statistics.median(x[0] for x in res[(n, "resume")])
-        med[n] = (m, s)
-        print(fmt_row([f"{n:.0e}", f"{m:.2f}", f"{max(x[2] for x in res[(n, 'merge')]):.0f}",
-                       f"{s:.2f}", f"{max(x[2] for x in res[(n, 'resume')]):.0f}", f"{1e6 * m / n:.1f}"]))
+        sc = statistics.median(x[0] for x in res[(n, "halves")])
+        su = statistics.median(x[1] for x in res[(n, "halves")])
+        med[n] = (m, s, sc, su)
+        print(fmt_row([f"{n:.0e}", f"{m:.2f}", f"{mw:.1f}", f"{max(x[2] for x in res[(n, 'merge')]):.0f}",
+                       f"{s:.2f}", f"{max(x[2] for x in res[(n, 'resume')]):.0f}", f"{1e6 * m / n:.1f}",
+                       f"{sc:.2f}", f"{su:.2f}"]))
     lo, hi = min(dirs), max(dirs)
-    for i, c in enumerate(("merge", "resume")):
+    for i, c in enumerate(("merge", "resume", "scan", "summaries")):
         e = math.log(med[hi][i] / med[lo][i]) / math.log(hi / lo)
-        print(f"\nscaling exponent of {c} from {lo:.0e} to {hi:.0e} runs: {e:.3f} (target <= 1.05)")
+        ns = sorted(dirs)
+        steps = ", ".join(f"{math.log(med[b][i] / med[a][i]) / math.log(b / a):.3f} from {a:.0e} to {b:.0e}"
+                          for a, b in zip(ns, ns[1:]))
+        print(f"\nscaling exponent of {c} from {lo:.0e} to {hi:.0e} runs: {e:.3f} (target <= 1.05); "
+              f"by decade: {steps}")
     print()
 
 
@@ -230,7 +259,7 @@ def main():
     if not args.skip_scale:
         scale(args, bin_, synth, work, root)
     if not args.skip_real:
-        real(args, bin_, work, root)
+        real(args, bin_, synth, work, root)
     return 0
 
 

@@ -7,8 +7,16 @@
 //   --shards N      one journal per shard, runs K mod N in journal K (default 1)
 //   --fail-every K  every K-th run (by index) is a failed run with NaN metrics (default 97)
 //   --leave-out M   the last M runs get no record (default 0): a resume has M runs to do
+//
+// Usage: dobibs_sweep_synth --summarise SWEEP.yaml DIR
+//   times the two halves of a merge of DIR on their own: the scan of the journals (RecordSet:
+//   every record's checksum, identity and configuration hash checked) and write_summaries (the
+//   four summary files rewritten in DIR). Prints one line: `scan_cpu S summary_cpu S
+//   summary_wall S records N peak_rss_mb M` (CPU: user + system of this process [s]).
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -28,10 +36,47 @@
 using namespace dobibs;
 namespace fs = std::filesystem;
 
+namespace {
+
+double cpu_seconds() {
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+int summarise(const std::string& sweep_yaml, const std::string& dir) {
+  const SweepSpec spec = load_sweep(fs::absolute(sweep_yaml).lexically_normal().string());
+  const double t0 = cpu_seconds();
+  const RecordSet records({dir}, spec);
+  const double t1 = cpu_seconds();
+  const auto w0 = std::chrono::steady_clock::now();
+  write_summaries(dir, spec, records);
+  const double t2 = cpu_seconds();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  std::printf("scan_cpu %.3f summary_cpu %.3f summary_wall %.3f records %ld peak_rss_mb %.1f\n",
+              t1 - t0, t2 - t1, wall, records.size(), static_cast<double>(ru.ru_maxrss) / 1024.0);
+  return 0;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  if (argc == 4 && !std::strcmp(argv[1], "--summarise")) {
+    try {
+      return summarise(argv[2], argv[3]);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    }
+  }
   if (argc < 3) {
-    std::fprintf(stderr, "usage: %s SWEEP.yaml DIR [--shards N] [--fail-every K] [--leave-out M]\n",
-                 argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s SWEEP.yaml DIR [--shards N] [--fail-every K] [--leave-out M]\n"
+                 "       %s --summarise SWEEP.yaml DIR\n",
+                 argv[0], argv[0]);
     return 2;
   }
   int shards = 1;
