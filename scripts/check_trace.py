@@ -10,7 +10,9 @@ Needs only numpy and h5py (Debian: python3-numpy, python3-h5py).
 
 import argparse
 import math
+import os
 import re
+import stat
 import sys
 
 import h5py
@@ -21,7 +23,7 @@ FORMAT_VERSION = 1
 
 RUN_STATUSES = {
     "ok", "solver_failure", "non_finite", "controller_guard", "tilt_limit", "ground",
-    "diverged", "interrupted",
+    "diverged", "interrupted", "controller_error",
 }
 
 STRING_ATTRS = ["format", "code_version", "config_yaml", "controller", "status", "reason"]
@@ -306,7 +308,25 @@ class Checker:
         for path, (cols, units) in channels.items():
             data[path] = self.check_dataset(path, cols, units, n)
 
-        known = set(DATASETS) | set(REFERENCE_DERIVATIVES) | set(GROUPS) | set(channels)
+        # /loop (optional: the SITL replica's loop): what the controller saw and the estimators'
+        # internals, as the loop declares them; NaN marks "not yet" (before the first loop,
+        # the first GPS fusion), so only the layout is checked.
+        loop = {}
+        loop_group = self.f.get("/loop")
+        if isinstance(loop_group, h5py.Group):
+            loop["/loop"] = None
+            for name, obj in loop_group.items():
+                path = "/loop/" + name
+                if not isinstance(obj, h5py.Dataset):
+                    continue
+                if obj.ndim not in (1, 2) or obj.shape[0] != n:
+                    self.error(f"{path} has shape {obj.shape}, expected N = {n} rows")
+                for attr in ("units", "description"):
+                    if attr not in obj.attrs:
+                        self.error(f"{path} has no '{attr}' attribute")
+                loop[path] = None
+        known = (set(DATASETS) | set(REFERENCE_DERIVATIVES) | set(GROUPS) | set(channels) |
+                 set(loop))
         extra = []
         self.f.visit(lambda name: extra.append("/" + name) if "/" + name not in known else None)
         for path in extra:
@@ -390,6 +410,16 @@ def main(argv):
     parser.add_argument("file", help="trace file (.h5)")
     args = parser.parse_args(argv)
 
+    # Only a regular file: HDF5 would block on a FIFO and read a device without end.
+    try:
+        st = os.stat(args.file)
+    except OSError as e:
+        print(f"check_trace: {args.file}: {e.strerror or e}", file=sys.stderr)
+        return 1
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file (a named pipe, device or socket)"
+        print(f"check_trace: {args.file}: {kind}, expected an HDF5 trace", file=sys.stderr)
+        return 1
     try:
         f = h5py.File(args.file, "r")
     except (OSError, ValueError) as e:

@@ -189,13 +189,8 @@ def main():
     tex = latex(rows, tex_title, source)
 
     prefix = args.output or os.path.join(args.sweep_dir, "table1")
-    # Never onto the sweep's own files (`-o DIR/summary` would replace summary.md).
-    own = {os.path.realpath(os.path.join(args.sweep_dir, n))
-           for n in ("runs.csv", "summary.csv", "summary.md", "summary.h5", "sweep.origin")}
-    for ext in (".md", ".tex"):
-        if os.path.realpath(prefix + ext) in own:
-            raise dh.InputError(f"-o {args.output}: {prefix + ext} is one of the sweep's own files "
-                                "(it would be replaced); choose another OUT_PREFIX")
+    for path in (prefix + ".md", prefix + ".tex"):  # both checked before either is written
+        dh.require_replaceable_output(path)
     dh.write_text_atomic(prefix + ".md", md)
     dh.write_text_atomic(prefix + ".tex", tex)
     sys.stdout.write(md)

@@ -9,6 +9,7 @@
 
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/core/random.hpp"
+#include "dobibs/io/config.hpp"
 
 using namespace dobibs;
 
@@ -24,6 +25,12 @@ class ControllerContract : public ::testing::TestWithParam<ControllerEntry> {
   std::unique_ptr<Controller> make() const {
     ControllerParams p;
     p.select(GetParam().type);
+    // The plug-in entry flies the example PD law built in the tree (tests/CMakeLists.txt).
+    if (GetParam().type == ControllerParams::Type::kPlugin)
+      p = default_scenario({"controller.type=plugin",
+                            "controller.plugin.library=" + std::string(DOBIBS_TEST_PLUGIN_DIR) +
+                                "/libplugin_pd.so"})
+              .controller;
     return make_controller(p, VehicleParams{});
   }
   static Measurement hover() {
@@ -68,7 +75,9 @@ TEST_P(ControllerContract, DeclaredStateChannelsAndGuardsAreConsistent) {
   std::vector<double> g(c->guards().size(), -1.0);
   c->guard_values(x, g);
   for (double gi : g) EXPECT_GT(gi, 0.0);
-  EXPECT_EQ(c->name(), GetParam().display);
+  // A plug-in's law carries the name it declares (the example's "PD").
+  EXPECT_EQ(c->name(),
+            GetParam().type == ControllerParams::Type::kPlugin ? "PD" : GetParam().display);
 }
 
 TEST_P(ControllerContract, HoverAtTheReferenceGivesHoverThrustAndZeroTorque) {

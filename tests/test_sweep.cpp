@@ -854,8 +854,11 @@ TEST(SweepConfigHash, DigestChangesExactlyWhenTheDumpDoes) {
         break;  // one accepted change per leaf
       }
     }
-    EXPECT_GT(tried, 120);    // every numeric and boolean leaf of the dump (132 without sitl)
-    EXPECT_GT(changed, 120);  // and the changes were real ones (a few SITL ones are not)
+    // Every numeric and boolean leaf of the dump (113 without sitl: a dump holds the chosen
+    // alternative of each "one of N" section only), and the changes were real ones (a few SITL
+    // ones are not).
+    EXPECT_GT(tried, 105);
+    EXPECT_GT(changed, 105);
   }
 }
 

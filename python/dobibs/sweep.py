@@ -7,7 +7,8 @@ import os
 import re
 import sys
 
-from ._common import InputError, attr, attrs_dict, decode, h5py_module, open_h5
+from ._common import (InputError, attr, attrs_dict, decode, h5py_module, open_h5,
+                      require_regular_file)
 from .trace import load_trace
 
 SUMMARY_FORMAT = "dobibs-sweep-summary"
@@ -46,15 +47,16 @@ def _np():
     return np
 
 
-def _where(where, i, lines):
-    """'FILE:LINE' of row i when the rows have line numbers, else 'FILE: row i'."""
-    return f"{where}:{lines[i]}" if lines else f"{where}: row {i}"
+def _cell(where, name, i, lines):
+    """Where cell i of a column is: "FILE:LINE: column 'x'" (a CSV, `lines` its rows' line
+    numbers) or "WHERE: column 'x', row i"."""
+    return f"{where}:{lines[i]}: column {name!r}" if lines else f"{where}: column {name!r}, row {i}"
 
 
-def _integers(values, where, name, lines=None):
-    """A column of integer values (str or number) as int64, or uint64 when a value needs it
-    (seeds); InputError naming the file, row and column for anything else (a fraction, text, a
-    negative seed, a value beyond 64 bits)."""
+def _integers(name, values, where, lines=None):
+    """A column of counts, indices or seeds (str or number) as int64, or uint64 when a value needs
+    it (seeds): each in [0, 2^64 - 1] (a negative one is refused, never wrapped); InputError
+    naming the file, row and column for anything else (a fraction, text, a value beyond 64 bits)."""
     np = _np()
     out = []
     for i, v in enumerate(values):
@@ -67,50 +69,60 @@ def _integers(values, where, name, lines=None):
         else:
             ok, n = False, None
         if not ok:
-            raise InputError(f"{_where(where, i, lines)}: column {name!r}: expected an integer, got {v!r}")
-        if n < 0 and name in UNSIGNED_COLUMNS:
-            raise InputError(f"{_where(where, i, lines)}: column {name!r}: expected a non-negative "
-                             f"integer (a 64-bit unsigned seed), got {v!r}")
-        if n < -(INT64_MAX + 1) or n > UINT64_MAX:
-            raise InputError(f"{_where(where, i, lines)}: column {name!r}: {v!r} does not fit in 64 bits")
+            raise InputError(f"{_cell(where, name, i, lines)}: expected an integer in [0, 2^64 - 1] "
+                             f"(a count, index or seed), got {v!r}")
+        if n < 0:
+            raise InputError(f"{_cell(where, name, i, lines)}: expected a non-negative integer in "
+                             f"[0, 2^64 - 1] (a count, index or seed), got {v!r}")
+        if n > UINT64_MAX:
+            raise InputError(f"{_cell(where, name, i, lines)}: {v!r} does not fit in 64 bits "
+                             "(expected an integer in [0, 2^64 - 1])")
         out.append(n)
-    if out and max(out) > INT64_MAX:
-        if min(out) < 0:
-            raise InputError(f"{where}: column {name!r}: mixes negative values and values above "
-                             "2^63 - 1 (no 64-bit integer type holds both)")
-        return np.array(out, dtype=np.uint64)
-    return np.array(out, dtype=np.int64)
+    dtype = np.uint64 if out and max(out) > INT64_MAX else np.int64
+    return np.array(out, dtype=dtype)
 
 
-def _floats(values, where, name, lines=None):
+def _number(v):
+    """A float from a cell: "" is NaN (no value), "nan"/"inf" as written; None when not a number."""
+    if isinstance(v, bool):
+        return None
+    if isinstance(v, str):
+        t = v.strip()
+        if t == "":
+            return math.nan
+        v = t
+    try:
+        return float(v)
+    except (TypeError, ValueError, OverflowError):
+        return None
+
+
+def _floats(name, values, where, lines=None):
     """A column of numbers ("" and "nan" are NaN); InputError at the first cell that is not one."""
     np = _np()
     out = np.empty(len(values), dtype=float)
     for i, v in enumerate(values):
-        if isinstance(v, str) and v.strip() == "":
-            out[i] = math.nan
-            continue
-        try:
-            out[i] = float(v)
-        except (TypeError, ValueError, OverflowError):
-            raise InputError(f"{_where(where, i, lines)}: column {name!r}: expected a number, "
-                             f"got {v!r}") from None
+        x = _number(v)
+        if x is None:
+            raise InputError(f"{_cell(where, name, i, lines)}: expected a number, got {v!r}")
+        out[i] = x
     return out
 
 
 def _column(name, values, where, lines=None):
-    """One column as a numpy array: str (object), integer or float by the column's name. A
+    """One column as a numpy array: str (object), integer or float by the column's name. A cell
+    that does not fit its column is an InputError naming the file, line (or row) and column. A
     column the reader does not know (a grid value) is float when every cell is a number, text
     otherwise (a grid axis of strings or mappings)."""
     np = _np()
     if name in STRING_COLUMNS:
         return np.array([decode(v) for v in values], dtype=object)
     if name in INTEGER_COLUMNS:
-        return _integers(values, where, name, lines)
+        return _integers(name, values, where, lines)
     if name in FLOAT_COLUMNS:
-        return _floats(values, where, name, lines)
+        return _floats(name, values, where, lines)
     try:
-        return _floats(values, where, name, lines)
+        return _floats(name, values, where, lines)
     except InputError:
         return np.array([decode(v) for v in values], dtype=object)
 
@@ -179,6 +191,12 @@ class Table:
                 else np.asarray(col == want, dtype=bool)
         return Table({k: v[keep] for k, v in self.columns.items()}, self.units, self.source)
 
+    def to_records(self):
+        """The table as a numpy record array (strings as unicode columns)."""
+        np = _np()
+        cols = [(k, v.astype(str) if v.dtype == object else v) for k, v in self.columns.items()]
+        return np.rec.fromarrays([v for _, v in cols], names=[k for k, _ in cols])
+
     def to_pandas(self):
         """The table as a pandas.DataFrame (needs pandas)."""
         try:
@@ -192,6 +210,7 @@ class Table:
 
 def read_csv(path, units=None):
     """A CSV table written by the sweep (runs.csv, summary.csv) as a `Table`."""
+    require_regular_file(path, "a CSV table written by the sweep")
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             reader = csv.reader(fh)
@@ -203,15 +222,15 @@ def read_csv(path, units=None):
     except OSError as e:
         raise InputError(f"{path}: cannot be read ({e.strerror or e})") from e
     except UnicodeDecodeError as e:
-        raise InputError(f"{path}: not UTF-8 text ({e.reason} at byte {e.start})") from e
+        raise InputError(f"{path}: not valid UTF-8 text ({e.reason} at byte {e.start})") from e
     except csv.Error as e:
         raise InputError(f"{path}: not a CSV table ({e})") from e
     if not rows:
         raise InputError(f"{path}: empty file, expected a CSV header")
     header, body, lines = rows[0], rows[1:], lines[1:]
     if len(set(header)) != len(header):
-        dup = sorted({h for h in header if header.count(h) > 1})
-        raise InputError(f"{path}:1: duplicate column names {dup}")
+        dup = next(h for h in header if header.count(h) > 1)
+        raise InputError(f"{path}:1: duplicate column {dup!r} (it appears more than once)")
     for lineno, r in zip(lines, body):
         if len(r) != len(header):
             raise InputError(f"{path}:{lineno}: expected {len(header)} fields, got {len(r)}")

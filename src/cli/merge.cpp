@@ -130,9 +130,11 @@ int cmd_merge(const MergeOptions& o) {
                    d.c_str());
   }
   long rejected = 0;
+  std::string first_problem;
   const RecordSet runs = [&] {
     const ExitOnInterrupt scan("reading the shards' records");  // nothing written yet
     return RecordSet(o.dirs, spec, [&](const RejectedRun& x) {
+      if (rejected == 0) first_problem = x.problem;
       if (rejected++ < 20)
         std::fprintf(stderr, "merge: %s: invalid record, counted as missing: %s\n",
                      x.id.empty() ? "(unknown run)" : x.id.c_str(), x.problem.c_str());
@@ -141,6 +143,12 @@ int cmd_merge(const MergeOptions& o) {
   if (rejected > 20)
     std::fprintf(stderr, "merge: ... and %ld more invalid records, counted as missing\n",
                  rejected - 20);
+  // Records that are all rejected (made with another configuration, damaged) are no summary:
+  // writing one would replace good summaries with empty ones.
+  if (runs.size() == 0 && rejected > 0)
+    throw ConfigError("merge: none of the " + std::to_string(rejected) +
+                      " records found is valid for this sweep (first: " + first_problem +
+                      "); the summaries in " + out + " are left unchanged");
   const long missing = report_missing(spec, runs, o.dirs);
   // Never replace summaries of more runs with those of fewer: records that are no longer valid
   // (another code version, an edited input) must not silently empty good summaries.

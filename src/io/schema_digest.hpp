@@ -69,19 +69,24 @@ class Digest {
     visit(*this, s);
     byte('}');
   }
-  /// A section whose `type` picks an alternative of a std::variant (write_variant's layout).
-  template <class... P, std::size_t N>
-  void variant(const char* key, std::variant<P...>& t, const std::array<const char*, N>& names) {
-    name(key, '{');
-    text(names[t.index()]);
-    std::visit([&](auto& p) { visit(*this, p); }, t);
-    byte('}');
+  /// A "one of N": the tag's config name, then the chosen alternative's keys (as Writer
+  /// writes them; nothing but the bracket when the tag names no option).
+  template <class Tag, class Variant>
+  void one_of(const char* key, Tag& tag, Variant& alt, const Choice<Tag>& choice) {
+    name(key, '<');
+    const auto* o = choice.find(tag);
+    text(o ? o->name : "");
+    std::visit([this](auto& a) { visit_alternative(*this, a); }, alt);
+    byte('>');
   }
-  /// Raw data that a path names (a file's content): its length and bytes.
-  void data(const char* key, const void* p, std::size_t n) {
+  /// A data file: its content (a wind CSV's samples), not its path, so that the same series
+  /// found at another path is the same configuration and an edited file is another one.
+  void input(const char* key, std::string&, WindSeries& series) {
     name(key, 'x');
-    integer(n);
-    bytes(p, n);
+    integer(series.t.size());
+    bytes(series.t.data(), series.t.size() * sizeof(double));
+    integer(series.w.size());
+    for (const Vec3& w : series.w) bytes(w.data(), 3 * sizeof(double));
   }
   std::uint64_t value() const { return h_; }
 

@@ -33,6 +33,8 @@ const char* to_string(RunStatus s) {
       return "diverged";
     case RunStatus::kInterrupted:
       return "interrupted";
+    case RunStatus::kControllerError:
+      return "controller_error";
   }
   return "?";
 }
@@ -61,7 +63,8 @@ class Run {
         n_(n_plant_ + loop_->integrated_size()),
         metrics_(sc.metrics.window_start, sc.metrics.window_end.value_or(sc.duration),
                  sc.actuator.model == ActuatorParams::Model::kRotors ? sc.actuator.max_rotor_thrust
-                                                                     : 0.0),
+                                                                     : 0.0,
+                 sc.metrics.error == MetricsParams::Error::kEstimate),
         solver_(make_integrator(n_, sc.integrator, &Run::rhs, this,
                                 kPlantRoots + loop_->root_count(), &Run::roots,
                                 absolute_tolerances())) {
@@ -94,6 +97,7 @@ class Run {
   double next_event_time() const;
   bool process_events(double t);
   void record(double t, const double* y);
+  bool bad_sample_ = false;  // a recorded sample held a non-finite value: the run ends there
   void fail(RunStatus s, std::string reason, double t) {
     if (result_.status != RunStatus::kOk) return;
     result_.status = s;
@@ -128,7 +132,8 @@ int Run::rhs(double t, const double* y, double* ydot, void* self) {
   // failure makes CVODE/ARKODE return at once; handle() reports it as interrupted.
   if (r.cancelled()) return -1;
   const auto n = static_cast<std::size_t>(r.n_);
-  if (!r.loop_->derivative(t, {y, n}, r.wind_.current(), {ydot, n})) return 1;
+  if (!r.loop_->derivative(t, {y, n}, r.wind_.current(), {ydot, n}))
+    return r.loop_->failure().ok() ? 1 : -1;
   // One pass: x * 0 is 0 for a finite x and NaN otherwise, so the sums are 0 exactly when
   // every component of y' is finite (four independent sums, so the pass is not one long chain).
   double a[4] = {0.0, 0.0, 0.0, 0.0};
@@ -172,6 +177,21 @@ bool Run::process_events(double t) {
   return true;
 }
 
+/// The first recorded quantity of a sample that is not finite, or nullptr.
+const char* non_finite_part(const TraceSample& s) {
+  if (!s.wind.allFinite()) return "wind";
+  if (!std::isfinite(s.command.thrust) || !s.command.torque.allFinite()) return "command";
+  for (const auto& d : s.ref.d)
+    if (!d.allFinite()) return "reference";
+  if (!s.plant.rotor_command.allFinite() || !s.plant.rotor_thrust.allFinite() ||
+      !std::isfinite(s.plant.thrust) || !s.plant.torque.allFinite() || !s.plant.d_f.allFinite())
+    return "plant output";
+  if (!s.euler.allFinite() || !s.q.allFinite()) return "attitude";
+  for (double v : s.log)
+    if (!std::isfinite(v)) return "controller log";
+  return nullptr;
+}
+
 void Run::record(double t, const double* y) {
   TraceSample& s = sample_;
   s.t = t;
@@ -186,9 +206,16 @@ void Run::record(double t, const double* y) {
   s.state = {y, static_cast<size_t>(n_)};
   s.command = {};
   s.plant = {};
+  s.estimate_error = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
   loop_->sample(t, s.state, s.wind, s);
   metrics_.on_sample(s);
   if (sink_) sink_->on_sample(s);
+  // A recorded value that is not finite (a wind or command that overflowed while the state
+  // stayed finite) ends the run: its outputs would not be a valid result with status ok.
+  if (const char* what = non_finite_part(s); what && result_.status == RunStatus::kOk) {
+    fail(RunStatus::kNonFinite, std::string("recorded ") + what + " not finite", t);
+    bad_sample_ = true;
+  }
 }
 
 bool Run::check_state(double t, const double* y) {
@@ -230,6 +257,10 @@ bool Run::handle(Integrator::Outcome o) {
         fail(RunStatus::kInterrupted, "interrupted", t);
         return false;
       }
+      if (const LoopOutcome lf = loop_->failure(); !lf.ok()) {
+        fail(lf.status, lf.reason, t);
+        return false;
+      }
       const auto y = solver_->state();
       const bool finite =
           std::all_of(y.begin(), y.end(), [](double v) { return std::isfinite(v); });
@@ -262,7 +293,8 @@ RunResult Run::execute() {
   long out_k = static_cast<long>(std::ceil(t0 * out_rate - 1e-9));  // samples at k / rate
   auto out_time = [&](long k) { return static_cast<double>(k) / out_rate; };
   auto record_due = [&](double t, const double* y) {
-    while (out_time(out_k) <= t + kTimeEps && out_time(out_k) <= sc_.duration + kTimeEps) {
+    while (!bad_sample_ && out_time(out_k) <= t + kTimeEps &&
+           out_time(out_k) <= sc_.duration + kTimeEps) {
       record(out_time(out_k), y);
       ++out_k;
     }
@@ -278,7 +310,7 @@ RunResult Run::execute() {
   solver_->reinit(t0, y_);
   record_due(t0, y_.data());
   bool alive = true;
-  while (alive && t < sc_.duration - kTimeEps) {
+  while (alive && !bad_sample_ && t < sc_.duration - kTimeEps) {
     if (cancelled()) {
       fail(RunStatus::kInterrupted, "interrupted", t);
       break;
@@ -294,6 +326,7 @@ RunResult Run::execute() {
       if (alive) {
         record(out_time(out_k), solver_->state().data());
         ++out_k;
+        alive = !bad_sample_;
       }
     }
     if (alive && solver_->time() < t_next - kTimeEps)
@@ -315,7 +348,7 @@ RunResult Run::execute() {
     solver_->reinit(t, y_);
     record_due(t, y_.data());
   }
-  if (result_.status != RunStatus::kOk) {
+  if (result_.status != RunStatus::kOk && !bad_sample_) {
     // The last sample shows where the run ended.
     const auto y = solver_->state();
     record(result_.t_end, y.data());

@@ -36,8 +36,8 @@ void write_file_atomic(const std::string& path, const std::string& contents);
 /// renames it into place. Destroyed uncommitted, the temporary file is removed.
 ///
 /// A set of files that must appear together (a sweep's summaries) uses the steps separately:
-/// fill each temporary file (stream() piece by piece, or write()), close() it, and only when
-/// every file of the set is complete publish() each one.
+/// fill each temporary file (stream() or append() piece by piece, or write()), close() it, and only
+/// when every file of the set is complete publish() each one.
 class AtomicFile {
  public:
   explicit AtomicFile(const std::string& path);
@@ -56,6 +56,9 @@ class AtomicFile {
   /// Rename the closed temporary file into place (closing it first if still open).
   void publish();
   bool published() const { return published_; }
+  /// Write part of the contents now (for output produced row by row); commit(nullptr, 0) then
+  /// puts the file in place. A failed write removes the temporary file (OutputError).
+  void append(const char* data, std::size_t size);
   /// Remove the temporary file and throw OutputError naming the final path.
   [[noreturn]] void fail(const std::string& reason);
 

@@ -53,6 +53,9 @@ class ControlLoop {
   /// (the solver step fails).
   virtual bool derivative(double t, std::span<const double> y, const Vec3& wind,
                           std::span<double> y_dot) = 0;
+  /// Why derivative() returned false when the run cannot go on (the law failed: a retry with
+  /// a smaller step would not help); ok when it was a recoverable failure.
+  virtual LoopOutcome failure() const { return {}; }
 
   /// Root functions the loop adds (> 0 while the run may go on) and what ends the run when
   /// one reaches zero.
@@ -72,6 +75,12 @@ class ControlLoop {
   virtual long controller_ticks() const = 0;
   /// The channels of the log that sample() writes (the controller's declaration).
   virtual const std::vector<Channel>& log_channels() const = 0;
+  /// The loop's own channels that sample() writes into TraceSample::loop_log (what the
+  /// controller saw, an estimator's internals); loop_channels(scenario) lists the same.
+  virtual const std::vector<Channel>& loop_channels() const {
+    static const std::vector<Channel> none;
+    return none;
+  }
 };
 
 struct LoopOptions {
@@ -82,6 +91,10 @@ struct LoopOptions {
   /// procedure's PX4 cascade is always the registry's.
   ControllerFactory make_controller;
 };
+
+/// The channels make_control_loop(sc, ...)'s loop writes into TraceSample::loop_log (the trace
+/// writer's /loop/ datasets), without building the loop.
+std::vector<Channel> loop_channels(const Scenario& sc);
 
 /// The loop a scenario asks for: the SITL replica when `sitl` is on, else the controller's
 /// mode (continuous or sampled). `plant` outlives the loop.

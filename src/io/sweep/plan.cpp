@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "../schema.hpp"
@@ -198,11 +199,13 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
   // once, however many scenarios name it) and checked one by one at the end, after the keys
   // that resolving a run needs.
   std::vector<std::string> scenario_files;
+  std::vector<const ConfigNode*> scenario_file_nodes;  // in root, for messages
   auto scenario_from = [&](const std::string& name, const ConfigNode& file_node,
                            const ConfigNode* set) {
     SweepScenario sc;
     sc.name = name;
     scenario_files.push_back((dir / node_to_string(file_node, "file")).string());
+    scenario_file_nodes.push_back(&file_node);
     if (set) {
       if (set->kind != ConfigNode::Kind::kMap)
         spec_error(*set, "scenarios.set", "expected a mapping of key.path: value");
@@ -374,6 +377,10 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
   // run, and a sweep that lists one large file many times holds it once. The digests identify
   // each group's configuration for the records (run_config_hash).
   std::map<std::string, std::shared_ptr<const ConfigNode>> trees;
+  // The trees are kept for every run: scenario files whose configurations together are too
+  // large fail before they are all held (docs/configuration.md, "Limits on input").
+  constexpr std::size_t kMaxScenarioTreeBytes = std::size_t{256} << 20;
+  std::size_t tree_total = 0;
   const int G = grid_size(s);
   const int C = static_cast<int>(s.controllers.size());
   s.group_digests.assign(s.scenarios.size() * static_cast<std::size_t>(G) * C, 0);
@@ -381,7 +388,16 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     std::error_code ec;
     const std::string key = fs::weakly_canonical(scenario_files[sc], ec).string();
     auto& tree = trees[ec ? scenario_files[sc] : key];
-    if (!tree) tree = std::make_shared<const ConfigNode>(load_tree(scenario_files[sc]));
+    if (!tree) {
+      tree = std::make_shared<const ConfigNode>(load_tree(scenario_files[sc]));
+      if ((tree_total += tree_bytes(*tree)) > kMaxScenarioTreeBytes)
+        spec_error(*scenario_file_nodes[sc], "scenarios[].file",
+                   "the scenarios' configurations take more than " +
+                       std::to_string(kMaxScenarioTreeBytes >> 20) + " MiB (limit; " +
+                       std::to_string(trees.size()) +
+                       " files so far): list fewer or smaller scenario files, or vary keys in a "
+                       "grid");
+    }
     s.scenarios[sc].tree = tree;
     for (int g = 0; g < G; ++g) {
       check_interrupt("checking the sweep's grid points");
@@ -508,24 +524,34 @@ int reference_controller(const SweepSpec& spec) {
 Scenario resolve_run(const SweepSpec& spec, const RunSpec& run) {
   const SweepScenario& sc = spec.scenarios[run.scenario];
   ConfigNode tree = *sc.tree;
-  for (const auto& [k, v] : sc.set) set_path(tree, k, v, v.where() + ": " + k);
-  for (const auto& o : spec.overrides) apply_override(tree, o);
-  // The controller first: switching to another law family drops the scenario's keys of the old
-  // law (config.hpp, drop_other_law_keys); a grid key of another law than the run's is then an
-  // error naming the key, not silently dropped.
+  // The scenario's `set:` is one batch and the sweep's --set list another (config.hpp,
+  // set_paths: a batch's tags first), as for a scenario file and a command's --set.
+  if (!sc.set.empty()) {
+    std::vector<Assignment> set;
+    set.reserve(sc.set.size());
+    for (const auto& [k, v] : sc.set) set.push_back({k, v, v.where() + ": " + k});
+    set_paths(tree, set);
+  }
+  apply_overrides(tree, spec.overrides);
+  // One batch (config.hpp, set_paths): the controller's type, then its per_controller keys and
+  // the grid values. Switching to another law family drops the scenario's keys of the old law
+  // (the rule of choice sections); a grid key of another law than the run's is then an error
+  // naming the key, not silently dropped.
   ConfigNode type;
   type.kind = ConfigNode::Kind::kScalar;
   type.scalar = to_string(run.controller);
   type.file = spec.file;
-  set_path(tree, "controller.type", type, spec.file + ": controllers");
+  std::vector<Assignment> batch = {{"controller.type", type, spec.file + ": controllers"}};
   for (const auto& cs : spec.per_controller)
     if (cs.controller == run.controller)
       for (const auto& [k, v] : cs.set)
-        set_path(tree, k, v, spec.file + ": per_controller." + to_string(run.controller) + "." + k);
+        batch.push_back(
+            {k, v, spec.file + ": per_controller." + to_string(run.controller) + "." + k});
   const auto idx = grid_indices(spec, run.grid);
   for (size_t a = 0; a < spec.grid.size(); ++a)
-    set_path(tree, spec.grid[a].key, spec.grid[a].values[idx[a]],
-             spec.file + ": grid." + spec.grid[a].key);
+    batch.push_back(
+        {spec.grid[a].key, spec.grid[a].values[idx[a]], spec.file + ": grid." + spec.grid[a].key});
+  set_paths(tree, batch);
   Scenario s = scenario_from_tree(tree);
   s.seed = run.seed;
   s.name = sc.name;

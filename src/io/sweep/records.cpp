@@ -142,7 +142,9 @@ Parsed decode(const std::vector<std::string>& f, const SweepSpec& spec) {
   if (f[2] != std::to_string(run.seed))
     return bad("index or seed differ from this sweep's run " + run.id);
   if (f[3] != hex16(run_config_hash(spec, run)))
-    return bad("made with another configuration (the resolved scenario or seed changed)");
+    return bad(
+        "made with another configuration (the resolved scenario, the wind CSV's samples or the "
+        "seed changed)");
   RunRecord r;
   r.spec = run;
   r.status = f[4];
