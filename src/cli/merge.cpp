@@ -11,7 +11,9 @@
 #include <optional>
 #include <set>
 #include <sstream>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/interrupt.hpp"
@@ -129,26 +131,29 @@ int cmd_merge(const MergeOptions& o) {
                    "are not counted\n",
                    d.c_str());
   }
+  // The first 20 invalid records are reported once it is known that some record is valid.
   long rejected = 0;
   std::string first_problem;
+  std::vector<std::string> notes;
   const RecordSet runs = [&] {
     const ExitOnInterrupt scan("reading the shards' records");  // nothing written yet
     return RecordSet(o.dirs, spec, [&](const RejectedRun& x) {
       if (rejected == 0) first_problem = x.problem;
       if (rejected++ < 20)
-        std::fprintf(stderr, "merge: %s: invalid record, counted as missing: %s\n",
-                     x.id.empty() ? "(unknown run)" : x.id.c_str(), x.problem.c_str());
+        notes.push_back((x.id.empty() ? std::string("(unknown run)") : x.id) +
+                        ": invalid record, counted as missing: " + x.problem);
     });
   }();
-  if (rejected > 20)
-    std::fprintf(stderr, "merge: ... and %ld more invalid records, counted as missing\n",
-                 rejected - 20);
   // Records that are all rejected (made with another configuration, damaged) are no summary:
   // writing one would replace good summaries with empty ones.
   if (runs.size() == 0 && rejected > 0)
     throw ConfigError("merge: none of the " + std::to_string(rejected) +
                       " records found is valid for this sweep (first: " + first_problem +
                       "); the summaries in " + out + " are left unchanged");
+  for (const auto& n : notes) std::fprintf(stderr, "merge: %s\n", n.c_str());
+  if (rejected > 20)
+    std::fprintf(stderr, "merge: ... and %ld more invalid records, counted as missing\n",
+                 rejected - 20);
   const long missing = report_missing(spec, runs, o.dirs);
   // Never replace summaries of more runs with those of fewer: records that are no longer valid
   // (another code version, an edited input) must not silently empty good summaries.
