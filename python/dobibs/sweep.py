@@ -231,9 +231,14 @@ def read_csv(path, units=None):
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
         raise InputError(f"{path}:1: duplicate column {dup!r} (it appears more than once)")
+    if any("\x00" in name for name in header):
+        raise InputError(f"{path}:1: a NUL byte in the header")
     for lineno, r in zip(lines, body):
         if len(r) != len(header):
             raise InputError(f"{path}:{lineno}: expected {len(header)} fields, got {len(r)}")
+        for name, cell in zip(header, r):
+            if "\x00" in cell:  # the sweep never writes one; text after it would be lost
+                raise InputError(f"{path}:{lineno}: column {name!r}: a NUL byte in {cell!r}")
     cols = {name: _column(name, [r[i] for r in body], path, lines) for i, name in enumerate(header)}
     return Table(cols, units, path)
 
