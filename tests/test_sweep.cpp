@@ -2,6 +2,7 @@
 // and the summary statistics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -329,7 +330,12 @@ TEST(SweepResume, EveryByteFlipAndTruncationOfARecordIsRejectedAndRerun) {
   EXPECT_EQ(read_run_records({o.output_dir}, spec, &rejected).count(run.index), 0u);
   ASSERT_EQ(rejected.size(), 1u);
   EXPECT_EQ(rejected[0].id, run.id);  // its index and id still agree: named in the message
-  EXPECT_NE(rejected[0].problem.find("0-of-1.journal:3: checksum mismatch"), std::string::npos)
+  // The record's line: the runs finish in any order across the two workers.
+  const auto line =
+      1 + std::count(journal_text.begin(), journal_text.begin() + journal_text.find(good), '\n');
+  EXPECT_NE(
+      rejected[0].problem.find("0-of-1.journal:" + std::to_string(line) + ": checksum mismatch"),
+      std::string::npos)
       << rejected[0].problem;
   const auto again = run_sweep(spec, o);
   EXPECT_EQ(again.ran, 1);

@@ -1505,9 +1505,9 @@ def resume_cases():
          setup=edit_record(lambda ln: field(ln, 7, b"0.0001")), err=["s000", ("missing", "invalid", "checksum")],
          check=lambda d, r: [] if "0.0001" not in open(os.path.join(d, "o", "runs.csv")).read()
          else ["SILENT: merge used the edited RMSE"], timeout=30)
-    case("merge_keeps_summaries_of_more_runs[merge]", "resume", ["merge", "{d}/o"], rc=3,
+    case("merge_keeps_summaries_of_more_runs[merge]", "resume", ["merge", "{d}/o"], rc=2,
          may_change=["o/journal/"], setup=edit_session(lambda ln: resign(re.sub(rb"code_version=[^\t]*", b"code_version=x", ln))),
-         err=["existing summaries are kept"],
+         err=["none of the 4 records", "another code version", "left unchanged"],
          check=lambda d, r: [] if open(os.path.join(d, "o", "runs.csv")).read().count("\n") == 5
          else ["merge replaced the summaries of 4 runs"], timeout=30)
 

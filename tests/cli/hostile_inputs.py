@@ -213,7 +213,8 @@ def memory_cases():
     case("wind_csv_1e6_rows_ok[validate]", "memory", ["validate", "{d}/cfg.yaml"], rc=0,
          files={"cfg.yaml": wind_cfg(), "w.csv": lambda d: ("t,wn,we,wd\n" + "".join(
              f"{i * 0.001},1,2,3\n" for i in range(1000000))).encode()}, mem=1 << 30, timeout=30)
-    # A sweep listing one large scenario many times: bounded, and each file parsed once.
+    # A sweep listing one large scenario many times: each file parsed and held once (its runs
+    # share it), so 2000 listings of a 1 MB file stay far below 1 GiB.
     def big_sweep(d):
         with open(os.path.join(d, "big.yaml"), "w") as f:
             f.write(f"base: {H.SCENARIO}\nduration: 0.2\nmetrics: {{window_start: 0.1}}\n"
@@ -221,8 +222,26 @@ def memory_cases():
         with open(os.path.join(d, "sweep.yaml"), "w") as f:
             f.write("name: big\ncontrollers: [bs]\nseeds: 1\nscenarios:\n" +
                     "".join(f"  - {{name: s{i}, file: big.yaml}}\n" for i in range(2000)))
-    case("sweep_one_big_scenario_2000_times[validate]", "memory", ["validate", "{d}/sweep.yaml"],
-         setup=big_sweep, err=["sweep.yaml", "256 MiB"], mem=1 << 30, timeout=60)
+    case("sweep_one_big_scenario_2000_times[validate]", "memory", ["validate", "{d}/sweep.yaml"], rc=0,
+         setup=big_sweep, mem=1 << 30, timeout=60)
+    # Distinct files whose trees exceed 256 MiB in all are refused before all are held: 700
+    # hard links (distinct paths) to a full dump, in a directory 3000 characters deep (every node
+    # of a tree keeps its file's path: about 0.5 MiB per tree: the limit is hit near the 500th).
+    deep = "/".join(["x" * 250] * 12)
+    def many_scenarios(d):
+        r = H.execute([H.BIN, "dump-config", "--set", "duration=0.2", "--set", "metrics.window_start=0.1"], d,
+                      timeout=10)
+        top = os.path.join(d, deep)
+        os.makedirs(top)
+        with open(os.path.join(top, "s0.yaml"), "w") as f:
+            f.write(r.out)
+        for i in range(1, 700):
+            os.link(os.path.join(top, "s0.yaml"), os.path.join(top, f"s{i}.yaml"))
+        with open(os.path.join(top, "sweep.yaml"), "w") as f:
+            f.write("name: big\ncontrollers: [bs]\nseeds: 1\nscenarios:\n" +
+                    "".join(f"  - {{name: s{i}, file: s{i}.yaml}}\n" for i in range(700)))
+    case("sweep_distinct_scenarios_over_256MiB[validate]", "memory", ["validate", "{d}/" + deep + "/sweep.yaml"],
+         setup=many_scenarios, err=["sweep.yaml", "256 MiB"], mem=1 << 30, timeout=60)
     # limits.max_work: the take-off hover and the restarts count.
     sitl = "{repo}/configs/sitl/2019.yaml"
     case("work_takeoff_hover_600s[validate]", "memory",
@@ -506,7 +525,7 @@ def silent_cases():
     for sub, argv in (("sweep", ["sweep", "s/sweep.yaml", "-o", "o", "-q"]), ("merge", ["merge", "o"])):
         case(f"summary_h5_write_fails_keeps_all[{sub}]", "silent-results", argv, rc=4, files=wind_sweep,
              setup=H.chain(swept(edit=sub == "sweep"), snapshot_summaries), wrap=fsize(48 << 10),
-             err=["summary.h5"], err_prefix="", may_change=["o/runs/", "o/shards/"], allow_new=["o/"],
+             err=["summary.h5"], err_prefix="", may_change=["o/journal/", "o/shards/"], allow_new=["o/"],
              check=summaries_unchanged, timeout=90)
     # A trace run with a relative wind CSV: eval-controller takes its stored config from anywhere.
     case("eval_trace_of_wind_csv_run[eval-controller]", "silent-results",

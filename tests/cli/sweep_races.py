@@ -20,8 +20,9 @@ Silent wrong results:
     leaves the numbers the same, or the same file moved, re-runs nothing;
   - a sweep started by a relative path (from its directory) with a wind CSV, merged from
     elsewhere: every record is accepted and the summaries equal the sweep's own;
-  - a record that became invalid (another code version) never empties good summaries: merge
-    keeps them and exits 3.
+  - records that became invalid (another code version) or went missing never empty good
+    summaries: merge keeps them (exit 2 when every record it finds is invalid, 3 when fewer runs
+    than the existing summaries hold are valid).
 A file system without locks (fcntl locks failing with ENOLCK, as on NFS mounted `nolock`-less
 without lockd, or Lustre without -o flock; simulated with an LD_PRELOAD shim when a C compiler
 is there): the sweep warns and completes, stale temporary files are kept (no liveness check is
@@ -310,13 +311,24 @@ def merge_keeps_summaries(env):
     rc, _, _ = env.run("sweep", sweep, "-o", d, "-j", "2", "-q")
     before = {n: read(os.path.join(d, n)) for n in ("runs.csv", "summary.csv", "summary.md", "summary.h5")}
     j = os.path.join(d, "journal", "0-of-1.journal")
-    text = read(j).replace(b"code_version=", b"code_version=other-")  # checksums now fail
+    good = read(j)
+    # Every record invalid (another code version: checksums now fail): nothing is written.
     with open(j, "wb") as f:
-        f.write(text)
+        f.write(good.replace(b"code_version=", b"code_version=other-"))
+    rc, _, err = env.run("merge", d)
+    after = {n: read(os.path.join(d, n)) for n in before}
+    report(rc == 2 and "none of the" in err and "left unchanged" in err and after == before,
+           "merge with every record invalid: exit 2, the good summaries kept byte for byte",
+           f"exit {rc}: {err.strip()[-300:]}")
+    # Some records gone (the last run's entry cut out): fewer than the summaries hold, kept.
+    lines = good.splitlines(keepends=True)
+    last_run = max(i for i, ln in enumerate(lines) if ln.startswith(b"R\t"))
+    with open(j, "wb") as f:
+        f.write(b"".join(lines[:last_run] + lines[last_run + 1:]))
     rc, _, err = env.run("merge", d)
     after = {n: read(os.path.join(d, n)) for n in before}
     report(rc == 3 and "existing summaries are kept" in err and after == before,
-           "merge with every record invalid: exit 3, the good summaries kept byte for byte",
+           "merge with a record missing: exit 3, the good summaries kept byte for byte",
            f"exit {rc}: {err.strip()[-300:]}")
 
 
