@@ -124,7 +124,8 @@ add_library(dobibs_plugin
 target_link_libraries(dobibs_plugin PUBLIC dobibs_core PRIVATE ${CMAKE_DL_LIBS})
 target_compile_options(dobibs_plugin PRIVATE ${DOBIBS_WARNINGS})
 
-# I/O: YAML configs and HDF5 outputs.
+# I/O: YAML configs and HDF5 outputs; the sweep engine is every file in src/io/sweep/.
+file(GLOB DOBIBS_SWEEP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/io/sweep/*.cpp)
 add_library(dobibs_io
   src/io/config_tree.cpp
   src/io/yaml_parse.cpp
@@ -142,10 +143,7 @@ add_library(dobibs_io
   src/io/json.cpp
   src/io/trace_reader.cpp
   src/io/record_schema.cpp
-  src/io/sweep/plan.cpp
-  src/io/sweep/records.cpp
-  src/io/sweep/runner.cpp
-  src/io/sweep/summary.cpp)
+  ${DOBIBS_SWEEP_SOURCES})
 target_link_libraries(dobibs_io PUBLIC dobibs_sim dobibs_plugin nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(dobibs_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(dobibs_io PRIVATE ${HDF5_C_DEFINITIONS})

@@ -49,7 +49,7 @@ def require_regular_file(path, expected):
 # script's output never takes one of these names there, nor goes under these directories.
 SWEEP_FILES = ("sweep.origin", "sweep.sbatch", "sweep.lock", "runs.csv", "summary.csv",
                "summary.md", "summary.h5")
-SWEEP_DIRS = ("runs", "traces", "shards", "slurm")
+SWEEP_DIRS = ("journal", "runs", "traces", "shards", "slurm")
 
 
 def _sweep_owned(path):

@@ -1,4 +1,5 @@
-"""A sweep's outputs: runs.csv, summary.csv and summary.h5 (`dobibs-sweep-summary`)."""
+"""A sweep's outputs: runs.csv, summary.csv and summary.h5 (`dobibs-sweep-summary`, format
+versions 1 and 2), and the run records of its journals (docs/sweep-directory.md)."""
 
 import csv
 import math
@@ -11,19 +12,39 @@ from ._common import (InputError, attr, attrs_dict, decode, h5py_module, open_h5
 from .trace import load_trace
 
 SUMMARY_FORMAT = "dobibs-sweep-summary"
+SUMMARY_VERSIONS = (1, 2)
+JOURNAL_MAGIC = b"dobibs-sweep-journal 1"
 # Columns holding text, and columns holding counts or indices (read as integers).
 STRING_COLUMNS = {"id", "scenario", "grid_label", "controller", "status", "reason"}
 INTEGER_COLUMNS = {"index", "grid", "seed_index", "seed", "n", "failed", "samples", "steps",
                    "rhs_evals", "error_test_failures", "nonlinear_convergence_failures",
                    "restarts", "ticks", "ref_pairs", "grid_pairs"}
+# Columns that are numbers (NaN allowed, written "nan"): a cell that is not one is an error.
+FLOAT_COLUMNS = {"t_end", "rmse", "rmse_x", "rmse_y", "rmse_z", "max_error", "thrust_rms",
+                 "torque_rms", "saturation_fraction", "rmse_mean", "rmse_std", "rmse_ci95",
+                 "max_error_mean", "saturation_mean", "thrust_rms_mean", "torque_rms_mean",
+                 "ref_diff_mean", "ref_diff_ci95", "ref_diff_p", "ref_diff_p_holm",
+                 "grid_diff_mean", "grid_diff_ci95", "grid_diff_p", "grid_diff_p_holm"}
+# Integer columns that cannot be negative (a seed is an unsigned 64-bit integer).
+UNSIGNED_COLUMNS = {"seed"}
+INT64_MAX = 2 ** 63 - 1
+UINT64_MAX = 2 ** 64 - 1
+
+
+class ColumnError(InputError, KeyError):
+    """A column the table does not have (also a KeyError, as for a dict)."""
+
+    def __str__(self):  # KeyError would quote the message
+        return InputError.__str__(self)
+
+
+class RowError(InputError, IndexError):
+    """A row number out of range (also an IndexError, as for a list)."""
 
 
 def _np():
     import numpy as np  # noqa: PLC0415
     return np
-
-
-_UINT64_MAX = (1 << 64) - 1
 
 
 def _cell(where, name, i, lines):
@@ -33,55 +54,77 @@ def _cell(where, name, i, lines):
 
 
 def _integers(name, values, where, lines=None):
-    """A column of counts, indices or seeds (str or float) as int64, or uint64 when a value needs
-    it (seeds): each in [0, 2^64 - 1] (a negative one is refused, never wrapped)."""
+    """A column of counts, indices or seeds (str or number) as int64, or uint64 when a value needs
+    it (seeds): each in [0, 2^64 - 1] (a negative one is refused, never wrapped); InputError
+    naming the file, row and column for anything else (a fraction, text, a value beyond 64 bits)."""
     np = _np()
     out = []
     for i, v in enumerate(values):
         if isinstance(v, str):
-            ok = re.fullmatch(r"\d+", v.strip()) is not None
-            n = int(v) if ok else None
+            t = v.strip()
+            ok = re.fullmatch(r"-?\d+", t) is not None
+            n = int(t) if ok else None
+        elif isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and float(v).is_integer():
+            ok, n = True, int(v)
         else:
-            ok = isinstance(v, (int, float)) and math.isfinite(v) and float(v).is_integer()
-            n = int(v) if ok else None
-        if not ok or n < 0 or n > _UINT64_MAX:
-            raise InputError(f"{_cell(where, name, i, lines)}: expected an integer in "
+            ok, n = False, None
+        if not ok:
+            raise InputError(f"{_cell(where, name, i, lines)}: expected an integer in [0, 2^64 - 1] "
+                             f"(a count, index or seed), got {v!r}")
+        if n < 0:
+            raise InputError(f"{_cell(where, name, i, lines)}: expected a non-negative integer in "
                              f"[0, 2^64 - 1] (a count, index or seed), got {v!r}")
+        if n > UINT64_MAX:
+            raise InputError(f"{_cell(where, name, i, lines)}: {v!r} does not fit in 64 bits "
+                             "(expected an integer in [0, 2^64 - 1])")
         out.append(n)
-    dtype = np.uint64 if out and max(out) > np.iinfo(np.int64).max else np.int64
+    dtype = np.uint64 if out and max(out) > INT64_MAX else np.int64
     return np.array(out, dtype=dtype)
 
 
 def _number(v):
     """A float from a cell: "" is NaN (no value), "nan"/"inf" as written; None when not a number."""
-    if isinstance(v, (int, float)) and not isinstance(v, bool):
-        return float(v)
-    if not isinstance(v, str):
+    if isinstance(v, bool):
         return None
-    t = v.strip()
-    if t == "":
-        return math.nan
+    if isinstance(v, str):
+        t = v.strip()
+        if t == "":
+            return math.nan
+        v = t
     try:
-        return float(t)
-    except ValueError:
+        return float(v)
+    except (TypeError, ValueError, OverflowError):
         return None
+
+
+def _floats(name, values, where, lines=None):
+    """A column of numbers ("" and "nan" are NaN); InputError at the first cell that is not one."""
+    np = _np()
+    out = np.empty(len(values), dtype=float)
+    for i, v in enumerate(values):
+        x = _number(v)
+        if x is None:
+            raise InputError(f"{_cell(where, name, i, lines)}: expected a number, got {v!r}")
+        out[i] = x
+    return out
 
 
 def _column(name, values, where, lines=None):
     """One column as a numpy array: str (object), integer or float by the column's name. A cell
-    that does not fit its column is an InputError naming the file, line (or row) and column."""
+    that does not fit its column is an InputError naming the file, line (or row) and column. A
+    column the reader does not know (a grid value) is float when every cell is a number, text
+    otherwise (a grid axis of strings or mappings)."""
     np = _np()
     if name in STRING_COLUMNS:
         return np.array([decode(v) for v in values], dtype=object)
     if name in INTEGER_COLUMNS:
         return _integers(name, values, where, lines)
-    out = []
-    for i, v in enumerate(values):
-        x = _number(v)
-        if x is None:
-            raise InputError(f"{_cell(where, name, i, lines)}: expected a number, got {v!r}")
-        out.append(x)
-    return np.array(out, dtype=float)
+    if name in FLOAT_COLUMNS:
+        return _floats(name, values, where, lines)
+    try:
+        return _floats(name, values, where, lines)
+    except InputError:
+        return np.array([decode(v) for v in values], dtype=object)
 
 
 class Table:
@@ -109,7 +152,7 @@ class Table:
     def __getitem__(self, key):
         if isinstance(key, str):
             if key not in self.columns:
-                raise KeyError(f"{self.source}: no column {key!r} (have: {', '.join(self.columns)})")
+                raise ColumnError(f"{self.source}: no column {key!r} (have: {', '.join(self.columns)})")
             return self.columns[key]
         return self.row(key)
 
@@ -124,14 +167,28 @@ class Table:
 
     def row(self, i):
         """Row i as {column: str | int | float}."""
+        if isinstance(i, bool) or not isinstance(i, int) and not hasattr(i, "__index__"):
+            raise RowError(f"{self.source}: a row number is an integer, got {i!r}")
+        if not -self._n <= int(i) < self._n:
+            raise RowError(f"{self.source}: no row {i} (the table has {self._n})")
         return {k: (v[i] if v.dtype == object else v[i].item()) for k, v in self.columns.items()}
+
+    def grid_keys(self):
+        """The grid-value columns (between grid_label and controller): one per grid key, or
+        key[i] per component of a list-valued key. [] for summaries of format version 1."""
+        names = list(self.columns)
+        if "grid_label" not in names or "controller" not in names:
+            return []
+        return names[names.index("grid_label") + 1:names.index("controller")]
 
     def where(self, **equal):
         """The rows whose columns equal the given values, e.g. where(scenario="paper", grid=0)."""
         np = _np()
         keep = np.ones(self._n, dtype=bool)
         for k, want in equal.items():
-            keep &= np.asarray(self[k] == want, dtype=bool)
+            col = self[k]
+            keep &= np.array([x == want for x in col], dtype=bool) if col.dtype == object \
+                else np.asarray(col == want, dtype=bool)
         return Table({k: v[keep] for k, v in self.columns.items()}, self.units, self.source)
 
     def to_records(self):
@@ -156,7 +213,12 @@ def read_csv(path, units=None):
     require_regular_file(path, "a CSV table written by the sweep")
     try:
         with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
+            reader = csv.reader(fh)
+            rows, lines = [], []
+            for r in reader:
+                if r:
+                    rows.append(r)
+                    lines.append(reader.line_num)
     except OSError as e:
         raise InputError(f"{path}: cannot be read ({e.strerror or e})") from e
     except UnicodeDecodeError as e:
@@ -165,16 +227,19 @@ def read_csv(path, units=None):
         raise InputError(f"{path}: not a CSV table ({e})") from e
     if not rows:
         raise InputError(f"{path}: empty file, expected a CSV header")
-    header = rows[0]
-    numbered = [(n, r) for n, r in enumerate(rows[1:], start=2) if r]
-    for lineno, r in numbered:
-        if len(r) != len(header):
-            raise InputError(f"{path}:{lineno}: expected {len(header)} fields, got {len(r)}")
+    header, body, lines = rows[0], rows[1:], lines[1:]
     if len(set(header)) != len(header):
         dup = next(h for h in header if header.count(h) > 1)
-        raise InputError(f"{path}:1: column {dup!r} appears more than once")
-    lines = [n for n, _ in numbered]
-    cols = {name: _column(name, [r[i] for _, r in numbered], path, lines) for i, name in enumerate(header)}
+        raise InputError(f"{path}:1: duplicate column {dup!r} (it appears more than once)")
+    if any("\x00" in name for name in header):
+        raise InputError(f"{path}:1: a NUL byte in the header")
+    for lineno, r in zip(lines, body):
+        if len(r) != len(header):
+            raise InputError(f"{path}:{lineno}: expected {len(header)} fields, got {len(r)}")
+        for name, cell in zip(header, r):
+            if "\x00" in cell:  # the sweep never writes one; text after it would be lost
+                raise InputError(f"{path}:{lineno}: column {name!r}: a NUL byte in {cell!r}")
+    cols = {name: _column(name, [r[i] for r in body], path, lines) for i, name in enumerate(header)}
     return Table(cols, units, path)
 
 
@@ -183,17 +248,36 @@ def read_summary_h5(path):
     h5py = h5py_module()
     with open_h5(path, SUMMARY_FORMAT) as f:
         attrs = attrs_dict(f)
+        version = attrs.get("format_version")
+        if version not in SUMMARY_VERSIONS:
+            raise InputError(f"{path}: format_version {version!r}; this reader knows "
+                             f"{', '.join(map(str, SUMMARY_VERSIONS))}")
         tables = {}
         for group, g in f.items():
             if not isinstance(g, h5py.Group):
                 continue
             cols, units = {}, {}
-            for name, ds in g.items():
-                raw = ds[()]
-                cols[name] = _column(name, [decode(v) for v in raw] if raw.dtype.kind in "OS" else raw.tolist(),
-                                     f"{path}: /{group}")
+            # The table's column order (format 2 keeps it in the group's `columns` attribute;
+            # HDF5 itself lists the datasets by name).
+            order = attr(g, "columns")
+            order = list(order) if isinstance(order, list) and set(order) == set(g.keys()) else list(g.keys())
+            for name in order:
+                ds = g[name]
+                where = f"{path}: /{group}/{name}"
+                if not isinstance(ds, h5py.Dataset) or ds.ndim != 1:
+                    raise InputError(f"{where}: expected a 1-D dataset (a table column)")
+                try:
+                    raw = ds[()]
+                except (OSError, TypeError, ValueError) as e:
+                    raise InputError(f"{where}: cannot be read ({e})") from e
+                values = [decode(v) for v in raw] if raw.dtype.kind in "OSU" else raw.tolist()
+                cols[name] = _column(name, values, f"{path}: /{group}")
                 units[name] = attr(ds, "units", "")
-            tables[group] = Table(cols, units, f"{path}: /{group}")
+            try:
+                tables[group] = Table(cols, units, f"{path}: /{group}")
+            except InputError as e:
+                lengths = {n: len(c) for n, c in cols.items()}
+                raise InputError(f"{e} ({lengths})") from None
     return attrs, tables
 
 
@@ -318,6 +402,123 @@ class Sweep:
 def load_sweep(sweep_dir):
     """Read a sweep's output directory into a `Sweep`."""
     return Sweep(sweep_dir)
+
+
+# --- the journals ---------------------------------------------------------------------------
+
+def _fnv1a(data):
+    h = 0xcbf29ce484222325
+    for byte in data:
+        h = ((h ^ byte) * 0x100000001b3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def _unescape(field):
+    out, i = [], 0
+    while i < len(field):
+        c = field[i]
+        if c == "\\" and i + 1 < len(field):
+            n = field[i + 1]
+            out.append({"t": "\t", "n": "\n", "r": "\r"}.get(n, n))
+            i += 2
+        else:
+            out.append(c)
+            i += 1
+    return "".join(out)
+
+
+def _read_entries(fh, path, records, problems, fields_box):
+    """The entries of an open journal after its first line (see read_journals)."""
+    session = None
+    for no, raw in enumerate(fh, start=2):
+        if not raw.endswith(b"\n"):
+            break  # the torn last line of a killed process
+        line = raw[:-1]
+        body, _, sum_hex = line.rpartition(b"\t")
+        if sum_hex != b"%016x" % _fnv1a(body):
+            if problems is not None:
+                problems.append(f"{path}:{no}: checksum mismatch (damaged or edited)")
+            continue
+        try:
+            parts = [_unescape(p) for p in body.decode("utf-8").split("\t")]
+        except UnicodeDecodeError:
+            if problems is not None:
+                problems.append(f"{path}:{no}: not UTF-8")
+            continue
+        kind, f = parts[0], parts[1:]
+        if kind == "S":
+            session = dict(p.split("=", 1) for p in f if "=" in p)
+            if session.get("format") != "1":
+                raise InputError(f"{path}:{no}: a session of journal format "
+                                 f"{session.get('format')!r}; this reader knows 1")
+            continue
+        if kind != "R":
+            continue
+        if session is None or "fields" not in session:
+            if problems is not None:
+                problems.append(f"{path}:{no}: a record before any session header")
+            continue
+        names_ = session["fields"].split(",")
+        if len(f) != len(names_):
+            if problems is not None:
+                problems.append(f"{path}:{no}: {len(f)} fields, the session lists {len(names_)}")
+            continue
+        if fields_box[0] is None:
+            fields_box[0] = names_
+        elif names_ != fields_box[0]:
+            raise InputError(f"{path}:{no}: a session with other record fields than the "
+                             "journals before it (two code versions); merge them with dobibs-sim")
+        row = dict(zip(names_, f))
+        try:
+            index = int(row["index"])
+        except (KeyError, ValueError):
+            if problems is not None:
+                problems.append(f"{path}:{no}: no run index")
+            continue
+        row["code_version"] = session.get("code_version", "")
+        row["shard"] = session.get("shard", "")
+        records.setdefault(index, (row, f"{path}:{no}"))
+
+
+def read_journals(sweep_dir, problems=None):
+    """The run records of a sweep directory's journals (DIR/journal/*.journal,
+    docs/sweep-directory.md) as a `Table`, one row per run in index order: the first record of
+    each run whose line is whole and whose checksum holds. Torn last lines (a process killed while
+    appending) are skipped; other bad lines are skipped too and, when `problems` is a list,
+    described in it ("FILE:LINE: why"). The columns are an R entry's fields plus `code_version`
+    and `shard` of its session. This reader cannot check configuration hashes (they need the
+    resolved scenarios): `dobibs-sim merge` does, and its runs.csv is the checked table."""
+    jdir = os.path.join(str(sweep_dir), "journal")
+    if not os.path.isdir(jdir):
+        raise InputError(f"{jdir}: no such directory (is {sweep_dir} a sweep output directory "
+                         "of dobibs-sim with journals?)")
+    names = sorted(n for n in os.listdir(jdir) if n.endswith(".journal") and not n.startswith("."))
+    records, fields = {}, None
+    for name in names:
+        path = os.path.join(jdir, name)
+        try:
+            fh = open(path, "rb")
+        except OSError as e:
+            raise InputError(f"{path}: cannot be read ({e.strerror or e})") from e
+        with fh:
+            first = fh.readline()
+            if not first:
+                continue  # created, nothing written yet
+            if first.rstrip(b"\n") != JOURNAL_MAGIC or not first.endswith(b"\n"):
+                raise InputError(f"{path}:1: not a sweep journal (expected {JOURNAL_MAGIC.decode()!r})")
+            box = [fields]
+            _read_entries(fh, path, records, problems, box)
+            fields = box[0]
+    order = sorted(records)
+    cols = {}
+    for name in (fields or []) + ["code_version", "shard"]:
+        values = [records[i][0][name] for i in order]
+        if name in ("config_hash", "code_version", "shard"):
+            np = _np()
+            cols[name] = np.array(values, dtype=object)
+        else:
+            cols[name] = _column(name, values, jdir)
+    return Table(cols, {}, jdir)
 
 
 # --- grid labels ---------------------------------------------------------------------------

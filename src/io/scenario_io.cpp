@@ -10,6 +10,7 @@
 
 #include "dobibs/io/config.hpp"
 #include "scenario_schema.hpp"
+#include "schema_digest.hpp"
 
 namespace dobibs {
 
@@ -200,6 +201,14 @@ std::string dump_scenario(const Scenario& in) {
   w.flush();
   e << YAML::EndMap;
   return std::string(e.c_str()) + "\n";
+}
+
+std::uint64_t scenario_digest(const Scenario& in) {
+  Scenario s = in;
+  Digest d;
+  visit_scenario(d, s);
+  if (s.sitl.enabled) d.section("sitl", s.sitl);
+  return d.value();
 }
 
 }  // namespace dobibs
