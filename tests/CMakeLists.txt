@@ -43,7 +43,7 @@ add_test(NAME cli_eval_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DI
          $<TARGET_FILE:dobibs-sim>)
 # eval-controller --trace/--times and --columns for every registered law, against the trace.
 add_test(NAME cli_eval_controller_trace COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller_trace.py
-         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR} $<TARGET_FILE:plugin_pd>)
 # Faults: SIGKILL/SIGINT/SIGTERM at many points of a real sweep and run, then resume; a full and
 # a read-only disk (tmpfs mounts; skipped where mounting is not permitted).
 add_test(NAME cli_kill_resume COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/kill_resume.py

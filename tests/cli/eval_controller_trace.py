@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """`dobibs-sim eval-controller --trace/--times` and `--columns`, for every registered law.
 
-usage: eval_controller_trace.py DOBIBS_SIM_BINARY REPO_ROOT
+usage: eval_controller_trace.py DOBIBS_SIM_BINARY REPO_ROOT PLUGIN_LIBRARY
+
+(PLUGIN_LIBRARY: the library `controller.type: plugin` flies, the example PD plug-in.)
 
 For each law of the registry (as `dobibs-sim --help` lists it), flies 3 s of the paper's
 scenario with continuous control and exact sensors (so the law sees the trace's own states),
@@ -63,7 +65,7 @@ def listed_columns(binary, config_args):
 
 
 def main():
-    binary, repo = sys.argv[1], sys.argv[2]
+    binary, repo, plugin_library = sys.argv[1], sys.argv[2], sys.argv[3]
     passed = failed = 0
 
     def check(ok, what):
@@ -72,22 +74,25 @@ def main():
         passed += bool(ok)
         failed += not ok
 
-    # `plugin` needs a library: eval-controller on a plug-in's trace is run by docs/plugins.md's
-    # test (tests/cli/plugins_doc.py) with the example plug-in.
-    names = [n for n in laws(binary) if n != "plugin"]
-    check(len(names) >= 5 and "dob_ibs" in names and "se3" in names, f"registered laws: {names}")
+    names = laws(binary)
+    check(len(names) >= 6 and "dob_ibs" in names and "se3" in names and "plugin" in names,
+          f"registered laws: {names}")
     with tempfile.TemporaryDirectory() as tmp:
         for law in names:
             trace = os.path.join(tmp, f"{law}.h5")
-            sets = sum((["--set", s] for s in EXACT + [f"controller.type={law}", "duration=3",
-                                                        "metrics.window_start=1"]), [])
+            # A plug-in law flies the library it is bound to (its path goes into the trace's
+            # config, which is what eval-controller --trace loads it from).
+            law_sets = [f"controller.type={law}"] + (
+                [f"controller.plugin.library={plugin_library}"] if law == "plugin" else [])
+            sets = sum((["--set", s] for s in EXACT + law_sets + ["duration=3",
+                                                                  "metrics.window_start=1"]), [])
             r = run([binary, "run", os.path.join(repo, "configs/paper/scenario.yaml"), "-o", trace, "-q"] + sets)
             if r.returncode == 2 and "controller.mode" in r.stderr:
                 # A discrete (next-state) law runs only sampled: its trace holds the state after
                 # each tick, not the one the held command came from, so the equality below does
                 # not apply. Check that --trace evaluates it and that the columns are listed.
-                sampled = sum((["--set", s] for s in EXACT[1:] + [f"controller.type={law}", "duration=3",
-                                                                  "metrics.window_start=1"]), [])
+                sampled = sum((["--set", s] for s in EXACT[1:] + law_sets + ["duration=3",
+                                                                             "metrics.window_start=1"]), [])
                 r = run([binary, "run", os.path.join(repo, "configs/paper/scenario.yaml"), "-o", trace, "-q"] + sampled)
                 out = os.path.join(tmp, f"{law}.csv")
                 e = run([binary, "eval-controller", "--trace", trace, "--times", ",".join(map(repr, TIMES)), "-o", out])
