@@ -220,12 +220,28 @@ def execute(argv, cwd, env=None, timeout=DEFAULT_TIMEOUT_S, mem=DEFAULT_AS, sig=
     return r
 
 
+# A signal case whose trigger is an event (a file appearing) may find the command finished before
+# the poller saw the event on a loaded machine: that attempt tested nothing, so it is run again
+# in a fresh sandbox, up to this many times, before "the signal was never sent" is a failure.
+SIGNAL_EVENT_ATTEMPTS = 4
+
+
 def run_case(c):
     """A list of problems (empty: the case passed)."""
     if c.skip:
         why = c.skip()
         if why:
             return None, why
+    for attempt in range(1, SIGNAL_EVENT_ATTEMPTS + 1):
+        problems, skip, missed = run_case_once(c)
+        if not (missed and callable(c.trigger)):
+            return problems, skip
+    problems.append(f"(the signal's event was missed in all {SIGNAL_EVENT_ATTEMPTS} attempts)")
+    return problems, skip
+
+
+def run_case_once(c):
+    """(problems, None, whether a signal was due but never sent) of one attempt."""
     d = tempfile.mkdtemp(prefix="dobibs-hostile-")
     try:
         os.chmod(d, 0o777)
@@ -288,7 +304,7 @@ def run_case(c):
             if r.after_sig is not None:
                 took += f", {r.after_sig:.2f} s after the signal"
             problems.append(f"[{took}] stderr: {r.err.strip()[:300]!r}")
-        return problems, None
+        return problems, None, c.sig is not None and r.sig_sent is None and not r.hang
     finally:
         subprocess.run(["chmod", "-R", "u+rwX", d], capture_output=True)
         shutil.rmtree(d, ignore_errors=True)
@@ -759,7 +775,8 @@ def signal_cases():
         # SIGTERM/SIGINT while run writes its HDF5 trace (the temporary file exists).
         case(f"h5_write_{sn}[run]", "signals",
              ["run", "{d}/cfg.yaml", "-o", "{d}/out/x.h5", "-q"],
-             files={"cfg.yaml": "base: {scenario}\nduration: 10\nmetrics: {window_start: 5}\noutput: {rate: 10000}\n"},
+             files={"cfg.yaml": "base: {scenario}\nduration: 20\nmetrics: {window_start: 5}\n"
+                                "output: {rate: 10000, reference_derivatives: true}\n"},
              setup=mkdir("out"), sig=sig, trigger=file_appears(r"^out/\.x\.h5\.tmp\."), rc=130,
              timeout=60, allow_new=["out"], check=no_final("out/x.h5", allow_interrupted=False))
         # An interrupted run must keep the previous complete trace of the same name.
