@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <csignal>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -16,6 +17,7 @@
 
 #include "dobibs/cli/commands.hpp"
 #include "dobibs/core/controller.hpp"
+#include "dobibs/core/interrupt.hpp"
 #include "dobibs/core/version.hpp"
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
@@ -42,6 +44,51 @@ Scenario load(const std::string& kind, const std::string& value,
   for (const auto& o : overrides) apply_override(tree, o);
   return scenario_from_tree(tree);
 }
+
+/// Ctrl-C in a long call. Python's SIGINT handler only sets a flag that Python code checks, and
+/// no Python code runs while C++ works without the GIL, so a run, sweep, verify or eval would
+/// finish before the interrupt is seen. While one of these is alive on the main thread, SIGINT
+/// sets the core's interrupt flag instead (what the CLI's handler does): the call stops at its
+/// next poll, within about a second, as the CLI does (a sweep keeps its completed runs, a
+/// half-written file is removed), and raises KeyboardInterrupt. Python's handler is put back
+/// before the call returns. Off the main thread nothing is installed (Python delivers signals to
+/// the main thread).
+class SigintToCore {
+ public:
+  SigintToCore() {
+    interrupt_flag().store(false);
+    const py::module_ threading = py::module_::import("threading");
+    if (!threading.attr("current_thread")().is(threading.attr("main_thread")())) return;
+    struct sigaction sa {};
+    sa.sa_handler = [](int) { interrupt_flag().store(true, std::memory_order_relaxed); };
+    sigemptyset(&sa.sa_mask);
+    installed_ = sigaction(SIGINT, &sa, &previous_) == 0;
+  }
+  ~SigintToCore() {
+    restore();
+    interrupt_flag().store(false);
+  }
+  SigintToCore(const SigintToCore&) = delete;
+  SigintToCore& operator=(const SigintToCore&) = delete;
+
+  /// Puts Python's handler back; raises KeyboardInterrupt if a SIGINT came meanwhile (also
+  /// when the work finished before its next poll: the user asked to stop).
+  void finish() {
+    restore();
+    if (interrupt_flag().exchange(false)) {
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+      throw py::error_already_set();
+    }
+  }
+
+ private:
+  void restore() {
+    if (installed_) sigaction(SIGINT, &previous_, nullptr);
+    installed_ = false;
+  }
+  struct sigaction previous_ {};
+  bool installed_ = false;
+};
 
 /// Raises dobibs.ControllerError (python/dobibs/controller.py) with `message`.
 [[noreturn]] void raise_controller_error(const std::string& message) {
@@ -102,6 +149,7 @@ py::dict trace_dict(const TraceFileInfo& info, const RunResult& r, const TraceBu
 py::dict run(const std::string& kind, const std::string& value,
              const std::vector<std::string>& overrides, std::optional<std::uint64_t> seed,
              const py::object& controller, const std::string& out) {
+  SigintToCore sigint;
   Scenario s = load(kind, value, overrides);
   if (seed) s.seed = *seed;
   if (!out.empty()) {
@@ -160,14 +208,12 @@ py::dict run(const std::string& kind, const std::string& value,
   }
   factory = nullptr;
   if (!error->message.empty()) raise_controller_error(error->message);
-  if (r.status == RunStatus::kInterrupted) {
-    PyErr_SetNone(PyExc_KeyboardInterrupt);
-    throw py::error_already_set();
-  }
+  if (r.status == RunStatus::kInterrupted) sigint.finish();
   if (!out.empty()) {
     py::gil_scoped_release release;
     write_trace_h5(out, info, r, buf);
   }
+  sigint.finish();
   return trace_dict(info, r, buf);
 }
 
@@ -187,6 +233,7 @@ py::dict validate(const std::string& kind, const std::string& value,
 
 py::dict verify(const std::string& kind, const std::string& value,
                 const std::vector<std::string>& overrides, std::optional<double> duration) {
+  SigintToCore sigint;
   std::optional<Scenario> loaded;
   if (kind != "bundled") loaded = load(kind, value, overrides);
   const Scenario s = verify_setting(loaded ? &*loaded : nullptr, overrides, duration);
@@ -195,6 +242,7 @@ py::dict verify(const std::string& kind, const std::string& value,
     py::gil_scoped_release release;
     reports = verify_error_dynamics(s);
   }
+  sigint.finish();
   py::list rows;
   for (const auto& r : reports) {
     py::dict d;
@@ -230,8 +278,14 @@ int eval_controller(const std::string& config, const std::vector<std::string>& o
   o.input = input;
   o.output = output;
   o.format = "csv";
-  py::gil_scoped_release release;
-  return cmd_eval_controller(o);
+  SigintToCore sigint;
+  int rc = 0;
+  {
+    py::gil_scoped_release release;
+    rc = cmd_eval_controller(o);
+  }
+  sigint.finish();
+  return rc;
 }
 
 /// `dobibs-sim sweep PATH -o OUT -j JOBS -q` on the CLI's own function, without the GIL.
@@ -243,8 +297,14 @@ int sweep(const std::string& path, const std::vector<std::string>& overrides, in
   o.jobs = jobs;
   o.output = out;
   o.quiet = true;
-  py::gil_scoped_release release;
-  return cmd_sweep(o, nullptr);
+  SigintToCore sigint;
+  int rc = 0;
+  {
+    py::gil_scoped_release release;
+    rc = cmd_sweep(o, nullptr);
+  }
+  sigint.finish();
+  return rc;
 }
 
 }  // namespace
@@ -257,6 +317,14 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "dobibs-sim's core in process (use the dobibs package's functions, not this module)";
   py::register_exception<ConfigError>(m, "ConfigError", PyExc_ValueError);
   py::register_exception<OutputError>(m, "OutputError", PyExc_OSError);
+  // Stopped by Ctrl-C where the core polls (config loading, an HDF5 write): KeyboardInterrupt.
+  py::register_exception_translator([](std::exception_ptr p) {
+    try {
+      if (p) std::rethrow_exception(p);
+    } catch (const Interrupted&) {
+      PyErr_SetNone(PyExc_KeyboardInterrupt);
+    }
+  });
   m.def("version", [] { return std::string(version_string()); });
   m.def("run", &run, py::arg("kind"), py::arg("value"), py::arg("overrides"), py::arg("seed"),
         py::arg("controller"), py::arg("out"));

@@ -345,6 +345,68 @@ grid:
         tr = dobibs.run(os.path.join(paper, "dob_ibs.yaml"), set={"duration": 10, "metrics.window_start": 0.5}, controller=Off())
         assert tr.status in ("ground", "diverged", "tilt_limit"), tr.status
 
+    @check("Ctrl-C (SIGINT) stops a long dobibs.run, a Python law's run and dobibs.sweep within "
+           "1.5 s: KeyboardInterrupt, then Python's own handler is back and the next call runs")
+    def _():
+        spec = os.path.join(work, "long_sweep.yaml")
+        with open(spec, "w", encoding="utf-8") as fh:
+            fh.write(f"""name: long
+controllers: [dob_ibs]
+scenarios:
+  - {{name: paper, file: {os.path.join(paper, "scenario.yaml")}}}
+seeds: 2000
+traces: none
+""")
+        child = os.path.join(work, "interrupt_child.py")
+        with open(child, "w", encoding="utf-8") as fh:
+            fh.write(f"""import sys, time
+sys.dont_write_bytecode = True
+sys.path[:0] = [{os.path.join(repo, "python")!r}, {os.path.dirname(os.path.abspath(__file__))!r}]
+import dobibs
+from python_core import pd_law
+long = {{"duration": 3000, "limits.max_work": 1e12}}
+calls = [("run", lambda: dobibs.run(None, set=long)),
+         ("python_law", lambda: dobibs.run(None, set=long, controller=pd_law(dobibs)())),
+         ("sweep", lambda: dobibs.sweep({spec!r}, jobs=1, out={os.path.join(work, "long_out")!r}))]
+for name, call in calls:
+    print("go", name, flush=True)
+    t0 = time.monotonic()
+    try:
+        call()
+        print("finished", name, flush=True)
+    except KeyboardInterrupt:
+        print("stopped", name, round(time.monotonic() - t0, 3), flush=True)
+print("after", dobibs.run(None, set={{"duration": 1, "metrics.window_start": 0.5}}).status, flush=True)
+print("go sleep", flush=True)
+try:
+    time.sleep(30)
+    print("finished sleep", flush=True)
+except KeyboardInterrupt:
+    print("stopped sleep", flush=True)
+""")
+        p = subprocess.Popen([sys.executable, child], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+        lines, sent = [], {}
+        import time as _time  # noqa: PLC0415
+        for line in p.stdout:
+            lines.append(line.split())
+            if lines[-1][0] == "go":
+                _time.sleep(1.0)
+                sent[lines[-1][1]] = _time.monotonic()
+                p.send_signal(subprocess.signal.SIGINT)
+            elif lines[-1][0] == "stopped":
+                lines[-1].append(_time.monotonic() - sent[lines[-1][1]])
+        err = p.stderr.read()
+        assert p.wait(60) == 0, err
+        stopped = {w[1]: w for w in lines if w[0] == "stopped"}
+        for name in ("run", "python_law", "sweep", "sleep"):
+            assert name in stopped, (name, lines, err)
+        for name in ("run", "python_law", "sweep"):
+            assert stopped[name][3] < 1.5, (name, "stopped", stopped[name][3], "s after the signal")
+        assert ["after", "ok"] in lines, lines
+        journal = os.path.join(work, "long_out", "journal")
+        assert os.path.isdir(journal) and os.listdir(journal), "the interrupted sweep kept no records"
+
 
 if __name__ == "__main__":
     sys.exit(main())
