@@ -157,6 +157,7 @@ add_library(dobibs_cli
   src/cli/sweep.cpp
   src/cli/sweep_dir.cpp
   src/cli/sweep_slurm.cpp
+  src/cli/plan_calibration.cpp
   src/cli/slurm_script.cpp
   src/cli/merge.cpp
   src/cli/check_controller.cpp)
