@@ -41,6 +41,9 @@ add_test(NAME cli_controller_channels COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURC
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_eval_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller.py
          $<TARGET_FILE:dobibs-sim>)
+# The SITL replica's Table 1 (configs/sitl/table1.yaml): ordering with separated CIs, ratios.
+add_test(NAME cli_sitl_table1 COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_table1.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 # eval-controller --trace/--times and --columns for every registered law, against the trace.
 add_test(NAME cli_eval_controller_trace COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller_trace.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR} $<TARGET_FILE:plugin_pd>)
