@@ -52,6 +52,9 @@ add_library(dobibs_core
   src/core/controller_registry.cpp
   ${DOBIBS_CONTROLLER_SOURCES}
   src/core/plant.cpp
+  src/core/mixer.cpp
+  src/core/vehicle.cpp
+  src/core/allocation.cpp
   src/core/wind.cpp
   src/core/turbulence.cpp
   src/core/gust.cpp

@@ -15,6 +15,7 @@
 #include "dobibs/core/plant.hpp"
 #include "dobibs/core/trace.hpp"
 #include "dobibs/sim/simulator.hpp"
+#include "plant_test_support.hpp"
 
 using namespace dobibs;
 
@@ -22,33 +23,7 @@ namespace {
 
 using State = std::vector<double>;
 
-/// Classical RK4 over Plant::derivative with a fixed actuator input and wind.
-class Rk4 {
- public:
-  explicit Rk4(const Plant& plant) : plant_(plant) {}
-
-  void step(State& x, const ActuatorInput& in, const Vec3& wind, double h) {
-    const size_t n = x.size();
-    k1_.resize(n), k2_.resize(n), k3_.resize(n), k4_.resize(n), tmp_.resize(n);
-    plant_.derivative(x, in, wind, k1_);
-    for (size_t i = 0; i < n; ++i) tmp_[i] = x[i] + 0.5 * h * k1_[i];
-    plant_.derivative(tmp_, in, wind, k2_);
-    for (size_t i = 0; i < n; ++i) tmp_[i] = x[i] + 0.5 * h * k2_[i];
-    plant_.derivative(tmp_, in, wind, k3_);
-    for (size_t i = 0; i < n; ++i) tmp_[i] = x[i] + h * k3_[i];
-    plant_.derivative(tmp_, in, wind, k4_);
-    for (size_t i = 0; i < n; ++i)
-      x[i] += h / 6.0 * (k1_[i] + 2.0 * k2_[i] + 2.0 * k3_[i] + k4_[i]);
-  }
-  /// n steps of size h.
-  void run(State& x, const ActuatorInput& in, const Vec3& wind, double h, long n) {
-    for (long k = 0; k < n; ++k) step(x, in, wind, h);
-  }
-
- private:
-  const Plant& plant_;
-  State k1_, k2_, k3_, k4_, tmp_;
-};
+using test_support::Rk4;
 
 ActuatorParams ideal_actuators() {
   ActuatorParams a;
@@ -700,15 +675,7 @@ TEST(ThrustPriority, AlwaysWithinTheRotorRangeAndKeepsTheThrust) {
     ASSERT_TRUE((f.array() >= 0.0).all() && (f.array() <= 7.75).all()) << f.transpose();
     const Vec4 w = mix.wrench(f);
     ASSERT_NEAR(w[0], T, 1e-12 * 31.0);
-    const double sx = w[1] / tau.x(), sy = w[2] / tau.y(), sz = w[3] / tau.z();
-    ASSERT_NEAR(sx, sy, 1e-9);
-    ASSERT_GE(sx, -1e-9);
-    ASSERT_LE(sx, 1.0 + 1e-9);
-    ASSERT_GE(sz, -1e-9);
-    ASSERT_LE(sz, 1.0 + 1e-9);
-    if (sx < 1.0 - 1e-9) {
-      ASSERT_NEAR(w[3], 0.0, 1e-9);  // roll/pitch cut: yaw was cut first
-    }
+    ASSERT_TRUE(test_support::priority_scaled(w, tau, 1e-9));
   }
 }
 

@@ -1,0 +1,535 @@
+#include "dobibs/core/allocation.hpp"
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace dobibs {
+
+// ---------------------------------------------------------------------------------------------
+// The small LP: maximise c^T x, A x = b, lo <= x <= hi.
+
+namespace {
+
+enum class At { kBasic, kLower, kUpper };
+
+/// Bounded-variable primal simplex on the explicit tableau Tab = B^-1 [A | I_art]. Variables
+/// 0..n-1 are the problem's, n..n+m-1 the artificials. Bland's rule (smallest eligible index
+/// enters; ties in the ratio test leave by smallest variable index) prevents cycling.
+class BoundedSimplex {
+ public:
+  BoundedSimplex(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, const Eigen::VectorXd& lo,
+                 const Eigen::VectorXd& hi)
+      : m_(static_cast<int>(A.rows())),
+        n_(static_cast<int>(A.cols())),
+        A_(A),
+        b_(b),
+        lo_(m_ + n_),
+        hi_(m_ + n_),
+        x_(m_ + n_),
+        at_(static_cast<std::size_t>(m_ + n_), At::kLower),
+        basis_(static_cast<std::size_t>(m_)),
+        tab_(m_, m_ + n_) {
+    double scale = 1.0;
+    for (int j = 0; j < n_; ++j) scale = std::max({scale, std::abs(lo[j]), std::abs(hi[j])});
+    scale = std::max(scale, b.cwiseAbs().maxCoeff());
+    feas_tol_ = 1e-10 * scale;
+    lo_.head(n_) = lo;
+    hi_.head(n_) = hi;
+    x_.head(n_) = lo;
+    // Artificial i carries the residual of row i: sign(r_i) a_i = r_i, a_i >= 0.
+    const Eigen::VectorXd r = b - A * lo;
+    tab_.setZero();
+    for (int i = 0; i < m_; ++i) {
+      const double sg = r[i] < 0.0 ? -1.0 : 1.0;
+      tab_.row(i).head(n_) = sg * A.row(i);
+      tab_(i, n_ + i) = 1.0;
+      lo_[n_ + i] = 0.0;
+      hi_[n_ + i] = std::numeric_limits<double>::infinity();
+      x_[n_ + i] = std::abs(r[i]);
+      at_[static_cast<std::size_t>(n_ + i)] = At::kBasic;
+      basis_[static_cast<std::size_t>(i)] = n_ + i;
+      sign_.push_back(sg);
+    }
+  }
+
+  /// Maximise cost^T x from the current basic feasible solution. False when the iteration cap
+  /// is hit (never observed; the cap guards against a numerical loop).
+  bool optimise(const Eigen::VectorXd& cost) {
+    const int total = m_ + n_;
+    const int cap = 50 * (total + 1);
+    for (; iterations_ < cap; ++iterations_) {
+      // Reduced costs d_j = cost_j - cost_B^T Tab(:, j).
+      Eigen::VectorXd cb(m_);
+      for (int i = 0; i < m_; ++i) cb[i] = cost[basis_[static_cast<std::size_t>(i)]];
+      int enter = -1;
+      double dir = 0.0;
+      for (int j = 0; j < total; ++j) {
+        const At s = at_[static_cast<std::size_t>(j)];
+        if (s == At::kBasic || hi_[j] - lo_[j] <= 0.0) continue;  // basic or fixed
+        const double d = cost[j] - cb.dot(tab_.col(j));
+        if (s == At::kLower && d > kCostTol) {
+          enter = j, dir = 1.0;
+          break;
+        }
+        if (s == At::kUpper && d < -kCostTol) {
+          enter = j, dir = -1.0;
+          break;
+        }
+      }
+      if (enter < 0) return true;
+      // Ratio test: x_enter moves by dir t, x_B by -dir t Tab(:, enter).
+      double t = hi_[enter] - lo_[enter];  // bound flip
+      int leave = -1;
+      bool leave_to_upper = false;
+      for (int i = 0; i < m_; ++i) {
+        const double alpha = dir * tab_(i, enter);
+        const int bi = basis_[static_cast<std::size_t>(i)];
+        double ratio;
+        bool upper;
+        if (alpha > kPivotTol) {
+          ratio = (x_[bi] - lo_[bi]) / alpha;
+          upper = false;
+        } else if (alpha < -kPivotTol && std::isfinite(hi_[bi])) {
+          ratio = (hi_[bi] - x_[bi]) / -alpha;
+          upper = true;
+        } else {
+          continue;
+        }
+        ratio = std::max(ratio, 0.0);
+        if (ratio < t ||
+            (ratio == t && leave >= 0 && bi < basis_[static_cast<std::size_t>(leave)])) {
+          t = ratio, leave = i, leave_to_upper = upper;
+        }
+      }
+      if (!std::isfinite(t)) return false;  // unbounded: not for bounded problems
+      x_[enter] += dir * t;
+      for (int i = 0; i < m_; ++i)
+        x_[basis_[static_cast<std::size_t>(i)]] -= dir * t * tab_(i, enter);
+      if (leave < 0) {
+        at_[static_cast<std::size_t>(enter)] = dir > 0.0 ? At::kUpper : At::kLower;
+        x_[enter] = dir > 0.0 ? hi_[enter] : lo_[enter];
+        continue;
+      }
+      const int out = basis_[static_cast<std::size_t>(leave)];
+      at_[static_cast<std::size_t>(out)] = leave_to_upper ? At::kUpper : At::kLower;
+      x_[out] = leave_to_upper ? hi_[out] : lo_[out];
+      pivot(leave, enter);
+    }
+    return false;
+  }
+
+  /// Gauss-Jordan pivot: `enter` becomes basic in row r.
+  void pivot(int r, int enter) {
+    tab_.row(r) /= tab_(r, enter);
+    for (int i = 0; i < m_; ++i)
+      if (i != r && tab_(i, enter) != 0.0) tab_.row(i) -= tab_(i, enter) * tab_.row(r);
+    basis_[static_cast<std::size_t>(r)] = enter;
+    at_[static_cast<std::size_t>(enter)] = At::kBasic;
+  }
+
+  /// After phase 1: whether the artificials are ~0; drives them out of the basis and fixes
+  /// them at 0.
+  bool end_phase_one() {
+    double art = 0.0;
+    for (int i = 0; i < m_; ++i) art += x_[n_ + i];
+    if (art > feas_tol_ * m_) return false;
+    for (int i = 0; i < m_; ++i) {
+      const int bi = basis_[static_cast<std::size_t>(i)];
+      if (bi < n_) continue;
+      int best = -1;
+      for (int j = 0; j < n_; ++j)
+        if (at_[static_cast<std::size_t>(j)] != At::kBasic && std::abs(tab_(i, j)) > 1e-9 &&
+            (best < 0 || std::abs(tab_(i, j)) > std::abs(tab_(i, best))))
+          best = j;
+      if (best >= 0) {
+        // Degenerate pivot: x_best keeps its bound value; the artificial leaves at ~0.
+        at_[static_cast<std::size_t>(bi)] = At::kLower;
+        x_[bi] = 0.0;
+        pivot(i, best);
+      }
+    }
+    for (int i = 0; i < m_; ++i) {
+      hi_[n_ + i] = 0.0;
+      if (at_[static_cast<std::size_t>(n_ + i)] != At::kBasic) x_[n_ + i] = 0.0;
+    }
+    return true;
+  }
+
+  /// Recompute the basic values from the nonbasic ones (removes the drift of the updates).
+  void polish() {
+    Eigen::MatrixXd Bm(m_, m_);
+    Eigen::VectorXd rhs = b_;
+    for (int i = 0; i < m_; ++i) {
+      const int bi = basis_[static_cast<std::size_t>(i)];
+      Bm.col(i) = column(bi);
+    }
+    for (int j = 0; j < m_ + n_; ++j)
+      if (at_[static_cast<std::size_t>(j)] != At::kBasic) rhs -= column(j) * x_[j];
+    const Eigen::FullPivLU<Eigen::MatrixXd> lu(Bm);
+    if (!lu.isInvertible()) return;
+    const Eigen::VectorXd xb = lu.solve(rhs);
+    for (int i = 0; i < m_; ++i) {
+      const int bi = basis_[static_cast<std::size_t>(i)];
+      x_[bi] = std::clamp(xb[i], lo_[bi], hi_[bi]);
+    }
+  }
+
+  Eigen::VectorXd solution() const { return x_.head(n_); }
+  int iterations() const { return iterations_; }
+  int size() const { return m_ + n_; }
+  int problem_size() const { return n_; }
+
+ private:
+  Eigen::VectorXd column(int j) const {
+    if (j < n_) return A_.col(j);
+    Eigen::VectorXd e = Eigen::VectorXd::Zero(m_);
+    e[j - n_] = sign_[static_cast<std::size_t>(j - n_)];
+    return e;
+  }
+
+  static constexpr double kCostTol = 1e-12, kPivotTol = 1e-11;
+  int m_, n_;
+  Eigen::MatrixXd A_;
+  Eigen::VectorXd b_, lo_, hi_, x_;
+  std::vector<At> at_;
+  std::vector<int> basis_;
+  std::vector<double> sign_;
+  Eigen::MatrixXd tab_;
+  double feas_tol_ = 1e-10;
+  int iterations_ = 0;
+};
+
+}  // namespace
+
+SmallLpResult solve_small_lp(const Eigen::VectorXd& c, const Eigen::MatrixXd& A,
+                             const Eigen::VectorXd& b, const Eigen::VectorXd& lo,
+                             const Eigen::VectorXd& hi) {
+  SmallLpResult res;
+  const int m = static_cast<int>(A.rows()), n = static_cast<int>(A.cols());
+  if (c.size() != n || b.size() != m || lo.size() != n || hi.size() != n)
+    throw std::invalid_argument("solve_small_lp: inconsistent sizes");
+  for (int j = 0; j < n; ++j)
+    if (!(lo[j] <= hi[j]) || !std::isfinite(lo[j]) || !std::isfinite(hi[j]))
+      throw std::invalid_argument("solve_small_lp: bounds must be finite with lo <= hi");
+  BoundedSimplex lp(A, b, lo, hi);
+  Eigen::VectorXd phase1 = Eigen::VectorXd::Zero(m + n);
+  phase1.tail(m).setConstant(-1.0);
+  if (!lp.optimise(phase1) || !lp.end_phase_one()) {
+    res.iterations = lp.iterations();
+    return res;
+  }
+  Eigen::VectorXd cost = Eigen::VectorXd::Zero(m + n);
+  cost.head(n) = c;
+  if (!lp.optimise(cost)) {
+    res.iterations = lp.iterations();
+    return res;
+  }
+  lp.polish();
+  res.feasible = true;
+  res.x = lp.solution();
+  res.objective = c.dot(res.x);
+  res.iterations = lp.iterations();
+  return res;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Allocation.
+
+double ControlAuthority::min_margin() const {
+  return std::min(torque_max.minCoeff(), (-torque_min).minCoeff());
+}
+
+namespace {
+
+/// The largest k in [0, 1] with base + k d within [lo, hi] per rotor, for base within them.
+double largest_fitting_step(const RotorVector& base, const RotorVector& d, const RotorVector& lo,
+                            const RotorVector& hi) {
+  double k = 1.0;
+  for (Eigen::Index i = 0; i < base.size(); ++i) {
+    if (d[i] > 0.0)
+      k = std::min(k, (hi[i] - base[i]) / d[i]);
+    else if (d[i] < 0.0)
+      k = std::min(k, (base[i] - lo[i]) / -d[i]);
+  }
+  return std::max(k, 0.0);
+}
+
+/// Row scales that make B's rows comparable (all in newtons): 1 for thrust, the largest moment
+/// arm for roll and pitch, the largest yaw moment per newton for yaw.
+Vec4 row_scales(const AllocationMatrix& B) {
+  Vec4 s;
+  s[0] = std::max(B.row(0).cwiseAbs().maxCoeff(), 1e-300);
+  s[1] = s[2] = std::max({B.row(1).cwiseAbs().maxCoeff(), B.row(2).cwiseAbs().maxCoeff(), 1e-300});
+  s[3] = std::max(B.row(3).cwiseAbs().maxCoeff(), 1e-300);
+  return s;
+}
+
+std::string describe_direction(const Vec4& u) {
+  static const char* const kNames[4] = {"thrust", "roll", "pitch", "yaw"};
+  std::ostringstream s;
+  s.precision(2);
+  bool first = true;
+  for (int k = 0; k < 4; ++k) {
+    if (std::abs(u[k]) < 0.05) continue;
+    s << (first ? (u[k] < 0 ? "-" : "") : (u[k] < 0 ? " - " : " + ")) << std::abs(u[k]) << " "
+      << kNames[k];
+    first = false;
+  }
+  return s.str();
+}
+
+}  // namespace
+
+Allocation::Allocation(const std::vector<RotorParams>& rotors)
+    : n_(static_cast<int>(rotors.size())) {
+  if (n_ < 4 || n_ > kMaxRotors)
+    throw VehicleError("rotors: expected 4 to " + std::to_string(kMaxRotors) + " rotors, got " +
+                       std::to_string(n_));
+  B_.resize(4, n_);
+  lo_.resize(n_);
+  hi_.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    const RotorParams& r = rotors[static_cast<std::size_t>(i)];
+    const Vec3& p = r.position;
+    const Vec3& a = r.axis;
+    const double sc = r.spin * r.torque_ratio;
+    // Force T a at p: moment p x a per newton; reaction -s c a. Written out so that the
+    // upright quad_x gives the Mixer's entries exactly (-r_y, r_x, s c).
+    B_(0, i) = -a.z();
+    B_(1, i) = (p.y() * a.z() - p.z() * a.y()) + -sc * a.x();
+    B_(2, i) = (p.z() * a.x() - p.x() * a.z()) + -sc * a.y();
+    B_(3, i) = (p.x() * a.y() - p.y() * a.x()) + -sc * a.z();
+    lo_[i] = r.min_thrust;
+    hi_[i] = r.max_thrust;
+  }
+  if (!B_.allFinite()) throw VehicleError("rotors: non-finite position, axis or torque_ratio");
+
+  // Rank and conditioning with the rows in comparable units.
+  const Vec4 s = row_scales(B_);
+  const Eigen::MatrixXd Bs = s.cwiseInverse().asDiagonal() * B_;
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(Bs, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::VectorXd sv = svd.singularValues();
+  conditioning_ = sv.size() == 4 && sv[0] > 0.0 ? sv[3] / sv[0] : 0.0;
+  if (!(conditioning_ > 1e-9)) {
+    const Vec4 u = svd.matrixU().col(3);
+    bool same_spin = true;
+    for (const auto& r : rotors) same_spin = same_spin && r.spin == rotors.front().spin;
+    std::ostringstream m;
+    m << "rotors: the layout cannot produce independent collective thrust, roll, pitch and yaw "
+         "torque: the allocation matrix is singular (scaled singular values "
+      << sv.transpose() << "); the wrench it cannot produce is " << describe_direction(u);
+    if (same_spin) m << " (every rotor spins the same way: no yaw torque without thrust)";
+    throw VehicleError(m.str());
+  }
+
+  if (n_ == 4) {
+    const Mat4 M = B_;
+    mixer_.emplace(M);
+    B_pinv_ = mixer_->inverse();
+  } else {
+    // B^+ = V S^-1 U^T of the unscaled B (full row rank).
+    const Eigen::JacobiSVD<Eigen::MatrixXd> full(Eigen::MatrixXd(B_),
+                                                 Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::MatrixXd V = full.matrixV();
+    B_pinv_ = V.leftCols(4) * full.singularValues().cwiseInverse().asDiagonal() *
+              full.matrixU().transpose();
+  }
+
+  // The zero-torque thrust range [T_lo, T_hi]: max / min of B(0,:) f with B(1:3,:) f = 0.
+  const Eigen::MatrixXd At = B_.bottomRows(3);
+  const Eigen::VectorXd c = B_.row(0).transpose();
+  const SmallLpResult up = solve_small_lp(c, At, Eigen::VectorXd::Zero(3), lo_, hi_);
+  const SmallLpResult down = solve_small_lp(-c, At, Eigen::VectorXd::Zero(3), lo_, hi_);
+  if (!up.feasible || !down.feasible)
+    throw VehicleError(
+        "rotors: no rotor thrusts within the limits give zero torque (check positions, axes "
+        "and min_thrust)");
+  T_lo_ = -down.objective;
+  T_hi_ = up.objective;
+  if (!(T_hi_ > 0.0))
+    throw VehicleError("rotors: the rotors give no positive thrust along -b3 with zero torque");
+
+  // The Mixer's thrust-priority algorithm holds when the zero-torque allocation of T is T/4
+  // per rotor and every rotor has the range [0, f_max].
+  if (mixer_) {
+    const Vec4 col0 = mixer_->inverse().col(0);
+    uniform_quad_ = (lo_.array() == 0.0).all() && (hi_.array() == hi_[0]).all() &&
+                    (col0.array() - 0.25).abs().maxCoeff() <= 1e-12;
+  }
+}
+
+Vec4 Allocation::wrench(const RotorVector& f) const {
+  if (mixer_) return mixer_->wrench(Vec4(f));
+  return B_.lazyProduct(f);
+}
+
+RotorVector Allocation::allocate(double T, const Vec3& tau) const {
+  if (mixer_) return mixer_->allocate(T, tau);
+  return B_pinv_.lazyProduct(Vec4(T, tau.x(), tau.y(), tau.z()));
+}
+
+RotorVector Allocation::allocate_clip(double T, const Vec3& tau) const {
+  RotorVector f = allocate(T, tau);
+  for (int i = 0; i < n_; ++i) f[i] = std::clamp(f[i], lo_[i], hi_[i]);
+  return f;
+}
+
+RotorVector Allocation::allocate_thrust_priority(double T, const Vec3& tau) const {
+  if (uniform_quad_) return mixer_->allocate_thrust_priority(T, tau, hi_[0]);
+  const RotorVector exact = allocate(T, tau);
+  if ((exact.array() >= lo_.array()).all() && (exact.array() <= hi_.array()).all()) return exact;
+  const double Ts = std::clamp(T, T_lo_, T_hi_);
+
+  if (mixer_) {
+    // No null space: each priority step is a ratio test along the demanded increment
+    // (base within the limits because Ts is in the zero-torque range).
+    const Mat4& Mi = mixer_->inverse();
+    const RotorVector f0 = RotorVector(Vec4(Mi.col(0) * Ts)).cwiseMax(lo_).cwiseMin(hi_);
+    const RotorVector rp = Vec4(Mi.col(1) * tau.x() + Mi.col(2) * tau.y());
+    const RotorVector yaw = Vec4(Mi.col(3) * tau.z());
+    const double s = largest_fitting_step(f0, rp, lo_, hi_);
+    RotorVector f;
+    if (s >= 1.0) {
+      const RotorVector f_rp = f0 + rp;
+      f = f_rp + largest_fitting_step(f_rp, yaw, lo_, hi_) * yaw;
+    } else {
+      f = f0 + s * rp;
+    }
+    return f.cwiseMax(lo_).cwiseMin(hi_);
+  }
+
+  // Null space: each priority step is an LP in (f, s): maximise s with
+  // B f - s d = w_base, lo <= f <= hi, 0 <= s <= 1. Rows are scaled to newtons.
+  const Vec4 rs = row_scales(B_).cwiseInverse();
+  Eigen::MatrixXd A(4, n_ + 1);
+  A.leftCols(n_) = rs.asDiagonal() * B_;
+  Eigen::VectorXd lo(n_ + 1), hi(n_ + 1), c = Eigen::VectorXd::Zero(n_ + 1);
+  lo.head(n_) = lo_;
+  hi.head(n_) = hi_;
+  lo[n_] = 0.0;
+  hi[n_] = 1.0;
+  c[n_] = 1.0;
+  auto stage = [&](const Vec4& base, const Vec4& d, double& s_out, RotorVector& f_out) {
+    A.col(n_) = -(rs.cwiseProduct(d));
+    const SmallLpResult r = solve_small_lp(c, A, rs.cwiseProduct(base), lo, hi);
+    if (!r.feasible) return false;
+    s_out = std::clamp(r.x[n_], 0.0, 1.0);
+    f_out = r.x.head(n_);
+    return true;
+  };
+  double s = 0.0, k = 0.0;
+  RotorVector f_lp;
+  const Vec4 base(Ts, 0.0, 0.0, 0.0);
+  if (!stage(base, Vec4(0.0, tau.x(), tau.y(), 0.0), s, f_lp)) return allocate_clip(Ts, tau);
+  if (s >= 1.0 - 1e-12) s = 1.0;
+  Vec4 w(Ts, s * tau.x(), s * tau.y(), 0.0);
+  if (s == 1.0) {
+    RotorVector f_y;
+    if (stage(w, Vec4(0.0, 0.0, 0.0, tau.z()), k, f_y)) {
+      if (k >= 1.0 - 1e-12) k = 1.0;
+      w[3] = k * tau.z();
+      f_lp = f_y;
+    }
+  }
+  return nearest_in_limits(w, f_lp);
+}
+
+RotorVector Allocation::nearest_in_limits(const Vec4& w, const RotorVector& start) const {
+  // min |f - f_p|^2 subject to B f = w, lo <= f <= hi, f_p = B^+ w: primal active set from the
+  // feasible start. The step on the free rotors F is the projection of -(f - f_p)_F onto the
+  // null space of B_F; multipliers of the bounds held come from B_F^T y = (f - f_p)_F.
+  const RotorVector fp = B_pinv_.lazyProduct(w);
+  RotorVector f = start.cwiseMax(lo_).cwiseMin(hi_);
+  const double tol = 1e-12 * std::max(1.0, hi_.maxCoeff());
+  std::vector<int> held(static_cast<std::size_t>(n_), 0);  // 0 free, -1 at lo, +1 at hi
+  for (int i = 0; i < n_; ++i) {
+    if (f[i] <= lo_[i] + tol) held[static_cast<std::size_t>(i)] = -1;
+    if (f[i] >= hi_[i] - tol) held[static_cast<std::size_t>(i)] = 1;
+  }
+  for (int iter = 0; iter < 4 * n_ + 10; ++iter) {
+    std::vector<int> F;
+    for (int i = 0; i < n_; ++i)
+      if (held[static_cast<std::size_t>(i)] == 0) F.push_back(i);
+    const int nf = static_cast<int>(F.size());
+    const RotorVector g = f - fp;
+    Eigen::VectorXd p = Eigen::VectorXd::Zero(n_);
+    Eigen::MatrixXd BF(4, nf);
+    Eigen::VectorXd gF(nf);
+    for (int j = 0; j < nf; ++j) {
+      BF.col(j) = B_.col(F[static_cast<std::size_t>(j)]);
+      gF[j] = g[F[static_cast<std::size_t>(j)]];
+    }
+    Eigen::VectorXd y = Eigen::VectorXd::Zero(4);
+    if (nf > 0) {
+      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(BF, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      const Eigen::VectorXd sv = svd.singularValues();
+      int rank = 0;
+      for (Eigen::Index k = 0; k < sv.size(); ++k)
+        if (sv[k] > 1e-10 * std::max(1.0, sv[0])) ++rank;
+      const Eigen::MatrixXd Z = svd.matrixV().rightCols(nf - rank);
+      const Eigen::VectorXd pF = -(Z * (Z.transpose() * gF));
+      for (int j = 0; j < nf; ++j) p[F[static_cast<std::size_t>(j)]] = pF[j];
+      // y = argmin |B_F^T y - g_F|: U_r S_r^-1 V_r^T g_F.
+      const Eigen::MatrixXd Ur = svd.matrixU().leftCols(rank);
+      const Eigen::MatrixXd Vr = svd.matrixV().leftCols(rank);
+      y = Ur * (sv.head(rank).cwiseInverse().asDiagonal() * (Vr.transpose() * gF));
+    }
+    if (p.cwiseAbs().maxCoeff() <= tol) {
+      // Stationary on this face: release the held bound with the wrong-signed multiplier.
+      const Eigen::VectorXd mu = Eigen::VectorXd(g) - B_.transpose() * y;
+      int worst = -1;
+      double worst_v = tol;
+      for (int i = 0; i < n_; ++i) {
+        const int h = held[static_cast<std::size_t>(i)];
+        const double v = h < 0 ? -mu[i] : (h > 0 ? mu[i] : 0.0);  // > 0: wants to move inside
+        if (v > worst_v) worst = i, worst_v = v;
+      }
+      if (worst < 0) break;
+      held[static_cast<std::size_t>(worst)] = 0;
+      continue;
+    }
+    double alpha = 1.0;
+    int block = -1;
+    for (int i : F) {
+      if (p[i] < 0.0 && (f[i] - lo_[i]) / -p[i] < alpha) alpha = (f[i] - lo_[i]) / -p[i], block = i;
+      if (p[i] > 0.0 && (hi_[i] - f[i]) / p[i] < alpha) alpha = (hi_[i] - f[i]) / p[i], block = i;
+    }
+    f += alpha * RotorVector(p);
+    if (block >= 0) {
+      held[static_cast<std::size_t>(block)] = p[block] < 0.0 ? -1 : 1;
+      f[block] = p[block] < 0.0 ? lo_[block] : hi_[block];
+    }
+  }
+  return f.cwiseMax(lo_).cwiseMin(hi_);
+}
+
+ControlAuthority Allocation::authority(double T) const {
+  ControlAuthority a;
+  a.thrust = T;
+  Eigen::MatrixXd A(4, n_ + 1);
+  A.leftCols(n_) = B_;
+  Eigen::VectorXd lo(n_ + 1), hi(n_ + 1), c = Eigen::VectorXd::Zero(n_ + 1);
+  lo.head(n_) = lo_;
+  hi.head(n_) = hi_;
+  c[n_] = 1.0;
+  for (int k = 0; k < 3; ++k) {
+    // Bound on |tau_k|: every rotor at its largest moment.
+    const double bound = B_.row(k + 1).cwiseAbs().dot(hi_) + 1.0;
+    for (int sgn : {1, -1}) {
+      A.col(n_).setZero();
+      A(k + 1, n_) = -sgn;
+      lo[n_] = 0.0;
+      hi[n_] = bound;
+      const SmallLpResult r = solve_small_lp(c, A, Vec4(T, 0.0, 0.0, 0.0), lo, hi);
+      const double t = r.feasible ? r.x[n_] : 0.0;
+      (sgn > 0 ? a.torque_max : a.torque_min)[k] = sgn * t;
+    }
+  }
+  return a;
+}
+
+}  // namespace dobibs
