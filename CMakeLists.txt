@@ -48,6 +48,7 @@ configure_file(src/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONL
 file(GLOB DOBIBS_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/controllers/*.cpp)
 add_library(dobibs_core
   src/core/trajectory.cpp
+  src/core/references.cpp
   src/core/dobibs_controller.cpp
   src/core/controller_registry.cpp
   ${DOBIBS_CONTROLLER_SOURCES}
@@ -104,6 +105,7 @@ add_library(dobibs_io
   src/io/scenario_io.cpp
   src/io/scenario_checks.cpp
   src/io/wind_csv.cpp
+  src/io/reference_csv.cpp
   src/io/h5_util.cpp
   src/io/h5_trace.cpp
   src/io/h5_table.cpp

@@ -6,6 +6,8 @@ add_executable(dobibs_tests
   test_plant.cpp
   test_plant_vehicles.cpp
   test_vehicle.cpp
+  test_references.cpp
+  test_reference_csv.cpp
   test_wind.cpp
   test_turbulence.cpp
   test_controller.cpp
@@ -76,11 +78,14 @@ set_tests_properties(guide PROPERTIES TIMEOUT 900)
 # the Butterworth design against scipy.signal.butter.
 add_test(NAME sitl_riccati COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_riccati.py
          $<TARGET_FILE:dobibs_tests>)
-# Vehicles against independent Python solutions: the plant of any layout against a numpy model;
-# thrust-priority allocation against scipy's linprog and SLSQP.
+# Vehicles and references against independent Python solutions: the plant of any layout against a
+# numpy model; thrust-priority allocation against scipy's linprog and a KKT solve; minimum snap
+# against the KKT solution of the same QP in coefficient space.
 add_test(NAME plant_numpy COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/plant_numpy.py
          $<TARGET_FILE:dobibs_tests>)
 add_test(NAME allocation_lp COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/allocation_lp.py
+         $<TARGET_FILE:dobibs_tests>)
+add_test(NAME min_snap_qp COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/min_snap_qp.py
          $<TARGET_FILE:dobibs_tests>)
 add_test(NAME sitl_butterworth COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_butterworth.py
          $<TARGET_FILE:dobibs_tests>)

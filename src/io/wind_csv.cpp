@@ -1,46 +1,16 @@
 #include "dobibs/io/wind_csv.hpp"
 
-#include <cerrno>
-#include <cmath>
-#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <vector>
+
+#include "csv_fields.hpp"
 
 namespace dobibs {
 
 namespace {
 
 const char* const kColumns[4] = {"t", "wn", "we", "wd"};
-
-struct Field {
-  std::string text;
-  int column;  // 1-based character column of the field's first non-blank character
-};
-
-std::vector<Field> split(const std::string& line) {
-  std::vector<Field> out;
-  size_t start = 0;
-  while (true) {
-    const size_t comma = line.find(',', start);
-    const size_t end = comma == std::string::npos ? line.size() : comma;
-    size_t a = start, b = end;
-    while (a < b && (line[a] == ' ' || line[a] == '\t')) ++a;
-    while (b > a && (line[b - 1] == ' ' || line[b - 1] == '\t' || line[b - 1] == '\r')) --b;
-    out.push_back({line.substr(a, b - a), static_cast<int>(a) + 1});
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
-bool skip(const std::string& line) {
-  for (char c : line) {
-    if (c == '#') return true;
-    if (c != ' ' && c != '\t' && c != '\r') return false;
-  }
-  return true;
-}
 
 std::string column_list() { return "4 columns t, wn, we, wd"; }
 
@@ -59,8 +29,8 @@ WindSeries parse_wind_csv(const std::string& text, const std::string& file) {
   WindSeries s;
   while (std::getline(in, line)) {
     ++n;
-    if (skip(line)) continue;
-    const std::vector<Field> f = split(line);
+    if (csv::skip(line)) continue;
+    const std::vector<csv::Field> f = csv::fields(line);
     if (!header) {
       for (size_t i = 0; i < 4; ++i) {
         if (i >= f.size())
@@ -87,14 +57,12 @@ WindSeries parse_wind_csv(const std::string& text, const std::string& file) {
     }
     double v[4];
     for (size_t i = 0; i < 4; ++i) {
-      const std::string& x = f[i].text;
-      char* end = nullptr;
-      errno = 0;
-      v[i] = x.empty() ? NAN : std::strtod(x.c_str(), &end);
-      if (x.empty() || *end != '\0' || errno == ERANGE || !std::isfinite(v[i]))
+      const std::optional<double> x = csv::number(f[i].text);
+      if (!x)
         throw WindCsvError(file, n, f[i].column,
                            "a finite number in column '" + std::string(kColumns[i]) + "'",
-                           "'" + x + "'");
+                           "'" + f[i].text + "'");
+      v[i] = *x;
     }
     if (!s.t.empty() && !(v[0] > s.t.back())) {
       std::ostringstream prev;

@@ -13,6 +13,10 @@ namespace dobibs {
 /// p_d and its time derivatives: d[k] = d^k p_d / dt^k, k = 0..4, in N [m/s^k].
 struct ReferenceSample {
   std::array<Vec3, 5> d;
+  /// psi_d and its derivatives d^k psi_d / dt^k, k = 0..4 [rad/s^k], when the reference sets a
+  /// yaw (has_yaw); otherwise zero, and the law's own yaw setting (YawParams) applies.
+  std::array<double, 5> yaw{};
+  bool has_yaw = false;
 };
 
 class Trajectory {
