@@ -1,5 +1,6 @@
 #include "dobibs/core/allocation.hpp"
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <Eigen/SVD>
 #include <algorithm>
@@ -15,14 +16,15 @@ namespace dobibs {
 namespace {
 
 enum class At { kBasic, kLower, kUpper };
+/// Every variable of the simplex: the problem's and one artificial per row.
+using LpAll = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kLpMaxRows + kLpMaxVars, 1>;
 
 /// Bounded-variable primal simplex on the explicit tableau Tab = B^-1 [A | I_art]. Variables
 /// 0..n-1 are the problem's, n..n+m-1 the artificials. Bland's rule (smallest eligible index
 /// enters; ties in the ratio test leave by smallest variable index) prevents cycling.
 class BoundedSimplex {
  public:
-  BoundedSimplex(const Eigen::MatrixXd& A, const Eigen::VectorXd& b, const Eigen::VectorXd& lo,
-                 const Eigen::VectorXd& hi)
+  BoundedSimplex(const LpMatrix& A, const LpRows& b, const LpVector& lo, const LpVector& hi)
       : m_(static_cast<int>(A.rows())),
         n_(static_cast<int>(A.cols())),
         A_(A),
@@ -30,9 +32,8 @@ class BoundedSimplex {
         lo_(m_ + n_),
         hi_(m_ + n_),
         x_(m_ + n_),
-        at_(static_cast<std::size_t>(m_ + n_), At::kLower),
-        basis_(static_cast<std::size_t>(m_)),
         tab_(m_, m_ + n_) {
+    for (int j = 0; j < m_ + n_; ++j) at_[j] = At::kLower;
     double scale = 1.0;
     for (int j = 0; j < n_; ++j) scale = std::max({scale, std::abs(lo[j]), std::abs(hi[j])});
     scale = std::max(scale, b.cwiseAbs().maxCoeff());
@@ -41,7 +42,7 @@ class BoundedSimplex {
     hi_.head(n_) = hi;
     x_.head(n_) = lo;
     // Artificial i carries the residual of row i: sign(r_i) a_i = r_i, a_i >= 0.
-    const Eigen::VectorXd r = b - A * lo;
+    const LpRows r = b - A * lo;
     tab_.setZero();
     for (int i = 0; i < m_; ++i) {
       const double sg = r[i] < 0.0 ? -1.0 : 1.0;
@@ -50,25 +51,25 @@ class BoundedSimplex {
       lo_[n_ + i] = 0.0;
       hi_[n_ + i] = std::numeric_limits<double>::infinity();
       x_[n_ + i] = std::abs(r[i]);
-      at_[static_cast<std::size_t>(n_ + i)] = At::kBasic;
-      basis_[static_cast<std::size_t>(i)] = n_ + i;
-      sign_.push_back(sg);
+      at_[n_ + i] = At::kBasic;
+      basis_[i] = n_ + i;
+      sign_[i] = sg;
     }
   }
 
   /// Maximise cost^T x from the current basic feasible solution. False when the iteration cap
   /// is hit (never observed; the cap guards against a numerical loop).
-  bool optimise(const Eigen::VectorXd& cost) {
+  bool optimise(const LpAll& cost) {
     const int total = m_ + n_;
     const int cap = 50 * (total + 1);
     for (; iterations_ < cap; ++iterations_) {
       // Reduced costs d_j = cost_j - cost_B^T Tab(:, j).
-      Eigen::VectorXd cb(m_);
-      for (int i = 0; i < m_; ++i) cb[i] = cost[basis_[static_cast<std::size_t>(i)]];
+      LpRows cb(m_);
+      for (int i = 0; i < m_; ++i) cb[i] = cost[basis_[i]];
       int enter = -1;
       double dir = 0.0;
       for (int j = 0; j < total; ++j) {
-        const At s = at_[static_cast<std::size_t>(j)];
+        const At s = at_[j];
         if (s == At::kBasic || hi_[j] - lo_[j] <= 0.0) continue;  // basic or fixed
         const double d = cost[j] - cb.dot(tab_.col(j));
         if (s == At::kLower && d > kCostTol) {
@@ -87,7 +88,7 @@ class BoundedSimplex {
       bool leave_to_upper = false;
       for (int i = 0; i < m_; ++i) {
         const double alpha = dir * tab_(i, enter);
-        const int bi = basis_[static_cast<std::size_t>(i)];
+        const int bi = basis_[i];
         double ratio;
         bool upper;
         if (alpha > kPivotTol) {
@@ -100,22 +101,20 @@ class BoundedSimplex {
           continue;
         }
         ratio = std::max(ratio, 0.0);
-        if (ratio < t ||
-            (ratio == t && leave >= 0 && bi < basis_[static_cast<std::size_t>(leave)])) {
+        if (ratio < t || (ratio == t && leave >= 0 && bi < basis_[leave])) {
           t = ratio, leave = i, leave_to_upper = upper;
         }
       }
       if (!std::isfinite(t)) return false;  // unbounded: not for bounded problems
       x_[enter] += dir * t;
-      for (int i = 0; i < m_; ++i)
-        x_[basis_[static_cast<std::size_t>(i)]] -= dir * t * tab_(i, enter);
+      for (int i = 0; i < m_; ++i) x_[basis_[i]] -= dir * t * tab_(i, enter);
       if (leave < 0) {
-        at_[static_cast<std::size_t>(enter)] = dir > 0.0 ? At::kUpper : At::kLower;
+        at_[enter] = dir > 0.0 ? At::kUpper : At::kLower;
         x_[enter] = dir > 0.0 ? hi_[enter] : lo_[enter];
         continue;
       }
-      const int out = basis_[static_cast<std::size_t>(leave)];
-      at_[static_cast<std::size_t>(out)] = leave_to_upper ? At::kUpper : At::kLower;
+      const int out = basis_[leave];
+      at_[out] = leave_to_upper ? At::kUpper : At::kLower;
       x_[out] = leave_to_upper ? hi_[out] : lo_[out];
       pivot(leave, enter);
     }
@@ -127,8 +126,8 @@ class BoundedSimplex {
     tab_.row(r) /= tab_(r, enter);
     for (int i = 0; i < m_; ++i)
       if (i != r && tab_(i, enter) != 0.0) tab_.row(i) -= tab_(i, enter) * tab_.row(r);
-    basis_[static_cast<std::size_t>(r)] = enter;
-    at_[static_cast<std::size_t>(enter)] = At::kBasic;
+    basis_[r] = enter;
+    at_[enter] = At::kBasic;
   }
 
   /// After phase 1: whether the artificials are ~0; drives them out of the basis and fixes
@@ -138,76 +137,77 @@ class BoundedSimplex {
     for (int i = 0; i < m_; ++i) art += x_[n_ + i];
     if (art > feas_tol_ * m_) return false;
     for (int i = 0; i < m_; ++i) {
-      const int bi = basis_[static_cast<std::size_t>(i)];
+      const int bi = basis_[i];
       if (bi < n_) continue;
       int best = -1;
       for (int j = 0; j < n_; ++j)
-        if (at_[static_cast<std::size_t>(j)] != At::kBasic && std::abs(tab_(i, j)) > 1e-9 &&
+        if (at_[j] != At::kBasic && std::abs(tab_(i, j)) > 1e-9 &&
             (best < 0 || std::abs(tab_(i, j)) > std::abs(tab_(i, best))))
           best = j;
       if (best >= 0) {
         // Degenerate pivot: x_best keeps its bound value; the artificial leaves at ~0.
-        at_[static_cast<std::size_t>(bi)] = At::kLower;
+        at_[bi] = At::kLower;
         x_[bi] = 0.0;
         pivot(i, best);
       }
     }
     for (int i = 0; i < m_; ++i) {
       hi_[n_ + i] = 0.0;
-      if (at_[static_cast<std::size_t>(n_ + i)] != At::kBasic) x_[n_ + i] = 0.0;
+      if (at_[n_ + i] != At::kBasic) x_[n_ + i] = 0.0;
     }
     return true;
   }
 
   /// Recompute the basic values from the nonbasic ones (removes the drift of the updates).
   void polish() {
-    Eigen::MatrixXd Bm(m_, m_);
-    Eigen::VectorXd rhs = b_;
+    Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kLpMaxRows, kLpMaxRows> Bm(m_, m_);
+    LpRows rhs = b_;
     for (int i = 0; i < m_; ++i) {
-      const int bi = basis_[static_cast<std::size_t>(i)];
+      const int bi = basis_[i];
       Bm.col(i) = column(bi);
     }
     for (int j = 0; j < m_ + n_; ++j)
-      if (at_[static_cast<std::size_t>(j)] != At::kBasic) rhs -= column(j) * x_[j];
-    const Eigen::FullPivLU<Eigen::MatrixXd> lu(Bm);
+      if (at_[j] != At::kBasic) rhs -= column(j) * x_[j];
+    const Eigen::FullPivLU<decltype(Bm)> lu(Bm);
     if (!lu.isInvertible()) return;
-    const Eigen::VectorXd xb = lu.solve(rhs);
+    const LpRows xb = lu.solve(rhs);
     for (int i = 0; i < m_; ++i) {
-      const int bi = basis_[static_cast<std::size_t>(i)];
+      const int bi = basis_[i];
       x_[bi] = std::clamp(xb[i], lo_[bi], hi_[bi]);
     }
   }
 
-  Eigen::VectorXd solution() const { return x_.head(n_); }
+  LpVector solution() const { return x_.head(n_); }
   int iterations() const { return iterations_; }
   int size() const { return m_ + n_; }
   int problem_size() const { return n_; }
 
  private:
-  Eigen::VectorXd column(int j) const {
+  LpRows column(int j) const {
     if (j < n_) return A_.col(j);
-    Eigen::VectorXd e = Eigen::VectorXd::Zero(m_);
-    e[j - n_] = sign_[static_cast<std::size_t>(j - n_)];
+    LpRows e = LpRows::Zero(m_);
+    e[j - n_] = sign_[j - n_];
     return e;
   }
 
   static constexpr double kCostTol = 1e-12, kPivotTol = 1e-11;
   int m_, n_;
-  Eigen::MatrixXd A_;
-  Eigen::VectorXd b_, lo_, hi_, x_;
-  std::vector<At> at_;
-  std::vector<int> basis_;
-  std::vector<double> sign_;
-  Eigen::MatrixXd tab_;
+  LpMatrix A_;
+  LpRows b_;
+  LpAll lo_, hi_, x_;
+  At at_[kLpMaxRows + kLpMaxVars];
+  int basis_[kLpMaxRows];
+  double sign_[kLpMaxRows];
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kLpMaxRows, kLpMaxRows + kLpMaxVars>
+      tab_;
   double feas_tol_ = 1e-10;
   int iterations_ = 0;
 };
 
 }  // namespace
 
-SmallLpResult solve_small_lp(const Eigen::VectorXd& c, const Eigen::MatrixXd& A,
-                             const Eigen::VectorXd& b, const Eigen::VectorXd& lo,
-                             const Eigen::VectorXd& hi) {
+SmallLpResult solve_small_lp(const LpVector& c, const LpMatrix& A, const LpRows& b,
+                             const LpVector& lo, const LpVector& hi) {
   SmallLpResult res;
   const int m = static_cast<int>(A.rows()), n = static_cast<int>(A.cols());
   if (c.size() != n || b.size() != m || lo.size() != n || hi.size() != n)
@@ -216,13 +216,13 @@ SmallLpResult solve_small_lp(const Eigen::VectorXd& c, const Eigen::MatrixXd& A,
     if (!(lo[j] <= hi[j]) || !std::isfinite(lo[j]) || !std::isfinite(hi[j]))
       throw std::invalid_argument("solve_small_lp: bounds must be finite with lo <= hi");
   BoundedSimplex lp(A, b, lo, hi);
-  Eigen::VectorXd phase1 = Eigen::VectorXd::Zero(m + n);
+  LpAll phase1 = LpAll::Zero(m + n);
   phase1.tail(m).setConstant(-1.0);
   if (!lp.optimise(phase1) || !lp.end_phase_one()) {
     res.iterations = lp.iterations();
     return res;
   }
-  Eigen::VectorXd cost = Eigen::VectorXd::Zero(m + n);
+  LpAll cost = LpAll::Zero(m + n);
   cost.head(n) = c;
   if (!lp.optimise(cost)) {
     res.iterations = lp.iterations();
@@ -340,10 +340,10 @@ Allocation::Allocation(const std::vector<RotorParams>& rotors)
   }
 
   // The zero-torque thrust range [T_lo, T_hi]: max / min of B(0,:) f with B(1:3,:) f = 0.
-  const Eigen::MatrixXd At = B_.bottomRows(3);
-  const Eigen::VectorXd c = B_.row(0).transpose();
-  const SmallLpResult up = solve_small_lp(c, At, Eigen::VectorXd::Zero(3), lo_, hi_);
-  const SmallLpResult down = solve_small_lp(-c, At, Eigen::VectorXd::Zero(3), lo_, hi_);
+  const LpMatrix At = B_.bottomRows(3);
+  const LpVector c = B_.row(0).transpose();
+  const SmallLpResult up = solve_small_lp(c, At, LpRows::Zero(3), lo_, hi_);
+  const SmallLpResult down = solve_small_lp(-c, At, LpRows::Zero(3), lo_, hi_);
   if (!up.feasible || !down.feasible)
     throw VehicleError(
         "rotors: no rotor thrusts within the limits give zero torque (check positions, axes "
@@ -405,9 +405,9 @@ RotorVector Allocation::allocate_thrust_priority(double T, const Vec3& tau) cons
   // Null space: each priority step is an LP in (f, s): maximise s with
   // B f - s d = w_base, lo <= f <= hi, 0 <= s <= 1. Rows are scaled to newtons.
   const Vec4 rs = row_scales(B_).cwiseInverse();
-  Eigen::MatrixXd A(4, n_ + 1);
+  LpMatrix A(4, n_ + 1);
   A.leftCols(n_) = rs.asDiagonal() * B_;
-  Eigen::VectorXd lo(n_ + 1), hi(n_ + 1), c = Eigen::VectorXd::Zero(n_ + 1);
+  LpVector lo(n_ + 1), hi(n_ + 1), c = LpVector::Zero(n_ + 1);
   lo.head(n_) = lo_;
   hi.head(n_) = hi_;
   lo[n_] = 0.0;
@@ -440,67 +440,54 @@ RotorVector Allocation::allocate_thrust_priority(double T, const Vec3& tau) cons
 
 RotorVector Allocation::nearest_in_limits(const Vec4& w, const RotorVector& start) const {
   // min |f - f_p|^2 subject to B f = w, lo <= f <= hi, f_p = B^+ w: primal active set from the
-  // feasible start. The step on the free rotors F is the projection of -(f - f_p)_F onto the
-  // null space of B_F; multipliers of the bounds held come from B_F^T y = (f - f_p)_F.
+  // feasible start. With g = f - f_p and B_F the columns of the free rotors F, the step on F is
+  // the projection of -g_F onto the null space of B_F, p_F = -(g_F - B_F^T y) with
+  // y = (B_F B_F^T)^+ B_F g_F; y is also the multiplier of B f = w, from which the held bounds'
+  // multipliers g - B^T y follow.
   const RotorVector fp = B_pinv_.lazyProduct(w);
   RotorVector f = start.cwiseMax(lo_).cwiseMin(hi_);
   const double tol = 1e-12 * std::max(1.0, hi_.maxCoeff());
-  std::vector<int> held(static_cast<std::size_t>(n_), 0);  // 0 free, -1 at lo, +1 at hi
+  int held[kMaxRotors];  // 0 free, -1 at lo, +1 at hi
   for (int i = 0; i < n_; ++i) {
-    if (f[i] <= lo_[i] + tol) held[static_cast<std::size_t>(i)] = -1;
-    if (f[i] >= hi_[i] - tol) held[static_cast<std::size_t>(i)] = 1;
+    held[i] = 0;
+    if (f[i] <= lo_[i] + tol) held[i] = -1;
+    if (f[i] >= hi_[i] - tol) held[i] = 1;
   }
   for (int iter = 0; iter < 4 * n_ + 10; ++iter) {
-    std::vector<int> F;
-    for (int i = 0; i < n_; ++i)
-      if (held[static_cast<std::size_t>(i)] == 0) F.push_back(i);
-    const int nf = static_cast<int>(F.size());
     const RotorVector g = f - fp;
-    Eigen::VectorXd p = Eigen::VectorXd::Zero(n_);
-    Eigen::MatrixXd BF(4, nf);
-    Eigen::VectorXd gF(nf);
-    for (int j = 0; j < nf; ++j) {
-      BF.col(j) = B_.col(F[static_cast<std::size_t>(j)]);
-      gF[j] = g[F[static_cast<std::size_t>(j)]];
-    }
-    Eigen::VectorXd y = Eigen::VectorXd::Zero(4);
-    if (nf > 0) {
-      const Eigen::JacobiSVD<Eigen::MatrixXd> svd(BF, Eigen::ComputeFullU | Eigen::ComputeFullV);
-      const Eigen::VectorXd sv = svd.singularValues();
-      int rank = 0;
-      for (Eigen::Index k = 0; k < sv.size(); ++k)
-        if (sv[k] > 1e-10 * std::max(1.0, sv[0])) ++rank;
-      const Eigen::MatrixXd Z = svd.matrixV().rightCols(nf - rank);
-      const Eigen::VectorXd pF = -(Z * (Z.transpose() * gF));
-      for (int j = 0; j < nf; ++j) p[F[static_cast<std::size_t>(j)]] = pF[j];
-      // y = argmin |B_F^T y - g_F|: U_r S_r^-1 V_r^T g_F.
-      const Eigen::MatrixXd Ur = svd.matrixU().leftCols(rank);
-      const Eigen::MatrixXd Vr = svd.matrixV().leftCols(rank);
-      y = Ur * (sv.head(rank).cwiseInverse().asDiagonal() * (Vr.transpose() * gF));
-    }
+    AllocationMatrix BF = B_;
+    for (int i = 0; i < n_; ++i)
+      if (held[i] != 0) BF.col(i).setZero();  // held rotors do not move
+    // G = B_F B_F^T is positive semidefinite; Eigen's pivoting LDL^T solves G y = B_F g with
+    // the pseudo-inverse of its (near-)zero pivots when held rotors leave B_F rank-deficient.
+    const Mat4 G = BF * BF.transpose();
+    const Vec4 y = G.ldlt().solve(BF * g);
+    RotorVector p = -(g - BF.transpose() * y);
+    for (int i = 0; i < n_; ++i)
+      if (held[i] != 0) p[i] = 0.0;
     if (p.cwiseAbs().maxCoeff() <= tol) {
       // Stationary on this face: release the held bound with the wrong-signed multiplier.
-      const Eigen::VectorXd mu = Eigen::VectorXd(g) - B_.transpose() * y;
+      const RotorVector mu = g - B_.transpose() * y;
       int worst = -1;
       double worst_v = tol;
       for (int i = 0; i < n_; ++i) {
-        const int h = held[static_cast<std::size_t>(i)];
-        const double v = h < 0 ? -mu[i] : (h > 0 ? mu[i] : 0.0);  // > 0: wants to move inside
+        const double v = held[i] < 0 ? -mu[i] : (held[i] > 0 ? mu[i] : 0.0);  // > 0: inwards
         if (v > worst_v) worst = i, worst_v = v;
       }
       if (worst < 0) break;
-      held[static_cast<std::size_t>(worst)] = 0;
+      held[worst] = 0;
       continue;
     }
     double alpha = 1.0;
     int block = -1;
-    for (int i : F) {
+    for (int i = 0; i < n_; ++i) {
+      if (held[i] != 0) continue;
       if (p[i] < 0.0 && (f[i] - lo_[i]) / -p[i] < alpha) alpha = (f[i] - lo_[i]) / -p[i], block = i;
       if (p[i] > 0.0 && (hi_[i] - f[i]) / p[i] < alpha) alpha = (hi_[i] - f[i]) / p[i], block = i;
     }
-    f += alpha * RotorVector(p);
+    f += alpha * p;
     if (block >= 0) {
-      held[static_cast<std::size_t>(block)] = p[block] < 0.0 ? -1 : 1;
+      held[block] = p[block] < 0.0 ? -1 : 1;
       f[block] = p[block] < 0.0 ? lo_[block] : hi_[block];
     }
   }
@@ -510,9 +497,9 @@ RotorVector Allocation::nearest_in_limits(const Vec4& w, const RotorVector& star
 ControlAuthority Allocation::authority(double T) const {
   ControlAuthority a;
   a.thrust = T;
-  Eigen::MatrixXd A(4, n_ + 1);
+  LpMatrix A(4, n_ + 1);
   A.leftCols(n_) = B_;
-  Eigen::VectorXd lo(n_ + 1), hi(n_ + 1), c = Eigen::VectorXd::Zero(n_ + 1);
+  LpVector lo(n_ + 1), hi(n_ + 1), c = LpVector::Zero(n_ + 1);
   lo.head(n_) = lo_;
   hi.head(n_) = hi_;
   c[n_] = 1.0;

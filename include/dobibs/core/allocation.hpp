@@ -94,17 +94,23 @@ class Allocation {
   double conditioning_ = 0.0;
 };
 
+/// Sizes of the small LPs: at most kLpMaxRows equality rows and kLpMaxVars variables
+/// (fixed-capacity storage: no heap allocation while the allocation runs).
+inline constexpr int kLpMaxRows = 8, kLpMaxVars = 2 * kMaxRotors;
+using LpMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kLpMaxRows, kLpMaxVars>;
+using LpVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kLpMaxVars, 1>;
+using LpRows = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kLpMaxRows, 1>;
+
 /// A small linear program: maximise c^T x subject to A x = b, lo <= x <= hi (finite bounds).
 /// Dense bounded-variable primal simplex with a phase 1 on artificials and Bland's rule (no
 /// cycling); for the allocation's sizes (4 equality rows, at most kMaxRotors + 1 variables).
 struct SmallLpResult {
   bool feasible = false;
-  Eigen::VectorXd x;
+  LpVector x;
   double objective = 0.0;
   int iterations = 0;
 };
-SmallLpResult solve_small_lp(const Eigen::VectorXd& c, const Eigen::MatrixXd& A,
-                             const Eigen::VectorXd& b, const Eigen::VectorXd& lo,
-                             const Eigen::VectorXd& hi);
+SmallLpResult solve_small_lp(const LpVector& c, const LpMatrix& A, const LpRows& b,
+                             const LpVector& lo, const LpVector& hi);
 
 }  // namespace dobibs
