@@ -3,6 +3,7 @@ include(GoogleTest)
 
 add_executable(dobibs_tests
   test_trajectory.cpp
+  test_channels.cpp
   test_plant.cpp
   test_plant_vehicles.cpp
   test_vehicle.cpp
@@ -52,6 +53,16 @@ add_test(NAME scripts_table_figures COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_
 add_test(NAME slurm_cluster COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/run_slurm_test.sh
          $<TARGET_FILE:dobibs-sim>)
 set_tests_properties(slurm_cluster PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE LABELS slurm TIMEOUT 600)
+# The scripts `sweep --plan` writes, read and run without SLURM (hostile values refused or quoted).
+add_test(NAME slurm_plan_scripts COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/slurm/plan_scripts.py
+         $<TARGET_FILE:dobibs-sim>)
+set_tests_properties(slurm_plan_scripts PROPERTIES TIMEOUT 300)
+# The container recipe on a debootstrap'ed Debian 12 (runtime packages only, uid 1000), the
+# installed build, a sharded sweep and the --container scripts in it; skipped unless the root
+# file system is cached (scripts/container/rootfs_test.sh makes it, ~2 min).
+add_test(NAME container_rootfs COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/container/rootfs_test.sh
+         --if-cached ${CMAKE_BINARY_DIR})
+set_tests_properties(container_rootfs PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
 add_test(NAME cli_controller_channels COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/controller_channels.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 add_test(NAME cli_eval_controller COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/eval_controller.py
@@ -74,6 +85,10 @@ add_test(NAME python_package COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cl
 add_test(NAME guide COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/guide.py
          $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 set_tests_properties(guide PROPERTIES TIMEOUT 900)
+# Every ```console block of README.md and docs/*.md marked <!-- tested -->: the commands print
+# what the page shows (the error messages of docs/configuration.md); the docs' controller lists.
+add_test(NAME docs_console COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/doc_console.py
+         $<TARGET_FILE:dobibs-sim> ${CMAKE_SOURCE_DIR})
 # SITL replica: the estimator's steady-state gain against scipy's discrete Riccati solution,
 # the Butterworth design against scipy.signal.butter.
 add_test(NAME sitl_riccati COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_riccati.py
