@@ -49,6 +49,7 @@ file(GLOB DOBIBS_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/co
 add_library(dobibs_core
   src/core/trajectory.cpp
   src/core/references.cpp
+  src/core/scenario_vehicle.cpp
   src/core/channels.cpp
   src/core/dobibs_controller.cpp
   src/core/controller_registry.cpp

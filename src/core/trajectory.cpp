@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "dobibs/core/references.hpp"
+
 namespace dobibs {
 
 std::array<double, 5> sin_chain(double k, const std::array<double, 5>& th) {
@@ -104,6 +106,11 @@ std::unique_ptr<Trajectory> make_trajectory(const TrajectoryParams& params) {
         if constexpr (std::is_same_v<P, Figure8Params>) return std::make_unique<Figure8>(p);
         if constexpr (std::is_same_v<P, HoverParams>) return std::make_unique<Hover>(p);
         if constexpr (std::is_same_v<P, CircleParams>) return std::make_unique<Circle>(p);
+        if constexpr (std::is_same_v<P, MinSnapParams>) return std::make_unique<MinSnap>(p);
+        if constexpr (std::is_same_v<P, CsvReferenceParams>)
+          return std::make_unique<SampledReference>(p.path_data, p.cutoff);
+        if constexpr (std::is_same_v<P, LissajousParams>) return std::make_unique<Lissajous>(p);
+        if constexpr (std::is_same_v<P, StepParams>) return std::make_unique<Step>(p);
       },
       params);
 }

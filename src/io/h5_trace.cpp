@@ -67,7 +67,8 @@ std::function<void(const TraceSample&, double*)> scalar(F f) {
   return [f](const TraceSample& s, double* row) { row[0] = f(s); };
 }
 
-std::vector<Series> trace_series(bool reference_derivatives, const std::vector<Channel>& channels) {
+std::vector<Series> trace_series(bool reference_derivatives, const std::vector<Channel>& channels,
+                                 int n_rotors, const std::string& rotor_order) {
   std::vector<Series> out;
   auto add = [&](std::string path, int cols, std::string units, std::string description,
                  std::function<void(const TraceSample&, double*)> get) {
@@ -105,10 +106,10 @@ std::vector<Series> trace_series(bool reference_derivatives, const std::vector<C
   add("/command/torque", 3, "N m", "controller torque command tau in B",
       vec([](auto& s) -> auto& { return s.command.torque; }));
 
-  const std::string rotors = " [rotor 0 front-right, 1 rear-left, 2 front-left, 3 rear-right]";
-  add("/actuators/rotor_command", 4, "N", "saturated rotor thrust commands" + rotors,
+  const std::string rotors = " [" + rotor_order + "]";
+  add("/actuators/rotor_command", n_rotors, "N", "saturated rotor thrust commands" + rotors,
       vec([](auto& s) -> auto& { return s.plant.rotor_command; }));
-  add("/actuators/rotor_thrust", 4, "N", "actual rotor thrusts" + rotors,
+  add("/actuators/rotor_thrust", n_rotors, "N", "actual rotor thrusts" + rotors,
       vec([](auto& s) -> auto& { return s.plant.rotor_thrust; }));
   add("/actuators/thrust", 0, "N", "actual total thrust T along -b3",
       scalar([](auto& s) { return s.plant.thrust; }));
@@ -183,7 +184,18 @@ struct TraceBuffer::Columns {
 
 TraceBuffer::TraceBuffer(const Scenario& s) : columns_(std::make_unique<Columns>()) {
   columns_->channels = make_controller(s.controller, s.vehicle)->log_channels();
-  columns_->series = trace_series(s.output.reference_derivatives, columns_->channels);
+  // The rotor columns: one per rotor of a vehicle with geometry and rotor dynamics, else the
+  // paper's four (zeros with ideal actuators).
+  int n_rotors = 4;
+  std::string order = "rotor 0 front-right, 1 rear-left, 2 front-left, 3 rear-right";
+  if (s.vehicle.geometry && s.actuator.model == ActuatorParams::Model::kRotors) {
+    n_rotors = resolve_vehicle(s).rotor_count();
+    order = s.vehicle.rotors.empty() ? std::string("rotor i of vehicle.layout ") +
+                                           to_string(s.vehicle.layout) + " (docs/vehicles.md)"
+                                     : "rotor i of vehicle.rotors";
+  }
+  columns_->series =
+      trace_series(s.output.reference_derivatives, columns_->channels, n_rotors, order);
   columns_->reserve(std::max<std::size_t>(expected_samples(s), 1), 0);
 }
 

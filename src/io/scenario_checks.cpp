@@ -7,6 +7,7 @@
 #include <string>
 
 #include "dobibs/core/controller_registry.hpp"
+#include "dobibs/core/trajectory.hpp"
 #include "dobibs/core/turbulence.hpp"
 #include "dobibs/io/config.hpp"
 #include "schema.hpp"
@@ -152,9 +153,41 @@ void check_rk4_step(const Scenario& s, const Locations& loc) {
                     "); set integrator.max_step <= " + format_double(limit));
 }
 
+/// The vehicle's geometry (controllability, inertia, limits: check_vehicle) and the reference's
+/// construction (waypoints, times, samples), at load rather than at the first run.
+void check_vehicle_and_reference(const Scenario& s, const Locations& loc) {
+  if (s.vehicle.geometry) {
+    try {
+      check_vehicle(resolve_vehicle(s));
+    } catch (const VehicleError& e) {
+      auto it = loc.find("vehicle");
+      throw ConfigError((it != loc.end() && !it->second.empty() ? it->second + ": " : "") +
+                        "vehicle: " + e.what());
+    }
+    if (s.sitl.enabled)
+      cross_error(loc, "sitl.enabled",
+                  "the SITL replica flies the paper's quadrotor (its mixer, rotor order and "
+                  "limits): expected a vehicle without geometry keys (layout, rotor, rotors, "
+                  "motor, aero, a 3 x 3 inertia)");
+  }
+  if (const auto* st = std::get_if<StepParams>(&s.trajectory);
+      st && st->yaw_from.has_value() != st->yaw_to.has_value())
+    cross_error(loc, st->yaw_from ? "trajectory.yaw_from" : "trajectory.yaw_to",
+                "expected both trajectory.yaw_from and trajectory.yaw_to, or neither");
+  if (const auto* c = std::get_if<CsvReferenceParams>(&s.trajectory); c && c->path.empty())
+    cross_error(loc, "trajectory.path",
+                "expected a CSV file name (t,x,y,z[,yaw]...) for trajectory.type csv");
+  try {
+    make_trajectory(s.trajectory);
+  } catch (const std::invalid_argument& e) {
+    cross_error(loc, "trajectory", e.what());
+  }
+}
+
 }  // namespace
 
 void check_scenario_at(const Scenario& s, const Locations& loc) {
+  check_vehicle_and_reference(s, loc);
   const double T = s.duration;
   if (s.metrics.window_start >= T)
     cross_error(

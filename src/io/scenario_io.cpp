@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <array>
+#include <cmath>
 #include <utility>
 #include <variant>
 
@@ -46,6 +47,135 @@ void wrong_law_key(const ConfigNode& n, const std::string& key, std::size_t key_
                     " (" + kLawFamilies.at(chosen) + "): only the chosen law's keys are read; " +
                     "expected one of the control loop's keys (type, mode, rate, discretisation, " +
                     "loop_rates, model) or " + join_names(law_keys(chosen)));
+}
+
+void read_inertia(Reader& r, VehicleParams& p) {
+  const ConfigNode* c = r.node().find("inertia");
+  const bool tensor = c && c->kind == ConfigNode::Kind::kSeq && c->seq.size() == 3 &&
+                      c->seq[0].kind == ConfigNode::Kind::kSeq;
+  if (!tensor) {
+    r("inertia", p.inertia, range(1e-7, 1e4));
+    p.inertia_tensor.reset();
+    return;
+  }
+  r.get("inertia");
+  const std::string key = r.key_path("inertia");
+  Mat3 J;
+  for (int i = 0; i < 3; ++i) {
+    const ConfigNode& row = c->seq[static_cast<std::size_t>(i)];
+    const std::string rk = key + "[" + std::to_string(i) + "]";
+    if (row.kind != ConfigNode::Kind::kSeq || row.seq.size() != 3)
+      bad(row, rk, "a row of 3 numbers (inertia: 3 principal moments or a 3 x 3 matrix)");
+    for (int j = 0; j < 3; ++j) {
+      const ConfigNode& x = row.seq[static_cast<std::size_t>(j)];
+      bool ok = false;
+      J(i, j) = parse_double(x, &ok);
+      if (!ok || !std::isfinite(J(i, j)) || std::abs(J(i, j)) > 1e4)
+        bad(x, rk + "[" + std::to_string(j) + "]", "a number in [-1e4, 1e4] [kg m^2]");
+    }
+  }
+  p.inertia_tensor = J;
+  p.inertia = J.diagonal();
+  p.geometry = true;
+}
+
+void write_inertia(Writer& w, YAML::Emitter& e, VehicleParams& p) {
+  if (!p.inertia_tensor) {
+    w("inertia", p.inertia);
+    return;
+  }
+  e << YAML::Key << "inertia" << YAML::Value << YAML::BeginSeq;
+  for (int i = 0; i < 3; ++i) {
+    e << YAML::Flow << YAML::BeginSeq;
+    for (int j = 0; j < 3; ++j) e << format_double((*p.inertia_tensor)(i, j));
+    e << YAML::EndSeq;
+  }
+  e << YAML::EndSeq;
+}
+
+void read_rotors(Reader& r, std::vector<RotorSpec>& rotors) {
+  const ConfigNode* c = r.get("rotors");
+  if (!c) return;
+  rotors.clear();
+  if (is_null(*c)) return;
+  const std::string key = r.key_path("rotors");
+  if (c->kind != ConfigNode::Kind::kSeq)
+    bad(*c, key, "a list of rotors ({position: [x, y, z], spin: ccw | cw, ...} each)");
+  for (std::size_t i = 0; i < c->seq.size(); ++i) {
+    Reader sub(c->seq[i], key + "[" + std::to_string(i) + "]", r.locations());
+    RotorSpec spec;
+    visit(sub, spec);
+    sub.finish();
+    rotors.push_back(spec);
+  }
+}
+
+void write_rotors(YAML::Emitter& e, std::vector<RotorSpec>& rotors) {
+  e << YAML::Key << "rotors" << YAML::Value;
+  if (rotors.empty()) {
+    e << YAML::Null;
+    return;
+  }
+  e << YAML::BeginSeq;
+  Writer w(e);
+  for (RotorSpec& spec : rotors) {
+    e << YAML::BeginMap;
+    visit(w, spec);
+    e << YAML::EndMap;
+  }
+  e << YAML::EndSeq;
+}
+
+namespace {
+/// The sequence at `key`, or null when absent or null (an empty list).
+const ConfigNode* sequence(Reader& r, const char* key, const std::string& expected) {
+  const ConfigNode* c = r.get(key);
+  if (!c || is_null(*c)) return nullptr;
+  if (c->kind != ConfigNode::Kind::kSeq) bad(*c, r.key_path(key), expected);
+  return c;
+}
+double finite_number(const ConfigNode& n, const std::string& key) {
+  bool ok = false;
+  const double x = parse_double(n, &ok);
+  if (!ok || !std::isfinite(x)) bad(n, key, "a finite number");
+  return x;
+}
+}  // namespace
+
+void read_points(Reader& r, const char* key, std::vector<Vec3>& out) {
+  const ConfigNode* c = sequence(r, key, "a list of points [x, y, z] [m]");
+  if (!r.node().find(key)) return;
+  out.clear();
+  if (!c) return;
+  for (std::size_t i = 0; i < c->seq.size(); ++i) {
+    const ConfigNode& p = c->seq[i];
+    const std::string k = r.key_path(key) + "[" + std::to_string(i) + "]";
+    if (p.kind != ConfigNode::Kind::kSeq || p.seq.size() != 3) bad(p, k, "a point [x, y, z] [m]");
+    Vec3 v;
+    for (int j = 0; j < 3; ++j)
+      v[j] = finite_number(p.seq[static_cast<std::size_t>(j)], k + "[" + std::to_string(j) + "]");
+    out.push_back(v);
+  }
+}
+void write_points(YAML::Emitter& e, const char* key, std::vector<Vec3>& v) {
+  e << YAML::Key << key << YAML::Value << YAML::BeginSeq;
+  for (const Vec3& p : v)
+    e << YAML::Flow << YAML::BeginSeq << format_double(p.x()) << format_double(p.y())
+      << format_double(p.z()) << YAML::EndSeq;
+  e << YAML::EndSeq;
+}
+void read_numbers(Reader& r, const char* key, std::vector<double>& out) {
+  const ConfigNode* c = sequence(r, key, "a list of numbers");
+  if (!r.node().find(key)) return;
+  out.clear();
+  if (!c) return;
+  for (std::size_t i = 0; i < c->seq.size(); ++i)
+    out.push_back(finite_number(c->seq[i], r.key_path(key) + "[" + std::to_string(i) + "]"));
+}
+void write_numbers(YAML::Emitter& e, const char* key, std::vector<double>& v) {
+  e << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+  for (double x : v) e << format_double(x);
+  e << YAML::EndSeq;
 }
 
 }  // namespace schema

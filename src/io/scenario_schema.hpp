@@ -11,6 +11,7 @@
 
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/config.hpp"
+#include "dobibs/io/reference_csv.hpp"
 #include "dobibs/io/wind_csv.hpp"
 #include "schema.hpp"
 #include "sitl_schema.hpp"
@@ -68,12 +69,82 @@ const Names<IntegratorParams::Method> kMethods = {
     {"bs32", IntegratorParams::Method::kBogackiShampine32},
     {"rk4", IntegratorParams::Method::kRk4}};
 
+const Names<RotorLayout> kLayouts = {{"quad_x", RotorLayout::kQuadX},
+                                     {"quad_plus", RotorLayout::kQuadPlus},
+                                     {"hexa_x", RotorLayout::kHexaX},
+                                     {"hexa_plus", RotorLayout::kHexaPlus},
+                                     {"octo_x", RotorLayout::kOctoX}};
+const Names<MotorModel> kMotorModels = {{"thrust_lag", MotorModel::kThrustLag},
+                                        {"rotor_speed", MotorModel::kRotorSpeed}};
+
+template <class V>
+void visit(V& v, RotorSpec& p) {
+  v("position", p.position, range(-100.0, 100.0));
+  v("axis", p.axis, range(-1.0, 1.0));
+  v("spin", p.spin);
+  v("max_thrust", p.max_thrust, positive());
+  v("min_thrust", p.min_thrust, nonneg());
+  v("max_speed", p.max_speed, positive());
+  v("min_speed", p.min_speed, nonneg());
+  v("torque_ratio", p.torque_ratio, nonneg());
+  v("thrust_coefficient", p.thrust_coefficient, positive());
+  v("torque_coefficient", p.torque_coefficient, nonneg());
+  v("time_constant", p.time_constant, range(1e-5, 10.0));
+  v("time_constant_down", p.time_constant_down, range(1e-5, 10.0));
+}
+template <class V>
+void visit(V& v, VehicleMotorParams& p) {
+  v.choice("model", p.model, kMotorModels);
+}
+template <class V>
+void visit(V& v, RotorAeroParams& p) {
+  v("rotor_drag", p.rotor_drag, range(0.0, 10.0));
+  v("induced_inflow", p.induced_inflow, range(0.0, 10.0));
+  v("translational_lift", p.translational_lift, range(0.0, 100.0));
+  v("flapping", p.flapping, range(0.0, 10.0));
+  v("frame_drag", p.frame_drag, range(0.0, 100.0));
+}
+
+/// The keys that describe a vehicle by its geometry (VehicleParams::geometry).
+inline constexpr std::array<const char*, 5> kGeometryKeys = {"layout", "rotor", "rotors", "motor",
+                                                             "aero"};
+
+/// vehicle.inertia: 3 principal moments or a 3 x 3 tensor (then `geometry`).
+void read_inertia(Reader& r, VehicleParams& p);
+void write_inertia(Writer& w, YAML::Emitter& e, VehicleParams& p);
+/// vehicle.rotors: a list of rotor mappings.
+void read_rotors(Reader& r, std::vector<RotorSpec>& rotors);
+void write_rotors(YAML::Emitter& e, std::vector<RotorSpec>& rotors);
+
 template <class V>
 void visit(V& v, VehicleParams& p) {
   v("mass", p.mass, range(1e-3, 1e4));
-  v("inertia", p.inertia, range(1e-7, 1e4));
+  if constexpr (std::is_same_v<V, Reader>)
+    read_inertia(v, p);
+  else if constexpr (std::is_same_v<V, Writer>)
+    write_inertia(v, v.emitter(), p);
+  else
+    v("inertia", p.inertia, range(1e-7, 1e4));
   v("gravity", p.gravity, range(0.0, 100.0));
   v("arm_length", p.arm_length, range(1e-3, 100.0));
+  if constexpr (std::is_same_v<V, Reader>) {
+    for (const char* k : kGeometryKeys)
+      if (v.node().find(k)) p.geometry = true;
+  }
+  // The geometry keys are written only for a vehicle described by them, so that dumps of the
+  // paper's vehicle are unchanged.
+  if constexpr (std::is_same_v<V, Writer>)
+    if (!p.geometry) return;
+  v.choice("layout", p.layout, kLayouts);
+  v.section("rotor", p.rotor);
+  if constexpr (std::is_same_v<V, Reader>)
+    read_rotors(v, p.rotors);
+  else if constexpr (std::is_same_v<V, Writer>)
+    write_rotors(v.emitter(), p.rotors);
+  else
+    v("rotors", p.rotors);
+  v.section("motor", p.motor);
+  v.section("aero", p.aero);
 }
 template <class V>
 void visit(V& v, ActuatorParams& p) {
@@ -126,16 +197,20 @@ void visit(V& v, SinusoidParams& p) {
   v("frequency", p.frequency, range(0.0, 1e4));
   v("phase", p.phase, finite());
 }
+/// Reads a file name at `key`; a relative name is relative to the config file that names it.
+template <class V>
+void file_path(V& v, const char* key, std::string& path) {
+  v(key, path);
+  if constexpr (std::is_same_v<V, Reader>) {
+    const ConfigNode* c = v.node().find(key);
+    if (c && !path.empty() && !c->file.empty() && c->file[0] != '<' &&
+        std::filesystem::path(path).is_relative())
+      path = (std::filesystem::path(c->file).parent_path() / path).lexically_normal().string();
+  }
+}
 template <class V>
 void visit(V& v, WindCsvParams& p) {
-  v("path", p.path);
-  if constexpr (std::is_same_v<V, Reader>) {
-    // A relative path is relative to the config file that names it.
-    const ConfigNode* c = v.node().find("path");
-    if (c && !p.path.empty() && !c->file.empty() && c->file[0] != '<' &&
-        std::filesystem::path(p.path).is_relative())
-      p.path = (std::filesystem::path(c->file).parent_path() / p.path).lexically_normal().string();
-  }
+  file_path(v, "path", p.path);
 }
 template <class V>
 void visit(V& v, WindParams& p) {
@@ -353,6 +428,58 @@ void visit(V& v, CircleParams& p) {
   v("center", p.center, finite());
   v("period", p.period, range(1e-2, 1e6));
 }
+/// trajectory.waypoints / times / yaw: lists of points or numbers (scenario_io.cpp).
+void read_points(Reader& r, const char* key, std::vector<Vec3>& out);
+void write_points(YAML::Emitter& e, const char* key, std::vector<Vec3>& v);
+void read_numbers(Reader& r, const char* key, std::vector<double>& out);
+void write_numbers(YAML::Emitter& e, const char* key, std::vector<double>& v);
+template <class V>
+void list_key(V& v, const char* key, std::vector<Vec3>& p) {
+  if constexpr (std::is_same_v<V, Reader>)
+    read_points(v, key, p);
+  else if constexpr (std::is_same_v<V, Writer>)
+    write_points(v.emitter(), key, p);
+  else
+    v(key, p);
+}
+template <class V>
+void list_key(V& v, const char* key, std::vector<double>& p) {
+  if constexpr (std::is_same_v<V, Reader>)
+    read_numbers(v, key, p);
+  else if constexpr (std::is_same_v<V, Writer>)
+    write_numbers(v.emitter(), key, p);
+  else
+    v(key, p);
+}
+template <class V>
+void visit(V& v, MinSnapParams& p) {
+  list_key(v, "waypoints", p.waypoints);
+  list_key(v, "times", p.times);
+  v("speed", p.speed, range(1e-3, 1e3));
+  list_key(v, "yaw", p.yaw);
+}
+template <class V>
+void visit(V& v, CsvReferenceParams& p) {
+  file_path(v, "path", p.path);
+  v("cutoff", p.cutoff, range(0.0, 1e4));
+  if constexpr (std::is_same_v<V, Reader>)
+    if (!p.path.empty()) p.path_data = load_reference_csv(p.path);
+}
+template <class V>
+void visit(V& v, LissajousParams& p) {
+  v("amplitude", p.amplitude, finite());
+  v("frequency", p.frequency, range(0.0, 1e3));
+  v("phase", p.phase, finite());
+  v("center", p.center, finite());
+}
+template <class V>
+void visit(V& v, StepParams& p) {
+  v("from", p.from, finite());
+  v("to", p.to, finite());
+  v("time", p.time, range(0.0, 1e5));
+  v("yaw_from", p.yaw_from, finite());
+  v("yaw_to", p.yaw_to, finite());
+}
 template <class V>
 void visit(V& v, InitialState& p) {
   v("position", p.position, finite());
@@ -428,11 +555,17 @@ void write_variant(Writer& w, YAML::Emitter& e, const char* key, std::variant<P.
   e << YAML::EndMap;
 }
 
-const std::array<const char*, 3> kTrajectoryTypes = {"figure8", "hover", "circle"};
-static_assert(std::is_same_v<std::variant_alternative_t<0, TrajectoryParams>, Figure8Params> &&
-                  std::is_same_v<std::variant_alternative_t<1, TrajectoryParams>, HoverParams> &&
-                  std::is_same_v<std::variant_alternative_t<2, TrajectoryParams>, CircleParams>,
-              "kTrajectoryTypes follows the order of TrajectoryParams");
+const std::array<const char*, 7> kTrajectoryTypes = {"figure8", "hover",     "circle", "min_snap",
+                                                     "csv",     "lissajous", "step"};
+static_assert(
+    std::is_same_v<std::variant_alternative_t<0, TrajectoryParams>, Figure8Params> &&
+        std::is_same_v<std::variant_alternative_t<1, TrajectoryParams>, HoverParams> &&
+        std::is_same_v<std::variant_alternative_t<2, TrajectoryParams>, CircleParams> &&
+        std::is_same_v<std::variant_alternative_t<3, TrajectoryParams>, MinSnapParams> &&
+        std::is_same_v<std::variant_alternative_t<4, TrajectoryParams>, CsvReferenceParams> &&
+        std::is_same_v<std::variant_alternative_t<5, TrajectoryParams>, LissajousParams> &&
+        std::is_same_v<std::variant_alternative_t<6, TrajectoryParams>, StepParams>,
+    "kTrajectoryTypes follows the order of TrajectoryParams");
 
 /// Lists the keys a visit declares: every top-level key, and which of them are sections.
 struct KeyLister {

@@ -219,6 +219,7 @@ class Reader {
 class Writer {
  public:
   explicit Writer(YAML::Emitter& e) : e_(e) {}
+  YAML::Emitter& emitter() { return e_; }
   void operator()(const char* key, double& v, Check = finite()) {
     e_ << YAML::Key << key << YAML::Value << format_double(v);
   }

@@ -149,7 +149,7 @@ class SampledLoop final : public SensedLoop {
         rate_(sc.controller.rate),
         rotors_(plant.layout().rotors) {
     if (log_) tick_log_.emplace(ctrl_->log_layout());
-    if (rotors_) held_rotors_ = plant_.rotor_commands({});
+    if (rotors_) held_rotors_ = plant_.rotor_thrust_commands({});
   }
 
   void start(double, std::span<double> y, const Vec3&) override {
@@ -190,7 +190,7 @@ class SampledLoop final : public SensedLoop {
   void plant_derivative(std::span<const double> y, const Vec3& wind, std::span<double> y_dot,
                         PlantOutputs* out) const {
     if (rotors_)
-      plant_.derivative_rotors(y, held_rotors_, wind, y_dot, out);
+      plant_.derivative_rotor_commands(y, held_rotors_, wind, y_dot, out);
     else
       plant_.derivative(y, {held_cmd_.thrust, held_cmd_.torque}, wind, y_dot, out);
   }
@@ -208,7 +208,7 @@ class SampledLoop final : public SensedLoop {
     if (st != ControllerStatus::kOk) return controller_outcome(st, guards_);
     held_cmd_ = cmd;
     // The rotors' share of the held command, allocated once per tick (not per RHS call).
-    if (rotors_) held_rotors_ = plant_.rotor_commands({cmd.thrust, cmd.torque});
+    if (rotors_) held_rotors_ = plant_.rotor_thrust_commands({cmd.thrust, cmd.torque});
     if (log) std::swap(*log_, *tick_log_);
     if (ctrl_->state_update() == StateUpdate::kNextState) {
       // A discrete law computed its next state itself (filters, held set-points).
@@ -234,7 +234,7 @@ class SampledLoop final : public SensedLoop {
   bool have_prev_ = false;
   bool rotors_;
   ControlCommand held_cmd_;
-  Vec4 held_rotors_ = Vec4::Zero();
+  RotorVector held_rotors_;
   std::optional<ChannelValues> tick_log_;  ///< the tick's log, the held one once it succeeds
   std::vector<double> scratch_;
   long ticks_ = 0;

@@ -41,6 +41,16 @@ namespace {
 
 constexpr double kTimeEps = kLoopTimeEps;
 
+/// The rotor thrust counted as saturated in the metrics: T_max of the paper's rotors, the
+/// smallest T_max of a vehicle's rotors; 0 (no count) without rotors.
+double saturation_thrust(const Scenario& sc, const Plant& plant) {
+  if (!plant.layout().rotors) return 0.0;
+  if (!sc.vehicle.geometry) return sc.actuator.max_rotor_thrust;
+  double f = std::numeric_limits<double>::infinity();
+  for (const RotorParams& r : plant.model().rotors) f = std::min(f, r.max_thrust);
+  return f;
+}
+
 /// One run: the plant (and the states the control loop adds) integrated between events, with
 /// every discontinuity a solver stop followed by a restart (docs/model.md): the wind's steps,
 /// the reference's breakpoints and the control loop's events. Run knows no execution mode: it
@@ -52,7 +62,7 @@ class Run {
       : sc_(sc),
         sink_(sink),
         cancel_(cancel ? cancel : &interrupt_flag()),
-        plant_(sc.vehicle, sc.actuator, sc.disturbance),
+        plant_(make_plant(sc)),
         loop_(make_control_loop(sc, plant_,
                                 {.record_log = sink != nullptr && sink->wants_controller_log(),
                                  .make_controller = factory})),
@@ -60,8 +70,7 @@ class Run {
         n_plant_(plant_.layout().size()),
         n_(n_plant_ + loop_->integrated_size()),
         metrics_(sc.metrics.window_start, sc.metrics.window_end.value_or(sc.duration),
-                 sc.actuator.model == ActuatorParams::Model::kRotors ? sc.actuator.max_rotor_thrust
-                                                                     : 0.0),
+                 saturation_thrust(sc, plant_)),
         solver_(make_integrator(n_, sc.integrator, &Run::rhs, this,
                                 kPlantRoots + loop_->root_count(), &Run::roots,
                                 absolute_tolerances())) {
@@ -77,7 +86,8 @@ class Run {
   std::vector<double> absolute_tolerances() const {
     std::vector<double> a(static_cast<std::size_t>(n_), sc_.integrator.atol);
     if (plant_.layout().rotors)
-      for (int i = 0; i < 4; ++i) a[PlantLayout::kF + i] = sc_.integrator.atol_rotor;
+      for (int i = 0; i < plant_.layout().n_rotors; ++i)
+        a[PlantLayout::kF + i] = sc_.integrator.atol_rotor;
     return a;
   }
   /// The wind's next step (+inf when it is constant in time).
@@ -248,8 +258,10 @@ RunResult Run::execute() {
   y_.assign(static_cast<std::size_t>(n_), 0.0);
   plant_.make_state(loop_->start_position(ic.position), ic.velocity,
                     rotation_from_euler_zyx(ic.euler), ic.body_rate, ActuatorInput{}, y_);
-  // Hover before switch-on: rotors at the plant's hover thrust m g / 4 each.
-  if (plant_.layout().rotors)
+  // Hover before switch-on: rotors at the plant's hover thrust (m g / 4 each for the paper's).
+  if (plant_.layout().rotors && sc_.vehicle.geometry)
+    plant_.set_rotor_thrusts(plant_.hover_rotor_thrusts(), y_);
+  else if (plant_.layout().rotors)
     for (int i = 0; i < 4; ++i)
       y_[PlantLayout::kF + i] =
           std::min(sc_.vehicle.mass * sc_.vehicle.gravity / 4.0, sc_.actuator.max_rotor_thrust);

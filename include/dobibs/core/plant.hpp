@@ -143,4 +143,8 @@ class Plant {
   Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, kMaxRotors> reaction_;  ///< -s_i c_i a_i
 };
 
+/// The plant of a scenario: the paper's constructor without vehicle geometry keys (bit for bit
+/// as before), else the resolved vehicle (resolve_vehicle; throws VehicleError).
+Plant make_plant(const Scenario& s);
+
 }  // namespace dobibs

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "dobibs/core/reference_params.hpp"
 #include "dobibs/core/trajectory.hpp"
 
 namespace dobibs {
@@ -73,16 +74,6 @@ std::vector<double> hermite_coefficients(const std::vector<double>& d0,
 // ---------------------------------------------------------------------------------------------
 // Minimum snap through waypoints.
 
-/// Parameters of `trajectory.type: min_snap`.
-struct MinSnapParams {
-  std::vector<Vec3> waypoints;  ///< p_0..p_M in N [m], M >= 1
-  /// Arrival times t_0 < ... < t_M [s]; empty: t_0 = 0 and segment k lasts
-  /// |p_k+1 - p_k| / speed (consecutive waypoints must then differ).
-  std::vector<double> times;
-  double speed = 1.0;       ///< average speed of the time allocation [m/s]
-  std::vector<double> yaw;  ///< psi at each waypoint [rad], as given (no wrapping); empty: none
-};
-
 /// The minimum-snap trajectory: per axis (and yaw), degree-7 polynomials through the waypoints
 /// at their times, at rest (velocity, acceleration, jerk zero) at the first and last waypoint,
 /// minimising int (p'''')^2 dt (Mellinger & Kumar 2011). The optimum is continuous to the 6th
@@ -109,27 +100,6 @@ std::vector<double> min_snap_times(const MinSnapParams& p);
 // ---------------------------------------------------------------------------------------------
 // A sampled path (from a CSV file).
 
-/// A path sampled at times t_i: positions, optional yaw, optional derivative columns.
-struct SampledPath {
-  std::vector<double> t;    ///< strictly increasing [s]
-  std::vector<Vec3> p;      ///< [m] in N
-  std::vector<double> yaw;  ///< [rad] (empty: no yaw); unwrapped before use
-  /// p', p'', p''', p'''' at the samples (all four, or none): then the reference interpolates
-  /// them exactly (degree-9 Hermite) instead of smoothing the positions.
-  std::array<std::vector<Vec3>, 4> derivatives;
-  bool has_derivatives() const { return !derivatives[0].empty(); }
-};
-
-/// Parameters of `trajectory.type: csv`.
-struct CsvReferenceParams {
-  CsvReferenceParams() {}  // user-provided: as WindCsvParams (GCC 12 maybe-uninitialized)
-  std::string path;        ///< CSV file (io/reference_csv.hpp: columns)
-  /// Half-amplitude frequency f_c [Hz] of the quintic smoothing spline: the positions are
-  /// low-passed by ~1 / (1 + (f / f_c)^6); 0: interpolate the samples exactly.
-  double cutoff = 0.0;
-  SampledPath path_data;  ///< filled by the loader
-};
-
 /// A reference through sampled positions. Without derivative columns: the quintic smoothing
 /// spline of the samples, minimising sum_i w_i (p(t_i) - y_i)^2 + lambda int (p''')^2 dt with
 /// w_i the samples' trapezoid weights and lambda = (2 pi f_c)^-6, whose response to a sine of
@@ -154,14 +124,6 @@ class SampledReference final : public Trajectory {
 // ---------------------------------------------------------------------------------------------
 // Lissajous and step.
 
-/// Parameters of `trajectory.type: lissajous`: p_d = center + A o sin(2 pi f t + phi).
-struct LissajousParams {
-  Vec3 amplitude{1.5, 0.75, 0.0};  ///< A [m]
-  Vec3 frequency{0.1, 0.2, 0.0};   ///< f [Hz]
-  Vec3 phase = Vec3::Zero();       ///< phi [rad]
-  Vec3 center{0.0, 0.0, -1.0};     ///< [m]
-};
-
 class Lissajous final : public Trajectory {
  public:
   explicit Lissajous(const LissajousParams& p) : p_(p) {}
@@ -169,15 +131,6 @@ class Lissajous final : public Trajectory {
 
  private:
   LissajousParams p_;
-};
-
-/// Parameters of `trajectory.type: step`: p_d = from for t < time, to afterwards (all
-/// derivatives zero); yaw likewise when given.
-struct StepParams {
-  Vec3 from{0.0, 0.0, -1.0};               ///< [m]
-  Vec3 to{1.0, 0.0, -1.0};                 ///< [m]
-  double time = 1.0;                       ///< [s]
-  std::optional<double> yaw_from, yaw_to;  ///< [rad] (both or neither)
 };
 
 class Step final : public Trajectory {

@@ -13,16 +13,55 @@
 #include "dobibs/core/controllers/px4_params.hpp"
 #include "dobibs/core/controllers/se3_params.hpp"
 #include "dobibs/core/math.hpp"
+#include "dobibs/core/reference_params.hpp"
+#include "dobibs/core/vehicle.hpp"
 #include "dobibs/sitl/params.hpp"
 
 namespace dobibs {
 
-/// Rigid-body parameters (paper eq. (1), Section 4: the ANCLQ2 quadrotor).
+/// One rotor as a config gives it (`vehicle.rotor`, `vehicle.rotors[i]`): every field optional.
+/// An unset field comes from `vehicle.rotor`, then from the actuator section (T_max, c =
+/// Q_max / T_max, tau_m). The thrust limits may be given as rotor speeds with k_f (T = k_f w^2),
+/// the reaction torque as k_m (c = k_m / k_f) instead of c (resolve_vehicle, vehicle.hpp).
+struct RotorSpec {
+  std::optional<Vec3> position;              ///< r_i in B [m] (required in `rotors`)
+  std::optional<Vec3> axis;                  ///< a_i in B, unit; default (0, 0, -1): upright
+  std::string spin;                          ///< "ccw" or "cw" (required in `rotors`)
+  std::optional<double> max_thrust;          ///< T_max,i [N]
+  std::optional<double> min_thrust;          ///< T_min,i [N]
+  std::optional<double> max_speed;           ///< omega_max,i [rad/s]: T_max = k_f omega_max^2
+  std::optional<double> min_speed;           ///< omega_min,i [rad/s]: T_min = k_f omega_min^2
+  std::optional<double> torque_ratio;        ///< c_i = k_m / k_f [m]
+  std::optional<double> thrust_coefficient;  ///< k_f [N s^2/rad^2]
+  std::optional<double> torque_coefficient;  ///< k_m [N m s^2/rad^2]
+  std::optional<double> time_constant;       ///< tau_i [s]
+  std::optional<double> time_constant_down;  ///< tau_i when slowing down [s]
+};
+
+/// `vehicle.motor`: how the rotors respond to their commands.
+struct VehicleMotorParams {
+  /// thrust_lag (the paper's) or rotor_speed; actuator.model ideal overrides both.
+  MotorModel model = MotorModel::kThrustLag;
+};
+
+/// Rigid-body parameters (paper eq. (1), Section 4: the ANCLQ2 quadrotor) and, optionally, the
+/// vehicle's geometry: a named layout or a list of rotors, a full inertia tensor, the motor model
+/// and the rotor aerodynamics (vehicle.hpp). Without any geometry key the vehicle is the paper's
+/// "x" quadrotor from arm_length and the actuator section, exactly as before.
 struct VehicleParams {
   double mass = 1.6;               ///< m [kg]
-  Vec3 inertia{0.03, 0.03, 0.05};  ///< diag(J) [kg m^2]
+  Vec3 inertia{0.03, 0.03, 0.05};  ///< diag(J) [kg m^2] (the diagonal of the tensor when given)
   double gravity = 9.81;           ///< g [m/s^2]
-  double arm_length = 0.165;       ///< L [m], "x" frame
+  double arm_length = 0.165;       ///< L [m] of a named layout ("x" frame by default)
+
+  /// Whether the vehicle is described by its geometry (any of the keys below was given).
+  bool geometry = false;
+  RotorLayout layout = RotorLayout::kQuadX;  ///< `layout` (when `rotors` is empty)
+  std::optional<Mat3> inertia_tensor;        ///< the full J [kg m^2] in B, when given as 3 x 3
+  RotorSpec rotor;                           ///< defaults of every rotor
+  std::vector<RotorSpec> rotors;             ///< explicit rotors (instead of `layout`)
+  VehicleMotorParams motor;
+  RotorAeroParams aero;  ///< rotor aerodynamics (all zero: off)
 };
 
 /// Actuator model: `ideal` (T = s u + b, tau_b = tau exactly; T = u with the default thrust map)
@@ -255,7 +294,8 @@ struct CircleParams {
   Vec3 center{0.0, 0.0, -1.0};
   double period = 10.0;
 };
-using TrajectoryParams = std::variant<Figure8Params, HoverParams, CircleParams>;
+using TrajectoryParams = std::variant<Figure8Params, HoverParams, CircleParams, MinSnapParams,
+                                      CsvReferenceParams, LissajousParams, StepParams>;
 
 struct InitialState {
   Vec3 position{0.5, 0.5, -1.0};
@@ -319,6 +359,11 @@ struct Scenario {
   sitl::SitlReplicaParams sitl;  ///< the SITL replica; off by default
   std::uint64_t seed = 1;
 };
+
+/// The vehicle a scenario flies, resolved from vehicle.* and actuator.* (the paper's quad_x
+/// from VehicleParams and ActuatorParams without geometry keys). Not checked: Plant's
+/// constructor and check_vehicle do that.
+VehicleModel resolve_vehicle(const Scenario& s);
 
 /// Name used in configs and outputs for a controller type ("bs", ..., "se3"); from the registry.
 const char* to_string(ControllerParams::Type t);
