@@ -17,6 +17,7 @@ add_executable(dobibs_tests
   test_px4.cpp
   test_error_dynamics.cpp
   test_config.cpp
+  test_config_vehicles.cpp
   test_simulator.cpp
   test_integrators.cpp
   test_sweep.cpp
