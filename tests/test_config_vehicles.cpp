@@ -143,7 +143,7 @@ TEST(ConfigVehicle, BadVehiclesAreConfigErrorsNamingTheField) {
                                 "{position: [-0.1, -0.1, 0], spin: ccw}, "
                                 "{position: [0.1, -0.1, 0], spin: ccw}, "
                                 "{position: [-0.1, 0.1, 0], spin: ccw}]"}),
-                  {"scenario.yaml", "vehicle", "yaw"});
+                  {"anclq2.yaml:", "vehicle.rotors", "yaw"});
   expect_contains(config_error({"vehicle.rotors=[{position: [0.1, 0.1, 0]}]"}),
                   {"vehicle.rotors[0].spin", "ccw or cw"});
   expect_contains(config_error({"vehicle.rotors=[{position: [0.1, 0.1, 0], spin: up}]"}),
@@ -159,7 +159,7 @@ TEST(ConfigVehicle, BadVehiclesAreConfigErrorsNamingTheField) {
   expect_contains(config_error({"vehicle.rotors=[{position: [0.1, 0.1, 0], spin: cw, axes: 1}]"}),
                   {"vehicle.rotors[0]", "axes", "axis"});
   expect_contains(config_error({"vehicle.inertia=[[0.03, 0.01, 0], [0, 0.03, 0], [0, 0, 0.05]]"}),
-                  {"vehicle", "symmetric"});
+                  {"vehicle.inertia", "symmetric"});
   expect_contains(config_error({"vehicle.inertia=[[0.03, 0, 0], [0, 0.03], [0, 0, 0.05]]"}),
                   {"vehicle.inertia[1]", "a row of 3 numbers"});
   // A hexa too heavy for its rotors.

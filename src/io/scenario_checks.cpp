@@ -161,8 +161,10 @@ void check_vehicle_and_reference(const Scenario& s, const Locations& loc) {
       check_vehicle(resolve_vehicle(s));
     } catch (const VehicleError& e) {
       auto it = loc.find("vehicle");
+      // check_vehicle names fields of the vehicle ("rotors[2].axis"); resolve_vehicle names keys.
+      const std::string what = e.what();
       throw ConfigError((it != loc.end() && !it->second.empty() ? it->second + ": " : "") +
-                        "vehicle: " + e.what());
+                        (what.starts_with("vehicle.") ? what : "vehicle." + what));
     }
     if (s.sitl.enabled)
       cross_error(loc, "sitl.enabled",
