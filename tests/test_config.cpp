@@ -561,10 +561,11 @@ TEST_F(ConfigTempDir, BadChoicesListTheAlternatives) {
   expect_contains(
       config_error([&] { load_scenario(f); }),
       {"method.yaml:2:", "integrator.method", "expected one of adams, bdf", "got 'rk45'"});
-  const std::string g = write("traj.yaml", paper_base() + "trajectory: {type: lissajous}\n");
-  expect_contains(config_error([&] { load_scenario(g); }),
-                  {"traj.yaml:2:", "trajectory.type", "expected one of figure8, hover, circle",
-                   "got 'lissajous'"});
+  const std::string g = write("traj.yaml", paper_base() + "trajectory: {type: spiral}\n");
+  expect_contains(
+      config_error([&] { load_scenario(g); }),
+      {"traj.yaml:2:", "trajectory.type",
+       "expected one of figure8, hover, circle, min_snap, csv, lissajous, step", "got 'spiral'"});
 }
 
 TEST_F(ConfigTempDir, TheSameFileLoadsTwiceWithoutACycle) {
