@@ -13,6 +13,26 @@ option(DOBIBS_BUILD_TESTS "Build the test suite" ON)
 option(DOBIBS_BUILD_BENCH "Build the benchmarks" ON)
 option(DOBIBS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(DOBIBS_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# The Python extension module dobibs._core (pybind11), written into python/dobibs/ so that the
+# package works in place (PYTHONPATH=python) and installs with pip. Off in sanitizer builds:
+# the module would need the sanitizer runtime preloaded into Python.
+if(DOBIBS_SANITIZE OR DOBIBS_FUZZ)
+  set(DOBIBS_PYTHON_DEFAULT OFF)
+else()
+  set(DOBIBS_PYTHON_DEFAULT ON)
+endif()
+option(DOBIBS_PYTHON "Build the Python extension module (needs pybind11-dev, python3-dev)"
+       ${DOBIBS_PYTHON_DEFAULT})
+set(DOBIBS_PYTHON_OUTPUT_DIR ${CMAKE_SOURCE_DIR}/python/dobibs CACHE PATH
+    "Where the Python extension module is written (the dobibs package)")
+if(DOBIBS_PYTHON)
+  # The libraries are linked into the module as well as into the executables. Without semantic
+  # interposition, position-independent code is inlined as before (same code, same numbers).
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-fno-semantic-interposition)
+  endif()
+endif()
 
 set(DOBIBS_WARNINGS -Wall -Wextra -Wpedantic)
 if(DOBIBS_WERROR)
@@ -44,8 +64,10 @@ endif()
 configure_file(src/version.cpp.in ${CMAKE_BINARY_DIR}/generated/version.cpp @ONLY)
 
 # Core: model, controllers, references, wind, sensors, metrics. Eigen only.
-# Every law in src/core/controllers/ is built (adding one needs no edit here).
+# Every law in src/core/controllers/ and wind model in src/core/wind/ is built (adding one
+# needs no edit here).
 file(GLOB DOBIBS_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/controllers/*.cpp)
+file(GLOB DOBIBS_WIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/wind/*.cpp)
 add_library(dobibs_core
   src/core/trajectory.cpp
   src/core/references.cpp
@@ -54,6 +76,7 @@ add_library(dobibs_core
   src/core/dobibs_controller.cpp
   src/core/controller_registry.cpp
   ${DOBIBS_CONTROLLER_SOURCES}
+  ${DOBIBS_WIND_SOURCES}
   src/core/plant.cpp
   src/core/mixer.cpp
   src/core/vehicle.cpp
@@ -99,6 +122,13 @@ add_library(dobibs_sim
 target_link_libraries(dobibs_sim PUBLIC dobibs_core dobibs_sitl PRIVATE SUNDIALS::cvode_shared SUNDIALS::arkode_shared)
 target_compile_options(dobibs_sim PRIVATE ${DOBIBS_WARNINGS})
 
+# Controller plug-ins: the loader (dlopen) and the law over the C ABI (include/dobibs/plugin.h).
+add_library(dobibs_plugin
+  src/plugin/loader.cpp
+  src/plugin/plugin_controller.cpp)
+target_link_libraries(dobibs_plugin PUBLIC dobibs_core PRIVATE ${CMAKE_DL_LIBS})
+target_compile_options(dobibs_plugin PRIVATE ${DOBIBS_WARNINGS})
+
 # I/O: YAML configs and HDF5 outputs.
 add_library(dobibs_io
   src/io/config_tree.cpp
@@ -107,8 +137,10 @@ add_library(dobibs_io
   src/io/schema.cpp
   src/io/scenario_io.cpp
   src/io/scenario_checks.cpp
+  src/io/plugin_schema.cpp
   src/io/wind_csv.cpp
   src/io/reference_csv.cpp
+  src/io/csv.cpp
   src/io/h5_util.cpp
   src/io/h5_trace.cpp
   src/io/h5_table.cpp
@@ -120,7 +152,7 @@ add_library(dobibs_io
   src/io/sweep/records.cpp
   src/io/sweep/runner.cpp
   src/io/sweep/summary.cpp)
-target_link_libraries(dobibs_io PUBLIC dobibs_sim nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
+target_link_libraries(dobibs_io PUBLIC dobibs_sim dobibs_plugin nlohmann_json::nlohmann_json PRIVATE yaml-cpp ${HDF5_C_LIBRARIES})
 target_include_directories(dobibs_io PRIVATE ${HDF5_C_INCLUDE_DIRS})
 target_compile_definitions(dobibs_io PRIVATE ${HDF5_C_DEFINITIONS})
 target_compile_options(dobibs_io PRIVATE ${DOBIBS_WARNINGS})
@@ -134,7 +166,8 @@ add_library(dobibs_cli
   src/cli/sweep_dir.cpp
   src/cli/sweep_slurm.cpp
   src/cli/slurm_script.cpp
-  src/cli/merge.cpp)
+  src/cli/merge.cpp
+  src/cli/check_controller.cpp)
 target_link_libraries(dobibs_cli PUBLIC dobibs_io Threads::Threads)
 target_compile_definitions(dobibs_cli PRIVATE DOBIBS_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(dobibs_cli PRIVATE ${DOBIBS_WARNINGS})
@@ -142,10 +175,48 @@ target_compile_options(dobibs_cli PRIVATE ${DOBIBS_WARNINGS})
 add_executable(dobibs-sim apps/dobibs-sim.cpp)
 target_link_libraries(dobibs-sim PRIVATE dobibs_cli CLI11::CLI11)
 target_compile_options(dobibs-sim PRIVATE ${DOBIBS_WARNINGS})
-install(TARGETS dobibs-sim RUNTIME DESTINATION bin)
+include(GNUInstallDirs)
+install(TARGETS dobibs-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY configs/ DESTINATION share/dobibs-sim/configs)
 install(FILES scripts/slurm/sweep.sbatch.in scripts/slurm/merge.sbatch.in scripts/slurm/submit.sh.in
         DESTINATION share/dobibs-sim/slurm)
+
+# The plug-in SDK: the C ABI header as the interface target dobibs::plugin, and the CMake
+# package find_package(dobibs) (cmake/dobibsConfig.cmake.in; docs/plugins.md).
+file(STRINGS include/dobibs/plugin.h _abi REGEX "^#define DOBIBS_PLUGIN_ABI_VERSION ")
+string(REGEX REPLACE ".* ([0-9]+)u$" "\\1" DOBIBS_PLUGIN_ABI_VERSION "${_abi}")
+add_library(dobibs_plugin_sdk INTERFACE)
+add_library(dobibs::plugin ALIAS dobibs_plugin_sdk)
+target_include_directories(dobibs_plugin_sdk INTERFACE
+  $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+set_target_properties(dobibs_plugin_sdk PROPERTIES EXPORT_NAME plugin)
+install(TARGETS dobibs_plugin_sdk EXPORT dobibsTargets)
+install(FILES include/dobibs/plugin.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dobibs)
+install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dobibs-sim/examples)
+set(DOBIBS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dobibs)
+install(EXPORT dobibsTargets NAMESPACE dobibs:: DESTINATION ${DOBIBS_CMAKE_DIR})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/dobibsConfig.cmake.in
+  ${CMAKE_BINARY_DIR}/dobibsConfig.cmake INSTALL_DESTINATION ${DOBIBS_CMAKE_DIR}
+  PATH_VARS CMAKE_INSTALL_BINDIR)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/dobibsConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/dobibsConfig.cmake ${CMAKE_BINARY_DIR}/dobibsConfigVersion.cmake
+  DESTINATION ${DOBIBS_CMAKE_DIR})
+if(DOBIBS_PYTHON)
+  set(PYBIND11_FINDPYTHON ON)
+  # Debian's interpreter (numpy, h5py, matplotlib), not the first python3 on PATH.
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python 3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 2.10 REQUIRED CONFIG)
+  pybind11_add_module(dobibs_python MODULE src/python/module.cpp src/python/python_law.cpp)
+  set_target_properties(dobibs_python PROPERTIES OUTPUT_NAME _core
+                        LIBRARY_OUTPUT_DIRECTORY ${DOBIBS_PYTHON_OUTPUT_DIR})
+  target_link_libraries(dobibs_python PRIVATE dobibs_cli)
+  target_compile_options(dobibs_python PRIVATE ${DOBIBS_WARNINGS})
+endif()
 
 if(DOBIBS_BUILD_TESTS)
   enable_testing()

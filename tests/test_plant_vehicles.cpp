@@ -25,7 +25,7 @@ bool bit_equal(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; 
 
 DisturbanceParams no_disturbance() {
   DisturbanceParams d;
-  d.model = DisturbanceParams::Model::kNone;
+  d.model = NoDisturbance{};
   return d;
 }
 
@@ -421,7 +421,8 @@ TEST(PlantExport, Derivatives) {
     const int n = v.rotor_count();
     o << "vehicle " << n << ' ' << (v.motor == MotorModel::kRotorSpeed ? 1 : 0) << ' '
       << (v.reaction_from_command ? 1 : 0) << '\n';
-    o << "mass " << v.mass << ' ' << v.gravity << ' ' << dist.linear_coefficient << '\n';
+    o << "mass " << v.mass << ' ' << v.gravity << ' '
+      << std::get<LinearDrag>(dist.model).linear_coefficient << '\n';
     write_vec(o, "inertia", v.inertia.data(), 9);
     const double aero[7] = {v.aero.rotor_drag,    v.aero.induced_inflow, v.aero.translational_lift,
                             v.aero.flapping,      v.aero.frame_drag.x(), v.aero.frame_drag.y(),

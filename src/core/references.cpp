@@ -446,4 +446,27 @@ ReferenceSample Step::evaluate(double t) const {
               has_yaw);
 }
 
+std::unique_ptr<Trajectory> make_trajectory_for(const MinSnapParams& p) {
+  return std::make_unique<MinSnap>(p);
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const CsvReferenceParams& p) {
+  return std::make_unique<SampledReference>(p.path_data, p.cutoff);
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const LissajousParams& p) {
+  return std::make_unique<Lissajous>(p);
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const StepParams& p) {
+  return std::make_unique<Step>(p);
+}
+
+void check(const StepParams& p, const TrajectoryParams&) {
+  if (p.yaw_from.has_value() != p.yaw_to.has_value())
+    throw ParamError(p.yaw_from ? "yaw_from" : "yaw_to",
+                     "expected both trajectory.yaw_from and trajectory.yaw_to, or neither");
+}
+void check(const CsvReferenceParams& p, const TrajectoryParams&) {
+  if (p.path.empty())
+    throw ParamError("path", "expected a CSV file name (t,x,y,z[,yaw]...) for trajectory.type csv");
+}
+
 }  // namespace dobibs

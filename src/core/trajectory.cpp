@@ -3,8 +3,6 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "dobibs/core/references.hpp"
-
 namespace dobibs {
 
 std::array<double, 5> sin_chain(double k, const std::array<double, 5>& th) {
@@ -99,20 +97,18 @@ ReferenceSample Circle::evaluate(double t) const {
   return r;
 }
 
+std::unique_ptr<Trajectory> make_trajectory_for(const Figure8Params& p) {
+  return std::make_unique<Figure8>(p);
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const HoverParams& p) {
+  return std::make_unique<Hover>(p);
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const CircleParams& p) {
+  return std::make_unique<Circle>(p);
+}
+
 std::unique_ptr<Trajectory> make_trajectory(const TrajectoryParams& params) {
-  return std::visit(
-      [](const auto& p) -> std::unique_ptr<Trajectory> {
-        using P = std::decay_t<decltype(p)>;
-        if constexpr (std::is_same_v<P, Figure8Params>) return std::make_unique<Figure8>(p);
-        if constexpr (std::is_same_v<P, HoverParams>) return std::make_unique<Hover>(p);
-        if constexpr (std::is_same_v<P, CircleParams>) return std::make_unique<Circle>(p);
-        if constexpr (std::is_same_v<P, MinSnapParams>) return std::make_unique<MinSnap>(p);
-        if constexpr (std::is_same_v<P, CsvReferenceParams>)
-          return std::make_unique<SampledReference>(p.path_data, p.cutoff);
-        if constexpr (std::is_same_v<P, LissajousParams>) return std::make_unique<Lissajous>(p);
-        if constexpr (std::is_same_v<P, StepParams>) return std::make_unique<Step>(p);
-      },
-      params);
+  return std::visit([](const auto& p) { return make_trajectory_for(p); }, params);
 }
 
 }  // namespace dobibs

@@ -35,6 +35,14 @@ struct EvalOptions : ConfigOptions {
   bool columns = false;  ///< print the output columns and exit
 };
 
+/// check-controller: the controller contract run on a plug-in (its smoke flight flies the
+/// scenario `config`, default the bundled paper scenario, with the plug-in as its law).
+struct CheckControllerOptions : ConfigOptions {
+  std::string library;             ///< the plug-in's shared library
+  std::string params;              ///< controller.plugin.params as YAML, e.g. "{k_p: 5}"
+  std::optional<double> duration;  ///< of the smoke flight [s]
+};
+
 struct SweepOptions {
   std::string config;
   std::string output;
@@ -70,11 +78,24 @@ int cmd_validate(const ConfigOptions& o);
 int cmd_dump_config(const ConfigOptions& o);
 int cmd_verify(const VerifyOptions& o);
 int cmd_eval_controller(const EvalOptions& o);
+/// Exit 0 when every check passes, 3 when one fails (the report says which and why).
+int cmd_check_controller(const CheckControllerOptions& o);
 /// The --columns listing of eval-controller for the configured law (also in its --help).
 std::string eval_controller_columns(const EvalOptions& o);
 
-/// Load the scenario named by the options (or the bundled one) with its overrides.
 struct Scenario;
+struct VerifyReport;
+/// The scenario `verify` checks: `loaded` (null: the verification scenario with `overrides`)
+/// put in the theorem's setting (continuous control, ideal actuators, exact sensors, no wind, a
+/// constant d_f), with `duration` [s] if set and the metrics window the whole run; checked. A
+/// law without the paper's error system is a ConfigError, its message prefixed by `where`.
+Scenario verify_setting(const Scenario* loaded, const std::vector<std::string>& overrides,
+                        std::optional<double> duration, const std::string& where = "");
+/// verify's verdict: every variant ran, obeys the corrected error system (relative residual
+/// < 1e-6), V5 is non-increasing and d~ decays as predicted.
+bool verify_passed(const std::vector<VerifyReport>& reports);
+
+/// Load the scenario named by the options (or the bundled one) with its overrides.
 Scenario load_from_options(const ConfigOptions& o);
 
 }  // namespace dobibs

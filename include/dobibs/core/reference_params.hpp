@@ -1,15 +1,21 @@
-// Parameters of the references beyond the paper's (references.hpp): plain structs with
-// defaults, part of the scenario's `trajectory:` choice. Eigen only.
+// Parameters of the references beyond the paper's (references.hpp): min_snap, csv, lissajous
+// and step, each an alternative of the scenario's `trajectory:` choice (trajectory_params.hpp)
+// with its schema (visit) and factory (make_trajectory_for, references.cpp) beside its fields.
+// Eigen only: the CSV file is read by the loader (Reader::input, io/reference_csv.hpp).
 #pragma once
 
 #include <array>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "dobibs/core/math.hpp"
+#include "dobibs/core/params.hpp"
 
 namespace dobibs {
+
+class Trajectory;
 
 /// Parameters of `trajectory.type: min_snap`.
 struct MinSnapParams {
@@ -20,6 +26,15 @@ struct MinSnapParams {
   double speed = 1.0;       ///< average speed of the time allocation [m/s]
   std::vector<double> yaw;  ///< psi at each waypoint [rad], as given (no wrapping); empty: none
 };
+template <class V>
+void visit(V& v, MinSnapParams& p) {
+  v("waypoints", p.waypoints, finite());
+  v("times", p.times, finite());
+  v("speed", p.speed, range(1e-3, 1e3));
+  v("yaw", p.yaw, finite());
+}
+/// Throws std::invalid_argument naming the field (waypoints, times, speed, yaw).
+std::unique_ptr<Trajectory> make_trajectory_for(const MinSnapParams& p);
 
 /// A path sampled at times t_i: positions, optional yaw, optional derivative columns.
 struct SampledPath {
@@ -39,8 +54,14 @@ struct CsvReferenceParams {
   /// Half-amplitude frequency f_c [Hz] of the quintic smoothing spline: the positions are
   /// low-passed by ~1 / (1 + (f / f_c)^6); 0: interpolate the samples exactly.
   double cutoff = 0.0;
-  SampledPath path_data;  ///< filled by the loader
+  SampledPath path_data;  ///< read by the loader from `path` (io/reference_csv.hpp)
 };
+template <class V>
+void visit(V& v, CsvReferenceParams& p) {
+  v.input("path", p.path, p.path_data);
+  v("cutoff", p.cutoff, range(0.0, 1e4));
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const CsvReferenceParams& p);
 
 /// Parameters of `trajectory.type: lissajous`: p_d = center + A o sin(2 pi f t + phi).
 struct LissajousParams {
@@ -49,6 +70,14 @@ struct LissajousParams {
   Vec3 phase = Vec3::Zero();       ///< phi [rad]
   Vec3 center{0.0, 0.0, -1.0};     ///< [m]
 };
+template <class V>
+void visit(V& v, LissajousParams& p) {
+  v("amplitude", p.amplitude, finite());
+  v("frequency", p.frequency, range(0.0, 1e3));
+  v("phase", p.phase, finite());
+  v("center", p.center, finite());
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const LissajousParams& p);
 
 /// Parameters of `trajectory.type: step`: p_d = from for t < time, to afterwards (all
 /// derivatives zero); yaw likewise when given.
@@ -58,5 +87,14 @@ struct StepParams {
   double time = 1.0;                       ///< [s]
   std::optional<double> yaw_from, yaw_to;  ///< [rad] (both or neither)
 };
+template <class V>
+void visit(V& v, StepParams& p) {
+  v("from", p.from, finite());
+  v("to", p.to, finite());
+  v("time", p.time, range(0.0, 1e5));
+  v("yaw_from", p.yaw_from, finite());
+  v("yaw_to", p.yaw_to, finite());
+}
+std::unique_ptr<Trajectory> make_trajectory_for(const StepParams& p);
 
 }  // namespace dobibs
