@@ -66,11 +66,31 @@ TEST(ReferenceCsv, MalformedFilesAreNamedPrecisely) {
        "path.csv:3:1: reference CSV: expected a time t greater than"},
       {"t,x,y,z\n0,1,2,3\n", "at least two data rows"},
       {"t,x,y,z\n", "at least two data rows"},
+      {"# only a comment\n\n", "expected the header t,x,y,z[,yaw]"},
+      // Control characters are named with their line and column (io/csv.hpp's rules).
+      {"t,x,y,z\n0,1,\r2,3\n",
+       "path.csv:2:5: reference CSV: expected text fields separated by "
+       "commas (no control characters), got the control character "
+       "\\x0d (carriage return)"},
+      {
+          "t,x,y,z\n0,1,2,3\x1b\n",
+          "path.csv:2:8:",
+      },
   };
   for (const Case& c : cases) {
     const std::string e = error_of(c.text);
     EXPECT_NE(e.find(c.expected), std::string::npos) << "input:\n" << c.text << "\ngot: " << e;
   }
+}
+
+TEST(ReferenceCsv, ANulByteAndAByteOrderMark) {
+  const std::string nul = error_of(std::string("t,x,y,z\n0,1,2") + '\0' + ",3\n");
+  EXPECT_NE(nul.find("path.csv:2:6: reference CSV: expected text fields"), std::string::npos)
+      << nul;
+  EXPECT_NE(nul.find("\\x00 (NUL)"), std::string::npos) << nul;
+  // A UTF-8 byte-order mark before the header is skipped.
+  const SampledPath p = parse_reference_csv("\xEF\xBB\xBFt,x,y,z\n0,0,0,-1\n1,1,0,-1\n", "b.csv");
+  EXPECT_EQ(p.t.size(), 2u);
 }
 
 TEST(ReferenceCsv, LoadsThroughTheCheckedReader) {
@@ -97,5 +117,11 @@ TEST(ReferenceCsv, LoadsThroughTheCheckedReader) {
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("is a directory"), std::string::npos) << e.what();
   }
+  // The file is read through the safe reader: its byte-order mark is skipped there too.
+  {
+    std::ofstream o(dir / "bom.csv", std::ios::binary);
+    o << "\xEF\xBB\xBFt,x,y,z\r\n0,0,0,-1\r\n1,1,0,-1\r\n";
+  }
+  EXPECT_EQ(load_reference_csv((dir / "bom.csv").string()).t.size(), 2u);
   std::filesystem::remove_all(dir);
 }

@@ -1,0 +1,3 @@
+# trajectory.type csv without a file
+base: ../../configs/paper/scenario.yaml
+trajectory: {type: csv}
