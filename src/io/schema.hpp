@@ -146,14 +146,14 @@ class Reader {
     if (!c) return;
     out = node_to_uint64(*c, key_path(key));
   }
-  /// A list of numbers (null or absent-and-given-empty: the empty list), each within `chk`.
+  /// A list of numbers, each within `chk` (null: the empty list; absent: kept).
   void operator()(const char* key, std::vector<double>& out, Check chk = finite()) {
     const ConfigNode* c = list_node(key, "a list of numbers (" + chk.describe() + " each)", out);
     if (!c) return;
     for (std::size_t i = 0; i < c->seq.size(); ++i)
       out.push_back(read_double(c->seq[i], key_path(key) + "[" + std::to_string(i) + "]", chk));
   }
-  /// A list of points [x, y, z], each coordinate within `chk`.
+  /// A list of points [x, y, z], each coordinate within `chk` (null: empty; absent: kept).
   void operator()(const char* key, std::vector<Vec3>& out, Check chk = finite()) {
     const ConfigNode* c =
         list_node(key, "a list of points [x, y, z] (" + chk.describe() + " each)", out);
@@ -192,7 +192,7 @@ class Reader {
     full = m;
     diagonal = m.diagonal();
   }
-  /// A list of mappings, each read against S's visit (a missing or null list: empty).
+  /// A list of mappings, each read against S's visit (null: empty; absent: kept).
   template <class S>
   void list(const char* key, std::vector<S>& out) {
     const ConfigNode* c = list_node(key, "a list of mappings", out);
@@ -365,7 +365,6 @@ class Reader {
 class Writer {
  public:
   explicit Writer(YAML::Emitter& e) : e_(e) {}
-  YAML::Emitter& emitter() { return e_; }
   void operator()(const char* key, double& v, Check = finite()) {
     e_ << YAML::Key << key << YAML::Value << format_double(v);
   }
