@@ -10,8 +10,8 @@ and animate traces (docs/python.md, docs/hdf5-layout.md, docs/guide.md).
 """
 
 from ._common import InputError, MissingError, config_number, decode, is_number
-from .sweep import (Sweep, Table, load_sweep, parse_grid_label, parse_grid_value, read_csv,
-                    read_summary_h5)
+from .sweep import (ColumnError, RowError, Sweep, Table, load_sweep, parse_grid_label,
+                    parse_grid_value, read_csv, read_journals, read_summary_h5)
 from .controller import Controller, ControllerError, Reference, State
 from .simulate import dump_config, eval_controller, run, sweep, validate, verify
 from .trace import Trace, load_trace
@@ -29,7 +29,7 @@ def __getattr__(name):
 
 __version__ = "0.1.0"
 __all__ = ["Controller", "ControllerError", "Reference", "State", "animate", "dump_config", "render_frame",
-           "eval_controller", "run", "sweep", "validate", "verify", "InputError", "MissingError", "Sweep", "Table",
-           "Trace", "config_number", "decode", "is_number",
+           "eval_controller", "run", "sweep", "validate", "verify", "ColumnError", "InputError", "MissingError",
+           "RowError", "Sweep", "Table", "Trace", "config_number", "decode", "is_number",
            "load_sweep", "load_trace", "parse_grid_label", "parse_grid_value", "read_csv",
-           "read_summary_h5"]
+           "read_journals", "read_summary_h5"]

@@ -20,6 +20,8 @@
 
 namespace dobibs::schema {
 
+class Digest;  // schema_digest.hpp
+
 // Enum names used in configs.
 const Names<ActuatorParams::Model> kActuatorModels = {{"ideal", ActuatorParams::Model::kIdeal},
                                                       {"rotors", ActuatorParams::Model::kRotors}};
@@ -110,9 +112,9 @@ void visit(V& v, VehicleParams& p) {
       if (v.node().find(k)) p.geometry = true;
     if (p.inertia_tensor) p.geometry = true;
   }
-  // The geometry keys are written only for a vehicle described by them, so that dumps of the
-  // paper's vehicle are unchanged.
-  if constexpr (std::is_same_v<V, Writer>)
+  // The geometry keys are written (and digested) only for a vehicle described by them, so that
+  // dumps and sweep record hashes of the paper's vehicle are unchanged.
+  if constexpr (std::is_same_v<V, Writer> || std::is_same_v<V, Digest>)
     if (!p.geometry) return;
   v.choice("layout", p.layout, kLayouts);
   v.section("rotor", p.rotor);
