@@ -70,12 +70,17 @@ file(GLOB DOBIBS_CONTROLLER_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/co
 file(GLOB DOBIBS_WIND_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/core/wind/*.cpp)
 add_library(dobibs_core
   src/core/trajectory.cpp
+  src/core/references.cpp
+  src/core/scenario_vehicle.cpp
   src/core/channels.cpp
   src/core/dobibs_controller.cpp
   src/core/controller_registry.cpp
   ${DOBIBS_CONTROLLER_SOURCES}
   ${DOBIBS_WIND_SOURCES}
   src/core/plant.cpp
+  src/core/mixer.cpp
+  src/core/vehicle.cpp
+  src/core/allocation.cpp
   src/core/wind.cpp
   src/core/turbulence.cpp
   src/core/gust.cpp
@@ -135,6 +140,7 @@ add_library(dobibs_io
   src/io/scenario_checks.cpp
   src/io/plugin_schema.cpp
   src/io/wind_csv.cpp
+  src/io/reference_csv.cpp
   src/io/csv.cpp
   src/io/h5_util.cpp
   src/io/h5_trace.cpp

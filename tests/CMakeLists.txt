@@ -89,6 +89,15 @@ add_test(NAME docs_console COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/
 # the Butterworth design against scipy.signal.butter.
 add_test(NAME sitl_riccati COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_riccati.py
          $<TARGET_FILE:dobibs_tests>)
+# Vehicles and references against independent Python solutions: the plant of any layout against a
+# numpy model; thrust-priority allocation against scipy's linprog and a KKT solve; minimum snap
+# against the KKT solution of the same QP in coefficient space.
+add_test(NAME plant_numpy COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/plant_numpy.py
+         $<TARGET_FILE:dobibs_tests>)
+add_test(NAME allocation_lp COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/allocation_lp.py
+         $<TARGET_FILE:dobibs_tests>)
+add_test(NAME min_snap_qp COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/min_snap_qp.py
+         $<TARGET_FILE:dobibs_tests>)
 add_test(NAME sitl_butterworth COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR}/cli/sitl_butterworth.py
          $<TARGET_FILE:dobibs_tests>)
 # Hostile input and faults: resource bombs, special files, signals, clobbering,
@@ -135,7 +144,9 @@ foreach(fault IN LISTS DOBIBS_TEST_PLUGINS)
 endforeach()
 # The SE(3) law flown through the ABI (the built-in law's own source behind the C table).
 add_library(plugin_se3 MODULE plugins/se3_plugin.cpp ${CMAKE_SOURCE_DIR}/src/core/controllers/se3_controller.cpp
-            ${CMAKE_SOURCE_DIR}/src/core/channels.cpp ${CMAKE_SOURCE_DIR}/src/core/plant.cpp)
+            ${CMAKE_SOURCE_DIR}/src/core/channels.cpp ${CMAKE_SOURCE_DIR}/src/core/plant.cpp
+            ${CMAKE_SOURCE_DIR}/src/core/allocation.cpp ${CMAKE_SOURCE_DIR}/src/core/vehicle.cpp
+            ${CMAKE_SOURCE_DIR}/src/core/mixer.cpp)
 target_include_directories(plugin_se3 PRIVATE ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(plugin_se3 PRIVATE Eigen3::Eigen)
 target_link_options(plugin_se3 PRIVATE ${DOBIBS_MODULE_NO_UNDEFINED} -Wl,-Bsymbolic)

@@ -566,10 +566,11 @@ TEST_F(ConfigTempDir, BadChoicesListTheAlternatives) {
   expect_contains(
       config_error([&] { load_scenario(f); }),
       {"method.yaml:2:", "integrator.method", "expected one of adams, bdf", "got 'rk45'"});
-  const std::string g = write("traj.yaml", paper_base() + "trajectory: {type: lissajous}\n");
-  expect_contains(config_error([&] { load_scenario(g); }),
-                  {"traj.yaml:2:", "trajectory.type", "expected one of figure8, hover, circle",
-                   "got 'lissajous'"});
+  const std::string g = write("traj.yaml", paper_base() + "trajectory: {type: spiral}\n");
+  expect_contains(
+      config_error([&] { load_scenario(g); }),
+      {"traj.yaml:2:", "trajectory.type",
+       "expected one of figure8, hover, circle, min_snap, csv, lissajous, step", "got 'spiral'"});
 }
 
 TEST_F(ConfigTempDir, TheSameFileLoadsTwiceWithoutACycle) {
@@ -1033,11 +1034,16 @@ TEST(ConfigChoice, TheRuleOnTrees) {
 
 TEST_F(ConfigTempDir, DumpsShowOnlyTheChosenAlternativeAndRoundTripForEveryOne) {
   const std::string csv = write("w.csv", "t,wn,we,wd\n0,1,2,3\n10,0,0,0\n");
+  const std::string path = write("p.csv", "t,x,y,z\n0,0,0,-1\n10,1,0,-1\n");
   for (const ChoiceSection& c : choice_sections()) {
     for (const auto& [tag, alternative] : c.options) {
       SCOPED_TRACE(c.path + "." + c.tag + " " + tag);
       std::vector<std::string> set = {c.path + "." + c.tag + "=" + tag};
-      if (tag == "csv") set.push_back("wind.csv.path=" + csv);
+      if (c.path == "wind" && tag == "csv") set.push_back("wind.csv.path=" + csv);
+      // The references whose defaults are no path: waypoints, a file.
+      if (c.path == "trajectory" && tag == "min_snap")
+        set.push_back("trajectory.waypoints=[[0, 0, -1], [1, 0, -1]]");
+      if (c.path == "trajectory" && tag == "csv") set.push_back("trajectory.path=" + path);
       if (tag == "plugin")  // a plug-in needs its library
         set.push_back("controller.plugin.library=" + std::string(DOBIBS_TEST_PLUGIN_DIR) +
                       "/libplugin_pd.so");

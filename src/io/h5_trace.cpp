@@ -88,7 +88,8 @@ void add_channels(std::vector<Series>& out, const std::string& group,
 }
 
 std::vector<Series> trace_series(bool reference_derivatives, const std::vector<Channel>& channels,
-                                 const std::vector<Channel>& loop_channels) {
+                                 const std::vector<Channel>& loop_channels, int n_rotors,
+                                 const std::string& rotor_order) {
   std::vector<Series> out;
   auto add = [&](std::string path, int cols, std::string units, std::string description,
                  std::function<void(const TraceSample&, double*)> get) {
@@ -126,10 +127,10 @@ std::vector<Series> trace_series(bool reference_derivatives, const std::vector<C
   add("/command/torque", 3, "N m", "controller torque command tau in B",
       vec([](auto& s) -> auto& { return s.command.torque; }));
 
-  const std::string rotors = " [rotor 0 front-right, 1 rear-left, 2 front-left, 3 rear-right]";
-  add("/actuators/rotor_command", 4, "N", "saturated rotor thrust commands" + rotors,
+  const std::string rotors = " [" + rotor_order + "]";
+  add("/actuators/rotor_command", n_rotors, "N", "saturated rotor thrust commands" + rotors,
       vec([](auto& s) -> auto& { return s.plant.rotor_command; }));
-  add("/actuators/rotor_thrust", 4, "N", "actual rotor thrusts" + rotors,
+  add("/actuators/rotor_thrust", n_rotors, "N", "actual rotor thrusts" + rotors,
       vec([](auto& s) -> auto& { return s.plant.rotor_thrust; }));
   add("/actuators/thrust", 0, "N", "actual total thrust T along -b3",
       scalar([](auto& s) { return s.plant.thrust; }));
@@ -201,8 +202,18 @@ TraceBuffer::TraceBuffer(const Scenario& s, std::vector<Channel> channels)
     : columns_(std::make_unique<Columns>()) {
   columns_->channels = std::move(channels);
   columns_->loop_channels = loop_channels(s);
-  columns_->series =
-      trace_series(s.output.reference_derivatives, columns_->channels, columns_->loop_channels);
+  // The rotor columns: one per rotor of a vehicle with geometry and rotor dynamics, else the
+  // paper's four (zeros with ideal actuators).
+  int n_rotors = 4;
+  std::string order = "rotor 0 front-right, 1 rear-left, 2 front-left, 3 rear-right";
+  if (s.vehicle.geometry && s.actuator.model == ActuatorParams::Model::kRotors) {
+    n_rotors = resolve_vehicle(s).rotor_count();
+    order = s.vehicle.rotors.empty() ? std::string("rotor i of vehicle.layout ") +
+                                           to_string(s.vehicle.layout) + " (docs/vehicles.md)"
+                                     : "rotor i of vehicle.rotors";
+  }
+  columns_->series = trace_series(s.output.reference_derivatives, columns_->channels,
+                                  columns_->loop_channels, n_rotors, order);
   columns_->reserve(std::max<std::size_t>(expected_samples(s), 1), 0);
 }
 

@@ -8,6 +8,8 @@
 #include <string>
 
 #include "dobibs/core/controller_registry.hpp"
+#include "dobibs/core/trajectory.hpp"
+#include "dobibs/core/turbulence.hpp"
 #include "dobibs/io/config.hpp"
 #include "schema.hpp"
 
@@ -210,9 +212,41 @@ void check_sitl(const Scenario& s, const Locations& loc) {
   check_px4_limits(s.sitl.procedure.px4, "sitl.procedure.px4", loc);
 }
 
+/// The vehicle's geometry (controllability, inertia, limits: check_vehicle), at load rather than
+/// at the first run.
+void check_vehicle_geometry(const Scenario& s, const Locations& loc) {
+  if (s.vehicle.geometry) {
+    try {
+      check_vehicle(resolve_vehicle(s));
+    } catch (const VehicleError& e) {
+      auto it = loc.find("vehicle");
+      // check_vehicle names fields of the vehicle ("rotors[2].axis"); resolve_vehicle names keys.
+      const std::string what = e.what();
+      throw ConfigError((it != loc.end() && !it->second.empty() ? it->second + ": " : "") +
+                        (what.starts_with("vehicle.") ? what : "vehicle." + what));
+    }
+    if (s.sitl.enabled)
+      cross_error(loc, "sitl.enabled",
+                  "the SITL replica flies the paper's quadrotor (its mixer, rotor order and "
+                  "limits): expected a vehicle without geometry keys (layout, rotor, rotors, "
+                  "motor, aero, a 3 x 3 inertia)");
+  }
+}
+
+/// The reference's construction (waypoints, times, samples: what no single alternative's check
+/// sees), at load rather than at the first run.
+void check_reference(const Scenario& s, const Locations& loc) {
+  try {
+    make_trajectory(s.trajectory);
+  } catch (const std::invalid_argument& e) {
+    cross_error(loc, "trajectory", e.what());
+  }
+}
+
 }  // namespace
 
 void check_scenario_at(const Scenario& s, const Locations& loc) {
+  check_vehicle_geometry(s, loc);
   const double T = s.duration;
   if (s.metrics.window_start >= T)
     cross_error(
@@ -302,6 +336,7 @@ void check_scenario_at(const Scenario& s, const Locations& loc) {
   check_alternative(s.wind, s.wind.params, "wind", loc);
   check_alternative(s.controller, s.controller.law, "controller", loc);
   check_alternative(s.trajectory, s.trajectory, "trajectory", loc);
+  check_reference(s, loc);
   if (s.sitl.enabled) check_sitl(s, loc);
   if (const auto* px4 = std::get_if<Px4Params>(&s.controller.law))
     check_px4_limits(*px4, "controller.px4", loc);

@@ -18,19 +18,34 @@ using namespace schema;
 
 namespace schema {
 
+namespace {
+/// The path of a data file at `c`: a relative path is relative to the config file that names it
+/// (to the working directory for --set); it is kept absolute, so that a dump loads back from
+/// wherever it is saved.
+std::string input_path(const ConfigNode& c, const std::string& key) {
+  std::string path = node_to_string(c, key);
+  if (!path.empty() && std::filesystem::path(path).is_relative()) {
+    const bool in_file = !c.file.empty() && c.file[0] != '<' && c.file.rfind("--set", 0) != 0;
+    const std::filesystem::path dir =
+        in_file ? std::filesystem::path(c.file).parent_path() : std::filesystem::path();
+    path = std::filesystem::absolute(dir / path).lexically_normal().string();
+  }
+  return path;
+}
+}  // namespace
+
 void Reader::input(const char* key, std::string& path, WindSeries& data) {
   const ConfigNode* c = get(key);
   if (!c) return;
-  path = node_to_string(*c, key_path(key));
-  // A relative path is relative to the config file that names it (to the working directory
-  // for --set); it is kept absolute, so that a dump loads back from wherever it is saved.
-  if (!path.empty() && std::filesystem::path(path).is_relative()) {
-    const bool in_file = !c->file.empty() && c->file[0] != '<' && c->file.rfind("--set", 0) != 0;
-    const std::filesystem::path dir =
-        in_file ? std::filesystem::path(c->file).parent_path() : std::filesystem::path();
-    path = std::filesystem::absolute(dir / path).lexically_normal().string();
-  }
+  path = input_path(*c, key_path(key));
   if (!path.empty()) data = load_wind_csv(path);
+}
+
+void Reader::input(const char* key, std::string& path, SampledPath& data) {
+  const ConfigNode* c = get(key);
+  if (!c) return;
+  path = input_path(*c, key_path(key));
+  if (!path.empty()) data = load_reference_csv(path);
 }
 
 void Reader::ChoiceRead::refuse_another_alternatives_key(const Reader& r, const std::string& key,

@@ -12,12 +12,15 @@
 
 #include "dobibs/core/controller_registry.hpp"
 #include "dobibs/io/config.hpp"
+#include "dobibs/io/reference_csv.hpp"
 #include "dobibs/io/wind_csv.hpp"
 #include "plugin_schema.hpp"
 #include "schema.hpp"
 #include "sitl_schema.hpp"
 
 namespace dobibs::schema {
+
+class Digest;  // schema_digest.hpp
 
 // Enum names used in configs.
 const Names<ActuatorParams::Model> kActuatorModels = {{"ideal", ActuatorParams::Model::kIdeal},
@@ -57,12 +60,67 @@ const Names<IntegratorParams::Method> kMethods = {
     {"bs32", IntegratorParams::Method::kBogackiShampine32},
     {"rk4", IntegratorParams::Method::kRk4}};
 
+const Names<RotorLayout> kLayouts = {{"quad_x", RotorLayout::kQuadX},
+                                     {"quad_plus", RotorLayout::kQuadPlus},
+                                     {"hexa_x", RotorLayout::kHexaX},
+                                     {"hexa_plus", RotorLayout::kHexaPlus},
+                                     {"octo_x", RotorLayout::kOctoX}};
+const Names<MotorModel> kMotorModels = {{"thrust_lag", MotorModel::kThrustLag},
+                                        {"rotor_speed", MotorModel::kRotorSpeed}};
+
+template <class V>
+void visit(V& v, RotorSpec& p) {
+  v("position", p.position, range(-100.0, 100.0));
+  v("axis", p.axis, range(-1.0, 1.0));
+  v("spin", p.spin);
+  v("max_thrust", p.max_thrust, positive());
+  v("min_thrust", p.min_thrust, nonneg());
+  v("max_speed", p.max_speed, positive());
+  v("min_speed", p.min_speed, nonneg());
+  v("torque_ratio", p.torque_ratio, nonneg());
+  v("thrust_coefficient", p.thrust_coefficient, positive());
+  v("torque_coefficient", p.torque_coefficient, nonneg());
+  v("time_constant", p.time_constant, range(1e-5, 10.0));
+  v("time_constant_down", p.time_constant_down, range(1e-5, 10.0));
+}
+template <class V>
+void visit(V& v, VehicleMotorParams& p) {
+  v.choice("model", p.model, kMotorModels);
+}
+template <class V>
+void visit(V& v, RotorAeroParams& p) {
+  v("rotor_drag", p.rotor_drag, range(0.0, 10.0));
+  v("induced_inflow", p.induced_inflow, range(0.0, 10.0));
+  v("translational_lift", p.translational_lift, range(0.0, 100.0));
+  v("flapping", p.flapping, range(0.0, 10.0));
+  v("frame_drag", p.frame_drag, range(0.0, 100.0));
+}
+
+/// The keys that describe a vehicle by its geometry (VehicleParams::geometry).
+inline constexpr std::array<const char*, 5> kGeometryKeys = {"layout", "rotor", "rotors", "motor",
+                                                             "aero"};
+
+// inertia: 3 principal moments or a 3 x 3 tensor (which makes the vehicle a geometry one).
 template <class V>
 void visit(V& v, VehicleParams& p) {
   v("mass", p.mass, range(1e-3, 1e4));
-  v("inertia", p.inertia, range(1e-7, 1e4));
+  v("inertia", p.inertia, p.inertia_tensor, range(1e-7, 1e4));
   v("gravity", p.gravity, range(0.0, 100.0));
   v("arm_length", p.arm_length, range(1e-3, 100.0));
+  if constexpr (std::is_same_v<V, Reader>) {
+    for (const char* k : kGeometryKeys)
+      if (v.node().find(k)) p.geometry = true;
+    if (p.inertia_tensor) p.geometry = true;
+  }
+  // The geometry keys are written (and digested) only for a vehicle described by them, so that
+  // dumps and sweep record hashes of the paper's vehicle are unchanged.
+  if constexpr (std::is_same_v<V, Writer> || std::is_same_v<V, Digest>)
+    if (!p.geometry) return;
+  v.choice("layout", p.layout, kLayouts);
+  v.section("rotor", p.rotor);
+  v.list("rotors", p.rotors);
+  v.section("motor", p.motor);
+  v.section("aero", p.aero);
 }
 template <class V>
 void visit(V& v, ActuatorParams& p) {

@@ -71,6 +71,10 @@ struct KeyLister {
   void input(const char* key, Path&, Data&) {
     keys.emplace_back(key);
   }
+  template <class S>
+  void list(const char* key, std::vector<S>&) {
+    keys.emplace_back(key);
+  }
 };
 
 /// The keys of each alternative of a choice's variant (its visit_alternative), in index order.
@@ -142,6 +146,65 @@ class Reader {
     if (!c) return;
     out = node_to_uint64(*c, key_path(key));
   }
+  /// A list of numbers, each within `chk` (null: the empty list; absent: kept).
+  void operator()(const char* key, std::vector<double>& out, Check chk = finite()) {
+    const ConfigNode* c = list_node(key, "a list of numbers (" + chk.describe() + " each)", out);
+    if (!c) return;
+    for (std::size_t i = 0; i < c->seq.size(); ++i)
+      out.push_back(read_double(c->seq[i], key_path(key) + "[" + std::to_string(i) + "]", chk));
+  }
+  /// A list of points [x, y, z], each coordinate within `chk` (null: empty; absent: kept).
+  void operator()(const char* key, std::vector<Vec3>& out, Check chk = finite()) {
+    const ConfigNode* c =
+        list_node(key, "a list of points [x, y, z] (" + chk.describe() + " each)", out);
+    if (!c) return;
+    for (std::size_t i = 0; i < c->seq.size(); ++i) {
+      const ConfigNode& p = c->seq[i];
+      const std::string k = key_path(key) + "[" + std::to_string(i) + "]";
+      if (p.kind != ConfigNode::Kind::kSeq || p.seq.size() != 3)
+        bad(p, k, "a point [x, y, z] (" + chk.describe() + " each)");
+      out.push_back(read_vec3(p, k, chk));
+    }
+  }
+  /// A value given either as 3 numbers (`diagonal`, within `chk`; `full` reset) or as a 3 x 3
+  /// matrix (`full`, each entry within +-chk's upper bound; `diagonal` its diagonal).
+  void operator()(const char* key, Vec3& diagonal, std::optional<Mat3>& full, Check chk) {
+    const ConfigNode* c = n_.find(key);
+    const bool matrix = c && c->kind == ConfigNode::Kind::kSeq && c->seq.size() == 3 &&
+                        c->seq[0].kind == ConfigNode::Kind::kSeq;
+    if (!matrix) {
+      (*this)(key, diagonal, chk);
+      if (c) full.reset();
+      return;
+    }
+    get(key);
+    const Check entry = chk.kind == Check::Kind::kRange ? range(-chk.hi, chk.hi) : finite();
+    Mat3 m;
+    for (int i = 0; i < 3; ++i) {
+      const ConfigNode& row = c->seq[static_cast<std::size_t>(i)];
+      const std::string rk = key_path(key) + "[" + std::to_string(i) + "]";
+      if (row.kind != ConfigNode::Kind::kSeq || row.seq.size() != 3)
+        bad(row, rk, "a row of 3 numbers (" + key_path(key) + ": 3 numbers or a 3 x 3 matrix)");
+      for (int j = 0; j < 3; ++j)
+        m(i, j) = read_double(row.seq[static_cast<std::size_t>(j)],
+                              rk + "[" + std::to_string(j) + "]", entry);
+    }
+    full = m;
+    diagonal = m.diagonal();
+  }
+  /// A list of mappings, each read against S's visit (null: empty; absent: kept).
+  template <class S>
+  void list(const char* key, std::vector<S>& out) {
+    const ConfigNode* c = list_node(key, "a list of mappings", out);
+    if (!c) return;
+    for (std::size_t i = 0; i < c->seq.size(); ++i) {
+      Reader sub(c->seq[i], key_path(key) + "[" + std::to_string(i) + "]", loc_);
+      S item{};
+      visit(sub, item);
+      sub.finish();
+      out.push_back(std::move(item));
+    }
+  }
   template <class T>
   void operator()(const char* key, std::optional<T>& out, Check chk = finite()) {
     const ConfigNode* c = n_.find(key);
@@ -209,6 +272,7 @@ class Reader {
   /// A data file named by a path relative to the config file that names it, read into `data`
   /// (scenario_io.cpp: one overload per kind of file).
   void input(const char* key, std::string& path, WindSeries& data);
+  void input(const char* key, std::string& path, SampledPath& data);
   /// Reads what one_of deferred, then refuses the keys nobody declared.
   void finish() {
     while (!deferred_.empty()) {
@@ -264,6 +328,18 @@ class Reader {
     return v;
   }
 
+  /// The sequence at `key` for a list; null when it is absent (`out` kept) or null (`out`
+  /// emptied). `out` is emptied when a list is given.
+  template <class T>
+  const ConfigNode* list_node(const char* key, const std::string& expected, std::vector<T>& out) {
+    const ConfigNode* c = get(key);
+    if (!c) return nullptr;
+    out.clear();
+    if (is_null(*c)) return nullptr;
+    if (c->kind != ConfigNode::Kind::kSeq) bad(*c, key_path(key), expected);
+    return c;
+  }
+
   /// What finish() needs of each choice read here to name another alternative's key.
   struct ChoiceRead {
     const char* tag_key;
@@ -304,6 +380,50 @@ class Writer {
     e_ << YAML::Key << key << YAML::Value << v;
   }
   void operator()(const char* key, std::uint64_t& v) { e_ << YAML::Key << key << YAML::Value << v; }
+  void operator()(const char* key, std::vector<double>& v, Check = finite()) {
+    e_ << YAML::Key << key << YAML::Value << YAML::Flow << YAML::BeginSeq;
+    for (double x : v) e_ << format_double(x);
+    e_ << YAML::EndSeq;
+  }
+  void operator()(const char* key, std::vector<Vec3>& v, Check = finite()) {
+    e_ << YAML::Key << key << YAML::Value << YAML::BeginSeq;
+    for (const Vec3& p : v)
+      e_ << YAML::Flow << YAML::BeginSeq << format_double(p.x()) << format_double(p.y())
+         << format_double(p.z()) << YAML::EndSeq;
+    e_ << YAML::EndSeq;
+  }
+  /// The matrix when it is given, otherwise the 3 numbers.
+  void operator()(const char* key, Vec3& diagonal, std::optional<Mat3>& full, Check c) {
+    if (!full) {
+      (*this)(key, diagonal, c);
+      return;
+    }
+    e_ << YAML::Key << key << YAML::Value << YAML::BeginSeq;
+    for (int i = 0; i < 3; ++i) {
+      e_ << YAML::Flow << YAML::BeginSeq;
+      for (int j = 0; j < 3; ++j) e_ << format_double((*full)(i, j));
+      e_ << YAML::EndSeq;
+    }
+    e_ << YAML::EndSeq;
+  }
+  /// A list of mappings (null when empty).
+  template <class S>
+  void list(const char* key, std::vector<S>& items) {
+    e_ << YAML::Key << key << YAML::Value;
+    if (items.empty()) {
+      e_ << YAML::Null;
+      return;
+    }
+    e_ << YAML::BeginSeq;
+    for (S& item : items) {
+      e_ << YAML::BeginMap;
+      Writer w(e_);
+      visit(w, item);
+      w.flush();
+      e_ << YAML::EndMap;
+    }
+    e_ << YAML::EndSeq;
+  }
   template <class T>
   void operator()(const char* key, std::optional<T>& v, Check c = finite()) {
     if (!v) {

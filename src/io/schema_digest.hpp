@@ -45,6 +45,38 @@ class Digest {
     name(key, 'u');
     integer(v);
   }
+  void operator()(const char* key, std::vector<double>& v, Check = finite()) {
+    name(key, '[');
+    integer(v.size());
+    bytes(v.data(), v.size() * sizeof(double));
+  }
+  void operator()(const char* key, std::vector<Vec3>& v, Check = finite()) {
+    name(key, 'p');
+    integer(v.size());
+    for (const Vec3& x : v) bytes(x.data(), 3 * sizeof(double));
+  }
+  /// 3 numbers or a 3 x 3 matrix: the 3 numbers exactly as a Vec3 key when no matrix is given.
+  void operator()(const char* key, Vec3& diagonal, std::optional<Mat3>& full, Check c) {
+    if (!full) {
+      (*this)(key, diagonal, c);
+      return;
+    }
+    name(key, 'm');
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) bits((*full)(i, j));
+  }
+  /// A list of mappings: its length, then each item's keys.
+  template <class S>
+  void list(const char* key, std::vector<S>& items) {
+    name(key, '(');
+    integer(items.size());
+    for (S& item : items) {
+      byte('{');
+      visit(*this, item);
+      byte('}');
+    }
+    byte(')');
+  }
   template <class T>
   void operator()(const char* key, std::optional<T>& v, Check c = finite()) {
     if (!v) {
@@ -87,6 +119,20 @@ class Digest {
     bytes(series.t.data(), series.t.size() * sizeof(double));
     integer(series.w.size());
     for (const Vec3& w : series.w) bytes(w.data(), 3 * sizeof(double));
+  }
+  /// A reference CSV: its samples (t, p, yaw, the derivative columns), not its path.
+  void input(const char* key, std::string&, SampledPath& path) {
+    name(key, 'y');
+    integer(path.t.size());
+    bytes(path.t.data(), path.t.size() * sizeof(double));
+    integer(path.p.size());
+    for (const Vec3& p : path.p) bytes(p.data(), 3 * sizeof(double));
+    integer(path.yaw.size());
+    bytes(path.yaw.data(), path.yaw.size() * sizeof(double));
+    for (const auto& column : path.derivatives) {
+      integer(column.size());
+      for (const Vec3& d : column) bytes(d.data(), 3 * sizeof(double));
+    }
   }
   std::uint64_t value() const { return h_; }
 

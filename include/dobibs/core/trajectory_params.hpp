@@ -11,6 +11,7 @@
 
 #include "dobibs/core/math.hpp"
 #include "dobibs/core/params.hpp"
+#include "dobibs/core/reference_params.hpp"
 
 namespace dobibs {
 
@@ -70,11 +71,17 @@ void visit(V& v, CircleParams& p) {
 std::unique_ptr<Trajectory> make_trajectory_for(const CircleParams& p);
 
 /// The reference trajectory: the alternative trajectory.type selects (kTrajectoryTypes).
-using TrajectoryParams = std::variant<Figure8Params, HoverParams, CircleParams>;
+/// min_snap, csv, lissajous and step: reference_params.hpp.
+using TrajectoryParams = std::variant<Figure8Params, HoverParams, CircleParams, MinSnapParams,
+                                      CsvReferenceParams, LissajousParams, StepParams>;
 
 /// trajectory.type's spellings, in the order of TrajectoryParams (the tag is the index).
-inline const Choice<std::size_t> kTrajectoryTypes =
-    index_choice<TrajectoryParams>({"figure8", "hover", "circle"});
+inline const Choice<std::size_t> kTrajectoryTypes = index_choice<TrajectoryParams>(
+    {"figure8", "hover", "circle", "min_snap", "csv", "lissajous", "step"});
+/// step: yaw_from and yaw_to both or neither; csv: a path (ParamError naming the key).
+void check(const StepParams& p, const TrajectoryParams& t);
+void check(const CsvReferenceParams& p, const TrajectoryParams& t);
+
 template <class V>
 void visit(V& v, TrajectoryParams& p) {
   std::size_t type = p.index();
