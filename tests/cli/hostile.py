@@ -667,12 +667,16 @@ def thread_cases():
              nproc=3, as_user=65534, rc=(0, 2), allow_new=["o"], timeout=30, skip=nobody_ok,
              err=[], check=lambda d, r: ([] if r.rc == 0 or "thread" in r.err.lower()
                                          else ["exit 2 without naming the thread failure"]))
-    # Address space too small for 64 thread stacks: pthread_create fails with EAGAIN.
-    case("threads_address_space_j64[sweep]", "threads",
-         ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "-j", "64"], files=many, mem=600 << 20,
-         rc=(0, 2), allow_new=["o"], timeout=30,
-         check=lambda d, r: ([] if r.rc == 0 or "thread" in r.err.lower()
-                             else ["exit 2 without naming the thread failure"]))
+    # Address space too small for 64 threads' stacks and malloc arenas: the sweep lowers -j to
+    # what the limit leaves room for and says so (more threads made allocations fail inside the
+    # integrators, which crashed in SUNDIALS), or a thread failure is named.
+    for j, mib in (("64", 600), ("16", 400), ("200", 1024)):
+        case(f"threads_address_space_j{j}_{mib}MiB[sweep]", "threads",
+             ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q", "-j", j], files=many, mem=mib << 20,
+             rc=(0, 2), allow_new=["o"], timeout=30,
+             check=lambda d, r: ([] if (r.rc == 0 and "address-space limit" in r.err)
+                                 or (r.rc == 2 and "thread" in r.err.lower())
+                                 else [f"exit {r.rc} without saying how the limit was met"]))
 
 
 # ----------------------------------------------------------------------------------------------

@@ -1,6 +1,8 @@
 // Running a sweep: the runs of one shard on a pool of worker threads, each run appending its
 // record to the shard's journal (after its trace, if it keeps one); a run whose valid record
 // exists is skipped (resume).
+#include <pthread.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -9,6 +11,7 @@
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -32,6 +35,46 @@ namespace dobibs {
 namespace fs = std::filesystem;
 
 namespace {
+
+/// The most worker threads the process's address-space limit (RLIMIT_AS, `ulimit -v`) leaves
+/// room for, at most `jobs`; `jobs` when there is no limit. Each thread maps its stack, and
+/// glibc gives each of the first 8 x cores threads a malloc arena that reserves 64 MiB of
+/// address space; 64 MiB more stay for the runs themselves. Under a tight limit, more threads
+/// than that make allocations fail inside the integrators, where the libraries do not all
+/// recover (a run must fail cleanly or not start). The thread count changes no result.
+int address_space_cap(int jobs, std::string& note) {
+  rlimit as{};
+  if (getrlimit(RLIMIT_AS, &as) != 0 || as.rlim_cur == RLIM_INFINITY) return jobs;
+  long pages = 0;
+  std::ifstream statm("/proc/self/statm");
+  if (!(statm >> pages) || pages <= 0) return jobs;
+  const double mib = 1024.0 * 1024.0;
+  const double used = static_cast<double>(pages) * static_cast<double>(sysconf(_SC_PAGESIZE)) / mib;
+  const double limit = static_cast<double>(as.rlim_cur) / mib;
+  std::size_t stack_bytes = 8u << 20;
+  pthread_attr_t attr;
+  if (pthread_getattr_default_np(&attr) == 0) {
+    pthread_attr_getstacksize(&attr, &stack_bytes);
+    pthread_attr_destroy(&attr);
+  }
+  const double stack = static_cast<double>(stack_bytes) / mib;
+  const long cores = std::max(1L, sysconf(_SC_NPROCESSORS_ONLN));
+  const auto need = [&](int n) {
+    return 64.0 + n * stack + 64.0 * static_cast<double>(std::min<long>(n, 8 * cores));
+  };
+  int n = jobs;
+  while (n > 1 && used + need(n) > limit) --n;
+  if (n < jobs) {
+    char b[320];
+    std::snprintf(b, sizeof b,
+                  "sweep: -j %d lowered to %d worker thread(s): the address-space limit (ulimit "
+                  "-v, %.0f MiB, %.0f MiB in use) leaves room for %d (each maps a %.0f MiB stack "
+                  "and up to a 64 MiB malloc arena); results do not depend on the thread count\n",
+                  jobs, n, limit, used, n, stack);
+    note = b;
+  }
+  return n;
+}
 
 /// The resolved scenarios of the groups the workers are on (a run is its group's scenario with
 /// the run's seed), so that a group is resolved once, not once per run. Runs go in index order,
@@ -179,8 +222,10 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   }
   // The caller's flag, or the process's (a trace write polls the latter).
   const auto stopped = [&] { return (o.cancel && o.cancel->load()) || interrupt_requested(); };
-  const int jobs =
-      std::max(1, std::min<int>(o.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1))));
+  std::string cap_note;
+  const int jobs = address_space_cap(
+      std::max(1, std::min<int>(o.jobs, static_cast<int>(std::max<size_t>(todo.size(), 1)))),
+      cap_note);
   GroupCache groups(spec, std::max<std::size_t>(
                               64, 4 * static_cast<std::size_t>(jobs) * spec.controllers.size()));
   std::atomic<size_t> next{0};
@@ -233,6 +278,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
   if (pool.empty()) worker();
   for (auto& t : pool) t.join();
   // After the work, so that an error (reported by the caller) stays the first line on stderr.
+  if (!error && !cap_note.empty()) std::fputs(cap_note.c_str(), stderr);
   if (!error && !thread_note.empty()) std::fputs(thread_note.c_str(), stderr);
   if (error) std::rethrow_exception(error);
   out.ran = ran.load();
