@@ -10,20 +10,21 @@ namespace dobibs {
 
 Plant::Plant(const VehicleParams& vehicle, const ActuatorParams& actuator,
              const DisturbanceParams& disturbance)
-    : vehicle_(vehicle),
-      model_(quad_x_vehicle(vehicle.mass, vehicle.inertia, vehicle.gravity, vehicle.arm_length,
-                            actuator.max_rotor_thrust, actuator.max_reaction_torque,
-                            actuator.time_constant)),
-      disturbance_(disturbance) {
-  model_.motor = actuator.model == ActuatorParams::Model::kRotors ? MotorModel::kThrustLag
-                                                                  : MotorModel::kIdeal;
-  model_.allocation = actuator.allocation == ActuatorParams::Allocation::kThrustPriority
-                          ? AllocationMethod::kThrustPriority
-                          : AllocationMethod::kClip;
-  model_.thrust_scale = actuator.thrust_scale;
-  model_.thrust_bias = actuator.thrust_bias;
-  model_.reaction_from_command = actuator.reaction_from_command;
+    : vehicle_(vehicle), model_(paper_vehicle(vehicle, actuator)), disturbance_(disturbance) {
   init();
+}
+
+VehicleModel paper_vehicle(const VehicleParams& vp, const ActuatorParams& a) {
+  VehicleModel v = quad_x_vehicle(vp.mass, vp.inertia, vp.gravity, vp.arm_length,
+                                  a.max_rotor_thrust, a.max_reaction_torque, a.time_constant);
+  v.motor = a.model == ActuatorParams::Model::kRotors ? MotorModel::kThrustLag : MotorModel::kIdeal;
+  v.allocation = a.allocation == ActuatorParams::Allocation::kThrustPriority
+                     ? AllocationMethod::kThrustPriority
+                     : AllocationMethod::kClip;
+  v.thrust_scale = a.thrust_scale;
+  v.thrust_bias = a.thrust_bias;
+  v.reaction_from_command = a.reaction_from_command;
+  return v;
 }
 
 Plant::Plant(const VehicleModel& vehicle, const DisturbanceParams& disturbance)

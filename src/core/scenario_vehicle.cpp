@@ -81,15 +81,7 @@ RotorParams apply(RotorParams r, const RotorSpec& spec, const std::string& name)
 VehicleModel resolve_vehicle(const Scenario& s) {
   const VehicleParams& vp = s.vehicle;
   const ActuatorParams& a = s.actuator;
-  VehicleModel v = quad_x_vehicle(vp.mass, vp.inertia, vp.gravity, vp.arm_length,
-                                  a.max_rotor_thrust, a.max_reaction_torque, a.time_constant);
-  v.motor = a.model == ActuatorParams::Model::kRotors ? MotorModel::kThrustLag : MotorModel::kIdeal;
-  v.allocation = a.allocation == ActuatorParams::Allocation::kThrustPriority
-                     ? AllocationMethod::kThrustPriority
-                     : AllocationMethod::kClip;
-  v.thrust_scale = a.thrust_scale;
-  v.thrust_bias = a.thrust_bias;
-  v.reaction_from_command = a.reaction_from_command;
+  VehicleModel v = paper_vehicle(vp, a);
   if (!vp.geometry) return v;
 
   if (vp.inertia_tensor) v.inertia = *vp.inertia_tensor;

@@ -162,16 +162,7 @@ class ReferenceCsvParser {
 
 SampledPath parse_reference_csv(const std::string& text, const std::string& file) {
   ReferenceCsvParser p(file);
-  size_t at = text.compare(0, 3, "\xEF\xBB\xBF") == 0 ? 3 : 0;  // a byte-order mark
-  int n = 0;
-  while (at < text.size()) {
-    size_t nl = text.find('\n', at);
-    if (nl == std::string::npos) nl = text.size();
-    size_t end = nl;
-    if (end > at && text[end - 1] == '\r') --end;
-    p.line(text.substr(at, end - at), ++n);
-    at = nl + 1;
-  }
+  csv_for_each_line(text, [&](const std::string& line, int n) { p.line(line, n); });
   return p.finish(text.empty());
 }
 

@@ -44,6 +44,11 @@ struct PlantOutputs {
   Vec3 d_tau = Vec3::Zero();
 };
 
+/// The paper's vehicle as a VehicleModel: quad_x_vehicle from VehicleParams (arm, diagonal J)
+/// with ActuatorParams' motor model, allocation and thrust map (what a vehicle without geometry
+/// flies; resolve_vehicle starts from it).
+VehicleModel paper_vehicle(const VehicleParams& vehicle, const ActuatorParams& actuator);
+
 class Plant {
  public:
   /// The paper's vehicle: quad_x from VehicleParams (arm, diagonal J) and ActuatorParams
