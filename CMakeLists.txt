@@ -160,6 +160,7 @@ add_library(dobibs_cli
   src/cli/run.cpp
   src/cli/verify.cpp
   src/cli/eval_controller.cpp
+  src/cli/eval_states.cpp
   src/cli/sweep.cpp
   src/cli/sweep_dir.cpp
   src/cli/sweep_slurm.cpp

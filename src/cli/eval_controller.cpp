@@ -23,16 +23,11 @@
 #include "dobibs/io/h5_trace.hpp"
 #include "dobibs/io/input_file.hpp"
 #include "dobibs/io/trace_reader.hpp"
+#include "eval_states.hpp"
 
 namespace dobibs {
 
 namespace {
-
-std::string fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
 
 /// One output row: the status, and every other column as a number (t first).
 struct OutRow {
@@ -70,148 +65,6 @@ Mat3 rotation_from_csv_quat(std::array<double, 4> q, const std::string& where) {
                       fmt(norm) + ", expected a unit quaternion, scalar first; norms below " +
                       fmt(kMinQuatNorm) + " are rejected)");
   return rotation_from_quat(q.data());
-}
-
-/// Where the states come from: a CSV file read row by row (twice: every row is checked before
-/// anything is written, so a bad row leaves no partial output), or a trace's samples at the
-/// given times. A row is a number per header column (only the columns the law reads are parsed;
-/// the others are NaN).
-class StateSource {
- public:
-  /// The CSV file: its header is read and checked (no duplicate or unnamed columns).
-  explicit StateSource(const std::string& csv)
-      : source_(csv),
-        csv_(std::make_unique<InputFile>(
-            csv, "a CSV file of states (eval-controller --columns lists its columns)",
-            kMaxStatesCsvBytes)) {
-    std::string line;
-    while (csv_->next_line(line, kMaxCsvLine) && csv_skip_line(line)) {
-    }
-    if (csv_->line_number() == 0 || csv_skip_line(line))
-      throw ConfigError(csv +
-                        ": file is empty, expected a CSV header (eval-controller --columns "
-                        "lists the columns)");
-    header_line_ = csv_->line_number();
-    check_controls(line, csv_->line_number());
-    const CsvLine f = csv_split(line);
-    std::map<std::string, int> seen;
-    for (const auto& c : f.fields) {
-      const std::string where =
-          csv + ":" + std::to_string(header_line_) + ":" + std::to_string(c.column);
-      if (c.text.empty())
-        throw ConfigError(where + ": column " + std::to_string(header_.size() + 1) +
-                          " has no name; expected a header of column names");
-      if (const std::string shown = visible_text(c.text); shown != c.text)
-        throw ConfigError(where + ": column name '" + shown +
-                          "' contains an invisible character (shown as \\u{...}); expected a "
-                          "plain name such as t or p_x");
-      if (const auto it = seen.find(c.text); it != seen.end())
-        throw ConfigError(where + ": column '" + visible_text(c.text) +
-                          "' appears twice (at columns " + std::to_string(it->second) + " and " +
-                          std::to_string(header_.size() + 1) + "); expected each column once");
-      seen.emplace(c.text, static_cast<int>(header_.size()) + 1);
-      header_.push_back(c.text);
-    }
-  }
-  /// A trace's samples at the given times (a few rows, already numbers).
-  StateSource(const std::string& trace, const std::vector<double>& times) : source_(trace) {
-    TraceStates ts = read_trace_states(trace, times);
-    header_ = std::move(ts.columns);
-    config_yaml_ = std::move(ts.config_yaml);
-    trace_rows_ = std::move(ts.rows);
-  }
-
-  const std::string& source() const { return source_; }
-  const std::vector<std::string>& header() const { return header_; }
-  const std::string& config_yaml() const { return config_yaml_; }  ///< a trace's own scenario
-  bool from_csv() const { return csv_ != nullptr; }
-  /// Where the header is, for messages ("file:LINE" of a CSV; the trace's name).
-  std::string header_where() const {
-    return csv_ ? source_ + ":" + std::to_string(header_line_) : source_;
-  }
-
-  /// Calls row(values, where) for every row; for a CSV `needed` are the columns parsed.
-  template <class Row>
-  void for_each(const std::vector<size_t>& needed, Row&& row) {
-    if (!csv_) {
-      for (const auto& r : trace_rows_) row(r, source_ + " at t = " + fmt(r.front()) + " s");
-      return;
-    }
-    std::vector<double> values(header_.size(), std::numeric_limits<double>::quiet_NaN());
-    std::string line;
-    while (csv_->next_line(line, kMaxCsvLine)) {
-      check_interrupt("reading the states (eval-controller)");
-      if (csv_skip_line(line)) continue;
-      const long n = csv_->line_number();
-      check_controls(line, n);
-      const CsvLine f = csv_split(line);
-      const std::string where = source_ + ":" + std::to_string(n);
-      if (f.fields.size() != header_.size())
-        throw ConfigError(where + ": expected " + std::to_string(header_.size()) +
-                          " fields (the header's), got " + std::to_string(f.fields.size()));
-      for (const size_t i : needed) {
-        const std::string& x = f.fields[i].text;
-        bool overflow = false;
-        const auto v = csv_number(x, &overflow);
-        // Overflow (e.g. 1e400) is not the number written: strtod returns +-HUGE_VAL. An
-        // explicit inf or nan is taken as written (the law reports it as non-finite input);
-        // underflow to a subnormal or zero is the nearest double and accepted.
-        if (overflow)
-          throw ConfigError(where + ": column '" + header_[i] + "': '" + visible_text(x) +
-                            "' is out of range of a double (|x| <= 1.7976931348623157e308)");
-        if (!v)
-          throw ConfigError(where + ":" + std::to_string(f.fields[i].column) + ": column '" +
-                            header_[i] + "': expected a number, got '" + visible_text(x) + "'");
-        values[i] = *v;
-      }
-      row(values, where);
-    }
-  }
-
-  /// Back to the first row, for the second pass over a CSV; the pass must read what the first
-  /// read (a file edited meanwhile would make the output a mix of two inputs).
-  void rewind() {
-    if (!csv_) return;
-    first_digest_ = csv_->digest();
-    csv_->rewind();
-    std::string line;
-    while (csv_->line_number() < header_line_ && csv_->next_line(line, kMaxCsvLine)) {
-    }
-  }
-  void check_unchanged() const {
-    if (csv_ && csv_->digest() != first_digest_)
-      throw ConfigError(source_ + ": the file changed while it was read; run again");
-  }
-
- private:
-  void check_controls(const std::string& line, long n) const {
-    if (const size_t bad = csv_control_character(line); bad != std::string::npos)
-      throw ConfigError(source_ + ":" + std::to_string(n) + ":" + std::to_string(bad + 1) +
-                        ": expected text fields separated by commas (no control characters), "
-                        "got the control character " +
-                        csv_control_name(static_cast<unsigned char>(line[bad])));
-  }
-
-  std::string source_;
-  std::unique_ptr<InputFile> csv_;
-  long header_line_ = 0;
-  std::uint64_t first_digest_ = 0;
-  std::vector<std::string> header_;
-  std::string config_yaml_;
-  std::vector<std::vector<double>> trace_rows_;
-};
-
-std::vector<double> parse_times(const std::string& text) {
-  std::vector<double> out;
-  for (const auto& f : csv_split(text).fields) {
-    const auto v = csv_number(f.text);
-    if (!v || !std::isfinite(*v))
-      throw ConfigError("--times: expected comma-separated times in seconds, e.g. 20,30.5; got '" +
-                        visible_text(f.text) + "'");
-    out.push_back(*v);
-  }
-  if (out.empty()) throw ConfigError("--times: expected at least one time");
-  return out;
 }
 
 /// The scenario for the law: -c FILE, else a trace's own, else the bundled one; then --set.
@@ -433,7 +286,10 @@ int cmd_eval_controller(const EvalOptions& o) {
     std::string line;
     if (!json) {
       line = fmt(r.values[0]) + "," + r.status;
-      for (size_t i = 1; i < r.values.size(); ++i) line += "," + fmt(r.values[i]);
+      for (size_t i = 1; i < r.values.size(); ++i) {
+        line += ',';
+        line += fmt(r.values[i]);
+      }
       out.write(line + "\n");
       return;
     }
