@@ -81,6 +81,7 @@ add_library(dobibs_core
   src/core/mixer.cpp
   src/core/vehicle.cpp
   src/core/allocation.cpp
+  src/core/small_lp.cpp
   src/core/wind.cpp
   src/core/turbulence.cpp
   src/core/gust.cpp

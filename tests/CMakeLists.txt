@@ -145,7 +145,8 @@ endforeach()
 # The SE(3) law flown through the ABI (the built-in law's own source behind the C table).
 add_library(plugin_se3 MODULE plugins/se3_plugin.cpp ${CMAKE_SOURCE_DIR}/src/core/controllers/se3_controller.cpp
             ${CMAKE_SOURCE_DIR}/src/core/channels.cpp ${CMAKE_SOURCE_DIR}/src/core/plant.cpp
-            ${CMAKE_SOURCE_DIR}/src/core/allocation.cpp ${CMAKE_SOURCE_DIR}/src/core/vehicle.cpp
+            ${CMAKE_SOURCE_DIR}/src/core/allocation.cpp ${CMAKE_SOURCE_DIR}/src/core/small_lp.cpp
+            ${CMAKE_SOURCE_DIR}/src/core/vehicle.cpp
             ${CMAKE_SOURCE_DIR}/src/core/mixer.cpp)
 target_include_directories(plugin_se3 PRIVATE ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(plugin_se3 PRIVATE Eigen3::Eigen)
