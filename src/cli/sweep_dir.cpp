@@ -140,10 +140,15 @@ void claim_directory(const std::string& dir, const SweepOrigin& origin) {
   };
   std::error_code ec;
   if (fs::is_directory(fs::status(dir, ec))) {
-    if (const auto prev = read_origin(dir))
-      same(*prev);
-    else if (!only_claim_files(dir))
-      foreign();
+    std::optional<SweepOrigin> prev = read_origin(dir);
+    // The listing comes after the look for sweep.origin: another process may claim the
+    // directory and start writing into it in between, so an entry other than the claim's own
+    // makes the directory foreign only if there is still no sweep.origin.
+    if (!prev && !only_claim_files(dir)) {
+      prev = read_origin(dir);
+      if (!prev) foreign();
+    }
+    if (prev) same(*prev);
   }
   try {
     // Creates the directory and probes it with a temporary file (sweep.origin, once read, is an
