@@ -136,7 +136,7 @@ void sweep(const std::string& file, const std::vector<std::string>& base) {
     const double c0 = cpu_now();
     for (const RunSpec& r : expand(spec)) {
       const RunResult res = simulate(resolve_run(spec, r));
-      auto& a = acc[r.controller];
+      auto& a = acc[spec.controllers[r.controller_index].type];
       a.first += res.metrics.rmse;
       a.second += 1;
     }

@@ -971,7 +971,8 @@ TEST_F(ConfigTempDir, EveryRouteDropsTheOldAlternativesKeysByTheSameRule) {
       const std::string tag = dumped(s, c.key(c.tag));
       // Scenario a with no switch on the way keeps the base's keys; anything that went through
       // another alternative starts from the defaults.
-      const bool straight = r.scenario == 0 && (ctl || r.controller != ControllerParams::Type::kBS);
+      const bool straight = r.scenario == 0 && (ctl || spec.controllers[r.controller_index].type !=
+                                                           ControllerParams::Type::kBS);
       if (tag == c.other_tag) {
         expect_switched(s, c);
       } else if (straight) {

@@ -506,7 +506,7 @@ TEST(SweepStatistics, PairedDifferencesAgainstReferenceControllerAndGridPoint) {
     RunRecord rec;
     rec.spec = r;
     rec.status = "ok";
-    const bool bs = r.controller == ControllerParams::Type::kBS;
+    const bool bs = spec.controllers[r.controller_index].type == ControllerParams::Type::kBS;
     rec.metrics.rmse =
         (bs ? 0.3 + 0.01 * r.seed_index : 0.1) + 0.5 * r.grid + seed_effect[r.seed_index];
     recs[r.index] = rec;
@@ -734,19 +734,19 @@ TEST(SweepControllers, EachLawReadsItsOwnKeys) {
   ASSERT_EQ(runs.size(), 6u);
   for (const auto& r : runs) {
     const Scenario s = resolve_run(spec, r);
-    EXPECT_EQ(s.controller.type, r.controller);
+    EXPECT_EQ(s.controller.type, spec.controllers[r.controller_index].type);
     EXPECT_EQ(s.controller.rate, r.grid == 0 ? 250.0 : 500.0);  // the loop's keys apply to all
-    if (r.controller == ControllerParams::Type::kDobIBS) {
+    if (spec.controllers[r.controller_index].type == ControllerParams::Type::kDobIBS) {
       EXPECT_EQ(s.controller.backstepping().gains.k1, 3.0);
     }
-    if (r.controller == ControllerParams::Type::kSE3) {
+    if (spec.controllers[r.controller_index].type == ControllerParams::Type::kSE3) {
       EXPECT_EQ(s.controller.se3().k_x, Vec3(20, 20, 30));
       EXPECT_EQ(s.controller.se3().psi_d, 0.5);  // per_controller
     }
     // per_controller applies to its controller's runs only.
     EXPECT_EQ(s.actuator.allocation == ActuatorParams::Allocation::kThrustPriority,
-              r.controller == ControllerParams::Type::kSE3);
-    if (r.controller == ControllerParams::Type::kPX4) {
+              spec.controllers[r.controller_index].type == ControllerParams::Type::kSE3);
+    if (spec.controllers[r.controller_index].type == ControllerParams::Type::kPX4) {
       EXPECT_EQ(s.controller.px4().MPC_XY_P, 1.1);
     }
   }

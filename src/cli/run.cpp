@@ -88,11 +88,11 @@ int cmd_dump_config(const ConfigOptions& o) {
     const SweepSpec spec = load_sweep(o.config, o.overrides);
     std::set<std::tuple<int, int, int>> seen;
     for (const auto& r : expand(spec)) {
-      if (!seen.insert({r.scenario, r.grid, static_cast<int>(r.controller)}).second) continue;
+      if (!seen.insert({r.scenario, r.grid, r.controller_index}).second) continue;
       Scenario s = resolve_run(spec, r);
       std::printf("--- # scenario %s, grid point %d (%s), %s; seed shown for seed index 0\n",
                   spec.scenarios[r.scenario].name.c_str(), r.grid, grid_label(spec, r.grid).c_str(),
-                  display_name(r.controller));
+                  spec.controllers[r.controller_index].label.c_str());
       std::fputs(dump_scenario(s).c_str(), stdout);
     }
     return 0;

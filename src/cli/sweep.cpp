@@ -49,6 +49,7 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
   const SweepSpec spec = load_sweep(o.config, o.overrides);
   const std::string dir = o.output.empty() ? spec.output : o.output;
   if (o.plan) return plan_slurm(spec, o, dir);
+  check_caller_laws(spec, o.laws ? *o.laws : std::map<std::string, CallerLaw>{});
 
   Shard shard;
   bool sharded = false;
@@ -72,6 +73,7 @@ int cmd_sweep(const SweepOptions& o, const std::atomic<bool>* cancel) {
   ro.jobs = jobs;
   ro.shard = shard;
   ro.cancel = cancel;
+  if (o.laws) ro.laws = *o.laws;
   ro.on_progress = [&](const SweepProgress& p) {
     if (!bar) return;
     const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

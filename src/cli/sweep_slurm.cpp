@@ -78,7 +78,8 @@ std::vector<std::string> input_directories(const SweepSpec& spec) {
   add_file(spec.file, "");
   const auto walk = [&](const ConfigNode& n, const std::string& key, auto&& self) -> void {
     add_file(n.file, "");
-    if (n.kind == ConfigNode::Kind::kScalar && key == "path") add_file(n.scalar, n.file);
+    if (n.kind == ConfigNode::Kind::kScalar && (key == "path" || key == "library"))
+      add_file(n.scalar, n.file);
     for (const auto& [k, child] : n.map) self(child, k, self);
     for (const auto& child : n.seq) self(child, "", self);
   };
@@ -90,6 +91,7 @@ std::vector<std::string> input_directories(const SweepSpec& spec) {
     walk(*sc.tree, "", walk);
     walk_set(sc.set);
   }
+  for (const auto& c : spec.controllers) walk_set(c.set);
   for (const auto& pc : spec.per_controller) walk_set(pc.set);
   // Keep only the outermost of nested directories.
   std::vector<std::string> out;
@@ -106,6 +108,7 @@ std::vector<std::string> input_directories(const SweepSpec& spec) {
 }  // namespace
 
 int plan_slurm(const SweepSpec& spec, const SweepOptions& o, const std::string& dir) {
+  check_caller_laws(spec, {});  // the tasks run dobibs-sim
   // What every task pays before its first run: start-up and loading the sweep (done by now).
   const double startup = process_cpu_seconds();
   const std::string file_key = spec.file + ": slurm.";

@@ -784,6 +784,79 @@ def message_cases():
                  [] if "solver_failure" in r.out else [f"no solver_failure status: {r.out[:200]!r}"]), timeout=30)
 
 
+def law_cases():
+    """Named laws of a sweep (`laws:`): every malformed entry is an exit 2 naming the sweep file
+    and the key, before any run and without touching the output directory; a Python law is
+    refused by the command line, which still validates the file."""
+    case = H.case
+    pd = os.path.join(os.path.dirname(H.BIN), "tests", "plugins", "libplugin_pd.so")
+    lib = f"plugin: {{library: {pd}}}"
+
+    def sw(laws, controllers="[bs, pd]", extra=""):
+        return {"cfg.yaml": scen(), "sweep.yaml": H.sweep_yaml(
+            f"laws: {laws}\n{extra}", controllers=controllers)}
+    bad = {
+        "no_type": ("{pd: {label: x, %s}}" % lib, ["laws.pd.type"]),
+        "type_unknown": ("{pd: {type: pid}}", ["laws.pd.type", "python", "'pid'"]),
+        "type_list": ("{pd: {type: [plugin]}}", ["laws.pd.type"]),
+        "type_null": ("{pd: {type: ~}}", ["laws.pd.type"]),
+        "builtin_name": ("{bs: {type: plugin, %s}}" % lib, ["laws.bs", "built-in law's name"]),
+        "name_slash": ("{'a/b': {type: plugin, %s}}" % lib, ["laws.a/b", "expected a name"]),
+        "name_dotdot": ("{'..': {type: plugin, %s}}" % lib, ["laws...", "expected a name"]),
+        "name_empty": ("{'': {type: plugin, %s}}" % lib, ["laws.", "expected a name"]),
+        "unlisted": ("{pd: {type: plugin, %s}, pe: {type: plugin, %s}}" % (lib, lib),
+                     ["laws.pe", "not listed in controllers"]),
+        "label_pipe": ("{pd: {type: plugin, label: 'a|b', %s}}" % lib, ["laws.pd.label"]),
+        "label_newline": ('{pd: {type: plugin, label: "a\\nb", %s}}' % lib, ["laws.pd.label"]),
+        "label_long": ("{pd: {type: plugin, label: %s, %s}}" % ("x" * 81, lib), ["laws.pd.label", "81 bytes"]),
+        "label_empty": ("{pd: {type: plugin, label: '', %s}}" % lib, ["laws.pd.label"]),
+        "label_clash": ("{pd: {type: plugin, label: BS, %s}}" % lib, ["same label 'BS'"]),
+        "label_map": ("{pd: {type: plugin, label: {a: 1}, %s}}" % lib, ["laws.pd.label"]),
+        "laws_list": ("[pd]", ["laws", "expected a mapping NAME"]),
+        "entry_scalar": ("{pd: plugin}", ["laws.pd", "expected a mapping"]),
+        "library_missing": ("{pd: {type: plugin, plugin: {library: nowhere.so}}}", ["nowhere.so"]),
+        "library_dir": ("{pd: {type: plugin, plugin: {library: %s}}}" % os.path.dirname(pd),
+                        ["not a regular file"]),
+        "library_none": ("{pd: {type: plugin}}", ["controller.plugin.library"]),
+        "param_unknown": ("{pd: {type: plugin, plugin: {library: %s, params: {k_pp: 1}}}}" % pd,
+                          ["k_pp", "did you mean 'k_p'"]),
+        "param_range": ("{pd: {type: plugin, plugin: {library: %s, params: {k_p: -1}}}}" % pd,
+                        ["k_p"]),
+        "param_nan": ("{pd: {type: plugin, plugin: {library: %s, params: {k_p: .nan}}}}" % pd,
+                      ["k_p"]),
+        "builtin_key_unknown": ("{pd: {type: bs, gains: {k9: 1}}}", ["controller.gains.k9"]),
+        "builtin_rate_bad": ("{pd: {type: bs, rate: -5}}", ["controller.rate"]),
+        "python_continuous": ("{pd: {type: python, mode: continuous}}",
+                              ["laws.pd", "a Python law runs sampled"]),
+        "per_controller_other": ("{pd: {type: plugin, %s}}" % lib, ["per_controller.px4"]),
+        "paired_unknown": ("{pd: {type: plugin, %s}}" % lib, ["paired.reference", "bs, pd"]),
+    }
+    extra = {"per_controller_other": "per_controller: {px4: {controller.rate: 100}}\n",
+             "paired_unknown": "paired: {reference: pe}\n"}
+    for name, (laws, err) in bad.items():
+        files = sw(laws, extra=extra.get(name, ""))
+        for sub, argv in (("validate", ["validate", "{d}/sweep.yaml"]),
+                          ("sweep", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"])):
+            case(f"law_{name}[{sub}]", "laws", argv, files=files, err=["sweep.yaml"] + err, timeout=10)
+    # A Python law: valid for validate and merge, refused by sweep and --plan, nothing written.
+    files = sw("{pd: {type: python, label: Mine}}")
+    case("law_python[validate]", "laws", ["validate", "{d}/sweep.yaml"], rc=0, files=files, timeout=10)
+    for sub, argv in (("sweep", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"]),
+                      ("plan", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "--plan"])):
+        case(f"law_python[{sub}]", "laws", argv, files=files,
+             err=["sweep.yaml", "laws.pd: a Python law (type: python) is flown from Python"], timeout=10)
+    # Two laws of one library, flown: the ids carry the names, runs.csv the labels.
+    files = sw("{pd: {type: plugin, label: PD one, %s}, pe: {type: plugin, label: PD two, "
+               "plugin: {library: %s, params: {k_p: 3}}}}" % (lib, pd), controllers="[bs, pd, pe]")
+
+    def labels(d, r):
+        text = open(os.path.join(d, "o", "runs.csv"), encoding="utf-8").read()
+        want = ["paper/g000/pe/s001", ",PD one,", ",PD two,"]
+        return [f"runs.csv lacks {w!r}" for w in want if w not in text]
+    case("law_two_plugins_fly[sweep]", "laws", ["sweep", "{d}/sweep.yaml", "-o", "{d}/o", "-q"],
+         rc=0, files=files, allow_new=["o"], check=labels, timeout=60)
+
+
 def build(hostile_module):
     global H
     H = hostile_module
@@ -793,3 +866,4 @@ def build(hostile_module):
     silent_cases()
     python_cases()
     message_cases()
+    law_cases()

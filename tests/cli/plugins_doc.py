@@ -58,7 +58,8 @@ def main():
                 print(f"     exit {p.returncode}")
         everything = "\n".join(outputs.values())
         # What the blocks claim: check-controller passed, the run flew, the sweep compared.
-        for needle in ("result: PASS (10 checks)", "status       ok", "paired"):
+        for needle in ("result: PASS (10 checks)", "status       ok", "paired", "| paper | - | PD | 4 | 0 |",
+                       "| paper | - | PD k_p=5 | 4 | 0 |", "PD k_p=5 − DOB-IBS | 4 |"):
             if needle not in everything:
                 print(f"FAIL the blocks' output lacks {needle!r}")
                 failures += 1

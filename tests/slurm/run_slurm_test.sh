@@ -289,6 +289,42 @@ same_file "runs.csv after the resubmission" "$T/local/runs.csv" "$F/runs.csv"
 same_file "summary.csv after the resubmission" "$T/local/summary.csv" "$F/summary.csv"
 
 # ---------------------------------------------------------------------------------------------
+# 5b. Plug-ins on the cluster: two named laws of the test PD plug-in (one library, two parameter
+#     sets) beside DOB-IBS, planned as 2 tasks with the merge job, equal to the local sweep.
+# ---------------------------------------------------------------------------------------------
+PLUG="$(cd "$(dirname "$BIN")" && pwd)/tests/plugins/libplugin_pd.so"
+if [[ -f $PLUG ]]; then
+  cat >"$T/plugin_sweep.yaml" <<EOF
+name: slurm_plugin
+controllers: [dob_ibs, pd, pd_soft]
+laws:
+  pd: {type: plugin, label: PD, plugin: {library: "$PLUG"}}
+  pd_soft: {type: plugin, label: PD k_p=3, plugin: {library: "$PLUG", params: {k_p: 3}}}
+scenarios:
+  - {name: paper, file: "$HERE/../../configs/paper/scenario.yaml", set: {duration: 4, metrics.window_start: 2}}
+seeds: 2
+EOF
+  P="$T/plugin_cluster"
+  if "$BIN" sweep "$T/plugin_sweep.yaml" -o "$T/plugin_local" -j 2 -q \
+      && "$BIN" sweep "$T/plugin_sweep.yaml" -o "$P" --plan --tasks 2 >"$T/plugin_plan.out" 2>&1; then
+    submit_all "plug-ins" "$P"
+    if ((RC == 0)) && grep -q '| paper | - | PD k_p=3 | 2 | 0 |' "$P/summary.md" \
+        && grep -q 'PD − DOB-IBS | 2 |' "$P/summary.md"; then
+      pass "plug-in laws: 2 tasks and the merge job flew PD and PD k_p=3 beside DOB-IBS, paired"
+    else
+      fail "plug-in sweep on the cluster: submit.sh returned $RC; $(head -c 600 "$P/summary.md" 2>&1)"
+      job_logs "$P"
+    fi
+    same_file "plug-in runs.csv" "$T/plugin_local/runs.csv" "$P/runs.csv"
+    same_file "plug-in summary.csv" "$T/plugin_local/summary.csv" "$P/summary.csv"
+  else
+    fail "plug-in sweep: local run or --plan failed: $(tail -n 5 "$T/plugin_plan.out" 2>&1)"
+  fi
+else
+  fail "no test plug-in next to the binary ($PLUG)"
+fi
+
+# ---------------------------------------------------------------------------------------------
 # 6. Stop the cluster (the EXIT trap would too) and check nothing of ours is left running
 # ---------------------------------------------------------------------------------------------
 cluster_stop "$T"

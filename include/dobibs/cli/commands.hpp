@@ -3,11 +3,14 @@
 #pragma once
 
 #include <atomic>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 namespace dobibs {
+
+struct CallerLaw;  // io/sweep.hpp
 
 struct ConfigOptions {
   std::string config;                  ///< empty: the bundled scenario
@@ -64,6 +67,8 @@ struct SweepOptions {
   std::vector<std::string> preamble_file;  ///< files of such lines
   bool quiet = false;
   std::vector<std::string> overrides;
+  /// The caller's laws for the sweep's `type: python` laws (dobibs.sweep); none on the CLI.
+  const std::map<std::string, CallerLaw>* laws = nullptr;
 };
 
 struct MergeOptions {

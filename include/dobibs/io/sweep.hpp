@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "dobibs/core/channels.hpp"
+#include "dobibs/core/controller.hpp"
 #include "dobibs/core/scenario.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/sim/simulator.hpp"
@@ -41,17 +43,32 @@ struct GridAxis {
   std::vector<std::string> texts;  ///< each value as one-line (flow) YAML, e.g. "[3, 4, 0]"
 };
 
+/// One law of a sweep's `controllers:` list: a built-in law by its type name, or a law named in
+/// the sweep's `laws:` section (a plug-in, a built-in law with its own keys, or a law of the
+/// Python caller), docs/configuration.md "Named laws".
+struct SweepController {
+  std::string name;   ///< as listed: run ids, per_controller, paired.reference
+  std::string label;  ///< the name in records, summaries and traces (display_name for a built-in)
+  /// The controller.type its runs set. Not used by a Python law, whose runs keep the scenario's
+  /// controller section (its type then only names the section; mode and rate apply).
+  ControllerParams::Type type = ControllerParams::Type::kDobIBS;
+  bool python = false;  ///< `type: python`: flown by the caller's law (SweepRunOptions::laws)
+  bool named = false;   ///< defined in `laws:` (not a built-in law listed by its type name)
+  /// `laws.NAME`'s other keys as controller.KEY, set after the type, before per_controller.
+  std::vector<std::pair<std::string, ConfigNode>> set;
+};
+
 struct SweepSpec {
   std::string name = "sweep";
   std::string file;  ///< where the spec came from
-  std::vector<ControllerParams::Type> controllers;
+  std::vector<SweepController> controllers;
   std::vector<SweepScenario> scenarios;
   std::vector<GridAxis> grid;
   /// `per_controller: {se3: {actuator.allocation: thrust_priority}}`: keys set for one listed
   /// controller's runs only, after its controller.type and before the grid (its law's own keys,
   /// or a plant option a baseline's row uses).
   struct ControllerSet {
-    ControllerParams::Type controller;
+    int controller = 0;  ///< index into controllers
     std::vector<std::pair<std::string, ConfigNode>> set;
   };
   std::vector<ControllerSet> per_controller;
@@ -85,7 +102,6 @@ struct RunSpec {
   std::string id;  ///< e.g. "paper/g000/dob_ibs/s007"
   int scenario = 0, grid = 0, seed_index = 0;
   int controller_index = 0;  ///< position in SweepSpec::controllers
-  ControllerParams::Type controller{};
   std::uint64_t seed = 0;
   bool trace = false;
 };
@@ -150,8 +166,19 @@ struct SweepProgress {
   long done = 0, total = 0, failed = 0, skipped = 0;
 };
 
+/// A law the caller provides for a sweep's `type: python` law: `make(scenario)` gives the factory
+/// of one run's law (called once per run, from a worker thread); `log_channels` and
+/// `state_names` are what its traces hold.
+struct CallerLaw {
+  std::function<ControllerFactory(const Scenario&)> make;
+  std::vector<Channel> log_channels;
+  std::vector<std::string> state_names;
+};
+
 struct SweepRunOptions {
   std::string output_dir;
+  /// The caller's laws by name; every `type: python` law of the spec needs one.
+  std::map<std::string, CallerLaw> laws;
   int jobs = 1;
   Shard shard;
   const std::atomic<bool>* cancel = nullptr;
@@ -167,6 +194,10 @@ struct SweepOutcome {
   bool interrupted = false;
   std::vector<std::string> notes;  ///< warnings for stderr (e.g. locks unsupported)
 };
+
+/// ConfigError naming the law unless `laws` has a law for every `type: python` law of the spec
+/// (the command line has none: such a sweep is flown from Python, and merged anywhere).
+void check_caller_laws(const SweepSpec& spec, const std::map<std::string, CallerLaw>& laws);
 
 /// Run (or resume) the runs of one shard into output_dir; completed runs are skipped. The
 /// process appends to the shard's journal, which it holds locked (ConfigError when another

@@ -33,11 +33,11 @@ struct SweepKey {
   const char* name;
   bool sweep_only;
 };
-const SweepKey kSweepKeys[] = {{"name", false},         {"base", false},  {"controllers", true},
-                               {"scenarios", true},     {"seeds", true},  {"base_seed", true},
-                               {"grid", true},          {"traces", true}, {"output", false},
-                               {"paper_rmse", true},    {"paired", true}, {"slurm", true},
-                               {"per_controller", true}};
+const SweepKey kSweepKeys[] = {{"name", false},          {"base", false},  {"controllers", true},
+                               {"scenarios", true},      {"seeds", true},  {"base_seed", true},
+                               {"grid", true},           {"traces", true}, {"output", false},
+                               {"paper_rmse", true},     {"paired", true}, {"slurm", true},
+                               {"per_controller", true}, {"laws", true}};
 
 std::string controller_names() {
   std::string all;
@@ -157,6 +157,93 @@ int grid_reference_of(const SweepSpec& s, const ConfigNode& n) {
   return found;
 }
 
+/// A built-in law listed by its type name.
+SweepController built_in(ControllerParams::Type t) {
+  SweepController c;
+  c.name = to_string(t);
+  c.label = display_name(t);
+  c.type = t;
+  return c;
+}
+
+/// A law's label: what records, summaries and traces call it (Markdown and CSV cells).
+void check_label(const ConfigNode& n, const std::string& key, const std::string& label) {
+  constexpr size_t kMaxLabel = 80;
+  const bool chars_ok = std::all_of(label.begin(), label.end(), [](char c) {
+    return static_cast<unsigned char>(c) >= 0x20 && c != 0x7f && c != '|';
+  });
+  if (label.empty() || label.size() > kMaxLabel || !chars_ok)
+    spec_error(n, key,
+               "expected a label of 1 to " + std::to_string(kMaxLabel) +
+                   " characters, without control characters or '|', got " +
+                   (label.size() > 60 ? "a label of " + std::to_string(label.size()) + " bytes"
+                                      : "'" + escaped_text(label) + "'"));
+}
+
+/// `laws: {NAME: {type: T, label: TEXT, <controller keys>}}`: each a law the sweep can list by
+/// NAME. T is a built-in law's type name (or plugin) and the other keys are those of the
+/// scenario's controller section for it (gains, plugin: {library, params}), or `python`: a law
+/// of the Python caller (dobibs.sweep(..., laws={NAME: ...})), whose other keys (mode, rate)
+/// apply to the scenario's own controller section.
+std::vector<std::pair<SweepController, const ConfigNode*>> named_laws(const ConfigNode& L) {
+  if (L.kind != ConfigNode::Kind::kMap)
+    spec_error(L, "laws", "expected a mapping NAME: {type: ..., label: ..., <controller keys>}");
+  std::vector<std::pair<SweepController, const ConfigNode*>> out;
+  for (const auto& [name, e] : L.map) {
+    const std::string key = "laws." + name;
+    check_name(e, key, name);  // a part of run ids and trace paths
+    if (find_controller(name))
+      spec_error(e, key,
+                 "'" + name + "' is a built-in law's name (list it in controllers as it is); " +
+                     "give this law another name");
+    if (e.kind != ConfigNode::Kind::kMap)
+      spec_error(e, key, "expected a mapping {type: ..., label: ..., <controller keys>}");
+    const ConfigNode* t = e.find("type");
+    if (!t) spec_error(e, key + ".type", "expected one of " + controller_names() + ", python");
+    const std::string type = node_to_string(*t, key + ".type");
+    SweepController c;
+    c.name = name;
+    c.label = name;
+    c.named = true;
+    if (type == "python") {
+      c.python = true;
+    } else if (const ControllerEntry* ce = find_controller(type)) {
+      c.type = ce->type;
+    } else {
+      spec_error(*t, key + ".type",
+                 "expected one of " + controller_names() + ", python, got '" + type + "'");
+    }
+    for (const auto& [k, v] : e.map) {
+      if (k == "type") continue;
+      if (k == "label") {
+        c.label = node_to_string(v, key + ".label");
+        check_label(v, key + ".label", c.label);
+        continue;
+      }
+      c.set.emplace_back("controller." + k, v);
+    }
+    out.emplace_back(std::move(c), &e);
+  }
+  return out;
+}
+
+/// What a Python law's run needs of its resolved scenario (as dobibs.run checks for one run).
+void check_python_law(const SweepSpec& s, const RunSpec& r, const Scenario& sc) {
+  const std::string where = s.file + ": laws." + s.controllers[r.controller_index].name + ": ";
+  const std::string point =
+      " in scenario '" + s.scenarios[r.scenario].name + "', grid point " + std::to_string(r.grid);
+  if (!sc.sitl.enabled && sc.controller.mode == ControllerParams::Mode::kContinuous)
+    throw ConfigError(where +
+                      "a Python law runs sampled (its state advances once per step()), but "
+                      "controller.mode is continuous" +
+                      point + "; add 'mode: sampled' to the law");
+  if (sc.sitl.enabled && sc.sitl.code.enabled)
+    throw ConfigError(where +
+                      "the authors' code wraps only their own law, but sitl.code.enabled is "
+                      "true" +
+                      point + "; set sitl.code.enabled: false");
+}
+
 }  // namespace
 
 /// A count from the command line or the environment: parse_decimal_uint64, in [lo, hi].
@@ -262,37 +349,61 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     throw ConfigError(root.where() + ": expected 'base' (a scenario file) or 'scenarios'");
   }
 
+  // `laws:` (named laws) first: their names may be listed in `controllers`.
+  std::vector<std::pair<SweepController, const ConfigNode*>> laws;
+  if (const auto* L = root.find("laws")) laws = named_laws(*L);
   if (const auto* c = root.find("controllers")) {
     if (c->kind != ConfigNode::Kind::kSeq || c->seq.empty())
-      spec_error(*c, "controllers", "expected a non-empty list of " + controller_names());
+      spec_error(*c, "controllers",
+                 "expected a non-empty list of " + controller_names() + " or names in laws");
     for (const auto& e : c->seq) {
       const std::string name = node_to_string(e, "controllers[]");
-      bool found = false;
-      for (const auto& [n, t] : controller_type_names())
-        if (name == n) {
-          if (std::find(s.controllers.begin(), s.controllers.end(), t) != s.controllers.end())
-            spec_error(e, "controllers", "duplicate controller '" + name + "'");
-          s.controllers.push_back(t);
-          found = true;
-        }
-      if (!found)
+      for (const auto& listed : s.controllers)
+        if (listed.name == name)
+          spec_error(e, "controllers", "duplicate controller '" + name + "'");
+      const auto law = std::find_if(laws.begin(), laws.end(),
+                                    [&](const auto& l) { return l.first.name == name; });
+      if (law != laws.end()) {
+        s.controllers.push_back(law->first);
+      } else if (const ControllerEntry* ce = find_controller(name)) {
+        s.controllers.push_back(built_in(ce->type));
+      } else {
+        std::string named;
+        for (const auto& l : laws) named += (named.empty() ? "" : ", ") + l.first.name;
         spec_error(e, "controllers[]",
-                   "expected one of " + controller_names() + ", got '" + name + "'");
+                   "expected one of " + controller_names() +
+                       (named.empty() ? " (or a name defined in laws:)"
+                                      : ", or a law of laws: (" + named + ")") +
+                       ", got '" + name + "'");
+      }
     }
   } else {
-    s.controllers = {ControllerParams::Type::kDobIBS};
+    s.controllers = {built_in(ControllerParams::Type::kDobIBS)};
   }
+  for (const auto& [law, node] : laws)
+    if (std::none_of(s.controllers.begin(), s.controllers.end(),
+                     [&](const SweepController& c) { return c.name == law.name; }))
+      spec_error(*node, "laws." + law.name,
+                 "defined but not listed in controllers: add it there (or remove it)");
+  for (size_t i = 0; i < s.controllers.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (s.controllers[i].label == s.controllers[j].label)
+        throw ConfigError(s.file + ": controllers: '" + s.controllers[i].name + "' and '" +
+                          s.controllers[j].name + "' have the same label '" +
+                          s.controllers[i].label +
+                          "' (records and summaries name a law by its label): give one a label "
+                          "in laws:");
   if (const auto* pc = root.find("per_controller")) {
     if (pc->kind != ConfigNode::Kind::kMap)
       spec_error(*pc, "per_controller", "expected a mapping controller: {key.path: value}");
     for (const auto& [name, keys] : pc->map) {
-      const ControllerEntry* e = find_controller(name);
-      if (!e ||
-          std::find(s.controllers.begin(), s.controllers.end(), e->type) == s.controllers.end())
+      const auto listed = std::find_if(s.controllers.begin(), s.controllers.end(),
+                                       [&](const SweepController& c) { return c.name == name; });
+      if (listed == s.controllers.end())
         spec_error(keys, "per_controller." + name, "expected one of the sweep's controllers");
       if (keys.kind != ConfigNode::Kind::kMap)
         spec_error(keys, "per_controller." + name, "expected a mapping key.path: value");
-      SweepSpec::ControllerSet cs{e->type, {}};
+      SweepSpec::ControllerSet cs{static_cast<int>(listed - s.controllers.begin()), {}};
       for (const auto& [k, v] : keys.map) {
         if (reserved(k))
           spec_error(v, "per_controller." + name + "." + k,
@@ -345,13 +456,12 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
     if (const auto* g = keys.get("grid_reference")) s.grid_reference = grid_reference_of(s, *g);
     keys.finish();
     if (p->find("reference")) {
-      for (size_t k = 0; k < s.controllers.size(); ++k)
-        if (ref == to_string(s.controllers[k]) || ref == display_name(s.controllers[k]))
+      for (size_t k = 0; k < s.controllers.size() && s.paired_reference < 0; ++k)
+        if (ref == s.controllers[k].name || ref == s.controllers[k].label)
           s.paired_reference = static_cast<int>(k);
       if (s.paired_reference < 0) {
         std::string listed;
-        for (auto c : s.controllers)
-          listed += (listed.empty() ? "" : ", ") + std::string(to_string(c));
+        for (const auto& c : s.controllers) listed += (listed.empty() ? "" : ", ") + c.name;
         spec_error(*p->find("reference"), "paired.reference",
                    "expected one of the sweep's controllers (" + listed + "), got '" + ref + "'");
       }
@@ -406,10 +516,28 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
       r.grid = g;
       for (int c = 0; c < C; ++c) {
         r.controller_index = c;
-        r.controller = s.controllers[c];
-        Scenario resolved = resolve_run(s, r);
+        Scenario resolved = [&] {
+          try {
+            return resolve_run(s, r);
+          } catch (const ConfigError& e) {
+            // A message about the scenario's own keys (a plug-in law without its library):
+            // name the sweep's law that made the scenario need them.
+            const std::string what = e.what();
+            if (what.find(s.file) != std::string::npos) throw;
+            const SweepController& law = s.controllers[c];
+            throw ConfigError(s.file + ": " +
+                              (law.named ? "laws." + law.name : "controllers: " + law.name) +
+                              ", in scenario '" + s.scenarios[sc].name + "': " + what);
+          }
+        }();
         resolved.seed = 0;
-        s.group_digests[group_index(s, r)] = scenario_digest(resolved);
+        std::uint64_t digest = scenario_digest(resolved);
+        if (s.controllers[c].python) {
+          check_python_law(s, r, resolved);
+          // Its law is not in the scenario: the records name it.
+          digest = derive_seed(digest, "python law " + s.controllers[c].name);
+        }
+        s.group_digests[group_index(s, r)] = digest;
       }
     }
   }

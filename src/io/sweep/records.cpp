@@ -179,7 +179,7 @@ const std::vector<RunColumn>& run_columns() {
         label("grid", false, [](R r, S) { return std::to_string(r.spec.grid); }),
         label("grid_label", true, [](R r, S s) { return grid_label(s, r.spec.grid); }),
         label("controller", true,
-              [](R r, S) { return std::string(display_name(r.spec.controller)); }),
+              [](R r, S s) { return s.controllers[r.spec.controller_index].label; }),
         label("seed_index", false, [](R r, S) { return std::to_string(r.spec.seed_index); }),
         // A string in summary.h5: a uint64 seed is not exact as a float64.
         label("seed", true, [](R r, S) { return std::to_string(r.spec.seed); }),

@@ -104,15 +104,23 @@ class GroupCache {
   std::map<long, std::shared_ptr<const Scenario>> cache_;
 };
 
-RunRecord execute(const SweepSpec& spec, const RunSpec& run, const std::string& dir,
-                  GroupCache& groups, journal::Writer& journal, const std::atomic<bool>* cancel) {
+RunRecord execute(const SweepSpec& spec, const RunSpec& run, const SweepRunOptions& o,
+                  GroupCache& groups, journal::Writer& journal) {
   Scenario s = *groups.get(run);
   s.seed = run.seed;
   RunRecord rec;
   rec.spec = run;
+  const SweepController& law = spec.controllers[run.controller_index];
+  const CallerLaw* caller = law.python ? &o.laws.at(law.name) : nullptr;
   std::optional<TraceBuffer> trace;
-  if (run.trace) trace.emplace(s);
-  const RunResult r = simulate(s, trace ? &*trace : nullptr, cancel);
+  if (run.trace) {
+    if (caller)
+      trace.emplace(s, caller->log_channels);
+    else
+      trace.emplace(s);
+  }
+  const RunResult r =
+      simulate(s, trace ? &*trace : nullptr, o.cancel, caller ? caller->make(s) : nullptr);
   rec.status = to_string(r.status);
   rec.reason = r.reason;
   rec.t_end = r.t_end;
@@ -130,9 +138,10 @@ RunRecord execute(const SweepSpec& spec, const RunSpec& run, const std::string& 
     TraceFileInfo info;
     info.config_yaml = dump_scenario(s);
     info.seed = s.seed;
-    info.controller = display_name(s.controller.type);
-    info.controller_state_names = make_controller(s.controller, s.vehicle)->state_names();
-    write_trace_h5(trace_path(dir, run), info, r, *trace);
+    info.controller = law.label;
+    info.controller_state_names =
+        caller ? caller->state_names : make_controller(s.controller, s.vehicle)->state_names();
+    write_trace_h5(trace_path(o.output_dir, run), info, r, *trace);
   }
   // The record comes last: its presence means the run (and its trace) is complete.
   journal.append(records::encode(rec, run_config_hash(spec, run)));
@@ -156,7 +165,19 @@ std::string host_name() {
 
 }  // namespace
 
+void check_caller_laws(const SweepSpec& spec, const std::map<std::string, CallerLaw>& laws) {
+  for (const auto& c : spec.controllers)
+    if (c.python && !laws.count(c.name))
+      throw ConfigError(spec.file + ": laws." + c.name +
+                        ": a Python law (type: python) is flown from Python: dobibs.sweep(spec, "
+                        "laws={'" +
+                        c.name +
+                        "': YourController}); dobibs-sim merges and summarises such a sweep's "
+                        "directory but cannot fly it");
+}
+
 SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
+  check_caller_laws(spec, o.laws);
   check_layout(o.output_dir);
   const long n_runs = run_count(spec);
   SweepOutcome out;
@@ -243,8 +264,7 @@ SweepOutcome run_sweep(const SweepSpec& spec, const SweepRunOptions& o) {
       const size_t i = next.fetch_add(1);
       if (i >= todo.size()) return;
       try {
-        const RunRecord rec =
-            execute(spec, run_at(spec, todo[i]), o.output_dir, groups, writer, o.cancel);
+        const RunRecord rec = execute(spec, run_at(spec, todo[i]), o, groups, writer);
         if (rec.status == "interrupted") return;
         ran.fetch_add(1);
         if (rec.status != "ok") failed.fetch_add(1);

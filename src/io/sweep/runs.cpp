@@ -64,11 +64,10 @@ RunSpec run_at(const SweepSpec& spec, long index) {
   r.seed_index = static_cast<int>(index / C % S);
   r.grid = static_cast<int>(index / (C * S) % G);
   r.scenario = static_cast<int>(index / (C * S * G));
-  r.controller = spec.controllers[r.controller_index];
   r.seed = run_seed(spec, r.scenario, r.seed_index);
-  char id[320];
+  char id[560];
   std::snprintf(id, sizeof id, "%s/g%03d/%s/s%03d", spec.scenarios[r.scenario].name.c_str(), r.grid,
-                to_string(r.controller), r.seed_index);
+                spec.controllers[r.controller_index].name.c_str(), r.seed_index);
   r.id = id;
   r.trace = spec.traces == SweepSpec::Traces::kAll ||
             (spec.traces == SweepSpec::Traces::kFirst && r.seed_index < spec.trace_seeds);
@@ -99,7 +98,8 @@ std::vector<RunSpec> expand(const SweepSpec& spec) {
 
 int default_reference(const SweepSpec& spec) {
   for (size_t k = 0; k < spec.controllers.size(); ++k)
-    if (spec.controllers[k] == ControllerParams::Type::kDobIBS) return static_cast<int>(k);
+    if (!spec.controllers[k].python && spec.controllers[k].type == ControllerParams::Type::kDobIBS)
+      return static_cast<int>(k);
   return 0;
 }
 
@@ -119,20 +119,26 @@ Scenario resolve_run(const SweepSpec& spec, const RunSpec& run) {
     set_paths(tree, set);
   }
   apply_overrides(tree, spec.overrides);
-  // One batch (config.hpp, set_paths): the controller's type, then its per_controller keys and
-  // the grid values. Switching to another law family drops the scenario's keys of the old law
-  // (the rule of choice sections); a grid key of another law than the run's is then an error
-  // naming the key, not silently dropped.
-  ConfigNode type;
-  type.kind = ConfigNode::Kind::kScalar;
-  type.scalar = to_string(run.controller);
-  type.file = spec.file;
-  std::vector<Assignment> batch = {{"controller.type", type, spec.file + ": controllers"}};
+  // One batch (config.hpp, set_paths): the controller's type, its law's keys (laws:), its
+  // per_controller keys and the grid values. Switching to another law family drops the
+  // scenario's keys of the old law (the rule of choice sections); a grid key of another law than
+  // the run's is then an error naming the key, not silently dropped. A Python law keeps the
+  // scenario's controller section (its keys set mode and rate).
+  const SweepController& law = spec.controllers[run.controller_index];
+  std::vector<Assignment> batch;
+  if (!law.python) {
+    ConfigNode type;
+    type.kind = ConfigNode::Kind::kScalar;
+    type.scalar = to_string(law.type);
+    type.file = spec.file;
+    batch.push_back({"controller.type", type, spec.file + ": controllers"});
+  }
+  for (const auto& [k, v] : law.set)
+    batch.push_back({k, v, spec.file + ": laws." + law.name + "." + k.substr(k.find('.') + 1)});
   for (const auto& cs : spec.per_controller)
-    if (cs.controller == run.controller)
+    if (cs.controller == run.controller_index)
       for (const auto& [k, v] : cs.set)
-        batch.push_back(
-            {k, v, spec.file + ": per_controller." + to_string(run.controller) + "." + k});
+        batch.push_back({k, v, spec.file + ": per_controller." + law.name + "." + k});
   const auto idx = grid_indices(spec, run.grid);
   for (size_t a = 0; a < spec.grid.size(); ++a)
     batch.push_back(

@@ -225,7 +225,7 @@ class Engine {
     a.scenario = spec_.scenarios[sc].name;
     a.grid_index = static_cast<int>(g);
     a.grid = grid_label(spec_, a.grid_index);
-    a.controller = display_name(spec_.controllers[c]);
+    a.controller = spec_.controllers[c].label;
     return a;
   }
   const std::map<std::tuple<long, std::string, std::string>, FailureRow>& failures() const {
@@ -351,7 +351,7 @@ std::string seeds_text(const FailureRow& f) {
 void markdown(MdOut& md, const SweepSpec& spec, const Engine& e, long complete) {
   const long expected = run_count(spec);
   const int ref_c = reference_controller(spec);
-  const std::string ref = display_name(spec.controllers[ref_c]);
+  const std::string ref = spec.controllers[ref_c].label;
   const bool has_grid = grid_size(spec) > 1;
   const std::string gref = grid_label(spec, spec.grid_reference);
   md << "# Sweep `" + spec.name + "`\n\n";
@@ -384,7 +384,9 @@ void markdown(MdOut& md, const SweepSpec& spec, const Engine& e, long complete) 
                       md_cell(a.saturation_mean, "%.3f") + " |";
     if (paper) {
       auto it = spec.paper_rmse.find(a.controller);
-      row += " " + (it != spec.paper_rmse.end() ? md_cell(it->second, "%.6g") : "") + " |";
+      row += ' ';
+      if (it != spec.paper_rmse.end()) row += md_cell(it->second, "%.6g");
+      row += " |";
     }
     md << row + "\n";
   }
@@ -421,10 +423,13 @@ void markdown(MdOut& md, const SweepSpec& spec, const Engine& e, long complete) 
       const double ci = by_controller ? a.ref_diff_ci95 : a.grid_diff_ci95;
       const double p = by_controller ? a.ref_diff_p : a.grid_diff_p;
       const double ph = by_controller ? a.ref_diff_p_holm : a.grid_diff_p_holm;
-      md << "| " + a.scenario + " | " + (by_controller ? a.grid : a.controller) + " | " + what +
-                " | " + std::to_string(pairs) + " | " + md_cell(mean, "%+.5f") + " | " +
-                md_cell(ci, "%.5f") + " | " + md_cell(p, "%.3g") + " |" +
-                (holm ? " " + md_cell(ph, "%.3g") + " |" : "") + "\n";
+      std::string row = "| " + a.scenario + " | " + (by_controller ? a.grid : a.controller) +
+                        " | " + what + " | " + std::to_string(pairs) + " | " +
+                        md_cell(mean, "%+.5f") + " | " + md_cell(ci, "%.5f") + " | " +
+                        md_cell(p, "%.3g") + " |";
+      if (holm) row.append(" ").append(md_cell(ph, "%.3g")).append(" |");
+      row += '\n';
+      md << row;
     }
     if (unpaired_count > 0) {
       md << "\nNot compared, no seed where both runs succeeded (" + std::to_string(unpaired_count) +
@@ -519,12 +524,11 @@ std::string write_all(const std::string& dir, const SweepSpec& spec, const Recor
   }
   std::size_t id_width = 1, scenario_width = 1, controller_width = 1;
   for (const auto& sc : spec.scenarios) scenario_width = std::max(scenario_width, sc.name.size());
-  for (auto c : spec.controllers) {
-    controller_width = std::max(controller_width, std::string(display_name(c)).size());
-    id_width = std::max(id_width, scenario_width + 3 +
-                                      std::max<std::size_t>(3, digits(grid_size(spec) - 1)) + 1 +
-                                      std::string(to_string(c)).size() + 2 +
-                                      std::max<std::size_t>(3, digits(spec.seeds - 1)));
+  for (const auto& c : spec.controllers) {
+    controller_width = std::max(controller_width, c.label.size());
+    id_width = std::max(
+        id_width, scenario_width + 3 + std::max<std::size_t>(3, digits(grid_size(spec) - 1)) + 1 +
+                      c.name.size() + 2 + std::max<std::size_t>(3, digits(spec.seeds - 1)));
   }
   auto width_of = [&](const std::string& name) -> std::size_t {
     if (name == "id") return id_width;
@@ -546,7 +550,8 @@ std::string write_all(const std::string& dir, const SweepSpec& spec, const Recor
     } else {
       t = {c.grid->name, "", c.grid->is_string, c.grid->width};
     }
-    header += (header.empty() ? "" : ",") + csv_str(t.name);
+    if (!header.empty()) header += ',';
+    header += csv_str(t.name);
     run_table.push_back(t);
   }
   std::FILE* runs_csv = files.runs_csv.stream();
@@ -559,7 +564,7 @@ std::string write_all(const std::string& dir, const SweepSpec& spec, const Recor
         root, {{"sweep", spec.name},
                {"sweep_yaml", spec.text},
                {"code_version", version_string()},
-               {"paired_reference", display_name(spec.controllers[reference_controller(spec)])},
+               {"paired_reference", spec.controllers[reference_controller(spec)].label},
                {"grid_reference", grid_label(spec, spec.grid_reference)}});
     H5TableStream runs(root, "runs", run_table);
     std::string line;
@@ -610,7 +615,10 @@ std::string write_all(const std::string& dir, const SweepSpec& spec, const Recor
     for (const auto& af : aggregate_fields())
       agg_table.push_back({af.field.name, af.field.unit, false, 1});
     std::string agg_header;
-    for (const auto& t : agg_table) agg_header += (agg_header.empty() ? "" : ",") + csv_str(t.name);
+    for (const auto& t : agg_table) {
+      if (!agg_header.empty()) agg_header += ',';
+      agg_header += csv_str(t.name);
+    }
     std::FILE* summary_csv = files.summary_csv.stream();
     std::fputs((agg_header + "\n").c_str(), summary_csv);
     H5TableStream aggs(root, "aggregates", agg_table);
