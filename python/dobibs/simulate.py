@@ -168,38 +168,66 @@ def eval_controller(states, config=None, *, set=None):  # noqa: A002
                      for r in body], dtype=dtype)
 
 
-def sweep(spec, *, jobs=0, out=None, set=None):  # noqa: A002
+def _kept_spec(text):
+    """The file holding a sweep given as text: .dobibs-sweep-<sha256 prefix>.yaml in the current
+    directory, written atomically when absent (the same text always names the same file)."""
+    import hashlib  # noqa: PLC0415
+    digest = hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+    path = os.path.join(os.getcwd(), f".dobibs-sweep-{digest}.yaml")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            if fh.read() == text:
+                return path
+    except FileNotFoundError:
+        pass
+    fd, tmp = tempfile.mkstemp(prefix=".dobibs-sweep-", suffix=".tmp", dir=os.getcwd())
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return path
+
+
+def sweep(spec, *, jobs=0, out=None, set=None, laws=None):  # noqa: A002
     """Run a sweep in process on the command line's engine (`dobibs-sim sweep SPEC -o OUT -j
     JOBS`): threads in C++ with the GIL released, the same paired seeds, records, traces and
     summaries. Returns the dobibs.Sweep of the output directory: `.runs` (one row per run) and
     `.aggregates` (per scenario, grid point and controller, with the paired differences against
     the reference controller) as Tables (`to_records()` numpy record arrays, `to_pandas()`).
 
-    spec: a sweep YAML file (or a YAML string / dict, written to a temporary file in the current
-    directory so that its relative scenario paths resolve as they would from there). out: the
-    output directory (None: the spec's `output`); an existing one is resumed, as by the CLI.
-    jobs: threads (0: all cores). Built-in laws only: a Python controller is flown by dobibs.run.
+    spec: a sweep YAML file, or a YAML string / dict, kept as `.dobibs-sweep-<hash>.yaml` in the
+    current directory (named by its content, so that its relative scenario paths resolve as they
+    would from there, and the output directory, which names its spec file, can be resumed by the
+    same spec and merged by `dobibs-sim merge`). out: the output directory (None: the spec's
+    `output`); an existing one is resumed, as by the CLI.
+    jobs: threads (0: all cores).
+
+    laws: the sweep's Python laws, {name: law} for each `laws: {name: {type: python}}` entry of
+    the spec, where law is a dobibs.Controller subclass (or any callable returning a fresh
+    instance): every run of that law gets its own instance, so runs never share a law's state.
+    A Python law's step() holds the GIL, so its runs take turns on one core while the built-in
+    laws' runs go on in the other threads. A run whose law raises ends with status
+    controller_error (its reason names the exception and the line); the first traceback is
+    issued as a RuntimeWarning after the sweep.
     """
+    laws = {} if laws is None else laws
+    if not isinstance(laws, dict) or not all(isinstance(k, str) for k in laws):
+        raise TypeError(f"laws: expected a dict {{name: Controller subclass}}, got {laws!r}")
     from .sweep import load_sweep  # noqa: PLC0415
     kind, value = _source(spec)
     if kind == "bundled":
         raise TypeError("sweep: give a sweep file, a YAML string or a dict")
-    tmp = None
-    try:
-        if kind == "text":
-            fd, tmp = tempfile.mkstemp(prefix=".dobibs-sweep-", suffix=".yaml", dir=os.getcwd())
-            with os.fdopen(fd, "w", encoding="utf-8") as fh:
-                fh.write(value)
-            value = tmp
-        if out is None:
-            import yaml  # noqa: PLC0415 - the spec's own output directory
-            with open(value, encoding="utf-8") as fh:
-                out = (yaml.safe_load(fh) or {}).get("output")
-            if not out:
-                raise InputError(f"sweep: {spec if kind == 'path' else 'the spec'} has no "
-                                 "`output`; give out=")
-        _core().sweep(value, _overrides(set), int(jobs), os.fspath(out))
-    finally:
-        if tmp:
-            os.unlink(tmp)
+    if kind == "text":
+        value = _kept_spec(value)
+    if out is None:
+        import yaml  # noqa: PLC0415 - the spec's own output directory
+        with open(value, encoding="utf-8") as fh:
+            out = (yaml.safe_load(fh) or {}).get("output")
+        if not out:
+            raise InputError(f"sweep: {spec if kind == 'path' else 'the spec'} has no "
+                             "`output`; give out=")
+    _core().sweep(value, _overrides(set), int(jobs), os.fspath(out), laws)
     return load_sweep(out)

@@ -10,6 +10,7 @@
 #include <csignal>
 #include <cstdint>
 #include <cstring>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -22,6 +23,7 @@
 #include "dobibs/io/atomic_file.hpp"
 #include "dobibs/io/config.hpp"
 #include "dobibs/io/h5_trace.hpp"
+#include "dobibs/io/sweep.hpp"
 #include "dobibs/sim/simulator.hpp"
 #include "dobibs/sim/verify.hpp"
 #include "dobibs/sitl/params.hpp"
@@ -95,6 +97,27 @@ class SigintToCore {
   const py::object cls = py::module_::import("dobibs.controller").attr("ControllerError");
   PyErr_SetString(cls.ptr(), message.c_str());
   throw py::error_already_set();
+}
+
+/// The period a Python law's step() is handed: the sampled loop's tick, or the SITL pipeline's
+/// controller interval (then measured per call).
+double python_law_dt(const Scenario& s) {
+  return s.sitl.enabled ? sitl::resolved_pipeline(s.sitl).controller_interval
+                        : 1.0 / s.controller.rate;
+}
+
+/// The log channels a law declares; a malformed declaration is a ConfigError.
+std::vector<Channel> channels_of(const py::object& law) {
+  try {
+    return declared_channels(law);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(e.what());
+  }
+}
+
+/// Whether `obj` is a dobibs.Controller instance.
+bool is_controller(const py::object& obj) {
+  return py::isinstance(obj, py::module_::import("dobibs.controller").attr("Controller"));
 }
 
 std::string law_display_name(const py::object& law) {
@@ -180,14 +203,9 @@ py::dict run(const std::string& kind, const std::string& value,
       throw ConfigError(
           "sitl.code.enabled: the authors' code wraps only their own law; set "
           "sitl.code.enabled: false to fly a Python controller in the SITL replica");
-    try {
-      channels = declared_channels(controller);
-    } catch (const std::invalid_argument& e) {
-      throw ConfigError(e.what());
-    }
+    channels = channels_of(controller);
     info.controller = law_display_name(controller);
-    const double dt = s.sitl.enabled ? sitl::resolved_pipeline(s.sitl).controller_interval
-                                     : 1.0 / s.controller.rate;
+    const double dt = python_law_dt(s);
     // Copies of the factory are made and dropped inside the run without the GIL: they share
     // one reference to the Python object, released here, under the GIL.
     const auto obj = std::make_shared<py::object>(controller);
@@ -288,15 +306,69 @@ int eval_controller(const std::string& config, const std::vector<std::string>& o
   return rc;
 }
 
-/// `dobibs-sim sweep PATH -o OUT -j JOBS -q` on the CLI's own function, without the GIL.
+/// The sweep's law `name` (`type: python`) from `make`, a dobibs.Controller subclass or a
+/// callable returning an instance: each run calls it for a fresh instance, under the GIL (a
+/// sweep's Python runs take turns on it; its built-in laws' runs go on in parallel). The first
+/// error of any run is kept in `first_error` (read under the GIL).
+CallerLaw caller_law(const std::string& name, const py::object& make,
+                     const std::shared_ptr<std::string>& first_error) {
+  const std::string what = "laws['" + name + "']";
+  if (!PyCallable_Check(make.ptr()))
+    throw py::type_error(what +
+                         ": expected a dobibs.Controller subclass or a callable returning "
+                         "an instance, got " +
+                         std::string(py::repr(make)));
+  // One instance up front: its declaration checked before any run, its channels the traces'.
+  const py::object probe = make();
+  if (!is_controller(probe))
+    throw py::type_error(what + ": calling it gave " + std::string(py::repr(probe)) +
+                         ", not a dobibs.Controller instance");
+  CallerLaw law;
+  law.log_channels = channels_of(probe);
+  const auto obj = std::make_shared<py::object>(make);
+  const auto channels = law.log_channels;
+  law.make = [obj, channels, first_error, what](const Scenario& s) -> ControllerFactory {
+    const double dt = python_law_dt(s);
+    const bool measured = s.sitl.enabled;
+    return [obj, channels, first_error, what, dt, measured](const ControllerParams&,
+                                                            const VehicleParams&) {
+      py::gil_scoped_acquire gil;
+      py::object instance;
+      try {
+        instance = (*obj)();
+      } catch (py::error_already_set& e) {
+        throw ConfigError(what + ": making the run's law raised " + e.what());
+      }
+      if (!is_controller(instance))
+        throw ConfigError(what + ": calling it gave " + std::string(py::repr(instance)) +
+                          ", not a dobibs.Controller instance");
+      const auto error = std::make_shared<LawError>();
+      error->on_error = [first_error](const LawError& e) {
+        if (first_error->empty()) *first_error = e.message;
+      };
+      return std::unique_ptr<Controller>(
+          std::make_unique<PythonLaw>(std::move(instance), channels, dt, measured, error));
+    };
+  };
+  return law;
+}
+
+/// `dobibs-sim sweep PATH -o OUT -j JOBS -q` on the CLI's own function, without the GIL, with
+/// the caller's Python laws for the sweep's `type: python` laws.
 int sweep(const std::string& path, const std::vector<std::string>& overrides, int jobs,
-          const std::string& out) {
+          const std::string& out, const py::dict& laws) {
   SweepOptions o;
   o.config = path;
   o.overrides = overrides;
   o.jobs = jobs;
   o.output = out;
   o.quiet = true;
+  const auto first_error = std::make_shared<std::string>();
+  // Their Python objects are released at the end of this call, under the GIL.
+  std::map<std::string, CallerLaw> caller;
+  for (const auto& [k, v] : laws)
+    caller[py::str(k)] = caller_law(py::str(k), py::reinterpret_borrow<py::object>(v), first_error);
+  o.laws = &caller;
   SigintToCore sigint;
   int rc = 0;
   {
@@ -304,6 +376,13 @@ int sweep(const std::string& path, const std::vector<std::string>& overrides, in
     rc = cmd_sweep(o, nullptr);
   }
   sigint.finish();
+  if (!first_error->empty())
+    py::module_::import("warnings")
+        .attr("warn")(
+            "a Python law failed in this sweep (its runs have status "
+            "controller_error); the first error:\n" +
+                *first_error,
+            py::module_::import("builtins").attr("RuntimeWarning"), 2);
   return rc;
 }
 

@@ -76,21 +76,35 @@ PythonLaw::~PythonLaw() {
     o->release().dec_ref();
 }
 
-void PythonLaw::record_error(const std::string& message) const {
-  if (error_->message.empty()) error_->message = message;
+void PythonLaw::record_error(const std::string& message, const std::string& summary) const {
+  if (!error_->message.empty()) return;
+  error_->message = message;
+  error_->summary = summary.empty() ? message.substr(0, message.find('\n')) : summary;
+  if (error_->on_error) error_->on_error(*error_);
 }
 
 void PythonLaw::record_python_error(const char* where) const {
   py::error_already_set e;  // takes the pending exception
-  std::string text;
+  std::string text, summary = std::string(where) + " raised ";
   try {
     const py::module_ tb = py::module_::import("traceback");
     const py::list lines = tb.attr("format_exception")(e.type(), e.value(), e.trace());
     for (const py::handle l : lines) text += py::str(l).cast<std::string>();
+    const py::list only = tb.attr("format_exception_only")(e.type(), e.value());
+    std::string last = only.empty() ? "" : py::str(only[only.size() - 1]).cast<std::string>();
+    while (!last.empty() && (last.back() == '\n' || last.back() == ' ')) last.pop_back();
+    summary += last.substr(0, 300);
+    const py::list frames = tb.attr("extract_tb")(e.trace());
+    if (!frames.empty()) {
+      const py::object f = frames[frames.size() - 1];
+      summary += " (" + py::str(f.attr("filename")).cast<std::string>() + ":" +
+                 py::str(f.attr("lineno")).cast<std::string>() + ")";
+    }
   } catch (const py::error_already_set&) {
     text = e.what();
+    summary += text.substr(0, text.find('\n'));
   }
-  record_error(name_ + "." + where + " raised:\n" + text);
+  record_error(name_ + "." + where + " raised:\n" + text, summary);
 }
 
 void PythonLaw::initial_state(double, const Measurement&, std::span<double>) const {
@@ -111,7 +125,7 @@ ControllerStatus PythonLaw::evaluate(double t, const Measurement& y, const Refer
   py::gil_scoped_acquire gil;
   cmd = ControlCommand{};
   if (log) log->set_all_zero();
-  if (!error_->message.empty()) return ControllerStatus::kNonFiniteInput;
+  if (!error_->message.empty()) return ControllerStatus::kLawError;
   // The arguments, refilled in place.
   double* p = const_cast<double*>(p_.data());
   double* v = const_cast<double*>(v_.data());
@@ -134,7 +148,7 @@ ControllerStatus PythonLaw::evaluate(double t, const Measurement& y, const Refer
     if (!PySequence_Check(out.ptr()) || py::len(seq) != 2) {
       record_error(name_ + ".step() must return (collective, torques), got " +
                    std::string(py::repr(out)));
-      return ControllerStatus::kNonFiniteInput;
+      return ControllerStatus::kLawError;
     }
     cmd.thrust = seq[0].cast<double>();
     const auto tau = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(seq[1]);
@@ -142,7 +156,7 @@ ControllerStatus PythonLaw::evaluate(double t, const Measurement& y, const Refer
       if (!tau) PyErr_Clear();
       record_error(name_ + ".step(): torques must be 3 numbers [N m] in B, got " +
                    std::string(py::repr(seq[1])));
-      return ControllerStatus::kNonFiniteInput;
+      return ControllerStatus::kLawError;
     }
     cmd.torque = Vec3(tau.data()[0], tau.data()[1], tau.data()[2]);
     if (log && log->layout().count() > 0) {
@@ -153,7 +167,7 @@ ControllerStatus PythonLaw::evaluate(double t, const Measurement& y, const Refer
         if (!PyMapping_HasKey(d.ptr(), key.ptr())) {
           record_error(name_ + ".step() did not write log channel '" + c.name +
                        "' (declared in log_channels; set self.log['" + c.name + "'])");
-          return ControllerStatus::kNonFiniteInput;
+          return ControllerStatus::kLawError;
         }
         const auto a =
             py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(d[key]);
@@ -162,7 +176,7 @@ ControllerStatus PythonLaw::evaluate(double t, const Measurement& y, const Refer
           record_error(name_ + ": log channel '" + c.name + "' is declared with " +
                        std::to_string(c.size) + " value(s), step() wrote " +
                        std::string(py::repr(d[key])));
-          return ControllerStatus::kNonFiniteInput;
+          return ControllerStatus::kLawError;
         }
         log->set(i, {a.data(), static_cast<std::size_t>(a.size())});
       }
@@ -172,11 +186,11 @@ ControllerStatus PythonLaw::evaluate(double t, const Measurement& y, const Refer
     record_python_error("step()");
     cmd = ControlCommand{};
     if (log) log->set_all_zero();
-    return ControllerStatus::kNonFiniteInput;
+    return ControllerStatus::kLawError;
   } catch (const py::cast_error& e) {
     record_error(name_ + ".step(): collective must be a number [N], " + e.what());
     cmd = ControlCommand{};
-    return ControllerStatus::kNonFiniteInput;
+    return ControllerStatus::kLawError;
   }
   return ControllerStatus::kOk;
 }

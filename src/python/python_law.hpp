@@ -8,6 +8,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -22,6 +23,10 @@ namespace py = pybind11;
 /// exception's traceback (or a broken declaration), kept until the run returns.
 struct LawError {
   std::string message;  ///< empty: no error
+  /// One line for a record's reason: what raised, the exception and where (file:line).
+  std::string summary;
+  /// Called (under the GIL) when the error is recorded, e.g. to keep a sweep's first traceback.
+  std::function<void(const LawError&)> on_error;
 };
 
 /// The log channels a dobibs.Controller subclass declares (its `log_channels` attribute: a
@@ -48,11 +53,13 @@ class PythonLaw final : public Controller {
                             std::span<const double> x, std::span<double> x_update,
                             ControlCommand& cmd, ChannelValues* log) const override;
   StateUpdate state_update() const override { return StateUpdate::kNextState; }
+  /// The recorded error's one-line summary (a run that ends on it has status controller_error).
+  std::string error_message() const override { return error_->summary; }
 
  private:
   /// Records the pending Python exception (with its traceback) as the run's error.
   void record_python_error(const char* where) const;
-  void record_error(const std::string& message) const;
+  void record_error(const std::string& message, const std::string& summary = {}) const;
 
   py::object law_;
   std::string name_;

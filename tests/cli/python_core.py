@@ -345,6 +345,95 @@ grid:
         tr = dobibs.run(os.path.join(paper, "dob_ibs.yaml"), set={"duration": 10, "metrics.window_start": 0.5}, controller=Off())
         assert tr.status in ("ground", "diverged", "tilt_limit"), tr.status
 
+    @check("a Python PD flies the figure-8 in a sweep beside DOB-IBS: each run is dobibs.run's "
+           "with a fresh instance, paired differences, resume, merge; a failing law is a record")
+    def _():
+        import warnings  # noqa: PLC0415
+
+        class Broken(PD):
+            name = "Broken PD"
+
+            def step(self, t, state, ref, dt):
+                if t > 1.0:
+                    raise ZeroDivisionError("broken on purpose")
+                return super().step(t, state, ref, dt)
+
+        made = []
+
+        def counted():
+            made.append(1)
+            return PD()
+
+        scen = os.path.join(paper, "scenario.yaml")
+        sets = {"duration": 6, "metrics.window_start": 2}
+        spec = {"name": "pylaws", "controllers": ["dob_ibs", "py_pd", "broken"],
+                "laws": {"py_pd": {"type": "python", "label": "PD (Python)"},
+                         "broken": {"type": "python"}},
+                "scenarios": [{"name": "paper", "file": scen, "set": sets}],
+                "seeds": 3, "traces": {"first": 1}}
+        out = os.path.join(work, "pylaws")
+        cwd = os.getcwd()
+        os.chdir(work)  # the dict spec is kept in the current directory
+        try:
+            with warnings.catch_warnings(record=True) as w:
+                warnings.simplefilter("always")
+                sw = dobibs.sweep(spec, jobs=2, out=out, laws={"py_pd": counted, "broken": Broken})
+            assert len(made) == 1 + 3, f"one probe and one instance per run, got {len(made)}"
+            msgs = [str(x.message) for x in w if issubclass(x.category, RuntimeWarning)]
+            assert len(msgs) == 1 and "ZeroDivisionError: broken on purpose" in msgs[0] and \
+                "Traceback" in msgs[0], msgs
+            runs = sw.runs.to_records()
+            assert list(runs["controller"][:3]) == ["DOB-IBS", "PD (Python)", "broken"], runs["controller"]
+            for r in runs:
+                if r["controller"] == "broken":
+                    assert r["status"] == "controller_error", r
+                    assert "step() raised ZeroDivisionError: broken on purpose (" in r["reason"] and \
+                        "python_core.py:" in r["reason"], r["reason"]
+                    continue
+                assert r["status"] == "ok", r
+                law = PD() if r["controller"] == "PD (Python)" else None
+                one = dobibs.run(scen, seed=int(r["seed"]), set=sets, controller=law)
+                assert one.metrics["rmse"] == r["rmse"], (r["id"], one.metrics["rmse"], r["rmse"])
+            agg = sw.aggregates.to_records()
+            pd_row = agg[agg["controller"] == "PD (Python)"][0]
+            diffs = runs["rmse"][runs["controller"] == "PD (Python)"] - runs["rmse"][runs["controller"] == "DOB-IBS"]
+            assert pd_row["ref_pairs"] == 3 and abs(pd_row["ref_diff_mean"] - diffs.mean()) < 1e-12, pd_row
+            tr = dobibs.load_trace(os.path.join(out, "traces", "paper", "g000", "py_pd", "s000.h5"))
+            assert tr.attrs["controller"] == "PD (Python)" and tr["controller/e_p"].shape[1] == 3
+            # Resumed by the same spec: nothing runs again.
+            made.clear()
+            dobibs.sweep(spec, jobs=2, out=out, laws={"py_pd": counted, "broken": Broken})
+            assert len(made) == 1, f"a resume made {len(made) - 1} laws"
+            # The command line merges it, and refuses to fly it.
+            merged = os.path.join(work, "pylaws_merged")
+            run([binary, "merge", out, "-o", merged])
+            with open(os.path.join(out, "runs.csv"), encoding="utf-8") as a, \
+                    open(os.path.join(merged, "runs.csv"), encoding="utf-8") as b:
+                assert a.read() == b.read()
+            kept = [f for f in os.listdir(work) if f.startswith(".dobibs-sweep-") and f.endswith(".yaml")]
+            assert len(kept) == 1, kept
+            p = run([binary, "sweep", os.path.join(work, kept[0]), "-o", os.path.join(work, "cli_py")],
+                    ok=(2,))
+            assert "laws.py_pd: a Python law (type: python) is flown from Python" in p.stderr, p.stderr
+            assert not os.path.exists(os.path.join(work, "cli_py"))
+            # Bad laws= arguments.
+            for bad, words in (({"py_pd": PD()}, "expected a dobibs.Controller subclass"),
+                               ({"py_pd": dict}, "not a dobibs.Controller instance")):
+                try:
+                    dobibs.sweep(spec, out=os.path.join(work, "bad_laws"), laws=bad)
+                except TypeError as e:
+                    assert words in str(e), str(e)
+                else:
+                    raise AssertionError(f"{bad}: accepted")
+            try:
+                dobibs.sweep(spec, out=os.path.join(work, "no_laws"))
+            except dobibs.ConfigError as e:
+                assert "laws.broken: a Python law" in str(e) or "laws.py_pd: a Python law" in str(e), str(e)
+            else:
+                raise AssertionError("a sweep without its Python laws ran")
+        finally:
+            os.chdir(cwd)
+
     @check("Ctrl-C (SIGINT) stops a long dobibs.run, a Python law's run and dobibs.sweep within "
            "1.5 s: KeyboardInterrupt, then Python's own handler is back and the next call runs")
     def _():
