@@ -192,7 +192,8 @@ target_include_directories(dobibs_plugin_sdk INTERFACE
   $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 set_target_properties(dobibs_plugin_sdk PROPERTIES EXPORT_NAME plugin)
 install(TARGETS dobibs_plugin_sdk EXPORT dobibsTargets)
-install(FILES include/dobibs/plugin.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dobibs)
+install(FILES include/dobibs/plugin.h include/dobibs/plugin.hpp
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/dobibs)
 install(DIRECTORY examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/dobibs-sim/examples)
 set(DOBIBS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/dobibs)
 install(EXPORT dobibsTargets NAMESPACE dobibs:: DESTINATION ${DOBIBS_CMAKE_DIR})

@@ -125,6 +125,15 @@ target_link_options(plugin_pd PRIVATE ${DOBIBS_MODULE_NO_UNDEFINED})
 set_target_properties(plugin_pd PROPERTIES C_VISIBILITY_PRESET hidden
   LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
 add_dependencies(dobibs_tests plugin_pd)
+# The same law written with the header-only C++ layer (dobibs/plugin.hpp): flies bit-identical.
+add_library(plugin_pd_cpp MODULE ${CMAKE_SOURCE_DIR}/examples/plugins/pd_cpp/pd.cpp)
+target_compile_features(plugin_pd_cpp PRIVATE cxx_std_17)
+target_compile_options(plugin_pd_cpp PRIVATE ${DOBIBS_WARNINGS})
+target_link_libraries(plugin_pd_cpp PRIVATE dobibs::plugin)
+target_link_options(plugin_pd_cpp PRIVATE ${DOBIBS_MODULE_NO_UNDEFINED})
+set_target_properties(plugin_pd_cpp PROPERTIES CXX_VISIBILITY_PRESET hidden
+  LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+add_dependencies(dobibs_tests plugin_pd_cpp)
 set(DOBIBS_TEST_PLUGINS crash step_error nan shared_state hover_bias nan_input_ok
     refuse_version abi log_short log_overflow bad_table nosym)
 foreach(fault IN LISTS DOBIBS_TEST_PLUGINS)

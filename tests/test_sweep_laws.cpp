@@ -166,6 +166,29 @@ TEST(SweepNamedLaws, TheSE3PluginInASweepEqualsTheBuiltInLaw) {
   expect_pairs_identical(sw, sw.load(), 2);
 }
 
+TEST(SweepNamedLaws, ThePdWrittenInCppFliesTheCPdsBits) {
+  // examples/plugins/pd_cpp (dobibs/plugin.hpp) is examples/plugins/pd's law: one sweep, paired
+  // seeds, the same records.
+  const std::string cpp = std::string(DOBIBS_TEST_PLUGIN_DIR) + "/libplugin_pd_cpp.so";
+  const LawSweep sw(
+      "controllers: [pd_c, pd_cpp]\n"
+      "laws:\n"
+      "  pd_c: {type: plugin, plugin: {library: " +
+      kPd +
+      ", params: {k_i: 0.5}}}\n"
+      "  pd_cpp: {type: plugin, plugin: {library: " +
+      cpp +
+      ", params: {k_i: 0.5}}}\n"
+      "seeds: 2\n");
+  expect_pairs_identical(sw, sw.load(), 2);
+  // An exception in the C++ law's constructor is the plug-in's error message.
+  const std::string e = load_error(
+      "controllers: [pd_cpp]\nlaws: {pd_cpp: {type: plugin, plugin: "
+      "{library: " +
+      cpp + ", params: {k_R: 0}}}}\n");
+  EXPECT_NE(e.find("k_R and k_omega must be positive"), std::string::npos) << e;
+}
+
 TEST(SweepNamedLaws, BadLawEntriesAreConfigErrorsNamingTheKey) {
   const std::string lib = "plugin: {library: " + kPd + "}";
   const std::pair<std::string, std::string> cases[] = {

@@ -63,7 +63,8 @@ def main():
             if needle not in everything:
                 print(f"FAIL the blocks' output lacks {needle!r}")
                 failures += 1
-        for path in ("out/my-pd.h5", "out/my-pd-law.csv", "results/pd-vs-dobibs"):
+        for path in ("out/my-pd.h5", "out/my-pd-law.csv", "results/pd-vs-dobibs",
+                     "my-pd-cpp/build/libpd_cpp.so"):
             if not os.path.exists(os.path.join(work, path)):
                 print(f"FAIL the blocks did not write {path}")
                 failures += 1
