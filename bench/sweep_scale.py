@@ -3,13 +3,14 @@
 summaries from 10^4 to 10^6 runs, memory, files, and the per-run overhead beyond the simulation.
 
 usage: sweep_scale.py BUILD_DIR REPO_ROOT WORK_DIR [--rounds R] [--jobs J] [--skip-real]
-                      [--skip-scale] [--skip-callgrind] [--max-runs N]
+                      [--skip-scale] [--skip-callgrind] [--max-runs N] [--real-runs N]
 
 Every sweep here flies 0.5-s runs of the paper's scenario (configs/paper/scenario.yaml, window
 from 0.25 s) with `traces: none`, 4 controllers x 20 seeds x a two-key grid (k1 x k_df), so
 N runs are N/80 grid points.
 
-  real       the 10^5-run sweep (1250 grid points), run R times into fresh directories; then,
+  real       the 10^5-run sweep (1250 grid points; --real-runs 1000000: 12500), run R times
+             into fresh directories; then,
              interleaved R times, its resume scan (the same command on the finished directory:
              every record read and checked, the summaries rewritten) and `merge`. Reported: the
              median CPU time (user + system, the processes' own accounting) of each, the
@@ -17,7 +18,7 @@ N runs are N/80 grid points.
              files in the directory and its size, and the merge split into its scan and its
              summaries (dobibs_sweep_synth --summarise).
   scale      journals of 10^4, 10^5 and 10^6 runs synthesised by dobibs_sweep_synth (valid
-             records of this build, made-up metrics: flying 10^6 runs takes hours here); `merge`
+             records of this build, made-up metrics, in seconds rather than flying them); `merge`
              and the resume scan of each, R interleaved rounds. Reported: median CPU, peak RSS,
              and the scaling exponent log(t(10^6) / t(10^4)) / log(100) (target <= 1.05).
              The two halves of a merge are also timed on their own (dobibs_sweep_synth
@@ -97,9 +98,15 @@ def fmt_row(cells):
     return "| " + " | ".join(cells) + " |"
 
 
+REAL_GRIDS = {10 ** 5: (50, 25), 10 ** 6: (125, 100)}  # k1 x k_df values: N / 80 grid points
+
+
 def real(args, bin_, synth, work, root):
-    sweep = sweep_file(work, root, "real1e5", 50, 25)
-    print(f"## A real sweep of 10^5 runs ({args.rounds} rounds, -j {args.jobs})\n")
+    n_runs = args.real_runs
+    a, b = REAL_GRIDS[n_runs]
+    exp = round(math.log10(n_runs))
+    sweep = sweep_file(work, root, f"real1e{exp}", a, b)
+    print(f"## A real sweep of 10^{exp} runs ({args.rounds} rounds, -j {args.jobs})\n")
     sweeps, resumes, merges = [], [], []
     d = None
     for r in range(args.rounds):
@@ -134,7 +141,7 @@ def real(args, bin_, synth, work, root):
     print(f"\nmerge in two halves (one process, median of {len(halves)}): scan {med(halves, 0):.2f} s CPU, "
           f"summaries {med(halves, 1):.2f} s CPU ({med(halves, 2):.2f} s wall), peak RSS "
           f"{max(x[3] for x in halves):.0f} MB")
-    print(f"\nper run: {1e3 * s_cpu / 1e5:.3f} ms CPU; directory: {n_files} files, "
+    print(f"\nper run: {1e3 * s_cpu / n_runs:.3f} ms CPU; directory: {n_files} files, "
           f"{size / 1e6:.1f} MB (journal/0-of-1.journal, shards/0-of-1.status, sweep.origin, "
           "sweep.lock and the four summaries)\n")
 
@@ -246,6 +253,9 @@ def main():
     ap.add_argument("--skip-scale", action="store_true")
     ap.add_argument("--skip-callgrind", action="store_true")
     ap.add_argument("--max-runs", type=int, default=10 ** 6)
+    ap.add_argument("--real-runs", type=int, default=10 ** 5, choices=sorted(REAL_GRIDS),
+                    help="runs of the real sweep: 10^5 (default) or 10^6 (about 7 CPU-minutes "
+                         "per round and 0.25 GB per directory here)")
     args = ap.parse_args()
     bin_ = os.path.abspath(os.path.join(args.build_dir, "dobibs-sim"))
     synth = os.path.abspath(os.path.join(args.build_dir, "bench", "dobibs_sweep_synth"))
