@@ -434,6 +434,32 @@ grid:
         finally:
             os.chdir(cwd)
 
+    @check("a Python law in a sweep of the SITL replica (sitl.code.enabled: false) equals its "
+           "dobibs.run; with the authors' code enabled the sweep is refused before any run")
+    def _():
+        cfg = os.path.join(repo, "configs", "sitl", "2019.yaml")
+        sets = {"duration": 4, "metrics.window_start": 1, "sitl.code.enabled": False}
+        spec = {"name": "pysitl", "controllers": ["py_pd"], "laws": {"py_pd": {"type": "python"}},
+                "scenarios": [{"name": "sitl", "file": cfg, "set": sets}], "seeds": 2}
+        cwd = os.getcwd()
+        os.chdir(work)
+        try:
+            runs = dobibs.sweep(spec, jobs=2, out=os.path.join(work, "pysitl"),
+                                laws={"py_pd": PD}).runs.to_records()
+            for r in runs:
+                one = dobibs.run(cfg, seed=int(r["seed"]), set=sets, controller=PD())
+                assert r["status"] == "ok" and one.metrics["rmse"] == r["rmse"], (r, one.metrics)
+            spec["scenarios"][0]["set"] = dict(sets, **{"sitl.code.enabled": True})
+            try:
+                dobibs.sweep(spec, out=os.path.join(work, "pysitl_code"), laws={"py_pd": PD})
+            except dobibs.ConfigError as e:
+                assert "laws.py_pd: the authors' code wraps only their own law" in str(e), str(e)
+            else:
+                raise AssertionError("a Python law flew with sitl.code.enabled")
+            assert not os.path.exists(os.path.join(work, "pysitl_code"))
+        finally:
+            os.chdir(cwd)
+
     @check("Ctrl-C (SIGINT) stops a long dobibs.run, a Python law's run and dobibs.sweep within "
            "1.5 s: KeyboardInterrupt, then Python's own handler is back and the next call runs")
     def _():
