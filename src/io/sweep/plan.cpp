@@ -380,11 +380,13 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
   } else {
     s.controllers = {built_in(ControllerParams::Type::kDobIBS)};
   }
-  for (const auto& [law, node] : laws)
+  for (const auto& entry : laws) {
+    const std::string& name = entry.first.name;
     if (std::none_of(s.controllers.begin(), s.controllers.end(),
-                     [&](const SweepController& c) { return c.name == law.name; }))
-      spec_error(*node, "laws." + law.name,
+                     [&](const SweepController& c) { return c.name == name; }))
+      spec_error(*entry.second, "laws." + name,
                  "defined but not listed in controllers: add it there (or remove it)");
+  }
   for (size_t i = 0; i < s.controllers.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       if (s.controllers[i].label == s.controllers[j].label)
@@ -396,7 +398,9 @@ SweepSpec load_sweep(const std::string& path, const std::vector<std::string>& ov
   if (const auto* pc = root.find("per_controller")) {
     if (pc->kind != ConfigNode::Kind::kMap)
       spec_error(*pc, "per_controller", "expected a mapping controller: {key.path: value}");
-    for (const auto& [name, keys] : pc->map) {
+    for (const auto& entry : pc->map) {
+      const std::string& name = entry.first;
+      const ConfigNode& keys = entry.second;
       const auto listed = std::find_if(s.controllers.begin(), s.controllers.end(),
                                        [&](const SweepController& c) { return c.name == name; });
       if (listed == s.controllers.end())
