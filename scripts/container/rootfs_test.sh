@@ -17,7 +17,10 @@
 #   --cache   where the root file systems are kept (default /var/tmp/dobibs-rootfs; made by
 #             scripts/container/rootfs.sh on first use: debootstrap takes minutes)
 #   --if-cached  skip (exit 77) unless the runtime root file system is already in the cache or
-#             DOBIBS_CONTAINER_TEST=1 (what ctest's container_rootfs runs: seconds when cached)
+#             DOBIBS_CONTAINER_TEST=1 (what ctest's container_rootfs runs: seconds when cached).
+#             scripts/test.sh makes the cache in the background while it builds, then runs ctest
+#             with DOBIBS_CONTAINER_SKIP set to the reason when it could not be made here (the
+#             skip message says it)
 # As root. Exit 0 passed, 1 failed, 77 skipped (not root, no Debian archive reachable).
 set -euo pipefail
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
@@ -44,8 +47,12 @@ pass() { PASSED=$((PASSED + 1)); say "PASS: $*"; }
 fail() { FAILED=$((FAILED + 1)); say "FAIL: $*"; }
 [[ $(id -u) -eq 0 ]] || { echo "SKIP: must run as root (debootstrap, mount, chroot)"; exit 77; }
 if ((IF_CACHED)) && [[ ! -f $CACHE/runtime/.dobibs-rootfs && ${DOBIBS_CONTAINER_TEST:-} != 1 ]]; then
-  echo "SKIP: no cached Debian 12 root file system in $CACHE (make it once with"
-  echo "      scripts/container/rootfs_test.sh, ~2 min, or set DOBIBS_CONTAINER_TEST=1)"
+  if [[ -n ${DOBIBS_CONTAINER_SKIP:-} ]]; then
+    echo "SKIP: no Debian 12 root file system in $CACHE: $DOBIBS_CONTAINER_SKIP"
+  else
+    echo "SKIP: no cached Debian 12 root file system in $CACHE (make it once with"
+    echo "      scripts/container/rootfs_test.sh, ~2 min, or set DOBIBS_CONTAINER_TEST=1)"
+  fi
   exit 77
 fi
 
