@@ -1,16 +1,24 @@
 #!/usr/bin/env bash
 # Install what is missing (Debian 12 / Ubuntu packages) and build dobibs-sim into build/.
-# Usage: scripts/setup.sh [--target NAME]... [extra cmake args]   (as root, or with sudo available)
+# Usage: scripts/setup.sh [--target NAME]... [--packages-only] [extra cmake args]
+#        (as root, or with sudo available)
 #   --target NAME  build only NAME and what it needs (repeatable); default: every target (the CLI,
 #                  the tests, the benchmarks). The configuration is the same either way, so a later
 #                  call without --target builds the rest in the same build directory.
+#   --packages-only  install what is missing and stop (no configure, no build)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 targets=()
-while [ $# -gt 0 ] && [ "$1" = --target ]; do
-  [ $# -ge 2 ] || { echo "setup.sh: error: --target needs a target name" >&2; exit 2; }
-  targets+=(--target "$2"); shift 2
+packages_only=0
+while [ $# -gt 0 ]; do
+  case $1 in
+    --target)
+      [ $# -ge 2 ] || { echo "setup.sh: error: --target needs a target name" >&2; exit 2; }
+      targets+=(--target "$2"); shift 2 ;;
+    --packages-only) packages_only=1; shift ;;
+    *) break ;;
+  esac
 done
 
 PACKAGES=(build-essential cmake pkg-config git
@@ -32,6 +40,8 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get update -q >&2
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}" >&2
 fi
+
+[ "$packages_only" = 0 ] || exit 0
 
 BUILD_DIR=${BUILD_DIR:-build}
 cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release "$@" >&2

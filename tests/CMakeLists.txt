@@ -32,8 +32,9 @@ add_test(NAME slurm_plan_scripts COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR
          $<TARGET_FILE:dobibs-sim>)
 set_tests_properties(slurm_plan_scripts PROPERTIES TIMEOUT 300)
 # The container recipe on a debootstrap'ed Debian 12 (runtime packages only, uid 1000), the
-# installed build, a sharded sweep and the --container scripts in it; skipped unless the root
-# file system is cached (scripts/container/rootfs_test.sh makes it, ~2 min).
+# installed build, a sharded sweep and the --container scripts in it. Skipped unless the root
+# file system is cached: scripts/test.sh makes it while it builds (scripts/container/rootfs.sh,
+# ~2 min), or DOBIBS_CONTAINER_TEST=1 makes it here.
 add_test(NAME container_rootfs COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/container/rootfs_test.sh
          --if-cached ${CMAKE_BINARY_DIR})
 set_tests_properties(container_rootfs PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
