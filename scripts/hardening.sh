@@ -13,14 +13,20 @@
 #       OOM fails; the reproducer is kept in build-asan/artifacts/. One input may take at most
 #       5 s, 1 GiB RSS and a 512 MiB single allocation: a reader that parses a 8 KiB input longer
 #       or bigger than that has an unbounded expansion (alias bombs, nesting), a finding.
+# (a)'s tests and (b)'s fuzzers run side by side (one process each: a core each on two cores).
 #
 # Usage: scripts/hardening.sh [SECONDS]   (fuzzing time per target; default $DOBIBS_FUZZ_SECONDS,
 #                                          else 60; 0 skips fuzzing)
+#        scripts/hardening.sh --packages-only   only install clang when missing
+#        scripts/hardening.sh --build-only      only install clang and build (scripts/test.sh
+#                                               builds beside ctest, then runs the rest)
 # Environment: BUILD_ASAN (default build-asan), JOBS (build parallelism, default nproc).
 # Installs clang and libclang-rt-dev when missing. Prints the figures; non-zero on any failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
+only=""
+case ${1:-} in --packages-only | --build-only) only=$1; shift ;; esac
 secs=${1:-${DOBIBS_FUZZ_SECONDS:-60}}
 asan_dir=${BUILD_ASAN:-build-asan}
 jobs=${JOBS:-$(nproc)}
@@ -68,6 +74,7 @@ t_fuzz_run=0
       fail "clang++ cannot link a libFuzzer target"
   fi
   rm -rf "$probe"
+[ "$only" != --packages-only ] || exit 0
 san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuzzer-no-link -fno-omit-frame-pointer -O1 -g1"
 
 # ----------------------------------------------------------------------------------------------
@@ -79,9 +86,14 @@ san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuz
   # instrumentation (fuzzer-no-link) so the fuzz target links against the same libraries. One
   # build instead of a gcc one and a clang one halves the stage's cost on two cores.
   # -O1 -g1 (line tables): a third faster to build than -O2 -g, with file:line in every report.
+  # The test programs (tests/: the GoogleTest sources, the test plug-ins) are compiled without
+  # the coverage instrumentation, which only the fuzzed code needs (DOBIBS_TEST_COMPILE_OPTIONS
+  # in tests/CMakeLists.txt): -15 % of their build time, the same sanitizer checks. (-O0 would
+  # halve their build time but more than double the GoogleTest suite's time under ASan.)
   mapfile -t g < <(generator_args "$asan_dir")
   CC=clang CXX=clang++ cmake "${g[@]}" -S . -B "$asan_dir" -DCMAKE_BUILD_TYPE=None \
         -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
+        -DDOBIBS_TEST_COMPILE_OPTIONS="-fno-sanitize=fuzzer-no-link" \
         -DDOBIBS_FUZZ=ON -DDOBIBS_BUILD_BENCH=OFF -DDOBIBS_BUILD_TESTS=ON -DDOBIBS_WERROR=OFF >/dev/null
   log "building $asan_dir (clang, ASan+UBSan, -j $jobs)"
   if ! cmake --build "$asan_dir" -j "$jobs" --target dobibs-sim dobibs_tests dobibs_fuzz_config \
@@ -92,7 +104,11 @@ san="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fsanitize=fuz
   fi
   t_asan_build=$(( $(now) - t0 ))
   log "sanitizer build: $t_asan_build s"
+}
+[ "$only" != --build-only ] || exit 0
 
+# The tests under the sanitizers; run beside the fuzzing (below).
+sanitizer_tests() {
   t0=$(now)
   log "GoogleTest suite under ASan+UBSan"
   gtest_log="$asan_dir/hardening-gtest.log"
@@ -184,7 +200,7 @@ dobibs.load_trace('$work/run.h5').write_states_csv('$work/states.csv', [0.5, 1, 
 # ----------------------------------------------------------------------------------------------
 # (b) libFuzzer (clang)
 fuzz_report=""
-if [ "$secs" != 0 ]; then
+fuzz_all() {
   fuzz_dir=$asan_dir
   t0=$(now)
   for target in config csv trace; do
@@ -219,13 +235,43 @@ if [ "$secs" != 0 ]; then
     log "$execs fuzz executions of $target, no finding"
   done
   t_fuzz_run=$(( $(now) - t0 ))
+}
+
+# ----------------------------------------------------------------------------------------------
+# (a) and (b) side by side: each is one process at a time (the GoogleTest suite runs its tests
+# in turn, the fuzzers one after the other), so on two cores each keeps a core, the fuzzers
+# their full SECONDS each. Both run to the end; either failing fails the stage.
+t0_run=$(now)
+results=$asan_dir/hardening-results
+rm -f "$results".*
+( sanitizer_tests
+  printf '%s=%q\n' tests_run "$tests_run" malformed "$malformed" cli_runs "$cli_runs" \
+    t_asan_tests "$t_asan_tests" >"$results.tests" ) &
+pid_tests=$!
+pid_fuzz=""
+if [ "$secs" != 0 ]; then
+  ( fuzz_all
+    printf '%s=%q\n' fuzz_execs "$fuzz_execs" fuzz_report "$fuzz_report" t_fuzz_run "$t_fuzz_run" \
+      >"$results.fuzz" ) &
+  pid_fuzz=$!
 fi
+rc_tests=0
+wait "$pid_tests" || rc_tests=$?
+rc_fuzz=0
+[ -z "$pid_fuzz" ] || wait "$pid_fuzz" || rc_fuzz=$?
+[ "$rc_tests" = 0 ] && [ -f "$results.tests" ] || fail "the tests under sanitizers (above)"
+[ "$rc_fuzz" = 0 ] || fail "the fuzzing (above)"
+# shellcheck disable=SC1090
+source "$results.tests"
+# shellcheck disable=SC1090
+[ -z "$pid_fuzz" ] || source "$results.fuzz"
+t_run=$(( $(now) - t0_run ))
 
 # ----------------------------------------------------------------------------------------------
 echo "hardening summary:"
 echo "  tests run under ASan+UBSan:      ${tests_run} GoogleTest tests, ${cli_runs} CLI runs"
 echo "  malformed inputs tried:          ${malformed} (all exit 2, no sanitizer text)"
 echo "  fuzz executions:                 ${fuzz_execs} (${fuzz_report%,}; ${secs} s per target)"
-echo "  time: sanitizer build ${t_asan_build} s, tests ${t_asan_tests} s, fuzzing ${t_fuzz_run} s," \
-     "total $(( $(now) - t_all )) s"
+echo "  time: sanitizer build ${t_asan_build} s, tests ${t_asan_tests} s, fuzzing ${t_fuzz_run} s" \
+     "(side by side: ${t_run} s), total $(( $(now) - t_all )) s"
 echo "hardening: PASS"

@@ -12,16 +12,22 @@
 # for later runs: seconds then); the container test waits for it. Where it cannot be made (not
 # root, the archive unreachable) the test is skipped and says why. DOBIBS_CONTAINER_TEST=0 makes
 # no root file system (the test then runs only when one is cached).
-# Prints the time of each stage.
+# The sanitizer build runs beside ctest at the lowest priority (nice 19: it takes the cores
+# ctest leaves idle, in its serial tests and waits) and at full priority once ctest is done;
+# then scripts/hardening.sh runs the rest. Prints the time of each stage.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 t_all=$(date +%s)
 stage() { echo "test.sh: $1: $(($(date +%s) - $2)) s" >&2; }
 build_dir=${BUILD_DIR:-build}
 
+hardening=1
+[ "${DOBIBS_SKIP_HARDENING:-0}" != 1 ] || hardening=0
+
 # The packages first: the root file system's debootstrap (installed by rootfs.sh when missing)
-# must not run apt-get beside setup.sh's.
+# must not run apt-get beside setup.sh's, nor clang's beside the SLURM test's.
 scripts/setup.sh --packages-only
+[ "$hardening" = 0 ] || scripts/hardening.sh --packages-only
 rootfs_pid=""
 if [ "${DOBIBS_CONTAINER_TEST:-}" != 0 ]; then
   mkdir -p "$build_dir"
@@ -49,12 +55,28 @@ if [ -n "$rootfs_pid" ]; then
   stage "container root file system (after the build)" "$t0"
 fi
 
+asan_pid=""
+if [ "$hardening" = 1 ]; then
+  t_asan=$(date +%s)
+  asan_log=$build_dir/hardening-build-beside-ctest.log
+  # Its own process group (setsid), so that it can be reniced and stopped as a whole.
+  setsid -w nice -n 19 scripts/hardening.sh --build-only >"$asan_log" 2>&1 &
+  asan_pid=$!
+  trap 'kill -- -"$asan_pid" 2>/dev/null || true' EXIT
+fi
 t0=$(date +%s)
 (cd "$build_dir" && ctest --output-on-failure -j "$(nproc)" --timeout 600)
 stage "ctest" "$t0"
-if [ "${DOBIBS_SKIP_HARDENING:-0}" != 1 ]; then
+if [ "$hardening" = 1 ]; then
   t0=$(date +%s)
-  scripts/hardening.sh "${DOBIBS_FUZZ_SECONDS:-60}"
+  renice -n 0 -g "$asan_pid" >/dev/null 2>&1 || true  # lowering the nice value needs root
+  rc=0
+  wait "$asan_pid" || rc=$?
+  trap - EXIT
+  stage "sanitizer build beside ctest (exit $rc; log $asan_log), after ctest" "$t0"
+  stage "sanitizer build beside ctest, in all" "$t_asan"
+  t0=$(date +%s)
+  scripts/hardening.sh "${DOBIBS_FUZZ_SECONDS:-60}"  # builds what is left (all, if it failed)
   stage "hardening" "$t0"
 fi
 stage "total" "$t_all"

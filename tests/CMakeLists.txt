@@ -1,6 +1,13 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Extra compile options for the test programs in this directory (the GoogleTest suite and the
+# test plug-ins), not for the code under test. scripts/hardening.sh compiles them without
+# libFuzzer's coverage instrumentation, which only the fuzzed code needs (ASan and UBSan stay on).
+set(DOBIBS_TEST_COMPILE_OPTIONS "" CACHE STRING
+    "Extra compile options for the test executable and test plug-ins (a ;-list)")
+add_compile_options(${DOBIBS_TEST_COMPILE_OPTIONS})
+
 # Every tests/test_*.cpp is a unit-test source (a new law's tests need no edit here).
 file(GLOB DOBIBS_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(dobibs_tests ${DOBIBS_UNIT_TESTS})
