@@ -1,6 +1,13 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Extra compile options for the test programs in this directory (the GoogleTest suite and the
+# test plug-ins), not for the code under test. scripts/hardening.sh compiles them without
+# libFuzzer's coverage instrumentation, which only the fuzzed code needs (ASan and UBSan stay on).
+set(DOBIBS_TEST_COMPILE_OPTIONS "" CACHE STRING
+    "Extra compile options for the test executable and test plug-ins (a ;-list)")
+add_compile_options(${DOBIBS_TEST_COMPILE_OPTIONS})
+
 # Every tests/test_*.cpp is a unit-test source (a new law's tests need no edit here).
 file(GLOB DOBIBS_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(dobibs_tests ${DOBIBS_UNIT_TESTS})
@@ -32,8 +39,9 @@ add_test(NAME slurm_plan_scripts COMMAND ${DOBIBS_PY} ${CMAKE_CURRENT_SOURCE_DIR
          $<TARGET_FILE:dobibs-sim>)
 set_tests_properties(slurm_plan_scripts PROPERTIES TIMEOUT 300)
 # The container recipe on a debootstrap'ed Debian 12 (runtime packages only, uid 1000), the
-# installed build, a sharded sweep and the --container scripts in it; skipped unless the root
-# file system is cached (scripts/container/rootfs_test.sh makes it, ~2 min).
+# installed build, a sharded sweep and the --container scripts in it. Skipped unless the root
+# file system is cached: scripts/test.sh makes it while it builds (scripts/container/rootfs.sh,
+# ~2 min), or DOBIBS_CONTAINER_TEST=1 makes it here.
 add_test(NAME container_rootfs COMMAND bash ${CMAKE_SOURCE_DIR}/scripts/container/rootfs_test.sh
          --if-cached ${CMAKE_BINARY_DIR})
 set_tests_properties(container_rootfs PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
