@@ -8,6 +8,8 @@
 #include <utility>
 #include <variant>
 
+#include "dobibs/core/controller_plugin.hpp"
+#include "dobibs/core/random.hpp"
 #include "dobibs/io/config.hpp"
 #include "scenario_schema.hpp"
 #include "schema_digest.hpp"
@@ -223,6 +225,9 @@ std::uint64_t scenario_digest(const Scenario& in) {
   Digest d;
   visit_scenario(d, s);
   if (s.sitl.enabled) d.section("sitl", s.sitl);
+  // A plug-in's parameters are in the tree; its code is the library's bytes.
+  if (s.controller.type == ControllerParams::Type::kPlugin && s.controller.plugin().loaded)
+    return derive_seed(d.value(), s.controller.plugin().loaded->content_digest());
   return d.value();
 }
 

@@ -7,10 +7,13 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <mutex>
 #include <set>
+#include <sstream>
 
+#include "dobibs/core/random.hpp"
 #include "dobibs/plugin/host.hpp"
 
 namespace dobibs::plugin {
@@ -123,8 +126,9 @@ Cache& cache() {
 
 }  // namespace
 
-LoadedPlugin::LoadedPlugin(std::string path, void* handle, const dobibs_plugin* table)
-    : path_(std::move(path)), handle_(handle), table_(table) {
+LoadedPlugin::LoadedPlugin(std::string path, void* handle, const dobibs_plugin* table,
+                           std::uint64_t content_digest)
+    : path_(std::move(path)), handle_(handle), table_(table), content_digest_(content_digest) {
   const dobibs_plugin& t = *table_;
   if (!t.name || !*t.name) malformed(path_, "name is empty");
   if (t.state_update != DOBIBS_STATE_DERIVATIVE && t.state_update != DOBIBS_STATE_NEXT)
@@ -162,6 +166,16 @@ std::shared_ptr<const LoadedPlugin> load(const std::string& path) {
   std::lock_guard<std::mutex> lock(c.mutex);
   if (auto it = c.loaded.find(key); it != c.loaded.end()) return it->second;
 
+  // The bytes about to be loaded, hashed: records of runs with this library name its code.
+  std::uint64_t digest = 0;
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    if (!in.good() && !in.eof())
+      throw PluginError(path + ": cannot be read (" + std::strerror(errno) + ")");
+    digest = fnv1a(bytes.str());
+  }
   // dlopen needs a slash to take the name as a path, not a library to search for.
   const std::string open_path = path.find('/') == std::string::npos ? "./" + path : path;
   void* handle = ::dlopen(open_path.c_str(), RTLD_NOW | RTLD_LOCAL);
@@ -204,7 +218,7 @@ std::shared_ptr<const LoadedPlugin> load(const std::string& path) {
                       ", expected at least " + std::to_string(sizeof(dobibs_plugin)));
   }
   try {
-    auto p = std::make_shared<const LoadedPlugin>(path, handle, table);
+    auto p = std::make_shared<const LoadedPlugin>(path, handle, table, digest);
     c.loaded.emplace(key, p);
     return p;
   } catch (...) {

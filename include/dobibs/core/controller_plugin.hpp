@@ -3,6 +3,7 @@
 // lives in src/plugin/, the ABI in include/dobibs/plugin.h).
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -19,6 +20,9 @@ class ControllerPlugin {
   /// std::runtime_error with the plug-in's message when it refuses the parameters.
   virtual std::unique_ptr<Controller> make(const ControllerParams& params,
                                            const VehicleParams& plant) const = 0;
+  /// A hash of the library's bytes as loaded: a configuration that names the library depends
+  /// on its code, so a rebuilt library is another configuration (scenario_digest).
+  virtual std::uint64_t content_digest() const { return 0; }
 };
 
 }  // namespace dobibs

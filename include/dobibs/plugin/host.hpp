@@ -34,9 +34,11 @@ struct ParamSpec {
 class LoadedPlugin final : public ControllerPlugin,
                            public std::enable_shared_from_this<LoadedPlugin> {
  public:
-  LoadedPlugin(std::string path, void* handle, const dobibs_plugin* table);
+  LoadedPlugin(std::string path, void* handle, const dobibs_plugin* table,
+               std::uint64_t content_digest = 0);
 
   std::string name() const override { return table_->name; }
+  std::uint64_t content_digest() const override { return content_digest_; }
   std::unique_ptr<Controller> make(const ControllerParams& params,
                                    const VehicleParams& plant) const override;
 
@@ -55,6 +57,7 @@ class LoadedPlugin final : public ControllerPlugin,
   const dobibs_plugin* table_;
   std::vector<ParamSpec> params_;
   std::vector<Channel> states_, logs_;
+  std::uint64_t content_digest_ = 0;
 };
 
 /// Loads the plug-in at `path` (dlopen with RTLD_NOW | RTLD_LOCAL), checks its table and
